@@ -1,0 +1,49 @@
+cmake_minimum_required(VERSION 3.25)
+project(palm VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+
+include(CTest)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(NLopt REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(Threads REQUIRED)
+
+# The DDS layers (idl/, the transport seam and every node that talks DDS) can be left out to build and
+# test the algorithms alone.
+option(PALM_WITH_DDS "Build the DDS transport, the IDL types and the nodes" ON)
+if(PALM_WITH_DDS)
+  find_package(fastcdr REQUIRED)
+  find_package(fastrtps 2.9 REQUIRED)
+  find_package(CycloneDDS REQUIRED)
+  find_package(tinyxml2 REQUIRED)
+  find_program(FASTDDSGEN fastddsgen REQUIRED)
+endif()
+if(BUILD_TESTING)
+  find_package(GTest REQUIRED)
+  find_package(benchmark REQUIRED)
+  include(GoogleTest)
+endif()
+
+find_program(PALM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
+
+# Warnings for palm's own code (never for generated code).
+add_library(palm_warnings INTERFACE)
+target_compile_options(palm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                               -Werror=return-type -Werror=unused-result)
+
+if(PALM_WITH_DDS)
+  add_subdirectory(idl)
+endif()
+add_subdirectory(sim)
+add_subdirectory(nodes)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,7 @@
+# Level libraries (no DDS) first, then the DDS seam and the executables.
+add_subdirectory(planner)
+add_subdirectory(coordinator)
+add_subdirectory(finger)
+if(PALM_WITH_DDS)
+  add_subdirectory(transport)
+endif()
