@@ -1,1 +1,17 @@
-# (to be written)
+# palm_sim: physical models (object shape, ModBot linkage) and the simulated world. No DDS.
+add_library(palm_sim STATIC
+  src/periodic_spline.cc
+  src/object_shape.cc
+  src/linkage.cc
+)
+target_include_directories(palm_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(palm_sim PUBLIC Eigen3::Eigen PRIVATE palm_warnings)
+
+if(BUILD_TESTING)
+  add_executable(palm_sim_tests
+    tests/object_shape_test.cc
+    tests/linkage_test.cc
+  )
+  target_link_libraries(palm_sim_tests PRIVATE palm_sim GTest::gtest GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_sim_tests PROPERTIES LABELS unit)
+endif()
