@@ -1,1 +1,25 @@
-# (to be written)
+# The transport seam: palm's message types and one participant/reader/writer interface over Fast DDS,
+# Cyclone DDS and an in-memory bus.
+add_library(palm_transport STATIC
+  src/participant.cc
+  src/qos_profile.cc
+  src/fastdds_participant.cc
+  src/cyclone_participant.cc
+  src/inmemory_participant.cc)
+target_include_directories(palm_transport PUBLIC include PRIVATE src)
+target_compile_definitions(palm_transport PRIVATE PALM_DEFAULT_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+target_link_libraries(palm_transport
+  PRIVATE palm_idl_fastdds palm_idl_cyclone tinyxml2::tinyxml2 palm_warnings
+  PUBLIC Threads::Threads)
+
+if(BUILD_TESTING)
+  add_executable(palm_transport_tests
+    tests/messages_test.cc
+    tests/qos_profile_test.cc
+    tests/inmemory_test.cc)
+  target_include_directories(palm_transport_tests PRIVATE src)
+  target_compile_definitions(palm_transport_tests PRIVATE
+    PALM_TEST_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+  target_link_libraries(palm_transport_tests PRIVATE palm_transport GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_transport_tests PROPERTIES LABELS unit)
+endif()

@@ -1,0 +1,19 @@
+<?xml version="1.0" encoding="UTF-8" ?>
+<!-- palm, Cyclone DDS 0.10: one host, traffic on 127.0.0.1 only, no multicast, unicast discovery. -->
+<CycloneDDS xmlns="https://cdds.io/config">
+  <Domain Id="any">
+    <General>
+      <Interfaces><NetworkInterface name="lo"/></Interfaces>
+      <AllowMulticast>false</AllowMulticast>
+    </General>
+    <Discovery>
+      <!-- must be explicit without multicast: the default "none" picks random ports that unicast
+           discovery cannot find -->
+      <ParticipantIndex>auto</ParticipantIndex>
+      <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
+      <Peers><Peer Address="127.0.0.1"/></Peers>
+      <LeaseDuration>1s</LeaseDuration>
+      <SPDPInterval>250ms</SPDPInterval>
+    </Discovery>
+  </Domain>
+</CycloneDDS>

@@ -1,0 +1,150 @@
+#pragma once
+
+// palm's own message types: plain C++ structs, one per topic type of idl/palm.idl, with the same
+// field names, types and order. They know nothing of either DDS vendor; the transport seam converts
+// them to and from each vendor's generated types (nodes/transport/src/*_types.cc), using the field
+// lists below, so that a field is named once here and once in the IDL.
+//
+// Units and frames are documented in idl/palm.idl.
+
+#include <array>
+#include <cstdint>
+#include <string>
+
+namespace palm::msg {
+
+using Vec2 = std::array<double, 2>;
+using Array5 = std::array<double, 5>;
+using Polygon32 = std::array<double, 32>;
+
+/// Bounded string of the IDL's string<63>; longer values are cut to 63 bytes on conversion.
+using Name = std::string;
+inline constexpr std::size_t kNameLength = 63;
+inline constexpr std::size_t kMaxWorkspacePoints = 32;
+
+enum class PlannerKind : std::uint32_t { kPd = 0, kIlqg = 1 };
+enum class FingerKind : std::uint32_t { kSimulated = 0, kModBot = 1 };
+enum class FingerMode : std::uint32_t {
+  kIdle = 0,
+  kContact = 1,
+  kApproach = 2,
+  kBreak = 3,
+  kReturn = 4,
+  kSafe = 5,
+};
+
+// Field lists: F(type, name). Key fields come first and are listed again in the PALM_KEYS_* lists.
+#define PALM_FIELDS_ObjectState(F)                                                              \
+  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \
+      F(double, vx) F(double, vy) F(double, omega)
+
+#define PALM_FIELDS_ObjectReference(F)                                                          \
+  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \
+      F(double, vx) F(double, vy) F(double, omega) F(double, ax) F(double, ay) F(double, alpha)
+
+#define PALM_FIELDS_WrenchCommand(F)                                                            \
+  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, fx) F(double, fy) F(double, mz)  \
+      F(::palm::msg::PlannerKind, planner) F(std::uint32_t, iterations) F(double, cost)         \
+          F(double, solve_time_s)
+
+#define PALM_FIELDS_FingerDescriptor(F)                                                         \
+  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
+      F(::palm::msg::FingerKind, kind) F(::palm::msg::Name, host) F(double, base_x)            \
+          F(double, base_y) F(double, base_angle) F(::palm::msg::Array5, link_lengths)         \
+              F(::palm::msg::Vec2, effector_offset) F(::palm::msg::Vec2, joint_min)           \
+                  F(::palm::msg::Vec2, joint_max) F(::palm::msg::Vec2, torque_max)            \
+                      F(double, endpoint_mass) F(double, effector_radius) F(double, max_force) \
+                          F(::palm::msg::Vec2, workspace_centre)                               \
+                              F(std::uint16_t, workspace_points)                               \
+                                  F(::palm::msg::Polygon32, workspace_x)                       \
+                                      F(::palm::msg::Polygon32, workspace_y)
+
+#define PALM_FIELDS_FingerCommand(F)                                                            \
+  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
+      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, force) F(::palm::msg::Vec2, target)
+
+#define PALM_FIELDS_FingerState(F)                                                              \
+  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
+      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, position)                         \
+          F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, force) F(bool, in_contact)      \
+              F(double, contact_angle) F(std::uint32_t, deadline_misses_in_row)
+
+#define PALM_FIELDS_FingerActuation(F)                                           \
+  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns) \
+      F(::palm::msg::Vec2, torque)
+
+#define PALM_FIELDS_JointState(F)                                                               \
+  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
+      F(::palm::msg::Vec2, position) F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, torque) \
+          F(::palm::msg::Vec2, endpoint) F(::palm::msg::Vec2, endpoint_velocity)             \
+              F(bool, in_contact) F(double, contact_angle) F(::palm::msg::Vec2, contact_force)
+
+#define PALM_FIELDS_NodeDiagnostics(F)                                                          \
+  F(::palm::msg::Name, node) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                 \
+      F(std::uint64_t, cycles) F(std::uint64_t, deadline_missed)                              \
+          F(std::uint64_t, offered_deadline_missed) F(std::uint64_t, rejected_samples)        \
+              F(std::uint64_t, listener_errors) F(std::uint32_t, live_fingers)               \
+                  F(double, loop_time_p50_s) F(double, loop_time_p99_s)                       \
+                      F(double, loop_time_max_s)
+
+/// Every message type, for code that handles each one alike: M(Type).
+#define PALM_ALL_MESSAGES(M)                                                                \
+  M(ObjectState) M(ObjectReference) M(WrenchCommand) M(FingerDescriptor) M(FingerCommand) \
+      M(FingerState) M(FingerActuation) M(JointState) M(NodeDiagnostics)
+
+#define PALM_DECLARE_FIELD(type, name) type name{};
+#define PALM_DECLARE_MESSAGE(T)                  \
+  struct T {                                     \
+    PALM_FIELDS_##T(PALM_DECLARE_FIELD)          \
+    bool operator==(const T&) const = default;   \
+  };
+PALM_ALL_MESSAGES(PALM_DECLARE_MESSAGE)
+#undef PALM_DECLARE_MESSAGE
+#undef PALM_DECLARE_FIELD
+
+/// The DDS type name of a message ("palm::ObjectState"), identical for both vendors.
+template <class M>
+const char* TypeName();
+#define PALM_DECLARE_TYPE_NAME(T) \
+  template <>                     \
+  inline const char* TypeName<T>() { return "palm::" #T; }
+PALM_ALL_MESSAGES(PALM_DECLARE_TYPE_NAME)
+#undef PALM_DECLARE_TYPE_NAME
+
+/// Calls f(name, field) for every field of a message, in IDL order (for generic code such as
+/// validation, printing and tests).
+#define PALM_VISIT_FIELD(type, name) f(#name, m.name);
+#define PALM_DECLARE_VISIT(T)                      \
+  template <class F>                               \
+  void ForEachField(T& m, F&& f) {                 \
+    PALM_FIELDS_##T(PALM_VISIT_FIELD)              \
+  }                                                \
+  template <class F>                               \
+  void ForEachField(const T& m, F&& f) {           \
+    PALM_FIELDS_##T(PALM_VISIT_FIELD)              \
+  }
+PALM_ALL_MESSAGES(PALM_DECLARE_VISIT)
+#undef PALM_DECLARE_VISIT
+#undef PALM_VISIT_FIELD
+
+/// Keyed types: Key(m) is the key field (finger_id, or node for NodeDiagnostics).
+template <class M>
+struct KeyTraits {
+  static constexpr bool kKeyed = false;
+};
+#define PALM_DECLARE_KEY(T, field)                        \
+  template <>                                             \
+  struct KeyTraits<T> {                                   \
+    static constexpr bool kKeyed = true;                  \
+    static const auto& Key(const T& m) { return m.field; } \
+    static auto& Key(T& m) { return m.field; }            \
+  };
+PALM_DECLARE_KEY(FingerDescriptor, finger_id)
+PALM_DECLARE_KEY(FingerCommand, finger_id)
+PALM_DECLARE_KEY(FingerState, finger_id)
+PALM_DECLARE_KEY(FingerActuation, finger_id)
+PALM_DECLARE_KEY(JointState, finger_id)
+PALM_DECLARE_KEY(NodeDiagnostics, node)
+#undef PALM_DECLARE_KEY
+
+}  // namespace palm::msg

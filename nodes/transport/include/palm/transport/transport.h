@@ -1,0 +1,282 @@
+#pragma once
+
+// The transport seam every palm node uses: a participant, typed writers and readers, and the DDS
+// status events as callbacks. The backend (Fast DDS, Cyclone DDS, or an in-memory bus for tests
+// without DDS) is chosen at run time; QoS comes from the XML profiles under deploy/dds/, never from
+// code.
+//
+// Threading: callbacks run on middleware threads (the in-memory backend calls them on the writer's
+// thread). An exception thrown by a callback never escapes into the middleware: it is caught,
+// counted, and the first one is kept so the owner can rethrow it on its own thread with
+// Participant::RethrowListenerError().
+//
+// Inside the control cycle nothing here throws: Write() and Dispose() return false on failure (and
+// count it). Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that could
+// not be created) throw std::runtime_error or std::invalid_argument with a precise message.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <string_view>
+
+#include "palm/transport/messages.h"
+
+namespace palm::transport {
+
+enum class Backend { kFastDds, kCyclone, kInMemory };
+
+/// "fastdds", "cyclone" or "inmemory".
+std::string_view ToString(Backend backend);
+/// Parses a backend name as above; throws std::invalid_argument naming the accepted values.
+Backend ParseBackend(std::string_view name);
+
+class InMemoryBus;
+
+/// Creates a bus for the in-memory backend: participants that share one bus see each other.
+std::shared_ptr<InMemoryBus> MakeInMemoryBus();
+
+struct ParticipantOptions {
+  Backend backend = Backend::kFastDds;
+  int domain_id = 0;             // DDS domain id, 0..230
+  std::string name = "palm";     // participant name shown by monitoring tools
+  std::string qos_file;          // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
+  std::string network = "loopback";  // network profile: loopback | default | udp
+  std::shared_ptr<InMemoryBus> bus;  // kInMemory only: the bus to join (required)
+};
+
+/// The deploy/dds/palm_qos.xml of this build, or of $PALM_DEPLOY_DIR/dds when that is set.
+std::string DefaultQosFile();
+/// The Cyclone DDS network configuration for a network profile name (same lookup as above).
+std::string CycloneConfigFile(std::string_view network);
+
+/// Why an instance of a keyed topic ended.
+enum class InstanceEnd {
+  kDisposed,   // its writer disposed it (a graceful leave)
+  kNoWriters,  // no live writer is left for it (the writer's participant died or unregistered)
+};
+
+struct SampleInfo {
+  std::int64_t source_stamp_ns = 0;  // the writer's source timestamp
+};
+
+/// A cumulative count and its change since the previous event of the same kind.
+struct StatusCount {
+  std::int32_t total = 0;
+  std::int32_t change = 0;
+};
+
+struct MatchStatus {
+  std::int32_t current = 0;  // remote endpoints matched now
+  std::int32_t change = 0;   // change since the previous event
+};
+
+struct LivelinessStatus {
+  std::int32_t alive = 0;      // writers currently alive
+  std::int32_t not_alive = 0;  // writers currently not alive
+  std::int32_t alive_change = 0;
+  std::int32_t not_alive_change = 0;
+};
+
+struct IncompatibleQos {
+  std::int32_t total = 0;
+  std::string last_policy;  // e.g. "DEADLINE", "RELIABILITY", "DURABILITY"
+};
+
+template <class M>
+struct ReaderCallbacks {
+  std::function<void(const M&, const SampleInfo&)> on_data;
+  /// Called with a message whose key fields identify the instance; other fields are zero.
+  std::function<void(const M& key, InstanceEnd)> on_instance_end;
+  std::function<void(const StatusCount&)> on_deadline_missed;  // requested deadline missed
+  std::function<void(const LivelinessStatus&)> on_liveliness_changed;
+  std::function<void(const MatchStatus&)> on_matched;  // subscription matched
+  std::function<void(const IncompatibleQos&)> on_incompatible_qos;
+};
+
+struct WriterCallbacks {
+  std::function<void(const StatusCount&)> on_deadline_missed;  // offered deadline missed
+  std::function<void(const MatchStatus&)> on_matched;           // publication matched
+  std::function<void(const IncompatibleQos&)> on_incompatible_qos;
+};
+
+/// Per-endpoint settings that complement the XML profile.
+struct EndpointOptions {
+  /// When positive, replaces the profile's DEADLINE period (seconds): per-cycle streams tie their
+  /// deadline to the control period chosen at start.
+  double deadline_s = 0.0;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Type erasure between the typed front and the backends (an implementation detail of the seam).
+
+/// Operations on a palm message type that the backends need without knowing the type.
+struct MessageOps {
+  const char* type_name;  // "palm::ObjectState"
+  bool keyed;
+  void* (*create)();
+  void (*destroy)(void*);
+  void (*copy)(const void* from, void* to);
+  void (*copy_key)(const void* from, void* to);  // copies the key fields only
+  bool (*same_key)(const void* a, const void* b);
+};
+
+template <class M>
+const MessageOps& OpsOf();
+#define PALM_DECLARE_OPS(T) \
+  template <>               \
+  const MessageOps& OpsOf<msg::T>();
+PALM_ALL_MESSAGES(PALM_DECLARE_OPS)
+#undef PALM_DECLARE_OPS
+
+struct RawReaderCallbacks {
+  std::function<void(const void* msg, const SampleInfo&)> on_data;
+  std::function<void(const void* key, InstanceEnd)> on_instance_end;
+  std::function<void(const StatusCount&)> on_deadline_missed;
+  std::function<void(const LivelinessStatus&)> on_liveliness_changed;
+  std::function<void(const MatchStatus&)> on_matched;
+  std::function<void(const IncompatibleQos&)> on_incompatible_qos;
+};
+
+class RawWriter {
+ public:
+  virtual ~RawWriter() = default;
+  virtual bool Write(const void* msg) = 0;
+  virtual bool Dispose(const void* key) = 0;
+  virtual int matched() const = 0;
+};
+
+class RawReader {
+ public:
+  virtual ~RawReader() = default;
+  virtual int matched() const = 0;
+};
+
+// ---------------------------------------------------------------------------------------------
+
+/// A typed writer. Destroying it unregisters (and, per the profile, disposes) its instances.
+template <class M>
+class Writer {
+ public:
+  explicit Writer(std::unique_ptr<RawWriter> raw) : raw_(std::move(raw)) {}
+  /// Publishes one sample; false on a middleware error (never throws).
+  bool Write(const M& msg) { return raw_->Write(&msg); }
+  /// Disposes the instance whose key fields `key` carries; false on error.
+  bool Dispose(const M& key) { return raw_->Dispose(&key); }
+  /// Readers matched now.
+  int matched() const { return raw_->matched(); }
+
+ private:
+  std::unique_ptr<RawWriter> raw_;
+};
+
+/// A typed reader; data and events arrive through the callbacks given at creation.
+template <class M>
+class Reader {
+ public:
+  explicit Reader(std::unique_ptr<RawReader> raw) : raw_(std::move(raw)) {}
+  /// Writers matched now.
+  int matched() const { return raw_->matched(); }
+
+ private:
+  std::unique_ptr<RawReader> raw_;
+};
+
+class Participant {
+ public:
+  /// Creates a participant on the chosen backend. Throws std::runtime_error when the QoS file or
+  /// network profile cannot be loaded or the middleware refuses the participant.
+  static std::unique_ptr<Participant> Create(const ParticipantOptions& options);
+
+  virtual ~Participant();
+  Participant(const Participant&) = delete;
+  Participant& operator=(const Participant&) = delete;
+
+  /// A writer on `topic` with the QoS of the profile `profile` (a data_writer profile name of the
+  /// QoS file). Throws std::invalid_argument for an unknown profile.
+  template <class M>
+  std::unique_ptr<Writer<M>> CreateWriter(const std::string& topic, const std::string& profile,
+                                          WriterCallbacks callbacks = {},
+                                          const EndpointOptions& options = {}) {
+    return std::make_unique<Writer<M>>(
+        CreateRawWriter(OpsOf<M>(), topic, profile, Guard(std::move(callbacks)), options));
+  }
+
+  /// A reader on `topic` with the QoS of the data_reader profile `profile`.
+  template <class M>
+  std::unique_ptr<Reader<M>> CreateReader(const std::string& topic, const std::string& profile,
+                                          ReaderCallbacks<M> callbacks,
+                                          const EndpointOptions& options = {}) {
+    return std::make_unique<Reader<M>>(
+        CreateRawReader(OpsOf<M>(), topic, profile, Erase(std::move(callbacks)), options));
+  }
+
+  Backend backend() const { return options_.backend; }
+  const ParticipantOptions& options() const { return options_; }
+
+  /// Exceptions caught on listener threads so far.
+  std::uint64_t listener_errors() const;
+  /// Rethrows, on the caller's thread, the first exception a callback threw (then forgets it).
+  void RethrowListenerError();
+
+ protected:
+  explicit Participant(ParticipantOptions options);
+
+  virtual std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops,
+                                                     const std::string& topic,
+                                                     const std::string& profile,
+                                                     WriterCallbacks callbacks,
+                                                     const EndpointOptions& options) = 0;
+  virtual std::unique_ptr<RawReader> CreateRawReader(const MessageOps& ops,
+                                                     const std::string& topic,
+                                                     const std::string& profile,
+                                                     RawReaderCallbacks callbacks,
+                                                     const EndpointOptions& options) = 0;
+
+ private:
+  struct ErrorSink;
+
+  // Wraps every callback so that an exception is kept instead of escaping.
+  template <class... A>
+  std::function<void(A...)> Guard(std::function<void(A...)> f) {
+    if (!f) return {};
+    return [this, f = std::move(f)](A... args) {
+      try {
+        f(args...);
+      } catch (...) {
+        KeepListenerError(std::current_exception());
+      }
+    };
+  }
+  WriterCallbacks Guard(WriterCallbacks c) {
+    return {Guard(std::move(c.on_deadline_missed)), Guard(std::move(c.on_matched)),
+            Guard(std::move(c.on_incompatible_qos))};
+  }
+  template <class M>
+  RawReaderCallbacks Erase(ReaderCallbacks<M> c) {
+    RawReaderCallbacks raw;
+    if (c.on_data) {
+      raw.on_data = Guard(std::function<void(const void*, const SampleInfo&)>(
+          [f = std::move(c.on_data)](const void* m, const SampleInfo& i) {
+            f(*static_cast<const M*>(m), i);
+          }));
+    }
+    if (c.on_instance_end) {
+      raw.on_instance_end = Guard(std::function<void(const void*, InstanceEnd)>(
+          [f = std::move(c.on_instance_end)](const void* m, InstanceEnd e) {
+            f(*static_cast<const M*>(m), e);
+          }));
+    }
+    raw.on_deadline_missed = Guard(std::move(c.on_deadline_missed));
+    raw.on_liveliness_changed = Guard(std::move(c.on_liveliness_changed));
+    raw.on_matched = Guard(std::move(c.on_matched));
+    raw.on_incompatible_qos = Guard(std::move(c.on_incompatible_qos));
+    return raw;
+  }
+  void KeepListenerError(std::exception_ptr error) noexcept;
+
+  ParticipantOptions options_;
+  std::unique_ptr<ErrorSink> errors_;
+};
+
+}  // namespace palm::transport

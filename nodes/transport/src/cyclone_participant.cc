@@ -1,0 +1,397 @@
+// The Cyclone DDS 0.10 (C API) backend of the transport seam. Entity QoS comes from the same
+// profile file as Fast DDS's (read by QosProfiles); network settings from cyclone-<network>.xml.
+
+#include <dds/dds.h>
+
+#include <atomic>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <stdexcept>
+#include <vector>
+
+#include "backends.h"
+#include "field_convert.h"
+#include "cyclone/palm.h"
+#include "qos_profile.h"
+
+namespace palm::transport::detail {
+namespace {
+
+// --- palm <-> Cyclone generated types, from the field lists of messages.h ------------------------
+
+#define PALM_TO_CYCLONE(type, name) ConvertField(in.name, out.name);
+#define PALM_FROM_CYCLONE(type, name) ConvertField(in.name, out.name);
+#define PALM_DEFINE_CYCLONE_CONVERSION(T)                                                 \
+  void ToCyclone(const msg::T& in, ::palm_##T& out) { PALM_FIELDS_##T(PALM_TO_CYCLONE) }  \
+  void FromCyclone(const ::palm_##T& in, msg::T& out) { PALM_FIELDS_##T(PALM_FROM_CYCLONE) }
+PALM_ALL_MESSAGES(PALM_DEFINE_CYCLONE_CONVERSION)
+#undef PALM_DEFINE_CYCLONE_CONVERSION
+#undef PALM_FROM_CYCLONE
+#undef PALM_TO_CYCLONE
+
+// palm's types hold no pointers on the Cyclone side (arrays and bounded strings are inline), so a
+// sample is a flat block of `size` bytes.
+struct CycloneType {
+  const dds_topic_descriptor_t* descriptor;
+  std::size_t size;
+  void (*to_vendor)(const void* palm, void* vendor);
+  void (*from_vendor)(const void* vendor, void* palm);
+};
+
+const CycloneType& FindCycloneType(std::string_view type_name) {
+  static const std::map<std::string_view, CycloneType> kTypes = {
+#define PALM_CYCLONE_TYPE_ENTRY(T)                                                          \
+  {msg::TypeName<msg::T>(),                                                                 \
+   CycloneType{&::palm_##T##_desc, sizeof(::palm_##T),                                      \
+               [](const void* p, void* v) {                                                 \
+                 ToCyclone(*static_cast<const msg::T*>(p), *static_cast<::palm_##T*>(v));   \
+               },                                                                           \
+               [](const void* v, void* p) {                                                 \
+                 FromCyclone(*static_cast<const ::palm_##T*>(v), *static_cast<msg::T*>(p)); \
+               }}},
+      PALM_ALL_MESSAGES(PALM_CYCLONE_TYPE_ENTRY)
+#undef PALM_CYCLONE_TYPE_ENTRY
+  };
+  auto it = kTypes.find(type_name);
+  if (it == kTypes.end()) throw std::invalid_argument("no Cyclone type for " + std::string(type_name));
+  return it->second;
+}
+
+void Check(dds_return_t rc, const std::string& what) {
+  if (rc < 0) throw std::runtime_error("Cyclone DDS: " + what + ": " + dds_strretcode(rc));
+}
+
+dds_duration_t ToDuration(double seconds) {
+  if (!(seconds < 1e9)) return DDS_INFINITY;
+  return static_cast<dds_duration_t>(seconds * 1e9);
+}
+
+// A Cyclone domain may be created once per process; palm's participants on one domain share it.
+class DomainRegistry {
+ public:
+  static DomainRegistry& Get() {
+    static DomainRegistry registry;
+    return registry;
+  }
+  void Acquire(int domain_id, const std::string& config_file) {
+    std::lock_guard lock(mutex_);
+    auto& d = domains_[domain_id];
+    if (d.users++ > 0) {
+      if (d.config_file != config_file) {
+        --d.users;
+        throw std::invalid_argument("domain " + std::to_string(domain_id) +
+                                    " is already used in this process with " + d.config_file);
+      }
+      return;
+    }
+    std::ifstream in(config_file);
+    if (!in) {
+      --d.users;
+      throw std::runtime_error("cannot read Cyclone configuration '" + config_file + "'");
+    }
+    std::stringstream text;
+    text << in.rdbuf();
+    d.entity = dds_create_domain(static_cast<dds_domainid_t>(domain_id), text.str().c_str());
+    if (d.entity < 0) {
+      --d.users;
+      Check(d.entity, "create domain " + std::to_string(domain_id) + " from " + config_file);
+    }
+    d.config_file = config_file;
+  }
+  void Release(int domain_id) {
+    std::lock_guard lock(mutex_);
+    auto it = domains_.find(domain_id);
+    if (it == domains_.end() || --it->second.users > 0) return;
+    dds_delete(it->second.entity);
+    domains_.erase(it);
+  }
+
+ private:
+  struct Domain {
+    dds_entity_t entity = 0;
+    int users = 0;
+    std::string config_file;
+  };
+  std::mutex mutex_;
+  std::map<int, Domain> domains_;
+};
+
+struct CycloneCore {
+  int domain_id = -1;  // set once the domain is acquired
+  dds_entity_t participant = 0;
+  std::mutex mutex;
+  std::map<std::string, dds_entity_t> topics;
+  QosProfiles profiles;
+
+  ~CycloneCore() {
+    if (participant > 0) dds_delete(participant);
+    if (domain_id >= 0) DomainRegistry::Get().Release(domain_id);
+  }
+
+  dds_entity_t TopicFor(const CycloneType& type, const std::string& name) {
+    std::lock_guard lock(mutex);
+    if (auto it = topics.find(name); it != topics.end()) return it->second;
+    dds_entity_t topic = dds_create_topic(participant, type.descriptor, name.c_str(), nullptr, nullptr);
+    Check(topic, "create topic '" + name + "'");
+    topics.emplace(name, topic);
+    return topic;
+  }
+};
+
+// A dds_qos_t with the policies of a profile, deleted with the object.
+class Qos {
+ public:
+  Qos(const EndpointQos& q, const EndpointOptions& options) : qos_(dds_create_qos()) {
+    dds_qset_reliability(qos_, q.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
+                         ToDuration(q.max_blocking_s));
+    dds_qset_durability(qos_,
+                        q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+    dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
+    dds_qset_deadline(qos_, ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
+    dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, ToDuration(q.liveliness_lease_s));
+  }
+  ~Qos() { dds_delete_qos(qos_); }
+  Qos(const Qos&) = delete;
+  Qos& operator=(const Qos&) = delete;
+  const dds_qos_t* get() const { return qos_; }
+
+ private:
+  dds_qos_t* qos_;
+};
+
+class Listener {
+ public:
+  explicit Listener(void* arg) : listener_(dds_create_listener(arg)) {}
+  ~Listener() { dds_delete_listener(listener_); }
+  Listener(const Listener&) = delete;
+  Listener& operator=(const Listener&) = delete;
+  dds_listener_t* get() { return listener_; }
+
+ private:
+  dds_listener_t* listener_;
+};
+
+class CycloneWriter final : public RawWriter {
+ public:
+  CycloneWriter(std::shared_ptr<CycloneCore> core, const MessageOps& ops, const std::string& topic,
+                const std::string& profile, WriterCallbacks callbacks,
+                const EndpointOptions& options)
+      : core_(std::move(core)),
+        type_(FindCycloneType(ops.type_name)),
+        callbacks_(std::move(callbacks)),
+        sample_((type_.size + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)) {
+    const Qos qos(core_->profiles.Writer(profile), options);
+    const dds_entity_t t = core_->TopicFor(type_, topic);
+    Listener listener(this);
+    dds_lset_publication_matched(listener.get(), &OnMatched);
+    dds_lset_offered_deadline_missed(listener.get(), &OnDeadline);
+    dds_lset_offered_incompatible_qos(listener.get(), &OnIncompatible);
+    writer_ = dds_create_writer(core_->participant, t, qos.get(), listener.get());
+    Check(writer_, "create writer on '" + topic + "'");
+  }
+
+  ~CycloneWriter() override { dds_delete(writer_); }
+
+  bool Write(const void* msg) override {
+    std::lock_guard lock(mutex_);
+    type_.to_vendor(msg, sample_.data());
+    return dds_write(writer_, sample_.data()) == DDS_RETCODE_OK;
+  }
+
+  bool Dispose(const void* key) override {
+    std::lock_guard lock(mutex_);
+    type_.to_vendor(key, sample_.data());
+    return dds_dispose(writer_, sample_.data()) == DDS_RETCODE_OK;
+  }
+
+  int matched() const override { return matched_.load(); }
+
+ private:
+  static void OnMatched(dds_entity_t, const dds_publication_matched_status_t s, void* arg) {
+    auto* self = static_cast<CycloneWriter*>(arg);
+    self->matched_ = static_cast<int>(s.current_count);
+    if (self->callbacks_.on_matched) {
+      self->callbacks_.on_matched({static_cast<std::int32_t>(s.current_count), s.current_count_change});
+    }
+  }
+  static void OnDeadline(dds_entity_t, const dds_offered_deadline_missed_status_t s, void* arg) {
+    auto* self = static_cast<CycloneWriter*>(arg);
+    if (self->callbacks_.on_deadline_missed) {
+      self->callbacks_.on_deadline_missed({static_cast<std::int32_t>(s.total_count), s.total_count_change});
+    }
+  }
+  static void OnIncompatible(dds_entity_t, const dds_offered_incompatible_qos_status_t s,
+                             void* arg) {
+    auto* self = static_cast<CycloneWriter*>(arg);
+    if (self->callbacks_.on_incompatible_qos) {
+      self->callbacks_.on_incompatible_qos(
+          {static_cast<std::int32_t>(s.total_count), PolicyName(s.last_policy_id)});
+    }
+  }
+
+  std::shared_ptr<CycloneCore> core_;
+  const CycloneType& type_;
+  WriterCallbacks callbacks_;
+  std::vector<std::max_align_t> sample_;
+  dds_entity_t writer_ = 0;
+  std::mutex mutex_;
+  std::atomic<int> matched_{0};
+};
+
+class CycloneReader final : public RawReader {
+ public:
+  CycloneReader(std::shared_ptr<CycloneCore> core, const MessageOps& ops, const std::string& topic,
+                const std::string& profile, RawReaderCallbacks callbacks,
+                const EndpointOptions& options)
+      : core_(std::move(core)),
+        ops_(ops),
+        type_(FindCycloneType(ops.type_name)),
+        callbacks_(std::move(callbacks)),
+        message_(ops_.create()),
+        key_(ops_.create()) {
+    const Qos qos(core_->profiles.Reader(profile), options);
+    const dds_entity_t t = core_->TopicFor(type_, topic);
+    Listener listener(this);
+    dds_lset_data_available(listener.get(), &OnData);
+    dds_lset_subscription_matched(listener.get(), &OnMatched);
+    dds_lset_requested_deadline_missed(listener.get(), &OnDeadline);
+    dds_lset_liveliness_changed(listener.get(), &OnLiveliness);
+    dds_lset_requested_incompatible_qos(listener.get(), &OnIncompatible);
+    reader_ = dds_create_reader(core_->participant, t, qos.get(), listener.get());
+    if (reader_ < 0) {
+      ops_.destroy(message_);
+      ops_.destroy(key_);
+      Check(reader_, "create reader on '" + topic + "'");
+    }
+  }
+
+  ~CycloneReader() override {
+    dds_delete(reader_);  // returns once no listener call is in progress
+    ops_.destroy(message_);
+    ops_.destroy(key_);
+  }
+
+  int matched() const override { return matched_.load(); }
+
+ private:
+  static constexpr int kBatch = 16;
+
+  static void OnData(dds_entity_t reader, void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    std::lock_guard lock(self->mutex_);
+    void* samples[kBatch] = {};
+    dds_sample_info_t infos[kBatch];
+    for (;;) {
+      const dds_return_t n = dds_take(reader, samples, infos, kBatch, kBatch);
+      if (n <= 0) break;
+      for (int i = 0; i < n; ++i) self->Deliver(samples[i], infos[i]);
+      dds_return_loan(reader, samples, n);
+    }
+  }
+
+  void Deliver(const void* sample, const dds_sample_info_t& info) {
+    if (info.valid_data) {
+      type_.from_vendor(sample, message_);
+      if (callbacks_.on_data) callbacks_.on_data(message_, {info.source_timestamp});
+      return;
+    }
+    if (info.instance_state == DDS_IST_ALIVE || !ops_.keyed) return;
+    // Cyclone fills the key fields of an invalid sample.
+    type_.from_vendor(sample, message_);
+    ops_.destroy(key_);
+    key_ = ops_.create();
+    ops_.copy_key(message_, key_);
+    if (callbacks_.on_instance_end) {
+      callbacks_.on_instance_end(key_, info.instance_state == DDS_IST_NOT_ALIVE_DISPOSED
+                                           ? InstanceEnd::kDisposed
+                                           : InstanceEnd::kNoWriters);
+    }
+  }
+
+  static void OnMatched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    self->matched_ = static_cast<int>(s.current_count);
+    if (self->callbacks_.on_matched) {
+      self->callbacks_.on_matched({static_cast<std::int32_t>(s.current_count), s.current_count_change});
+    }
+  }
+  static void OnDeadline(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    if (self->callbacks_.on_deadline_missed) {
+      self->callbacks_.on_deadline_missed({static_cast<std::int32_t>(s.total_count), s.total_count_change});
+    }
+  }
+  static void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    if (self->callbacks_.on_liveliness_changed) {
+      self->callbacks_.on_liveliness_changed(
+          {static_cast<std::int32_t>(s.alive_count), static_cast<std::int32_t>(s.not_alive_count),
+           s.alive_count_change, s.not_alive_count_change});
+    }
+  }
+  static void OnIncompatible(dds_entity_t, const dds_requested_incompatible_qos_status_t s,
+                             void* arg) {
+    auto* self = static_cast<CycloneReader*>(arg);
+    if (self->callbacks_.on_incompatible_qos) {
+      self->callbacks_.on_incompatible_qos(
+          {static_cast<std::int32_t>(s.total_count), PolicyName(s.last_policy_id)});
+    }
+  }
+
+  std::shared_ptr<CycloneCore> core_;
+  const MessageOps& ops_;
+  const CycloneType& type_;
+  RawReaderCallbacks callbacks_;
+  void* message_;
+  void* key_;
+  dds_entity_t reader_ = 0;
+  std::mutex mutex_;
+  std::atomic<int> matched_{0};
+};
+
+class CycloneParticipant final : public ParticipantBase {
+ public:
+  explicit CycloneParticipant(const ParticipantOptions& options) : ParticipantBase(options) {
+    core_ = std::make_shared<CycloneCore>();
+    core_->profiles = QosProfiles::Load(this->options().qos_file);
+    DomainRegistry::Get().Acquire(this->options().domain_id,
+                                  CycloneConfigFile(this->options().network));
+    core_->domain_id = this->options().domain_id;
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_entity_name(qos, this->options().name.c_str());
+    core_->participant =
+        dds_create_participant(static_cast<dds_domainid_t>(this->options().domain_id), qos, nullptr);
+    dds_delete_qos(qos);
+    Check(core_->participant, "create participant on domain " +
+                                  std::to_string(this->options().domain_id));
+  }
+
+ protected:
+  std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
+                                             const std::string& profile,
+                                             WriterCallbacks callbacks,
+                                             const EndpointOptions& options) override {
+    return std::make_unique<CycloneWriter>(core_, ops, topic, profile, std::move(callbacks),
+                                           options);
+  }
+  std::unique_ptr<RawReader> CreateRawReader(const MessageOps& ops, const std::string& topic,
+                                             const std::string& profile,
+                                             RawReaderCallbacks callbacks,
+                                             const EndpointOptions& options) override {
+    return std::make_unique<CycloneReader>(core_, ops, topic, profile, std::move(callbacks),
+                                           options);
+  }
+
+ private:
+  std::shared_ptr<CycloneCore> core_;
+};
+
+}  // namespace
+
+std::unique_ptr<Participant> CreateCycloneParticipant(const ParticipantOptions& options) {
+  return std::make_unique<CycloneParticipant>(options);
+}
+
+}  // namespace palm::transport::detail

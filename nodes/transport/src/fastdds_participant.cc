@@ -1,0 +1,367 @@
+// The Fast DDS 2.9 backend of the transport seam.
+
+#include <fastdds/dds/core/status/StatusMask.hpp>
+#include <fastdds/dds/domain/DomainParticipant.hpp>
+#include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/publisher/DataWriter.hpp>
+#include <fastdds/dds/publisher/DataWriterListener.hpp>
+#include <fastdds/dds/publisher/Publisher.hpp>
+#include <fastdds/dds/subscriber/DataReader.hpp>
+#include <fastdds/dds/subscriber/DataReaderListener.hpp>
+#include <fastdds/dds/subscriber/SampleInfo.hpp>
+#include <fastdds/dds/subscriber/Subscriber.hpp>
+#include <fastdds/dds/topic/Topic.hpp>
+#include <fastdds/dds/topic/TypeSupport.hpp>
+
+#include <atomic>
+#include <map>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+
+#include "backends.h"
+#include "field_convert.h"
+#include "fastdds/palmPubSubTypes.h"
+#include "fastdds/palmTypeObject.h"
+
+namespace palm::transport::detail {
+namespace {
+
+namespace dds = eprosima::fastdds::dds;
+using eprosima::fastrtps::types::ReturnCode_t;
+
+// --- palm <-> Fast DDS generated types, from the field lists of messages.h -----------------------
+
+#define PALM_TO_FAST(type, name) ConvertField(in.name, out.name());
+#define PALM_FROM_FAST(type, name) ConvertField(in.name(), out.name);
+#define PALM_DEFINE_FAST_CONVERSION(T)                                              \
+  void ToFast(const msg::T& in, ::palm::T& out) { PALM_FIELDS_##T(PALM_TO_FAST) }   \
+  void FromFast(const ::palm::T& in, msg::T& out) { PALM_FIELDS_##T(PALM_FROM_FAST) }
+PALM_ALL_MESSAGES(PALM_DEFINE_FAST_CONVERSION)
+#undef PALM_DEFINE_FAST_CONVERSION
+#undef PALM_FROM_FAST
+#undef PALM_TO_FAST
+
+struct FastType {
+  dds::TopicDataType* (*make)();
+  void (*to_vendor)(const void* palm, void* vendor);
+  void (*from_vendor)(const void* vendor, void* palm);
+};
+
+const FastType& FindFastType(std::string_view type_name) {
+  static const std::map<std::string_view, FastType> kTypes = {
+#define PALM_FAST_TYPE_ENTRY(T)                                                               \
+  {msg::TypeName<msg::T>(),                                                                   \
+   FastType{[]() -> dds::TopicDataType* { return new ::palm::T##PubSubType(); },              \
+            [](const void* p, void* v) {                                                      \
+              ToFast(*static_cast<const msg::T*>(p), *static_cast<::palm::T*>(v));            \
+            },                                                                                \
+            [](const void* v, void* p) {                                                      \
+              FromFast(*static_cast<const ::palm::T*>(v), *static_cast<msg::T*>(p));          \
+            }}},
+      PALM_ALL_MESSAGES(PALM_FAST_TYPE_ENTRY)
+#undef PALM_FAST_TYPE_ENTRY
+  };
+  auto it = kTypes.find(type_name);
+  if (it == kTypes.end()) {
+    throw std::invalid_argument("no Fast DDS type for " + std::string(type_name));
+  }
+  return it->second;
+}
+
+eprosima::fastrtps::Duration_t ToDuration(double seconds) { return eprosima::fastrtps::Duration_t(seconds); }
+
+// The DDS entities of one participant, shared by every endpoint made from it so that the
+// participant outlives its endpoints whatever order the owner destroys them in.
+struct FastCore {
+  dds::DomainParticipant* participant = nullptr;
+  dds::Publisher* publisher = nullptr;
+  dds::Subscriber* subscriber = nullptr;
+  std::mutex mutex;
+  std::map<std::string, dds::Topic*> topics;
+  std::map<std::string, dds::TypeSupport> types;
+
+  ~FastCore() {
+    if (participant == nullptr) return;
+    participant->delete_contained_entities();
+    dds::DomainParticipantFactory::get_instance()->delete_participant(participant);
+  }
+
+  dds::Topic* TopicFor(const MessageOps& ops, const std::string& name) {
+    std::lock_guard lock(mutex);
+    if (auto it = topics.find(name); it != topics.end()) {
+      if (it->second->get_type_name() != ops.type_name) {
+        throw std::invalid_argument("topic '" + name + "' already has type " +
+                                    it->second->get_type_name());
+      }
+      return it->second;
+    }
+    if (types.find(ops.type_name) == types.end()) {
+      dds::TypeSupport type(FindFastType(ops.type_name).make());
+      if (type.register_type(participant) != ReturnCode_t::RETCODE_OK) {
+        throw std::runtime_error(std::string("Fast DDS refused type ") + ops.type_name);
+      }
+      types.emplace(ops.type_name, type);
+    }
+    dds::Topic* topic = participant->create_topic(name, ops.type_name, dds::TOPIC_QOS_DEFAULT);
+    if (topic == nullptr) throw std::runtime_error("Fast DDS could not create topic '" + name + "'");
+    topics.emplace(name, topic);
+    return topic;
+  }
+
+  dds::TypeSupport Type(const MessageOps& ops) {
+    std::lock_guard lock(mutex);
+    return types.at(ops.type_name);
+  }
+};
+
+class FastWriter final : public RawWriter, public dds::DataWriterListener {
+ public:
+  FastWriter(std::shared_ptr<FastCore> core, const MessageOps& ops, const std::string& topic,
+             const std::string& profile, WriterCallbacks callbacks, const EndpointOptions& options)
+      : core_(std::move(core)),
+        type_(FindFastType(ops.type_name)),
+        callbacks_(std::move(callbacks)) {
+    dds::Topic* t = core_->TopicFor(ops, topic);
+    support_ = core_->Type(ops);
+    dds::DataWriterQos qos;
+    if (core_->publisher->get_datawriter_qos_from_profile(profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw std::invalid_argument("no data_writer profile '" + profile + "' in the QoS file");
+    }
+    if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
+    sample_ = support_.create_data();
+    writer_ = core_->publisher->create_datawriter(t, qos, this, dds::StatusMask::all());
+    if (writer_ == nullptr) {
+      support_.delete_data(sample_);
+      throw std::runtime_error("Fast DDS could not create a writer on '" + topic + "'");
+    }
+  }
+
+  ~FastWriter() override {
+    writer_->set_listener(nullptr);
+    core_->publisher->delete_datawriter(writer_);
+    support_.delete_data(sample_);
+  }
+
+  bool Write(const void* msg) override {
+    std::lock_guard lock(mutex_);
+    type_.to_vendor(msg, sample_);
+    return writer_->write(sample_);
+  }
+
+  bool Dispose(const void* key) override {
+    std::lock_guard lock(mutex_);
+    type_.to_vendor(key, sample_);
+    return writer_->dispose(sample_, dds::HANDLE_NIL) == ReturnCode_t::RETCODE_OK;
+  }
+
+  int matched() const override { return matched_.load(); }
+
+  void on_publication_matched(dds::DataWriter*,
+                              const dds::PublicationMatchedStatus& s) override {
+    matched_ = s.current_count;
+    if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
+  }
+  void on_offered_deadline_missed(dds::DataWriter*,
+                                  const dds::OfferedDeadlineMissedStatus& s) override {
+    if (callbacks_.on_deadline_missed) {
+      callbacks_.on_deadline_missed({s.total_count, s.total_count_change});
+    }
+  }
+  void on_offered_incompatible_qos(dds::DataWriter*,
+                                   const dds::OfferedIncompatibleQosStatus& s) override {
+    if (callbacks_.on_incompatible_qos) {
+      callbacks_.on_incompatible_qos({s.total_count, PolicyName(s.last_policy_id)});
+    }
+  }
+
+ private:
+  std::shared_ptr<FastCore> core_;
+  const FastType& type_;
+  WriterCallbacks callbacks_;
+  dds::TypeSupport support_;
+  void* sample_ = nullptr;
+  dds::DataWriter* writer_ = nullptr;
+  std::mutex mutex_;
+  std::atomic<int> matched_{0};
+};
+
+class FastReader final : public RawReader, public dds::DataReaderListener {
+ public:
+  FastReader(std::shared_ptr<FastCore> core, const MessageOps& ops, const std::string& topic,
+             const std::string& profile, RawReaderCallbacks callbacks,
+             const EndpointOptions& options)
+      : core_(std::move(core)),
+        ops_(ops),
+        type_(FindFastType(ops.type_name)),
+        callbacks_(std::move(callbacks)) {
+    dds::Topic* t = core_->TopicFor(ops, topic);
+    support_ = core_->Type(ops);
+    dds::DataReaderQos qos;
+    if (core_->subscriber->get_datareader_qos_from_profile(profile, qos) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw std::invalid_argument("no data_reader profile '" + profile + "' in the QoS file");
+    }
+    if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
+    sample_ = support_.create_data();
+    message_ = ops_.create();
+    reader_ = core_->subscriber->create_datareader(t, qos, this, dds::StatusMask::all());
+    if (reader_ == nullptr) {
+      support_.delete_data(sample_);
+      ops_.destroy(message_);
+      throw std::runtime_error("Fast DDS could not create a reader on '" + topic + "'");
+    }
+  }
+
+  ~FastReader() override {
+    reader_->set_listener(nullptr);
+    {
+      // Wait for a listener call in progress.
+      std::lock_guard lock(mutex_);
+    }
+    core_->subscriber->delete_datareader(reader_);
+    support_.delete_data(sample_);
+    ops_.destroy(message_);
+    for (auto& [handle, key] : keys_) ops_.destroy(key);
+  }
+
+  int matched() const override { return matched_.load(); }
+
+  void on_data_available(dds::DataReader* reader) override {
+    std::lock_guard lock(mutex_);
+    dds::SampleInfo info;
+    while (reader->take_next_sample(sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (info.valid_data) {
+        type_.from_vendor(sample_, message_);
+        if (ops_.keyed) RememberKey(info.instance_handle);
+        if (callbacks_.on_data) callbacks_.on_data(message_, {info.source_timestamp.to_ns()});
+      } else if (info.instance_state != dds::ALIVE_INSTANCE_STATE) {
+        EndInstance(info);
+      }
+    }
+  }
+
+  void on_subscription_matched(dds::DataReader*,
+                               const dds::SubscriptionMatchedStatus& s) override {
+    matched_ = s.current_count;
+    if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
+  }
+  void on_requested_deadline_missed(dds::DataReader*,
+                                    const dds::RequestedDeadlineMissedStatus& s) override {
+    if (callbacks_.on_deadline_missed) {
+      callbacks_.on_deadline_missed({s.total_count, s.total_count_change});
+    }
+  }
+  void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
+    if (callbacks_.on_liveliness_changed) {
+      callbacks_.on_liveliness_changed(
+          {s.alive_count, s.not_alive_count, s.alive_count_change, s.not_alive_count_change});
+    }
+  }
+  void on_requested_incompatible_qos(dds::DataReader*,
+                                     const dds::RequestedIncompatibleQosStatus& s) override {
+    if (callbacks_.on_incompatible_qos) {
+      callbacks_.on_incompatible_qos({s.total_count, PolicyName(s.last_policy_id)});
+    }
+  }
+
+ private:
+  // Fast DDS gives no key with an invalid sample: remember each instance's key when it is alive.
+  void RememberKey(const dds::InstanceHandle_t& handle) {
+    auto [it, inserted] = keys_.try_emplace(handle, nullptr);
+    if (inserted) it->second = ops_.create();
+    ops_.copy_key(message_, it->second);
+  }
+
+  void EndInstance(const dds::SampleInfo& info) {
+    auto it = keys_.find(info.instance_handle);
+    if (it == keys_.end()) return;  // an instance this reader never saw alive
+    if (callbacks_.on_instance_end) {
+      callbacks_.on_instance_end(it->second,
+                                 info.instance_state == dds::NOT_ALIVE_DISPOSED_INSTANCE_STATE
+                                     ? InstanceEnd::kDisposed
+                                     : InstanceEnd::kNoWriters);
+    }
+    ops_.destroy(it->second);
+    keys_.erase(it);
+  }
+
+  std::shared_ptr<FastCore> core_;
+  const MessageOps& ops_;
+  const FastType& type_;
+  RawReaderCallbacks callbacks_;
+  dds::TypeSupport support_;
+  void* sample_ = nullptr;
+  void* message_ = nullptr;
+  dds::DataReader* reader_ = nullptr;
+  std::mutex mutex_;
+  std::map<dds::InstanceHandle_t, void*> keys_;
+  std::atomic<int> matched_{0};
+};
+
+class FastParticipant final : public ParticipantBase {
+ public:
+  explicit FastParticipant(const ParticipantOptions& options) : ParticipantBase(options) {
+    auto* factory = dds::DomainParticipantFactory::get_instance();
+    LoadProfilesOnce(this->options().qos_file);
+    const std::string profile = "palm.participant." + this->options().network;
+    dds::DomainParticipantQos qos;
+    if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("no participant profile '" + profile + "' in " +
+                               this->options().qos_file);
+    }
+    qos.name(this->options().name);
+    core_ = std::make_shared<FastCore>();
+    core_->participant = factory->create_participant(this->options().domain_id, qos);
+    if (core_->participant == nullptr) {
+      throw std::runtime_error("Fast DDS could not create a participant on domain " +
+                               std::to_string(this->options().domain_id));
+    }
+    core_->publisher = core_->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
+    core_->subscriber = core_->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
+    if (core_->publisher == nullptr || core_->subscriber == nullptr) {
+      throw std::runtime_error("Fast DDS could not create a publisher or subscriber");
+    }
+  }
+
+ protected:
+  std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
+                                             const std::string& profile,
+                                             WriterCallbacks callbacks,
+                                             const EndpointOptions& options) override {
+    return std::make_unique<FastWriter>(core_, ops, topic, profile, std::move(callbacks), options);
+  }
+  std::unique_ptr<RawReader> CreateRawReader(const MessageOps& ops, const std::string& topic,
+                                             const std::string& profile,
+                                             RawReaderCallbacks callbacks,
+                                             const EndpointOptions& options) override {
+    return std::make_unique<FastReader>(core_, ops, topic, profile, std::move(callbacks), options);
+  }
+
+ private:
+  // Fast DDS keeps loaded profiles for the life of the process and refuses a second load of the
+  // same names; the type objects (for monitoring tools) are registered once as well.
+  static void LoadProfilesOnce(const std::string& file) {
+    static std::mutex mutex;
+    static std::set<std::string> loaded;
+    std::lock_guard lock(mutex);
+    if (loaded.empty()) registerpalmTypes();
+    if (loaded.count(file) != 0) return;
+    if (dds::DomainParticipantFactory::get_instance()->load_XML_profiles_file(file) !=
+        ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("Fast DDS could not load QoS profiles from '" + file + "'");
+    }
+    loaded.insert(file);
+  }
+
+  std::shared_ptr<FastCore> core_;
+};
+
+}  // namespace
+
+std::unique_ptr<Participant> CreateFastDdsParticipant(const ParticipantOptions& options) {
+  return std::make_unique<FastParticipant>(options);
+}
+
+}  // namespace palm::transport::detail

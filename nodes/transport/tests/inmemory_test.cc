@@ -1,0 +1,129 @@
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+#include "palm/transport/transport.h"
+
+namespace palm::transport {
+namespace {
+
+ParticipantOptions Options(std::shared_ptr<InMemoryBus> bus) {
+  ParticipantOptions o;
+  o.backend = Backend::kInMemory;
+  o.qos_file = std::string(PALM_TEST_DEPLOY_DIR) + "/dds/palm_qos.xml";
+  o.bus = std::move(bus);
+  return o;
+}
+
+TEST(InMemory, DeliversSamplesAndMatches) {
+  auto bus = MakeInMemoryBus();
+  auto a = Participant::Create(Options(bus));
+  auto b = Participant::Create(Options(bus));
+  std::vector<msg::ObjectState> got;
+  int reader_matched = 0;
+  auto reader = b->CreateReader<msg::ObjectState>(
+      "palm/object/state", "palm.cycle.reliable",
+      {.on_data = [&](const msg::ObjectState& s, const SampleInfo&) { got.push_back(s); },
+       .on_matched = [&](const MatchStatus& m) { reader_matched = m.current; }});
+  auto writer = a->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
+  EXPECT_EQ(writer->matched(), 1);
+  EXPECT_EQ(reader_matched, 1);
+  msg::ObjectState s;
+  s.step = 3;
+  s.theta = 0.25;
+  ASSERT_TRUE(writer->Write(s));
+  ASSERT_EQ(got.size(), 1u);
+  EXPECT_EQ(got[0], s);
+}
+
+TEST(InMemory, TransientLocalReplaysEachInstanceToLateReaders) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  auto writer = p->CreateWriter<msg::FingerDescriptor>("palm/finger/descriptor", "palm.descriptor");
+  for (std::uint32_t id : {1u, 2u, 1u}) {
+    msg::FingerDescriptor d;
+    d.finger_id = id;
+    d.base_x = id * 0.1;
+    d.host = "h" + std::to_string(id);
+    writer->Write(d);
+  }
+  std::vector<std::uint32_t> ids;
+  auto reader = p->CreateReader<msg::FingerDescriptor>(
+      "palm/finger/descriptor", "palm.descriptor",
+      {.on_data = [&](const msg::FingerDescriptor& d, const SampleInfo&) {
+        ids.push_back(d.finger_id);
+      }});
+  EXPECT_EQ(ids, (std::vector<std::uint32_t>{1, 2}));  // the last sample of each instance
+}
+
+TEST(InMemory, DisposeAndWriterLossEndInstances) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  std::vector<std::uint32_t> ended;
+  auto reader = p->CreateReader<msg::FingerState>(
+      "palm/finger/state", "palm.cycle.reliable",
+      {.on_instance_end = [&](const msg::FingerState& key, InstanceEnd) {
+        ended.push_back(key.finger_id);
+      }});
+  auto writer = p->CreateWriter<msg::FingerState>("palm/finger/state", "palm.cycle.reliable");
+  msg::FingerState s;
+  s.finger_id = 4;
+  writer->Write(s);
+  s.finger_id = 5;
+  writer->Write(s);
+  msg::FingerState key;
+  key.finger_id = 4;
+  writer->Dispose(key);
+  EXPECT_EQ(ended, (std::vector<std::uint32_t>{4}));
+  writer.reset();
+  EXPECT_EQ(ended, (std::vector<std::uint32_t>{4, 5}));
+  EXPECT_EQ(reader->matched(), 0);
+}
+
+TEST(InMemory, IncompatibleDeadlineIsReportedAndNothingFlows) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  std::string reader_policy, writer_policy;
+  int samples = 0;
+  auto reader = p->CreateReader<msg::JointState>(
+      "palm/finger/joint_state", "palm.cycle.reliable",
+      {.on_data = [&](const msg::JointState&, const SampleInfo&) { ++samples; },
+       .on_incompatible_qos = [&](const IncompatibleQos& q) { reader_policy = q.last_policy; }});
+  auto writer = p->CreateWriter<msg::JointState>(
+      "palm/finger/joint_state", "palm.test.no_deadline",
+      {.on_incompatible_qos = [&](const IncompatibleQos& q) { writer_policy = q.last_policy; }});
+  writer->Write(msg::JointState{});
+  EXPECT_EQ(reader_policy, "DEADLINE");
+  EXPECT_EQ(writer_policy, "DEADLINE");
+  EXPECT_EQ(samples, 0);
+}
+
+TEST(InMemory, ListenerExceptionsAreKeptNotPropagated) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  auto reader = p->CreateReader<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable",
+      {.on_data = [](const msg::WrenchCommand&, const SampleInfo&) {
+        throw std::runtime_error("bad sample");
+      }});
+  auto writer = p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable");
+  EXPECT_NO_THROW(writer->Write(msg::WrenchCommand{}));
+  EXPECT_NO_THROW(writer->Write(msg::WrenchCommand{}));
+  EXPECT_EQ(p->listener_errors(), 2u);
+  EXPECT_THROW(p->RethrowListenerError(), std::runtime_error);
+  EXPECT_NO_THROW(p->RethrowListenerError());  // kept once
+}
+
+TEST(Backend, NamesRoundTripAndUnknownNamesAreRefused) {
+  for (Backend b : {Backend::kFastDds, Backend::kCyclone, Backend::kInMemory}) {
+    EXPECT_EQ(ParseBackend(ToString(b)), b);
+  }
+  EXPECT_THROW(ParseBackend("opensplice"), std::invalid_argument);
+  ParticipantOptions o;
+  o.domain_id = 999;
+  EXPECT_THROW(Participant::Create(o), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace palm::transport

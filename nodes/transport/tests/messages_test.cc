@@ -1,0 +1,36 @@
+#include "palm/transport/messages.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace palm::msg {
+namespace {
+
+TEST(Messages, TypeNamesMatchTheIdlModule) {
+  EXPECT_STREQ(TypeName<ObjectState>(), "palm::ObjectState");
+  EXPECT_STREQ(TypeName<FingerDescriptor>(), "palm::FingerDescriptor");
+  EXPECT_STREQ(TypeName<NodeDiagnostics>(), "palm::NodeDiagnostics");
+}
+
+TEST(Messages, FieldsAreVisitedInIdlOrder) {
+  std::vector<std::string> names;
+  FingerActuation a;
+  ForEachField(a, [&](const char* name, auto&) { names.emplace_back(name); });
+  EXPECT_EQ(names, (std::vector<std::string>{"finger_id", "step", "stamp_ns", "torque"}));
+}
+
+TEST(Messages, KeysAreTheFirstField) {
+  static_assert(KeyTraits<FingerCommand>::kKeyed);
+  static_assert(!KeyTraits<ObjectState>::kKeyed);
+  FingerCommand c;
+  c.finger_id = 7;
+  EXPECT_EQ(KeyTraits<FingerCommand>::Key(c), 7u);
+  NodeDiagnostics d;
+  d.node = "palm_world";
+  EXPECT_EQ(KeyTraits<NodeDiagnostics>::Key(d), "palm_world");
+}
+
+}  // namespace
+}  // namespace palm::msg
