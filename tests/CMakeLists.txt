@@ -1,1 +1,5 @@
-# (to be written)
+# Tests that span modules: the multi-process harness and the cross-vendor interop tests.
+add_subdirectory(support)
+if(PALM_WITH_DDS)
+  add_subdirectory(interop)
+endif()

@@ -112,6 +112,15 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
+    <!-- tests only: every sample kept and replayed to a reader that matches late (exact field checks) -->
+    <data_writer profile_name="palm.test.keep_all">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
     <!-- tests only: a writer that offers no deadline (incompatible with palm.cycle.*) -->
     <data_writer profile_name="palm.test.no_deadline">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
@@ -161,6 +170,15 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- tests only: every sample kept and replayed to a reader that matches late (exact field checks) -->
+    <data_reader profile_name="palm.test.keep_all">
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <qos>
+        <reliability><kind>RELIABLE</kind></reliability>
+        <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>

@@ -10,7 +10,7 @@ target_include_directories(palm_transport PUBLIC include PRIVATE src)
 target_compile_definitions(palm_transport PRIVATE PALM_DEFAULT_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 target_link_libraries(palm_transport
   PRIVATE palm_idl_fastdds palm_idl_cyclone tinyxml2::tinyxml2 palm_warnings
-  PUBLIC Threads::Threads)
+  PUBLIC palm_messages Threads::Threads)
 
 if(BUILD_TESTING)
   add_executable(palm_transport_tests

@@ -98,6 +98,11 @@ struct FastCore {
     }
     if (types.find(ops.type_name) == types.end()) {
       dds::TypeSupport type(FindFastType(ops.type_name).make());
+      // Cyclone 0.10 refuses Fast DDS 2.9's TYPE_INFORMATION discovery parameter (it drops the
+      // whole endpoint as invalid), so announce the type object only: monitoring tools of Fast DDS
+      // still see the types, and Cyclone ignores it.
+      type->auto_fill_type_information(false);
+      type->auto_fill_type_object(true);
       if (type.register_type(participant) != ReturnCode_t::RETCODE_OK) {
         throw std::runtime_error(std::string("Fast DDS refused type ") + ops.type_name);
       }

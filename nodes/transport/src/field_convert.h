@@ -11,7 +11,7 @@
 #include <tuple>
 #include <type_traits>
 
-#include "palm/transport/messages.h"
+#include "palm/messages.h"
 
 namespace palm::transport::detail {
 

@@ -1,4 +1,4 @@
-#include "palm/transport/messages.h"
+#include "palm/messages.h"
 
 #include <gtest/gtest.h>
 

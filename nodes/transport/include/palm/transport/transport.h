@@ -20,7 +20,7 @@
 #include <string>
 #include <string_view>
 
-#include "palm/transport/messages.h"
+#include "palm/messages.h"
 
 namespace palm::transport {
 

@@ -3,7 +3,8 @@
 // palm's own message types: plain C++ structs, one per topic type of idl/palm.idl, with the same
 // field names, types and order. They know nothing of either DDS vendor; the transport seam converts
 // them to and from each vendor's generated types (nodes/transport/src/*_types.cc), using the field
-// lists below, so that a field is named once here and once in the IDL.
+// lists below, so that a field is named once here and once in the IDL. The in-process runner passes
+// the same structs between the level stages, so a distributed run carries exactly its data.
 //
 // Units and frames are documented in idl/palm.idl.
 

@@ -1,0 +1,105 @@
+#pragma once
+
+// The four stages of palm's hierarchy as message-in, message-out steps. The in-process runner
+// (nodes/runner) calls them in one process; the DDS nodes (palm_world, palm_planner,
+// palm_coordinator, palm_finger) each wrap one of them and move the same palm::msg structs over
+// DDS, so that a lockstep distributed run reproduces the in-process run bit for bit.
+//
+// Data flow of control step k (the order the runner follows, and the order lockstep enforces):
+//   1. world      : Object() -> ObjectState_k, Joints(i) -> JointState_k(i)
+//   2. finger i   : Sense(JointState_k(i)) -> FingerState_k(i)
+//   3. planner    : Step(ObjectState_k) -> WrenchCommand_k (and the ObjectReference_k it tracked)
+//   4. coordinator: Step(WrenchCommand_k, ObjectState_k, FingerState_k(all, ascending id))
+//                   -> FingerCommand_k(i)
+//   5. finger i   : Act(FingerCommand_k(i), JointState_k(i)) -> FingerActuation_k(i)
+//   6. world      : Apply(FingerActuation_k(i)) for each live finger, then Step() -> k+1
+// Every output carries step k. Inside a step nothing throws: invalid input is refused (a false
+// return or a status) and counted in rejected().
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <vector>
+
+#include "palm/messages.h"
+
+namespace palm::hand {
+
+struct Scenario;  // palm/hand/scenario.h
+
+class PlannerStage {
+ public:
+  /// Throws std::invalid_argument for a scenario whose planner section is invalid.
+  explicit PlannerStage(const Scenario& scenario);
+  ~PlannerStage();
+  /// The wrench for step `state.step`; `reference` (optional) receives the reference tracked.
+  msg::WrenchCommand Step(const msg::ObjectState& state, msg::ObjectReference* reference);
+  std::uint64_t rejected() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class CoordinatorStage {
+ public:
+  explicit CoordinatorStage(const Scenario& scenario);
+  ~CoordinatorStage();
+  /// Adds a finger, or updates it, from its descriptor; false for an invalid descriptor.
+  bool UpsertFinger(const msg::FingerDescriptor& descriptor);
+  /// Forgets a finger (no-op for an unknown id).
+  void RemoveFinger(std::uint32_t id);
+  std::size_t finger_count() const;
+  /// One command per known finger in `fingers` (ascending finger id); a state of an unknown finger
+  /// or with non-finite values is refused and counted.
+  void Step(const msg::WrenchCommand& wrench, const msg::ObjectState& object,
+            std::span<const msg::FingerState> fingers, std::vector<msg::FingerCommand>* commands);
+  std::uint64_t rejected() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class FingerStage {
+ public:
+  /// The finger `id` of the scenario; throws std::invalid_argument when there is none.
+  FingerStage(const Scenario& scenario, std::uint32_t id);
+  ~FingerStage();
+  /// Static facts announced on the descriptor topic (complete enough to build the finger's plant).
+  msg::FingerDescriptor Descriptor() const;
+  /// The finger's report of itself from its plant's joint state.
+  msg::FingerState Sense(const msg::JointState& joints);
+  /// Joint torques for this step. `command` is null when no fresh command is at hand: the finger
+  /// then applies its safe behaviour (zero force, backing away from the object).
+  msg::FingerActuation Act(const msg::FingerCommand* command, const msg::JointState& joints);
+  std::uint64_t rejected() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+class WorldStage {
+ public:
+  explicit WorldStage(const Scenario& scenario);
+  ~WorldStage();
+  /// Builds a simulated finger from its descriptor; false for an invalid or duplicate one.
+  bool AddFinger(const msg::FingerDescriptor& descriptor);
+  void RemoveFinger(std::uint32_t id);
+  /// Torques for the coming Step(); false for an unknown finger or non-finite torques.
+  bool Apply(const msg::FingerActuation& actuation);
+  /// Integrates one step; a finger without actuation this step gets zero torque.
+  void Step();
+  std::uint64_t step() const;
+  msg::ObjectState Object() const;
+  /// Joint state of a live finger (zeros for an unknown id).
+  msg::JointState Joints(std::uint32_t id) const;
+  std::uint64_t rejected() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace palm::hand

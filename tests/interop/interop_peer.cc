@@ -1,0 +1,276 @@
+// One side of a cross-vendor interop check, run as its own process by interop_test.
+//
+//   palm_interop_peer --backend fastdds|cyclone --domain D --role writer|reader
+//                     --type ObjectState|... --scenario fields|deadline|qos
+//                     --peer fastdds|cyclone (the other side's backend) [--timeout-ms T]
+//
+// fields   : the writer sends kSamples samples of each of two instances (keyed types; one stream for
+//            unkeyed ones), every field from samples.h, then disposes instance 2; the reader
+//            checks every sample bit for bit, in order per instance, and that the instances stay
+//            apart.
+// deadline : the writer sends every 5 ms, then stops writing but stays; both sides must report a
+//            missed deadline (20 ms, palm.cycle.reliable) after the stop.
+// qos      : the writer offers no deadline, the reader asks for one: both must report DEADLINE as
+//            the incompatible policy and no sample may flow.
+// Exit code 0 when the side saw what it must; 1 on a wrong sample or event; 2 on timeout.
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "interop/samples.h"
+#include "palm/transport/transport.h"
+
+namespace palm::testing {
+namespace {
+
+using namespace std::chrono_literals;
+using transport::Participant;
+
+constexpr int kSamples = 25;
+constexpr const char* kFieldsProfile = "palm.test.keep_all";
+
+struct Args {
+  std::string backend, role, type, scenario;
+  std::string peer;  // the other side's backend
+  int domain = 0;
+  int timeout_ms = 15000;
+};
+
+std::atomic<bool> g_failed{false};
+std::mutex g_print;
+
+void Fail(const std::string& why) {
+  std::lock_guard lock(g_print);
+  std::fprintf(stderr, "FAIL: %s\n", why.c_str());
+  g_failed = true;
+}
+
+template <class F>
+bool WaitFor(F&& condition, int timeout_ms) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (!condition()) {
+    if (g_failed || std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(1ms);
+  }
+  return true;
+}
+
+std::string Topic(const Args& a) { return "palm/test/" + a.type + "/" + a.scenario; }
+
+std::uint32_t InstanceCount(bool keyed) { return keyed ? 2 : 1; }
+
+// After its own checks passed, each side says so on a handshake topic, so that neither leaves
+// while the other may still need it on the wire: the reader says "reader" and stays until it hears
+// "writer"; the writer waits for "reader", answers, and stays until the reader has gone.
+bool Handshake(Participant& p, const Args& a) {
+  std::atomic<bool> heard{false};
+  const bool is_reader = a.role == "reader";
+  auto reader = p.CreateReader<msg::NodeDiagnostics>(
+      "palm/test/handshake", "palm.diagnostics",
+      {.on_data = [&](const msg::NodeDiagnostics& d, const transport::SampleInfo&) {
+        if (d.node == (is_reader ? "writer" : "reader")) heard = true;
+      }});
+  auto writer = p.CreateWriter<msg::NodeDiagnostics>("palm/test/handshake", "palm.diagnostics");
+  msg::NodeDiagnostics done;
+  done.node = a.role;
+  if (is_reader) writer->Write(done);
+  if (!WaitFor([&] { return heard.load(); }, a.timeout_ms)) return false;
+  if (!is_reader) {
+    writer->Write(done);
+    WaitFor([&] { return reader->matched() == 0; }, 3000);
+  }
+  return true;
+}
+
+template <class M>
+int RunWriter(Participant& p, const Args& a) {
+  constexpr bool keyed = msg::KeyTraits<M>::kKeyed;
+  std::atomic<int> offered_missed{0};
+  std::atomic<bool> incompatible{false};
+  const std::string profile = a.scenario == "fields"   ? kFieldsProfile
+                              : a.scenario == "qos"    ? "palm.test.no_deadline"
+                                                       : "palm.cycle.reliable";
+  auto writer = p.CreateWriter<M>(
+      Topic(a), profile,
+      {.on_deadline_missed = [&](const transport::StatusCount& c) { offered_missed = c.total; },
+       .on_matched =
+           [&](const transport::MatchStatus& m) {
+             std::lock_guard lock(g_print);
+             std::fprintf(stderr, "writer: %d reader(s) matched\n", m.current);
+           },
+       .on_incompatible_qos =
+           [&](const transport::IncompatibleQos& q) {
+             if (q.last_policy == "DEADLINE") incompatible = true;
+           }});
+  if (a.scenario == "qos") {
+    if (!WaitFor([&] { return incompatible.load(); }, a.timeout_ms)) return 2;
+    std::printf("writer: incompatible DEADLINE reported\n");
+    return Handshake(p, a) ? 0 : 2;
+  }
+  if (!WaitFor([&] { return writer->matched() > 0; }, a.timeout_ms)) return 2;
+  if (a.scenario == "fields") {
+    for (int i = 0; i < kSamples; ++i) {
+      for (std::uint32_t k = 1; k <= InstanceCount(keyed); ++k) {
+        if (!writer->Write(MakeSample<M>(i, k))) Fail("write failed");
+      }
+    }
+    if constexpr (keyed) writer->Dispose(MakeSample<M>(0, 2));
+  } else {  // deadline
+    for (int i = 0; i < 60; ++i) {
+      writer->Write(MakeSample<M>(i, 1));
+      std::this_thread::sleep_for(5ms);
+    }
+    if (!WaitFor([&] { return offered_missed > 0; }, a.timeout_ms)) return 2;
+    std::printf("writer: offered deadline missed %d\n", offered_missed.load());
+  }
+  // The writer (and its history) must live until the reader has everything.
+  if (g_failed) return 1;
+  return Handshake(p, a) ? 0 : 2;
+}
+
+template <class M>
+int RunReader(Participant& p, const Args& a) {
+  constexpr bool keyed = msg::KeyTraits<M>::kKeyed;
+  std::mutex mutex;
+  std::map<std::uint32_t, int> next;  // next expected index per instance
+  std::atomic<int> received{0};
+  std::atomic<bool> disposed{false};
+  std::atomic<bool> incompatible{false};
+  std::atomic<int> missed_after_stop{0};
+  std::atomic<std::int64_t> last_sample_ns{0};
+  auto now_ns = [] {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  };
+  transport::ReaderCallbacks<M> cb;
+  cb.on_data = [&](const M& m, const transport::SampleInfo&) {
+    last_sample_ns = now_ns();
+    if (a.scenario == "qos") {
+      Fail("a sample arrived over an incompatible QoS");
+      return;
+    }
+    if (a.scenario == "fields") {
+      std::lock_guard lock(mutex);
+      const std::uint32_t key = KeyNumber(m);
+      if (key > InstanceCount(keyed) || (keyed && key == 0)) {
+        Fail("sample of unknown instance " + std::to_string(key));
+        return;
+      }
+      const int index = next[key]++;
+      const M expected = MakeSample<M>(index, keyed ? key : 0);
+      if (const std::string f = FirstDifference(expected, m); !f.empty()) {
+        Fail("instance " + std::to_string(key) + " sample " + std::to_string(index) +
+             ": field '" + f + "' differs");
+      }
+    }
+    ++received;
+  };
+  cb.on_instance_end = [&](const M& key, transport::InstanceEnd end) {
+    if (end == transport::InstanceEnd::kDisposed && KeyNumber(key) == 2) disposed = true;
+  };
+  cb.on_deadline_missed = [&](const transport::StatusCount& c) {
+    // Count only misses that come after the writer stopped (no sample for 15 ms).
+    if (received >= 10 && now_ns() - last_sample_ns > 15'000'000) missed_after_stop = c.total;
+  };
+  cb.on_incompatible_qos = [&](const transport::IncompatibleQos& q) {
+    if (q.last_policy == "DEADLINE") incompatible = true;
+  };
+  cb.on_matched = [&](const transport::MatchStatus& m) {
+    std::lock_guard lock(g_print);
+    std::fprintf(stderr, "reader: %d writer(s) matched\n", m.current);
+  };
+  const std::string profile = a.scenario == "fields" ? kFieldsProfile : "palm.cycle.reliable";
+  auto reader = p.CreateReader<M>(Topic(a), profile, std::move(cb));
+
+  if (a.scenario == "qos") {
+    if (!WaitFor([&] { return incompatible.load(); }, a.timeout_ms)) return 2;
+    std::this_thread::sleep_for(300ms);  // a sample that flows anyway would fail the run
+    std::printf("reader: incompatible DEADLINE reported, %d samples\n", received.load());
+    if (g_failed) return 1;
+    return Handshake(p, a) ? 0 : 2;
+  }
+  if (a.scenario == "fields") {
+    const int expected = kSamples * static_cast<int>(InstanceCount(keyed));
+    if (!WaitFor([&] { return received >= expected; }, a.timeout_ms)) {
+      std::fprintf(stderr, "reader: %d of %d samples\n", received.load(), expected);
+      return g_failed ? 1 : 2;
+    }
+    // Disposal crosses vendors only in part (measured; see nodes/transport/README.md): Fast DDS 2.9
+    // drops Cyclone's key-only dispose, and Cyclone cannot map Fast DDS's dispose of a key longer
+    // than the 16-byte key hash (NodeDiagnostics' string key) to an instance. Check it where it works.
+    bool string_key = false;
+    if constexpr (keyed) {
+      string_key = std::is_same_v<std::decay_t<decltype(msg::KeyTraits<M>::Key(M{}))>, std::string>;
+    }
+    const bool cross = a.backend != a.peer;
+    const bool dispose_visible =
+        keyed && !(cross && a.backend == "fastdds") && !(cross && a.backend == "cyclone" && string_key);
+    if (dispose_visible && !WaitFor([&] { return disposed.load(); }, 3000)) {
+      Fail("instance 2 was not seen disposed");
+    }
+    std::printf("reader: %d samples identical%s\n", received.load(),
+                disposed ? ", instance 2 disposed" : "");
+    if (g_failed) return 1;
+    return Handshake(p, a) ? 0 : 2;
+  }
+  // deadline
+  if (!WaitFor([&] { return missed_after_stop > 0; }, a.timeout_ms)) return 2;
+  std::printf("reader: %d samples, then requested deadline missed\n", received.load());
+  if (g_failed) return 1;
+  return Handshake(p, a) ? 0 : 2;
+}
+
+template <class M>
+int Run(const Args& a) {
+  transport::ParticipantOptions o;
+  o.backend = transport::ParseBackend(a.backend);
+  o.domain_id = a.domain;
+  o.name = "palm_interop_" + a.role;
+  auto p = Participant::Create(o);
+  const int rc = a.role == "writer" ? RunWriter<M>(*p, a) : RunReader<M>(*p, a);
+  p->RethrowListenerError();
+  return rc;
+}
+
+int Main(int argc, char** argv) {
+  Args a;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string k = argv[i], v = argv[i + 1];
+    if (k == "--backend") a.backend = v;
+    else if (k == "--role") a.role = v;
+    else if (k == "--peer") a.peer = v;
+    else if (k == "--type") a.type = v;
+    else if (k == "--scenario") a.scenario = v;
+    else if (k == "--domain") a.domain = std::stoi(v);
+    else if (k == "--timeout-ms") a.timeout_ms = std::stoi(v);
+    else throw std::invalid_argument("unknown option " + k);
+  }
+  if (a.role != "writer" && a.role != "reader") throw std::invalid_argument("--role writer|reader");
+  if (a.scenario != "fields" && a.scenario != "deadline" && a.scenario != "qos") {
+    throw std::invalid_argument("--scenario fields|deadline|qos");
+  }
+#define PALM_RUN_TYPE(T) \
+  if (a.type == #T) return Run<msg::T>(a);
+  PALM_ALL_MESSAGES(PALM_RUN_TYPE)
+#undef PALM_RUN_TYPE
+  throw std::invalid_argument("unknown --type " + a.type);
+}
+
+}  // namespace
+}  // namespace palm::testing
+
+int main(int argc, char** argv) {
+  try {
+    return palm::testing::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palm_interop_peer: %s\n", e.what());
+    return 3;
+  }
+}

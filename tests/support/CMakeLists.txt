@@ -1,0 +1,5 @@
+# Helpers for multi-process tests: start a process, wait on it with a bound, end it by PID; a DDS
+# domain id of the run's own; a check that no shared-memory segment is left behind.
+add_library(palm_test_support STATIC process.cc)
+target_include_directories(palm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(palm_test_support PRIVATE palm_warnings)

@@ -1,0 +1,150 @@
+#include "support/process.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+#include <thread>
+#include <utility>
+
+extern char** environ;
+
+namespace palm::testing {
+
+Process Process::Start(const std::string& exe, const std::vector<std::string>& args,
+                       const std::string& log_file) {
+  std::vector<char*> argv;
+  argv.push_back(const_cast<char*>(exe.c_str()));
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_file.c_str(),
+                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  pid_t pid = -1;
+  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) {
+    throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
+  }
+  return Process(pid, log_file);
+}
+
+Process::Process(Process&& other) noexcept
+    : pid_(std::exchange(other.pid_, -1)),
+      exit_code_(other.exit_code_),
+      log_file_(std::move(other.log_file_)) {}
+
+Process& Process::operator=(Process&& other) noexcept {
+  if (this != &other) {
+    if (pid_ > 0 && Running()) {
+      ::kill(pid_, SIGKILL);
+      WaitFor(std::chrono::milliseconds(5000));
+    }
+    pid_ = std::exchange(other.pid_, -1);
+    exit_code_ = other.exit_code_;
+    log_file_ = std::move(other.log_file_);
+  }
+  return *this;
+}
+
+Process::~Process() {
+  if (pid_ > 0 && Running()) {
+    ::kill(pid_, SIGKILL);
+    WaitFor(std::chrono::milliseconds(5000));
+  }
+}
+
+std::string Process::Log() const {
+  std::ifstream in(log_file_);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+bool Process::Running() {
+  if (exit_code_ || pid_ <= 0) return false;
+  int status = 0;
+  const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+  if (r == 0) return true;
+  if (r == pid_) {
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  } else {
+    exit_code_ = -1;  // not our child any more
+  }
+  return false;
+}
+
+std::optional<int> Process::WaitFor(std::chrono::milliseconds timeout) {
+  WaitUntil([this] { return !Running(); }, timeout, std::chrono::milliseconds(2));
+  return exit_code_;
+}
+
+void Process::Signal(int signal) {
+  if (Running()) ::kill(pid_, signal);
+}
+
+int Process::Stop(std::chrono::milliseconds grace) {
+  Signal(SIGTERM);
+  if (auto code = WaitFor(grace)) return *code;
+  Signal(SIGKILL);
+  return WaitFor(std::chrono::milliseconds(5000)).value_or(-1);
+}
+
+int TestDomainId() {
+  if (const char* d = std::getenv("PALM_TEST_DOMAIN"); d != nullptr && *d != '\0') {
+    return std::atoi(d);
+  }
+  return 1 + static_cast<int>(::getpid() % 200);
+}
+
+std::string MakeTempDir(const std::string& prefix) {
+  std::string pattern = (std::filesystem::temp_directory_path() / (prefix + "XXXXXX")).string();
+  if (::mkdtemp(pattern.data()) == nullptr) {
+    throw std::runtime_error("cannot create a temporary directory from " + pattern);
+  }
+  return pattern;
+}
+
+namespace {
+std::vector<std::string> FastShmFiles() {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (const auto& e : std::filesystem::directory_iterator("/dev/shm", ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind("fastrtps_", 0) == 0 || name.rfind("fast_datasharing", 0) == 0 ||
+        name.rfind("sem.fastrtps_", 0) == 0) {
+      out.push_back(e.path().string());
+    }
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+}  // namespace
+
+ShmWatch::ShmWatch() : before_(FastShmFiles()) {}
+
+std::vector<std::string> ShmWatch::NewSegments() const {
+  std::vector<std::string> now = FastShmFiles(), added;
+  std::set_difference(now.begin(), now.end(), before_.begin(), before_.end(),
+                      std::back_inserter(added));
+  return added;
+}
+
+void ShmWatch::Remove() const {
+  for (const auto& f : NewSegments()) std::filesystem::remove(f);
+}
+
+}  // namespace palm::testing
