@@ -58,7 +58,14 @@ enum class FingerMode : std::uint32_t {
                           F(::palm::msg::Vec2, workspace_centre)                               \
                               F(std::uint16_t, workspace_points)                               \
                                   F(::palm::msg::Polygon32, workspace_x)                       \
-                                      F(::palm::msg::Polygon32, workspace_y)
+                                      F(::palm::msg::Polygon32, workspace_y)                   \
+                                          F(std::int32_t, assembly_branch)                     \
+                                              F(double, friction)                              \
+                                                  F(double, singularity_tolerance)             \
+                                                      F(std::uint16_t, workspace_grid)         \
+                                                          F(std::uint16_t, workspace_rays)     \
+                                                              F(::palm::msg::Vec2,             \
+                                                                initial_endpoint)
 
 #define PALM_FIELDS_FingerCommand(F)                                                            \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \

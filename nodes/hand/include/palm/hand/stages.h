@@ -27,6 +27,20 @@ namespace palm::hand {
 
 struct Scenario;  // palm/hand/scenario.h
 
+/// What the world integrated in its last Step(), for recorders and measures only (never an input
+/// of another stage): per live finger, the actuator force and the contact force it really applied.
+struct WorldFingerReport {
+  std::uint32_t id = 0;
+  msg::Vec2 actuator_force{};  // [N] b_i, world frame (from the clipped joint torques)
+  msg::Vec2 contact_force{};   // [N] f_i on the object, world frame
+  bool in_contact = false;
+};
+struct WorldReport {
+  std::uint64_t step = 0;                  // the step just integrated
+  bool object_supported = false;           // the object was still held by its support
+  std::vector<WorldFingerReport> fingers;  // ascending id
+};
+
 class PlannerStage {
  public:
   /// Throws std::invalid_argument for a scenario whose planner section is invalid.
@@ -95,6 +109,11 @@ class WorldStage {
   msg::ObjectState Object() const;
   /// Joint state of a live finger (zeros for an unknown id).
   msg::JointState Joints(std::uint32_t id) const;
+  /// The last Step()'s forces (see WorldReport).
+  const WorldReport& Report() const;
+  /// True while the scenario's support holds the object (released when enough fingers touch it or
+  /// at its max_time).
+  bool object_supported() const;
   std::uint64_t rejected() const;
 
  private:

@@ -1,0 +1,34 @@
+# palm_hand: the four stages of the hierarchy as message-in/message-out steps (stages.h), the
+# scenario description and its YAML loader, the in-process loop and the run recorder/measures.
+add_library(palm_hand
+  src/coordinator_stage.cc
+  src/descriptor.cc
+  src/finger_stage.cc
+  src/hand_loop.cc
+  src/planner_stage.cc
+  src/recorder.cc
+  src/scenario.cc
+  src/world_stage.cc
+)
+add_library(palm::hand ALIAS palm_hand)
+target_include_directories(palm_hand PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(palm_hand
+  PUBLIC palm_messages palm_sim palm_planner palm_coordinator palm_finger_control Eigen3::Eigen
+  PRIVATE yaml-cpp palm_warnings)
+
+if(BUILD_TESTING)
+  add_executable(palm_hand_test
+    tests/scenario_test.cc
+    tests/stages_test.cc
+  )
+  target_link_libraries(palm_hand_test PRIVATE palm_hand GTest::gtest_main palm_warnings)
+  target_compile_definitions(palm_hand_test PRIVATE
+    PALM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
+  gtest_discover_tests(palm_hand_test PROPERTIES LABELS unit)
+
+  add_executable(palm_experiments_test tests/experiments_test.cc)
+  target_link_libraries(palm_experiments_test PRIVATE palm_hand GTest::gtest_main palm_warnings)
+  target_compile_definitions(palm_experiments_test PRIVATE
+    PALM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
+  gtest_discover_tests(palm_experiments_test PROPERTIES LABELS scenario DISCOVERY_TIMEOUT 30)
+endif()

@@ -1,0 +1,51 @@
+#pragma once
+
+// The in-process run of a scenario: the four stages called in the order documented in stages.h,
+// the finger join/leave events applied at their times, and every step handed to a RunRecorder.
+// Used by palm_run and by the scenario tests; it wires the stages and nothing else.
+
+#include <iosfwd>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "palm/hand/recorder.h"
+#include "palm/hand/scenario.h"
+#include "palm/hand/stages.h"
+
+namespace palm::hand {
+
+class HandLoop {
+ public:
+  /// Builds the stages of `scenario` (validated). `csv` (optional) receives the recording.
+  /// @throws std::invalid_argument for an invalid scenario.
+  HandLoop(const Scenario& scenario, std::ostream* csv);
+  ~HandLoop();
+
+  /// True when the scenario's duration has been simulated.
+  bool done() const;
+  /// One control step: events, then world -> fingers -> planner -> coordinator -> fingers ->
+  /// world, then the recorder.
+  void Step();
+  /// Runs until done().
+  void Run();
+  RunSummary Summary() const;
+
+ private:
+  void ApplyEvents(double t);
+
+  Scenario scenario_;
+  std::uint64_t steps_total_;
+  WorldStage world_;
+  PlannerStage planner_;
+  CoordinatorStage coordinator_;
+  std::map<std::uint32_t, std::unique_ptr<FingerStage>> fingers_;  // live fingers by id
+  std::vector<std::uint32_t> left_;                                // fingers that have left
+  RunRecorder recorder_;
+  // Per-step message buffers.
+  std::vector<msg::JointState> joints_;
+  std::vector<msg::FingerState> states_;
+  std::vector<msg::FingerCommand> commands_;
+};
+
+}  // namespace palm::hand

@@ -1,0 +1,103 @@
+#include "palm/hand/descriptor.h"
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace palm::hand {
+
+msg::FingerDescriptor MakeDescriptor(const FingerSpec& f) {
+  const sim::Linkage linkage(f.linkage);
+  const sim::LinkageParams& p = f.linkage;
+  msg::FingerDescriptor d;
+  d.finger_id = f.id;
+  d.kind = msg::FingerKind::kSimulated;
+  d.host = "in-process";
+  d.base_x = f.base_position.x();
+  d.base_y = f.base_position.y();
+  d.base_angle = f.base_angle;
+  d.link_lengths = {p.l1, p.l2, p.l3, p.l4, p.ground_length};
+  d.effector_offset = {p.extension, 0.0};
+  d.joint_min = {p.q1_min, p.q4_min};
+  d.joint_max = {p.q1_max, p.q4_max};
+  d.torque_max = {p.tau1_max, p.tau4_max};
+  d.endpoint_mass = f.mass;
+  d.effector_radius = f.radius;
+  d.max_force = f.max_force;
+  d.assembly_branch = p.assembly_branch;
+  d.friction = f.friction;
+  d.singularity_tolerance = p.singularity_tolerance;
+  d.workspace_grid = static_cast<std::uint16_t>(p.workspace_grid);
+  d.workspace_rays = static_cast<std::uint16_t>(p.workspace_rays);
+  d.initial_endpoint = {f.initial_position.x(), f.initial_position.y()};
+  const Eigen::Rotation2Dd rot(f.base_angle);
+  const Eigen::Vector2d centre = f.base_position + rot * linkage.WorkspaceCentre();
+  d.workspace_centre = {centre.x(), centre.y()};
+  const auto n = static_cast<int>(msg::kMaxWorkspacePoints);
+  d.workspace_points = static_cast<std::uint16_t>(n);
+  // The boundary is star-shaped about the centre; the base rotation keeps the orientation.
+  const sim::ObjectShape& boundary = linkage.WorkspaceBoundary();
+  for (int k = 0; k < n; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / n;
+    const Eigen::Vector2d q =
+        f.base_position + rot * (linkage.WorkspaceCentre() + boundary.Point(angle));
+    d.workspace_x[static_cast<std::size_t>(k)] = q.x();
+    d.workspace_y[static_cast<std::size_t>(k)] = q.y();
+  }
+  return d;
+}
+
+sim::FingerConfig ToFingerConfig(const msg::FingerDescriptor& d) {
+  auto fail = [&](const std::string& field, const std::string& why) {
+    throw std::invalid_argument("FingerDescriptor " + std::to_string(d.finger_id) + ": " + field +
+                                " " + why);
+  };
+  auto finite = [](auto&&... v) { return (std::isfinite(v) && ...); };
+  if (!finite(d.base_x, d.base_y, d.base_angle)) fail("base", "must be finite");
+  if (d.effector_offset[1] != 0.0) fail("effector_offset[1]", "must be 0 for a simulated ModBot");
+  if (d.assembly_branch != 1 && d.assembly_branch != -1) fail("assembly_branch", "must be +-1");
+  if (!(d.max_force > 0.0)) fail("max_force", "must be > 0");
+  sim::FingerConfig c;
+  c.base_position = {d.base_x, d.base_y};
+  c.base_angle = d.base_angle;
+  sim::LinkageParams& p = c.linkage;
+  p.l1 = d.link_lengths[0];
+  p.l2 = d.link_lengths[1];
+  p.l3 = d.link_lengths[2];
+  p.l4 = d.link_lengths[3];
+  p.ground_length = d.link_lengths[4];
+  p.extension = d.effector_offset[0];
+  p.assembly_branch = d.assembly_branch;
+  p.q1_min = d.joint_min[0];
+  p.q4_min = d.joint_min[1];
+  p.q1_max = d.joint_max[0];
+  p.q4_max = d.joint_max[1];
+  p.tau1_max = d.torque_max[0];
+  p.tau4_max = d.torque_max[1];
+  p.singularity_tolerance = d.singularity_tolerance;
+  p.workspace_grid = d.workspace_grid;
+  p.workspace_rays = d.workspace_rays;
+  c.mass = d.endpoint_mass;
+  c.radius = d.effector_radius;
+  c.friction = d.friction;
+  c.initial_position = {d.initial_endpoint[0], d.initial_endpoint[1]};
+  c.Validate();
+  return c;
+}
+
+coordinator::PolygonWorkspace ToWorkspace(const msg::FingerDescriptor& d) {
+  if (d.workspace_points < 3 || d.workspace_points > msg::kMaxWorkspacePoints) {
+    throw std::invalid_argument("FingerDescriptor " + std::to_string(d.finger_id) +
+                                ": workspace_points must be in 3.." +
+                                std::to_string(msg::kMaxWorkspacePoints));
+  }
+  std::vector<Eigen::Vector2d> vertices;
+  for (std::size_t k = 0; k < d.workspace_points; ++k) {
+    vertices.emplace_back(d.workspace_x[k], d.workspace_y[k]);
+  }
+  return coordinator::PolygonWorkspace(
+      std::move(vertices), Eigen::Vector2d(d.workspace_centre[0], d.workspace_centre[1]));
+}
+
+}  // namespace palm::hand

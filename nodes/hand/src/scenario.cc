@@ -1,0 +1,566 @@
+#include "palm/hand/scenario.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <fstream>
+#include <numbers>
+#include <random>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+namespace palm::hand {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+[[noreturn]] void Fail(const std::string& where, const std::string& reason) {
+  throw std::invalid_argument(where + ": " + reason);
+}
+
+// A YAML mapping being read: every key read is marked, Finish() rejects the rest.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string path, std::string source)
+      : node_(node), path_(std::move(path)), source_(std::move(source)) {
+    if (node_ && !node_.IsNull() && !node_.IsMap()) Fail(Where(""), "must be a mapping");
+  }
+
+  bool Has(const std::string& key) const { return node_ && node_.IsMap() && node_[key]; }
+
+  Section Child(const std::string& key) {
+    used_.insert(key);
+    return Section(Has(key) ? node_[key] : YAML::Node(), Key(key), source_);
+  }
+  YAML::Node Raw(const std::string& key) {
+    used_.insert(key);
+    return Has(key) ? node_[key] : YAML::Node();
+  }
+
+  void Number(const std::string& key, double* out, double min = -HUGE_VAL, double max = HUGE_VAL,
+              bool strict_min = false) {
+    used_.insert(key);
+    if (!Has(key)) return;
+    double v = 0.0;
+    try {
+      v = node_[key].as<double>();
+    } catch (const YAML::Exception&) {
+      Fail(Where(key), "must be a number");
+    }
+    if (std::isnan(v)) Fail(Where(key), "must not be NaN");
+    if (v < min || (strict_min && v <= min) || v > max) {
+      std::ostringstream os;
+      os << "out of range (" << v << "; must be " << (strict_min ? "> " : ">= ") << min;
+      if (max < HUGE_VAL) os << " and <= " << max;
+      os << ")";
+      Fail(Where(key), os.str());
+    }
+    *out = v;
+  }
+  void Positive(const std::string& key, double* out) { Number(key, out, 0.0, HUGE_VAL, true); }
+  void NonNegative(const std::string& key, double* out) { Number(key, out, 0.0); }
+
+  void Integer(const std::string& key, int* out, int min, int max) {
+    used_.insert(key);
+    if (!Has(key)) return;
+    long long v = 0;
+    try {
+      v = node_[key].as<long long>();
+    } catch (const YAML::Exception&) {
+      Fail(Where(key), "must be an integer");
+    }
+    if (v < min || v > max) {
+      Fail(Where(key), "out of range (" + std::to_string(v) + "; must be in " +
+                           std::to_string(min) + ".." + std::to_string(max) + ")");
+    }
+    *out = static_cast<int>(v);
+  }
+  void Bool(const std::string& key, bool* out) {
+    used_.insert(key);
+    if (!Has(key)) return;
+    try {
+      *out = node_[key].as<bool>();
+    } catch (const YAML::Exception&) {
+      Fail(Where(key), "must be true or false");
+    }
+  }
+  void Text(const std::string& key, std::string* out) {
+    used_.insert(key);
+    if (!Has(key)) return;
+    try {
+      *out = node_[key].as<std::string>();
+    } catch (const YAML::Exception&) {
+      Fail(Where(key), "must be a string");
+    }
+  }
+  template <int N>
+  void Vector(const std::string& key, Eigen::Matrix<double, N, 1>* out, double min = -HUGE_VAL) {
+    used_.insert(key);
+    if (!Has(key)) return;
+    const YAML::Node v = node_[key];
+    if (!v.IsSequence() || v.size() != static_cast<std::size_t>(N)) {
+      Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
+    }
+    for (int i = 0; i < N; ++i) {
+      double x = 0.0;
+      try {
+        x = v[static_cast<std::size_t>(i)].as<double>();
+      } catch (const YAML::Exception&) {
+        Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
+      }
+      if (!std::isfinite(x) || x < min) {
+        Fail(Where(key), "entry " + std::to_string(i) + " must be finite" +
+                             (min > -HUGE_VAL ? " and >= " + std::to_string(min) : ""));
+      }
+      (*out)[i] = x;
+    }
+  }
+  /// One of `names`; returns its index, or -1 when the key is absent.
+  int Choice(const std::string& key, const std::vector<std::string>& names) {
+    std::string value;
+    if (!Has(key)) {
+      used_.insert(key);
+      return -1;
+    }
+    Text(key, &value);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (names[i] == value) return static_cast<int>(i);
+    }
+    std::string all;
+    for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
+    Fail(Where(key), "unknown value '" + value + "' (one of: " + all + ")");
+  }
+
+  void Finish() const {
+    if (!node_ || !node_.IsMap()) return;
+    for (const auto& kv : node_) {
+      const std::string key = kv.first.as<std::string>();
+      if (!used_.count(key)) Fail(Where(key), "unknown key");
+    }
+  }
+
+  std::string Where(const std::string& key) const { return source_ + ": " + Key(key); }
+  const std::string& source() const { return source_; }
+
+ private:
+  std::string Key(const std::string& key) const {
+    if (key.empty()) return path_.empty() ? "(top level)" : path_;
+    return path_.empty() ? key : path_ + "." + key;
+  }
+
+  YAML::Node node_;
+  std::string path_;
+  std::string source_;
+  std::set<std::string> used_;
+};
+
+void ReadShape(Section s, sim::ShapeConfig* shape) {
+  switch (s.Choice("kind", {"circle", "ellipse", "rounded_rectangle"})) {
+    case 0:
+      shape->kind = sim::ShapeConfig::Kind::kCircle;
+      break;
+    case 1:
+      shape->kind = sim::ShapeConfig::Kind::kEllipse;
+      break;
+    case 2:
+      shape->kind = sim::ShapeConfig::Kind::kRoundedRectangle;
+      break;
+    default:
+      break;
+  }
+  s.Positive("radius", &shape->radius);
+  s.Positive("semi_axis_x", &shape->semi_axis_x);
+  s.Positive("semi_axis_y", &shape->semi_axis_y);
+  s.Positive("half_width", &shape->half_width);
+  s.Positive("half_height", &shape->half_height);
+  s.NonNegative("corner_radius", &shape->corner_radius);
+  s.Finish();
+}
+
+void ReadWorld(Section s, Scenario* sc) {
+  sim::WorldConfig& w = sc->world;
+  s.NonNegative("gravity", &w.gravity);
+  s.Bool("gravity_on_fingers", &w.gravity_on_fingers);
+  s.NonNegative("contact_tolerance", &w.contact_tolerance);
+  s.Number("stabilization", &w.stabilization, 0.0, 1.0);
+  s.Number("finger_restitution", &w.finger_restitution, 0.0, 1.0);
+  s.Vector<3>("initial_pose", &w.initial_object_pose);
+  Section o = s.Child("object");
+  o.Positive("mass", &w.object.mass);
+  o.Positive("inertia", &w.object.inertia);
+  ReadShape(o.Child("shape"), &w.object.shape);
+  o.Finish();
+  Section sup = s.Child("support");
+  sup.Integer("until_contacts", &sc->support.until_contacts, 0, sim::kMaxFingers);
+  sup.NonNegative("max_time", &sc->support.max_time);
+  sup.Finish();
+  s.Finish();
+}
+
+void ReadFinger(Section s, FingerSpec* f) {
+  Section l = s.Child("linkage");
+  sim::LinkageParams& p = f->linkage;
+  l.Positive("l1", &p.l1);
+  l.Positive("l2", &p.l2);
+  l.Positive("l3", &p.l3);
+  l.Positive("l4", &p.l4);
+  l.NonNegative("extension", &p.extension);
+  l.NonNegative("ground_length", &p.ground_length);
+  l.Integer("assembly_branch", &p.assembly_branch, -1, 1);
+  if (p.assembly_branch == 0) Fail(l.Where("assembly_branch"), "must be +1 or -1");
+  l.Number("q1_min", &p.q1_min);
+  l.Number("q1_max", &p.q1_max);
+  l.Number("q4_min", &p.q4_min);
+  l.Number("q4_max", &p.q4_max);
+  l.Positive("tau1_max", &p.tau1_max);
+  l.Positive("tau4_max", &p.tau4_max);
+  l.Finish();
+  s.Positive("mass", &f->mass);
+  s.Positive("radius", &f->radius);
+  s.NonNegative("friction", &f->friction);
+  s.Positive("max_force", &f->max_force);
+  Section c = s.Child("control");
+  c.Bool("bounded_newton", &f->control.use_bounded_newton);
+  Section pd = c.Child("pd");
+  switch (pd.Choice("mode", {"off", "torque", "impedance"})) {
+    case 0:
+      f->control.pd.mode = finger::JointPdMode::kOff;
+      break;
+    case 1:
+      f->control.pd.mode = finger::JointPdMode::kTorqueTracking;
+      break;
+    case 2:
+      f->control.pd.mode = finger::JointPdMode::kJointImpedance;
+      break;
+    default:
+      break;
+  }
+  pd.Vector<2>("kp", &f->control.pd.kp, 0.0);
+  pd.Vector<2>("kd", &f->control.pd.kd, 0.0);
+  pd.Finish();
+  c.Finish();
+  s.Finish();
+}
+
+void ReadPlanner(Section s, Scenario* sc) {
+  switch (s.Choice("kind", {"pd", "ilqg"})) {
+    case 0:
+      sc->planner = Scenario::PlannerChoice::kPd;
+      break;
+    case 1:
+      sc->planner = Scenario::PlannerChoice::kIlqg;
+      break;
+    default:
+      break;
+  }
+  Section pd = s.Child("pd");
+  pd.Vector<3>("kp", &sc->pd.kp, 0.0);
+  pd.Vector<3>("kd", &sc->pd.kd, 0.0);
+  pd.Bool("derivative_from_velocity", &sc->pd.derivative_from_velocity);
+  pd.Bool("gravity_feedforward", &sc->pd.gravity_feedforward);
+  pd.Bool("acceleration_feedforward", &sc->pd.acceleration_feedforward);
+  pd.Finish();
+  Section il = s.Child("ilqg");
+  il.Integer("horizon", &sc->ilqg.horizon, 1, 200);
+  il.Integer("max_iterations", &sc->ilqg.solver.max_iterations, 1, 1000);
+  il.Bool("warm_start", &sc->ilqg.warm_start);
+  Section w = il.Child("weights");
+  w.Vector<3>("pose", &sc->ilqg.weights.pose, 0.0);
+  w.Vector<3>("velocity", &sc->ilqg.weights.velocity, 0.0);
+  w.Vector<3>("control", &sc->ilqg.weights.control, 0.0);
+  w.NonNegative("terminal_factor", &sc->ilqg.weights.terminal_factor);
+  w.Finish();
+  il.Finish();
+  s.Finish();
+}
+
+void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
+  s.NonNegative("free_damping", &c->free_damping);
+  s.Integer("break_hold_steps", &c->break_hold_steps, 0, 100000);
+  Section qp = s.Child("qp");
+  qp.NonNegative("regularization", &c->qp.regularization);
+  qp.Vector<3>("wrench_weights", &c->qp.wrench_weights, 0.0);
+  qp.NonNegative("min_normal_force", &c->qp.min_normal_force);
+  qp.NonNegative("friction_coefficient", &c->qp.friction_coefficient);
+  qp.Integer("max_evaluations", &c->qp.max_evaluations, 1, 100000);
+  qp.Finish();
+  Section f = s.Child("field");
+  f.NonNegative("k_e", &c->field.k_e);
+  f.Positive("length_scale", &c->field.length_scale);
+  f.NonNegative("k_s", &c->field.k_s);
+  f.NonNegative("a", &c->field.a);
+  f.NonNegative("k_k", &c->field.k_k);
+  f.Positive("break_weight", &c->field.break_weight);
+  f.Finish();
+  Section cp = s.Child("contact_point");
+  cp.NonNegative("lookahead_time", &c->contact_point.lookahead_time);
+  cp.Number("blend", &c->contact_point.blend, 0.0, 1.0);
+  cp.Finish();
+  s.Finish();
+}
+
+void ReadReference(Section s, ReferenceSettings* r) {
+  switch (s.Choice("kind", {"hold", "sinusoid", "circle", "rotation"})) {
+    case 0:
+      r->kind = ReferenceSettings::Kind::kHold;
+      break;
+    case 1:
+      r->kind = ReferenceSettings::Kind::kSinusoid;
+      break;
+    case 2:
+      r->kind = ReferenceSettings::Kind::kCircle;
+      break;
+    case 3:
+      r->kind = ReferenceSettings::Kind::kRotation;
+      break;
+    default:
+      break;
+  }
+  s.Vector<3>("pose", &r->pose);
+  s.NonNegative("start_time", &r->start_time);
+  s.NonNegative("ramp_time", &r->ramp_time);
+  s.Vector<3>("amplitude", &r->amplitude);
+  s.Vector<3>("frequency", &r->frequency, 0.0);
+  s.Vector<3>("phase", &r->phase);
+  s.NonNegative("radius", &r->radius);
+  s.Number("circle_frequency", &r->circle_frequency);
+  s.Number("angular_velocity", &r->angular_velocity);
+  s.Finish();
+}
+
+void ReadOverrides(const YAML::Node& list, const Section& parent, Scenario* sc) {
+  if (!list || list.IsNull()) return;
+  if (!list.IsSequence()) Fail(parent.Where("fingers"), "must be a list");
+  std::set<std::uint32_t> seen;
+  for (std::size_t i = 0; i < list.size(); ++i) {
+    Section s(list[i], "fingers[" + std::to_string(i) + "]", parent.source());
+    if (!s.Has("id")) Fail(s.Where("id"), "required");
+    int id = 0;
+    s.Integer("id", &id, 0, 1 << 30);
+    if (id >= sc->layout.count) {
+      Fail(s.Where("id"), "unknown finger id " + std::to_string(id) + " (the hand has fingers 0.." +
+                              std::to_string(sc->layout.count - 1) + ")");
+    }
+    if (!seen.insert(static_cast<std::uint32_t>(id)).second) {
+      Fail(s.Where("id"), "duplicate finger id " + std::to_string(id));
+    }
+    FingerOverride o;
+    o.id = static_cast<std::uint32_t>(id);
+    s.Number("angle", &o.angle);
+    s.NonNegative("join_time", &o.join_time);
+    s.Number("leave_time", &o.leave_time, 0.0, HUGE_VAL, true);
+    if (!(o.leave_time > o.join_time)) Fail(s.Where("leave_time"), "must be after join_time");
+    s.Finish();
+    sc->overrides.push_back(o);
+  }
+}
+
+double Smoothstep(double u) {
+  return u * u * (3.0 - 2.0 * u);
+}
+
+}  // namespace
+
+const FingerSpec* Scenario::Finger(std::uint32_t id) const {
+  for (const FingerSpec& f : fingers) {
+    if (f.id == id) return &f;
+  }
+  return nullptr;
+}
+
+void Scenario::Validate() const {
+  auto fail = [](const std::string& what) { throw std::invalid_argument("Scenario: " + what); };
+  if (!(duration > 0.0 && std::isfinite(duration))) fail("duration must be finite and > 0");
+  if (!(time_step > 0.0 && std::isfinite(time_step))) fail("time_step must be finite and > 0");
+  world.Validate();
+  if (layout.count < 1 || layout.count > sim::kMaxFingers) {
+    fail("hand.count must be in 1.." + std::to_string(sim::kMaxFingers));
+  }
+  if (fingers.empty()) fail("no fingers (ResolveFingers not called?)");
+  for (const FingerSpec& f : fingers) {
+    sim::FingerConfig fc;
+    fc.linkage = f.linkage;
+    fc.mass = f.mass;
+    fc.radius = f.radius;
+    fc.friction = f.friction;
+    fc.Validate();
+    f.control.Validate();
+    if (!(f.max_force > 0.0)) fail("finger max_force must be > 0");
+  }
+  const planner::ObjectParams params{world.object.mass, world.object.inertia, world.gravity,
+                                     time_step};
+  params.Validate();
+  pd.Validate();
+  ilqg.Validate();
+  coordinator.Validate();
+}
+
+void ResolveFingers(Scenario* sc) {
+  if (sc->layout.count < 1 || sc->layout.count > sim::kMaxFingers) {
+    throw std::invalid_argument("Scenario: hand.count must be in 1.." +
+                                std::to_string(sim::kMaxFingers));
+  }
+  const sim::ObjectShape shape = sim::ObjectShape::FromConfig(sc->world.object.shape);
+  const Eigen::Vector3d pose = sc->world.initial_object_pose;
+  std::mt19937_64 rng(sc->seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  sc->fingers.clear();
+  for (int i = 0; i < sc->layout.count; ++i) {
+    FingerSpec f = sc->finger_defaults;
+    f.id = static_cast<std::uint32_t>(i);
+    double angle = sc->layout.first_angle + 2.0 * kPi * i / sc->layout.count;
+    for (const FingerOverride& o : sc->overrides) {
+      if (o.id != f.id) continue;
+      if (!std::isnan(o.angle)) angle = o.angle;
+      f.join_time = o.join_time;
+      f.leave_time = o.leave_time;
+    }
+    const double body_angle = angle - pose.z();
+    const double r = shape.Radius(body_angle) + f.radius + sc->layout.standoff;
+    const Eigen::Vector2d centre =
+        pose.head<2>() + r * Eigen::Vector2d(std::cos(angle), std::sin(angle));
+    sim::FingerConfig fc;
+    fc.linkage = f.linkage;
+    const sim::FingerConfig placed = sim::PlaceFingerBase(fc, centre, angle + kPi);
+    f.base_position = placed.base_position;
+    f.base_angle = placed.base_angle;
+    // Initial endpoint: random within start_offset of the workspace centre, inside the
+    // workspace and clear of the object by start_clearance (rejection sampling, seeded).
+    const sim::Linkage linkage(f.linkage);
+    const Eigen::Rotation2Dd rot(f.base_angle);
+    Eigen::Vector2d start = centre;
+    for (int attempt = 0; attempt < 1000; ++attempt) {
+      const Eigen::Vector2d p =
+          centre + sc->layout.start_offset * Eigen::Vector2d(unit(rng), unit(rng));
+      const Eigen::Vector2d local = rot.inverse() * (p - f.base_position);
+      const Eigen::Vector2d body = Eigen::Rotation2Dd(-pose.z()) * (p - pose.head<2>());
+      const double gap = shape.ClosestPoint(body).signed_distance;
+      const bool clear = gap >= f.radius + sc->layout.start_clearance && !shape.Contains(body);
+      if (clear && linkage.WorkspaceDistance(local) > 0.002) {
+        start = p;
+        break;
+      }
+    }
+    f.initial_position = start;
+    sc->fingers.push_back(f);
+  }
+}
+
+void ResizeHand(Scenario* sc, int n) {
+  if (n < 1 || n > sim::kMaxFingers) {
+    throw std::invalid_argument("--fingers must be in 1.." + std::to_string(sim::kMaxFingers));
+  }
+  sc->layout.count = n;
+  std::erase_if(sc->overrides,
+                [n](const FingerOverride& o) { return o.id >= static_cast<std::uint32_t>(n); });
+  ResolveFingers(sc);
+}
+
+Scenario ParseScenario(const std::string& text, const std::string& source) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    Fail(source, std::string("malformed YAML: ") + e.what());
+  }
+  if (!root.IsMap()) Fail(source, "(top level): must be a mapping");
+  Scenario sc;
+  Section top(root, "", source);
+  top.Text("name", &sc.name);
+  if (!top.Has("duration")) Fail(top.Where("duration"), "required");
+  top.Positive("duration", &sc.duration);
+  top.Positive("time_step", &sc.time_step);
+  int seed = 1;
+  top.Integer("seed", &seed, 0, 1 << 30);
+  sc.seed = static_cast<std::uint64_t>(seed);
+  ReadWorld(top.Child("world"), &sc);
+  sc.world.time_step = sc.time_step;
+  Section hand = top.Child("hand");
+  hand.Integer("count", &sc.layout.count, 1, sim::kMaxFingers);
+  hand.Number("first_angle", &sc.layout.first_angle);
+  hand.Number("standoff", &sc.layout.standoff);
+  hand.NonNegative("start_offset", &sc.layout.start_offset);
+  hand.NonNegative("start_clearance", &sc.layout.start_clearance);
+  ReadFinger(hand.Child("finger"), &sc.finger_defaults);
+  hand.Finish();
+  ReadOverrides(top.Raw("fingers"), top, &sc);
+  ReadPlanner(top.Child("planner"), &sc);
+  ReadCoordinator(top.Child("coordinator"), &sc.coordinator);
+  ReadReference(top.Child("reference"), &sc.reference);
+  Section m = top.Child("measures");
+  m.NonNegative("settle_time", &sc.measures.settle_time);
+  m.Positive("drop_distance", &sc.measures.drop_distance);
+  m.Finish();
+  top.Finish();
+  sc.finger_defaults.control.pd.dt = sc.time_step;
+  try {
+    ResolveFingers(&sc);
+    sc.Validate();
+  } catch (const std::invalid_argument& e) {
+    Fail(source, e.what());
+  }
+  return sc;
+}
+
+Scenario LoadScenario(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) Fail(path, "cannot open the file");
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseScenario(text.str(), path);
+}
+
+ReferenceSample SampleReference(const ReferenceSettings& r, double t) {
+  ReferenceSample out;
+  out.pose = r.pose;
+  const double tau = t - r.start_time;
+  if (tau <= 0.0 || r.kind == ReferenceSettings::Kind::kHold) return out;
+  // Ramp s(tau) (smoothstep over ramp_time) and its derivatives; S = integral of s.
+  double s = 1.0, ds = 0.0, dds = 0.0, integral = tau;
+  if (r.ramp_time > 0.0) {
+    const double T = r.ramp_time;
+    if (tau < T) {
+      const double u = tau / T;
+      s = Smoothstep(u);
+      ds = 6.0 * u * (1.0 - u) / T;
+      dds = (6.0 - 12.0 * u) / (T * T);
+      integral = T * (u * u * u - 0.5 * u * u * u * u);
+    } else {
+      integral = 0.5 * T + (tau - T);
+    }
+  }
+  Eigen::Vector3d amplitude = r.amplitude;
+  Eigen::Vector3d frequency = r.frequency;
+  Eigen::Vector3d phase = r.phase;
+  switch (r.kind) {
+    case ReferenceSettings::Kind::kHold:
+      return out;
+    case ReferenceSettings::Kind::kRotation:
+      out.pose.z() += r.angular_velocity * integral;
+      out.velocity.z() = r.angular_velocity * s;
+      out.acceleration.z() = r.angular_velocity * ds;
+      return out;
+    case ReferenceSettings::Kind::kCircle:
+      amplitude = {r.radius, r.radius, 0.0};
+      frequency = {r.circle_frequency, r.circle_frequency, 0.0};
+      phase = {0.5 * kPi, 0.0, 0.0};
+      // A circle about the base pose; the ramp spirals out onto it.
+      break;
+    case ReferenceSettings::Kind::kSinusoid:
+      break;
+  }
+  for (int i = 0; i < 3; ++i) {
+    const double w = 2.0 * kPi * frequency[i];
+    const double sn = std::sin(w * tau + phase[i]);
+    const double cs = std::cos(w * tau + phase[i]);
+    const double a = amplitude[i];
+    out.pose[i] += a * s * sn;
+    out.velocity[i] = a * (ds * sn + s * w * cs);
+    out.acceleration[i] = a * (dds * sn + 2.0 * ds * w * cs - s * w * w * sn);
+  }
+  return out;
+}
+
+}  // namespace palm::hand

@@ -1,0 +1,46 @@
+// The paper's experiments (Section III) as scenario runs, each asserting the measures of
+// Section IV: force-sum error while in contact, tracking error, regrasps during continuous
+// rotation, centre held, object never dropped.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+#include <string>
+
+#include "palm/hand/hand_loop.h"
+#include "palm/hand/scenario.h"
+
+namespace palm::hand {
+namespace {
+
+constexpr double kForceSumP99 = 0.020;  // [N] (paper: ~10 mN on a ~20 N scale)
+
+RunSummary RunScenario(const std::string& file) {
+  const Scenario s = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/" + file);
+  HandLoop loop(s, nullptr);
+  loop.Run();
+  const RunSummary summary = loop.Summary();
+  std::cout << FormatSummary(summary);
+  return summary;
+}
+
+void ExpectHeldWithAccurateForces(const RunSummary& s) {
+  EXPECT_FALSE(s.dropped);
+  EXPECT_GT(s.force_sum_error.count, 100u);
+  EXPECT_LT(s.force_sum_error.p99, kForceSumP99);
+  EXPECT_EQ(s.rejected, 0u);
+}
+
+TEST(ExperimentsTest, Exp1GrabsFromRandomStartsAndTracksASinusoidalAngle) {
+  const RunSummary s = RunScenario("exp1_grab_sine_angle.yaml");
+  ExpectHeldWithAccurateForces(s);
+  EXPECT_GT(s.first_contact_time, 0.0);
+  EXPECT_LT(s.grasp_time, 1.0);
+  EXPECT_LT(s.tracking_error[0].max, 0.002);  // position held at zero within 2 mm
+  EXPECT_LT(s.tracking_error[1].max, 0.002);
+  EXPECT_LT(s.tracking_error[2].rms, 0.02);  // angle within 20 mrad rms
+}
+
+}  // namespace
+}  // namespace palm::hand

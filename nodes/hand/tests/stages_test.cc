@@ -1,0 +1,137 @@
+#include "palm/hand/stages.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "palm/hand/descriptor.h"
+#include "palm/hand/hand_loop.h"
+#include "palm/hand/scenario.h"
+
+namespace palm::hand {
+namespace {
+
+Scenario Small() {
+  return ParseScenario(R"(
+duration: 0.5
+world: {support: {until_contacts: 3, max_time: 0.4}}
+coordinator: {qp: {min_normal_force: 1.0}, contact_point: {blend: 0.6}}
+)",
+                       "small");
+}
+
+TEST(StagesTest, DescriptorRebuildsTheSimulatedFingerExactly) {
+  const Scenario s = Small();
+  const FingerSpec& f = s.fingers[1];
+  const msg::FingerDescriptor d = MakeDescriptor(f);
+  const sim::FingerConfig c = ToFingerConfig(d);
+  EXPECT_EQ(c.base_position, f.base_position);
+  EXPECT_EQ(c.base_angle, f.base_angle);
+  EXPECT_EQ(c.linkage.l2, f.linkage.l2);
+  EXPECT_EQ(c.linkage.q4_max, f.linkage.q4_max);
+  EXPECT_EQ(c.linkage.assembly_branch, f.linkage.assembly_branch);
+  EXPECT_EQ(c.mass, f.mass);
+  EXPECT_EQ(c.initial_position, f.initial_position);
+  EXPECT_TRUE(std::isinf(c.friction));
+  // The workspace polygon contains its centre and the finger's start.
+  const coordinator::PolygonWorkspace ws = ToWorkspace(d);
+  EXPECT_TRUE(ws.Contains(ws.centre()));
+  EXPECT_TRUE(ws.Contains(f.initial_position));
+  msg::FingerDescriptor bad = d;
+  bad.assembly_branch = 0;
+  EXPECT_THROW(ToFingerConfig(bad), std::invalid_argument);
+}
+
+TEST(StagesTest, StagesRefuseAndCountBadInput) {
+  const Scenario s = Small();
+  WorldStage world(s);
+  CoordinatorStage coordinator(s);
+  FingerStage finger(s, 0);
+  EXPECT_THROW(FingerStage(s, 42), std::invalid_argument);
+  const msg::FingerDescriptor d = finger.Descriptor();
+  ASSERT_TRUE(world.AddFinger(d));
+  EXPECT_FALSE(world.AddFinger(d));  // duplicate
+  ASSERT_TRUE(coordinator.UpsertFinger(d));
+  EXPECT_EQ(coordinator.finger_count(), 1u);
+
+  msg::FingerActuation a;
+  a.finger_id = 9;
+  EXPECT_FALSE(world.Apply(a));
+  a.finger_id = 0;
+  a.torque = {NAN, 0.0};
+  EXPECT_FALSE(world.Apply(a));
+  EXPECT_EQ(world.rejected(), 3u);
+
+  const msg::JointState j = world.Joints(0);
+  msg::FingerState state = finger.Sense(j);
+  msg::FingerState unknown = state;
+  unknown.finger_id = 5;
+  msg::FingerState nan_state = state;
+  nan_state.position[0] = NAN;
+  std::vector<msg::FingerState> states = {state};
+  std::vector<msg::FingerCommand> commands;
+  msg::WrenchCommand w;
+  w.fy = 4.9;
+  coordinator.Step(w, world.Object(), states, &commands);
+  ASSERT_EQ(commands.size(), 1u);
+  EXPECT_EQ(commands[0].mode, msg::FingerMode::kApproach);
+  states = {unknown, nan_state};
+  coordinator.Step(w, world.Object(), states, &commands);
+  EXPECT_TRUE(commands.empty());
+  EXPECT_EQ(coordinator.rejected(), 2u);
+
+  // No command: the finger's safe behaviour, a torque that holds its weight and springs back.
+  const msg::FingerActuation safe = finger.Act(nullptr, j);
+  EXPECT_TRUE(std::isfinite(safe.torque[0]) && std::isfinite(safe.torque[1]));
+  EXPECT_EQ(finger.Sense(j).mode, msg::FingerMode::kSafe);
+  msg::FingerCommand bad;
+  bad.finger_id = 0;
+  bad.force = {INFINITY, 0.0};
+  (void)finger.Act(&bad, j);
+  EXPECT_EQ(finger.rejected(), 1u);
+}
+
+TEST(StagesTest, PlannerStageTracksTheScenarioReference) {
+  Scenario s = Small();
+  s.reference.kind = ReferenceSettings::Kind::kRotation;
+  s.reference.angular_velocity = 2.0;
+  PlannerStage planner(s);
+  msg::ObjectState o;
+  o.step = 100;  // t = 0.5 s
+  msg::ObjectReference r;
+  const msg::WrenchCommand w = planner.Step(o, &r);
+  EXPECT_EQ(w.step, 100u);
+  EXPECT_NEAR(r.omega, 2.0, 1e-12);
+  EXPECT_NEAR(r.theta, 1.0, 1e-12);
+  EXPECT_GT(w.mz, 0.0);                                 // pulls toward the reference angle
+  EXPECT_NEAR(w.fy, s.world.object.mass * 9.81, 1e-9);  // gravity feed-forward at the pose
+  o.x = NAN;
+  (void)planner.Step(o, nullptr);
+  EXPECT_EQ(planner.rejected(), 1u);
+}
+
+TEST(StagesTest, InProcessRunIsDeterministic) {
+  const Scenario s = Small();
+  std::ostringstream a, b;
+  HandLoop(s, &a).Run();
+  HandLoop(s, &b).Run();
+  // Solve-time columns differ between runs; compare everything before them.
+  auto strip = [](const std::string& csv) {
+    std::istringstream in(csv);
+    std::string line, out;
+    while (std::getline(in, line)) {
+      std::size_t pos = 0;
+      for (int comma = 0; comma < 26 && pos != std::string::npos; ++comma) {
+        pos = line.find(',', pos + 1);
+      }
+      out += line.substr(0, pos) + "\n";
+    }
+    return out;
+  };
+  EXPECT_EQ(strip(a.str()), strip(b.str()));
+  EXPECT_GT(a.str().size(), 1000u);
+}
+
+}  // namespace
+}  // namespace palm::hand

@@ -1,0 +1,11 @@
+# palm_run: the in-process runner (flags, wiring, the loop): one process runs world, planner,
+# coordinator and fingers of a scenario file, records the run and prints its measures.
+add_executable(palm_run src/main.cc)
+target_link_libraries(palm_run PRIVATE palm_hand palm_warnings)
+
+if(BUILD_TESTING)
+  add_test(NAME palm_run_help COMMAND palm_run --help)
+  add_test(NAME palm_run_bad_scenario COMMAND palm_run --scenario /nonexistent.yaml)
+  set_tests_properties(palm_run_bad_scenario PROPERTIES WILL_FAIL TRUE)
+  set_tests_properties(palm_run_help palm_run_bad_scenario PROPERTIES LABELS unit)
+endif()
