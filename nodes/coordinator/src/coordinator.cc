@@ -20,6 +20,15 @@ void CoordinatorSettings::Validate() const {
   if (break_hold_steps < 0) {
     throw std::invalid_argument("CoordinatorSettings: break_hold_steps must be >= 0");
   }
+  if (!std::isfinite(edge_margin)) {
+    throw std::invalid_argument("CoordinatorSettings: edge_margin must be finite");
+  }
+  if (min_holding_contacts < 0) {
+    throw std::invalid_argument("CoordinatorSettings: min_holding_contacts must be >= 0");
+  }
+  if (!(break_lift >= 0.0 && std::isfinite(break_lift))) {
+    throw std::invalid_argument("CoordinatorSettings: break_lift must be finite and >= 0");
+  }
 }
 
 namespace {
@@ -115,12 +124,14 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       normal =
           radial.norm() > 1e-12 ? Eigen::Vector2d(radial.normalized()) : Eigen::Vector2d::UnitX();
     }
+    lift_target_[i] = f.workspace->centre();
     if (shape_ != nullptr) {
       const ContactTarget target =
           ChooseContactPoint(*shape_, input.object_pose, input.object_velocity,
                              f.workspace->centre(), settings_.contact_point);
       cmd.target_theta = target.theta;
       attractor = x_o + settings_.contact_point.blend * (target.point - x_o);
+      lift_target_[i] = target.point + settings_.break_lift * target.normal;
     }
     normals_[i] = normal;
     const FieldOutput field = field_.Evaluate({f.position, attractor, x_o, normal}, *f.workspace);
@@ -137,6 +148,8 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
 
   // QP over the contact candidates; fingers whose field wins the normal comparison break and the
   // wrench is redistributed over the others (at most three solves).
+  bool undone = false;
+  pending_.fill(false);
   for (int pass = 0;; ++pass) {
     int m = 0;
     for (std::size_t i = 0; i < n; ++i) {
@@ -152,11 +165,33 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     diagnostics_.qp = qp_.Solve(input.wrench, std::span<const ContactInput>(contacts_.data(), m),
                                 std::span<Eigen::Vector2d>(forces_.data(), m));
     ++diagnostics_.qp_solves;
-    if (pass == 2) break;
+    // With min_holding_contacts > 0, breaks that leave a wrench the remaining contacts cannot
+    // carry are undone (the finger keeps holding; it breaks on a later step).
+    if (pass > 0 && !undone && settings_.min_holding_contacts > 0 &&
+        diagnostics_.qp.status != QpStatus::kOk) {
+      for (std::size_t i = 0; i < n; ++i) {
+        if (!pending_[i]) continue;
+        candidate_[i] = true;
+        commands[i].mode = pending_mode_[i];
+        if (FingerMemory* mem = Memory(input.fingers[i].id)) mem->break_hold = 0;
+      }
+      undone = true;
+      continue;
+    }
+    if (pass >= 2 || undone) break;
+    pending_.fill(false);
     bool broke = false;
+    int holding = m;
     for (int s = 0; s < m; ++s) {
       const int i = contact_index_[s];
-      if (field_.FieldWins(commands[i].field_force, forces_[s], normals_[i])) {
+      if (holding - 1 < settings_.min_holding_contacts) break;
+      const bool at_edge = settings_.edge_margin >= 0.0 &&
+                           input.fingers[i].workspace->SignedDistance(input.fingers[i].position) >
+                               -settings_.edge_margin;
+      if (at_edge || field_.FieldWins(commands[i].field_force, forces_[s], normals_[i])) {
+        --holding;
+        pending_[i] = true;
+        pending_mode_[i] = commands[i].mode;
         candidate_[i] = false;
         commands[i].mode = FingerMode::kBreak;
         commands[i].contact_force = forces_[s];
@@ -179,7 +214,11 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       cmd.force = cmd.contact_force + weight;
       ++diagnostics_.contacts;
     } else {
-      Eigen::Vector2d force = cmd.field_force - settings_.free_damping * f.velocity;
+      const bool lift = cmd.mode == FingerMode::kBreak && settings_.break_lift > 0.0;
+      const Eigen::Vector2d drive =
+          lift ? Eigen::Vector2d(settings_.field.k_k * (lift_target_[i] - f.position))
+               : cmd.field_force;
+      Eigen::Vector2d force = drive - settings_.free_damping * f.velocity;
       const double norm = force.norm();
       if (std::isfinite(f.max_force) && norm > f.max_force) force *= f.max_force / norm;
       cmd.force = force + weight;

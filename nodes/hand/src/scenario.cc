@@ -279,6 +279,9 @@ void ReadPlanner(Section s, Scenario* sc) {
 void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   s.NonNegative("free_damping", &c->free_damping);
   s.Integer("break_hold_steps", &c->break_hold_steps, 0, 100000);
+  s.Number("edge_margin", &c->edge_margin);
+  s.Integer("min_holding_contacts", &c->min_holding_contacts, 0, sim::kMaxFingers);
+  s.NonNegative("break_lift", &c->break_lift);
   Section qp = s.Child("qp");
   qp.NonNegative("regularization", &c->qp.regularization);
   qp.Vector<3>("wrench_weights", &c->qp.wrench_weights, 0.0);

@@ -42,5 +42,44 @@ TEST(ExperimentsTest, Exp1GrabsFromRandomStartsAndTracksASinusoidalAngle) {
   EXPECT_LT(s.tracking_error[2].rms, 0.02);  // angle within 20 mrad rms
 }
 
+TEST(ExperimentsTest, Exp1bTracksSinusoidsInPositionAndOrientation) {
+  const RunSummary s = RunScenario("exp2_sine_pose.yaml");
+  ExpectHeldWithAccurateForces(s);
+  EXPECT_LT(s.tracking_error[0].rms, 0.001);  // 8 mm sinusoid tracked within 1 mm rms
+  EXPECT_LT(s.tracking_error[1].rms, 0.001);
+  EXPECT_LT(s.tracking_error[2].rms, 0.01);
+}
+
+TEST(ExperimentsTest, Exp3FastCircleKeepsTheObjectHorizontal) {
+  const RunSummary s = RunScenario("exp3_fast_circle.yaml");
+  ExpectHeldWithAccurateForces(s);
+  EXPECT_LT(std::hypot(s.tracking_error[0].rms, s.tracking_error[1].rms), 0.002);
+  EXPECT_LT(s.tracking_error[2].max, 0.01);  // horizontal within 10 mrad
+}
+
+// Continuous rotation (Fig. 8): mean angular velocity within 10 % for at least two turns, at
+// least four regrasps, centre within 1 cm, never dropped.
+void ExpectContinuousRotation(const RunSummary& s) {
+  ExpectHeldWithAccurateForces(s);
+  EXPECT_GE(s.turns, 2.0);
+  EXPECT_NEAR(s.mean_angular_velocity, s.mean_reference_angular_velocity,
+              0.1 * std::abs(s.mean_reference_angular_velocity));
+  EXPECT_GE(s.regrasps, 4);
+  EXPECT_LT(s.centre_deviation, 0.01);
+}
+
+TEST(ExperimentsTest, Exp4RotationWithThreeFingers) {
+  ExpectContinuousRotation(RunScenario("exp4_rotation.yaml"));
+}
+TEST(ExperimentsTest, Exp4RotationWithFourFingers) {
+  ExpectContinuousRotation(RunScenario("exp4_rotation_4f.yaml"));
+}
+TEST(ExperimentsTest, Exp4RotationWithFiveFingers) {
+  ExpectContinuousRotation(RunScenario("exp4_rotation_5f.yaml"));
+}
+TEST(ExperimentsTest, Exp4RotationWhenAFingerIsRemoved) {
+  ExpectContinuousRotation(RunScenario("exp4_rotation_remove_finger.yaml"));
+}
+
 }  // namespace
 }  // namespace palm::hand

@@ -27,6 +27,15 @@ struct CoordinatorSettings {
   double free_damping = 3.0;           // [N s/m] damping on endpoint velocity in free motion
   double gravity = 9.81;               // [m/s^2] for finger-mass compensation (+m_i g along y)
   int break_hold_steps = 40;           // steps a finger stays out of the QP after a break, >= 0
+  // Regrasp gait (continuous rotation). A finger in contact also breaks when it comes within
+  // edge_margin of its workspace edge (or leaves the workspace), as the field's switch to eq. 17
+  // would make it; no finger breaks, by either rule, while that would leave fewer than
+  // min_holding_contacts others in contact. During its break hold a finger with break_lift > 0
+  // springs (gain field.k_k) to its new contact target lifted break_lift off the surface, so it
+  // leaves the surface before touching down near its workspace centre; with 0 the field moves it.
+  double edge_margin = -1.0;     // [m] < 0 disables the edge rule (then only the field breaks)
+  int min_holding_contacts = 0;  // contacts that must remain for a break, >= 0
+  double break_lift = 0.0;       // [m] >= 0
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -124,7 +133,10 @@ class Coordinator {
   std::array<int, kMaxFingers> contact_index_{};  // contact slot -> finger index
   std::array<Eigen::Vector2d, kMaxFingers> forces_{};
   std::array<bool, kMaxFingers> candidate_{};
-  std::array<Eigen::Vector2d, kMaxFingers> normals_{};  // per finger index
+  std::array<Eigen::Vector2d, kMaxFingers> normals_{};      // per finger index
+  std::array<Eigen::Vector2d, kMaxFingers> lift_target_{};  // break target, per finger index
+  std::array<bool, kMaxFingers> pending_{};                 // broken in the last pass
+  std::array<FingerMode, kMaxFingers> pending_mode_{};      // their mode before the break
 };
 
 }  // namespace palm::coordinator

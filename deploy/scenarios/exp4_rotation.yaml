@@ -1,0 +1,43 @@
+# Experiment 2 (paper Sec. III; Fig. 8): grab, then rotate the object continuously at a constant
+# angular velocity with its centre held fixed; the fingers regrasp as they reach the edges of
+# their workspaces (break contact, move back, touch down near the workspace centre).
+name: exp4_rotation
+duration: 6.5
+time_step: 0.005
+seed: 7
+world:
+  gravity: 9.81
+  initial_pose: [0.004, -0.003, 0.05]
+  object:
+    mass: 0.5
+    inertia: 6.25e-4
+    shape: {kind: circle, radius: 0.05}
+  support: {until_contacts: 3, max_time: 1.0}
+hand:
+  count: 3
+  first_angle: 1.5708
+  standoff: 0.0
+  start_offset: 0.01
+  start_clearance: 0.005
+  finger:
+    mass: 0.05
+    radius: 0.005
+    max_force: 20.0
+planner:
+  kind: pd
+reference:
+  kind: rotation
+  pose: [0.0, 0.0, 0.0]
+  start_time: 1.0
+  ramp_time: 0.5
+  angular_velocity: 3.0
+measures:
+  settle_time: 1.5
+coordinator:
+  free_damping: 3.0
+  break_hold_steps: 30
+  edge_margin: 0.005
+  min_holding_contacts: 2
+  break_lift: 0.015
+  qp: {min_normal_force: 1.0}
+  contact_point: {blend: 0.6}
