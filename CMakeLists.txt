@@ -38,6 +38,7 @@ find_program(PALM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 # Warnings for palm's own code (never for generated code).
 add_library(palm_warnings INTERFACE)
 target_compile_options(palm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                               -Wno-missing-field-initializers
                                                -Werror=return-type -Werror=unused-result)
 
 if(PALM_WITH_DDS)

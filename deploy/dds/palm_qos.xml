@@ -73,6 +73,12 @@
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_writer profile_name="palm.cycle.reliable">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <!-- Fast DDS only: heartbeats every 5 ms so a lost sample is repaired well within the deadline
+           (the default is 3 s; Cyclone repairs on its own schedule) -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -134,6 +140,9 @@
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_reader profile_name="palm.cycle.reliable">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -189,6 +198,15 @@
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- monitoring tools: take whatever is offered (best effort, volatile, no deadline), newest sample -->
+    <data_reader profile_name="palm.monitor">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>

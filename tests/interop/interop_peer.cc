@@ -83,7 +83,8 @@ bool Handshake(Participant& p, const Args& a) {
   if (!WaitFor([&] { return heard.load(); }, a.timeout_ms)) return false;
   if (!is_reader) {
     writer->Write(done);
-    WaitFor([&] { return reader->matched() == 0; }, 3000);
+    // Our own handshake writer stays matched; the reader side is gone when only it remains.
+    WaitFor([&] { return reader->matched() <= 1; }, 3000);
   }
   return true;
 }
@@ -175,7 +176,10 @@ int RunReader(Participant& p, const Args& a) {
   cb.on_instance_end = [&](const M& key, transport::InstanceEnd end) {
     if (end == transport::InstanceEnd::kDisposed && KeyNumber(key) == 2) disposed = true;
   };
-  cb.on_deadline_missed = [&](const transport::StatusCount& c) {
+  cb.on_deadline_missed = [&](const M* key, const transport::StatusCount& c) {
+    if constexpr (keyed) {
+      if (key == nullptr || KeyNumber(*key) != 1) Fail("deadline missed by an unknown instance");
+    }
     // Count only misses that come after the writer stopped (no sample for 15 ms).
     if (received >= 10 && now_ns() - last_sample_ns > 15'000'000) missed_after_stop = c.total;
   };

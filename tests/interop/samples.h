@@ -52,7 +52,7 @@ class FieldFiller {
   }
   void operator()(const char*, msg::PlannerKind& v) { v = static_cast<msg::PlannerKind>(Next() % 2); }
   void operator()(const char*, msg::FingerKind& v) { v = static_cast<msg::FingerKind>(Next() % 2); }
-  void operator()(const char*, msg::FingerMode& v) { v = static_cast<msg::FingerMode>(Next() % 6); }
+  void operator()(const char*, msg::FingerMode& v) { v = static_cast<msg::FingerMode>(Next() % 7); }
   template <class T, std::size_t N>
   void operator()(const char* name, std::array<T, N>& a) {
     for (T& e : a) (*this)(name, e);

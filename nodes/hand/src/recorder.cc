@@ -161,9 +161,11 @@ void RunRecorder::Record(const StepSample& s) {
   t_loop_.push_back(s.times.world + s.times.planner + s.times.coordinator + s.times.finger);
 
   if (csv_ == nullptr) return;
-  char buf[512];
+  char buf[768];
   std::snprintf(buf, sizeof(buf),
-                "%.4f,%llu,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,"
+                // The object's state with every bit (round-trip precision), so that runs can be
+                // compared exactly; the rest to 7 digits.
+                "%.4f,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,"
                 "%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.5g,%.5g,%d,%d,%.4g,%.4g,%.4g,%.4g",
                 t, static_cast<unsigned long long>(o.step), o.x, o.y, o.theta, o.vx, o.vy, o.omega,
                 r.x, r.y, r.theta, r.vx, r.vy, r.omega, w.fx, w.fy, w.mz, sum_x, sum_y, c_x, c_y,

@@ -250,7 +250,8 @@ class CycloneReader final : public RawReader {
         type_(FindCycloneType(ops.type_name)),
         callbacks_(std::move(callbacks)),
         message_(ops_.create()),
-        key_(ops_.create()) {
+        key_(ops_.create()),
+        key_sample_((type_.size + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)) {
     const Qos qos(core_->profiles.Reader(profile), options);
     const dds_entity_t t = core_->TopicFor(type_, topic);
     Listener listener(this);
@@ -317,11 +318,23 @@ class CycloneReader final : public RawReader {
       self->callbacks_.on_matched({static_cast<std::int32_t>(s.current_count), s.current_count_change});
     }
   }
-  static void OnDeadline(dds_entity_t, const dds_requested_deadline_missed_status_t s, void* arg) {
+  static void OnDeadline(dds_entity_t reader, const dds_requested_deadline_missed_status_t s,
+                         void* arg) {
     auto* self = static_cast<CycloneReader*>(arg);
-    if (self->callbacks_.on_deadline_missed) {
-      self->callbacks_.on_deadline_missed({static_cast<std::int32_t>(s.total_count), s.total_count_change});
+    if (!self->callbacks_.on_deadline_missed) return;
+    std::lock_guard lock(self->mutex_);
+    const void* key = nullptr;
+    if (self->ops_.keyed && s.last_instance_handle != 0 &&
+        dds_instance_get_key(reader, s.last_instance_handle, self->key_sample_.data()) ==
+            DDS_RETCODE_OK) {
+      self->type_.from_vendor(self->key_sample_.data(), self->message_);
+      self->ops_.destroy(self->key_);
+      self->key_ = self->ops_.create();
+      self->ops_.copy_key(self->message_, self->key_);
+      key = self->key_;
     }
+    self->callbacks_.on_deadline_missed(
+        key, {static_cast<std::int32_t>(s.total_count), s.total_count_change});
   }
   static void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
     auto* self = static_cast<CycloneReader*>(arg);
@@ -346,6 +359,7 @@ class CycloneReader final : public RawReader {
   RawReaderCallbacks callbacks_;
   void* message_;
   void* key_;
+  std::vector<std::max_align_t> key_sample_;  // vendor sample for dds_instance_get_key
   dds_entity_t reader_ = 0;
   std::mutex mutex_;
   std::atomic<int> matched_{0};

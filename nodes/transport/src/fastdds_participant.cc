@@ -254,9 +254,11 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   }
   void on_requested_deadline_missed(dds::DataReader*,
                                     const dds::RequestedDeadlineMissedStatus& s) override {
-    if (callbacks_.on_deadline_missed) {
-      callbacks_.on_deadline_missed({s.total_count, s.total_count_change});
-    }
+    if (!callbacks_.on_deadline_missed) return;
+    std::lock_guard lock(mutex_);
+    auto it = keys_.find(s.last_instance_handle);
+    callbacks_.on_deadline_missed(it == keys_.end() ? nullptr : it->second,
+                                  {s.total_count, s.total_count_change});
   }
   void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
     if (callbacks_.on_liveliness_changed) {

@@ -88,6 +88,9 @@ EndpointQos ParseEndpoint(const std::string& file, const XMLElement* profile) {
           if (q.depth < 1) Fail(file, depth, "history depth must be at least 1");
         }
       }
+    } else if (part_name == "times") {
+      // Fast DDS's reliability timers (heartbeat, ACKNACK and NACK delays): a protocol tuning of
+      // that vendor with no counterpart to apply on the others.
     } else if (part_name == "qos") {
       for (const XMLElement* p = part->FirstChildElement(); p; p = p->NextSiblingElement()) {
         const std::string_view name = p->Name();

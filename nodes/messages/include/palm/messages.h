@@ -32,6 +32,7 @@ enum class FingerMode : std::uint32_t {
   kBreak = 3,
   kReturn = 4,
   kSafe = 5,
+  kLeaving = 6,
 };
 
 // Field lists: F(type, name). Key fields come first and are listed again in the PALM_KEYS_* lists.

@@ -88,7 +88,9 @@ struct ReaderCallbacks {
   std::function<void(const M&, const SampleInfo&)> on_data;
   /// Called with a message whose key fields identify the instance; other fields are zero.
   std::function<void(const M& key, InstanceEnd)> on_instance_end;
-  std::function<void(const StatusCount&)> on_deadline_missed;  // requested deadline missed
+  /// Requested deadline missed. `key` carries the key fields of the instance that missed it (for a
+  /// keyed topic; other fields zero), or is null when the instance is not known.
+  std::function<void(const M* key, const StatusCount&)> on_deadline_missed;
   std::function<void(const LivelinessStatus&)> on_liveliness_changed;
   std::function<void(const MatchStatus&)> on_matched;  // subscription matched
   std::function<void(const IncompatibleQos&)> on_incompatible_qos;
@@ -132,7 +134,7 @@ PALM_ALL_MESSAGES(PALM_DECLARE_OPS)
 struct RawReaderCallbacks {
   std::function<void(const void* msg, const SampleInfo&)> on_data;
   std::function<void(const void* key, InstanceEnd)> on_instance_end;
-  std::function<void(const StatusCount&)> on_deadline_missed;
+  std::function<void(const void* key, const StatusCount&)> on_deadline_missed;
   std::function<void(const LivelinessStatus&)> on_liveliness_changed;
   std::function<void(const MatchStatus&)> on_matched;
   std::function<void(const IncompatibleQos&)> on_incompatible_qos;
@@ -267,7 +269,12 @@ class Participant {
             f(*static_cast<const M*>(m), e);
           }));
     }
-    raw.on_deadline_missed = Guard(std::move(c.on_deadline_missed));
+    if (c.on_deadline_missed) {
+      raw.on_deadline_missed = Guard(std::function<void(const void*, const StatusCount&)>(
+          [f = std::move(c.on_deadline_missed)](const void* key, const StatusCount& s) {
+            f(static_cast<const M*>(key), s);
+          }));
+    }
     raw.on_liveliness_changed = Guard(std::move(c.on_liveliness_changed));
     raw.on_matched = Guard(std::move(c.on_matched));
     raw.on_incompatible_qos = Guard(std::move(c.on_incompatible_qos));

@@ -1,0 +1,2 @@
+add_executable(palm_finger finger_node.cc)
+target_link_libraries(palm_finger PRIVATE palm_node palm_hand palm_warnings)

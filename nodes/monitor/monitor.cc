@@ -1,0 +1,179 @@
+// palm_monitor: watches a running palm system over DDS (either vendor) and prints, once a second,
+// the rate and last step of every topic, the fingers announced, and each node's diagnostics.
+//
+//   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
+//                [--duration SECONDS] [--count N]
+//
+// --count N exits 0 as soon as every per-cycle topic has carried N samples (a scripted check),
+// or 1 when --duration passes first.
+
+#include <atomic>
+#include <chrono>
+#include <csignal>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <string>
+#include <thread>
+
+#include "palm/messages.h"
+#include "palm/transport/topics.h"
+#include "palm/transport/transport.h"
+
+namespace palm {
+namespace {
+
+std::atomic<bool> g_stop{false};
+void OnSignal(int) { g_stop = true; }
+
+struct TopicStats {
+  std::uint64_t total = 0;
+  std::uint64_t window = 0;
+  std::uint64_t last_step = 0;
+};
+
+class Monitor {
+ public:
+  explicit Monitor(transport::Participant& p) : p_(p) {}
+
+  template <class M>
+  void Watch(const char* topic, const char* profile) {
+    transport::ReaderCallbacks<M> cb;
+    cb.on_data = [this, topic](const M& m, const transport::SampleInfo&) {
+      std::lock_guard lock(mutex_);
+      auto& s = stats_[topic];
+      ++s.total;
+      ++s.window;
+      s.last_step = m.step;
+      if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
+        fingers_[m.finger_id] = m.host + (m.kind == msg::FingerKind::kModBot ? " modbot" : " sim");
+      }
+      if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) diagnostics_[m.node] = m;
+    };
+    cb.on_instance_end = [this](const M& key, transport::InstanceEnd) {
+      if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
+        std::lock_guard lock(mutex_);
+        fingers_.erase(key.finger_id);
+      }
+    };
+    readers_.push_back(std::make_shared<std::unique_ptr<transport::Reader<M>>>(
+        p_.CreateReader<M>(topic, profile, std::move(cb))));
+  }
+
+  void Print(double seconds) {
+    std::lock_guard lock(mutex_);
+    std::printf("--- palm_monitor (%s, domain %d)\n",
+                std::string(transport::ToString(p_.backend())).c_str(), p_.options().domain_id);
+    for (auto& [topic, s] : stats_) {
+      std::printf("  %-26s %8.1f Hz  step %-10llu total %llu\n", topic.c_str(),
+                  static_cast<double>(s.window) / seconds,
+                  static_cast<unsigned long long>(s.last_step),
+                  static_cast<unsigned long long>(s.total));
+      s.window = 0;
+    }
+    std::printf("  fingers: %zu\n", fingers_.size());
+    for (const auto& [id, what] : fingers_) std::printf("    finger %u on %s\n", id, what.c_str());
+    for (const auto& [node, d] : diagnostics_) {
+      std::printf("  %-18s cycles %llu  deadline misses %llu  rejected %llu  loop p99 %.3f ms\n",
+                  node.c_str(), static_cast<unsigned long long>(d.cycles),
+                  static_cast<unsigned long long>(d.deadline_missed),
+                  static_cast<unsigned long long>(d.rejected_samples), d.loop_time_p99_s * 1e3);
+    }
+    std::fflush(stdout);
+  }
+
+  /// True when every topic in `topics` has carried at least `n` samples.
+  bool Reached(std::uint64_t n, std::initializer_list<const char*> topics) {
+    std::lock_guard lock(mutex_);
+    for (const char* t : topics) {
+      auto it = stats_.find(t);
+      if (it == stats_.end() || it->second.total < n) return false;
+    }
+    return true;
+  }
+
+ private:
+  transport::Participant& p_;
+  std::mutex mutex_;
+  std::map<std::string, TopicStats> stats_;
+  std::map<std::uint32_t, std::string> fingers_;
+  std::map<std::string, msg::NodeDiagnostics> diagnostics_;
+  std::vector<std::shared_ptr<void>> readers_;
+};
+
+void Usage() {
+  std::puts(
+      "usage: palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]\n"
+      "                    [--duration SECONDS] [--count N]\n"
+      "Prints the rate and last step of every palm topic, the fingers announced and each node's\n"
+      "diagnostics, once a second. --count N exits 0 once the object state, wrench, finger\n"
+      "command, state, actuation and joint state topics have each carried N samples.");
+}
+
+int Main(int argc, char** argv) {
+  transport::ParticipantOptions o;
+  o.backend = transport::Backend::kCyclone;
+  o.name = "palm_monitor";
+  double duration = 0.0;
+  long count = 0;
+  for (int i = 1; i < argc; ++i) {
+    const std::string k = argv[i];
+    if (k == "--help" || k == "-h") {
+      Usage();
+      return 0;
+    }
+    if (i + 1 >= argc) throw std::invalid_argument("option " + k + " needs a value");
+    const std::string v = argv[++i];
+    if (k == "--dds") o.backend = transport::ParseBackend(v);
+    else if (k == "--domain") o.domain_id = std::stoi(v);
+    else if (k == "--network") o.network = v;
+    else if (k == "--duration") duration = std::stod(v);
+    else if (k == "--count") count = std::stol(v);
+    else throw std::invalid_argument("unknown option " + k + " (see --help)");
+  }
+  std::signal(SIGINT, OnSignal);
+  std::signal(SIGTERM, OnSignal);
+  auto p = transport::Participant::Create(o);
+  Monitor m(*p);
+  m.Watch<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile);
+  m.Watch<msg::ObjectReference>(topics::kObjectReference, topics::kMonitorProfile);
+  m.Watch<msg::WrenchCommand>(topics::kWrench, topics::kMonitorProfile);
+  m.Watch<msg::FingerDescriptor>(topics::kFingerDescriptor, topics::kDescriptorProfile);
+  m.Watch<msg::FingerCommand>(topics::kFingerCommand, topics::kMonitorProfile);
+  m.Watch<msg::FingerState>(topics::kFingerState, topics::kMonitorProfile);
+  m.Watch<msg::FingerActuation>(topics::kFingerActuation, topics::kMonitorProfile);
+  m.Watch<msg::JointState>(topics::kJointState, topics::kMonitorProfile);
+  m.Watch<msg::NodeDiagnostics>(topics::kDiagnostics, topics::kDiagnosticsProfile);
+  const auto start = std::chrono::steady_clock::now();
+  auto last = start;
+  while (!g_stop) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    const auto now = std::chrono::steady_clock::now();
+    if (count > 0 && m.Reached(static_cast<std::uint64_t>(count),
+                               {topics::kObjectState, topics::kWrench, topics::kFingerCommand,
+                                topics::kFingerState, topics::kFingerActuation,
+                                topics::kJointState})) {
+      m.Print(std::chrono::duration<double>(now - last).count());
+      return 0;
+    }
+    if (now - last >= std::chrono::seconds(1)) {
+      m.Print(std::chrono::duration<double>(now - last).count());
+      last = now;
+    }
+    if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;
+    p->RethrowListenerError();
+  }
+  return count > 0 ? 1 : 0;
+}
+
+}  // namespace
+}  // namespace palm
+
+int main(int argc, char** argv) {
+  try {
+    return palm::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palm_monitor: %s\n", e.what());
+    return 2;
+  }
+}

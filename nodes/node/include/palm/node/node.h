@@ -1,0 +1,154 @@
+#pragma once
+
+// What every palm node executable shares: its command line, logging with the node's name, stop on
+// SIGINT/SIGTERM, loop timing statistics, the deadline derived from the control period, the check
+// of incoming samples, and the diagnostics it publishes.
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <vector>
+
+#include "palm/messages.h"
+#include "palm/transport/transport.h"
+
+namespace palm::node {
+
+enum class Clock { kLockstep, kRealtime };
+
+/// The options every node takes. Node-specific ones are added with Flags::Add.
+struct NodeOptions {
+  std::string name;             // node name: log prefix, participant name, diagnostics key
+  std::string config;           // scenario file (required)
+  transport::Backend backend = transport::Backend::kFastDds;
+  int domain_id = 0;            // DDS domain id
+  std::string network = "loopback";  // network profile: loopback | default | udp
+  std::string qos_file;         // QoS profiles; empty: deploy/dds/palm_qos.xml
+  Clock clock = Clock::kLockstep;
+  double period_s = 0.0;        // control period; 0: the scenario's time step
+  double deadline_periods = 4;  // DEADLINE = max(deadline_periods * period, period + 3 ms)
+  bool best_effort = false;     // per-cycle streams best-effort (realtime only) instead of reliable
+};
+
+/// A small command-line parser: --flag VALUE pairs and --help.
+class Flags {
+ public:
+  Flags(std::string program, std::string summary);
+  void Add(const std::string& flag, const std::string& metavar, const std::string& help,
+           std::function<void(const std::string&)> set);
+  /// Adds the flags of NodeOptions.
+  void AddNodeOptions(NodeOptions* options);
+  /// Parses argv. Returns false after printing usage for --help; throws std::invalid_argument for
+  /// an unknown flag, a missing value or a malformed value.
+  bool Parse(int argc, char** argv);
+  std::string Usage() const;
+
+ private:
+  struct Flag {
+    std::string flag, metavar, help;
+    std::function<void(const std::string&)> set;
+  };
+  std::string program_, summary_;
+  std::vector<Flag> flags_;
+};
+
+double ParseDouble(const std::string& flag, const std::string& value);
+long ParseInt(const std::string& flag, const std::string& value);
+
+/// Log lines "<seconds> [node] message" on stderr.
+void SetLogName(const std::string& name);
+void Log(const char* format, ...) __attribute__((format(printf, 1, 2)));
+
+/// True once SIGINT or SIGTERM arrived (after InstallStopHandlers()). Nodes wait with bounded
+/// timeouts and check it between waits.
+void InstallStopHandlers();
+bool StopRequested();
+
+/// In lockstep the deadline bounds how long the chain may stall before the world steps on without
+/// a finger; on a loaded machine scheduling alone can stall a process for tens of milliseconds, so
+/// lockstep (which is about determinism, not latency) never uses less than this.
+inline constexpr double kLockstepMinDeadline = 0.2;
+
+/// The DEADLINE of per-cycle streams for a control period.
+inline double DeadlineFor(const NodeOptions& o, double period_s) {
+  const double d = std::max(o.deadline_periods * period_s, period_s + 0.003);
+  return o.clock == Clock::kLockstep ? std::max(d, kLockstepMinDeadline) : d;
+}
+
+/// True when every floating-point field of a message is finite.
+template <class M>
+bool AllFinite(const M& m) {
+  bool ok = true;
+  msg::ForEachField(m, [&](const char*, const auto& v) {
+    using V = std::decay_t<decltype(v)>;
+    if constexpr (std::is_floating_point_v<V>) {
+      ok = ok && std::isfinite(v);
+    } else if constexpr (std::is_same_v<V, msg::Vec2> || std::is_same_v<V, msg::Array5> ||
+                         std::is_same_v<V, msg::Polygon32>) {
+      for (double x : v) ok = ok && std::isfinite(x);
+    }
+  });
+  return ok;
+}
+
+/// Durations of the node's cycles; Percentiles() over the last kWindow cycles.
+class LoopStats {
+ public:
+  static constexpr std::size_t kWindow = 4096;
+  LoopStats();
+  void Add(double seconds);
+  std::uint64_t count() const { return count_; }
+  /// p50, p99 and max of the window (zeros before the first cycle). Not for the hot path.
+  void Percentiles(double* p50, double* p99, double* max) const;
+
+ private:
+  std::vector<double> ring_;
+  mutable std::vector<double> scratch_;
+  std::uint64_t count_ = 0;
+};
+
+/// Counters a node reports; safe to bump from listener threads.
+struct Counters {
+  std::atomic<std::uint64_t> deadline_missed{0};
+  std::atomic<std::uint64_t> offered_deadline_missed{0};
+  std::atomic<std::uint64_t> rejected{0};
+  std::atomic<std::uint32_t> live_fingers{0};
+};
+
+/// Publishes the node's NodeDiagnostics once a second (call Tick() from the node's loop).
+class Diagnostics {
+ public:
+  Diagnostics(transport::Participant& participant, std::string node);
+  void Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters);
+  /// Publishes now, whatever the time since the last report.
+  void Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters);
+
+ private:
+  transport::Participant& participant_;
+  std::string node_;
+  std::unique_ptr<transport::Writer<msg::NodeDiagnostics>> writer_;
+  std::chrono::steady_clock::time_point last_;
+};
+
+/// Nanoseconds since the Unix epoch (the stamp of every sample).
+std::int64_t NowNs();
+
+/// The profile of per-cycle streams for these options.
+inline const char* CycleProfile(const NodeOptions& o) {
+  return o.best_effort && o.clock == Clock::kRealtime ? "palm.cycle.best_effort"
+                                                      : "palm.cycle.reliable";
+}
+
+/// Creates the node's participant from its options.
+std::unique_ptr<transport::Participant> MakeParticipant(const NodeOptions& o);
+
+/// Runs `body` and turns an exception into a clear message and exit code 2 (1 is left to the
+/// node for "ran but failed").
+int RunMain(const std::string& name, const std::function<int()>& body);
+
+}  // namespace palm::node

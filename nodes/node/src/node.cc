@@ -1,0 +1,223 @@
+#include "palm/node/node.h"
+
+#include <algorithm>
+#include <csignal>
+#include <cstdarg>
+#include <cstdio>
+#include <stdexcept>
+
+namespace palm::node {
+
+Flags::Flags(std::string program, std::string summary)
+    : program_(std::move(program)), summary_(std::move(summary)) {}
+
+void Flags::Add(const std::string& flag, const std::string& metavar, const std::string& help,
+                std::function<void(const std::string&)> set) {
+  flags_.push_back({flag, metavar, help, std::move(set)});
+}
+
+double ParseDouble(const std::string& flag, const std::string& value) {
+  std::size_t used = 0;
+  double v = 0;
+  try {
+    v = std::stod(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != value.size() || !std::isfinite(v)) {
+    throw std::invalid_argument(flag + ": '" + value + "' is not a number");
+  }
+  return v;
+}
+
+long ParseInt(const std::string& flag, const std::string& value) {
+  std::size_t used = 0;
+  long v = 0;
+  try {
+    v = std::stol(value, &used);
+  } catch (const std::exception&) {
+    used = 0;
+  }
+  if (used != value.size()) throw std::invalid_argument(flag + ": '" + value + "' is not an integer");
+  return v;
+}
+
+void Flags::AddNodeOptions(NodeOptions* o) {
+  Add("--config", "FILE", "scenario file (YAML; see deploy/scenarios/)", [o](const std::string& v) {
+    o->config = v;
+  });
+  Add("--dds", "fastdds|cyclone", "DDS implementation (default fastdds)", [o](const std::string& v) {
+    o->backend = transport::ParseBackend(v);
+    if (o->backend == transport::Backend::kInMemory) {
+      throw std::invalid_argument("--dds: inmemory works only inside one process");
+    }
+  });
+  Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
+    o->domain_id = static_cast<int>(ParseInt("--domain", v));
+  });
+  Add("--network", "loopback|default|udp",
+      "network profile: loopback (this host only, default), default (multicast on every interface), "
+      "udp (UDP only, for network namespaces)",
+      [o](const std::string& v) { o->network = v; });
+  Add("--qos", "FILE", "QoS profiles (default deploy/dds/palm_qos.xml)",
+      [o](const std::string& v) { o->qos_file = v; });
+  Add("--clock", "lockstep|realtime",
+      "lockstep: the world waits for every live finger each step (deterministic); realtime: the "
+      "world steps on the wall clock (default lockstep)",
+      [o](const std::string& v) {
+        if (v == "lockstep") o->clock = Clock::kLockstep;
+        else if (v == "realtime") o->clock = Clock::kRealtime;
+        else throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + v + "'");
+      });
+  Add("--period", "SECONDS", "control period (default: the scenario's time step, 0.005)",
+      [o](const std::string& v) {
+        o->period_s = ParseDouble("--period", v);
+        if (o->period_s < 1e-4 || o->period_s > 1.0) {
+          throw std::invalid_argument("--period: must lie in [0.0001, 1] s");
+        }
+      });
+  Add("--deadline-periods", "N", "DEADLINE of per-cycle streams in periods (default 4)",
+      [o](const std::string& v) {
+        o->deadline_periods = ParseDouble("--deadline-periods", v);
+        if (o->deadline_periods < 1.0) throw std::invalid_argument("--deadline-periods: at least 1");
+      });
+  Add("--best-effort", "yes|no", "realtime only: best-effort per-cycle streams (default no)",
+      [o](const std::string& v) { o->best_effort = v == "yes"; });
+}
+
+bool Flags::Parse(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--help" || arg == "-h") {
+      std::fputs(Usage().c_str(), stdout);
+      return false;
+    }
+    auto it = std::find_if(flags_.begin(), flags_.end(), [&](const Flag& f) { return f.flag == arg; });
+    if (it == flags_.end()) throw std::invalid_argument("unknown option '" + arg + "' (see --help)");
+    if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value (" + it->metavar + ")");
+    it->set(argv[++i]);
+  }
+  return true;
+}
+
+std::string Flags::Usage() const {
+  std::string u = "usage: " + program_ + " [options]\n" + summary_ + "\n\noptions:\n";
+  for (const auto& f : flags_) {
+    u += "  " + f.flag + " " + f.metavar + "\n      " + f.help + "\n";
+  }
+  u += "  --help\n      this text\n";
+  return u;
+}
+
+namespace {
+std::string g_log_name = "palm";
+std::mutex g_log_mutex;
+std::atomic<bool> g_stop{false};
+
+void HandleSignal(int) { g_stop = true; }
+}  // namespace
+
+void SetLogName(const std::string& name) { g_log_name = name; }
+
+void Log(const char* format, ...) {
+  char text[1024];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  const double t = std::chrono::duration<double>(
+                       std::chrono::system_clock::now().time_since_epoch())
+                       .count();
+  std::lock_guard lock(g_log_mutex);
+  std::fprintf(stderr, "%.3f [%s] %s\n", t, g_log_name.c_str(), text);
+  std::fflush(stderr);
+}
+
+void InstallStopHandlers() {
+  struct sigaction sa = {};
+  sa.sa_handler = HandleSignal;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGINT, &sa, nullptr);
+  sigaction(SIGTERM, &sa, nullptr);
+}
+
+bool StopRequested() { return g_stop; }
+
+LoopStats::LoopStats() : ring_(kWindow, 0.0), scratch_(kWindow, 0.0) {}
+
+void LoopStats::Add(double seconds) { ring_[count_++ % kWindow] = seconds; }
+
+void LoopStats::Percentiles(double* p50, double* p99, double* max) const {
+  const std::size_t n = std::min<std::uint64_t>(count_, kWindow);
+  if (n == 0) {
+    *p50 = *p99 = *max = 0.0;
+    return;
+  }
+  std::copy(ring_.begin(), ring_.begin() + static_cast<long>(n), scratch_.begin());
+  auto begin = scratch_.begin(), end = scratch_.begin() + static_cast<long>(n);
+  auto at = [&](double q) {
+    auto it = begin + static_cast<long>(std::min<double>(n - 1, q * static_cast<double>(n)));
+    std::nth_element(begin, it, end);
+    return *it;
+  };
+  *p50 = at(0.50);
+  *p99 = at(0.99);
+  *max = *std::max_element(begin, end);
+}
+
+Diagnostics::Diagnostics(transport::Participant& participant, std::string node)
+    : participant_(participant),
+      node_(std::move(node)),
+      writer_(participant.CreateWriter<msg::NodeDiagnostics>("palm/diagnostics",
+                                                             "palm.diagnostics")),
+      last_(std::chrono::steady_clock::now()) {}
+
+void Diagnostics::Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters) {
+  const auto now = std::chrono::steady_clock::now();
+  if (now - last_ < std::chrono::seconds(1)) return;
+  Publish(step, loop, counters);
+}
+
+void Diagnostics::Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters) {
+  last_ = std::chrono::steady_clock::now();
+  msg::NodeDiagnostics d;
+  d.node = node_;
+  d.step = step;
+  d.stamp_ns = NowNs();
+  d.cycles = loop.count();
+  d.deadline_missed = counters.deadline_missed;
+  d.offered_deadline_missed = counters.offered_deadline_missed;
+  d.rejected_samples = counters.rejected;
+  d.listener_errors = participant_.listener_errors();
+  d.live_fingers = counters.live_fingers;
+  loop.Percentiles(&d.loop_time_p50_s, &d.loop_time_p99_s, &d.loop_time_max_s);
+  writer_->Write(d);
+}
+
+std::int64_t NowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+std::unique_ptr<transport::Participant> MakeParticipant(const NodeOptions& o) {
+  transport::ParticipantOptions p;
+  p.backend = o.backend;
+  p.domain_id = o.domain_id;
+  p.name = o.name;
+  p.network = o.network;
+  p.qos_file = o.qos_file;
+  return transport::Participant::Create(p);
+}
+
+int RunMain(const std::string& name, const std::function<int()>& body) {
+  SetLogName(name);
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    Log("error: %s", e.what());
+    return 2;
+  }
+}
+
+}  // namespace palm::node

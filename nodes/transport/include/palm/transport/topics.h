@@ -1,0 +1,25 @@
+#pragma once
+
+// palm's topic names and the QoS profile each stream uses (profiles: deploy/dds/palm_qos.xml).
+
+namespace palm::topics {
+
+inline constexpr char kObjectState[] = "palm/object/state";
+inline constexpr char kObjectReference[] = "palm/object/reference";
+inline constexpr char kWrench[] = "palm/object/wrench";
+inline constexpr char kFingerDescriptor[] = "palm/finger/descriptor";
+inline constexpr char kFingerCommand[] = "palm/finger/command";
+inline constexpr char kFingerState[] = "palm/finger/state";
+inline constexpr char kFingerActuation[] = "palm/finger/actuation";
+inline constexpr char kJointState[] = "palm/finger/joint_state";
+inline constexpr char kDiagnostics[] = "palm/diagnostics";
+
+/// Per-cycle streams: every sample delivered (lockstep) or the newest wins (realtime).
+inline constexpr char kCycleReliable[] = "palm.cycle.reliable";
+inline constexpr char kCycleBestEffort[] = "palm.cycle.best_effort";
+inline constexpr char kDescriptorProfile[] = "palm.descriptor";
+inline constexpr char kDiagnosticsProfile[] = "palm.diagnostics";
+/// Readers of monitoring tools: compatible with every writer profile.
+inline constexpr char kMonitorProfile[] = "palm.monitor";
+
+}  // namespace palm::topics

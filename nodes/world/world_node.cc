@@ -1,0 +1,404 @@
+// palm_world: the simulated world as a DDS node. It learns its fingers from the descriptor topic
+// (nothing lists them in advance), publishes the object state and every finger's joint state each
+// step, and integrates with the torques the finger nodes send back.
+//
+// lockstep: step k is integrated once the actuation of step k of every live finger is in, or when
+//           the deadline passes (the finger is then stepped with zero torque and the miss counted).
+// realtime: steps on the wall clock; each finger's newest actuation is used while it is fresher
+//           than the deadline.
+// The run ends after the scenario's duration (or --steps); the world then prints the summary of
+// the control issue's measures and, with --record, writes the recording.
+
+#include <algorithm>
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <thread>
+
+#include "palm/hand/recorder.h"
+#include "palm/hand/scenario.h"
+#include "palm/hand/stages.h"
+#include "palm/node/node.h"
+#include "palm/transport/topics.h"
+
+namespace palm {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Options {
+  node::NodeOptions node;
+  long steps = 0;               // 0: the scenario's duration
+  long wait_fingers = -1;       // fingers to wait for before the first step; -1: the scenario's
+  double start_timeout_s = 60;  // bound of that wait
+  std::string record;           // recording file
+  std::string summary;          // summary file (JSON)
+};
+
+struct LiveFinger {
+  msg::FingerActuation actuation;  // newest
+  bool has_actuation = false;
+  Clock::time_point received;
+};
+
+class WorldNode {
+ public:
+  WorldNode(Options o, hand::Scenario scenario)
+      : o_(std::move(o)),
+        scenario_(std::move(scenario)),
+        stage_(scenario_),
+        period_(o_.node.period_s > 0 ? o_.node.period_s : scenario_.time_step),
+        deadline_(node::DeadlineFor(o_.node, period_)) {
+    if (!o_.record.empty()) {
+      csv_.open(o_.record);
+      if (!csv_) throw std::runtime_error("cannot write the recording '" + o_.record + "'");
+    }
+    recorder_ = std::make_unique<hand::RunRecorder>(scenario_, o_.record.empty() ? nullptr : &csv_);
+    participant_ = node::MakeParticipant(o_.node);
+    const char* cycle = node::CycleProfile(o_.node);
+    transport::EndpointOptions dl{.deadline_s = deadline_};
+    transport::WriterCallbacks wcb{.on_deadline_missed = [this](const transport::StatusCount& c) {
+      counters_.offered_deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+    }};
+    object_writer_ =
+        participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, cycle, wcb, dl);
+    joint_writer_ = participant_->CreateWriter<msg::JointState>(topics::kJointState, cycle, wcb, dl);
+
+    descriptor_reader_ = participant_->CreateReader<msg::FingerDescriptor>(
+        topics::kFingerDescriptor, topics::kDescriptorProfile,
+        {.on_data =
+             [this](const msg::FingerDescriptor& d, const transport::SampleInfo&) {
+               // Validated when the plant is built from it (ApplyMembership).
+               std::lock_guard lock(mutex_);
+               pending_remove_.erase(d.finger_id);
+               pending_add_[d.finger_id] = d;
+               cv_.notify_all();
+             },
+         .on_instance_end =
+             [this](const msg::FingerDescriptor& key, transport::InstanceEnd) {
+               Remove(key.finger_id, "descriptor gone");
+             }});
+    actuation_reader_ = participant_->CreateReader<msg::FingerActuation>(
+        topics::kFingerActuation, cycle,
+        {.on_data =
+             [this](const msg::FingerActuation& a, const transport::SampleInfo&) {
+               std::lock_guard lock(mutex_);
+               auto it = live_.find(a.finger_id);
+               if (it == live_.end() || !node::AllFinite(a)) {
+                 ++counters_.rejected;
+                 return;
+               }
+               it->second.actuation = a;
+               it->second.has_actuation = true;
+               it->second.received = Clock::now();
+               cv_.notify_all();
+             },
+         .on_deadline_missed =
+             [this](const msg::FingerActuation*, const transport::StatusCount& c) {
+               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+             }},
+        dl);
+    // A finger that leaves says so in its last state (this crosses vendors, unlike disposal).
+    // States and commands only feed the recording.
+    state_reader_ = participant_->CreateReader<msg::FingerState>(
+        topics::kFingerState, topics::kMonitorProfile,
+        {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
+          if (s.mode == msg::FingerMode::kLeaving) {
+            Remove(s.finger_id, "finger leaving");
+            return;
+          }
+          std::lock_guard lock(mutex_);
+          if (live_.count(s.finger_id) != 0) states_[s.finger_id] = s;
+        }});
+    command_reader_ = participant_->CreateReader<msg::FingerCommand>(
+        topics::kFingerCommand, topics::kMonitorProfile,
+        {.on_data = [this](const msg::FingerCommand& c, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          if (live_.count(c.finger_id) != 0) commands_[c.finger_id] = c;
+        }});
+    wrench_reader_ = participant_->CreateReader<msg::WrenchCommand>(
+        topics::kWrench, cycle,
+        {.on_data = [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          last_wrench_ = w;
+          cv_.notify_all();
+        }},
+        dl);
+    reference_reader_ = participant_->CreateReader<msg::ObjectReference>(
+        topics::kObjectReference, topics::kMonitorProfile,
+        {.on_data = [this](const msg::ObjectReference& r, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          last_reference_ = r;
+        }});
+    diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.node.name);
+  }
+
+  int Run() {
+    const long steps = o_.steps > 0 ? o_.steps
+                                    : static_cast<long>(std::llround(scenario_.duration /
+                                                                     scenario_.time_step));
+    long wait = o_.wait_fingers;
+    if (wait < 0) {
+      wait = static_cast<long>(std::count_if(scenario_.fingers.begin(), scenario_.fingers.end(),
+                                             [](const auto& f) { return f.join_time <= 0.0; }));
+    }
+    node::Log("waiting for %ld finger(s), the planner and the coordinator (%s, domain %d, %s)",
+              wait, std::string(transport::ToString(o_.node.backend)).c_str(),
+              o_.node.domain_id,
+              o_.node.clock == node::Clock::kLockstep ? "lockstep" : "realtime");
+    if (!WaitForStart(static_cast<std::size_t>(wait))) {
+      node::Log("error: the node set did not come up within %.0f s", o_.start_timeout_s);
+      return 1;
+    }
+    node::Log("starting: %zu finger(s), %ld steps of %.4f s, deadline %.4f s", live_.size(), steps,
+              period_, deadline_);
+    auto tick = Clock::now();
+    for (long k = 0; k < steps && !node::StopRequested(); ++k) {
+      const auto cycle_start = Clock::now();
+      ApplyMembership();
+      Publish();
+      if (o_.node.clock == node::Clock::kLockstep) {
+        CollectLockstep(k == 0 ? o_.start_timeout_s : deadline_);
+      } else {
+        tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
+        std::this_thread::sleep_until(tick);
+      }
+      ApplyActuation();
+      stage_.Step();
+      Record();
+      loop_.Add(std::chrono::duration<double>(Clock::now() - cycle_start).count());
+      counters_.live_fingers = static_cast<std::uint32_t>(live_.size());
+      diagnostics_->Tick(stage_.step(), loop_, counters_);
+    }
+    diagnostics_->Publish(stage_.step(), loop_, counters_);
+    return Finish();
+  }
+
+ private:
+  void Remove(std::uint32_t id, const char* why) {
+    std::lock_guard lock(mutex_);
+    pending_add_.erase(id);
+    if (live_.count(id) != 0 && pending_remove_.insert(id).second) {
+      node::Log("finger %u out: %s", id, why);
+    }
+    cv_.notify_all();
+  }
+
+  bool WaitForStart(std::size_t fingers) {
+    const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(o_.start_timeout_s));
+    while (!node::StopRequested() && Clock::now() < end) {
+      ApplyMembership();
+      // Planner and coordinator both read the object state; each finger reads the joint state.
+      if (live_.size() >= fingers && object_writer_->matched() >= 2 &&
+          joint_writer_->matched() >= static_cast<int>(fingers)) {
+        return true;
+      }
+      std::unique_lock lock(mutex_);
+      cv_.wait_for(lock, std::chrono::milliseconds(20));
+    }
+    return false;
+  }
+
+  // Fingers join and leave between steps only.
+  void ApplyMembership() {
+    std::map<std::uint32_t, msg::FingerDescriptor> add;
+    std::set<std::uint32_t> remove;
+    {
+      std::lock_guard lock(mutex_);
+      add.swap(pending_add_);
+      remove.swap(pending_remove_);
+    }
+    for (std::uint32_t id : remove) {
+      stage_.RemoveFinger(id);
+      std::lock_guard lock(mutex_);
+      live_.erase(id);
+      states_.erase(id);
+      commands_.erase(id);
+    }
+    for (const auto& [id, d] : add) {
+      std::lock_guard lock(mutex_);
+      if (live_.count(id) != 0) continue;  // a re-announcement
+      if (!stage_.AddFinger(d)) {
+        ++counters_.rejected;
+        node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
+        continue;
+      }
+      live_[id] = LiveFinger{};
+      node::Log("finger %u in (%s on %s)", id,
+                d.kind == msg::FingerKind::kModBot ? "ModBot" : "simulated", d.host.c_str());
+    }
+  }
+
+  // Publishes the object state and every live finger's joint state of the current step. The first
+  // call of a step samples the world; a repeat (lockstep resend) sends the same samples again.
+  void Publish(bool repeat = false) {
+    if (!repeat) {
+      object_ = stage_.Object();
+      object_.stamp_ns = node::NowNs();
+      joints_.clear();
+      std::lock_guard lock(mutex_);
+      for (const auto& [id, f] : live_) {
+        joints_.push_back(stage_.Joints(id));
+        joints_.back().stamp_ns = object_.stamp_ns;
+      }
+    }
+    object_writer_->Write(object_);
+    for (const auto& js : joints_) joint_writer_->Write(js);
+  }
+
+  // Lockstep: waits for the actuation of this step from every live finger. Every node answers a
+  // repeated input with its cached output, so a sample lost anywhere in the chain is recovered by
+  // sending this step's inputs again every `resend_s`, until `timeout_s`.
+  void CollectLockstep(double timeout_s) {
+    const std::uint64_t k = stage_.step();
+    const double resend_s = std::max(period_, 0.002);
+    const auto end = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                        std::chrono::duration<double>(timeout_s));
+    auto complete = [&] {
+      if (node::StopRequested()) return true;
+      // The wrench of this step is recorded with it.
+      if (wrench_reader_->matched() > 0 && last_wrench_.step != k) return false;
+      for (const auto& [id, f] : live_) {
+        if (!f.has_actuation || f.actuation.step != k) return false;
+      }
+      return true;
+    };
+    for (;;) {
+      {
+        std::unique_lock lock(mutex_);
+        const auto until = std::min(end, Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                            std::chrono::duration<double>(resend_s)));
+        if (cv_.wait_until(lock, until, complete)) return;
+        if (Clock::now() >= end) break;
+      }
+      ++resends_;
+      Publish(/*repeat=*/true);
+    }
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, f] : live_) {
+      if (!f.has_actuation || f.actuation.step != k) {
+        ++lockstep_misses_;
+        if (lockstep_misses_ <= 10 || lockstep_misses_ % 1000 == 0) {
+          node::Log("step %llu: no actuation of finger %u within %.3f s, stepping on without it",
+                    static_cast<unsigned long long>(k), id, timeout_s);
+        }
+      }
+    }
+  }
+
+  void ApplyActuation() {
+    const std::uint64_t k = stage_.step();
+    const auto now = Clock::now();
+    std::lock_guard lock(mutex_);
+    for (auto& [id, f] : live_) {
+      if (!f.has_actuation) continue;
+      const bool fresh = o_.node.clock == node::Clock::kLockstep
+                             ? f.actuation.step == k
+                             : std::chrono::duration<double>(now - f.received).count() <= deadline_;
+      if (fresh && !stage_.Apply(f.actuation)) ++counters_.rejected;
+    }
+  }
+
+  void Record() {
+    std::lock_guard lock(mutex_);
+    record_states_.clear();
+    record_commands_.clear();
+    for (const auto& [id, s] : states_) record_states_.push_back(s);
+    for (const auto& [id, c] : commands_) record_commands_.push_back(c);
+    hand::StepSample sample;
+    sample.object = &object_;
+    sample.reference = &last_reference_;
+    sample.wrench = &last_wrench_;
+    sample.commands = record_commands_;
+    sample.fingers = record_states_;
+    sample.world = &stage_.Report();
+    recorder_->Record(sample);
+  }
+
+  int Finish() {
+    const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
+    std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
+                hand::SummaryJson(summary).c_str());
+    std::fflush(stdout);
+    csv_.close();
+    node::Log("done: %llu steps, %llu resends, %llu lockstep misses, %llu deadline misses, "
+              "%llu rejected",
+              static_cast<unsigned long long>(stage_.step()),
+              static_cast<unsigned long long>(resends_),
+              static_cast<unsigned long long>(lockstep_misses_),
+              static_cast<unsigned long long>(counters_.deadline_missed.load()),
+              static_cast<unsigned long long>(counters_.rejected.load()));
+    return 0;
+  }
+
+  Options o_;
+  hand::Scenario scenario_;
+  hand::WorldStage stage_;
+  const double period_;
+  const double deadline_;
+  std::ofstream csv_;
+  std::unique_ptr<hand::RunRecorder> recorder_;
+  std::unique_ptr<transport::Participant> participant_;
+  std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
+  std::unique_ptr<transport::Writer<msg::JointState>> joint_writer_;
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptor_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerActuation>> actuation_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
+  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
+  std::unique_ptr<transport::Reader<msg::ObjectReference>> reference_reader_;
+  std::unique_ptr<node::Diagnostics> diagnostics_;
+
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  std::map<std::uint32_t, msg::FingerDescriptor> pending_add_;
+  std::set<std::uint32_t> pending_remove_;
+  std::map<std::uint32_t, LiveFinger> live_;
+  msg::ObjectState object_;  // object state of the current step (main thread)
+  msg::WrenchCommand last_wrench_;
+  msg::ObjectReference last_reference_;
+  std::map<std::uint32_t, msg::FingerState> states_;
+  std::map<std::uint32_t, msg::FingerCommand> commands_;
+  std::vector<msg::FingerState> record_states_;
+  std::vector<msg::FingerCommand> record_commands_;
+  node::Counters counters_;
+  node::LoopStats loop_;
+  std::uint64_t lockstep_misses_ = 0;
+  std::uint64_t resends_ = 0;
+  std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)
+};
+
+int Main(int argc, char** argv) {
+  Options o;
+  o.node.name = "palm_world";
+  node::Flags flags("palm_world",
+                    "The simulated world: object and simulated fingers, the clock in lockstep.");
+  flags.AddNodeOptions(&o.node);
+  flags.Add("--steps", "N", "steps to run (default: the scenario's duration)",
+            [&](const std::string& v) { o.steps = node::ParseInt("--steps", v); });
+  flags.Add("--wait-fingers", "N",
+            "fingers to wait for before the first step (default: those the scenario starts with)",
+            [&](const std::string& v) { o.wait_fingers = node::ParseInt("--wait-fingers", v); });
+  flags.Add("--start-timeout", "SECONDS", "bound of the wait for the node set (default 60)",
+            [&](const std::string& v) { o.start_timeout_s = node::ParseDouble("--start-timeout", v); });
+  flags.Add("--record", "FILE", "write the recording (CSV) at the end",
+            [&](const std::string& v) { o.record = v; });
+  if (!flags.Parse(argc, argv)) return 0;
+  if (o.node.config.empty()) throw std::invalid_argument("--config FILE is required (see --help)");
+  node::InstallStopHandlers();
+  WorldNode world(o, hand::LoadScenario(o.node.config));
+  return world.Run();
+}
+
+}  // namespace
+}  // namespace palm
+
+int main(int argc, char** argv) {
+  return palm::node::RunMain("palm_world", [&] { return palm::Main(argc, argv); });
+}
