@@ -233,6 +233,7 @@ bool World::DetectContacts() {
   const Eigen::Matrix2d rot = Rotation(object_.pose.z());
   for (std::size_t i = 0; i < fingers_.size(); ++i) {
     FingerState& s = states_[i];
+    onset_[i] = false;
     if (s.in_contact) continue;
     const double r = fingers_[i].config.radius;
     const Eigen::Vector2d body = rot.transpose() * (s.position - x_o);
@@ -248,6 +249,7 @@ bool World::DetectContacts() {
     s.contact_angle = cp.theta;
     fingers_[i].attachment_body = cp.point + r * cp.normal;
     mode_[i] = Mode::kStick;
+    onset_[i] = true;
     onset = true;
   }
   return onset;
@@ -343,7 +345,11 @@ bool World::SolveContacts(Solve kind) {
                                                            fingers_[i].slip_sign * tangent[k]);
       }
       const double fn = solved_[i].dot(normal[k]);
-      if (fn > pull) {
+      // The onset impulse only releases contacts that begin in this step: an established contact
+      // carries a standing squeeze, and whether it must let go is decided by the force solve
+      // that follows (otherwise one finger's touch-down, or a contact backing out of a
+      // penetration, would knock the others off the object).
+      if (fn > pull && (kind == Solve::kForce || onset_[i])) {
         pull = fn;
         worst_pull = i;
       }

@@ -248,6 +248,7 @@ class World {
   Eigen::PartialPivLU<SolverMatrix> lu_{2 * kMaxFingers};
   std::array<Mode, kMaxFingers> mode_{};
   std::array<Eigen::Vector2d, kMaxFingers> solved_{};  // Contact force/impulse on the object.
+  std::array<bool, kMaxFingers> onset_{};  // Contact began in this step's DetectContacts().
   std::array<Eigen::Vector2d, kMaxFingers> finger_accel_{};
   Eigen::Vector3d object_accel_{0, 0, 0};
 };
