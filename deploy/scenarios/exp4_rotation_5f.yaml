@@ -25,6 +25,9 @@ hand:
     max_force: 20.0
 planner:
   kind: pd
+  # rotational gains sized for J = 6.25e-4 kg m^2 at 5 ms: kd dt / J = 0.64 (the defaults,
+  # 0.4 N m s/rad, give 3.2 > 2 and the angle loop oscillates when a finger lets go)
+  pd: {kp: [400.0, 400.0, 1.0], kd: [40.0, 40.0, 0.08]}
 reference:
   kind: rotation
   pose: [0.0, 0.0, 0.0]
@@ -35,9 +38,11 @@ measures:
   settle_time: 1.5
 coordinator:
   free_damping: 3.0
-  break_hold_steps: 30
-  edge_margin: 0.005
+  break_hold_steps: 8
+  edge_margin: 0.015
   min_holding_contacts: 4
-  break_lift: 0.015
+  break_lift: 0.005
+  lift_off_force: 2.0
+  settle_steps: 5
   qp: {min_normal_force: 1.0}
   contact_point: {blend: 0.6}

@@ -29,6 +29,12 @@ void CoordinatorSettings::Validate() const {
   if (!(break_lift >= 0.0 && std::isfinite(break_lift))) {
     throw std::invalid_argument("CoordinatorSettings: break_lift must be finite and >= 0");
   }
+  if (!(lift_off_force >= 0.0 && std::isfinite(lift_off_force))) {
+    throw std::invalid_argument("CoordinatorSettings: lift_off_force must be finite and >= 0");
+  }
+  if (settle_steps < 0) {
+    throw std::invalid_argument("CoordinatorSettings: settle_steps must be >= 0");
+  }
 }
 
 namespace {
@@ -185,7 +191,9 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     for (int s = 0; s < m; ++s) {
       const int i = contact_index_[s];
       if (holding - 1 < settings_.min_holding_contacts) break;
-      const bool at_edge = settings_.edge_margin >= 0.0 &&
+      const FingerMemory* mem = Memory(input.fingers[i].id);
+      const bool settled = mem == nullptr || mem->contact_steps >= settings_.settle_steps;
+      const bool at_edge = settings_.edge_margin >= 0.0 && settled &&
                            input.fingers[i].workspace->SignedDistance(input.fingers[i].position) >
                                -settings_.edge_margin;
       if (at_edge || field_.FieldWins(commands[i].field_force, forces_[s], normals_[i])) {
@@ -219,14 +227,17 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
           lift ? Eigen::Vector2d(settings_.field.k_k * (lift_target_[i] - f.position))
                : cmd.field_force;
       Eigen::Vector2d force = drive - settings_.free_damping * f.velocity;
+      if (f.in_contact && settings_.lift_off_force > 0.0) {
+        force = settings_.lift_off_force * normals_[i];
+      }
       const double norm = force.norm();
       if (std::isfinite(f.max_force) && norm > f.max_force) force *= f.max_force / norm;
       cmd.force = force + weight;
       if (cmd.mode == FingerMode::kBreak) ++diagnostics_.breaks;
     }
-    if (FingerMemory* mem = Memory(f.id);
-        mem != nullptr && mem->break_hold > 0 && cmd.mode != FingerMode::kContact) {
-      --mem->break_hold;
+    if (FingerMemory* mem = Memory(f.id); mem != nullptr) {
+      if (mem->break_hold > 0 && cmd.mode != FingerMode::kContact) --mem->break_hold;
+      mem->contact_steps = cmd.mode == FingerMode::kContact ? mem->contact_steps + 1 : 0;
     }
   }
   memory_ = next_memory_;

@@ -282,6 +282,8 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   s.Number("edge_margin", &c->edge_margin);
   s.Integer("min_holding_contacts", &c->min_holding_contacts, 0, sim::kMaxFingers);
   s.NonNegative("break_lift", &c->break_lift);
+  s.NonNegative("lift_off_force", &c->lift_off_force);
+  s.Integer("settle_steps", &c->settle_steps, 0, 1000000);
   Section qp = s.Child("qp");
   qp.NonNegative("regularization", &c->qp.regularization);
   qp.Vector<3>("wrench_weights", &c->qp.wrench_weights, 0.0);

@@ -36,6 +36,13 @@ struct CoordinatorSettings {
   double edge_margin = -1.0;     // [m] < 0 disables the edge rule (then only the field breaks)
   int min_holding_contacts = 0;  // contacts that must remain for a break, >= 0
   double break_lift = 0.0;       // [m] >= 0
+  // A finger that leaves the QP (break or spring-back) while the world still reports it touching
+  // pushes straight off along the outward normal with this force (plus its weight), so that a
+  // sticky contact lets go instead of dragging the object tangentially. 0: the break drive as is.
+  double lift_off_force = 0.0;  // [N] >= 0
+  // After touching down, a finger is exempt from the edge rule for this many steps, so the grasp
+  // settles before the next finger lets go.
+  int settle_steps = 0;  // >= 0
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -118,6 +125,7 @@ class Coordinator {
   struct FingerMemory {
     int id = 0;
     int break_hold = 0;
+    int contact_steps = 0;  // consecutive steps in contact
     bool used = false;
   };
   FingerMemory* Memory(int id);

@@ -22,7 +22,8 @@
 //   planner: {kind: pd|ilqg, pd: {kp, kd, derivative_from_velocity, gravity_feedforward,
 //             acceleration_feedforward}, ilqg: {horizon, max_iterations, warm_start,
 //             weights: {pose, velocity, control, terminal_factor}}}
-//   coordinator: {free_damping, break_hold_steps, qp: {regularization, wrench_weights,
+//   coordinator: {free_damping, break_hold_steps, edge_margin, min_holding_contacts, break_lift,
+//                 lift_off_force, settle_steps, qp: {regularization, wrench_weights,
 //                 min_normal_force, friction_coefficient, max_evaluations},
 //                 field: {k_e, length_scale, k_s, a, k_k, break_weight},
 //                 contact_point: {lookahead_time, blend}}
