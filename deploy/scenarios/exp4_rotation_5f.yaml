@@ -44,5 +44,10 @@ coordinator:
   break_lift: 0.005
   lift_off_force: 2.0
   settle_steps: 5
+  # each finger works +-15 mm of surface around its contact target, and a finger on its way
+  # back keeps 1 cm clear of the surface until it approaches again (without them, 4 and 5
+  # fingers slide into each other's sectors and returning fingers knock the object)
+  travel_limit: 0.015
+  clearance: 0.01
   qp: {min_normal_force: 1.0}
   contact_point: {blend: 0.6}

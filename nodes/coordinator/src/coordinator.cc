@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 namespace palm::coordinator {
@@ -34,6 +35,12 @@ void CoordinatorSettings::Validate() const {
   }
   if (settle_steps < 0) {
     throw std::invalid_argument("CoordinatorSettings: settle_steps must be >= 0");
+  }
+  if (!std::isfinite(travel_limit)) {
+    throw std::invalid_argument("CoordinatorSettings: travel_limit must be finite");
+  }
+  if (!(clearance >= 0.0 && std::isfinite(clearance))) {
+    throw std::invalid_argument("CoordinatorSettings: clearance must be finite and >= 0");
   }
 }
 
@@ -120,11 +127,15 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     FingerMemory* mem = Memory(f.id);
     Eigen::Vector2d attractor = x_o;
     Eigen::Vector2d normal;
+    gap_[i] = std::numeric_limits<double>::infinity();
+    target_[i] = f.contact_point;
     if (f.in_contact) {
       normal = f.contact_normal.normalized();
+      gap_[i] = 0.0;
     } else if (shape_ != nullptr) {
       const auto cp = shape_->ClosestPoint(rot.inverse() * (f.position - x_o));
       normal = rot * cp.normal;
+      gap_[i] = cp.signed_distance;
     } else {
       const Eigen::Vector2d radial = f.position - x_o;
       normal =
@@ -138,6 +149,7 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       cmd.target_theta = target.theta;
       attractor = x_o + settings_.contact_point.blend * (target.point - x_o);
       lift_target_[i] = target.point + settings_.break_lift * target.normal;
+      target_[i] = target.point;
     }
     normals_[i] = normal;
     const FieldOutput field = field_.Evaluate({f.position, attractor, x_o, normal}, *f.workspace);
@@ -186,27 +198,49 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     }
     if (pass >= 2 || undone) break;
     pending_.fill(false);
-    bool broke = false;
-    int holding = m;
+    // How far each contact is past the edge or travel limit (< 0: within both).
     for (int s = 0; s < m; ++s) {
       const int i = contact_index_[s];
-      if (holding - 1 < settings_.min_holding_contacts) break;
-      const FingerMemory* mem = Memory(input.fingers[i].id);
-      const bool settled = mem == nullptr || mem->contact_steps >= settings_.settle_steps;
-      const bool at_edge = settings_.edge_margin >= 0.0 && settled &&
-                           input.fingers[i].workspace->SignedDistance(input.fingers[i].position) >
-                               -settings_.edge_margin;
-      if (at_edge || field_.FieldWins(commands[i].field_force, forces_[s], normals_[i])) {
-        --holding;
-        pending_[i] = true;
-        pending_mode_[i] = commands[i].mode;
-        candidate_[i] = false;
-        commands[i].mode = FingerMode::kBreak;
-        commands[i].contact_force = forces_[s];
-        if (FingerMemory* mem = Memory(input.fingers[i].id))
-          mem->break_hold = settings_.break_hold_steps;
-        broke = true;
+      const FingerInput& f = input.fingers[i];
+      const FingerMemory* mem = Memory(f.id);
+      urgency_[s] = -std::numeric_limits<double>::infinity();
+      if (mem != nullptr && mem->contact_steps < settings_.settle_steps) continue;
+      if (settings_.edge_margin >= 0.0) {
+        urgency_[s] = f.workspace->SignedDistance(f.position) + settings_.edge_margin;
       }
+      if (settings_.travel_limit >= 0.0 && shape_ != nullptr) {
+        urgency_[s] =
+            std::max(urgency_[s], (f.contact_point - target_[i]).norm() - settings_.travel_limit);
+      }
+    }
+    bool broke = false;
+    int holding = m;
+    for (;;) {
+      // The most urgent contact that wants to break (limit passed or field wins).
+      int pick = -1;
+      double best = -std::numeric_limits<double>::infinity();
+      for (int s = 0; s < m; ++s) {
+        const int i = contact_index_[s];
+        if (pending_[i]) continue;
+        const bool wins = field_.FieldWins(commands[i].field_force, forces_[s], normals_[i]);
+        if (!(urgency_[s] > 0.0) && !wins) continue;
+        const double score = urgency_[s] > 0.0 ? urgency_[s] : 0.0;
+        if (pick < 0 || score > best) {
+          pick = s;
+          best = score;
+        }
+      }
+      if (pick < 0 || holding - 1 < settings_.min_holding_contacts) break;
+      const int i = contact_index_[pick];
+      --holding;
+      pending_[i] = true;
+      pending_mode_[i] = commands[i].mode;
+      candidate_[i] = false;
+      commands[i].mode = FingerMode::kBreak;
+      commands[i].contact_force = forces_[pick];
+      if (FingerMemory* mem = Memory(input.fingers[i].id))
+        mem->break_hold = settings_.break_hold_steps;
+      broke = true;
     }
     if (!broke) break;
   }
@@ -229,6 +263,9 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       Eigen::Vector2d force = drive - settings_.free_damping * f.velocity;
       if (f.in_contact && settings_.lift_off_force > 0.0) {
         force = settings_.lift_off_force * normals_[i];
+      } else if (cmd.mode != FingerMode::kApproach && gap_[i] < settings_.clearance) {
+        const double inward = force.dot(normals_[i]);
+        if (inward < 0.0) force -= inward * normals_[i];
       }
       const double norm = force.norm();
       if (std::isfinite(f.max_force) && norm > f.max_force) force *= f.max_force / norm;

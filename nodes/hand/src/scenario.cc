@@ -284,6 +284,8 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   s.NonNegative("break_lift", &c->break_lift);
   s.NonNegative("lift_off_force", &c->lift_off_force);
   s.Integer("settle_steps", &c->settle_steps, 0, 1000000);
+  s.Number("travel_limit", &c->travel_limit);
+  s.NonNegative("clearance", &c->clearance);
   Section qp = s.Child("qp");
   qp.NonNegative("regularization", &c->qp.regularization);
   qp.Vector<3>("wrench_weights", &c->qp.wrench_weights, 0.0);

@@ -43,6 +43,16 @@ struct CoordinatorSettings {
   // After touching down, a finger is exempt from the edge rule for this many steps, so the grasp
   // settles before the next finger lets go.
   int settle_steps = 0;  // >= 0
+  // With a shape: a settled finger in contact also breaks when its contact point is farther
+  // than travel_limit from its chosen contact target (Fig. 5), so each finger works a sector of
+  // the surface around its target instead of sliding on into its neighbours' (large, overlapping
+  // workspaces). When more fingers want to break than min_holding_contacts allows, the ones
+  // farthest past their limit (edge or travel) break first.
+  double travel_limit = -1.0;  // [m] < 0 disables
+  // With a shape: a finger in kBreak or kReturnToWorkspace within clearance of the surface has the
+  // inward normal part of its drive removed, so a finger on its way back does not run into the
+  // object (only kApproach fingers touch down).
+  double clearance = 0.0;  // [m] >= 0, 0 disables
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -145,6 +155,9 @@ class Coordinator {
   std::array<Eigen::Vector2d, kMaxFingers> lift_target_{};  // break target, per finger index
   std::array<bool, kMaxFingers> pending_{};                 // broken in the last pass
   std::array<FingerMode, kMaxFingers> pending_mode_{};      // their mode before the break
+  std::array<Eigen::Vector2d, kMaxFingers> target_{};       // contact target, per finger index
+  std::array<double, kMaxFingers> gap_{};                   // distance to the surface [m]
+  std::array<double, kMaxFingers> urgency_{};               // past the break limits [m], per slot
 };
 
 }  // namespace palm::coordinator

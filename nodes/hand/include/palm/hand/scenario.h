@@ -23,10 +23,10 @@
 //             acceleration_feedforward}, ilqg: {horizon, max_iterations, warm_start,
 //             weights: {pose, velocity, control, terminal_factor}}}
 //   coordinator: {free_damping, break_hold_steps, edge_margin, min_holding_contacts, break_lift,
-//                 lift_off_force, settle_steps, qp: {regularization, wrench_weights,
-//                 min_normal_force, friction_coefficient, max_evaluations},
-//                 field: {k_e, length_scale, k_s, a, k_k, break_weight},
-//                 contact_point: {lookahead_time, blend}}
+//                 lift_off_force, settle_steps, travel_limit, clearance, qp: {regularization,
+//                 wrench_weights, min_normal_force, friction_coefficient, max_evaluations}, field:
+//                 {k_e, length_scale, k_s, a, k_k, break_weight}, contact_point: {lookahead_time,
+//                 blend}}
 //   reference: {kind: hold|sinusoid|circle|rotation, pose, start_time, ramp_time, amplitude,
 //               frequency, phase, radius, circle_frequency, angular_velocity}
 //   measures: {settle_time, drop_distance}
