@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <span>
 #include <vector>
 
 namespace palm::coordinator {
@@ -135,6 +136,183 @@ TEST(CoordinatorTest, UsesTheShapeForContactTargets) {
   EXPECT_NEAR(std::remainder(out[0].target_theta - M_PI / 2, 2 * M_PI), 0.0, 1e-3);
   EXPECT_EQ(out[0].mode, FingerMode::kApproach);
   EXPECT_LT(out[0].field_force.y(), 0.0);  // toward the top of the object, below the finger
+}
+
+// Settings for the regrasp tests: no push-off (F_s = 0), so the field never wins a break and only
+// the gait rules under test break contact.
+CoordinatorSettings GaitSettings() {
+  CoordinatorSettings s;
+  s.field.k_s = 0.0;
+  return s;
+}
+
+Eigen::Vector2d Sum(std::span<const FingerCommand> out, std::size_t n) {
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (out[i].mode == FingerMode::kContact) sum += out[i].contact_force;
+  }
+  return sum;
+}
+
+TEST(CoordinatorRegraspTest, EdgeBreakOnlyWhenTheOthersCarryTheWrench) {
+  // Contacts at the right, left and bottom, mu = 0.1; the side fingers are bounded to 5 N, so
+  // together they lift at most 2 * 0.1 * 5 = 1 N of the wrench (0, 9.81, 0).
+  CoordinatorSettings settings = GaitSettings();
+  settings.qp.friction_coefficient = 0.1;
+  settings.edge_margin = 0.01;
+  settings.min_holding_contacts = 2;
+  CircleWorkspace right(Eigen::Vector2d(kR, 0.0), 0.05);
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  // 4.5 cm from the contact at the bottom or right: 5 mm inside the edge, within the margin.
+  CircleWorkspace bottom_edge(Eigen::Vector2d(0.0, -kR - 0.045), 0.05);
+  CircleWorkspace right_edge(Eigen::Vector2d(kR + 0.045, 0.0), 0.05);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  std::vector<FingerCommand> out(kMaxFingers);
+  {
+    // Only the bottom contact can push up: its break is undone and it keeps holding.
+    Coordinator coordinator(settings);
+    std::vector<FingerInput> fingers = {Touching(1, 0.0, &right), Touching(2, M_PI, &left),
+                                        Touching(3, -M_PI / 2, &bottom_edge)};
+    fingers[0].max_force = fingers[1].max_force = 5.0;
+    in.fingers = fingers;
+    EXPECT_EQ(coordinator.Step(in, out), CoordinatorStatus::kOk);
+    EXPECT_EQ(out[2].mode, FingerMode::kContact);
+    EXPECT_EQ(coordinator.diagnostics().qp_solves, 3);  // all, without it, all again
+    EXPECT_EQ(coordinator.diagnostics().breaks, 0);
+    EXPECT_LT((Sum(out, 3) - in.wrench.head<2>()).norm(), 1e-3);
+    EXPECT_GT(out[2].contact_force.y(), 9.81 - 1.0 - 1e-3);
+  }
+  {
+    // The right contact at its edge carries nothing needed: it breaks, the others hold.
+    Coordinator coordinator(settings);
+    const std::vector<FingerInput> fingers = {
+        Touching(1, 0.0, &right_edge), Touching(2, M_PI, &left), Touching(3, -M_PI / 2, &bottom)};
+    in.fingers = fingers;
+    EXPECT_EQ(coordinator.Step(in, out), CoordinatorStatus::kOk);
+    EXPECT_EQ(out[0].mode, FingerMode::kBreak);
+    EXPECT_EQ(out[1].mode, FingerMode::kContact);
+    EXPECT_EQ(out[2].mode, FingerMode::kContact);
+    EXPECT_EQ(coordinator.diagnostics().breaks, 1);
+    EXPECT_LT((Sum(out, 3) - in.wrench.head<2>()).norm(), 1e-3);
+  }
+  {
+    // With min_holding_contacts = 3 not even the right one may go.
+    settings.min_holding_contacts = 3;
+    Coordinator coordinator(settings);
+    const std::vector<FingerInput> fingers = {
+        Touching(1, 0.0, &right_edge), Touching(2, M_PI, &left), Touching(3, -M_PI / 2, &bottom)};
+    in.fingers = fingers;
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[0].mode, FingerMode::kContact);
+    EXPECT_EQ(coordinator.diagnostics().qp_solves, 1);
+  }
+}
+
+TEST(CoordinatorRegraspTest, LiftOffPushesAlongTheOutwardNormal) {
+  CoordinatorSettings settings = GaitSettings();
+  settings.edge_margin = 0.01;
+  settings.lift_off_force = 2.0;
+  settings.break_hold_steps = 3;
+  CircleWorkspace right(Eigen::Vector2d(kR, 0.0), 0.05);
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  CircleWorkspace top_edge(Eigen::Vector2d(0.0, kR + 0.045), 0.05);
+  const double theta = M_PI / 2;
+  const double mass = 0.05;
+  const std::vector<FingerInput> fingers = {Touching(1, 0.0, &right), Touching(2, M_PI, &left),
+                                            Touching(3, -M_PI / 2, &bottom),
+                                            Touching(4, theta, &top_edge, mass)};
+  Coordinator coordinator(settings);
+  std::vector<FingerCommand> out(kMaxFingers);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  in.fingers = fingers;
+  // The step it breaks and the hold steps after, while the world still reports it touching:
+  // exactly lift_off_force along the outward normal (0, 1), plus its weight.
+  for (int step = 0; step < 3; ++step) {
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[3].mode, FingerMode::kBreak) << step;
+    EXPECT_NEAR(out[3].force.x(), 0.0, 1e-12) << step;
+    EXPECT_NEAR(out[3].force.y(), 2.0 + mass * 9.81, 1e-12) << step;
+    EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3) << step;
+  }
+}
+
+TEST(CoordinatorRegraspTest, TravelLimitBreaksTheFarthestSettledContactFirst) {
+  const auto disc = sim::ObjectShape::FromRadii({0.0, 2.0, 4.0}, {kR, kR, kR});
+  CoordinatorSettings settings = GaitSettings();
+  settings.travel_limit = 0.005;
+  settings.min_holding_contacts = 3;
+  settings.settle_steps = 5;
+  // Contacts at 0, pi/2, pi, -pi/2; the targets (the surface points toward the workspace
+  // centres) are 0.3 rad (9 mm) behind for finger 2 and 0.5 rad (15 mm) for finger 3, both past
+  // the 5 mm limit; fingers 1 and 4 are on their targets.
+  const double contact[4] = {0.0, M_PI / 2, M_PI, -M_PI / 2};
+  const double lag[4] = {0.0, 0.3, 0.5, 0.0};
+  std::vector<CircleWorkspace> ws;
+  for (int i = 0; i < 4; ++i) {
+    const double a = contact[i] - lag[i];
+    ws.emplace_back(Eigen::Vector2d(2 * kR * std::cos(a), 2 * kR * std::sin(a)), 0.05);
+  }
+  std::vector<FingerInput> fingers;
+  for (int i = 0; i < 4; ++i) fingers.push_back(Touching(i + 1, contact[i], &ws[i]));
+  Coordinator coordinator(settings, &disc);
+  std::vector<FingerCommand> out(kMaxFingers);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  in.fingers = fingers;
+  // Just touched down: exempt for settle_steps steps.
+  for (int step = 0; step < 5; ++step) {
+    coordinator.Step(in, out);
+    for (int i = 0; i < 4; ++i) EXPECT_EQ(out[i].mode, FingerMode::kContact) << step << " " << i;
+  }
+  // Settled: only one may break (three must hold), the one farthest past its limit.
+  coordinator.Step(in, out);
+  EXPECT_EQ(out[0].mode, FingerMode::kContact);
+  EXPECT_EQ(out[1].mode, FingerMode::kContact);
+  EXPECT_EQ(out[2].mode, FingerMode::kBreak);
+  EXPECT_EQ(out[3].mode, FingerMode::kContact);
+  EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3);
+}
+
+TEST(CoordinatorRegraspTest, ClearanceRemovesTheInwardDriveOfAReturningFinger) {
+  const auto disc = sim::ObjectShape::FromRadii({0.0, 2.0, 4.0}, {kR, kR, kR});
+  // The workspace is across the object: eq. 17 alone would spring the finger through it.
+  CircleWorkspace ws(Eigen::Vector2d(-0.1, 0.02), 0.05);
+  FingerInput f;
+  f.id = 1;
+  f.position = {kR + 0.002, 0.0};  // 2 mm off the surface, outward normal (1, 0)
+  f.workspace = &ws;
+  const std::vector<FingerInput> fingers = {f};
+  std::vector<FingerCommand> out(1);
+  CoordinatorInput in;
+  in.fingers = fingers;
+  CoordinatorSettings settings = GaitSettings();
+  const double k_k = settings.field.k_k;
+  {
+    Coordinator coordinator(settings, &disc);
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[0].mode, FingerMode::kReturnToWorkspace);
+    EXPECT_NEAR(out[0].force.x(), k_k * (-0.1 - f.position.x()), 1e-9);
+    EXPECT_NEAR(out[0].force.y(), k_k * 0.02, 1e-9);
+  }
+  settings.clearance = 0.01;
+  {
+    Coordinator coordinator(settings, &disc);
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[0].mode, FingerMode::kReturnToWorkspace);
+    EXPECT_NEAR(out[0].force.x(), 0.0, 1e-9);  // the inward part is gone
+    EXPECT_NEAR(out[0].force.y(), k_k * 0.02, 1e-9);
+  }
+  // Beyond the clearance the spring acts unchanged.
+  std::vector<FingerInput> far = fingers;
+  far[0].position = {kR + 0.02, 0.0};
+  in.fingers = far;
+  Coordinator coordinator(settings, &disc);
+  coordinator.Step(in, out);
+  EXPECT_NEAR(out[0].force.x(), k_k * (-0.1 - far[0].position.x()), 1e-9);
 }
 
 }  // namespace
