@@ -2,4 +2,5 @@
 add_subdirectory(support)
 if(PALM_WITH_DDS)
   add_subdirectory(interop)
+  add_subdirectory(integration)
 endif()

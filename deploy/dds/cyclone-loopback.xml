@@ -13,7 +13,7 @@
       <MaxAutoParticipantIndex>31</MaxAutoParticipantIndex>
       <Peers><Peer Address="127.0.0.1"/></Peers>
       <LeaseDuration>1s</LeaseDuration>
-      <SPDPInterval>250ms</SPDPInterval>
+      <SPDPInterval>100ms</SPDPInterval>
     </Discovery>
   </Domain>
 </CycloneDDS>

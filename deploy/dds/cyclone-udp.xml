@@ -4,7 +4,7 @@
   <Domain Id="any">
     <Discovery>
       <LeaseDuration>1s</LeaseDuration>
-      <SPDPInterval>250ms</SPDPInterval>
+      <SPDPInterval>100ms</SPDPInterval>
     </Discovery>
   </Domain>
 </CycloneDDS>

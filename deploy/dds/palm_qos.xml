@@ -30,7 +30,7 @@
         <builtin>
           <discovery_config>
             <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
-            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
             <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
           </discovery_config>
           <!-- a non-empty metatraffic unicast list suppresses the default multicast locator -->
@@ -51,7 +51,7 @@
         <builtin>
           <discovery_config>
             <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
-            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
             <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
           </discovery_config>
         </builtin>
@@ -64,7 +64,7 @@
         <builtin>
           <discovery_config>
             <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
-            <leaseAnnouncement><sec>0</sec><nanosec>250000000</nanosec></leaseAnnouncement>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
             <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
           </discovery_config>
         </builtin>

@@ -159,21 +159,19 @@ class CoordinatorNode {
         wrench = wrench_;
         fresh_wrench_ = false;
       }
-      if (!first && wrench.step == done_step) {
-        // The planner answered a resent step: resend this step's commands (lockstep recovery).
-        for (const auto& c : commands) command_writer_->Write(c);
-        continue;
-      }
       const auto cycle_start = Clock::now();
       ApplyMembership();
       {
         std::unique_lock lock(mutex_);
-        if (o_.clock == node::Clock::kLockstep) {
-          // Everything of this step, or what has come within the deadline.
-          cv_.wait_for(lock, std::chrono::duration<double>(deadline_), [&] {
+        {
+          // Everything of this step, or what has come within the bound: the deadline in lockstep,
+          // half a period in realtime (then the newest states are used).
+          const double bound = o_.clock == node::Clock::kLockstep ? deadline_ : 0.5 * period_;
+          cv_.wait_for(lock, std::chrono::duration<double>(bound), [&] {
             if (!has_object_ || object_.step != wrench.step) return false;
             for (const auto& [id, f] : fingers_) {
               if (f.known && !f.stale && (!f.has_state || f.state.step != wrench.step)) {
+                // (a stale finger is not waited for)
                 return false;
               }
             }
@@ -184,19 +182,29 @@ class CoordinatorNode {
         object = object_;
         states.clear();
         for (const auto& [id, f] : fingers_) {
-          const bool usable = f.known && f.has_state && !f.stale &&
+          // A finger that missed its deadline is left out once the world has moved on without it;
+          // when the whole set stalls (the world too) nobody is to blame and nobody is left out.
+          const bool lagging = f.stale && f.state.step < object.step;
+          const bool usable = f.known && f.has_state && !lagging &&
                               (o_.clock == node::Clock::kRealtime || f.state.step == wrench.step);
           if (usable) states.push_back(f.state);
         }
         counters_.live_fingers = static_cast<std::uint32_t>(fingers_.size());
       }
-      commands.clear();
-      stage_.Step(wrench, object, states, &commands);
-      const std::int64_t stamp = node::NowNs();
-      for (auto& c : commands) {
-        c.stamp_ns = stamp;
-        command_writer_->Write(c);
+      // A repeated step (the world resending it in lockstep) over the same fingers gets the same
+      // commands again; with another finger set it is solved anew.
+      const bool repeat = !first && wrench.step == done_step &&
+                          std::equal(states.begin(), states.end(), commands.begin(), commands.end(),
+                                     [](const msg::FingerState& s, const msg::FingerCommand& c) {
+                                       return s.finger_id == c.finger_id;
+                                     });
+      if (!repeat) {
+        commands.clear();
+        stage_.Step(wrench, object, states, &commands);
+        const std::int64_t stamp = node::NowNs();
+        for (auto& c : commands) c.stamp_ns = stamp;
       }
+      for (const auto& c : commands) command_writer_->Write(c);
       counters_.rejected.store(std::max(counters_.rejected.load(), stage_.rejected()));
       done_step = wrench.step;
       first = false;
@@ -254,13 +262,6 @@ class CoordinatorNode {
   hand::CoordinatorStage stage_;
   const double period_;
   const double deadline_;
-  std::unique_ptr<transport::Participant> participant_;
-  std::unique_ptr<transport::Writer<msg::FingerCommand>> command_writer_;
-  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptor_reader_;
-  std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
-  std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
-  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
-  std::unique_ptr<node::Diagnostics> diagnostics_;
 
   std::mutex mutex_;
   std::condition_variable cv_;
@@ -274,6 +275,14 @@ class CoordinatorNode {
   bool fresh_wrench_ = false;
   node::Counters counters_;
   node::LoopStats loop_;
+  // DDS entities last: destroyed first, so no listener runs on members already gone.
+  std::unique_ptr<transport::Participant> participant_;
+  std::unique_ptr<transport::Writer<msg::FingerCommand>> command_writer_;
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptor_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
+  std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
+  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
+  std::unique_ptr<node::Diagnostics> diagnostics_;
 };
 
 int Main(int argc, char** argv) {

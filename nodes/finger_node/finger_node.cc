@@ -170,7 +170,10 @@ class FingerNode {
         }
         joints = joints_;
         sense = fresh_joints_;
-        safe = misses_in_row_ >= static_cast<std::uint32_t>(o_.safe_after);
+        // Commands are lost when their deadline passes again and again while the plant moves on
+        // (its joint states keep coming); a stall of the whole set (the world too) is not a loss.
+        const bool plant_moved_on = !has_command_ || joints.step >= command_.step + 2;
+        safe = misses_in_row_ >= static_cast<std::uint32_t>(o_.safe_after) && plant_moved_on;
         // A command is used for the joint state of its own step in lockstep, as it is in realtime.
         act = fresh_command_ && !safe &&
               (o_.node.clock == node::Clock::kRealtime || command_.step == joints.step);
@@ -242,12 +245,6 @@ class FingerNode {
   const double period_;
   const double deadline_;
   node::Counters counters_;
-  std::unique_ptr<transport::Participant> participant_;
-  std::unique_ptr<Plant> plant_;
-  std::unique_ptr<transport::Writer<msg::FingerDescriptor>> descriptor_writer_;
-  std::unique_ptr<transport::Writer<msg::FingerState>> state_writer_;
-  std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
-  std::unique_ptr<node::Diagnostics> diagnostics_;
 
   std::mutex mutex_;
   std::condition_variable cv_;
@@ -262,6 +259,13 @@ class FingerNode {
   msg::FingerActuation last_actuation_;
   bool has_actuation_ = false;
   node::LoopStats loop_;
+  // DDS entities last: destroyed first, so no listener runs on members already gone.
+  std::unique_ptr<transport::Participant> participant_;
+  std::unique_ptr<Plant> plant_;
+  std::unique_ptr<transport::Writer<msg::FingerDescriptor>> descriptor_writer_;
+  std::unique_ptr<transport::Writer<msg::FingerState>> state_writer_;
+  std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
+  std::unique_ptr<node::Diagnostics> diagnostics_;
 };
 
 int Main(int argc, char** argv) {

@@ -88,11 +88,6 @@ class PlannerNode {
  private:
   node::NodeOptions o_;
   hand::PlannerStage stage_;
-  std::unique_ptr<transport::Participant> participant_;
-  std::unique_ptr<transport::Writer<msg::WrenchCommand>> wrench_writer_;
-  std::unique_ptr<transport::Writer<msg::ObjectReference>> reference_writer_;
-  std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
-  std::unique_ptr<node::Diagnostics> diagnostics_;
   std::mutex mutex_;
   std::condition_variable cv_;
   msg::ObjectState object_;
@@ -102,6 +97,12 @@ class PlannerNode {
   bool has_output_ = false;
   node::Counters counters_;
   node::LoopStats loop_;
+  // DDS entities last: destroyed first, so no listener runs on members already gone.
+  std::unique_ptr<transport::Participant> participant_;
+  std::unique_ptr<transport::Writer<msg::WrenchCommand>> wrench_writer_;
+  std::unique_ptr<transport::Writer<msg::ObjectReference>> reference_writer_;
+  std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
+  std::unique_ptr<node::Diagnostics> diagnostics_;
 };
 
 int Main(int argc, char** argv) {

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <condition_variable>
 #include <cstdio>
 #include <fstream>
@@ -43,7 +44,6 @@ struct Options {
 struct LiveFinger {
   msg::FingerActuation actuation;  // newest
   bool has_actuation = false;
-  Clock::time_point received;
 };
 
 class WorldNode {
@@ -53,7 +53,8 @@ class WorldNode {
         scenario_(std::move(scenario)),
         stage_(scenario_),
         period_(o_.node.period_s > 0 ? o_.node.period_s : scenario_.time_step),
-        deadline_(node::DeadlineFor(o_.node, period_)) {
+        deadline_(node::DeadlineFor(o_.node, period_)),
+        deadline_steps_(static_cast<std::uint64_t>(std::ceil(deadline_ / period_))) {
     if (!o_.record.empty()) {
       csv_.open(o_.record);
       if (!csv_) throw std::runtime_error("cannot write the recording '" + o_.record + "'");
@@ -95,7 +96,6 @@ class WorldNode {
                }
                it->second.actuation = a;
                it->second.has_actuation = true;
-               it->second.received = Clock::now();
                cv_.notify_all();
              },
          .on_deadline_missed =
@@ -162,10 +162,18 @@ class WorldNode {
       const auto cycle_start = Clock::now();
       ApplyMembership();
       Publish();
-      if (o_.node.clock == node::Clock::kLockstep) {
-        CollectLockstep(k == 0 ? o_.start_timeout_s : deadline_);
+      if (k == 0) {
+        // The first step waits for the whole chain, whatever the clock: every starting finger's
+        // actuation proves its commands flow before the clock starts.
+        CollectLockstep(o_.start_timeout_s);
+        tick = Clock::now();
+      } else if (o_.node.clock == node::Clock::kLockstep) {
+        CollectLockstep(deadline_);
       } else {
+        // The step integrates with the actuation answering this state when it comes within the
+        // period (as on a rig whose loop is faster than its period), else with the newest.
         tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
+        CollectRealtime(tick - std::chrono::microseconds(200));
         std::this_thread::sleep_until(tick);
       }
       ApplyActuation();
@@ -264,8 +272,10 @@ class WorldNode {
       if (node::StopRequested()) return true;
       // The wrench of this step is recorded with it.
       if (wrench_reader_->matched() > 0 && last_wrench_.step != k) return false;
+      // A finger that joined is waited for once it has answered a first time.
       for (const auto& [id, f] : live_) {
-        if (!f.has_actuation || f.actuation.step != k) return false;
+        if (f.has_actuation && f.actuation.step != k) return false;
+        if (!f.has_actuation && k == 0) return false;
       }
       return true;
     };
@@ -282,7 +292,7 @@ class WorldNode {
     }
     std::lock_guard lock(mutex_);
     for (const auto& [id, f] : live_) {
-      if (!f.has_actuation || f.actuation.step != k) {
+      if ((f.has_actuation || k == 0) && (!f.has_actuation || f.actuation.step != k)) {
         ++lockstep_misses_;
         if (lockstep_misses_ <= 10 || lockstep_misses_ % 1000 == 0) {
           node::Log("step %llu: no actuation of finger %u within %.3f s, stepping on without it",
@@ -292,16 +302,35 @@ class WorldNode {
     }
   }
 
+  void CollectRealtime(Clock::time_point until) {
+    const std::uint64_t k = stage_.step();
+    std::unique_lock lock(mutex_);
+    cv_.wait_until(lock, until, [&] {
+      if (node::StopRequested()) return true;
+      for (const auto& [id, f] : live_) {
+        if (!f.has_actuation || f.actuation.step != k) return false;
+      }
+      return true;
+    });
+  }
+
   void ApplyActuation() {
     const std::uint64_t k = stage_.step();
-    const auto now = Clock::now();
     std::lock_guard lock(mutex_);
     for (auto& [id, f] : live_) {
       if (!f.has_actuation) continue;
+      // Realtime: an answer to one of the last deadline's worth of steps is still used. Counted in
+      // steps, not seconds, so that a stall of the world itself does not age its fingers' answers.
       const bool fresh = o_.node.clock == node::Clock::kLockstep
                              ? f.actuation.step == k
-                             : std::chrono::duration<double>(now - f.received).count() <= deadline_;
-      if (fresh && !stage_.Apply(f.actuation)) ++counters_.rejected;
+                             : f.actuation.step + deadline_steps_ >= k;
+      if (!fresh) continue;
+      if (f.actuation.step == k) {
+        ++current_actuations_;
+      } else {
+        ++late_actuations_;
+      }
+      if (!stage_.Apply(f.actuation)) ++counters_.rejected;
     }
   }
 
@@ -322,14 +351,20 @@ class WorldNode {
   }
 
   int Finish() {
+    double p50 = 0, p99 = 0, max = 0;
+    loop_.Percentiles(&p50, &p99, &max);
+    node::Log("step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
+              p50 * 1e3, p99 * 1e3, max * 1e3);
     const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
     std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
                 hand::SummaryJson(summary).c_str());
     std::fflush(stdout);
     csv_.close();
-    node::Log("done: %llu steps, %llu resends, %llu lockstep misses, %llu deadline misses, "
-              "%llu rejected",
+    node::Log("done: %llu steps, actuations of their own step %llu, older %llu, %llu resends, "
+              "%llu lockstep misses, %llu deadline misses, %llu rejected",
               static_cast<unsigned long long>(stage_.step()),
+              static_cast<unsigned long long>(current_actuations_),
+              static_cast<unsigned long long>(late_actuations_),
               static_cast<unsigned long long>(resends_),
               static_cast<unsigned long long>(lockstep_misses_),
               static_cast<unsigned long long>(counters_.deadline_missed.load()),
@@ -342,18 +377,9 @@ class WorldNode {
   hand::WorldStage stage_;
   const double period_;
   const double deadline_;
+  const std::uint64_t deadline_steps_;
   std::ofstream csv_;
   std::unique_ptr<hand::RunRecorder> recorder_;
-  std::unique_ptr<transport::Participant> participant_;
-  std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
-  std::unique_ptr<transport::Writer<msg::JointState>> joint_writer_;
-  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptor_reader_;
-  std::unique_ptr<transport::Reader<msg::FingerActuation>> actuation_reader_;
-  std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
-  std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
-  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
-  std::unique_ptr<transport::Reader<msg::ObjectReference>> reference_reader_;
-  std::unique_ptr<node::Diagnostics> diagnostics_;
 
   std::mutex mutex_;
   std::condition_variable cv_;
@@ -371,7 +397,20 @@ class WorldNode {
   node::LoopStats loop_;
   std::uint64_t lockstep_misses_ = 0;
   std::uint64_t resends_ = 0;
+  std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
+  std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
   std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)
+  // DDS entities last: destroyed first, so no listener runs on members already gone.
+  std::unique_ptr<transport::Participant> participant_;
+  std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
+  std::unique_ptr<transport::Writer<msg::JointState>> joint_writer_;
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptor_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerActuation>> actuation_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
+  std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
+  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
+  std::unique_ptr<transport::Reader<msg::ObjectReference>> reference_reader_;
+  std::unique_ptr<node::Diagnostics> diagnostics_;
 };
 
 int Main(int argc, char** argv) {

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -107,7 +108,9 @@ int TestDomainId() {
   if (const char* d = std::getenv("PALM_TEST_DOMAIN"); d != nullptr && *d != '\0') {
     return std::atoi(d);
   }
-  return 1 + static_cast<int>(::getpid() % 200);
+  // A new id at each call too, for test binaries that run several cases in one process.
+  static std::atomic<int> calls{0};
+  return 1 + static_cast<int>((::getpid() * 7 + calls++) % 200);
 }
 
 std::string MakeTempDir(const std::string& prefix) {

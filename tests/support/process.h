@@ -49,8 +49,9 @@ class Process {
   std::string log_file_;
 };
 
-/// A DDS domain id for this test process: $PALM_TEST_DOMAIN when set, else one derived from the
-/// process id in 1..200 (both vendors accept up to 230), so parallel test processes stay apart.
+/// A DDS domain id for this test: $PALM_TEST_DOMAIN when set, else one derived from the process id
+/// and a per-process call count, in 1..200 (both vendors accept up to 230), so that parallel test
+/// processes and successive tests of one process stay apart.
 int TestDomainId();
 
 /// A fresh directory under the system temporary directory, for a test's logs.

@@ -239,7 +239,10 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     while (reader->take_next_sample(sample_, &info) == ReturnCode_t::RETCODE_OK) {
       if (info.valid_data) {
         type_.from_vendor(sample_, message_);
-        if (ops_.keyed) RememberKey(info.instance_handle);
+        if (ops_.keyed) {
+          RememberKey(info.instance_handle);
+          written_by_[info.publication_handle].insert(info.instance_handle);
+        }
         if (callbacks_.on_data) callbacks_.on_data(message_, {info.source_timestamp.to_ns()});
       } else if (info.instance_state != dds::ALIVE_INSTANCE_STATE) {
         EndInstance(info);
@@ -250,6 +253,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   void on_subscription_matched(dds::DataReader*,
                                const dds::SubscriptionMatchedStatus& s) override {
     matched_ = s.current_count;
+    if (s.current_count_change < 0) WriterGone(s.last_publication_handle);
     if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
   }
   void on_requested_deadline_missed(dds::DataReader*,
@@ -281,6 +285,26 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     ops_.copy_key(message_, it->second);
   }
 
+  // Fast DDS 2.9 does not always turn the loss of a writer (its participant's lease expired) into a
+  // NOT_ALIVE_NO_WRITERS sample: end here every instance that writer alone wrote.
+  void WriterGone(const dds::InstanceHandle_t& writer) {
+    std::lock_guard lock(mutex_);
+    auto gone = written_by_.find(writer);
+    if (gone == written_by_.end()) return;
+    const std::set<dds::InstanceHandle_t> instances = std::move(gone->second);
+    written_by_.erase(gone);
+    for (const auto& instance : instances) {
+      bool other_writer = false;
+      for (const auto& [w, written] : written_by_) other_writer = other_writer || written.count(instance);
+      if (other_writer) continue;
+      auto it = keys_.find(instance);
+      if (it == keys_.end()) continue;
+      if (callbacks_.on_instance_end) callbacks_.on_instance_end(it->second, InstanceEnd::kNoWriters);
+      ops_.destroy(it->second);
+      keys_.erase(it);
+    }
+  }
+
   void EndInstance(const dds::SampleInfo& info) {
     auto it = keys_.find(info.instance_handle);
     if (it == keys_.end()) return;  // an instance this reader never saw alive
@@ -304,6 +328,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   dds::DataReader* reader_ = nullptr;
   std::mutex mutex_;
   std::map<dds::InstanceHandle_t, void*> keys_;
+  std::map<dds::InstanceHandle_t, std::set<dds::InstanceHandle_t>> written_by_;  // writer -> instances
   std::atomic<int> matched_{0};
 };
 

@@ -1,0 +1,142 @@
+#include "integration/node_set.h"
+
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include "palm/transport/topics.h"
+
+namespace palm::testing {
+
+NodeSet::NodeSet(std::string scenario, int domain, std::string clock, std::string dir)
+    : scenario_(std::move(scenario)), clock_(std::move(clock)), dir_(std::move(dir)),
+      domain_(domain) {}
+
+NodeSet::~NodeSet() {
+  for (auto& [name, p] : nodes_) p->Stop(std::chrono::milliseconds(3000));
+}
+
+Process& NodeSet::Start(const std::string& name, const std::string& exe,
+                        std::vector<std::string> args) {
+  const std::vector<std::string> common = {"--config", scenario_, "--domain",
+                                           std::to_string(domain_), "--clock", clock_};
+  args.insert(args.end(), common.begin(), common.end());
+  auto it = nodes_.find(name);
+  if (it != nodes_.end()) it->second->Stop();
+  auto p = std::make_unique<Process>(Process::Start(exe, args, dir_ + "/" + name + ".log"));
+  auto& slot = nodes_[name];
+  slot = std::move(p);
+  return *slot;
+}
+
+Process& NodeSet::StartWorld(const std::string& dds, const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {"--dds", dds, "--record", dir_ + "/world.csv"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return Start("world", PALM_WORLD_EXE, args);
+}
+
+Process& NodeSet::StartPlanner(const std::string& dds) {
+  return Start("planner", PALM_PLANNER_EXE, {"--dds", dds});
+}
+
+Process& NodeSet::StartCoordinator(const std::string& dds, const std::string& name) {
+  return Start(name, PALM_COORDINATOR_EXE, {"--dds", dds});
+}
+
+Process& NodeSet::StartFinger(std::uint32_t id, const std::string& dds) {
+  return Start("finger" + std::to_string(id), PALM_FINGER_EXE,
+               {"--id", std::to_string(id), "--dds", dds});
+}
+
+std::string NodeSet::Logs() const {
+  std::string all;
+  for (const auto& [name, p] : nodes_) {
+    std::string log = p->Log();
+    if (log.size() > 6000) log = "...\n" + log.substr(log.size() - 6000);
+    all += "----- " + name + " -----\n" + log;
+  }
+  return all;
+}
+
+Observer::Observer(int domain) {
+  transport::ParticipantOptions o;
+  o.backend = transport::Backend::kCyclone;
+  o.domain_id = domain;
+  o.name = "palm_test_observer";
+  participant_ = transport::Participant::Create(o);
+  commands_ = participant_->CreateReader<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kMonitorProfile,
+      {.on_data = [this](const msg::FingerCommand& c, const transport::SampleInfo&) {
+        std::lock_guard lock(mutex_);
+        auto& f = fingers_[c.finger_id];
+        const auto now = Clock::now();
+        if (!f.first_command) f.first_command = now;
+        f.last_command = now;
+        f.command = c;
+      }});
+  states_ = participant_->CreateReader<msg::FingerState>(
+      topics::kFingerState, topics::kMonitorProfile,
+      {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
+        std::lock_guard lock(mutex_);
+        auto& f = fingers_[s.finger_id];
+        f.state = s;
+        f.last_state = Clock::now();
+      }});
+  objects_ = participant_->CreateReader<msg::ObjectState>(
+      topics::kObjectState, topics::kMonitorProfile,
+      {.on_data = [this](const msg::ObjectState& s, const transport::SampleInfo&) {
+        std::lock_guard lock(mutex_);
+        object_ = s;
+        ++object_samples_;
+      }});
+}
+
+Observer::FingerLog Observer::Finger(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  auto it = fingers_.find(id);
+  return it == fingers_.end() ? FingerLog{} : it->second;
+}
+
+msg::ObjectState Observer::Object() const {
+  std::lock_guard lock(mutex_);
+  return object_;
+}
+
+std::uint64_t Observer::object_samples() const {
+  std::lock_guard lock(mutex_);
+  return object_samples_;
+}
+
+void Observer::Reset(std::uint32_t id) {
+  std::lock_guard lock(mutex_);
+  fingers_.erase(id);
+}
+
+std::vector<std::vector<double>> ReadObjectTrajectory(const std::string& csv) {
+  std::ifstream in(csv);
+  if (!in) throw std::runtime_error("cannot read " + csv);
+  std::string line;
+  std::getline(in, line);  // header: t, step, x, y, theta, vx, vy, omega, ...
+  std::vector<std::vector<double>> rows;
+  while (std::getline(in, line)) {
+    std::stringstream s(line);
+    std::string cell;
+    std::vector<double> row;
+    for (int c = 0; c < 8 && std::getline(s, cell, ','); ++c) {
+      if (c >= 2) row.push_back(std::stod(cell));
+    }
+    rows.push_back(row);
+  }
+  return rows;
+}
+
+std::string LastJsonLine(const std::string& text) {
+  std::stringstream s(text);
+  std::string line, last;
+  while (std::getline(s, line)) {
+    if (!line.empty() && line[0] == '{') last = line;
+  }
+  return last;
+}
+
+}  // namespace palm::testing

@@ -1,0 +1,227 @@
+// Multi-process tests of the node set: each node its own process and DDS participant, traffic on
+// 127.0.0.1 (loopback profile) on a domain id of this test process, every process ended by PID.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cmath>
+#include <filesystem>
+#include <thread>
+
+#include "integration/node_set.h"
+
+namespace palm::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+const std::string kScenarios = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/";
+
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+
+class NodesTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = MakeTempDir("palm_nodes_");
+    domain_ = TestDomainId();
+  }
+  void TearDown() override {
+    EXPECT_TRUE(shm_.NewSegments().empty()) << "shared-memory segments were left behind";
+    shm_.Remove();
+    if (!HasFailure()) std::filesystem::remove_all(dir_);
+  }
+  std::string dir_;
+  int domain_ = 0;
+  ShmWatch shm_;
+};
+
+// ---- lockstep: the distributed run equals the in-process run --------------------------------
+
+struct Mix {
+  const char* name;
+  const char* world;
+  const char* planner;
+  const char* coordinator;
+  const char* fingers[3];
+};
+
+class Lockstep : public NodesTest, public ::testing::WithParamInterface<Mix> {};
+
+TEST_P(Lockstep, EqualsTheInProcessRun) {
+  const Mix& mix = GetParam();
+  const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
+  Process reference = Process::Start(
+      PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
+      dir_ + "/palm_run.log");
+  ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
+
+  NodeSet nodes(scenario, domain_, "lockstep", dir_);
+  nodes.StartPlanner(mix.planner);
+  nodes.StartCoordinator(mix.coordinator);
+  for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, mix.fingers[i]);
+  Process& world = nodes.StartWorld(mix.world);
+  ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
+
+  const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
+  const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
+  ASSERT_EQ(actual.size(), expected.size());
+  double worst = 0.0;
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    for (std::size_t c = 0; c < expected[k].size(); ++c) {
+      worst = std::max(worst, std::abs(actual[k][c] - expected[k][c]));
+    }
+  }
+  EXPECT_LE(worst, 1e-9) << "largest difference of the object's state over " << expected.size()
+                         << " steps";
+  std::printf("[ measure  ] %s: %zu steps, largest state difference %.3g\n", mix.name,
+              expected.size(), worst);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Vendors, Lockstep,
+    ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
+                      Mix{"cyclone", "cyclone", "cyclone", "cyclone", {"cyclone", "cyclone", "cyclone"}},
+                      Mix{"mixed", "fastdds", "cyclone", "fastdds", {"cyclone", "fastdds", "cyclone"}}),
+    [](const auto& info) { return std::string(info.param.name); });
+
+// ---- realtime: fingers join and leave while the object is held -------------------------------
+
+// The node set holds the object while fingers join, leave and die, and while other nodes die. Each
+// case runs under both clocks.
+class Realtime : public NodesTest, public ::testing::WithParamInterface<const char*> {
+ protected:
+  const char* clock() const { return GetParam(); }
+  // Four-finger hold at 200 Hz for `seconds`; starts fingers `ids` (the world waits for them).
+  void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds,
+                 const char* dds = "fastdds") {
+    nodes.StartPlanner(dds);
+    nodes.StartCoordinator("cyclone");
+    for (std::uint32_t id : ids) nodes.StartFinger(id, dds);
+    nodes.StartWorld(dds, {"--steps", std::to_string(static_cast<int>(seconds * 200)),
+                           "--wait-fingers", std::to_string(ids.size())});
+  }
+  // Waits until the object has been held for `seconds` of realtime steps.
+  bool Held(const Observer& o, double seconds) {
+    return WaitUntil([&] { return o.Object().step >= seconds * 200; }, 60s);
+  }
+  // The world ran to its end and did not drop the object.
+  void ExpectNotDropped(NodeSet& nodes) {
+    Process& world = nodes.Get("world");
+    ASSERT_EQ(world.WaitFor(90s), 0) << nodes.Logs();
+    const std::string summary = LastJsonLine(world.Log());
+    ASSERT_FALSE(summary.empty()) << world.Log();
+    EXPECT_NE(summary.find("\"dropped\":false"), std::string::npos) << summary;
+  }
+  const std::string scenario_ = kScenarios + "hold_4f.yaml";
+};
+
+TEST_P(Realtime, AFingerStartedMidRunIsUsedWithinOneSecond) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2}, 6.0);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  const auto start = Clock::now();
+  nodes.StartFinger(3, "fastdds");  // the world's vendor: a mixed pair takes about 1 s longer to discover (see the notes)
+  ASSERT_TRUE(WaitUntil([&] { return observer.Finger(3).first_command.has_value(); }, 5s))
+      << nodes.Logs();
+  const double join = Seconds(*observer.Finger(3).first_command - start);
+  std::printf("[ measure  ] join: process start to first command %.3f s\n", join);
+  EXPECT_LT(join, 1.0);
+  ExpectNotDropped(nodes);
+}
+
+TEST_P(Realtime, AFingerStoppedBySigtermIsReplacedAndTheObjectHeld) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 6.0);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  const auto stop = Clock::now();
+  nodes.Get("finger2").Signal(SIGTERM);
+  ASSERT_EQ(nodes.Get("finger2").WaitFor(5s), 0) << nodes.Logs();
+  std::this_thread::sleep_for(300ms);  // commands would keep coming in this window if it stayed
+  const auto last = observer.Finger(2).last_command;
+  ASSERT_TRUE(last.has_value());
+  const double exclusion = std::max(0.0, Seconds(*last - stop));
+  std::printf("[ measure  ] SIGTERM: last command %.4f s after the signal\n", exclusion);
+  EXPECT_LT(exclusion, 0.1);
+  ExpectNotDropped(nodes);
+}
+
+TEST_P(Realtime, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 6.0);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  const auto kill = Clock::now();
+  nodes.Get("finger2").Signal(SIGKILL);
+  std::this_thread::sleep_for(500ms);
+  const auto last = observer.Finger(2).last_command;
+  ASSERT_TRUE(last.has_value());
+  const double exclusion = std::max(0.0, Seconds(*last - kill));
+  std::printf("[ measure  ] SIGKILL: last command %.4f s after the kill\n", exclusion);
+  EXPECT_LT(exclusion, 0.25);
+  EXPECT_TRUE(WaitUntil(
+      [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
+      << nodes.Logs();
+  ExpectNotDropped(nodes);
+}
+
+// ---- safety ----------------------------------------------------------------------------------
+
+bool AllSafe(const Observer& o, std::initializer_list<std::uint32_t> ids) {
+  for (std::uint32_t id : ids) {
+    if (o.Finger(id).state.mode != msg::FingerMode::kSafe) return false;
+  }
+  return true;
+}
+
+TEST_P(Realtime, FingersGoSafeOnTheirOwnWhenCommandsStop) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 5.0);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  const auto kill = Clock::now();
+  nodes.Get("coordinator").Signal(SIGKILL);
+  ASSERT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
+  std::printf("[ measure  ] coordinator killed: all fingers safe after %.3f s\n",
+              Seconds(Clock::now() - kill));
+}
+
+TEST_P(Realtime, APlannerThatDiesMakesTheFingersGoSafe) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 5.0);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  nodes.Get("planner").Signal(SIGKILL);
+  EXPECT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
+}
+
+TEST_P(Realtime, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 8.0);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  nodes.Get("coordinator").Signal(SIGKILL);
+  ASSERT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
+  for (std::uint32_t id : {0u, 1u, 2u, 3u}) observer.Reset(id);
+  const auto restart = Clock::now();
+  nodes.StartCoordinator("fastdds", "coordinator2");
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        for (std::uint32_t id : {0u, 1u, 2u, 3u}) {
+          const auto f = observer.Finger(id);
+          if (!f.first_command || f.state.mode == msg::FingerMode::kSafe) return false;
+        }
+        return true;
+      },
+      5s))
+      << nodes.Logs();
+  std::printf("[ measure  ] coordinator restarted: every finger commanded again after %.3f s\n",
+              Seconds(Clock::now() - restart));
+}
+
+INSTANTIATE_TEST_SUITE_P(Clocks, Realtime, ::testing::Values("realtime", "lockstep"),
+                         [](const auto& info) { return std::string(info.param); });
+
+}  // namespace
+}  // namespace palm::testing
