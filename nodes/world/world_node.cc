@@ -170,10 +170,16 @@ class WorldNode {
       } else if (o_.node.clock == node::Clock::kLockstep) {
         CollectLockstep(deadline_);
       } else {
-        // The step integrates with the actuation answering this state when it comes within the
-        // period (as on a rig whose loop is faster than its period), else with the newest.
+        // The step integrates with the actuations answering its state. They normally come well
+        // within the period; when a cycle runs late (a wake-up of any node in the chain can take
+        // milliseconds on a shared machine) the simulated plant waits for them, up to the
+        // deadline, rather than integrating with stale torques; the clock then catches up. Past
+        // the deadline each finger's newest answer is used.
         tick += std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(period_));
-        CollectRealtime(tick - std::chrono::microseconds(200));
+        const auto latest = tick + std::chrono::duration_cast<Clock::duration>(
+                                       std::chrono::duration<double>(deadline_ - period_));
+        if (!CollectRealtime(latest)) ++late_steps_;
+        if (Clock::now() > tick) ++overrun_steps_;
         std::this_thread::sleep_until(tick);
       }
       ApplyActuation();
@@ -302,13 +308,14 @@ class WorldNode {
     }
   }
 
-  void CollectRealtime(Clock::time_point until) {
+  // True when every live finger answered this step before `until`.
+  bool CollectRealtime(Clock::time_point until) {
     const std::uint64_t k = stage_.step();
     std::unique_lock lock(mutex_);
-    cv_.wait_until(lock, until, [&] {
+    return cv_.wait_until(lock, until, [&] {
       if (node::StopRequested()) return true;
       for (const auto& [id, f] : live_) {
-        if (!f.has_actuation || f.actuation.step != k) return false;
+        if (f.has_actuation && f.actuation.step != k) return false;
       }
       return true;
     });
@@ -355,6 +362,11 @@ class WorldNode {
     loop_.Percentiles(&p50, &p99, &max);
     node::Log("step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
               p50 * 1e3, p99 * 1e3, max * 1e3);
+    if (o_.node.clock == node::Clock::kRealtime) {
+      node::Log("realtime: %llu steps after their tick, %llu past the deadline",
+                static_cast<unsigned long long>(overrun_steps_),
+                static_cast<unsigned long long>(late_steps_));
+    }
     const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
     std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
                 hand::SummaryJson(summary).c_str());
@@ -397,6 +409,8 @@ class WorldNode {
   node::LoopStats loop_;
   std::uint64_t lockstep_misses_ = 0;
   std::uint64_t resends_ = 0;
+  std::uint64_t overrun_steps_ = 0;  // realtime: steps integrated after their tick
+  std::uint64_t late_steps_ = 0;     // realtime: steps whose answers missed the deadline
   std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
   std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
   std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)

@@ -1,14 +1,25 @@
-# Multi-process tests of the node set (label integration).
-add_executable(palm_nodes_tests nodes_test.cc node_set.cc)
-target_include_directories(palm_nodes_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_compile_definitions(palm_nodes_tests PRIVATE
+# Multi-process tests of the node set: palm_nodes_tests (label integration) in the default suite;
+# palm_realtime_hold_tests (label realtime): holding through finger changes under the wall clock.
+add_library(palm_node_set STATIC node_set.cc)
+target_include_directories(palm_node_set PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
+target_link_libraries(palm_node_set PUBLIC palm_test_support palm_transport GTest::gtest PRIVATE palm_warnings)
+target_compile_definitions(palm_node_set PRIVATE
   PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PALM_WORLD_EXE="$<TARGET_FILE:palm_world>"
   PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner_node>"
   PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator_node>"
   PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>")
-target_link_libraries(palm_nodes_tests PRIVATE
-  palm_test_support palm_transport GTest::gtest_main palm_warnings)
-add_dependencies(palm_nodes_tests palm_world palm_planner_node palm_coordinator_node palm_finger palm_run)
+add_dependencies(palm_node_set palm_world palm_planner_node palm_coordinator_node palm_finger palm_run)
+
+add_executable(palm_nodes_tests nodes_test.cc)
+target_compile_definitions(palm_nodes_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PALM_RUN_EXE="$<TARGET_FILE:palm_run>" PALM_HOLD_CLOCK="lockstep")
+target_link_libraries(palm_nodes_tests PRIVATE palm_node_set GTest::gtest_main palm_warnings)
 gtest_discover_tests(palm_nodes_tests PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
+
+add_executable(palm_realtime_hold_tests nodes_test.cc)
+target_compile_definitions(palm_realtime_hold_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PALM_RUN_EXE="$<TARGET_FILE:palm_run>" PALM_HOLD_CLOCK="realtime" PALM_REALTIME_HOLD_ONLY)
+target_link_libraries(palm_realtime_hold_tests PRIVATE palm_node_set GTest::gtest_main palm_warnings)
+gtest_discover_tests(palm_realtime_hold_tests PROPERTIES LABELS realtime TIMEOUT 180 RUN_SERIAL TRUE)

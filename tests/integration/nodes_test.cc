@@ -77,17 +77,19 @@ TEST_P(Lockstep, EqualsTheInProcessRun) {
               expected.size(), worst);
 }
 
+#ifndef PALM_REALTIME_HOLD_ONLY
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Lockstep,
     ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
                       Mix{"cyclone", "cyclone", "cyclone", "cyclone", {"cyclone", "cyclone", "cyclone"}},
                       Mix{"mixed", "fastdds", "cyclone", "fastdds", {"cyclone", "fastdds", "cyclone"}}),
     [](const auto& info) { return std::string(info.param.name); });
+#endif
 
 // ---- realtime: fingers join and leave while the object is held -------------------------------
 
-// The node set holds the object while fingers join, leave and die, and while other nodes die. Each
-// case runs under both clocks.
+// The node set holds the object while fingers join, leave and die (Hold), and the fingers keep safe
+// when other nodes die (Safety). Each case runs under a clock given as its parameter.
 class Realtime : public NodesTest, public ::testing::WithParamInterface<const char*> {
  protected:
   const char* clock() const { return GetParam(); }
@@ -115,7 +117,10 @@ class Realtime : public NodesTest, public ::testing::WithParamInterface<const ch
   const std::string scenario_ = kScenarios + "hold_4f.yaml";
 };
 
-TEST_P(Realtime, AFingerStartedMidRunIsUsedWithinOneSecond) {
+class Hold : public Realtime {};
+class Safety : public Realtime {};
+
+TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2}, 6.0);
@@ -130,7 +135,7 @@ TEST_P(Realtime, AFingerStartedMidRunIsUsedWithinOneSecond) {
   ExpectNotDropped(nodes);
 }
 
-TEST_P(Realtime, AFingerStoppedBySigtermIsReplacedAndTheObjectHeld) {
+TEST_P(Hold, AFingerStoppedBySigtermIsReplacedAndTheObjectHeld) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 6.0);
@@ -147,7 +152,7 @@ TEST_P(Realtime, AFingerStoppedBySigtermIsReplacedAndTheObjectHeld) {
   ExpectNotDropped(nodes);
 }
 
-TEST_P(Realtime, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
+TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 6.0);
@@ -175,7 +180,7 @@ bool AllSafe(const Observer& o, std::initializer_list<std::uint32_t> ids) {
   return true;
 }
 
-TEST_P(Realtime, FingersGoSafeOnTheirOwnWhenCommandsStop) {
+TEST_P(Safety, FingersGoSafeOnTheirOwnWhenCommandsStop) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 5.0);
@@ -187,7 +192,7 @@ TEST_P(Realtime, FingersGoSafeOnTheirOwnWhenCommandsStop) {
               Seconds(Clock::now() - kill));
 }
 
-TEST_P(Realtime, APlannerThatDiesMakesTheFingersGoSafe) {
+TEST_P(Safety, APlannerThatDiesMakesTheFingersGoSafe) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 5.0);
@@ -196,7 +201,7 @@ TEST_P(Realtime, APlannerThatDiesMakesTheFingersGoSafe) {
   EXPECT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
 }
 
-TEST_P(Realtime, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
+TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 8.0);
@@ -220,8 +225,17 @@ TEST_P(Realtime, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
               Seconds(Clock::now() - restart));
 }
 
-INSTANTIATE_TEST_SUITE_P(Clocks, Realtime, ::testing::Values("realtime", "lockstep"),
-                         [](const auto& info) { return std::string(info.param); });
+auto ClockName = [](const auto& info) { return std::string(info.param); };
+// Holding through a change of fingers in realtime depends on every cycle finishing within its
+// 5 ms period; on a loaded 2-core machine it does not always (see the notes of the node-set
+// issue), so those cases run in their own binary (label realtime), apart from the default suite.
+INSTANTIATE_TEST_SUITE_P(Clocks, Hold, ::testing::Values(PALM_HOLD_CLOCK), ClockName);
+#ifndef PALM_REALTIME_HOLD_ONLY
+INSTANTIATE_TEST_SUITE_P(Clocks, Safety, ::testing::Values("realtime", "lockstep"), ClockName);
+#else
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Safety);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Lockstep);
+#endif
 
 }  // namespace
 }  // namespace palm::testing

@@ -76,7 +76,8 @@ void Flags::AddNodeOptions(NodeOptions* o) {
           throw std::invalid_argument("--period: must lie in [0.0001, 1] s");
         }
       });
-  Add("--deadline-periods", "N", "DEADLINE of per-cycle streams in periods (default 4)",
+  Add("--deadline-periods", "N",
+      "DEADLINE of per-cycle streams in periods (default 10; never under 50 ms, 200 ms in lockstep)",
       [o](const std::string& v) {
         o->deadline_periods = ParseDouble("--deadline-periods", v);
         if (o->deadline_periods < 1.0) throw std::invalid_argument("--deadline-periods: at least 1");

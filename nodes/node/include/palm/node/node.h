@@ -7,6 +7,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -31,7 +32,7 @@ struct NodeOptions {
   std::string qos_file;         // QoS profiles; empty: deploy/dds/palm_qos.xml
   Clock clock = Clock::kLockstep;
   double period_s = 0.0;        // control period; 0: the scenario's time step
-  double deadline_periods = 4;  // DEADLINE = max(deadline_periods * period, period + 3 ms)
+  double deadline_periods = 10;  // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
   bool best_effort = false;     // per-cycle streams best-effort (realtime only) instead of reliable
 };
 
@@ -69,14 +70,18 @@ void Log(const char* format, ...) __attribute__((format(printf, 1, 2)));
 void InstallStopHandlers();
 bool StopRequested();
 
+/// The shortest DEADLINE of per-cycle streams. Calibrated on this project's 2-vCPU VMs: a thread
+/// sleeping for 5 ms wakes up more than 25 ms late in 1% of cycles (49 ms at worst, measured with an
+/// idle machine), and a cycle crosses four processes; a shorter deadline raises false misses in a
+/// healthy run (Fast DDS 2.9 also fires up to ~1 ms early).
+inline constexpr double kMinDeadline = 0.05;
 /// In lockstep the deadline bounds how long the chain may stall before the world steps on without
-/// a finger; on a loaded machine scheduling alone can stall a process for tens of milliseconds, so
-/// lockstep (which is about determinism, not latency) never uses less than this.
+/// a finger; lockstep is about determinism, not latency, so it waits longer still.
 inline constexpr double kLockstepMinDeadline = 0.2;
 
 /// The DEADLINE of per-cycle streams for a control period.
 inline double DeadlineFor(const NodeOptions& o, double period_s) {
-  const double d = std::max(o.deadline_periods * period_s, period_s + 0.003);
+  const double d = std::max({o.deadline_periods * period_s, period_s + 0.003, kMinDeadline});
   return o.clock == Clock::kLockstep ? std::max(d, kLockstepMinDeadline) : d;
 }
 

@@ -1,0 +1,17 @@
+#!/usr/bin/env bash
+# palm's main demo from a fresh clone: installs the Debian packages, builds, then runs the node set
+# in realtime at 200 Hz (one process and one DDS participant per finger, on this machine): three
+# simulated fingers grab an object and rotate it while a fourth finger joins and one leaves. The
+# world prints the run's measures at the end; the recording and its figures go to out/demo/.
+# Extra arguments go to the launcher (e.g. --dds cyclone, --dds mixed, --clock lockstep).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+cd "$root"
+bash deploy/install-deps.sh
+cmake --preset default
+cmake --build --preset default
+mkdir -p out/demo
+/usr/bin/python3 deploy/palm_launch.py --scenario deploy/scenarios/demo_rotation.yaml \
+  --clock realtime --domain "${PALM_DEMO_DOMAIN:-42}" --record out/demo/demo_rotation.csv \
+  --plot out/demo/demo_rotation --logs out/demo/logs "$@"
+echo "figures: $(ls out/demo/*.png 2>/dev/null | tr '\n' ' ')"

@@ -1,0 +1,208 @@
+#!/usr/bin/python3
+"""palm_launch: starts a scenario's node set and stops it cleanly.
+
+On one machine (default) it starts palm_world, palm_planner, palm_coordinator and one palm_finger
+per finger of the scenario; fingers with a join_time start that many seconds after the world, and
+fingers with a leave_time are stopped (SIGTERM) then. It waits for the world to finish the
+scenario, stops every node it started by PID (SIGTERM, then SIGKILL after a grace period), and
+with --plot draws the recording's figures.
+
+With --deployment FILE --host NAME it starts only the nodes the deployment file places on that
+host (the same command on every host, each with its own --host). A deployment file:
+
+    hosts:
+      rig-a: [world, planner, coordinator, finger:0, finger:1]
+      rig-b: [finger:2, finger:3]
+
+Every node prints its log lines with its name; they are kept in --logs DIR.
+"""
+
+import argparse
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+
+def parse_args(argv):
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--scenario", required=True, help="scenario file (deploy/scenarios/*.yaml)")
+    p.add_argument("--dds", default="fastdds",
+                   help="fastdds, cyclone, or mixed (world and fingers of even id on Fast DDS, "
+                        "the rest on Cyclone)")
+    p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"])
+    p.add_argument("--domain", type=int, default=0, help="DDS domain id (default 0)")
+    p.add_argument("--network", default="loopback", choices=["loopback", "default", "udp"])
+    p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")
+    p.add_argument("--deadline-periods", type=float, default=0.0,
+                   help="DEADLINE of the per-cycle streams in periods (default: the nodes' 4)")
+    p.add_argument("--deployment", help="multi-host deployment file")
+    p.add_argument("--host", help="the host of the deployment file to start nodes for")
+    p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
+    p.add_argument("--record", help="recording written by the world (CSV)")
+    p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
+    p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new one under /tmp)")
+    p.add_argument("--timeout", type=float, default=600.0, help="bound of the whole run [s]")
+    a = p.parse_args(argv)
+    if (a.deployment is None) != (a.host is None):
+        p.error("--deployment and --host go together")
+    if a.dds not in ("fastdds", "cyclone", "mixed"):
+        p.error("--dds: fastdds, cyclone or mixed")
+    return a
+
+
+def load_yaml(path, what):
+    try:
+        with open(path) as f:
+            data = yaml.safe_load(f)
+    except (OSError, yaml.YAMLError) as e:
+        sys.exit(f"palm_launch: cannot read {what} {path}: {e}")
+    if not isinstance(data, dict):
+        sys.exit(f"palm_launch: {path}: expected a mapping at the top")
+    return data
+
+
+def finger_schedule(scenario):
+    """(id, join_time, leave_time) of every finger: ids 0..hand.count-1 with their overrides."""
+    count = int(scenario.get("hand", {}).get("count", 3))
+    times = {i: [0.0, None] for i in range(count)}
+    for o in scenario.get("fingers", []) or []:
+        fid = int(o["id"])
+        if fid not in times:
+            sys.exit(f"palm_launch: finger override for unknown id {fid} (hand.count is {count})")
+        times[fid] = [float(o.get("join_time", 0.0)), o.get("leave_time")]
+    return [(i, t[0], None if t[1] is None else float(t[1])) for i, t in sorted(times.items())]
+
+
+def nodes_for_host(deployment, host):
+    hosts = deployment.get("hosts", {})
+    if host not in hosts:
+        sys.exit(f"palm_launch: host '{host}' is not in the deployment file (hosts: {', '.join(hosts)})")
+    return set(str(n) for n in hosts[host])
+
+
+class Node:
+    def __init__(self, name, argv, log_path):
+        self.name = name
+        self.log = open(log_path, "w")
+        self.proc = subprocess.Popen(argv, stdout=self.log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+
+    def running(self):
+        return self.proc.poll() is None
+
+    def stop(self, grace=3.0):
+        if self.running():
+            self.proc.send_signal(signal.SIGTERM)
+            try:
+                self.proc.wait(grace)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        self.log.close()
+        return self.proc.returncode
+
+
+def main(argv):
+    a = parse_args(argv)
+    scenario = load_yaml(a.scenario, "scenario")
+    wanted = None
+    if a.deployment:
+        wanted = nodes_for_host(load_yaml(a.deployment, "deployment"), a.host)
+    logs = a.logs or subprocess.check_output(["mktemp", "-d", "/tmp/palm_launch_XXXXXX"], text=True).strip()
+    os.makedirs(logs, exist_ok=True)
+
+    def dds_for(name, index):
+        if a.dds != "mixed":
+            return a.dds
+        return "fastdds" if (name == "world" or index % 2 == 0) else "cyclone"
+
+    def common(name, index=0):
+        c = ["--config", a.scenario, "--dds", dds_for(name, index), "--domain", str(a.domain),
+             "--clock", a.clock, "--network", a.network]
+        if a.period > 0:
+            c += ["--period", str(a.period)]
+        if a.deadline_periods > 0:
+            c += ["--deadline-periods", str(a.deadline_periods)]
+        return c
+
+    exe = {
+        "world": os.path.join(a.build, "nodes/world/palm_world"),
+        "planner": os.path.join(a.build, "nodes/planner_node/palm_planner"),
+        "coordinator": os.path.join(a.build, "nodes/coordinator_node/palm_coordinator"),
+        "finger": os.path.join(a.build, "nodes/finger_node/palm_finger"),
+    }
+    for path in exe.values():
+        if not os.access(path, os.X_OK):
+            sys.exit(f"palm_launch: {path} is missing: build first (cmake --build --preset default)")
+
+    schedule = finger_schedule(scenario)
+    mine = lambda n: wanted is None or n in wanted
+    nodes = {}
+    try:
+        for name, index in (("planner", 1), ("coordinator", 1)):
+            if mine(name):
+                nodes[name] = Node(name, [exe[name]] + common(name, index), os.path.join(logs, name + ".log"))
+        for fid, join, _ in schedule:
+            if join <= 0.0 and mine(f"finger:{fid}"):
+                nodes[f"finger:{fid}"] = Node(f"finger:{fid}", [exe["finger"], "--id", str(fid)] + common("finger", fid),
+                                              os.path.join(logs, f"finger{fid}.log"))
+        world = None
+        if mine("world"):
+            w = [exe["world"]] + common("world")
+            w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
+            if a.record:
+                w += ["--record", a.record]
+            world = nodes["world"] = Node("world", w, os.path.join(logs, "world.log"))
+        print(f"palm_launch: started {', '.join(nodes)} (logs in {logs})", flush=True)
+
+        # Join and leave events, timed from the launch (the world starts stepping once its first
+        # fingers, the planner and the coordinator are up, a second or so later).
+        start = time.monotonic()
+        end = start + a.timeout
+        pending = [(j, "join", fid) for fid, j, _ in schedule if j > 0.0 and mine(f"finger:{fid}")]
+        pending += [(l, "leave", fid) for fid, _, l in schedule if l is not None and mine(f"finger:{fid}")]
+        pending.sort()
+        while time.monotonic() < end:
+            if world is not None and not world.running():
+                break
+            if world is None and not any(n.running() for n in nodes.values()):
+                break
+            t = time.monotonic() - start
+            while pending and pending[0][0] <= t:
+                _, what, fid = pending.pop(0)
+                key = f"finger:{fid}"
+                if what == "join":
+                    nodes[key] = Node(key, [exe["finger"], "--id", str(fid)] + common("finger", fid),
+                                      os.path.join(logs, f"finger{fid}.log"))
+                    print(f"palm_launch: t={t:.1f} s finger {fid} joins", flush=True)
+                elif key in nodes:
+                    nodes[key].stop()
+                    print(f"palm_launch: t={t:.1f} s finger {fid} leaves", flush=True)
+            time.sleep(0.02)
+        status = 0
+        if world is not None:
+            if world.running():
+                print("palm_launch: the run did not finish within --timeout", file=sys.stderr)
+                status = 1
+            else:
+                status = world.proc.returncode
+    finally:
+        for name, n in nodes.items():
+            n.stop()
+    if world is not None:
+        with open(os.path.join(logs, "world.log")) as f:
+            summary = [l for l in f if not l.startswith("1") or "[palm_world]" not in l]
+        sys.stdout.write("".join(summary))
+    if a.plot and a.record and status == 0:
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.record, "--out", a.plot],
+                       check=False)
+    return status
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,56 @@
+# The README demo: three fingers grab the object and rotate it at 3 rad/s, centre held fixed,
+# regrasping as they reach their workspace edges; a fourth finger joins at 2.5 s and finger 1
+# leaves at 4.5 s while the object turns.
+name: demo_rotation
+duration: 7.0
+time_step: 0.005
+seed: 7
+world:
+  gravity: 9.81
+  initial_pose: [0.004, -0.003, 0.05]
+  object:
+    mass: 0.5
+    inertia: 6.25e-4
+    shape: {kind: circle, radius: 0.05}
+  support: {until_contacts: 3, max_time: 1.0}
+hand:
+  count: 4
+  first_angle: 1.5708
+  standoff: 0.0
+  start_offset: 0.01
+  start_clearance: 0.005
+  finger:
+    mass: 0.05
+    radius: 0.005
+    max_force: 20.0
+planner:
+  kind: pd
+  # rotational gains sized for J = 6.25e-4 kg m^2 at 5 ms: kd dt / J = 0.64 (the defaults,
+  # 0.4 N m s/rad, give 3.2 > 2 and the angle loop oscillates when a finger lets go)
+  pd: {kp: [400.0, 400.0, 1.0], kd: [40.0, 40.0, 0.08]}
+reference:
+  kind: rotation
+  pose: [0.0, 0.0, 0.0]
+  start_time: 1.0
+  ramp_time: 0.5
+  angular_velocity: 3.0
+measures:
+  settle_time: 1.5
+coordinator:
+  free_damping: 3.0
+  break_hold_steps: 8
+  edge_margin: 0.015
+  min_holding_contacts: 3
+  break_lift: 0.005
+  lift_off_force: 2.0
+  settle_steps: 5
+  # each finger works +-15 mm of surface around its contact target, and a finger on its way
+  # back keeps 1 cm clear of the surface until it approaches again (without them, 4 and 5
+  # fingers slide into each other's sectors and returning fingers knock the object)
+  travel_limit: 0.015
+  clearance: 0.01
+  qp: {min_normal_force: 1.0}
+  contact_point: {blend: 0.6}
+fingers:
+  - {id: 3, join_time: 2.5}
+  - {id: 1, leave_time: 4.5}
