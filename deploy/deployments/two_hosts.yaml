@@ -1,0 +1,7 @@
+# An example multi-host deployment of demo_rotation.yaml: run on each host
+#   deploy/palm_launch.py --scenario deploy/scenarios/demo_rotation.yaml --network default \
+#       --deployment deploy/deployments/two_hosts.yaml --host <this host>
+# Nodes: world, planner, coordinator, finger:<id>.
+hosts:
+  rig-a: [world, planner, coordinator, "finger:0", "finger:1"]
+  rig-b: ["finger:2", "finger:3"]
