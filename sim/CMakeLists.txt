@@ -19,6 +19,7 @@ if(BUILD_TESTING)
   gtest_discover_tests(palm_sim_tests PROPERTIES LABELS unit)
 
   add_executable(palm_sim_bench bench/world_bench.cc)
+  target_include_directories(palm_sim_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
   target_include_directories(palm_sim_bench PRIVATE tests)
   target_link_libraries(palm_sim_bench PRIVATE palm_sim benchmark::benchmark palm_warnings)
   add_test(NAME palm_sim_bench_smoke COMMAND palm_sim_bench --benchmark_min_time=0.01)

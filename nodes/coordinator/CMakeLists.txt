@@ -21,6 +21,7 @@ if(BUILD_TESTING)
   gtest_discover_tests(palm_coordinator_test PROPERTIES LABELS unit)
 
   add_executable(palm_coordinator_bench tests/coordinator_bench.cc)
+  target_include_directories(palm_coordinator_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
   target_link_libraries(palm_coordinator_bench PRIVATE palm_coordinator benchmark::benchmark palm_warnings)
   add_test(NAME palm_coordinator_bench_smoke COMMAND palm_coordinator_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_coordinator_bench_smoke PROPERTIES LABELS bench)

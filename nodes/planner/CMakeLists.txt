@@ -20,6 +20,7 @@ if(BUILD_TESTING)
   gtest_discover_tests(palm_planner_test PROPERTIES LABELS unit)
 
   add_executable(palm_planner_bench tests/planner_bench.cc)
+  target_include_directories(palm_planner_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
   target_link_libraries(palm_planner_bench PRIVATE palm_planner benchmark::benchmark palm_warnings)
   add_test(NAME palm_planner_bench_smoke COMMAND palm_planner_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_planner_bench_smoke PROPERTIES LABELS bench)

@@ -1,8 +1,11 @@
+// Benchmarks of the planner level. Each Plan() call is timed on its own (palm/bench/measure.h):
+// p50_us, p99_us, max_us and allocs_per_iter are user counters.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
 
 #include "circle_reference.h"
+#include "palm/bench/measure.h"
 #include "palm/planner/ilqg_planner.h"
 #include "palm/planner/pd_planner.h"
 
@@ -24,6 +27,7 @@ void BM_IlqgPlanStep(benchmark::State& bench) {
   Wrench u;
   int k = 0;
   double iterations = 0.0;
+  palm::bench::CallStats stats(bench);
   for (auto _ : bench) {
     bench.PauseTiming();
     ref = MakeReference(k * p.dt, settings.horizon, p.dt);
@@ -31,7 +35,7 @@ void BM_IlqgPlanStep(benchmark::State& bench) {
     st.pose = s.head<3>();
     st.velocity = s.tail<3>();
     bench.ResumeTiming();
-    planner.Plan(st, ref, &u);
+    stats.Measure([&] { planner.Plan(st, ref, &u); });
     bench.PauseTiming();
     iterations += planner.diagnostics().iterations;
     ObjectVector next;
@@ -40,6 +44,7 @@ void BM_IlqgPlanStep(benchmark::State& bench) {
     ++k;
     bench.ResumeTiming();
   }
+  stats.Publish();
   bench.counters["iterations"] = iterations / std::max(1, k);
 }
 BENCHMARK(BM_IlqgPlanStep);
@@ -49,12 +54,16 @@ void BM_PdPlanStep(benchmark::State& bench) {
   const Reference ref = MakeReference(0.0, 0, 0.005);
   ObjectState st;
   Wrench u;
+  palm::bench::CallStats stats(bench);
   for (auto _ : bench) {
-    planner.Plan(st, ref, &u);
+    stats.Measure([&] { planner.Plan(st, ref, &u); });
     benchmark::DoNotOptimize(u);
   }
+  stats.Publish();
 }
 BENCHMARK(BM_PdPlanStep);
+
+BENCHMARK(palm::bench::BM_ClockOverhead);
 
 }  // namespace
 }  // namespace palm::planner

@@ -1,0 +1,10 @@
+# palm's benchmark suite: the transport floor (palm_floor_bench) and the runner
+# (run_benchmarks.sh, report.py). The per-level benchmarks live beside their code
+# (sim/bench, nodes/*/tests/*_bench.cc) and share include/palm/bench/measure.h.
+add_executable(palm_floor_bench floor_bench.cc)
+target_include_directories(palm_floor_bench PRIVATE include)
+target_link_libraries(palm_floor_bench PRIVATE palm_transport benchmark::benchmark palm_warnings)
+# Smoke: plain UDP only, 200 round trips (well under 2 s).
+add_test(NAME palm_floor_bench_smoke
+         COMMAND palm_floor_bench --benchmark_filter=BM_FloorUdp --round_trips=200 --max_seconds=2)
+set_tests_properties(palm_floor_bench_smoke PROPERTIES LABELS bench TIMEOUT 10)
