@@ -204,9 +204,19 @@ void BM_FloorUdp(benchmark::State& state) {
     close(fd);
     return;
   }
+  // A sequence number in the payload: a stale datagram (an extra announcement, a late echo) is
+  // skipped, never taken for the reply.
+  std::uint64_t seq = 0;
   auto round_trip = [&]() -> bool {
+    ++seq;
+    std::memcpy(buf.data(), &seq, sizeof seq);
     sendto(fd, buf.data(), buf.size(), 0, reinterpret_cast<sockaddr*>(&peer), sizeof peer);
-    return recv(fd, buf.data(), buf.size(), 0) > 0;
+    for (;;) {
+      if (recv(fd, buf.data(), buf.size(), 0) <= 0) return false;
+      std::uint64_t echoed = 0;
+      std::memcpy(&echoed, buf.data(), sizeof echoed);
+      if (echoed == seq) return true;
+    }
   };
   for (int i = 0; i < kWarmup; ++i) round_trip();
   TimeRoundTrips(state, start, round_trip);

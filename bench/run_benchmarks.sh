@@ -1,0 +1,33 @@
+#!/usr/bin/env bash
+# Runs palm's benchmark suite and writes BENCHMARKS.md (table) and a plot.
+#   bash bench/run_benchmarks.sh [BUILD_DIR] [OUT_DIR]
+# BUILD_DIR defaults to build/, OUT_DIR to out/bench/ (the JSON of each binary); the plot goes to docs/benchmarks.png.
+# Bounded time: each level benchmark runs >= MIN_TIME s (default 0.5) per case, the floor 5000
+# round trips per transport (at most 30 s each); the whole suite takes a few minutes.
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="$(cd "${1:-$root/build}" && pwd)"
+out="${2:-$root/out/bench}"
+min_time="${MIN_TIME:-0.5}"
+mkdir -p "$out"
+
+cmake --build "$build" -j2 --target palm_sim_bench palm_planner_bench palm_coordinator_bench \
+  palm_finger_bench palm_floor_bench
+
+run() {  # name binary [args...]
+  local name="$1" bin="$2"
+  shift 2
+  echo "== $name" >&2
+  timeout 300 "$bin" --benchmark_format=json --benchmark_out_format=json \
+    --benchmark_out="$out/$name.json" "$@" >/dev/null
+}
+run sim "$build/sim/palm_sim_bench" --benchmark_min_time="$min_time"
+run planner "$build/nodes/planner/palm_planner_bench" --benchmark_min_time="$min_time"
+run coordinator "$build/nodes/coordinator/palm_coordinator_bench" --benchmark_min_time="$min_time"
+run finger "$build/nodes/finger/palm_finger_bench" --benchmark_min_time="$min_time"
+run floor "$build/bench/palm_floor_bench" --round_trips=5000 --max_seconds=30
+
+python="/usr/bin/python3"
+[ -x "$python" ] || python=python3
+"$python" "$root/bench/report.py" --json-dir "$out" --markdown "$root/BENCHMARKS.md" \
+  --plot "$root/docs/benchmarks.png" --command "bash bench/run_benchmarks.sh"
