@@ -158,6 +158,7 @@ class WorldNode {
     node::Log("starting: %zu finger(s), %ld steps of %.4f s, deadline %.4f s", live_.size(), steps,
               period_, deadline_);
     auto tick = Clock::now();
+    auto tick_start = tick;
     for (long k = 0; k < steps && !node::StopRequested(); ++k) {
       const auto cycle_start = Clock::now();
       ApplyMembership();
@@ -166,7 +167,7 @@ class WorldNode {
         // The first step waits for the whole chain, whatever the clock: every starting finger's
         // actuation proves its commands flow before the clock starts.
         CollectLockstep(o_.start_timeout_s);
-        tick = Clock::now();
+        tick = tick_start = Clock::now();
       } else if (o_.node.clock == node::Clock::kLockstep) {
         CollectLockstep(deadline_);
       } else {
@@ -179,7 +180,14 @@ class WorldNode {
         const auto latest = tick + std::chrono::duration_cast<Clock::duration>(
                                        std::chrono::duration<double>(deadline_ - period_));
         if (!CollectRealtime(latest)) ++late_steps_;
-        if (Clock::now() > tick) ++overrun_steps_;
+        const auto now = Clock::now();
+        if (now > tick) ++overrun_steps_;
+        if (now > latest) {
+          // More than a deadline behind the clock: the cycle cannot keep this rate. Start the
+          // clock again from now rather than integrating a burst of steps with stale answers.
+          tick = now;
+          ++clock_restarts_;
+        }
         std::this_thread::sleep_until(tick);
       }
       ApplyActuation();
@@ -189,6 +197,7 @@ class WorldNode {
       counters_.live_fingers = static_cast<std::uint32_t>(live_.size());
       diagnostics_->Tick(stage_.step(), loop_, counters_);
     }
+    run_seconds_ = std::chrono::duration<double>(Clock::now() - tick_start).count();
     diagnostics_->Publish(stage_.step(), loop_, counters_);
     return Finish();
   }
@@ -363,9 +372,12 @@ class WorldNode {
     node::Log("step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
               p50 * 1e3, p99 * 1e3, max * 1e3);
     if (o_.node.clock == node::Clock::kRealtime) {
-      node::Log("realtime: %llu steps after their tick, %llu past the deadline",
+      node::Log("realtime: %llu steps after their tick, %llu past the deadline, clock restarted "
+                "%llu times; %.1f steps/s of %.1f",
                 static_cast<unsigned long long>(overrun_steps_),
-                static_cast<unsigned long long>(late_steps_));
+                static_cast<unsigned long long>(late_steps_),
+                static_cast<unsigned long long>(clock_restarts_),
+                static_cast<double>(stage_.step()) / std::max(1e-9, run_seconds_), 1.0 / period_);
     }
     const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
     std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
@@ -411,6 +423,8 @@ class WorldNode {
   std::uint64_t resends_ = 0;
   std::uint64_t overrun_steps_ = 0;  // realtime: steps integrated after their tick
   std::uint64_t late_steps_ = 0;     // realtime: steps whose answers missed the deadline
+  std::uint64_t clock_restarts_ = 0;
+  double run_seconds_ = 0.0;  // wall time from the first step's start to the end  // realtime: the world fell a deadline behind its clock
   std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
   std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
   std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)

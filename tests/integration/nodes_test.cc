@@ -83,7 +83,7 @@ INSTANTIATE_TEST_SUITE_P(
     ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
                       Mix{"cyclone", "cyclone", "cyclone", "cyclone", {"cyclone", "cyclone", "cyclone"}},
                       Mix{"mixed", "fastdds", "cyclone", "fastdds", {"cyclone", "fastdds", "cyclone"}}),
-    [](const auto& info) { return std::string(info.param.name); });
+    [](const auto& p) { return std::string(p.param.name); });
 #endif
 
 // ---- realtime: fingers join and leave while the object is held -------------------------------
@@ -94,10 +94,14 @@ class Realtime : public NodesTest, public ::testing::WithParamInterface<const ch
  protected:
   const char* clock() const { return GetParam(); }
   // Four-finger hold at 200 Hz for `seconds`; starts fingers `ids` (the world waits for them).
+  // In lockstep the simulation runs faster than the wall clock: it is given three times the
+  // simulated time, so that what the test does within wall-clock bounds happens while it runs.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds,
-                 const char* dds = "fastdds") {
+                 const char* coordinator_dds = "cyclone") {
+    const char* dds = "fastdds";
+    if (std::string(clock()) == "lockstep") seconds *= 3;
     nodes.StartPlanner(dds);
-    nodes.StartCoordinator("cyclone");
+    nodes.StartCoordinator(coordinator_dds);
     for (std::uint32_t id : ids) nodes.StartFinger(id, dds);
     nodes.StartWorld(dds, {"--steps", std::to_string(static_cast<int>(seconds * 200)),
                            "--wait-fingers", std::to_string(ids.size())});
@@ -123,10 +127,11 @@ class Safety : public Realtime {};
 TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
-  StartHold(nodes, {0, 1, 2}, 6.0);
+  // One vendor throughout: discovery across vendors takes 1-3 s more here (see the notes).
+  StartHold(nodes, {0, 1, 2}, 6.0, "fastdds");
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   const auto start = Clock::now();
-  nodes.StartFinger(3, "fastdds");  // the world's vendor: a mixed pair takes about 1 s longer to discover (see the notes)
+  nodes.StartFinger(3, "fastdds");
   ASSERT_TRUE(WaitUntil([&] { return observer.Finger(3).first_command.has_value(); }, 5s))
       << nodes.Logs();
   const double join = Seconds(*observer.Finger(3).first_command - start);

@@ -171,13 +171,15 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
   void on_offered_deadline_missed(dds::DataWriter*,
                                   const dds::OfferedDeadlineMissedStatus& s) override {
     if (callbacks_.on_deadline_missed) {
-      callbacks_.on_deadline_missed({s.total_count, s.total_count_change});
+      callbacks_.on_deadline_missed({static_cast<std::int32_t>(s.total_count),
+                                     static_cast<std::int32_t>(s.total_count_change)});
     }
   }
   void on_offered_incompatible_qos(dds::DataWriter*,
                                    const dds::OfferedIncompatibleQosStatus& s) override {
     if (callbacks_.on_incompatible_qos) {
-      callbacks_.on_incompatible_qos({s.total_count, PolicyName(s.last_policy_id)});
+      callbacks_.on_incompatible_qos(
+          {static_cast<std::int32_t>(s.total_count), PolicyName(s.last_policy_id)});
     }
   }
 
@@ -262,7 +264,8 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     std::lock_guard lock(mutex_);
     auto it = keys_.find(s.last_instance_handle);
     callbacks_.on_deadline_missed(it == keys_.end() ? nullptr : it->second,
-                                  {s.total_count, s.total_count_change});
+                                  {static_cast<std::int32_t>(s.total_count),
+                                   static_cast<std::int32_t>(s.total_count_change)});
   }
   void on_liveliness_changed(dds::DataReader*, const dds::LivelinessChangedStatus& s) override {
     if (callbacks_.on_liveliness_changed) {
@@ -273,7 +276,8 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   void on_requested_incompatible_qos(dds::DataReader*,
                                      const dds::RequestedIncompatibleQosStatus& s) override {
     if (callbacks_.on_incompatible_qos) {
-      callbacks_.on_incompatible_qos({s.total_count, PolicyName(s.last_policy_id)});
+      callbacks_.on_incompatible_qos(
+          {static_cast<std::int32_t>(s.total_count), PolicyName(s.last_policy_id)});
     }
   }
 
