@@ -3,7 +3,8 @@
 #   bash bench/run_benchmarks.sh [BUILD_DIR] [OUT_DIR]
 # BUILD_DIR defaults to build/, OUT_DIR to out/bench/ (the JSON of each binary); the plot goes to docs/benchmarks.png.
 # Bounded time: each level benchmark runs >= MIN_TIME s (default 0.5) per case, the floor 5000
-# round trips per transport (at most 30 s each); the whole suite takes a few minutes.
+# round trips per transport (at most 30 s each), the distributed cycle 36 runs of 5 s of wall
+# time each; the whole suite takes about 10 minutes.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$(cd "${1:-$root/build}" && pwd)"
@@ -31,3 +32,9 @@ python="/usr/bin/python3"
 [ -x "$python" ] || python=python3
 "$python" "$root/bench/report.py" --json-dir "$out" --markdown "$root/BENCHMARKS.md" \
   --plot "$root/docs/benchmarks.png" --command "bash bench/run_benchmarks.sh"
+
+# The distributed cycle (the node set in realtime, 36 configurations, several minutes); CYCLE=0 skips it.
+if [ "${CYCLE:-1}" != "0" ]; then
+  cmake --build "$build" -j2 --target palm_world palm_planner_node palm_coordinator_node palm_finger
+  "$python" "$root/bench/cycle_bench.py" --build "$build" --markdown "$root/BENCHMARKS.md"
+fi

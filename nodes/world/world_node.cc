@@ -262,6 +262,7 @@ class WorldNode {
   // call of a step samples the world; a repeat (lockstep resend) sends the same samples again.
   void Publish(bool repeat = false) {
     if (!repeat) {
+      published_ = Clock::now();
       object_ = stage_.Object();
       object_.stamp_ns = node::NowNs();
       joints_.clear();
@@ -299,7 +300,10 @@ class WorldNode {
         std::unique_lock lock(mutex_);
         const auto until = std::min(end, Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                             std::chrono::duration<double>(resend_s)));
-        if (cv_.wait_until(lock, until, complete)) return;
+        if (cv_.wait_until(lock, until, complete)) {
+          cycle_.Add(std::chrono::duration<double>(Clock::now() - published_).count());
+          return;
+        }
         if (Clock::now() >= end) break;
       }
       ++resends_;
@@ -321,13 +325,15 @@ class WorldNode {
   bool CollectRealtime(Clock::time_point until) {
     const std::uint64_t k = stage_.step();
     std::unique_lock lock(mutex_);
-    return cv_.wait_until(lock, until, [&] {
+    const bool all = cv_.wait_until(lock, until, [&] {
       if (node::StopRequested()) return true;
       for (const auto& [id, f] : live_) {
         if (f.has_actuation && f.actuation.step != k) return false;
       }
       return true;
     });
+    if (all) cycle_.Add(std::chrono::duration<double>(Clock::now() - published_).count());
+    return all;
   }
 
   void ApplyActuation() {
@@ -371,6 +377,24 @@ class WorldNode {
     loop_.Percentiles(&p50, &p99, &max);
     node::Log("step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
               p50 * 1e3, p99 * 1e3, max * 1e3);
+    double c50 = 0, c99 = 0, cmax = 0;
+    cycle_.Percentiles(&c50, &c99, &cmax);
+    node::Log("cycle (state out to every finger's torques in) p50 %.3f ms, p99 %.3f ms, max %.3f ms "
+              "over the last %zu complete cycles",
+              c50 * 1e3, c99 * 1e3, cmax * 1e3,
+              static_cast<std::size_t>(std::min<std::uint64_t>(cycle_.count(), node::LoopStats::kWindow)));
+    // One machine-readable line for benchmarks (bench/cycle_bench.py).
+    std::printf(
+        "{\"palm_world_timing\":{\"clock\":\"%s\",\"period_s\":%g,\"fingers\":%zu,\"steps\":%llu,"
+        "\"seconds\":%.3f,\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g,"
+        "\"complete_cycles\":%llu,\"deadline_missed\":%llu,\"past_deadline_steps\":%llu,"
+        "\"clock_restarts\":%llu}}\n",
+        o_.node.clock == node::Clock::kLockstep ? "lockstep" : "realtime", period_, live_.size(),
+        static_cast<unsigned long long>(stage_.step()), run_seconds_, c50, c99, cmax,
+        static_cast<unsigned long long>(cycle_.count()),
+        static_cast<unsigned long long>(counters_.deadline_missed.load()),
+        static_cast<unsigned long long>(late_steps_ + lockstep_misses_),
+        static_cast<unsigned long long>(clock_restarts_));
     if (o_.node.clock == node::Clock::kRealtime) {
       node::Log("realtime: %llu steps after their tick, %llu past the deadline, clock restarted "
                 "%llu times; %.1f steps/s of %.1f",
@@ -424,7 +448,9 @@ class WorldNode {
   std::uint64_t overrun_steps_ = 0;  // realtime: steps integrated after their tick
   std::uint64_t late_steps_ = 0;     // realtime: steps whose answers missed the deadline
   std::uint64_t clock_restarts_ = 0;
-  double run_seconds_ = 0.0;  // wall time from the first step's start to the end  // realtime: the world fell a deadline behind its clock
+  double run_seconds_ = 0.0;  // wall time from the first step's start to the end
+  Clock::time_point published_;  // when this step's state went out
+  node::LoopStats cycle_;        // state out -> every live finger's actuation in  // realtime: the world fell a deadline behind its clock
   std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
   std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
   std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)
