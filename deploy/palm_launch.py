@@ -22,6 +22,7 @@ import os
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import yaml
@@ -46,7 +47,7 @@ def parse_args(argv):
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
     p.add_argument("--record", help="recording written by the world (CSV)")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
-    p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new one under /tmp)")
+    p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new temporary one)")
     p.add_argument("--timeout", type=float, default=600.0, help="bound of the whole run [s]")
     a = p.parse_args(argv)
     if (a.deployment is None) != (a.host is None):
@@ -113,7 +114,7 @@ def main(argv):
     wanted = None
     if a.deployment:
         wanted = nodes_for_host(load_yaml(a.deployment, "deployment"), a.host)
-    logs = a.logs or subprocess.check_output(["mktemp", "-d", "/tmp/palm_launch_XXXXXX"], text=True).strip()
+    logs = a.logs or tempfile.mkdtemp(prefix="palm_launch_")
     os.makedirs(logs, exist_ok=True)
 
     def dds_for(name, index):

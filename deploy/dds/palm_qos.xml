@@ -6,7 +6,9 @@
      Participant profiles are named palm.participant.<network>: loopback (tests, one host, 127.0.0.1 only),
      default (multicast discovery on every interface), udp (UDPv4 only, no shared memory: network
      namespaces that emulate hosts on one kernel).
-     Every profile keeps data-sharing off, so no shared-memory segment is left behind by a killed node. -->
+     Every profile keeps data-sharing off, so no shared-memory segment is left behind by a killed node.
+     Every profile allows 64 instances (Fast DDS's default is 10: more than 10 fingers would lose
+     samples of the 11th); both vendors apply the resource limits. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
@@ -72,7 +74,8 @@
     </participant>
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_writer profile_name="palm.cycle.reliable">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <!-- Fast DDS only: heartbeats every 5 ms so a lost sample is repaired well within the deadline
            (the default is 3 s; Cyclone repairs on its own schedule) -->
       <times>
@@ -89,7 +92,8 @@
     </data_writer>
     <!-- per-cycle streams, newest sample wins (realtime) -->
     <data_writer profile_name="palm.cycle.best_effort">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -100,7 +104,8 @@
     </data_writer>
     <!-- per-finger static facts: late joiners get every finger at once -->
     <data_writer profile_name="palm.descriptor">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -110,7 +115,8 @@
     </data_writer>
     <!-- node health: a monitor that starts late sees the last report of each node -->
     <data_writer profile_name="palm.diagnostics">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -120,7 +126,8 @@
     </data_writer>
     <!-- tests only: every sample kept and replayed to a reader that matches late (exact field checks) -->
     <data_writer profile_name="palm.test.keep_all">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>64</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -129,7 +136,8 @@
     </data_writer>
     <!-- tests only: a writer that offers no deadline (incompatible with palm.cycle.*) -->
     <data_writer profile_name="palm.test.no_deadline">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -139,7 +147,8 @@
     </data_writer>
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_reader profile_name="palm.cycle.reliable">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
       </times>
@@ -153,7 +162,8 @@
     </data_reader>
     <!-- per-cycle streams, newest sample wins (realtime) -->
     <data_reader profile_name="palm.cycle.best_effort">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -164,7 +174,8 @@
     </data_reader>
     <!-- per-finger static facts: late joiners get every finger at once -->
     <data_reader profile_name="palm.descriptor">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -174,7 +185,8 @@
     </data_reader>
     <!-- node health: a monitor that starts late sees the last report of each node -->
     <data_reader profile_name="palm.diagnostics">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -184,7 +196,8 @@
     </data_reader>
     <!-- tests only: every sample kept and replayed to a reader that matches late (exact field checks) -->
     <data_reader profile_name="palm.test.keep_all">
-      <topic><historyQos><kind>KEEP_ALL</kind></historyQos></topic>
+      <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
+        <resourceLimitsQos><max_samples>4096</max_samples><max_instances>64</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -193,7 +206,8 @@
     </data_reader>
     <!-- tests only: a writer that offers no deadline (incompatible with palm.cycle.*) -->
     <data_reader profile_name="palm.test.no_deadline">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -203,7 +217,8 @@
     </data_reader>
     <!-- monitoring tools: take whatever is offered (best effort, volatile, no deadline), newest sample -->
     <data_reader profile_name="palm.monitor">
-      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos></topic>
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

@@ -151,6 +151,7 @@ class Qos {
     dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
     dds_qset_deadline(qos_, ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
     dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, ToDuration(q.liveliness_lease_s));
+    dds_qset_resource_limits(qos_, q.max_samples, q.max_instances, q.max_samples_per_instance);
   }
   ~Qos() { dds_delete_qos(qos_); }
   Qos(const Qos&) = delete;

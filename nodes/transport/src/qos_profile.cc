@@ -79,13 +79,29 @@ EndpointQos ParseEndpoint(const std::string& file, const XMLElement* profile) {
     const std::string_view part_name = part->Name();
     if (part_name == "topic") {
       for (const XMLElement* t = part->FirstChildElement(); t; t = t->NextSiblingElement()) {
-        if (std::string_view(t->Name()) != "historyQos") {
-          Fail(file, t, "unsupported <topic> element <" + std::string(t->Name()) + ">");
-        }
-        ParseKind(file, t, "KEEP_ALL", "KEEP_LAST", &q.keep_all);
-        if (const XMLElement* depth = t->FirstChildElement("depth")) {
-          q.depth = static_cast<int>(ParseNumber(file, depth));
-          if (q.depth < 1) Fail(file, depth, "history depth must be at least 1");
+        const std::string_view name = t->Name();
+        if (name == "historyQos") {
+          ParseKind(file, t, "KEEP_ALL", "KEEP_LAST", &q.keep_all);
+          if (const XMLElement* depth = t->FirstChildElement("depth")) {
+            q.depth = static_cast<int>(ParseNumber(file, depth));
+            if (q.depth < 1) Fail(file, depth, "history depth must be at least 1");
+          }
+        } else if (name == "resourceLimitsQos") {
+          for (const XMLElement* r = t->FirstChildElement(); r; r = r->NextSiblingElement()) {
+            const std::string_view limit = r->Name();
+            const int value = static_cast<int>(ParseNumber(file, r));
+            if (limit == "max_samples") {
+              q.max_samples = value;
+            } else if (limit == "max_instances") {
+              q.max_instances = value;
+            } else if (limit == "max_samples_per_instance") {
+              q.max_samples_per_instance = value;
+            } else {
+              Fail(file, r, "unsupported resource limit <" + std::string(limit) + ">");
+            }
+          }
+        } else {
+          Fail(file, t, "unsupported <topic> element <" + std::string(name) + ">");
         }
       }
     } else if (part_name == "times") {
