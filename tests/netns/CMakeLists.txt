@@ -1,0 +1,6 @@
+# Multi-host tests on hosts emulated by network namespaces the test creates (needs root; skipped
+# with exit code 77 otherwise).
+add_test(NAME netns.TwoHostsLockstepEqualsInProcess
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/two_hosts_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(netns.TwoHostsLockstepEqualsInProcess PROPERTIES
+  LABELS "netns;integration" RUN_SERIAL TRUE TIMEOUT 180 SKIP_RETURN_CODE 77)
