@@ -8,7 +8,9 @@
      namespaces that emulate hosts on one kernel).
      Every profile keeps data-sharing off, so no shared-memory segment is left behind by a killed node.
      Every profile allows 64 instances (Fast DDS's default is 10: more than 10 fingers would lose
-     samples of the 11th); both vendors apply the resource limits. -->
+     samples of the 11th) and at least 16 samples per instance: a per-instance limit equal to the
+     KEEP_LAST depth makes a Fast DDS reliable writer block while samples are unacknowledged
+     (seen as stalls of lockstep resends). Both vendors apply the resource limits. -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
@@ -75,7 +77,7 @@
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_writer profile_name="palm.cycle.reliable">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
-        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <!-- Fast DDS only: heartbeats every 5 ms so a lost sample is repaired well within the deadline
            (the default is 3 s; Cyclone repairs on its own schedule) -->
       <times>
@@ -83,7 +85,7 @@
         <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
       </times>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
         <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>100000000</nanosec></announcement_period></liveliness>
@@ -93,7 +95,7 @@
     <!-- per-cycle streams, newest sample wins (realtime) -->
     <data_writer profile_name="palm.cycle.best_effort">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -105,7 +107,7 @@
     <!-- per-finger static facts: late joiners get every finger at once -->
     <data_writer profile_name="palm.descriptor">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -116,7 +118,7 @@
     <!-- node health: a monitor that starts late sees the last report of each node -->
     <data_writer profile_name="palm.diagnostics">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -137,7 +139,7 @@
     <!-- tests only: a writer that offers no deadline (incompatible with palm.cycle.*) -->
     <data_writer profile_name="palm.test.no_deadline">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
-        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -148,12 +150,12 @@
     <!-- per-cycle streams, every sample delivered (lockstep); deadline = 4 periods of 5 ms unless the node ties it to its period -->
     <data_reader profile_name="palm.cycle.reliable">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
-        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <times>
         <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
       </times>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
         <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
@@ -163,7 +165,7 @@
     <!-- per-cycle streams, newest sample wins (realtime) -->
     <data_reader profile_name="palm.cycle.best_effort">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -175,7 +177,7 @@
     <!-- per-finger static facts: late joiners get every finger at once -->
     <data_reader profile_name="palm.descriptor">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -186,7 +188,7 @@
     <!-- node health: a monitor that starts late sees the last report of each node -->
     <data_reader profile_name="palm.diagnostics">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -207,7 +209,7 @@
     <!-- tests only: a writer that offers no deadline (incompatible with palm.cycle.*) -->
     <data_reader profile_name="palm.test.no_deadline">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
-        <resourceLimitsQos><max_samples>256</max_samples><max_instances>64</max_instances><max_samples_per_instance>4</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>
@@ -218,7 +220,7 @@
     <!-- monitoring tools: take whatever is offered (best effort, volatile, no deadline), newest sample -->
     <data_reader profile_name="palm.monitor">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
-        <resourceLimitsQos><max_samples>64</max_samples><max_instances>64</max_instances><max_samples_per_instance>1</max_samples_per_instance></resourceLimitsQos></topic>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
       <qos>
         <reliability><kind>BEST_EFFORT</kind></reliability>
         <durability><kind>VOLATILE</kind></durability>

@@ -74,7 +74,8 @@ class CoordinatorNode {
                std::lock_guard lock(mutex_);
                auto it = fingers_.find(s.finger_id);
                if (it == fingers_.end() || !node::AllFinite(s)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused a state of finger %u: %s", s.finger_id,
+                              it == fingers_.end() ? "no such finger" : "non-finite values");
                  return;
                }
                if (it->second.stale) node::Log("finger %u back in", s.finger_id);
@@ -106,7 +107,8 @@ class CoordinatorNode {
              [this](const msg::ObjectState& s, const transport::SampleInfo&) {
                std::lock_guard lock(mutex_);
                if (!node::AllFinite(s)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused an object state of step %llu: non-finite values",
+                              static_cast<unsigned long long>(s.step));
                  return;
                }
                object_ = s;
@@ -120,7 +122,8 @@ class CoordinatorNode {
              [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
                std::lock_guard lock(mutex_);
                if (!node::AllFinite(w)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused a wrench of step %llu: non-finite values",
+                              static_cast<unsigned long long>(w.step));
                  return;
                }
                wrench_ = w;
@@ -159,15 +162,21 @@ class CoordinatorNode {
         wrench = wrench_;
         fresh_wrench_ = false;
       }
+      // A wrench of a step already answered is the planner answering a state the world resent
+      // (lockstep recovery): answer it again without waiting, or not at all once the world has
+      // moved on (an older step's duplicate, or the object state is newer).
+      if (!first && wrench.step < done_step) continue;
+      const bool again = !first && wrench.step == done_step;
       const auto cycle_start = Clock::now();
       ApplyMembership();
       {
         std::unique_lock lock(mutex_);
-        {
+        if (again && has_object_ && object_.step > wrench.step) continue;
+        if (!again) {
           // Everything of this step, or what has come within the bound: the deadline in lockstep,
           // half a period in realtime (then the newest states are used).
           const double bound = o_.clock == node::Clock::kLockstep ? deadline_ : 0.5 * period_;
-          cv_.wait_for(lock, std::chrono::duration<double>(bound), [&] {
+          const bool complete = cv_.wait_for(lock, std::chrono::duration<double>(bound), [&] {
             if (!has_object_ || object_.step != wrench.step) return false;
             for (const auto& [id, f] : fingers_) {
               if (f.known && !f.stale && (!f.has_state || f.state.step != wrench.step)) {
@@ -177,6 +186,20 @@ class CoordinatorNode {
             }
             return true;
           });
+          if (!complete && o_.clock == node::Clock::kLockstep) {
+            std::string missing;
+            for (const auto& [id, f] : fingers_) {
+              if (f.known && !f.stale && (!f.has_state || f.state.step != wrench.step)) {
+                missing += " " + std::to_string(id) + "@" +
+                           (f.has_state ? std::to_string(f.state.step) : std::string("none"));
+              }
+            }
+            node::Log("step %llu: went on after %.3f s without the object state (have %llu)%s or "
+                      "the states of fingers:%s",
+                      static_cast<unsigned long long>(wrench.step), bound,
+                      static_cast<unsigned long long>(object_.step),
+                      has_object_ ? "" : " (none)", missing.c_str());
+          }
         }
         if (!has_object_) continue;
         object = object_;
@@ -193,7 +216,7 @@ class CoordinatorNode {
       }
       // A repeated step (the world resending it in lockstep) over the same fingers gets the same
       // commands again; with another finger set it is solved anew.
-      const bool repeat = !first && wrench.step == done_step &&
+      const bool repeat = again &&
                           std::equal(states.begin(), states.end(), commands.begin(), commands.end(),
                                      [](const msg::FingerState& s, const msg::FingerCommand& c) {
                                        return s.finger_id == c.finger_id;

@@ -62,7 +62,8 @@ class SimulatedPlant final : public Plant {
                                                       const transport::SampleInfo&) {
                if (js.finger_id != id_) return;  // another finger's instance
                if (!node::AllFinite(js)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused a joint state of step %llu: non-finite values",
+                              static_cast<unsigned long long>(js.step));
                  return;
                }
                on_joints(js);
@@ -119,7 +120,8 @@ class FingerNode {
                if (c.finger_id != id_) return;
                std::lock_guard lock(mutex_);
                if (!node::AllFinite(c)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused a command of step %llu: non-finite values",
+                              static_cast<unsigned long long>(c.step));
                  return;
                }
                command_ = c;

@@ -35,7 +35,8 @@ class PlannerNode {
              [this](const msg::ObjectState& s, const transport::SampleInfo&) {
                std::lock_guard lock(mutex_);
                if (!node::AllFinite(s)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused an object state of step %llu: non-finite values",
+                              static_cast<unsigned long long>(s.step));
                  return;
                }
                object_ = s;

@@ -91,7 +91,8 @@ class WorldNode {
                std::lock_guard lock(mutex_);
                auto it = live_.find(a.finger_id);
                if (it == live_.end() || !node::AllFinite(a)) {
-                 ++counters_.rejected;
+                 node::Refuse(counters_, "refused an actuation of finger %u: %s", a.finger_id,
+                              it == live_.end() ? "no such finger" : "non-finite torque");
                  return;
                }
                it->second.actuation = a;
@@ -113,17 +114,22 @@ class WorldNode {
             return;
           }
           std::lock_guard lock(mutex_);
-          if (live_.count(s.finger_id) != 0) states_[s.finger_id] = s;
+          if (live_.count(s.finger_id) != 0 && node::AllFinite(s)) states_[s.finger_id] = s;
         }});
     command_reader_ = participant_->CreateReader<msg::FingerCommand>(
         topics::kFingerCommand, topics::kMonitorProfile,
         {.on_data = [this](const msg::FingerCommand& c, const transport::SampleInfo&) {
           std::lock_guard lock(mutex_);
-          if (live_.count(c.finger_id) != 0) commands_[c.finger_id] = c;
+          if (live_.count(c.finger_id) != 0 && node::AllFinite(c)) commands_[c.finger_id] = c;
         }});
     wrench_reader_ = participant_->CreateReader<msg::WrenchCommand>(
         topics::kWrench, cycle,
         {.on_data = [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
+          if (!node::AllFinite(w)) {
+            node::Refuse(counters_, "refused a wrench of step %llu: non-finite values",
+                         static_cast<unsigned long long>(w.step));
+            return;
+          }
           std::lock_guard lock(mutex_);
           last_wrench_ = w;
           cv_.notify_all();
@@ -132,6 +138,11 @@ class WorldNode {
     reference_reader_ = participant_->CreateReader<msg::ObjectReference>(
         topics::kObjectReference, topics::kMonitorProfile,
         {.on_data = [this](const msg::ObjectReference& r, const transport::SampleInfo&) {
+          if (!node::AllFinite(r)) {
+            node::Refuse(counters_, "refused a reference of step %llu: non-finite values",
+                         static_cast<unsigned long long>(r.step));
+            return;
+          }
           std::lock_guard lock(mutex_);
           last_reference_ = r;
         }});

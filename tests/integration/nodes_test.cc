@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <thread>
 
 #include "integration/node_set.h"
@@ -78,6 +79,64 @@ TEST_P(Lockstep, EqualsTheInProcessRun) {
 }
 
 #ifndef PALM_REALTIME_HOLD_ONLY
+#ifndef PALM_REALTIME_HOLD_ONLY
+// Malformed samples on the topics (NaN values, an unknown finger id) are refused, counted and
+// logged; the lockstep run goes on exactly as without them.
+TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
+  const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
+  Process reference = Process::Start(
+      PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
+      dir_ + "/palm_run.log");
+  ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
+
+  NodeSet nodes(scenario, domain_, "lockstep", dir_);
+  Observer observer(domain_);
+  nodes.StartPlanner("fastdds");
+  nodes.StartCoordinator("fastdds");
+  for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, "fastdds");
+  Process& world = nodes.StartWorld("fastdds");
+
+  transport::ParticipantOptions o;
+  o.backend = transport::Backend::kCyclone;
+  o.domain_id = domain_;
+  o.name = "palm_test_injector";
+  auto injector = transport::Participant::Create(o);
+  auto actuation = injector->CreateWriter<msg::FingerActuation>("palm/finger/actuation",
+                                                                 "palm.cycle.reliable");
+  auto state = injector->CreateWriter<msg::FingerState>("palm/finger/state", "palm.cycle.reliable");
+  auto wrench = injector->CreateWriter<msg::WrenchCommand>("palm/object/wrench",
+                                                           "palm.cycle.reliable");
+  auto object = injector->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
+  ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= 50; }, 60s)) << nodes.Logs();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (int i = 0; i < 100 && world.Running(); ++i) {
+    const std::uint64_t k = observer.Object().step;
+    actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}});
+    actuation->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}});  // no such finger
+    state->Write({.finger_id = 1, .step = k, .position = {nan, 0.0}});
+    wrench->Write({.step = k, .fx = nan});
+    object->Write({.step = k, .x = nan});
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
+  EXPECT_NE(world.Log().find("refused an actuation of finger 0: non-finite torque"),
+            std::string::npos) << world.Log();
+  EXPECT_NE(world.Log().find("refused an actuation of finger 99: no such finger"),
+            std::string::npos);
+  EXPECT_TRUE(WaitUntil([&] {
+    return nodes.Get("coordinator").Log().find("refused") != std::string::npos &&
+           nodes.Get("planner").Log().find("refused an object state") != std::string::npos;
+  }, 5s)) << nodes.Logs();
+
+  const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
+  const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
+  ASSERT_EQ(actual.size(), expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    ASSERT_EQ(actual[k], expected[k]) << "step " << k << " differs from the run without bad input";
+  }
+}
+#endif
+
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Lockstep,
     ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},

@@ -144,6 +144,17 @@ void InstallStopHandlers() {
 
 bool StopRequested() { return g_stop; }
 
+void Refuse(Counters& counters, const char* format, ...) {
+  const std::uint64_t n = ++counters.rejected;
+  if (n > 10 && n % 1000 != 0) return;
+  char text[512];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  Log("%s (%llu refused so far)", text, static_cast<unsigned long long>(n));
+}
+
 LoopStats::LoopStats() : ring_(kWindow, 0.0), scratch_(kWindow, 0.0) {}
 
 void LoopStats::Add(double seconds) { ring_[count_++ % kWindow] = seconds; }

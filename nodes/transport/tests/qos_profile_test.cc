@@ -28,7 +28,7 @@ TEST(QosProfiles, ReadsPalmsProfiles) {
   EXPECT_DOUBLE_EQ(descriptor.liveliness_lease_s, 0.5);
   // Fast DDS's default of 10 instances would drop the samples of the 11th finger.
   EXPECT_EQ(cycle.max_instances, 64);
-  EXPECT_EQ(cycle.max_samples_per_instance, 4);
+  EXPECT_GE(cycle.max_samples_per_instance, 4 * cycle.depth);  // room beyond the depth
   EXPECT_GE(cycle.max_samples, cycle.max_instances * cycle.max_samples_per_instance);
 }
 

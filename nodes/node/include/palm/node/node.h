@@ -125,6 +125,10 @@ struct Counters {
   std::atomic<std::uint32_t> live_fingers{0};
 };
 
+/// Counts a refused input and says why on the log: the first 10, then every 1000th (a flood of
+/// bad samples must not flood the log). Safe from listener threads.
+void Refuse(Counters& counters, const char* format, ...) __attribute__((format(printf, 2, 3)));
+
 /// Publishes the node's NodeDiagnostics once a second (call Tick() from the node's loop).
 class Diagnostics {
  public:
