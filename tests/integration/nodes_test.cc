@@ -31,6 +31,27 @@ class NodesTest : public ::testing::Test {
     shm_.Remove();
     if (!HasFailure()) std::filesystem::remove_all(dir_);
   }
+  // The in-process run of `scenario` (palm_run), recorded to inprocess.csv in the test's dir.
+  void RecordInProcess(const std::string& scenario) {
+    Process reference = Process::Start(
+        PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
+        dir_ + "/palm_run.log");
+    ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
+  }
+  // The largest difference of the object's state between the world's recording and the
+  // in-process one, over every step (both must have the same steps).
+  double LargestDifferenceFromInProcess() {
+    const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
+    const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
+    EXPECT_EQ(actual.size(), expected.size());
+    double worst = actual.size() == expected.size() ? 0.0 : INFINITY;
+    for (std::size_t k = 0; k < std::min(expected.size(), actual.size()); ++k) {
+      for (std::size_t c = 0; c < expected[k].size(); ++c) {
+        worst = std::max(worst, std::abs(actual[k][c] - expected[k][c]));
+      }
+    }
+    return worst;
+  }
   std::string dir_;
   int domain_ = 0;
   ShmWatch shm_;
@@ -51,10 +72,7 @@ class Lockstep : public NodesTest, public ::testing::WithParamInterface<Mix> {};
 TEST_P(Lockstep, EqualsTheInProcessRun) {
   const Mix& mix = GetParam();
   const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
-  Process reference = Process::Start(
-      PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
-      dir_ + "/palm_run.log");
-  ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
+  ASSERT_NO_FATAL_FAILURE(RecordInProcess(scenario));
 
   NodeSet nodes(scenario, domain_, "lockstep", dir_);
   nodes.StartPlanner(mix.planner);
@@ -63,19 +81,9 @@ TEST_P(Lockstep, EqualsTheInProcessRun) {
   Process& world = nodes.StartWorld(mix.world);
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
 
-  const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
-  const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
-  ASSERT_EQ(actual.size(), expected.size());
-  double worst = 0.0;
-  for (std::size_t k = 0; k < expected.size(); ++k) {
-    for (std::size_t c = 0; c < expected[k].size(); ++c) {
-      worst = std::max(worst, std::abs(actual[k][c] - expected[k][c]));
-    }
-  }
-  EXPECT_LE(worst, 1e-9) << "largest difference of the object's state over " << expected.size()
-                         << " steps";
-  std::printf("[ measure  ] %s: %zu steps, largest state difference %.3g\n", mix.name,
-              expected.size(), worst);
+  const double worst = LargestDifferenceFromInProcess();
+  EXPECT_LE(worst, 1e-9) << "largest difference of the object's state";
+  std::printf("[ measure  ] %s: largest state difference %.3g\n", mix.name, worst);
 }
 
 #ifndef PALM_REALTIME_HOLD_ONLY
@@ -84,10 +92,7 @@ TEST_P(Lockstep, EqualsTheInProcessRun) {
 // logged; the lockstep run goes on exactly as without them.
 TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
-  Process reference = Process::Start(
-      PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
-      dir_ + "/palm_run.log");
-  ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
+  ASSERT_NO_FATAL_FAILURE(RecordInProcess(scenario));
 
   NodeSet nodes(scenario, domain_, "lockstep", dir_);
   Observer observer(domain_);
@@ -128,12 +133,7 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
            nodes.Get("planner").Log().find("refused an object state") != std::string::npos;
   }, 5s)) << nodes.Logs();
 
-  const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
-  const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
-  ASSERT_EQ(actual.size(), expected.size());
-  for (std::size_t k = 0; k < expected.size(); ++k) {
-    ASSERT_EQ(actual[k], expected[k]) << "step " << k << " differs from the run without bad input";
-  }
+  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the run differs from the one without bad input";
 }
 #endif
 
