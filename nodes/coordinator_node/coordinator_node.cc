@@ -46,7 +46,7 @@ class CoordinatorNode {
         topics::kFingerCommand, cycle,
         {.on_deadline_missed =
              [this](const transport::StatusCount& c) {
-               counters_.offered_deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddOfferedMissed(c);
              }},
         dl);
     descriptor_reader_ = participant_->CreateReader<msg::FingerDescriptor>(
@@ -90,7 +90,7 @@ class CoordinatorNode {
              },
          .on_deadline_missed =
              [this](const msg::FingerState* key, const transport::StatusCount& c) {
-               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddMissed(c);
                if (key == nullptr) return;
                std::lock_guard lock(mutex_);
                auto it = fingers_.find(key->finger_id);
@@ -132,7 +132,7 @@ class CoordinatorNode {
              },
          .on_deadline_missed =
              [this](const msg::WrenchCommand*, const transport::StatusCount& c) {
-               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddMissed(c);
              }},
         dl);
     diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.name);

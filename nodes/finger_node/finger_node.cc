@@ -49,7 +49,7 @@ class SimulatedPlant final : public Plant {
         topics::kFingerActuation, node::CycleProfile(o_),
         {.on_deadline_missed =
              [this](const transport::StatusCount& c) {
-               counters_.offered_deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddOfferedMissed(c);
              }},
         {.deadline_s = deadline_s_});
   }
@@ -133,7 +133,7 @@ class FingerNode {
              [this](const msg::FingerCommand* key, const transport::StatusCount& c) {
                if (key == nullptr || key->finger_id != id_) return;  // not our instance
                std::lock_guard lock(mutex_);
-               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddMissed(c);
                ++misses_in_row_;  // one event per missed period of this instance
                cv_.notify_all();
              }},

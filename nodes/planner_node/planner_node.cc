@@ -24,7 +24,7 @@ class PlannerNode {
     participant_ = node::MakeParticipant(o_);
     const char* cycle = node::CycleProfile(o_);
     transport::WriterCallbacks wcb{.on_deadline_missed = [this](const transport::StatusCount& c) {
-      counters_.offered_deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+      counters_.AddOfferedMissed(c);
     }};
     wrench_writer_ = participant_->CreateWriter<msg::WrenchCommand>(topics::kWrench, cycle, wcb, dl);
     reference_writer_ =
@@ -45,7 +45,7 @@ class PlannerNode {
              },
          .on_deadline_missed =
              [this](const msg::ObjectState*, const transport::StatusCount& c) {
-               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddMissed(c);
              }},
         dl);
     diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.name);

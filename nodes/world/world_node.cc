@@ -64,7 +64,7 @@ class WorldNode {
     const char* cycle = node::CycleProfile(o_.node);
     transport::EndpointOptions dl{.deadline_s = deadline_};
     transport::WriterCallbacks wcb{.on_deadline_missed = [this](const transport::StatusCount& c) {
-      counters_.offered_deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+      counters_.AddOfferedMissed(c);
     }};
     object_writer_ =
         participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, cycle, wcb, dl);
@@ -101,7 +101,7 @@ class WorldNode {
              },
          .on_deadline_missed =
              [this](const msg::FingerActuation*, const transport::StatusCount& c) {
-               counters_.deadline_missed += static_cast<std::uint64_t>(std::max(0, c.change));
+               counters_.AddMissed(c);
              }},
         dl);
     // A finger that leaves says so in its last state (this crosses vendors, unlike disposal).

@@ -123,6 +123,15 @@ struct Counters {
   std::atomic<std::uint64_t> offered_deadline_missed{0};
   std::atomic<std::uint64_t> rejected{0};
   std::atomic<std::uint32_t> live_fingers{0};
+
+  /// Adds the change of a requested / offered deadline-missed status.
+  void AddMissed(const transport::StatusCount& c) { deadline_missed += Increase(c); }
+  void AddOfferedMissed(const transport::StatusCount& c) { offered_deadline_missed += Increase(c); }
+
+ private:
+  static std::uint64_t Increase(const transport::StatusCount& c) {
+    return static_cast<std::uint64_t>(std::max(0, c.change));
+  }
 };
 
 /// Counts a refused input and says why on the log: the first 10, then every 1000th (a flood of
