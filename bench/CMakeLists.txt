@@ -8,3 +8,12 @@ target_link_libraries(palm_floor_bench PRIVATE palm_transport benchmark::benchma
 add_test(NAME palm_floor_bench_smoke
          COMMAND palm_floor_bench --benchmark_filter=BM_FloorUdp --round_trips=200 --max_seconds=2)
 set_tests_properties(palm_floor_bench_smoke PROPERTIES LABELS bench TIMEOUT 10)
+
+# The chain floor: the node set's chain of hops (world, planner, coordinator, N fingers as
+# processes) with no computation, over UDP or bare DDS; bench/cycle_bench.py runs it beside each
+# node-set configuration.
+add_executable(palm_chain_floor chain_floor.cc)
+target_link_libraries(palm_chain_floor PRIVATE palm_transport palm_warnings)
+add_test(NAME palm_chain_floor_smoke
+         COMMAND palm_chain_floor --transport udp --fingers 3 --rate 200 --seconds 0.5)
+set_tests_properties(palm_chain_floor_smoke PROPERTIES LABELS bench TIMEOUT 30)

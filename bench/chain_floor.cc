@@ -1,0 +1,725 @@
+// palm_chain_floor: the distributed cycle's chain of hops with no computation, the floor the node
+// set's cycle is compared with (bench/cycle_bench.py runs it beside each node-set configuration).
+//
+// The process layout is the node set's: one world-like process (this one), one planner-like, one
+// coordinator-like and N finger-like processes (this executable re-run with --child). Each hop
+// carries a sample of the size of the real message of that hop; every relay answers at once from
+// its receive path (DDS: the reader's listener; UDP: a blocking recv loop), nothing is computed:
+//
+//   world --ObjectState--> planner --WrenchCommand--> coordinator
+//   world --ObjectState--> coordinator
+//   world --JointState[i]--> finger i --FingerState[i]--> coordinator
+//   coordinator (once it has the wrench, the object state and all N finger states of step k)
+//           --FingerCommand[i]--> finger i --FingerActuation[i]--> world
+//
+// The world-like process steps on the wall clock at --rate and measures what palm_world measures:
+// its samples of step k out to every finger's actuation of step k in (its main thread waits, woken
+// by the DDS listener, as palm_world's does). A step whose answers do not all come within the
+// deadline (the nodes' realtime deadline, max(10 periods, 50 ms)) is counted as lost.
+//
+//   --transport udp      plain UDP sockets on 127.0.0.1, one datagram per hop and destination
+//                        (best-effort by nature: --reliability is ignored)
+//   --transport fastdds|cyclone|mixed
+//                        bare DDS through palm's transport seam (no node logic): palm's topics and
+//                        generated types (msg::ObjectState ... msg::FingerActuation), the same QoS
+//                        profile as the nodes (palm.cycle.reliable / palm.cycle.best_effort) and the
+//                        same deadline; keyed topics as in palm, so every finger-like process reads
+//                        every finger's JointState / FingerCommand sample and keeps its own.
+//                        mixed: the vendors of bench/cycle_bench.py's mixed node set (world and
+//                        coordinator Fast DDS, planner Cyclone, finger i Fast DDS when i is even).
+//
+// Output: one JSON line {"palm_chain_floor":{...}} with cycle_p50_s, cycle_p99_s, cycle_max_s over
+// every measured step (after a warm-up), complete and lost cycles. Network: 127.0.0.1 only (DDS
+// network profile "loopback"), on the --domain given. Every child is ended by PID (SIGTERM, then
+// SIGKILL), dies with this process (PR_SET_PDEATHSIG) and exits by itself after a time bound.
+
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/prctl.h>
+#include <sys/socket.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <functional>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "palm/transport/topics.h"
+#include "palm/transport/transport.h"
+
+namespace palm::bench {
+namespace {
+
+namespace tp = palm::transport;
+using Clock = std::chrono::steady_clock;
+
+std::atomic<bool> g_stop{false};
+std::atomic<std::uint64_t> g_in{0}, g_out{0};  // samples received and sent by a DDS child (debug)
+void OnSignal(int) { g_stop.store(true); }
+
+Clock::duration Seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+struct Config {
+  std::string transport = "udp";  // udp | fastdds | cyclone | mixed
+  bool best_effort = false;
+  int fingers = 3;
+  double rate_hz = 200;
+  double seconds = 3;
+  double warmup_s = 0.3;
+  double start_timeout_s = 30;
+  int domain = 150;
+  double period() const { return 1.0 / rate_hz; }
+  // The nodes' realtime deadline (node::DeadlineFor): max(10 periods, period + 3 ms, 50 ms).
+  double deadline() const { return std::max({10 * period(), period() + 0.003, 0.05}); }
+  const char* profile() const {
+    return best_effort ? topics::kCycleBestEffort : topics::kCycleReliable;
+  }
+};
+
+// Process indices: 0 world, 1 planner, 2 coordinator, 3 + i finger i.
+constexpr int kWorld = 0, kPlanner = 1, kCoordinator = 2, kFirstFinger = 3;
+
+std::string VendorOf(const std::string& transport, int process) {
+  if (transport != "mixed") return transport;
+  // bench/cycle_bench.py: world and coordinator vendor(0), planner vendor(1), finger i vendor(i).
+  const int i = process == kWorld || process == kCoordinator ? 0
+                : process == kPlanner                        ? 1
+                                                             : process - kFirstFinger;
+  return i % 2 == 0 ? "fastdds" : "cyclone";
+}
+
+// ------------------------------------------------------------------------------ processes
+
+/// A child process (this executable with `args`), ended by PID.
+class Child {
+ public:
+  explicit Child(std::vector<std::string> args) {
+    std::vector<char*> argv;
+    std::string self = "/proc/self/exe";
+    argv.push_back(self.data());
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~Child() {
+    if (pid_ <= 0) return;
+    kill(pid_, SIGTERM);
+    for (int i = 0; i < 300; ++i) {  // 3 s
+      if (waitpid(pid_, nullptr, WNOHANG) == pid_) return;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+  }
+  Child(const Child&) = delete;
+  Child& operator=(const Child&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+// ------------------------------------------------------------------------------------ UDP
+
+// Datagram sizes: the XCDR1 size of each palm message plus the 4-byte encapsulation header
+// (ObjectState 64, WrenchCommand 64, JointState 136, FingerState 100, FingerCommand 64,
+// FingerActuation 40 bytes of CDR; see idl/palm.idl).
+enum Kind : std::uint8_t { kObject = 1, kWrench, kJoints, kState, kCommand, kActuation };
+std::size_t SizeOf(Kind k) {
+  switch (k) {
+    case kObject: return 68;
+    case kWrench: return 68;
+    case kJoints: return 140;
+    case kState: return 104;
+    case kCommand: return 68;
+    case kActuation: return 44;
+  }
+  return 64;
+}
+struct Header {
+  std::uint8_t kind;
+  std::uint8_t pad[3];
+  std::uint32_t finger;
+  std::uint64_t step;
+};
+constexpr std::size_t kMaxDatagram = 256;
+
+int UdpSocket(std::uint16_t* port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);  // no CLOEXEC: the children inherit theirs
+  if (fd < 0) throw std::runtime_error("socket failed");
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  if (bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) throw std::runtime_error("bind");
+  socklen_t len = sizeof a;
+  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
+  *port = ntohs(a.sin_port);
+  return fd;
+}
+
+class UdpEndpoint {
+ public:
+  UdpEndpoint(int fd, std::vector<std::uint16_t> ports) : fd_(fd) {
+    for (std::uint16_t p : ports) {
+      sockaddr_in a{};
+      a.sin_family = AF_INET;
+      a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+      a.sin_port = htons(p);
+      peers_.push_back(a);
+    }
+  }
+  void Send(int to, Kind kind, std::uint32_t finger, std::uint64_t step) {
+    std::array<char, kMaxDatagram> buf{};
+    Header h{kind, {}, finger, step};
+    std::memcpy(buf.data(), &h, sizeof h);
+    sendto(fd_, buf.data(), SizeOf(kind), 0, reinterpret_cast<const sockaddr*>(&peers_.at(to)),
+           sizeof(sockaddr_in));
+  }
+  /// Waits up to `timeout_ms` for a datagram; false on timeout or signal.
+  bool Receive(Header* h, int timeout_ms) {
+    pollfd p{fd_, POLLIN, 0};
+    if (poll(&p, 1, timeout_ms) <= 0) return false;
+    std::array<char, kMaxDatagram> buf{};
+    const ssize_t n = recv(fd_, buf.data(), buf.size(), 0);
+    if (n < static_cast<ssize_t>(sizeof(Header))) return false;
+    std::memcpy(h, buf.data(), sizeof *h);
+    return true;
+  }
+
+ private:
+  int fd_;
+  std::vector<sockaddr_in> peers_;
+};
+
+// The coordinator's join: a step is answered once its wrench, object state and every finger's
+// state are in. Steps older than the newest by more than a few are forgotten (lost on the way).
+class Join {
+ public:
+  explicit Join(int fingers) : fingers_(fingers) {}
+  /// Notes one input of `step`; true when this completes the step (answer it now).
+  bool Note(std::uint64_t step, Kind kind, std::uint32_t finger) {
+    if (step + 8 < newest_ || answered_.count(step) != 0) return false;
+    newest_ = std::max(newest_, step);
+    Pending& p = pending_[step];
+    if (p.states.empty()) p.states.assign(static_cast<std::size_t>(fingers_), false);
+    if (kind == kWrench) p.wrench = true;
+    if (kind == kObject) p.object = true;
+    if (kind == kState && finger < p.states.size() && !p.states[finger]) {
+      p.states[finger] = true;
+      ++p.count;
+    }
+    const bool done = p.wrench && p.object && p.count == fingers_;
+    if (done) answered_[step] = true;
+    // Forget old steps.
+    while (!pending_.empty() && (done ? pending_.begin()->first <= step
+                                      : pending_.begin()->first + 8 < newest_)) {
+      pending_.erase(pending_.begin());
+    }
+    while (!answered_.empty() && answered_.begin()->first + 16 < newest_) {
+      answered_.erase(answered_.begin());
+    }
+    return done;
+  }
+
+ private:
+  struct Pending {
+    bool wrench = false, object = false;
+    int count = 0;
+    std::vector<bool> states;
+  };
+  int fingers_;
+  std::uint64_t newest_ = 0;
+  std::map<std::uint64_t, Pending> pending_;
+  std::map<std::uint64_t, bool> answered_;
+};
+
+int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int fingers,
+             double max_life_s) {
+  UdpEndpoint ep(fd, ports);
+  Join join(fingers);
+  const auto born = Clock::now();
+  const std::uint32_t me = static_cast<std::uint32_t>(process - kFirstFinger);
+  Header h{};
+  while (!g_stop.load() && Since(born) < max_life_s) {
+    if (!ep.Receive(&h, 100)) continue;
+    if (process == kPlanner) {
+      if (h.kind == kObject) ep.Send(kCoordinator, kWrench, 0, h.step);
+    } else if (process == kCoordinator) {
+      if (join.Note(h.step, static_cast<Kind>(h.kind), h.finger)) {
+        for (int i = 0; i < fingers; ++i) {
+          ep.Send(kFirstFinger + i, kCommand, static_cast<std::uint32_t>(i), h.step);
+        }
+      }
+    } else if (h.kind == kJoints && h.finger == me) {
+      ep.Send(kCoordinator, kState, me, h.step);
+    } else if (h.kind == kCommand && h.finger == me) {
+      ep.Send(kWorld, kActuation, me, h.step);
+    }
+  }
+  return 0;
+}
+
+// ------------------------------------------------------------------------------------ DDS
+
+std::unique_ptr<tp::Participant> LoopbackParticipant(const std::string& vendor, int domain,
+                                                     const std::string& name) {
+  tp::ParticipantOptions o;
+  o.backend = tp::ParseBackend(vendor);
+  o.domain_id = domain;
+  o.name = name;
+  o.network = "loopback";
+  return tp::Participant::Create(o);
+}
+
+int DdsChild(const Config& c, int process, double max_life_s) {
+  const std::string vendor = VendorOf(c.transport, process);
+  auto participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
+  const tp::EndpointOptions dl{.deadline_s = c.deadline()};
+  const char* profile = c.profile();
+  std::mutex mu;  // the coordinator's join (its inputs arrive on several listener threads)
+  Join join(c.fingers);
+  // Writers first (the listeners below write to them), readers last; destroyed in reverse.
+  std::unique_ptr<tp::Writer<msg::WrenchCommand>> wrench;
+  std::unique_ptr<tp::Writer<msg::FingerCommand>> command;
+  std::unique_ptr<tp::Writer<msg::FingerState>> state;
+  std::unique_ptr<tp::Writer<msg::FingerActuation>> actuation;
+  std::vector<std::shared_ptr<void>> readers;
+  std::vector<std::function<int()>> matched;  // debug: matched remote endpoints of each reader
+  auto keep = [&](auto reader) {
+    std::shared_ptr<typename decltype(reader)::element_type> r = std::move(reader);
+    matched.push_back([r] { return r->matched(); });
+    readers.push_back(r);
+  };
+  if (process == kPlanner) {
+    wrench = participant->CreateWriter<msg::WrenchCommand>(topics::kWrench, profile, {}, dl);
+    keep(participant->CreateReader<msg::ObjectState>(
+        topics::kObjectState, profile,
+        {.on_data =
+             [&](const msg::ObjectState& s, const tp::SampleInfo&) {
+               ++g_in;
+               msg::WrenchCommand w;
+               w.step = s.step;
+               if (wrench->Write(w)) ++g_out;
+             }},
+        dl));
+  } else if (process == kCoordinator) {
+    command = participant->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, profile, {}, dl);
+    auto note = [&](std::uint64_t step, Kind kind, std::uint32_t finger) {
+      bool done = false;
+      ++g_in;
+      {
+        std::lock_guard lock(mu);
+        done = join.Note(step, kind, finger);
+      }
+      if (!done) return;
+      msg::FingerCommand m;
+      m.step = step;
+      for (int i = 0; i < c.fingers; ++i) {
+        m.finger_id = static_cast<std::uint32_t>(i);
+        if (command->Write(m)) ++g_out;
+      }
+    };
+    keep(participant->CreateReader<msg::WrenchCommand>(
+        topics::kWrench, profile,
+        {.on_data = [&, note](const msg::WrenchCommand& w,
+                              const tp::SampleInfo&) { note(w.step, kWrench, 0); }},
+        dl));
+    keep(participant->CreateReader<msg::ObjectState>(
+        topics::kObjectState, profile,
+        {.on_data = [&, note](const msg::ObjectState& s,
+                              const tp::SampleInfo&) { note(s.step, kObject, 0); }},
+        dl));
+    keep(participant->CreateReader<msg::FingerState>(
+        topics::kFingerState, profile,
+        {.on_data = [&, note](const msg::FingerState& s,
+                              const tp::SampleInfo&) { note(s.step, kState, s.finger_id); }},
+        dl));
+  } else {
+    const std::uint32_t me = static_cast<std::uint32_t>(process - kFirstFinger);
+    state = participant->CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl);
+    actuation =
+        participant->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, profile, {}, dl);
+    keep(participant->CreateReader<msg::JointState>(
+        topics::kJointState, profile,
+        {.on_data =
+             [&, me](const msg::JointState& js, const tp::SampleInfo&) {
+               ++g_in;
+               if (js.finger_id != me) return;  // another finger's instance
+               msg::FingerState s;
+               s.finger_id = me;
+               s.step = js.step;
+               if (state->Write(s)) ++g_out;
+             }},
+        dl));
+    keep(participant->CreateReader<msg::FingerCommand>(
+        topics::kFingerCommand, profile,
+        {.on_data =
+             [&, me](const msg::FingerCommand& cmd, const tp::SampleInfo&) {
+               ++g_in;
+               if (cmd.finger_id != me) return;
+               msg::FingerActuation a;
+               a.finger_id = me;
+               a.step = cmd.step;
+               if (actuation->Write(a)) ++g_out;
+             }},
+        dl));
+  }
+  const auto born = Clock::now();
+  while (!g_stop.load() && Since(born) < max_life_s) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  if (std::getenv("PALM_CHAIN_DEBUG") != nullptr) {  // counts; matched = at exit (peers may be gone)
+    std::string m;
+    for (auto& f : matched) m += " " + std::to_string(f());
+    std::fprintf(stderr, "palm_chain_floor child %d (%s): %llu in, %llu out, matched%s\n", process,
+                 vendor.c_str(), static_cast<unsigned long long>(g_in.load()),
+                 static_cast<unsigned long long>(g_out.load()), m.c_str());
+  }
+  readers.clear();
+  wrench.reset();
+  command.reset();
+  state.reset();
+  actuation.reset();
+  participant.reset();
+  return 0;
+}
+
+// ---------------------------------------------------------------------------------- world
+
+/// The world's side of one transport: sends step k, waits for its N answers.
+class WorldLink {
+ public:
+  virtual ~WorldLink() = default;
+  /// True once the chain is connected (DDS: endpoints matched).
+  virtual bool Ready() = 0;
+  virtual void Send(std::uint64_t step) = 0;
+  /// Waits until every finger answered `step` or `until`; true when all answered.
+  virtual bool Wait(std::uint64_t step, Clock::time_point until) = 0;
+};
+
+class UdpWorld final : public WorldLink {
+ public:
+  UdpWorld(int fd, std::vector<std::uint16_t> ports, int fingers)
+      : ep_(fd, std::move(ports)), fingers_(fingers) {}
+  bool Ready() override { return true; }
+  void Send(std::uint64_t step) override {
+    step_ = step;
+    seen_.assign(static_cast<std::size_t>(fingers_), false);
+    count_ = 0;
+    ep_.Send(kPlanner, kObject, 0, step);
+    ep_.Send(kCoordinator, kObject, 0, step);
+    for (int i = 0; i < fingers_; ++i) {
+      ep_.Send(kFirstFinger + i, kJoints, static_cast<std::uint32_t>(i), step);
+    }
+  }
+  bool Wait(std::uint64_t step, Clock::time_point until) override {
+    Header h{};
+    while (count_ < fingers_) {
+      const auto left = std::chrono::duration_cast<std::chrono::microseconds>(until - Clock::now());
+      if (left.count() <= 0 || g_stop.load()) return false;
+      if (!ep_.Receive(&h, static_cast<int>((left.count() + 999) / 1000))) continue;
+      if (h.kind == kActuation && h.step == step && h.finger < seen_.size() && !seen_[h.finger]) {
+        seen_[h.finger] = true;
+        ++count_;
+      }
+    }
+    return true;
+  }
+
+ private:
+  UdpEndpoint ep_;
+  int fingers_;
+  std::uint64_t step_ = 0;
+  std::vector<bool> seen_;
+  int count_ = 0;
+};
+
+class DdsWorld final : public WorldLink {
+ public:
+  explicit DdsWorld(const Config& c) : fingers_(c.fingers) {
+    participant_ = LoopbackParticipant(VendorOf(c.transport, kWorld), c.domain, "palm_chain_world");
+    const tp::EndpointOptions dl{.deadline_s = c.deadline()};
+    object_ = participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, c.profile(), {}, dl);
+    joints_ = participant_->CreateWriter<msg::JointState>(topics::kJointState, c.profile(), {}, dl);
+    actuation_ = participant_->CreateReader<msg::FingerActuation>(
+        topics::kFingerActuation, c.profile(),
+        {.on_data =
+             [this](const msg::FingerActuation& a, const tp::SampleInfo&) {
+               {
+                 std::lock_guard lock(mu_);
+                 if (a.step != step_ || a.finger_id >= seen_.size() || seen_[a.finger_id]) return;
+                 seen_[a.finger_id] = true;
+                 ++count_;
+               }
+               cv_.notify_one();
+             }},
+        dl);
+  }
+  ~DdsWorld() override {
+    actuation_.reset();
+    joints_.reset();
+    object_.reset();
+    participant_.reset();
+  }
+  bool Ready() override {
+    return object_->matched() >= 2 && joints_->matched() >= fingers_ &&
+           actuation_->matched() >= fingers_;
+  }
+  void Send(std::uint64_t step) override {
+    {
+      std::lock_guard lock(mu_);
+      step_ = step;
+      seen_.assign(static_cast<std::size_t>(fingers_), false);
+      count_ = 0;
+    }
+    msg::ObjectState o;
+    o.step = step;
+    object_->Write(o);
+    msg::JointState js;
+    js.step = step;
+    for (int i = 0; i < fingers_; ++i) {
+      js.finger_id = static_cast<std::uint32_t>(i);
+      joints_->Write(js);
+    }
+  }
+  bool Wait(std::uint64_t step, Clock::time_point until) override {
+    std::unique_lock lock(mu_);
+    return cv_.wait_until(lock, until, [&] { return g_stop.load() || (step_ == step && count_ == fingers_); }) &&
+           !g_stop.load();
+  }
+
+ private:
+  int fingers_;
+  std::mutex mu_;
+  std::condition_variable cv_;
+  std::uint64_t step_ = ~std::uint64_t{0};
+  std::vector<bool> seen_;
+  int count_ = 0;
+  std::unique_ptr<tp::Participant> participant_;
+  std::unique_ptr<tp::Writer<msg::ObjectState>> object_;
+  std::unique_ptr<tp::Writer<msg::JointState>> joints_;
+  std::unique_ptr<tp::Reader<msg::FingerActuation>> actuation_;
+};
+
+double Quantile(const std::vector<double>& sorted, double p) {
+  if (sorted.empty()) return 0.0;
+  const std::size_t i = std::min(sorted.size() - 1, static_cast<std::size_t>(p * static_cast<double>(sorted.size())));
+  return sorted[i];
+}
+
+int RunWorld(const Config& c) {
+  const int processes = kFirstFinger + c.fingers;
+  const double max_life = c.start_timeout_s + c.warmup_s + c.seconds + 30;
+  std::vector<std::string> common = {"--transport",  c.transport,
+                                     "--reliability", c.best_effort ? "best-effort" : "reliable",
+                                     "--fingers",    std::to_string(c.fingers),
+                                     "--rate",       std::to_string(c.rate_hz),
+                                     "--domain",     std::to_string(c.domain),
+                                     "--max-life",   std::to_string(max_life)};
+  std::unique_ptr<WorldLink> link;
+  std::vector<int> fds;
+  std::string ports;
+  if (c.transport == "udp") {
+    std::vector<std::uint16_t> list;
+    for (int p = 0; p < processes; ++p) {
+      std::uint16_t port = 0;
+      fds.push_back(UdpSocket(&port));
+      list.push_back(port);
+      ports += (p == 0 ? "" : ",") + std::to_string(port);
+    }
+    link = std::make_unique<UdpWorld>(fds[0], list, c.fingers);
+  } else {
+    link = std::make_unique<DdsWorld>(c);
+  }
+  std::vector<std::unique_ptr<Child>> children;
+  for (int p = 1; p < processes; ++p) {
+    std::vector<std::string> args = {"--child", std::to_string(p)};
+    args.insert(args.end(), common.begin(), common.end());
+    if (c.transport == "udp") {
+      args.insert(args.end(), {"--fd", std::to_string(fds[static_cast<std::size_t>(p)]), "--ports", ports});
+    }
+    children.push_back(std::make_unique<Child>(args));
+    // Staggered: with the six Cyclone processes of a 3-finger chain started at the same instant,
+    // the coordinator received no finger state although its reader had matched (0 of 3 runs
+    // connected; 6 of 6 with 50 ms between starts). Cause not analysed.
+    std::this_thread::sleep_for(std::chrono::milliseconds(c.transport == "udp" ? 0 : 50));
+  }
+  // The world keeps only its own socket.
+  for (std::size_t p = 1; p < fds.size(); ++p) close(fds[p]);
+
+  const auto start = Clock::now();
+  auto out_of_time = [&] { return g_stop.load() || Since(start) > c.start_timeout_s; };
+  while (!link->Ready() && !out_of_time()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  // The first step waits for the whole chain (resent every 100 ms), as palm_world's first step does.
+  std::uint64_t step = 0;
+  bool connected = false;
+  while (!connected && !out_of_time()) {
+    link->Send(++step);
+    connected = link->Wait(step, Clock::now() + std::chrono::milliseconds(100));
+  }
+  const double discovery_s = Since(start);
+  if (!connected) {
+    std::fprintf(stderr, "palm_chain_floor: the chain did not connect within %.0f s (endpoints %s)\n",
+                 c.start_timeout_s, link->Ready() ? "matched" : "not matched");
+  }
+  std::vector<double> cycles;
+  std::uint64_t lost = 0, measured_steps = 0, clock_restarts = 0;
+  double measured_s = 0;
+  if (connected) {
+    const double period = c.period();
+    const long warmup = static_cast<long>(c.warmup_s / period);
+    const long steps = warmup + static_cast<long>(c.seconds / period);
+    cycles.reserve(static_cast<std::size_t>(steps));
+    auto tick = Clock::now();
+    Clock::time_point measure_start = tick;
+    // Bounded in steps and in wall time (a chain slower than the period runs fewer steps).
+    const auto end = tick + Seconds(c.warmup_s + c.seconds);
+    for (long k = 0; k < steps && !g_stop.load() && Clock::now() < end; ++k) {
+      if (k == warmup) measure_start = Clock::now();
+      const auto t0 = Clock::now();
+      link->Send(++step);
+      const bool all = link->Wait(step, t0 + Seconds(c.deadline()));
+      const auto t1 = Clock::now();
+      if (k >= warmup) {
+        ++measured_steps;
+        if (all) {
+          cycles.push_back(std::chrono::duration<double>(t1 - t0).count());
+        } else {
+          ++lost;
+        }
+      }
+      tick += Seconds(period);
+      if (t1 > tick + Seconds(c.deadline() - period)) {  // a deadline behind: restart the clock
+        tick = t1;
+        ++clock_restarts;
+      }
+      std::this_thread::sleep_until(tick);
+    }
+    measured_s = Since(measure_start);
+  }
+  std::sort(cycles.begin(), cycles.end());
+  std::printf(
+      "{\"palm_chain_floor\":{\"transport\":\"%s\",\"reliability\":\"%s\",\"fingers\":%d,"
+      "\"rate_hz\":%g,\"connected\":%s,\"discovery_s\":%.3f,\"steps\":%llu,\"seconds\":%.3f,"
+      "\"complete_cycles\":%zu,\"lost_cycles\":%llu,\"clock_restarts\":%llu,"
+      "\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g}}\n",
+      c.transport.c_str(), c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
+      c.fingers, c.rate_hz, connected ? "true" : "false", discovery_s,
+      static_cast<unsigned long long>(measured_steps), measured_s, cycles.size(),
+      static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
+      Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back());
+  std::fflush(stdout);
+  children.clear();  // ended by PID
+  link.reset();
+  if (!fds.empty()) close(fds[0]);
+  return connected ? 0 : 1;
+}
+
+std::vector<std::uint16_t> ParsePorts(const std::string& s) {
+  std::vector<std::uint16_t> out;
+  std::size_t pos = 0;
+  while (pos <= s.size()) {
+    const std::size_t comma = s.find(',', pos);
+    out.push_back(static_cast<std::uint16_t>(std::stoi(s.substr(pos, comma - pos))));
+    if (comma == std::string::npos) break;
+    pos = comma + 1;
+  }
+  return out;
+}
+
+void Usage() {
+  std::fprintf(stderr,
+               "usage: palm_chain_floor --transport udp|fastdds|cyclone|mixed [--reliability "
+               "reliable|best-effort] [--fingers N] [--rate HZ] [--seconds S] [--warmup S] "
+               "[--start-timeout S] [--domain ID]\n");
+}
+
+int Main(int argc, char** argv) {
+  Config c;
+  int child = -1, fd = -1;
+  double max_life = 120;
+  std::string ports;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--help" || a == "-h") {
+      Usage();
+      return 0;
+    }
+    if (i + 1 >= argc) {
+      Usage();
+      return 2;
+    }
+    const std::string v = argv[++i];
+    if (a == "--transport") c.transport = v;
+    else if (a == "--reliability") c.best_effort = v == "best-effort" || v == "best_effort";
+    else if (a == "--fingers") c.fingers = std::stoi(v);
+    else if (a == "--rate") c.rate_hz = std::stod(v);
+    else if (a == "--seconds") c.seconds = std::stod(v);
+    else if (a == "--warmup") c.warmup_s = std::stod(v);
+    else if (a == "--start-timeout") c.start_timeout_s = std::stod(v);
+    else if (a == "--domain") c.domain = std::stoi(v);
+    else if (a == "--child") child = std::stoi(v);
+    else if (a == "--fd") fd = std::stoi(v);
+    else if (a == "--ports") ports = v;
+    else if (a == "--max-life") max_life = std::stod(v);
+    else {
+      Usage();
+      return 2;
+    }
+  }
+  if (c.transport != "udp" && c.transport != "fastdds" && c.transport != "cyclone" &&
+      c.transport != "mixed") {
+    Usage();
+    return 2;
+  }
+  if (c.fingers < 1 || c.fingers > 60 || c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 ||
+      c.domain < 0 || c.domain > 230) {
+    std::fprintf(stderr, "palm_chain_floor: argument out of range\n");
+    return 2;
+  }
+  struct sigaction sa{};
+  sa.sa_handler = OnSignal;  // no SA_RESTART: blocking calls return and the loops see the stop
+  sigaction(SIGTERM, &sa, nullptr);
+  sigaction(SIGINT, &sa, nullptr);
+  if (child >= 0) {
+    if (c.transport == "udp") return UdpChild(child, fd, ParsePorts(ports), c.fingers, max_life);
+    return DdsChild(c, child, max_life);
+  }
+  return RunWorld(c);
+}
+
+}  // namespace
+}  // namespace palm::bench
+
+int main(int argc, char** argv) {
+  try {
+    return palm::bench::Main(argc, argv);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palm_chain_floor: %s\n", e.what());
+    return 1;
+  }
+}
