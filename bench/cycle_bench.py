@@ -7,12 +7,18 @@ reads the world's timing line (cycle = the world's state of step k out to every 
 torques of step k in: four hops, planner and coordinator and fingers computing), and writes a
 table into BENCHMARKS.md between the markers below (replacing the previous one).
 
-    /usr/bin/python3 bench/cycle_bench.py [--build build] [--seconds 8] [--quick]
+Right beside each node-set run (same rate, finger count, vendor mix, reliability) it runs the
+floor: palm_chain_floor, the same chain of hops and processes with no computation over bare DDS,
+and once per rate and finger count over plain UDP on 127.0.0.1; the table gives cycle / floor
+ratios of the medians and p99s measured in the same run.
+
+    /usr/bin/python3 bench/cycle_bench.py [--build build] [--seconds 5] [--floor-seconds 3] [--quick]
 """
 
 import argparse
 import json
 import os
+import random
 import re
 import subprocess
 import sys
@@ -75,32 +81,74 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
     return None
 
 
+def run_floor(build, transport, count, hz, best_effort, seconds, domain):
+    """palm_chain_floor beside a node-set run; its JSON result, or None."""
+    argv = [os.path.join(build, "bench", "palm_chain_floor"), "--transport", transport,
+            "--fingers", str(count), "--rate", str(hz), "--seconds", str(seconds),
+            "--reliability", "best-effort" if best_effort else "reliable",
+            "--domain", str(domain), "--start-timeout", "20"]
+    try:
+        # The floor ends its children by PID itself; the timeout is a last resort (SIGKILL of the
+        # floor; its children die with it through PR_SET_PDEATHSIG).
+        r = subprocess.run(argv, capture_output=True, text=True, timeout=seconds + 60)
+    except subprocess.TimeoutExpired:
+        return None
+    for line in r.stdout.splitlines():
+        if line.startswith('{"palm_chain_floor"'):
+            t = json.loads(line)["palm_chain_floor"]
+            return t if t.get("connected") and t.get("complete_cycles", 0) > 0 else None
+    return None
+
+
+def ratio(a, b):
+    return f"{a / b:.2f}" if a and b else "–"
+
+
 def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", default=os.path.join(ROOT, "build"))
     p.add_argument("--seconds", type=float, default=5.0, help="wall time of each run")
+    p.add_argument("--floor-seconds", type=float, default=3.0,
+                   help="wall time of each floor run (palm_chain_floor); 0: no floor")
     p.add_argument("--quick", action="store_true", help="only 3 and 8 fingers, reliable")
+    p.add_argument("--only", default="", help="RATE:FINGERS:MIX subset, e.g. 200:3: (a try-out)")
     p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
     a = p.parse_args(argv)
     rates = [(200, 0.005), (1000, 0.001)]
     counts = [3, 8] if a.quick else [3, 8, 16]
     mixes = ["fastdds", "cyclone", "mixed"]
+    if a.only:  # e.g. "200:3:cyclone" (rate:fingers:mix, each part optional)
+        want = (a.only.split(":") + ["", "", ""])[:3]
+        rates = [r for r in rates if not want[0] or str(r[0]) == want[0]]
+        counts = [c for c in counts if not want[1] or str(c) == want[1]]
+        mixes = [m for m in mixes if not want[2] or m == want[2]]
     profiles = [False] if a.quick else [False, True]
     rows = []
-    base_domain = 100 + os.getpid() % 50
+    offset = random.randrange(50)  # domain ids: node sets 100..149, floors 150..199
     with tempfile.TemporaryDirectory(prefix="palm_cycle_") as tmp:
         n = 0
         for hz, period in rates:
             for count in counts:
                 config = scenario(count, period, tmp)
+                udp = None
+                if a.floor_seconds > 0:
+                    udp = run_floor(a.build, "udp", count, hz, False, a.floor_seconds, 0)
+                    print(f"{hz} Hz {count} fingers UDP floor: " + (json.dumps(udp) if udp else "no result"),
+                          flush=True)
                 for mix in mixes:
                     for best_effort in profiles:
                         n += 1
                         t = run(a.build, config, count, period, mix, best_effort, a.seconds,
-                                base_domain + n % 80, tmp)
-                        rows.append((hz, count, mix, "best-effort" if best_effort else "reliable", t))
+                                100 + (offset + n) % 50, tmp)
+                        floor = None
+                        if a.floor_seconds > 0:
+                            floor = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
+                                              150 + (offset + n) % 50)
+                        rows.append((hz, count, mix, "best-effort" if best_effort else "reliable", t,
+                                     floor, udp, " ".join(open("/proc/loadavg").read().split()[:1])))
                         print(f"{hz} Hz {count} fingers {mix} {rows[-1][3]}: "
-                              + (json.dumps(t) if t else "no result"), flush=True)
+                              + (json.dumps(t) if t else "no result") + " floor: "
+                              + (json.dumps(floor) if floor else "no result"), flush=True)
     load = open("/proc/loadavg").read().split()[:3]
     lines = [BEGIN, "## The distributed cycle (realtime)", "",
              "Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
@@ -110,18 +158,42 @@ def main(argv):
              "finger -> world, with the computation of each level). `misses/min` = requested "
              "deadline misses the world counted on the actuation streams, per minute; `rate` = steps "
              f"per second actually integrated. Load average at the end: {' '.join(load)}.", "",
-             "| rate | fingers | DDS | reliability | cycle p50 [ms] | p99 [ms] | max [ms] | misses/min | rate [steps/s] |",
-             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: |"]
-    for hz, count, mix, rel, t in rows:
+             "Floor: `palm_chain_floor` (bench/chain_floor.cc), run right after each node-set run "
+             "with the same rate, finger count, vendors and reliability: the same processes (world, "
+             "planner, coordinator, one per finger) and hops (object state to planner and "
+             "coordinator, joint state to each finger, wrench, finger states, commands, "
+             "actuations) with samples of the real messages' sizes, each relayed at once from the "
+             "receive path with no computation; the world-like process steps at the rate and "
+             "times its samples of step k out to every finger's actuation of step k in. DDS floor: "
+             "palm's generated types and topics through the transport seam (no node logic), the "
+             "nodes' QoS profile and deadline. UDP floor: one datagram per hop and destination on "
+             f"127.0.0.1 (best-effort by nature), once per rate and finger count. {a.floor_seconds:g} s "
+             "per floor run. `cycle/floor` = node-set cycle over the bare-DDS floor of the same row "
+             "(target: p50 within 2x); `load` = 1-minute load average when the row finished (2 CPUs).", "",
+             "| rate | fingers | DDS | reliability | cycle p50 [ms] | p99 [ms] | max [ms] | misses/min | rate [steps/s] "
+             "| DDS floor p50 [ms] | floor p99 [ms] | cycle/floor p50 | cycle/floor p99 | p50 within 2x? "
+             "| UDP floor p50 [ms] | UDP p99 [ms] | cycle/UDP p50 | load |",
+             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+    ms = lambda f, k: f"{f[k]*1e3:.3f}" if f else "–"
+    for hz, count, mix, rel, t, floor, udp, load1 in rows:
+        fl = (f"| {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | "
+              f"{ratio(t and t['cycle_p50_s'], floor and floor['cycle_p50_s'])} | "
+              f"{ratio(t and t['cycle_p99_s'], floor and floor['cycle_p99_s'])} | "
+              + (("yes" if t['cycle_p50_s'] <= 2 * floor['cycle_p50_s'] else "**no**") if t and floor else "–")
+              + f" | {ms(udp, 'cycle_p50_s')} | {ms(udp, 'cycle_p99_s')} | "
+              f"{ratio(t and t['cycle_p50_s'], udp and udp['cycle_p50_s'])} | {load1} |")
         if not t:
-            lines.append(f"| {hz} | {count} | {mix} | {rel} | – | – | – | – | no result |")
+            lines.append(f"| {hz} | {count} | {mix} | {rel} | – | – | – | – | no result " + fl)
             continue
         minutes = max(t["seconds"], 1e-9) / 60.0
         lines.append(f"| {hz} | {count} | {mix} | {rel} | {t['cycle_p50_s']*1e3:.3f} | {t['cycle_p99_s']*1e3:.3f} | "
-                     f"{t['cycle_max_s']*1e3:.1f} | {t['deadline_missed']/minutes:.0f} | {t['steps']/max(t['seconds'],1e-9):.0f} |")
-    lines += ["", "Not measured yet: the same chain with no computation over bare DDS and UDP (the "
-              "floor rows above are one round trip between two processes), and discovery/failure "
-              "timings over 20 repetitions (single measurements are in the node-set tests' output).",
+                     f"{t['cycle_max_s']*1e3:.1f} | {t['deadline_missed']/minutes:.0f} | {t['steps']/max(t['seconds'],1e-9):.0f} " + fl)
+    floors = [r for r in rows if r[4] and r[5]]
+    if floors:
+        met = sum(1 for r in floors if r[4]['cycle_p50_s'] <= 2 * r[5]['cycle_p50_s'])
+        lines += ["", f"Cycle p50 within 2x of the bare-DDS floor of the same row: {met} of {len(floors)} rows."]
+    lines += ["", "Floor rows with `–`: the floor did not connect or completed no cycle within its bounds. "
+              "Discovery and failure timings: see the membership section.",
               END]
     section = "\n".join(lines) + "\n"
     text = open(a.markdown).read() if os.path.exists(a.markdown) else "# palm benchmarks\n"
