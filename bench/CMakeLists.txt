@@ -17,3 +17,7 @@ target_link_libraries(palm_chain_floor PRIVATE palm_transport palm_warnings)
 add_test(NAME palm_chain_floor_smoke
          COMMAND palm_chain_floor --transport udp --fingers 3 --rate 200 --seconds 0.5)
 set_tests_properties(palm_chain_floor_smoke PROPERTIES LABELS bench TIMEOUT 30)
+
+# The membership probe: bench/membership_bench.py's observer of the coordinator's commands.
+add_executable(palm_membership_probe membership_probe.cc)
+target_link_libraries(palm_membership_probe PRIVATE palm_transport palm_warnings)
