@@ -114,15 +114,29 @@ def markdown(rows, m, command, plot_name):
         ratio = f"{r['p50'] / udp['p50']:.2f}" if udp else "-"
         out.append(f"| {name} | {fmt(r['p50'], 1)} | {fmt(r['p99'], 1)} | {ratio} | "
                    f"{int(r['lost'] or 0)} |")
-    out += ["", f"![per-call median and p99]({plot_name})", "",
-            "## Not yet measured", "",
-            "- The distributed cycle (issue 6, item 2): world -> planner -> coordinator -> fingers "
-            "-> world across processes, so the `cycle p50 within 2x of the bare-DDS floor` target "
-            "has no number yet; the floor above is what it will be compared with.",
-            "- Discovery and failure timings (issue 6, item 4): join to first sample, detection of "
-            "a killed node. (`discovery_s` in the floor JSON is only the time until both "
-            "endpoints of the ping-pong matched.)", ""]
+    out += ["", "This is one round trip between two processes; the floor of the distributed cycle "
+            "(the same chain of hops and processes as the node set, no computation) is "
+            "`palm_chain_floor`, measured beside each node-set run in the cycle section below.", "",
+            f"![per-call median and p99]({plot_name})", ""]
     return "\n".join(out)
+
+
+# Sections other scripts write between markers (cycle_bench.py, membership_bench.py): kept as they
+# are when this report is rewritten.
+KEPT = [("<!-- cycle:begin -->", "<!-- cycle:end -->"),
+        ("<!-- membership:begin -->", "<!-- membership:end -->")]
+
+
+def kept_sections(path):
+    try:
+        text = Path(path).read_text()
+    except OSError:
+        return []
+    out = []
+    for begin, end in KEPT:
+        if begin in text and end in text:
+            out.append(text[text.index(begin):text.index(end) + len(end)])
+    return out
 
 
 def plot(rows, path):
@@ -163,7 +177,11 @@ def main():
     plot(rows, a.plot)
     md_dir = Path(a.markdown).resolve().parent
     plot_rel = os.path.relpath(Path(a.plot).resolve(), md_dir)
-    Path(a.markdown).write_text(markdown(rows, machine(), a.command, plot_rel))
+    kept = kept_sections(a.markdown)
+    text = markdown(rows, machine(), a.command, plot_rel)
+    if kept:
+        text = text.rstrip("\n") + "\n\n" + "\n\n".join(kept) + "\n"
+    Path(a.markdown).write_text(text)
     print(f"wrote {a.markdown} and {a.plot}")
 
 

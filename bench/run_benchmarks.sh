@@ -4,7 +4,9 @@
 # BUILD_DIR defaults to build/, OUT_DIR to out/bench/ (the JSON of each binary); the plot goes to docs/benchmarks.png.
 # Bounded time: each level benchmark runs >= MIN_TIME s (default 0.5) per case, the floor 5000
 # round trips per transport (at most 30 s each), the distributed cycle 36 runs of 5 s of wall
-# time each; the whole suite takes about 10 minutes.
+# time each, each followed by its chain floor (palm_chain_floor, 3 s), and the membership timings
+# (3 cases of 20 SIGTERM + 20 SIGKILL repetitions, at most 100 s each); the whole suite takes
+# about 13 minutes. CYCLE=0 / MEMBERSHIP=0 skip the last two.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="$(cd "${1:-$root/build}" && pwd)"
@@ -33,8 +35,17 @@ python="/usr/bin/python3"
 "$python" "$root/bench/report.py" --json-dir "$out" --markdown "$root/BENCHMARKS.md" \
   --plot "$root/docs/benchmarks.png" --command "bash bench/run_benchmarks.sh"
 
-# The distributed cycle (the node set in realtime, 36 configurations, several minutes); CYCLE=0 skips it.
+if [ "${CYCLE:-1}" != "0" ] || [ "${MEMBERSHIP:-1}" != "0" ]; then
+  cmake --build "$build" -j2 --target palm_world palm_planner_node palm_coordinator_node palm_finger \
+    palm_chain_floor palm_membership_probe
+fi
+# The distributed cycle (the node set in realtime, 36 configurations, each beside its chain floor;
+# about 7 minutes); CYCLE=0 skips it.
 if [ "${CYCLE:-1}" != "0" ]; then
-  cmake --build "$build" -j2 --target palm_world palm_planner_node palm_coordinator_node palm_finger
   "$python" "$root/bench/cycle_bench.py" --build "$build" --markdown "$root/BENCHMARKS.md"
+fi
+# Discovery and failure timings (join, SIGTERM, SIGKILL; about 3 minutes); MEMBERSHIP=0 skips it.
+if [ "${MEMBERSHIP:-1}" != "0" ]; then
+  "$python" "$root/bench/membership_bench.py" --build "$build" --markdown "$root/BENCHMARKS.md" \
+    --json "$out/membership.json"
 fi
