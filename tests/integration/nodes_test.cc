@@ -180,23 +180,34 @@ class Realtime : public NodesTest, public ::testing::WithParamInterface<const ch
   const std::string scenario_ = kScenarios + "hold_4f.yaml";
 };
 
-class Hold : public Realtime {};
 class Safety : public Realtime {};
 
-TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) {
-  NodeSet nodes(scenario_, domain_, clock(), dir_);
-  Observer observer(domain_);
-  // One vendor throughout: discovery across vendors takes 1-3 s more here (see the notes).
-  StartHold(nodes, {0, 1, 2}, 6.0, "fastdds");
-  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
-  const auto start = Clock::now();
-  nodes.StartFinger(3, "fastdds");
-  ASSERT_TRUE(WaitUntil([&] { return observer.Finger(3).first_command.has_value(); }, 5s))
-      << nodes.Logs();
-  const double join = Seconds(*observer.Finger(3).first_command - start);
-  std::printf("[ measure  ] join: process start to first command %.3f s\n", join);
-  EXPECT_LT(join, 1.0);
-  ExpectNotDropped(nodes);
+class Hold : public Realtime {
+ protected:
+  // Finger 3 on `finger_dds` joins a node set on Fast DDS that holds the object with fingers
+  // 0-2, and is commanded within a second of its process start.
+  void ExpectJoinWithinOneSecond(const char* finger_dds) {
+    NodeSet nodes(scenario_, domain_, clock(), dir_);
+    Observer observer(domain_);
+    StartHold(nodes, {0, 1, 2}, 6.0, "fastdds");
+    ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+    const auto start = Clock::now();
+    nodes.StartFinger(3, finger_dds);
+    ASSERT_TRUE(WaitUntil([&] { return observer.Finger(3).first_command.has_value(); }, 5s))
+        << nodes.Logs();
+    const double join = Seconds(*observer.Finger(3).first_command - start);
+    std::printf("[ measure  ] join (%s finger): process start to first command %.3f s\n",
+                finger_dds, join);
+    EXPECT_LT(join, 1.0);
+    ExpectNotDropped(nodes);
+  }
+};
+
+TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) { ExpectJoinWithinOneSecond("fastdds"); }
+
+// Cyclone newcomer, Fast DDS peers: the case the Cyclone backend's discovery wait is for.
+TEST_P(Hold, AFingerOfTheOtherVendorStartedMidRunIsUsedWithinOneSecond) {
+  ExpectJoinWithinOneSecond("cyclone");
 }
 
 TEST_P(Hold, AFingerStoppedBySigtermIsReplacedAndTheObjectHeld) {

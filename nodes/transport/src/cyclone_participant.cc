@@ -4,11 +4,14 @@
 #include <dds/dds.h>
 
 #include <atomic>
+#include <chrono>
 #include <fstream>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include "backends.h"
@@ -68,6 +71,23 @@ dds_duration_t ToDuration(double seconds) {
   return static_cast<dds_duration_t>(seconds * 1e9);
 }
 
+// Cyclone 0.10 meets Fast DDS 2.9 late when the Cyclone participant is the newcomer (measured on
+// loopback: 1.0 s in about two runs of three, 10-30 ms otherwise). A Fast participant answers a
+// new participant's announcement (SPDP) with its own and, at once, a HEARTBEAT of its
+// endpoint-discovery writers. Cyclone handles the announcement on its builtin delivery thread and
+// the HEARTBEAT on its receive thread, so the HEARTBEAT often comes from a writer Cyclone does not
+// know yet and is dropped. Cyclone's pre-emptive ACKNACK then carries count 0, which Fast DDS 2.9
+// ignores (it accepts only counts above the last one, initially 0), and Fast repeats that
+// HEARTBEAT only once a second (fixed in 2.9). A Cyclone domain, though, learns the participants
+// that announce themselves before it has a participant of its own: palm waits a little over two
+// announcement periods of its Fast DDS profiles (leaseAnnouncement, 100 ms in palm_qos.xml) after
+// creating the domain, so every Fast peer is known when the first participant announces itself
+// and their HEARTBEATs are not lost (measured: 0.13-0.33 s from process start to the first sample
+// a Fast reader receives). Once per process and domain. (A short-lived first participant does not
+// work: Cyclone lets a later participant's builtin readers start "in sync" with the first one's,
+// and if that one missed the data, the later one never asks for it.)
+constexpr auto kLearnPeersBeforeFirstParticipant = std::chrono::milliseconds(250);
+
 // A Cyclone domain may be created once per process; palm's participants on one domain share it.
 class DomainRegistry {
  public:
@@ -99,6 +119,7 @@ class DomainRegistry {
       Check(d.entity, "create domain " + std::to_string(domain_id) + " from " + config_file);
     }
     d.config_file = config_file;
+    std::this_thread::sleep_for(kLearnPeersBeforeFirstParticipant);
   }
   void Release(int domain_id) {
     std::lock_guard lock(mutex_);
