@@ -1,6 +1,7 @@
 # palm_coordinator: the mid level (contact-force QP, eq. 13; Force-Cost field, eqs. 14-17;
 # contact-point choice, Fig. 5; the per-step Coordinator).
 add_library(palm_coordinator
+  src/contact_force_active_set.cc
   src/contact_force_qp.cc
   src/contact_point.cc
   src/coordinator.cc
@@ -19,6 +20,13 @@ if(BUILD_TESTING)
   )
   target_link_libraries(palm_coordinator_test PRIVATE palm_coordinator GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_coordinator_test PROPERTIES LABELS unit)
+
+  # Own binary: it replaces the allocation functions (palm/bench/measure.h) to count them.
+  add_executable(palm_coordinator_alloc_test tests/contact_force_qp_alloc_test.cc)
+  target_include_directories(palm_coordinator_alloc_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_coordinator_alloc_test
+    PRIVATE palm_coordinator benchmark::benchmark GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_coordinator_alloc_test PROPERTIES LABELS unit)
 
   add_executable(palm_coordinator_bench tests/coordinator_bench.cc)
   target_include_directories(palm_coordinator_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)

@@ -41,6 +41,8 @@ void ContactForceQpSettings::Validate() const {
   if (!(constraint_tolerance > 0.0)) Fail("constraint_tolerance must be > 0");
   if (!(relative_tolerance > 0.0)) Fail("relative_tolerance must be > 0");
   if (max_evaluations < 1) Fail("max_evaluations must be >= 1");
+  if (max_iterations < 1) Fail("max_iterations must be >= 1");
+  if (solver != QpSolver::kActiveSet && solver != QpSolver::kSlsqp) Fail("solver is unknown");
 }
 
 ContactForceQp::ContactForceQp(const ContactForceQpSettings& settings) : settings_(settings) {
@@ -48,6 +50,7 @@ ContactForceQp::ContactForceQp(const ContactForceQpSettings& settings) : setting
   friction_ = std::isfinite(settings_.friction_coefficient);
   // Push-only, the force bound, and two friction-cone sides when mu is finite.
   constraints_per_finger_ = friction_ ? 4 : 2;
+  if (settings_.solver != QpSolver::kSlsqp) return;  // the active-set solver needs no NLopt
   const int max_n = settings_.max_fingers;
   x_.assign(static_cast<std::size_t>(2 * max_n), 0.0);
   tolerances_.assign(static_cast<std::size_t>(constraints_per_finger_ * max_n),
@@ -173,6 +176,40 @@ double ContactForceQp::MaxViolation(int n, const double* x) const {
   return v;
 }
 
+bool ContactForceQp::SolveSlsqp(int n, std::span<Eigen::Vector2d> forces, QpResult* result) {
+  for (int i = 0; i < n; ++i) {
+    // Initial guess: previous force of the same finger, else the minimum squeeze.
+    Eigen::Vector2d f0 = -std::max(min_normal_[i], 1e-3) * contacts_[i].normal;
+    if (settings_.warm_start) {
+      for (int j = 0; j < warm_count_; ++j) {
+        if (warm_ids_[j] == contacts_[i].id) {
+          f0 = warm_forces_[j];
+          break;
+        }
+      }
+    }
+    Project(i, &f0);
+    x_[2 * i] = f0.x();
+    x_[2 * i + 1] = f0.y();
+  }
+
+  evaluations_ = 0;
+  double value = 0.0;
+  const nlopt_result code = nlopt_optimize(problems_[n - 1], x_.data(), &value);
+  result->nlopt_code = static_cast<int>(code);
+  result->iterations = evaluations_;
+  bool finite = true;
+  for (int k = 0; k < 2 * n; ++k) finite = finite && std::isfinite(x_[k]);
+  const bool feasible = finite && MaxViolation(n, x_.data()) <= 1e-6;
+  for (int i = 0; i < n; ++i) {
+    Eigen::Vector2d f =
+        finite ? Eigen::Vector2d(x_[2 * i], x_[2 * i + 1]) : Eigen::Vector2d::Zero();
+    Project(i, &f);  // removes constraint-tolerance-sized violations (or worse, on failure)
+    forces[i] = f;
+  }
+  return feasible && (code > 0 || code == NLOPT_ROUNDOFF_LIMITED);
+}
+
 QpResult ContactForceQp::Solve(const Eigen::Vector3d& wrench,
                                std::span<const ContactInput> contacts,
                                std::span<Eigen::Vector2d> forces) {
@@ -200,7 +237,7 @@ QpResult ContactForceQp::Solve(const Eigen::Vector3d& wrench,
     result.residual = wrench.norm();
     result.force_residual = wrench.head<2>().norm();
     result.moment_residual = std::abs(wrench.z());
-    warm_count_ = 0;
+    Reset();
     return finish();
   }
 
@@ -210,36 +247,9 @@ QpResult ContactForceQp::Solve(const Eigen::Vector3d& wrench,
     contacts_[i] = contacts[i];
     contacts_[i].normal.normalize();
     min_normal_[i] = std::min(settings_.min_normal_force, 0.5 * contacts_[i].max_force);
-    // Initial guess: previous force of the same finger, else the minimum squeeze.
-    Eigen::Vector2d f0 = -std::max(min_normal_[i], 1e-3) * contacts_[i].normal;
-    if (settings_.warm_start) {
-      for (int j = 0; j < warm_count_; ++j) {
-        if (warm_ids_[j] == contacts_[i].id) {
-          f0 = warm_forces_[j];
-          break;
-        }
-      }
-    }
-    Project(i, &f0);
-    x_[2 * i] = f0.x();
-    x_[2 * i + 1] = f0.y();
   }
-
-  evaluations_ = 0;
-  double value = 0.0;
-  const nlopt_result code = nlopt_optimize(problems_[n - 1], x_.data(), &value);
-  result.nlopt_code = static_cast<int>(code);
-  result.iterations = evaluations_;
-  bool finite = true;
-  for (int k = 0; k < 2 * n; ++k) finite = finite && std::isfinite(x_[k]);
-  const bool feasible = finite && MaxViolation(n, x_.data()) <= 1e-6;
-  const bool solved = feasible && (code > 0 || code == NLOPT_ROUNDOFF_LIMITED);
-  for (int i = 0; i < n; ++i) {
-    Eigen::Vector2d f =
-        finite ? Eigen::Vector2d(x_[2 * i], x_[2 * i + 1]) : Eigen::Vector2d::Zero();
-    Project(i, &f);  // removes constraint-tolerance-sized violations (or worse, on failure)
-    forces[i] = f;
-  }
+  const bool solved = settings_.solver == QpSolver::kSlsqp ? SolveSlsqp(n, forces, &result)
+                                                           : SolveActiveSet(n, forces, &result);
   Eigen::Vector3d w = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
     const Eigen::Vector2d& d = contacts_[i].offset;
