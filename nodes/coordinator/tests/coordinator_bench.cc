@@ -1,6 +1,7 @@
 // Benchmarks of the coordinator level. Each call is timed on its own (palm/bench/measure.h):
 // p50_us, p99_us, max_us and allocs_per_iter are user counters. NLopt's SLSQP allocates its own
-// workspace inside every Solve(); allocs_per_iter reports that as it is.
+// workspace inside every Solve(); allocs_per_iter reports that as it is (the active-set solver,
+// the default, allocates nothing).
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -28,9 +29,16 @@ std::vector<ContactInput> Ring(int n) {
   return c;
 }
 
-// Warm-started QP with a slowly varying wrench, as in operation.
-void BM_ContactForceQp(benchmark::State& state) {
+void FingerCounts(benchmark::internal::Benchmark* b) {
+  for (const int n : {2, 3, 4, 8, 16}) b->Arg(n);
+}
+
+// Warm-started QP with a slowly varying wrench, as in operation, for each solver
+// (BM_ContactForceQp/active_set/<fingers>, BM_ContactForceQp/slsqp/<fingers>). "evaluations" is
+// QpResult::iterations: objective evaluations for SLSQP, Newton steps for the active-set solver.
+void BM_ContactForceQp(benchmark::State& state, QpSolver solver) {
   ContactForceQpSettings s;
+  s.solver = solver;
   s.friction_coefficient = 0.8;
   ContactForceQp qp(s);
   const auto contacts = Ring(static_cast<int>(state.range(0)));
@@ -51,7 +59,35 @@ void BM_ContactForceQp(benchmark::State& state) {
   state.counters["max_force_residual_N"] = residual;
   state.counters["evaluations"] = iterations / std::max(1, k);
 }
-BENCHMARK(BM_ContactForceQp)->Arg(2)->Arg(3)->Arg(4)->Arg(8)->Arg(16);
+BENCHMARK_CAPTURE(BM_ContactForceQp, active_set, QpSolver::kActiveSet)->Apply(FingerCounts);
+BENCHMARK_CAPTURE(BM_ContactForceQp, slsqp, QpSolver::kSlsqp)->Apply(FingerCounts);
+
+// Without warm start (as on a new finger set): each solve starts from scratch.
+void BM_ContactForceQpCold(benchmark::State& state, QpSolver solver) {
+  ContactForceQpSettings s;
+  s.solver = solver;
+  s.friction_coefficient = 0.8;
+  s.min_normal_force = 0.5;
+  s.warm_start = false;
+  ContactForceQp qp(s);
+  auto contacts = Ring(static_cast<int>(state.range(0)));
+  for (auto& c : contacts) c.max_force = 6.0;
+  std::vector<Eigen::Vector2d> f(contacts.size());
+  int k = 0;
+  double iterations = 0.0;
+  CallStats stats(state);
+  for (auto _ : state) {
+    const double t = 0.37 * k++;
+    const Eigen::Vector3d w(4.0 * std::sin(t), 9.81 + 5.0 * std::cos(t), 0.1 * std::sin(2.0 * t));
+    QpResult r;
+    stats.Measure([&] { r = qp.Solve(w, contacts, f); });
+    iterations += r.iterations;
+  }
+  stats.Publish();
+  state.counters["evaluations"] = iterations / std::max(1, k);
+}
+BENCHMARK_CAPTURE(BM_ContactForceQpCold, active_set, QpSolver::kActiveSet)->Apply(FingerCounts);
+BENCHMARK_CAPTURE(BM_ContactForceQpCold, slsqp, QpSolver::kSlsqp)->Apply(FingerCounts);
 
 // One field evaluation per call, the finger moving slightly around `base`.
 void TimeField(benchmark::State& state, const Workspace& ws, const Eigen::Vector2d& base) {
@@ -75,7 +111,8 @@ void TimeField(benchmark::State& state, const Workspace& ws, const Eigen::Vector
 // The force field (eqs. 14-17) for one finger, inside a disc workspace and outside it.
 void BM_ForceField(benchmark::State& state) {
   const CircleWorkspace ws({0.03, 0.0}, 0.02);
-  TimeField(state, ws, state.range(0) != 0 ? Eigen::Vector2d(0.06, 0.0) : Eigen::Vector2d(0.035, 0.005));
+  TimeField(state, ws,
+            state.range(0) != 0 ? Eigen::Vector2d(0.06, 0.0) : Eigen::Vector2d(0.035, 0.005));
 }
 BENCHMARK(BM_ForceField)->ArgName("outside")->Arg(0)->Arg(1);
 
