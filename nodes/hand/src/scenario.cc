@@ -292,6 +292,17 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   qp.NonNegative("min_normal_force", &c->qp.min_normal_force);
   qp.NonNegative("friction_coefficient", &c->qp.friction_coefficient);
   qp.Integer("max_evaluations", &c->qp.max_evaluations, 1, 100000);
+  qp.Integer("max_iterations", &c->qp.max_iterations, 1, 100000);
+  switch (qp.Choice("solver", {"active_set", "slsqp"})) {
+    case 0:
+      c->qp.solver = coordinator::QpSolver::kActiveSet;
+      break;
+    case 1:
+      c->qp.solver = coordinator::QpSolver::kSlsqp;
+      break;
+    default:
+      break;  // absent: the default
+  }
   qp.Finish();
   Section f = s.Child("field");
   f.NonNegative("k_e", &c->field.k_e);
