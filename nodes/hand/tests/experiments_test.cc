@@ -50,6 +50,20 @@ TEST(ExperimentsTest, Exp1bTracksSinusoidsInPositionAndOrientation) {
   EXPECT_LT(s.tracking_error[2].rms, 0.01);
 }
 
+// The same experiment with the model-predictive high level (iLQG, ten-step horizon, paper Sec. II):
+// held with the same force accuracy, and its preview of the reference tracks the sinusoids
+// closer than PD feedback does.
+TEST(ExperimentsTest, Exp1bWithIlqgTracksCloserThanPd) {
+  const RunSummary pd = RunScenario("exp2_sine_pose.yaml");
+  const RunSummary ilqg = RunScenario("exp2_sine_pose_ilqg.yaml");
+  ExpectHeldWithAccurateForces(ilqg);
+  for (int axis = 0; axis < 3; ++axis) {
+    EXPECT_LT(ilqg.tracking_error[axis].rms, pd.tracking_error[axis].rms) << "axis " << axis;
+  }
+  EXPECT_LT(ilqg.tracking_error[0].rms, 0.0005);
+  EXPECT_LT(ilqg.tracking_error[1].rms, 0.0005);
+}
+
 TEST(ExperimentsTest, Exp3FastCircleKeepsTheObjectHorizontal) {
   const RunSummary s = RunScenario("exp3_fast_circle.yaml");
   ExpectHeldWithAccurateForces(s);
