@@ -146,6 +146,14 @@ class WorldNode {
           std::lock_guard lock(mutex_);
           last_reference_ = r;
         }});
+    // Every node's health reports, printed at the end: the run's deadline misses and loop timings
+    // of the whole node set in one place.
+    node_reports_reader_ = participant_->CreateReader<msg::NodeDiagnostics>(
+        topics::kDiagnostics, topics::kDiagnosticsProfile,
+        {.on_data = [this](const msg::NodeDiagnostics& d, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          node_reports_[d.node] = d;
+        }});
     diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.node.name);
   }
 
@@ -414,6 +422,7 @@ class WorldNode {
                 static_cast<unsigned long long>(clock_restarts_),
                 static_cast<double>(stage_.step()) / std::max(1e-9, run_seconds_), 1.0 / period_);
     }
+    PrintNodeReports();
     const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
     std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
                 hand::SummaryJson(summary).c_str());
@@ -429,6 +438,53 @@ class WorldNode {
               static_cast<unsigned long long>(counters_.deadline_missed.load()),
               static_cast<unsigned long long>(counters_.rejected.load()));
     return 0;
+  }
+
+  // The last health report of every other node (each reports once a second, so up to a second
+  // old) and the world's own counts, as a table and one JSON line ({"palm_nodes":[...]}).
+  void PrintNodeReports() {
+    std::map<std::string, msg::NodeDiagnostics> reports;
+    {
+      std::lock_guard lock(mutex_);
+      reports = node_reports_;
+    }
+    msg::NodeDiagnostics& own = reports[o_.node.name];
+    own.node = o_.node.name;
+    own.step = stage_.step();
+    own.cycles = loop_.count();
+    own.deadline_missed = counters_.deadline_missed.load();
+    own.offered_deadline_missed = counters_.offered_deadline_missed.load();
+    own.rejected_samples = counters_.rejected.load();
+    own.listener_errors = participant_->listener_errors();
+    own.live_fingers = static_cast<std::uint32_t>(live_.size());
+    loop_.Percentiles(&own.loop_time_p50_s, &own.loop_time_p99_s, &own.loop_time_max_s);
+    std::string json = "{\"palm_nodes\":[";
+    node::Log("%-18s %8s %9s %9s %8s %10s %10s %10s", "node", "cycles", "missed", "offered",
+              "rejected", "loop p50", "loop p99", "loop max");
+    char line[512];
+    for (const auto& [name, r] : reports) {
+      node::Log("%-18s %8llu %9llu %9llu %8llu %8.3fms %8.3fms %8.3fms", name.c_str(),
+                static_cast<unsigned long long>(r.cycles),
+                static_cast<unsigned long long>(r.deadline_missed),
+                static_cast<unsigned long long>(r.offered_deadline_missed),
+                static_cast<unsigned long long>(r.rejected_samples), r.loop_time_p50_s * 1e3,
+                r.loop_time_p99_s * 1e3, r.loop_time_max_s * 1e3);
+      std::snprintf(line, sizeof line,
+                    "%s{\"node\":\"%s\",\"step\":%llu,\"cycles\":%llu,\"deadline_missed\":%llu,"
+                    "\"offered_deadline_missed\":%llu,\"rejected_samples\":%llu,"
+                    "\"listener_errors\":%llu,\"loop_p50_s\":%.6g,\"loop_p99_s\":%.6g,"
+                    "\"loop_max_s\":%.6g}",
+                    json.back() == '[' ? "" : ",", name.c_str(),
+                    static_cast<unsigned long long>(r.step),
+                    static_cast<unsigned long long>(r.cycles),
+                    static_cast<unsigned long long>(r.deadline_missed),
+                    static_cast<unsigned long long>(r.offered_deadline_missed),
+                    static_cast<unsigned long long>(r.rejected_samples),
+                    static_cast<unsigned long long>(r.listener_errors), r.loop_time_p50_s,
+                    r.loop_time_p99_s, r.loop_time_max_s);
+      json += line;
+    }
+    std::printf("%s]}\n", json.c_str());
   }
 
   Options o_;
@@ -465,6 +521,7 @@ class WorldNode {
   std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
   std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
   std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)
+  std::map<std::string, msg::NodeDiagnostics> node_reports_;  // by node name
   // DDS entities last: destroyed first, so no listener runs on members already gone.
   std::unique_ptr<transport::Participant> participant_;
   std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
@@ -475,6 +532,7 @@ class WorldNode {
   std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
   std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
   std::unique_ptr<transport::Reader<msg::ObjectReference>> reference_reader_;
+  std::unique_ptr<transport::Reader<msg::NodeDiagnostics>> node_reports_reader_;
   std::unique_ptr<node::Diagnostics> diagnostics_;
 };
 
