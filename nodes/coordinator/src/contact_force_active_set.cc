@@ -17,9 +17,9 @@ constexpr int kInterior = 0;  // I (the point is feasible)
 constexpr int kLine = 1;      // js * e e' (on a line or on the arc)
 constexpr int kVertex = 2;    // 0
 
-constexpr double kArmijo = 1e-4;
-constexpr double kThetaRoundoff = 1e-15;  // relative roundoff allowed in the Armijo test
-constexpr int kMaxBacktracks = 40;
+constexpr double kCurvature = 0.1;        // line search: |phi'(alpha)| <= kCurvature phi'(0)
+constexpr double kThetaRoundoff = 1e-14;  // relative roundoff of theta
+constexpr int kMaxLineSearch = 40;
 constexpr double kTolerance = 2e-15;       // |F|_inf / scale (scale: sum of |terms|): converged
 constexpr double kStallTolerance = 1e-11;  // ... still accepted when no step makes progress
 constexpr double kProximalChange = 1e-10;  // max |f^{k+1} - f^k| / (1 + max |f|): optimal
@@ -206,17 +206,46 @@ bool ContactForceQp::SolveActiveSet(int n, std::span<Eigen::Vector2d> forces, Qp
       if (++inner_iterations > settings_.max_iterations) break;
       ++iterations;
       const Eigen::Vector3d step = at.H.ldlt().solve(at.F);
-      const double slope = 2.0 * at.F.dot(step);  // d theta / d alpha at 0, > 0
+      // Line search on phi(alpha) = theta(z + alpha step), concave, phi'(alpha) = 2 F(alpha).step
+      // (exact, unlike theta itself, which is a sum of large terms). The Newton step is taken
+      // unless it overshoots the maximum along the step (phi'(1) < -c phi'(0), e.g. a finger
+      // jumping from one vertex to the opposite one); then a point with |phi'| <= c phi'(0) is
+      // found by regula falsi (Illinois) on [0, 1].
+      const double g0 = at.F.dot(step);
       bool accepted = false;
-      double alpha = 1.0;
-      for (int k = 0; k < kMaxBacktracks && !accepted; ++k, alpha *= 0.5) {
-        const Eigen::Vector3d zt = z + alpha * step;
-        EvaluateDual(n, lambda_eff, zt, &trial);
-        // Armijo on the concave dual, up to its roundoff.
+      if (g0 > 0.0) {
+        EvaluateDual(n, lambda_eff, z + step, &trial);
+        double g = trial.F.dot(step);
         const double noise = kThetaRoundoff * std::max(at.theta_scale, trial.theta_scale);
-        if (trial.theta >= at.theta + kArmijo * alpha * slope - noise) {
+        accepted = g >= 0.0 || (g >= -kCurvature * g0 && trial.theta >= at.theta - noise);
+        double alpha = 1.0;
+        double lo = 0.0, g_lo = g0, hi = 1.0, g_hi = g;
+        int side = 0;
+        for (int k = 0; k < kMaxLineSearch && !accepted; ++k) {
+          alpha = (lo * g_hi - hi * g_lo) / (g_hi - g_lo);
+          EvaluateDual(n, lambda_eff, z + alpha * step, &trial);
+          g = trial.F.dot(step);
+          if (std::abs(g) <= kCurvature * g0) {
+            accepted = true;
+          } else if (g > 0.0) {
+            lo = alpha;
+            g_lo = g;
+            if (side == 1) g_hi *= 0.5;
+            side = 1;
+          } else {
+            hi = alpha;
+            g_hi = g;
+            if (side == -1) g_lo *= 0.5;
+            side = -1;
+          }
+        }
+        if (!accepted && lo > 0.0) {  // still an ascent point
+          alpha = lo;
+          EvaluateDual(n, lambda_eff, z + alpha * step, &trial);
           accepted = true;
-          z = zt;
+        }
+        if (accepted) {
+          z += alpha * step;
           at = trial;
         }
       }

@@ -282,6 +282,73 @@ double Violation(const Instance& p, const std::vector<Eigen::Vector2d>& f) {
   return v;
 }
 
+// First-order optimality, independent of both solvers. The feasible set is a product of the
+// per-finger sets C_i, so f is optimal iff, for every finger, min over c in C_i of
+// g_i . (c - f_i) >= 0 with g_i = dJ/df_i. The minimum of a linear function over C_i is at a
+// vertex, at -R g/|g| on the disk, or -infinity along a direction of recession. Returns the most
+// negative of these (scaled by 1 / (1 + |g_i| (1 + |f_i|))).
+double FirstOrderGap(const Instance& p, const std::vector<Eigen::Vector2d>& f) {
+  const Eigen::Vector3d r = p.wrench - WrenchOf(p.contacts, f);
+  const Eigen::Vector3d wr = p.settings.wrench_weights.cwiseProduct(r);
+  const double mu = p.settings.friction_coefficient;
+  double worst = 0.0;
+  for (std::size_t i = 0; i < p.contacts.size(); ++i) {
+    const ContactInput& c = p.contacts[i];
+    const Eigen::Vector2d n = c.normal.normalized();
+    const Eigen::Vector2d t(-n.y(), n.x());
+    const Eigen::Vector2d& d = c.offset;
+    const Eigen::Vector2d g =
+        -2.0 * Eigen::Vector2d(wr.x() - wr.z() * d.y(), wr.y() + wr.z() * d.x()) +
+        2.0 * p.settings.regularization * f[i];
+    const double m = std::min(p.settings.min_normal_force, 0.5 * c.max_force);
+    const double big = c.max_force;
+    // Local coordinates (u, v) = (-n.x, t.x).
+    const Eigen::Vector2d gl(-g.dot(n), g.dot(t));
+    const Eigen::Vector2d fl(-f[i].dot(n), f[i].dot(t));
+    auto feasible = [&](const Eigen::Vector2d& q) {
+      const double tol = 1e-12 * (1.0 + q.norm());
+      return q.x() >= m - tol && (!std::isfinite(mu) || std::abs(q.y()) <= mu * q.x() + tol) &&
+             (!std::isfinite(big) || q.norm() <= big + tol);
+    };
+    double best = 0.0;  // c = f_i
+    auto consider = [&](const Eigen::Vector2d& q) {
+      if (feasible(q)) best = std::min(best, gl.dot(q - fl));
+    };
+    if (std::isfinite(big)) {
+      if (gl.norm() > 0.0) consider(-big * gl.normalized());
+      const double vm =
+          std::min(std::isfinite(mu) ? mu * m : INFINITY, std::sqrt(big * big - m * m));
+      consider({m, vm});
+      consider({m, -vm});
+      if (std::isfinite(mu)) {
+        const double s = std::sqrt(1.0 + mu * mu);
+        consider({big / s, big * mu / s});
+        consider({big / s, -big * mu / s});
+        consider({m, mu * m});
+        consider({m, -mu * m});
+      }
+    } else {
+      // Along a direction of recession g must not descend (to roundoff of its terms).
+      const double scale = 1e-9 * (1.0 + 2.0 * wr.norm() * (1.0 + d.norm()) +
+                                   2.0 * p.settings.regularization * f[i].norm());
+      if (std::isfinite(mu)) {
+        const double s = std::sqrt(1.0 + mu * mu);
+        consider({m, mu * m});
+        consider({m, -mu * m});
+        if (gl.dot(Eigen::Vector2d(1.0, mu) / s) < -scale ||
+            gl.dot(Eigen::Vector2d(1.0, -mu) / s) < -scale) {
+          best = -INFINITY;
+        }
+      } else {
+        consider({m, fl.y()});
+        if (std::abs(gl.y()) > scale || gl.x() < -scale) best = -INFINITY;
+      }
+    }
+    worst = std::min(worst, best / (1.0 + gl.norm() * (1.0 + fl.norm())));
+  }
+  return worst;
+}
+
 // A feasible force for contact c (for achievable wrenches).
 Eigen::Vector2d RandomFeasible(const Instance& p, const ContactInput& c, std::mt19937& rng) {
   std::uniform_real_distribution<double> unit(0.0, 1.0);
@@ -338,6 +405,8 @@ TEST(ContactForceQpCompareTest, ActiveSetIsAtLeastAsGoodAsSlsqpOnRandomInstances
   int slsqp_failed = 0;
   int unachievable = 0;
   double worst_force_gap = 0.0;
+  double worst_gap = 0.0;
+  double worst_gap_slsqp = 0.0;
   for (int k = 0; k < 600; ++k) {
     Instance p = RandomInstance(rng);
     const std::size_t n = p.contacts.size();
@@ -359,7 +428,11 @@ TEST(ContactForceQpCompareTest, ActiveSetIsAtLeastAsGoodAsSlsqpOnRandomInstances
         << "instance " << k << " n " << n << " lambda " << p.settings.regularization
         << " slsqp status " << static_cast<int>(rs.status);
     EXPECT_LE(Violation(p, fa), 1e-9) << "instance " << k;
+    // (Scaled; over 24000 instances of other seeds the worst was -7e-9, roundoff of z.)
+    EXPECT_GE(FirstOrderGap(p, fa), -1e-8) << "instance " << k;
     EXPECT_NEAR((WrenchOf(p.contacts, fa) - ra.wrench).norm(), 0.0, 1e-9);
+    worst_gap = std::min(worst_gap, FirstOrderGap(p, fa));
+    worst_gap_slsqp = std::min(worst_gap_slsqp, FirstOrderGap(p, fs));
     if (rs.status == QpStatus::kSolverFailed) ++slsqp_failed;
     if (ra.status == QpStatus::kWrenchNotAchievable) ++unachievable;
     // lambda > 0: J is 2 lambda-strongly convex, so J(f) - J* >= lambda ||f - f*||^2 for any
@@ -376,7 +449,9 @@ TEST(ContactForceQpCompareTest, ActiveSetIsAtLeastAsGoodAsSlsqpOnRandomInstances
   }
   std::cout << "unique optima compared: " << unique_compared << ", SLSQP failed: " << slsqp_failed
             << ", unachievable: " << unachievable
-            << ", largest ||f_active - f_slsqp||: " << worst_force_gap << " N\n";
+            << ", largest ||f_active - f_slsqp||: " << worst_force_gap
+            << " N, worst scaled first-order gap: active set " << worst_gap << ", SLSQP "
+            << worst_gap_slsqp << "\n";
   EXPECT_GT(unique_compared, 300);
   EXPECT_GT(unachievable, 100);
 }

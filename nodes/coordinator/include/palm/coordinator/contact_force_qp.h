@@ -14,8 +14,8 @@
 // optimality is exactly
 //   f_i = Proj_Ci(G_i' z) for every finger,  and  F(z) = w_ref - sum_i G_i f_i - lambda W^-1 z = 0,
 // and F is (half) the gradient of a strongly concave dual function theta(z). The solver is a
-// semismooth Newton method on F with an Armijo line search on theta, i.e. a primal-dual active-set
-// method: each step fixes, for every finger at once, which boundary piece of C_i its projection
+// semismooth Newton method on F, i.e. a primal-dual active-set method: each step fixes, for every
+// finger at once, which boundary piece of C_i its projection
 // lies on (none, a line, a vertex, the disk arc) and solves the resulting equality-constrained
 // problem exactly through its 3x3 dual system  (lambda W^-1 + sum_i G_i P_i G_i') dz = F, where P_i
 // is the Jacobian of the projection (I, a rank-1 projector, or 0; on the arc R/|p| times the
@@ -23,6 +23,12 @@
 // n closed-form 2-D projections and a 3x3 solve. Once the active pieces are right and no disk is
 // active, the next step is exact; with an active disk convergence is quadratic. Every iterate is
 // primal feasible (the forces are projections), so a stopped solve still returns feasible forces.
+// Globalisation: the full step is taken unless it overshoots the maximum of theta along it (its
+// derivative 2 F.dz turns clearly negative, e.g. a finger jumping to the opposite vertex); then
+// regula falsi on that derivative finds a point near the maximum along the step. The derivative
+// is used rather than theta because theta is a sum of large terms (|z| ~ |W r| / lambda).
+// Accuracy: forces to roundoff of G_i' z (about 1e-16 |W r| / lambda; 1e-10 N for r ~ 10 N and
+// lambda = 1e-5); constraints hold to roundoff of f.
 // Warm start: the previous z (it determines every finger's force, and stays meaningful when
 // fingers come and go), kept if its dual value beats the unconstrained start.
 // lambda = 0 (or below kDualFloor * (W_x + W_y) / 2) makes the dual degenerate: the solver then
