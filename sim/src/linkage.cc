@@ -3,7 +3,9 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
+#include <deque>
 #include <limits>
+#include <mutex>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -114,7 +116,34 @@ Linkage::Linkage(const LinkageParams& params)
     : params_(Validated(params)),
       samples_(),
       centre_(Eigen::Vector2d::Zero()),
-      boundary_(BuildWorkspace()) {}
+      boundary_(CachedWorkspace()) {}
+
+ObjectShape Linkage::CachedWorkspace() {
+  struct Entry {
+    LinkageParams params;
+    std::vector<Eigen::Vector2d> samples;
+    Eigen::Vector2d centre;
+    ObjectShape boundary;
+  };
+  constexpr std::size_t kEntries = 16;  // distinct linkages kept; the oldest goes first
+  static std::mutex mutex;
+  static std::deque<Entry> cache;
+  {
+    std::lock_guard lock(mutex);
+    for (const Entry& e : cache) {
+      if (e.params == params_) {
+        samples_ = e.samples;
+        centre_ = e.centre;
+        return e.boundary;
+      }
+    }
+  }
+  ObjectShape boundary = BuildWorkspace();  // outside the lock: it takes a while
+  std::lock_guard lock(mutex);
+  if (cache.size() == kEntries) cache.pop_front();
+  cache.push_back(Entry{params_, samples_, centre_, boundary});
+  return boundary;
+}
 
 ObjectShape Linkage::BuildWorkspace() {
   // Called from the constructor's initialiser list once params_, samples_ and centre_ exist.

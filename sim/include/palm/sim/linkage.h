@@ -42,6 +42,8 @@ struct LinkageParams {
   ///         empty joint ranges (min >= max, or wider than 2π), branch not ±1, tolerances out of
   ///         range, grid/ray counts too small. Loop closure is checked by the Linkage constructor.
   void Validate() const;
+
+  bool operator==(const LinkageParams&) const = default;
 };
 
 /// Positions of the linkage's joints for one configuration, base frame [m].
@@ -111,6 +113,9 @@ class Linkage {
  private:
   bool Loop(const Eigen::Vector2d& q, LinkagePose* pose) const;
   ObjectShape BuildWorkspace();  // Fills samples_ and centre_, returns the boundary.
+  // BuildWorkspace() once per distinct parameter set in a process (it samples thousands of
+  // configurations, ~0.1 s): a node that learns a finger like those it has builds it at once.
+  ObjectShape CachedWorkspace();
 
   LinkageParams params_;
   std::vector<Eigen::Vector2d> samples_;
