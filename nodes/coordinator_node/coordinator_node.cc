@@ -53,10 +53,9 @@ class CoordinatorNode {
         topics::kFingerDescriptor, topics::kDescriptorProfile,
         {.on_data =
              [this](const msg::FingerDescriptor& d, const transport::SampleInfo&) {
+               inbox_.Announce(d);
                std::lock_guard lock(mutex_);
-               pending_remove_.erase(d.finger_id);
-               pending_upsert_[d.finger_id] = d;
-               fingers_.try_emplace(d.finger_id);
+               fingers_.try_emplace(d.finger_id);  // its states are kept from now on
                cv_.notify_all();
              },
          .on_instance_end =
@@ -241,22 +240,15 @@ class CoordinatorNode {
 
  private:
   void Remove(std::uint32_t id, const char* why) {
-    std::lock_guard lock(mutex_);
-    pending_upsert_.erase(id);
-    if (fingers_.count(id) != 0 && pending_remove_.insert(id).second) {
-      node::Log("finger %u out: %s", id, why);
-    }
+    inbox_.Remove(id, why);
     cv_.notify_all();
   }
 
   // The stage's finger set changes on this thread only, between cycles.
   void ApplyMembership() {
-    std::map<std::uint32_t, msg::FingerDescriptor> upsert;
-    std::set<std::uint32_t> remove;
+    const auto [upsert, remove] = inbox_.Take();
     {
       std::lock_guard lock(mutex_);
-      upsert.swap(pending_upsert_);
-      remove.swap(pending_remove_);
       for (std::uint32_t id : remove) fingers_.erase(id);
     }
     for (std::uint32_t id : remove) {
@@ -272,7 +264,10 @@ class CoordinatorNode {
       if (!valid) {
         ++counters_.rejected;
         node::Log("refused descriptor of finger %u", id);
-        if (it != fingers_.end() && !it->second.known) fingers_.erase(it);
+        if (it != fingers_.end() && !it->second.known) {
+          fingers_.erase(it);
+          inbox_.Forget(id);
+        }
         continue;
       }
       if (it == fingers_.end()) it = fingers_.try_emplace(id).first;
@@ -289,8 +284,7 @@ class CoordinatorNode {
   std::mutex mutex_;
   std::condition_variable cv_;
   std::map<std::uint32_t, FingerSlot> fingers_;
-  std::map<std::uint32_t, msg::FingerDescriptor> pending_upsert_;
-  std::set<std::uint32_t> pending_remove_;
+  node::FingerInbox inbox_;
   msg::ObjectState object_;
   bool has_object_ = false;
   msg::WrenchCommand wrench_;

@@ -2,3 +2,9 @@
 add_library(palm_node STATIC src/node.cc)
 target_include_directories(palm_node PUBLIC include)
 target_link_libraries(palm_node PUBLIC palm_transport palm_messages PRIVATE palm_warnings)
+
+if(BUILD_TESTING)
+  add_executable(palm_node_tests tests/finger_inbox_test.cc)
+  target_link_libraries(palm_node_tests PRIVATE palm_node GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_node_tests PROPERTIES LABELS unit)
+endif()

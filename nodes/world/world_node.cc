@@ -75,9 +75,7 @@ class WorldNode {
         {.on_data =
              [this](const msg::FingerDescriptor& d, const transport::SampleInfo&) {
                // Validated when the plant is built from it (ApplyMembership).
-               std::lock_guard lock(mutex_);
-               pending_remove_.erase(d.finger_id);
-               pending_add_[d.finger_id] = d;
+               inbox_.Announce(d);
                cv_.notify_all();
              },
          .on_instance_end =
@@ -223,11 +221,7 @@ class WorldNode {
 
  private:
   void Remove(std::uint32_t id, const char* why) {
-    std::lock_guard lock(mutex_);
-    pending_add_.erase(id);
-    if (live_.count(id) != 0 && pending_remove_.insert(id).second) {
-      node::Log("finger %u out: %s", id, why);
-    }
+    inbox_.Remove(id, why);
     cv_.notify_all();
   }
 
@@ -249,13 +243,7 @@ class WorldNode {
 
   // Fingers join and leave between steps only.
   void ApplyMembership() {
-    std::map<std::uint32_t, msg::FingerDescriptor> add;
-    std::set<std::uint32_t> remove;
-    {
-      std::lock_guard lock(mutex_);
-      add.swap(pending_add_);
-      remove.swap(pending_remove_);
-    }
+    const auto [add, remove] = inbox_.Take();
     for (std::uint32_t id : remove) {
       stage_.RemoveFinger(id);
       std::lock_guard lock(mutex_);
@@ -267,6 +255,7 @@ class WorldNode {
       std::lock_guard lock(mutex_);
       if (live_.count(id) != 0) continue;  // a re-announcement
       if (!stage_.AddFinger(d)) {
+        inbox_.Forget(id);
         ++counters_.rejected;
         node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
         continue;
@@ -498,8 +487,7 @@ class WorldNode {
 
   std::mutex mutex_;
   std::condition_variable cv_;
-  std::map<std::uint32_t, msg::FingerDescriptor> pending_add_;
-  std::set<std::uint32_t> pending_remove_;
+  node::FingerInbox inbox_;
   std::map<std::uint32_t, LiveFinger> live_;
   msg::ObjectState object_;  // object state of the current step (main thread)
   msg::WrenchCommand last_wrench_;

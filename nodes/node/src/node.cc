@@ -155,6 +155,39 @@ void Refuse(Counters& counters, const char* format, ...) {
   Log("%s (%llu refused so far)", text, static_cast<unsigned long long>(n));
 }
 
+void FingerInbox::Announce(const msg::FingerDescriptor& d) {
+  std::lock_guard lock(mutex_);
+  members_.insert(d.finger_id);
+  pending_.removed.erase(d.finger_id);
+  pending_.announced[d.finger_id] = d;
+}
+
+bool FingerInbox::Remove(std::uint32_t id, const char* why) {
+  std::lock_guard lock(mutex_);
+  pending_.announced.erase(id);
+  if (members_.erase(id) == 0) return false;
+  pending_.removed.insert(id);
+  Log("finger %u out: %s", id, why);
+  return true;
+}
+
+void FingerInbox::Forget(std::uint32_t id) {
+  std::lock_guard lock(mutex_);
+  members_.erase(id);
+}
+
+FingerInbox::Changes FingerInbox::Take() {
+  std::lock_guard lock(mutex_);
+  Changes out;
+  std::swap(out, pending_);
+  return out;
+}
+
+bool FingerInbox::IsMember(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  return members_.count(id) != 0;
+}
+
 LoopStats::LoopStats() : ring_(kWindow, 0.0), scratch_(kWindow, 0.0) {}
 
 void LoopStats::Add(double seconds) { ring_[count_++ % kWindow] = seconds; }

@@ -10,8 +10,10 @@
 #include <algorithm>
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -137,6 +139,32 @@ struct Counters {
 /// Counts a refused input and says why on the log: the first 10, then every 1000th (a flood of
 /// bad samples must not flood the log). Safe from listener threads.
 void Refuse(Counters& counters, const char* format, ...) __attribute__((format(printf, 2, 3)));
+
+/// The finger set's changes as the discovery callbacks see them (descriptors announced, fingers
+/// leaving, dying or refused), kept until the node's own thread applies them between cycles with
+/// Take(). A finger is a member from its first announcement until its removal; removing a member
+/// logs "finger N out: why" once, and an announcement after a removal makes it a member again.
+/// Safe from listener threads.
+class FingerInbox {
+ public:
+  struct Changes {
+    std::map<std::uint32_t, msg::FingerDescriptor> announced;  // newest descriptor of each id
+    std::set<std::uint32_t> removed;
+  };
+  void Announce(const msg::FingerDescriptor& d);
+  /// Returns true when `id` was a member (and is no longer).
+  bool Remove(std::uint32_t id, const char* why);
+  /// Forgets a member without a removal to apply (its descriptor was refused).
+  void Forget(std::uint32_t id);
+  /// The changes since the last call, in the order: removals first, then announcements.
+  Changes Take();
+  bool IsMember(std::uint32_t id) const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::set<std::uint32_t> members_;
+  Changes pending_;
+};
 
 /// Publishes the node's NodeDiagnostics once a second (call Tick() from the node's loop).
 class Diagnostics {
