@@ -1,5 +1,6 @@
-# Multi-process tests of the node set: palm_nodes_tests (label integration) in the default suite;
-# palm_realtime_hold_tests (label realtime): holding through finger changes under the wall clock.
+# Multi-process tests of the node set: palm_nodes_tests (label integration) and
+# palm_realtime_hold_tests (labels integration and realtime: holding through finger changes under
+# the wall clock), both in the default suite.
 add_library(palm_node_set STATIC node_set.cc)
 target_include_directories(palm_node_set PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(palm_node_set PUBLIC palm_test_support palm_transport GTest::gtest PRIVATE palm_warnings)
@@ -22,4 +23,5 @@ add_executable(palm_realtime_hold_tests nodes_test.cc)
 target_compile_definitions(palm_realtime_hold_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>" PALM_HOLD_CLOCK="realtime" PALM_REALTIME_HOLD_ONLY)
 target_link_libraries(palm_realtime_hold_tests PRIVATE palm_node_set GTest::gtest_main palm_warnings)
-gtest_discover_tests(palm_realtime_hold_tests PROPERTIES LABELS realtime TIMEOUT 180 RUN_SERIAL TRUE)
+gtest_discover_tests(palm_realtime_hold_tests PROPERTIES LABELS "integration;realtime" TIMEOUT 180
+  RUN_SERIAL TRUE)
