@@ -45,9 +45,7 @@ class CoordinatorNode {
     command_writer_ = participant_->CreateWriter<msg::FingerCommand>(
         topics::kFingerCommand, cycle,
         {.on_deadline_missed =
-             [this](const transport::StatusCount& c) {
-               counters_.AddOfferedMissed(c);
-             }},
+             [this](const transport::StatusCount& c) { counters_.AddOfferedMissed(c); }},
         dl);
     descriptor_reader_ = participant_->CreateReader<msg::FingerDescriptor>(
         topics::kFingerDescriptor, topics::kDescriptorProfile,
@@ -129,10 +127,8 @@ class CoordinatorNode {
                has_wrench_ = fresh_wrench_ = true;
                cv_.notify_all();
              },
-         .on_deadline_missed =
-             [this](const msg::WrenchCommand*, const transport::StatusCount& c) {
-               counters_.AddMissed(c);
-             }},
+         .on_deadline_missed = [this](const msg::WrenchCommand*,
+                                      const transport::StatusCount& c) { counters_.AddMissed(c); }},
         dl);
     diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.name);
   }
@@ -150,8 +146,8 @@ class CoordinatorNode {
       msg::ObjectState object;
       {
         std::unique_lock lock(mutex_);
-        const bool fresh = cv_.wait_for(lock, std::chrono::milliseconds(50),
-                                        [&] { return fresh_wrench_; });
+        const bool fresh =
+            cv_.wait_for(lock, std::chrono::milliseconds(50), [&] { return fresh_wrench_; });
         if (!fresh) {
           lock.unlock();
           ApplyMembership();
@@ -193,11 +189,12 @@ class CoordinatorNode {
                            (f.has_state ? std::to_string(f.state.step) : std::string("none"));
               }
             }
-            node::Log("step %llu: went on after %.3f s without the object state (have %llu)%s or "
-                      "the states of fingers:%s",
-                      static_cast<unsigned long long>(wrench.step), bound,
-                      static_cast<unsigned long long>(object_.step),
-                      has_object_ ? "" : " (none)", missing.c_str());
+            node::Log(
+                "step %llu: went on after %.3f s without the object state (have %llu)%s or "
+                "the states of fingers:%s",
+                static_cast<unsigned long long>(wrench.step), bound,
+                static_cast<unsigned long long>(object_.step), has_object_ ? "" : " (none)",
+                missing.c_str());
           }
         }
         if (!has_object_) continue;
@@ -215,11 +212,11 @@ class CoordinatorNode {
       }
       // A repeated step (the world resending it in lockstep) over the same fingers gets the same
       // commands again; with another finger set it is solved anew.
-      const bool repeat = again &&
-                          std::equal(states.begin(), states.end(), commands.begin(), commands.end(),
-                                     [](const msg::FingerState& s, const msg::FingerCommand& c) {
-                                       return s.finger_id == c.finger_id;
-                                     });
+      const bool repeat =
+          again && std::equal(states.begin(), states.end(), commands.begin(), commands.end(),
+                              [](const msg::FingerState& s, const msg::FingerCommand& c) {
+                                return s.finger_id == c.finger_id;
+                              });
       if (!repeat) {
         commands.clear();
         stage_.Step(wrench, object, states, &commands);

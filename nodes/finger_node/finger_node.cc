@@ -48,9 +48,7 @@ class SimulatedPlant final : public Plant {
     writer_ = p_.CreateWriter<msg::FingerActuation>(
         topics::kFingerActuation, node::CycleProfile(o_),
         {.on_deadline_missed =
-             [this](const transport::StatusCount& c) {
-               counters_.AddOfferedMissed(c);
-             }},
+             [this](const transport::StatusCount& c) { counters_.AddOfferedMissed(c); }},
         {.deadline_s = deadline_s_});
   }
 
@@ -112,7 +110,8 @@ class FingerNode {
     const transport::EndpointOptions dl{.deadline_s = deadline_};
     descriptor_writer_ = participant_->CreateWriter<msg::FingerDescriptor>(
         topics::kFingerDescriptor, topics::kDescriptorProfile);
-    state_writer_ = participant_->CreateWriter<msg::FingerState>(topics::kFingerState, cycle, {}, dl);
+    state_writer_ =
+        participant_->CreateWriter<msg::FingerState>(topics::kFingerState, cycle, {}, dl);
     command_reader_ = participant_->CreateReader<msg::FingerCommand>(
         topics::kFingerCommand, cycle,
         {.on_data =

@@ -24,7 +24,9 @@ namespace palm {
 namespace {
 
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
+void OnSignal(int) {
+  g_stop = true;
+}
 
 struct TopicStats {
   std::uint64_t total = 0;
@@ -124,12 +126,18 @@ int Main(int argc, char** argv) {
     }
     if (i + 1 >= argc) throw std::invalid_argument("option " + k + " needs a value");
     const std::string v = argv[++i];
-    if (k == "--dds") o.backend = transport::ParseBackend(v);
-    else if (k == "--domain") o.domain_id = std::stoi(v);
-    else if (k == "--network") o.network = v;
-    else if (k == "--duration") duration = std::stod(v);
-    else if (k == "--count") count = std::stol(v);
-    else throw std::invalid_argument("unknown option " + k + " (see --help)");
+    if (k == "--dds")
+      o.backend = transport::ParseBackend(v);
+    else if (k == "--domain")
+      o.domain_id = std::stoi(v);
+    else if (k == "--network")
+      o.network = v;
+    else if (k == "--duration")
+      duration = std::stod(v);
+    else if (k == "--count")
+      count = std::stol(v);
+    else
+      throw std::invalid_argument("unknown option " + k + " (see --help)");
   }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
@@ -149,10 +157,10 @@ int Main(int argc, char** argv) {
   while (!g_stop) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto now = std::chrono::steady_clock::now();
-    if (count > 0 && m.Reached(static_cast<std::uint64_t>(count),
-                               {topics::kObjectState, topics::kWrench, topics::kFingerCommand,
-                                topics::kFingerState, topics::kFingerActuation,
-                                topics::kJointState})) {
+    if (count > 0 &&
+        m.Reached(static_cast<std::uint64_t>(count),
+                  {topics::kObjectState, topics::kWrench, topics::kFingerCommand,
+                   topics::kFingerState, topics::kFingerActuation, topics::kJointState})) {
       m.Print(std::chrono::duration<double>(now - last).count());
       return 0;
     }

@@ -26,7 +26,8 @@ class PlannerNode {
     transport::WriterCallbacks wcb{.on_deadline_missed = [this](const transport::StatusCount& c) {
       counters_.AddOfferedMissed(c);
     }};
-    wrench_writer_ = participant_->CreateWriter<msg::WrenchCommand>(topics::kWrench, cycle, wcb, dl);
+    wrench_writer_ =
+        participant_->CreateWriter<msg::WrenchCommand>(topics::kWrench, cycle, wcb, dl);
     reference_writer_ =
         participant_->CreateWriter<msg::ObjectReference>(topics::kObjectReference, cycle, wcb, dl);
     object_reader_ = participant_->CreateReader<msg::ObjectState>(
@@ -43,10 +44,8 @@ class PlannerNode {
                fresh_ = true;
                cv_.notify_all();
              },
-         .on_deadline_missed =
-             [this](const msg::ObjectState*, const transport::StatusCount& c) {
-               counters_.AddMissed(c);
-             }},
+         .on_deadline_missed = [this](const msg::ObjectState*,
+                                      const transport::StatusCount& c) { counters_.AddMissed(c); }},
         dl);
     diagnostics_ = std::make_unique<node::Diagnostics>(*participant_, o_.name);
   }

@@ -68,7 +68,8 @@ class WorldNode {
     }};
     object_writer_ =
         participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, cycle, wcb, dl);
-    joint_writer_ = participant_->CreateWriter<msg::JointState>(topics::kJointState, cycle, wcb, dl);
+    joint_writer_ =
+        participant_->CreateWriter<msg::JointState>(topics::kJointState, cycle, wcb, dl);
 
     descriptor_reader_ = participant_->CreateReader<msg::FingerDescriptor>(
         topics::kFingerDescriptor, topics::kDescriptorProfile,
@@ -97,10 +98,8 @@ class WorldNode {
                it->second.has_actuation = true;
                cv_.notify_all();
              },
-         .on_deadline_missed =
-             [this](const msg::FingerActuation*, const transport::StatusCount& c) {
-               counters_.AddMissed(c);
-             }},
+         .on_deadline_missed = [this](const msg::FingerActuation*,
+                                      const transport::StatusCount& c) { counters_.AddMissed(c); }},
         dl);
     // A finger that leaves says so in its last state (this crosses vendors, unlike disposal).
     // States and commands only feed the recording.
@@ -122,16 +121,17 @@ class WorldNode {
         }});
     wrench_reader_ = participant_->CreateReader<msg::WrenchCommand>(
         topics::kWrench, cycle,
-        {.on_data = [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
-          if (!node::AllFinite(w)) {
-            node::Refuse(counters_, "refused a wrench of step %llu: non-finite values",
-                         static_cast<unsigned long long>(w.step));
-            return;
-          }
-          std::lock_guard lock(mutex_);
-          last_wrench_ = w;
-          cv_.notify_all();
-        }},
+        {.on_data =
+             [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
+               if (!node::AllFinite(w)) {
+                 node::Refuse(counters_, "refused a wrench of step %llu: non-finite values",
+                              static_cast<unsigned long long>(w.step));
+                 return;
+               }
+               std::lock_guard lock(mutex_);
+               last_wrench_ = w;
+               cv_.notify_all();
+             }},
         dl);
     reference_reader_ = participant_->CreateReader<msg::ObjectReference>(
         topics::kObjectReference, topics::kMonitorProfile,
@@ -156,17 +156,16 @@ class WorldNode {
   }
 
   int Run() {
-    const long steps = o_.steps > 0 ? o_.steps
-                                    : static_cast<long>(std::llround(scenario_.duration /
-                                                                     scenario_.time_step));
+    const long steps =
+        o_.steps > 0 ? o_.steps
+                     : static_cast<long>(std::llround(scenario_.duration / scenario_.time_step));
     long wait = o_.wait_fingers;
     if (wait < 0) {
       wait = static_cast<long>(std::count_if(scenario_.fingers.begin(), scenario_.fingers.end(),
                                              [](const auto& f) { return f.join_time <= 0.0; }));
     }
     node::Log("waiting for %ld finger(s), the planner and the coordinator (%s, domain %d, %s)",
-              wait, std::string(transport::ToString(o_.node.backend)).c_str(),
-              o_.node.domain_id,
+              wait, std::string(transport::ToString(o_.node.backend)).c_str(), o_.node.domain_id,
               o_.node.clock == node::Clock::kLockstep ? "lockstep" : "realtime");
     if (!WaitForStart(static_cast<std::size_t>(wait))) {
       node::Log("error: the node set did not come up within %.0f s", o_.start_timeout_s);
@@ -306,8 +305,9 @@ class WorldNode {
     for (;;) {
       {
         std::unique_lock lock(mutex_);
-        const auto until = std::min(end, Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                                            std::chrono::duration<double>(resend_s)));
+        const auto until =
+            std::min(end, Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                             std::chrono::duration<double>(resend_s)));
         if (cv_.wait_until(lock, until, complete)) {
           cycle_.Add(std::chrono::duration<double>(Clock::now() - published_).count());
           return;
@@ -383,14 +383,17 @@ class WorldNode {
   int Finish() {
     double p50 = 0, p99 = 0, max = 0;
     loop_.Percentiles(&p50, &p99, &max);
-    node::Log("step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
-              p50 * 1e3, p99 * 1e3, max * 1e3);
+    node::Log(
+        "step loop (publish, collect, integrate, record) p50 %.3f ms, p99 %.3f ms, max %.3f ms",
+        p50 * 1e3, p99 * 1e3, max * 1e3);
     double c50 = 0, c99 = 0, cmax = 0;
     cycle_.Percentiles(&c50, &c99, &cmax);
-    node::Log("cycle (state out to every finger's torques in) p50 %.3f ms, p99 %.3f ms, max %.3f ms "
-              "over the last %zu complete cycles",
-              c50 * 1e3, c99 * 1e3, cmax * 1e3,
-              static_cast<std::size_t>(std::min<std::uint64_t>(cycle_.count(), node::LoopStats::kWindow)));
+    node::Log(
+        "cycle (state out to every finger's torques in) p50 %.3f ms, p99 %.3f ms, max %.3f ms "
+        "over the last %zu complete cycles",
+        c50 * 1e3, c99 * 1e3, cmax * 1e3,
+        static_cast<std::size_t>(
+            std::min<std::uint64_t>(cycle_.count(), node::LoopStats::kWindow)));
     // One machine-readable line for benchmarks (bench/cycle_bench.py).
     std::printf(
         "{\"palm_world_timing\":{\"clock\":\"%s\",\"period_s\":%g,\"fingers\":%zu,\"steps\":%llu,"
@@ -404,12 +407,13 @@ class WorldNode {
         static_cast<unsigned long long>(late_steps_ + lockstep_misses_),
         static_cast<unsigned long long>(clock_restarts_));
     if (o_.node.clock == node::Clock::kRealtime) {
-      node::Log("realtime: %llu steps after their tick, %llu past the deadline, clock restarted "
-                "%llu times; %.1f steps/s of %.1f",
-                static_cast<unsigned long long>(overrun_steps_),
-                static_cast<unsigned long long>(late_steps_),
-                static_cast<unsigned long long>(clock_restarts_),
-                static_cast<double>(stage_.step()) / std::max(1e-9, run_seconds_), 1.0 / period_);
+      node::Log(
+          "realtime: %llu steps after their tick, %llu past the deadline, clock restarted "
+          "%llu times; %.1f steps/s of %.1f",
+          static_cast<unsigned long long>(overrun_steps_),
+          static_cast<unsigned long long>(late_steps_),
+          static_cast<unsigned long long>(clock_restarts_),
+          static_cast<double>(stage_.step()) / std::max(1e-9, run_seconds_), 1.0 / period_);
     }
     PrintNodeReports();
     const hand::RunSummary summary = recorder_->Summarize(counters_.rejected + stage_.rejected());
@@ -417,15 +421,16 @@ class WorldNode {
                 hand::SummaryJson(summary).c_str());
     std::fflush(stdout);
     csv_.close();
-    node::Log("done: %llu steps, actuations of their own step %llu, older %llu, %llu resends, "
-              "%llu lockstep misses, %llu deadline misses, %llu rejected",
-              static_cast<unsigned long long>(stage_.step()),
-              static_cast<unsigned long long>(current_actuations_),
-              static_cast<unsigned long long>(late_actuations_),
-              static_cast<unsigned long long>(resends_),
-              static_cast<unsigned long long>(lockstep_misses_),
-              static_cast<unsigned long long>(counters_.deadline_missed.load()),
-              static_cast<unsigned long long>(counters_.rejected.load()));
+    node::Log(
+        "done: %llu steps, actuations of their own step %llu, older %llu, %llu resends, "
+        "%llu lockstep misses, %llu deadline misses, %llu rejected",
+        static_cast<unsigned long long>(stage_.step()),
+        static_cast<unsigned long long>(current_actuations_),
+        static_cast<unsigned long long>(late_actuations_),
+        static_cast<unsigned long long>(resends_),
+        static_cast<unsigned long long>(lockstep_misses_),
+        static_cast<unsigned long long>(counters_.deadline_missed.load()),
+        static_cast<unsigned long long>(counters_.rejected.load()));
     return 0;
   }
 
@@ -503,12 +508,13 @@ class WorldNode {
   std::uint64_t overrun_steps_ = 0;  // realtime: steps integrated after their tick
   std::uint64_t late_steps_ = 0;     // realtime: steps whose answers missed the deadline
   std::uint64_t clock_restarts_ = 0;
-  double run_seconds_ = 0.0;  // wall time from the first step's start to the end
+  double run_seconds_ = 0.0;     // wall time from the first step's start to the end
   Clock::time_point published_;  // when this step's state went out
-  node::LoopStats cycle_;        // state out -> every live finger's actuation in  // realtime: the world fell a deadline behind its clock
+  node::LoopStats cycle_;  // state out -> every live finger's actuation in  // realtime: the world
+                           // fell a deadline behind its clock
   std::uint64_t current_actuations_ = 0;  // applied at the step whose state they answer
   std::uint64_t late_actuations_ = 0;     // realtime: an older answer applied
-  std::vector<msg::JointState> joints_;  // joint states of the current step (main thread)
+  std::vector<msg::JointState> joints_;   // joint states of the current step (main thread)
   std::map<std::string, msg::NodeDiagnostics> node_reports_;  // by node name
   // DDS entities last: destroyed first, so no listener runs on members already gone.
   std::unique_ptr<transport::Participant> participant_;
@@ -535,8 +541,9 @@ int Main(int argc, char** argv) {
   flags.Add("--wait-fingers", "N",
             "fingers to wait for before the first step (default: those the scenario starts with)",
             [&](const std::string& v) { o.wait_fingers = node::ParseInt("--wait-fingers", v); });
-  flags.Add("--start-timeout", "SECONDS", "bound of the wait for the node set (default 60)",
-            [&](const std::string& v) { o.start_timeout_s = node::ParseDouble("--start-timeout", v); });
+  flags.Add(
+      "--start-timeout", "SECONDS", "bound of the wait for the node set (default 60)",
+      [&](const std::string& v) { o.start_timeout_s = node::ParseDouble("--start-timeout", v); });
   flags.Add("--record", "FILE", "write the recording (CSV) at the end",
             [&](const std::string& v) { o.record = v; });
   if (!flags.Parse(argc, argv)) return 0;

@@ -38,25 +38,26 @@ long ParseInt(const std::string& flag, const std::string& value) {
   } catch (const std::exception&) {
     used = 0;
   }
-  if (used != value.size()) throw std::invalid_argument(flag + ": '" + value + "' is not an integer");
+  if (used != value.size())
+    throw std::invalid_argument(flag + ": '" + value + "' is not an integer");
   return v;
 }
 
 void Flags::AddNodeOptions(NodeOptions* o) {
-  Add("--config", "FILE", "scenario file (YAML; see deploy/scenarios/)", [o](const std::string& v) {
-    o->config = v;
-  });
-  Add("--dds", "fastdds|cyclone", "DDS implementation (default fastdds)", [o](const std::string& v) {
-    o->backend = transport::ParseBackend(v);
-    if (o->backend == transport::Backend::kInMemory) {
-      throw std::invalid_argument("--dds: inmemory works only inside one process");
-    }
-  });
-  Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
-    o->domain_id = static_cast<int>(ParseInt("--domain", v));
-  });
+  Add("--config", "FILE", "scenario file (YAML; see deploy/scenarios/)",
+      [o](const std::string& v) { o->config = v; });
+  Add("--dds", "fastdds|cyclone", "DDS implementation (default fastdds)",
+      [o](const std::string& v) {
+        o->backend = transport::ParseBackend(v);
+        if (o->backend == transport::Backend::kInMemory) {
+          throw std::invalid_argument("--dds: inmemory works only inside one process");
+        }
+      });
+  Add("--domain", "ID", "DDS domain id, 0..230 (default 0)",
+      [o](const std::string& v) { o->domain_id = static_cast<int>(ParseInt("--domain", v)); });
   Add("--network", "loopback|default|udp",
-      "network profile: loopback (this host only, default), default (multicast on every interface), "
+      "network profile: loopback (this host only, default), default (multicast on every "
+      "interface), "
       "udp (UDP only, for network namespaces)",
       [o](const std::string& v) { o->network = v; });
   Add("--qos", "FILE", "QoS profiles (default deploy/dds/palm_qos.xml)",
@@ -65,9 +66,12 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       "lockstep: the world waits for every live finger each step (deterministic); realtime: the "
       "world steps on the wall clock (default lockstep)",
       [o](const std::string& v) {
-        if (v == "lockstep") o->clock = Clock::kLockstep;
-        else if (v == "realtime") o->clock = Clock::kRealtime;
-        else throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + v + "'");
+        if (v == "lockstep")
+          o->clock = Clock::kLockstep;
+        else if (v == "realtime")
+          o->clock = Clock::kRealtime;
+        else
+          throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + v + "'");
       });
   Add("--period", "SECONDS", "control period (default: the scenario's time step, 0.005)",
       [o](const std::string& v) {
@@ -77,10 +81,12 @@ void Flags::AddNodeOptions(NodeOptions* o) {
         }
       });
   Add("--deadline-periods", "N",
-      "DEADLINE of per-cycle streams in periods (default 10; never under 50 ms, 200 ms in lockstep)",
+      "DEADLINE of per-cycle streams in periods (default 10; never under 50 ms, 200 ms in "
+      "lockstep)",
       [o](const std::string& v) {
         o->deadline_periods = ParseDouble("--deadline-periods", v);
-        if (o->deadline_periods < 1.0) throw std::invalid_argument("--deadline-periods: at least 1");
+        if (o->deadline_periods < 1.0)
+          throw std::invalid_argument("--deadline-periods: at least 1");
       });
   Add("--best-effort", "yes|no", "realtime only: best-effort per-cycle streams (default no)",
       [o](const std::string& v) { o->best_effort = v == "yes"; });
@@ -93,8 +99,10 @@ bool Flags::Parse(int argc, char** argv) {
       std::fputs(Usage().c_str(), stdout);
       return false;
     }
-    auto it = std::find_if(flags_.begin(), flags_.end(), [&](const Flag& f) { return f.flag == arg; });
-    if (it == flags_.end()) throw std::invalid_argument("unknown option '" + arg + "' (see --help)");
+    auto it =
+        std::find_if(flags_.begin(), flags_.end(), [&](const Flag& f) { return f.flag == arg; });
+    if (it == flags_.end())
+      throw std::invalid_argument("unknown option '" + arg + "' (see --help)");
     if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value (" + it->metavar + ")");
     it->set(argv[++i]);
   }
@@ -115,10 +123,14 @@ std::string g_log_name = "palm";
 std::mutex g_log_mutex;
 std::atomic<bool> g_stop{false};
 
-void HandleSignal(int) { g_stop = true; }
+void HandleSignal(int) {
+  g_stop = true;
+}
 }  // namespace
 
-void SetLogName(const std::string& name) { g_log_name = name; }
+void SetLogName(const std::string& name) {
+  g_log_name = name;
+}
 
 void Log(const char* format, ...) {
   char text[1024];
@@ -126,9 +138,8 @@ void Log(const char* format, ...) {
   va_start(args, format);
   std::vsnprintf(text, sizeof text, format, args);
   va_end(args);
-  const double t = std::chrono::duration<double>(
-                       std::chrono::system_clock::now().time_since_epoch())
-                       .count();
+  const double t =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   std::lock_guard lock(g_log_mutex);
   std::fprintf(stderr, "%.3f [%s] %s\n", t, g_log_name.c_str(), text);
   std::fflush(stderr);
@@ -142,7 +153,9 @@ void InstallStopHandlers() {
   sigaction(SIGTERM, &sa, nullptr);
 }
 
-bool StopRequested() { return g_stop; }
+bool StopRequested() {
+  return g_stop;
+}
 
 void Refuse(Counters& counters, const char* format, ...) {
   const std::uint64_t n = ++counters.rejected;
@@ -190,7 +203,9 @@ bool FingerInbox::IsMember(std::uint32_t id) const {
 
 LoopStats::LoopStats() : ring_(kWindow, 0.0), scratch_(kWindow, 0.0) {}
 
-void LoopStats::Add(double seconds) { ring_[count_++ % kWindow] = seconds; }
+void LoopStats::Add(double seconds) {
+  ring_[count_++ % kWindow] = seconds;
+}
 
 void LoopStats::Percentiles(double* p50, double* p99, double* max) const {
   const std::size_t n = std::min<std::uint64_t>(count_, kWindow);
@@ -213,8 +228,8 @@ void LoopStats::Percentiles(double* p50, double* p99, double* max) const {
 Diagnostics::Diagnostics(transport::Participant& participant, std::string node)
     : participant_(participant),
       node_(std::move(node)),
-      writer_(participant.CreateWriter<msg::NodeDiagnostics>("palm/diagnostics",
-                                                             "palm.diagnostics")),
+      writer_(
+          participant.CreateWriter<msg::NodeDiagnostics>("palm/diagnostics", "palm.diagnostics")),
       last_(std::chrono::steady_clock::now()) {}
 
 void Diagnostics::Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters) {

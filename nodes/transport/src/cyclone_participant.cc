@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "backends.h"
-#include "field_convert.h"
 #include "cyclone/palm.h"
+#include "field_convert.h"
 #include "qos_profile.h"
 
 namespace palm::transport::detail {
@@ -26,9 +26,13 @@ namespace {
 
 #define PALM_TO_CYCLONE(type, name) ConvertField(in.name, out.name);
 #define PALM_FROM_CYCLONE(type, name) ConvertField(in.name, out.name);
-#define PALM_DEFINE_CYCLONE_CONVERSION(T)                                                 \
-  void ToCyclone(const msg::T& in, ::palm_##T& out) { PALM_FIELDS_##T(PALM_TO_CYCLONE) }  \
-  void FromCyclone(const ::palm_##T& in, msg::T& out) { PALM_FIELDS_##T(PALM_FROM_CYCLONE) }
+#define PALM_DEFINE_CYCLONE_CONVERSION(T)               \
+  void ToCyclone(const msg::T& in, ::palm_##T& out) {   \
+    PALM_FIELDS_##T(PALM_TO_CYCLONE)                    \
+  }                                                     \
+  void FromCyclone(const ::palm_##T& in, msg::T& out) { \
+    PALM_FIELDS_##T(PALM_FROM_CYCLONE)                  \
+  }
 PALM_ALL_MESSAGES(PALM_DEFINE_CYCLONE_CONVERSION)
 #undef PALM_DEFINE_CYCLONE_CONVERSION
 #undef PALM_FROM_CYCLONE
@@ -58,7 +62,8 @@ const CycloneType& FindCycloneType(std::string_view type_name) {
 #undef PALM_CYCLONE_TYPE_ENTRY
   };
   auto it = kTypes.find(type_name);
-  if (it == kTypes.end()) throw std::invalid_argument("no Cyclone type for " + std::string(type_name));
+  if (it == kTypes.end())
+    throw std::invalid_argument("no Cyclone type for " + std::string(type_name));
   return it->second;
 }
 
@@ -154,7 +159,8 @@ struct CycloneCore {
   dds_entity_t TopicFor(const CycloneType& type, const std::string& name) {
     std::lock_guard lock(mutex);
     if (auto it = topics.find(name); it != topics.end()) return it->second;
-    dds_entity_t topic = dds_create_topic(participant, type.descriptor, name.c_str(), nullptr, nullptr);
+    dds_entity_t topic =
+        dds_create_topic(participant, type.descriptor, name.c_str(), nullptr, nullptr);
     Check(topic, "create topic '" + name + "'");
     topics.emplace(name, topic);
     return topic;
@@ -167,10 +173,11 @@ class Qos {
   Qos(const EndpointQos& q, const EndpointOptions& options) : qos_(dds_create_qos()) {
     dds_qset_reliability(qos_, q.reliable ? DDS_RELIABILITY_RELIABLE : DDS_RELIABILITY_BEST_EFFORT,
                          ToDuration(q.max_blocking_s));
-    dds_qset_durability(qos_,
-                        q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
+    dds_qset_durability(
+        qos_, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
-    dds_qset_deadline(qos_, ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
+    dds_qset_deadline(qos_,
+                      ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
     dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, ToDuration(q.liveliness_lease_s));
     dds_qset_resource_limits(qos_, q.max_samples, q.max_instances, q.max_samples_per_instance);
   }
@@ -235,13 +242,15 @@ class CycloneWriter final : public RawWriter {
     auto* self = static_cast<CycloneWriter*>(arg);
     self->matched_ = static_cast<int>(s.current_count);
     if (self->callbacks_.on_matched) {
-      self->callbacks_.on_matched({static_cast<std::int32_t>(s.current_count), s.current_count_change});
+      self->callbacks_.on_matched(
+          {static_cast<std::int32_t>(s.current_count), s.current_count_change});
     }
   }
   static void OnDeadline(dds_entity_t, const dds_offered_deadline_missed_status_t s, void* arg) {
     auto* self = static_cast<CycloneWriter*>(arg);
     if (self->callbacks_.on_deadline_missed) {
-      self->callbacks_.on_deadline_missed({static_cast<std::int32_t>(s.total_count), s.total_count_change});
+      self->callbacks_.on_deadline_missed(
+          {static_cast<std::int32_t>(s.total_count), s.total_count_change});
     }
   }
   static void OnIncompatible(dds_entity_t, const dds_offered_incompatible_qos_status_t s,
@@ -337,7 +346,8 @@ class CycloneReader final : public RawReader {
     auto* self = static_cast<CycloneReader*>(arg);
     self->matched_ = static_cast<int>(s.current_count);
     if (self->callbacks_.on_matched) {
-      self->callbacks_.on_matched({static_cast<std::int32_t>(s.current_count), s.current_count_change});
+      self->callbacks_.on_matched(
+          {static_cast<std::int32_t>(s.current_count), s.current_count_change});
     }
   }
   static void OnDeadline(dds_entity_t reader, const dds_requested_deadline_missed_status_t s,
@@ -361,9 +371,9 @@ class CycloneReader final : public RawReader {
   static void OnLiveliness(dds_entity_t, const dds_liveliness_changed_status_t s, void* arg) {
     auto* self = static_cast<CycloneReader*>(arg);
     if (self->callbacks_.on_liveliness_changed) {
-      self->callbacks_.on_liveliness_changed(
-          {static_cast<std::int32_t>(s.alive_count), static_cast<std::int32_t>(s.not_alive_count),
-           s.alive_count_change, s.not_alive_count_change});
+      self->callbacks_.on_liveliness_changed({static_cast<std::int32_t>(s.alive_count),
+                                              static_cast<std::int32_t>(s.not_alive_count),
+                                              s.alive_count_change, s.not_alive_count_change});
     }
   }
   static void OnIncompatible(dds_entity_t, const dds_requested_incompatible_qos_status_t s,
@@ -397,17 +407,16 @@ class CycloneParticipant final : public ParticipantBase {
     core_->domain_id = this->options().domain_id;
     dds_qos_t* qos = dds_create_qos();
     dds_qset_entity_name(qos, this->options().name.c_str());
-    core_->participant =
-        dds_create_participant(static_cast<dds_domainid_t>(this->options().domain_id), qos, nullptr);
+    core_->participant = dds_create_participant(
+        static_cast<dds_domainid_t>(this->options().domain_id), qos, nullptr);
     dds_delete_qos(qos);
-    Check(core_->participant, "create participant on domain " +
-                                  std::to_string(this->options().domain_id));
+    Check(core_->participant,
+          "create participant on domain " + std::to_string(this->options().domain_id));
   }
 
  protected:
   std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
-                                             const std::string& profile,
-                                             WriterCallbacks callbacks,
+                                             const std::string& profile, WriterCallbacks callbacks,
                                              const EndpointOptions& options) override {
     return std::make_unique<CycloneWriter>(core_, ops, topic, profile, std::move(callbacks),
                                            options);

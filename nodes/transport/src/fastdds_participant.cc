@@ -1,5 +1,6 @@
 // The Fast DDS 2.9 backend of the transport seam.
 
+#include <atomic>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -12,17 +13,15 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
-
-#include <atomic>
 #include <map>
 #include <mutex>
 #include <set>
 #include <stdexcept>
 
 #include "backends.h"
-#include "field_convert.h"
 #include "fastdds/palmPubSubTypes.h"
 #include "fastdds/palmTypeObject.h"
+#include "field_convert.h"
 
 namespace palm::transport::detail {
 namespace {
@@ -34,9 +33,13 @@ using eprosima::fastrtps::types::ReturnCode_t;
 
 #define PALM_TO_FAST(type, name) ConvertField(in.name, out.name());
 #define PALM_FROM_FAST(type, name) ConvertField(in.name(), out.name);
-#define PALM_DEFINE_FAST_CONVERSION(T)                                              \
-  void ToFast(const msg::T& in, ::palm::T& out) { PALM_FIELDS_##T(PALM_TO_FAST) }   \
-  void FromFast(const ::palm::T& in, msg::T& out) { PALM_FIELDS_##T(PALM_FROM_FAST) }
+#define PALM_DEFINE_FAST_CONVERSION(T)              \
+  void ToFast(const msg::T& in, ::palm::T& out) {   \
+    PALM_FIELDS_##T(PALM_TO_FAST)                   \
+  }                                                 \
+  void FromFast(const ::palm::T& in, msg::T& out) { \
+    PALM_FIELDS_##T(PALM_FROM_FAST)                 \
+  }
 PALM_ALL_MESSAGES(PALM_DEFINE_FAST_CONVERSION)
 #undef PALM_DEFINE_FAST_CONVERSION
 #undef PALM_FROM_FAST
@@ -50,14 +53,14 @@ struct FastType {
 
 const FastType& FindFastType(std::string_view type_name) {
   static const std::map<std::string_view, FastType> kTypes = {
-#define PALM_FAST_TYPE_ENTRY(T)                                                               \
-  {msg::TypeName<msg::T>(),                                                                   \
-   FastType{[]() -> dds::TopicDataType* { return new ::palm::T##PubSubType(); },              \
-            [](const void* p, void* v) {                                                      \
-              ToFast(*static_cast<const msg::T*>(p), *static_cast<::palm::T*>(v));            \
-            },                                                                                \
-            [](const void* v, void* p) {                                                      \
-              FromFast(*static_cast<const ::palm::T*>(v), *static_cast<msg::T*>(p));          \
+#define PALM_FAST_TYPE_ENTRY(T)                                                      \
+  {msg::TypeName<msg::T>(),                                                          \
+   FastType{[]() -> dds::TopicDataType* { return new ::palm::T##PubSubType(); },     \
+            [](const void* p, void* v) {                                             \
+              ToFast(*static_cast<const msg::T*>(p), *static_cast<::palm::T*>(v));   \
+            },                                                                       \
+            [](const void* v, void* p) {                                             \
+              FromFast(*static_cast<const ::palm::T*>(v), *static_cast<msg::T*>(p)); \
             }}},
       PALM_ALL_MESSAGES(PALM_FAST_TYPE_ENTRY)
 #undef PALM_FAST_TYPE_ENTRY
@@ -69,7 +72,9 @@ const FastType& FindFastType(std::string_view type_name) {
   return it->second;
 }
 
-eprosima::fastrtps::Duration_t ToDuration(double seconds) { return eprosima::fastrtps::Duration_t(seconds); }
+eprosima::fastrtps::Duration_t ToDuration(double seconds) {
+  return eprosima::fastrtps::Duration_t(seconds);
+}
 
 // The DDS entities of one participant, shared by every endpoint made from it so that the
 // participant outlives its endpoints whatever order the owner destroys them in.
@@ -109,7 +114,8 @@ struct FastCore {
       types.emplace(ops.type_name, type);
     }
     dds::Topic* topic = participant->create_topic(name, ops.type_name, dds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr) throw std::runtime_error("Fast DDS could not create topic '" + name + "'");
+    if (topic == nullptr)
+      throw std::runtime_error("Fast DDS could not create topic '" + name + "'");
     topics.emplace(name, topic);
     return topic;
   }
@@ -163,8 +169,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
 
   int matched() const override { return matched_.load(); }
 
-  void on_publication_matched(dds::DataWriter*,
-                              const dds::PublicationMatchedStatus& s) override {
+  void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) override {
     matched_ = s.current_count;
     if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
   }
@@ -252,8 +257,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     }
   }
 
-  void on_subscription_matched(dds::DataReader*,
-                               const dds::SubscriptionMatchedStatus& s) override {
+  void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
     matched_ = s.current_count;
     if (s.current_count_change < 0) WriterGone(s.last_publication_handle);
     if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
@@ -299,11 +303,13 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     written_by_.erase(gone);
     for (const auto& instance : instances) {
       bool other_writer = false;
-      for (const auto& [w, written] : written_by_) other_writer = other_writer || written.count(instance);
+      for (const auto& [w, written] : written_by_)
+        other_writer = other_writer || written.count(instance);
       if (other_writer) continue;
       auto it = keys_.find(instance);
       if (it == keys_.end()) continue;
-      if (callbacks_.on_instance_end) callbacks_.on_instance_end(it->second, InstanceEnd::kNoWriters);
+      if (callbacks_.on_instance_end)
+        callbacks_.on_instance_end(it->second, InstanceEnd::kNoWriters);
       ops_.destroy(it->second);
       keys_.erase(it);
     }
@@ -332,7 +338,8 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   dds::DataReader* reader_ = nullptr;
   std::mutex mutex_;
   std::map<dds::InstanceHandle_t, void*> keys_;
-  std::map<dds::InstanceHandle_t, std::set<dds::InstanceHandle_t>> written_by_;  // writer -> instances
+  std::map<dds::InstanceHandle_t, std::set<dds::InstanceHandle_t>>
+      written_by_;  // writer -> instances
   std::atomic<int> matched_{0};
 };
 
@@ -363,8 +370,7 @@ class FastParticipant final : public ParticipantBase {
 
  protected:
   std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
-                                             const std::string& profile,
-                                             WriterCallbacks callbacks,
+                                             const std::string& profile, WriterCallbacks callbacks,
                                              const EndpointOptions& options) override {
     return std::make_unique<FastWriter>(core_, ops, topic, profile, std::move(callbacks), options);
   }

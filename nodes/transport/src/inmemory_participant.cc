@@ -41,7 +41,9 @@ class InMemoryBus {
   std::map<std::string, Topic> topics;
 };
 
-std::shared_ptr<InMemoryBus> MakeInMemoryBus() { return std::make_shared<InMemoryBus>(); }
+std::shared_ptr<InMemoryBus> MakeInMemoryBus() {
+  return std::make_shared<InMemoryBus>();
+}
 
 namespace detail {
 namespace {
@@ -254,20 +256,17 @@ class InMemoryParticipant final : public ParticipantBase {
 
  protected:
   std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
-                                             const std::string& profile,
-                                             WriterCallbacks callbacks,
+                                             const std::string& profile, WriterCallbacks callbacks,
                                              const EndpointOptions& options) override {
-    return std::make_unique<InMemoryWriter>(bus_, ops, topic,
-                                            WithOptions(profiles_.Writer(profile), options),
-                                            std::move(callbacks));
+    return std::make_unique<InMemoryWriter>(
+        bus_, ops, topic, WithOptions(profiles_.Writer(profile), options), std::move(callbacks));
   }
   std::unique_ptr<RawReader> CreateRawReader(const MessageOps& ops, const std::string& topic,
                                              const std::string& profile,
                                              RawReaderCallbacks callbacks,
                                              const EndpointOptions& options) override {
-    return std::make_unique<InMemoryReader>(bus_, ops, topic,
-                                            WithOptions(profiles_.Reader(profile), options),
-                                            std::move(callbacks));
+    return std::make_unique<InMemoryReader>(
+        bus_, ops, topic, WithOptions(profiles_.Reader(profile), options), std::move(callbacks));
   }
 
  private:

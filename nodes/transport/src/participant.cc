@@ -34,7 +34,9 @@ std::string DeployDir() {
 }
 }  // namespace
 
-std::string DefaultQosFile() { return DeployDir() + "/dds/palm_qos.xml"; }
+std::string DefaultQosFile() {
+  return DeployDir() + "/dds/palm_qos.xml";
+}
 
 std::string CycloneConfigFile(std::string_view network) {
   return DeployDir() + "/dds/cyclone-" + std::string(network) + ".xml";
@@ -95,13 +97,31 @@ std::unique_ptr<Participant> Participant::Create(const ParticipantOptions& optio
 
 namespace detail {
 std::string PolicyName(unsigned id) {
-  static const char* const kNames[] = {
-      "INVALID",         "USERDATA",       "DURABILITY",      "PRESENTATION",   "DEADLINE",
-      "LATENCYBUDGET",   "OWNERSHIP",      "OWNERSHIPSTRENGTH", "LIVELINESS",   "TIMEBASEDFILTER",
-      "PARTITION",       "RELIABILITY",    "DESTINATIONORDER", "HISTORY",       "RESOURCELIMITS",
-      "ENTITYFACTORY",   "WRITERDATALIFECYCLE", "READERDATALIFECYCLE", "TOPICDATA", "GROUPDATA",
-      "TRANSPORTPRIORITY", "LIFESPAN",     "DURABILITYSERVICE", "DATAREPRESENTATION",
-      "TYPECONSISTENCYENFORCEMENT"};
+  static const char* const kNames[] = {"INVALID",
+                                       "USERDATA",
+                                       "DURABILITY",
+                                       "PRESENTATION",
+                                       "DEADLINE",
+                                       "LATENCYBUDGET",
+                                       "OWNERSHIP",
+                                       "OWNERSHIPSTRENGTH",
+                                       "LIVELINESS",
+                                       "TIMEBASEDFILTER",
+                                       "PARTITION",
+                                       "RELIABILITY",
+                                       "DESTINATIONORDER",
+                                       "HISTORY",
+                                       "RESOURCELIMITS",
+                                       "ENTITYFACTORY",
+                                       "WRITERDATALIFECYCLE",
+                                       "READERDATALIFECYCLE",
+                                       "TOPICDATA",
+                                       "GROUPDATA",
+                                       "TRANSPORTPRIORITY",
+                                       "LIFESPAN",
+                                       "DURABILITYSERVICE",
+                                       "DATAREPRESENTATION",
+                                       "TYPECONSISTENCYENFORCEMENT"};
   if (id < std::size(kNames)) return kNames[id];
   return "POLICY_" + std::to_string(id);
 }
@@ -127,18 +147,18 @@ bool SameKey(const void* a, const void* b) {
 }
 }  // namespace
 
-#define PALM_DEFINE_OPS(T)                                                                   \
-  template <>                                                                                \
-  const MessageOps& OpsOf<msg::T>() {                                                        \
-    static const MessageOps ops{                                                             \
-        msg::TypeName<msg::T>(),                                                             \
-        msg::KeyTraits<msg::T>::kKeyed,                                                      \
-        [] { return static_cast<void*>(new msg::T()); },                                     \
-        [](void* p) { delete static_cast<msg::T*>(p); },                                     \
+#define PALM_DEFINE_OPS(T)                                                                         \
+  template <>                                                                                      \
+  const MessageOps& OpsOf<msg::T>() {                                                              \
+    static const MessageOps ops{                                                                   \
+        msg::TypeName<msg::T>(),                                                                   \
+        msg::KeyTraits<msg::T>::kKeyed,                                                            \
+        [] { return static_cast<void*>(new msg::T()); },                                           \
+        [](void* p) { delete static_cast<msg::T*>(p); },                                           \
         [](const void* f, void* t) { *static_cast<msg::T*>(t) = *static_cast<const msg::T*>(f); }, \
-        &CopyKey<msg::T>,                                                                    \
-        &SameKey<msg::T>};                                                                   \
-    return ops;                                                                              \
+        &CopyKey<msg::T>,                                                                          \
+        &SameKey<msg::T>};                                                                         \
+    return ops;                                                                                    \
   }
 PALM_ALL_MESSAGES(PALM_DEFINE_OPS)
 #undef PALM_DEFINE_OPS

@@ -53,7 +53,8 @@ double ParseDuration(const std::string& file, const XMLElement* e) {
 
 const XMLElement* Only(const std::string& file, const XMLElement* parent, const char* name) {
   const XMLElement* e = parent->FirstChildElement(name);
-  if (e == nullptr) Fail(file, parent, std::string("<") + parent->Name() + "> lacks <" + name + ">");
+  if (e == nullptr)
+    Fail(file, parent, std::string("<") + parent->Name() + "> lacks <" + name + ">");
   return e;
 }
 
@@ -128,7 +129,8 @@ EndpointQos ParseEndpoint(const std::string& file, const XMLElement* profile) {
         } else if (name == "data_sharing") {
           // A Fast DDS transport choice; nothing to apply on other backends.
         } else {
-          Fail(file, p, "QoS policy <" + std::string(name) + "> is not supported by palm's profiles");
+          Fail(file, p,
+               "QoS policy <" + std::string(name) + "> is not supported by palm's profiles");
         }
       }
     } else {

@@ -20,8 +20,8 @@ struct EndpointQos {
   int depth = 1;                 // KEEP_LAST depth
   double deadline_s = kInfinite;
   double liveliness_lease_s = kInfinite;  // AUTOMATIC liveliness lease
-  double max_blocking_s = 0.1;   // reliable writers: longest wait for room in the history
-  int max_samples = -1;          // resource limits; -1: unlimited
+  double max_blocking_s = 0.1;            // reliable writers: longest wait for room in the history
+  int max_samples = -1;                   // resource limits; -1: unlimited
   int max_instances = -1;
   int max_samples_per_instance = -1;
 };

@@ -4,10 +4,10 @@
 // SIGINT/SIGTERM, loop timing statistics, the deadline derived from the control period, the check
 // of incoming samples, and the diagnostics it publishes.
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <map>
@@ -26,16 +26,17 @@ enum class Clock { kLockstep, kRealtime };
 
 /// The options every node takes. Node-specific ones are added with Flags::Add.
 struct NodeOptions {
-  std::string name;             // node name: log prefix, participant name, diagnostics key
-  std::string config;           // scenario file (required)
+  std::string name;    // node name: log prefix, participant name, diagnostics key
+  std::string config;  // scenario file (required)
   transport::Backend backend = transport::Backend::kFastDds;
-  int domain_id = 0;            // DDS domain id
+  int domain_id = 0;                 // DDS domain id
   std::string network = "loopback";  // network profile: loopback | default | udp
-  std::string qos_file;         // QoS profiles; empty: deploy/dds/palm_qos.xml
+  std::string qos_file;              // QoS profiles; empty: deploy/dds/palm_qos.xml
   Clock clock = Clock::kLockstep;
-  double period_s = 0.0;        // control period; 0: the scenario's time step
-  double deadline_periods = 10;  // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
-  bool best_effort = false;     // per-cycle streams best-effort (realtime only) instead of reliable
+  double period_s = 0.0;  // control period; 0: the scenario's time step
+  double deadline_periods =
+      10;                    // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
+  bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
 };
 
 /// A small command-line parser: --flag VALUE pairs and --help.
@@ -73,9 +74,9 @@ void InstallStopHandlers();
 bool StopRequested();
 
 /// The shortest DEADLINE of per-cycle streams. Calibrated on this project's 2-vCPU VMs: a thread
-/// sleeping for 5 ms wakes up more than 25 ms late in 1% of cycles (49 ms at worst, measured with an
-/// idle machine), and a cycle crosses four processes; a shorter deadline raises false misses in a
-/// healthy run (Fast DDS 2.9 also fires up to ~1 ms early).
+/// sleeping for 5 ms wakes up more than 25 ms late in 1% of cycles (49 ms at worst, measured with
+/// an idle machine), and a cycle crosses four processes; a shorter deadline raises false misses in
+/// a healthy run (Fast DDS 2.9 also fires up to ~1 ms early).
 inline constexpr double kMinDeadline = 0.05;
 /// In lockstep the deadline bounds how long the chain may stall before the world steps on without
 /// a finger; lockstep is about determinism, not latency, so it waits longer still.

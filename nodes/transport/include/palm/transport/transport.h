@@ -11,8 +11,8 @@
 // Participant::RethrowListenerError().
 //
 // Inside the control cycle nothing here throws: Write() and Dispose() return false on failure (and
-// count it). Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that could
-// not be created) throw std::runtime_error or std::invalid_argument with a precise message.
+// count it). Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that
+// could not be created) throw std::runtime_error or std::invalid_argument with a precise message.
 
 #include <cstdint>
 #include <functional>
@@ -38,9 +38,9 @@ std::shared_ptr<InMemoryBus> MakeInMemoryBus();
 
 struct ParticipantOptions {
   Backend backend = Backend::kFastDds;
-  int domain_id = 0;             // DDS domain id, 0..230
-  std::string name = "palm";     // participant name shown by monitoring tools
-  std::string qos_file;          // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
+  int domain_id = 0;                 // DDS domain id, 0..230
+  std::string name = "palm";         // participant name shown by monitoring tools
+  std::string qos_file;              // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
   std::string network = "loopback";  // network profile: loopback | default | udp
   std::shared_ptr<InMemoryBus> bus;  // kInMemory only: the bus to join (required)
 };
@@ -98,7 +98,7 @@ struct ReaderCallbacks {
 
 struct WriterCallbacks {
   std::function<void(const StatusCount&)> on_deadline_missed;  // offered deadline missed
-  std::function<void(const MatchStatus&)> on_matched;           // publication matched
+  std::function<void(const MatchStatus&)> on_matched;          // publication matched
   std::function<void(const IncompatibleQos&)> on_incompatible_qos;
 };
 
