@@ -126,6 +126,10 @@ class Child {
       _exit(127);
     }
   }
+  /// Sends SIGTERM (the destructor then waits for the exit): ending many children at once.
+  void Terminate() {
+    if (pid_ > 0) kill(pid_, SIGTERM);
+  }
   ~Child() {
     if (pid_ <= 0) return;
     kill(pid_, SIGTERM);
@@ -591,20 +595,26 @@ int RunWorld(const Config& c) {
   double measured_s = 0;
   if (connected) {
     const double period = c.period();
-    const long warmup = static_cast<long>(c.warmup_s / period);
-    const long steps = warmup + static_cast<long>(c.seconds / period);
-    cycles.reserve(static_cast<std::size_t>(steps));
+    // Bounded in steps and in wall time: warm-up for warmup_s, then `seconds` measured (a chain
+    // slower than its period runs fewer steps).
+    const long max_steps = static_cast<long>((c.warmup_s + c.seconds) / period) + 1;
+    cycles.reserve(static_cast<std::size_t>(max_steps));
     auto tick = Clock::now();
-    Clock::time_point measure_start = tick;
-    // Bounded in steps and in wall time (a chain slower than the period runs fewer steps).
-    const auto end = tick + Seconds(c.warmup_s + c.seconds);
-    for (long k = 0; k < steps && !g_stop.load() && Clock::now() < end; ++k) {
-      if (k == warmup) measure_start = Clock::now();
+    const auto warm_end = tick + Seconds(c.warmup_s);
+    Clock::time_point measure_start = warm_end, end = warm_end + Seconds(c.seconds);
+    bool measuring = false;
+    for (long k = 0; k < max_steps && !g_stop.load(); ++k) {
       const auto t0 = Clock::now();
+      if (!measuring && t0 >= warm_end) {
+        measuring = true;
+        measure_start = t0;
+        end = t0 + Seconds(c.seconds);
+      }
+      if (measuring && t0 >= end) break;
       link->Send(++step);
       const bool all = link->Wait(step, t0 + Seconds(c.deadline()));
       const auto t1 = Clock::now();
-      if (k >= warmup) {
+      if (measuring) {
         ++measured_steps;
         if (all) {
           cycles.push_back(std::chrono::duration<double>(t1 - t0).count());
@@ -633,7 +643,8 @@ int RunWorld(const Config& c) {
       static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
       Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back());
   std::fflush(stdout);
-  children.clear();  // ended by PID
+  for (auto& child : children) child->Terminate();
+  children.clear();  // each waited for by PID (SIGKILL after 3 s)
   link.reset();
   if (!fds.empty()) close(fds[0]);
   return connected ? 0 : 1;

@@ -23,6 +23,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -60,9 +61,42 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
         for i in range(count):
             start([exe("finger_node", "palm_finger"), "--id", str(i), "--dds", vendor(i)] + common, f"finger{i}")
         steps = int(round(seconds / period))
-        world = subprocess.run([exe("world", "palm_world"), "--dds", vendor(0), "--steps", str(steps),
-                                "--wait-fingers", str(count), "--start-timeout", "30"] + common,
-                               capture_output=True, text=True, timeout=seconds * 4 + 60)
+        # Bounded in wall time too: a node set slower than its rate (16 fingers on 2 cores) is
+        # stopped by SIGTERM 1.5 x `seconds` after the world's first step (its "starting:" log
+        # line); the world then prints the timing of the steps it ran.
+        w = subprocess.Popen([exe("world", "palm_world"), "--dds", vendor(0), "--steps", str(steps),
+                              "--wait-fingers", str(count), "--start-timeout", "30"] + common,
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, stdin=subprocess.DEVNULL,
+                             text=True)
+        procs.append(w)
+        started = threading.Event()
+        out_lines = []
+
+        def read_err():
+            for line in w.stderr:
+                if "starting:" in line:
+                    started.set()
+
+        def read_out():
+            out_lines.extend(w.stdout)
+
+        readers = [threading.Thread(target=read_err, daemon=True), threading.Thread(target=read_out, daemon=True)]
+        for t in readers:
+            t.start()
+        started.wait(40)  # the world's own start timeout is 30 s
+        try:
+            w.wait(seconds * 1.5 + 2)
+        except subprocess.TimeoutExpired:
+            w.terminate()
+            try:
+                w.wait(10)
+            except subprocess.TimeoutExpired:
+                w.kill()
+                w.wait(10)
+        for t in readers:
+            t.join(5)
+        out = "".join(out_lines)
+        world = subprocess.CompletedProcess(w.args, w.returncode, out, "")
     finally:
         for p in procs:
             if p.poll() is None:
@@ -108,7 +142,7 @@ def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", default=os.path.join(ROOT, "build"))
     p.add_argument("--seconds", type=float, default=5.0, help="wall time of each run")
-    p.add_argument("--floor-seconds", type=float, default=3.0,
+    p.add_argument("--floor-seconds", type=float, default=2.0,
                    help="wall time of each floor run (palm_chain_floor); 0: no floor")
     p.add_argument("--quick", action="store_true", help="only 3 and 8 fingers, reliable")
     p.add_argument("--only", default="", help="RATE:FINGERS:MIX subset, e.g. 200:3: (a try-out)")
@@ -152,7 +186,8 @@ def main(argv):
     load = open("/proc/loadavg").read().split()[:3]
     lines = [BEGIN, "## The distributed cycle (realtime)", "",
              "Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
-             f"Each run: {a.seconds:g} s of wall time, all nodes on this machine over 127.0.0.1, a hold "
+             f"Each run: {a.seconds:g} s worth of steps at the rate (stopped after {a.seconds * 1.5:g} s of "
+             "wall time when the set cannot keep the rate: see `rate`), all nodes on this machine over 127.0.0.1, a hold "
              "scenario with that many fingers. Cycle = the world's state of step k out to every "
              "live finger's torques of step k in (world -> finger and planner -> coordinator -> "
              "finger -> world, with the computation of each level). `misses/min` = requested "

@@ -25,7 +25,7 @@ Every wait has a bound; every process started is ended by PID (SIGTERM, then SIG
 error or Ctrl-C. DDS traffic stays on 127.0.0.1 (--network loopback), a random domain id in
 100..200 per case. Writes a section of BENCHMARKS.md between the markers below and a JSON file.
 
-    /usr/bin/python3 bench/membership_bench.py [--build build] [--reps 20] [--case-seconds 100]
+    /usr/bin/python3 bench/membership_bench.py [--build build] [--reps 20] [--case-seconds 75]
 """
 
 import argparse
@@ -270,7 +270,7 @@ def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--build", default=os.path.join(ROOT, "build"))
     p.add_argument("--reps", type=int, default=20, help="repetitions of each of SIGTERM and SIGKILL")
-    p.add_argument("--case-seconds", type=float, default=100, help="time bound of each vendor case")
+    p.add_argument("--case-seconds", type=float, default=75, help="time bound of each vendor case")
     p.add_argument("--cases", default="", help="comma-separated subset: fastdds,cyclone,mixed")
     p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
     p.add_argument("--json", default=os.path.join(ROOT, "out", "bench", "membership.json"))
