@@ -186,8 +186,8 @@ def main(argv):
     load = open("/proc/loadavg").read().split()[:3]
     lines = [BEGIN, "## The distributed cycle (realtime)", "",
              "Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
-             f"Each run: {a.seconds:g} s worth of steps at the rate (stopped after {a.seconds * 1.5:g} s of "
-             "wall time when the set cannot keep the rate: see `rate`), all nodes on this machine over 127.0.0.1, a hold "
+             f"Each run: {a.seconds:g} s worth of steps at the rate (stopped after {a.seconds * 1.5 + 2:g} s of "
+             "wall time from the first step when the set cannot keep the rate: see `rate`), all nodes on this machine over 127.0.0.1, a hold "
              "scenario with that many fingers. Cycle = the world's state of step k out to every "
              "live finger's torques of step k in (world -> finger and planner -> coordinator -> "
              "finger -> world, with the computation of each level). `misses/min` = requested "

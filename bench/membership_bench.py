@@ -145,7 +145,8 @@ def run_case(build, name, v, reps, case_seconds, tmp):
     domain = random.randint(100, 200)
     common = ["--config", SCENARIO, "--domain", str(domain), "--clock", "realtime", "--network", "loopback"]
     procs = Procs(tmp)
-    res = dict(case=name, domain=domain, join=[], term_excl=[], term_out=[], kill_excl=[], kill_out=[],
+    res = dict(case=name, domain=domain, join=[], term_excl=[], term_out=[], term_pause=[], kill_excl=[],
+               kill_out=[], kill_pause=[],
                failures=[])
     t_case = time.monotonic()
     try:
@@ -192,13 +193,19 @@ def run_case(build, name, v, reps, case_seconds, tmp):
             # Out of the set: the command instance disposed by the coordinator.
             last = None
             end_ev = None
+            pause = 0.0  # until the other fingers were commanded again, when their commands paused
             deadline = time.monotonic() + 5
             while time.monotonic() < deadline and (end_ev is None or last is None):
-                e = probe.wait(lambda e: e["id"] == CHURN and e["ev"] in ("silent", "command_end", "first_command"),
-                               deadline - time.monotonic())
+                e = probe.wait(lambda e: (e["id"] == CHURN and e["ev"] in ("silent", "command_end", "first_command"))
+                               or (e["id"] != CHURN and e["ev"] == "gap"), deadline - time.monotonic())
                 if e is None:
                     break
-                if e["ev"] == "silent":
+                if e["ev"] == "gap":
+                    # A pause of the others' commands that began after the signal (5 ms of
+                    # clock and scheduling slack): the last one ends when they flow normally again.
+                    if e["from"] >= t1 - 5e6:
+                        pause = max(pause, (e["to"] - t1) / 1e9)
+                elif e["ev"] == "silent":
                     last = e["last"]
                 elif e["ev"] == "first_command":
                     last = None  # commands came back (a stall, not the end): wait for the next silence
@@ -209,6 +216,7 @@ def run_case(build, name, v, reps, case_seconds, tmp):
                 res[kind + "_excl"].append(max(0.0, (last - t1) / 1e9))
             else:
                 res["failures"].append(f"rep {k}: commands to finger {CHURN} did not stop within 5 s of {sig.name}")
+            res[kind + "_pause"].append(pause)
             if end_ev is not None:
                 res[kind + "_out"].append((end_ev["t"] - t1) / 1e9)
             else:
@@ -244,19 +252,26 @@ def section(results, reps):
              "(process start-up, discovery of every node, the world simulating it, its first state);",
              "- **SIGTERM / SIGKILL exclusion**: signal to the last command sent to the finger "
              "(afterwards its share of the wrench goes to the others);",
+             "- **others paused**: signal to the end of the last pause of the other fingers' commands "
+             "that began after it (a gap of more than 15 ms, 3 periods, between two commands to one "
+             "finger; 0 when they never paused), looked for until the finger is out of the set. "
+             "After a SIGKILL the realtime world waits for the dead finger's torques up to its "
+             "deadline (50 ms) before stepping on, so the whole set stalls: the last command to the "
+             "killed finger went out in the last cycle before the stall, and the others are "
+             "commanded at the rate again only after this time;",
              "- **out of the set**: signal to the coordinator disposing the finger's command instance "
              "(SIGTERM: on the finger's LEAVING state; SIGKILL: when its state and descriptor "
              "instances end at the lease).", "",
              "Median / max in ms; n = repetitions measured (exclusion/out of the set when they differ).", "",
-             "| case | join median | join max | n | SIGTERM excl. median | max | out of set median | max | n "
-             "| SIGKILL excl. median | max | out of set median | max | n | failures | load (end) |",
-             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+             "| case | join median | join max | n | SIGTERM excl. median | max | others paused median | max | out of set median | max | n "
+             "| SIGKILL excl. median | max | others paused median | max | out of set median | max | n | failures | load (end) |",
+             "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in results:
         j = stats(r["join"])
-        te, to = stats(r["term_excl"]), stats(r["term_out"])
-        ke, ko = stats(r["kill_excl"]), stats(r["kill_out"])
-        lines.append(f"| {r['case']} | {j[0]} | {j[1]} | {j[2]} | {te[0]} | {te[1]} | {to[0]} | {to[1]} | "
-                     f"{te[2] if te[2] == to[2] else f'{te[2]}/{to[2]}'} | {ke[0]} | {ke[1]} | {ko[0]} | {ko[1]} | "
+        te, to, tp = stats(r["term_excl"]), stats(r["term_out"]), stats(r["term_pause"])
+        ke, ko, kp = stats(r["kill_excl"]), stats(r["kill_out"]), stats(r["kill_pause"])
+        lines.append(f"| {r['case']} | {j[0]} | {j[1]} | {j[2]} | {te[0]} | {te[1]} | {tp[0]} | {tp[1]} | {to[0]} | {to[1]} | "
+                     f"{te[2] if te[2] == to[2] else f'{te[2]}/{to[2]}'} | {ke[0]} | {ke[1]} | {kp[0]} | {kp[1]} | {ko[0]} | {ko[1]} | "
                      f"{ke[2] if ke[2] == ko[2] else f'{ke[2]}/{ko[2]}'} | {len(r['failures'])} | {' '.join(r.get('load', []))} |")
     notes = [f"- {r['case']}: " + "; ".join(r["failures"][:5]) + (" ..." if len(r["failures"]) > 5 else "")
              for r in results if r["failures"]]
@@ -284,7 +299,7 @@ def main(argv):
                 r = run_case(a.build, name, v, a.reps, a.case_seconds, tmp)
                 results.append(r)
                 print(json.dumps({k: r[k] for k in ("case", "seconds", "failures")}) + " " +
-                      " ".join(f"{k}={stats(r[k])}" for k in ("join", "term_excl", "term_out", "kill_excl", "kill_out")),
+                      " ".join(f"{k}={stats(r[k])}" for k in ("join", "term_excl", "term_pause", "term_out", "kill_excl", "kill_pause", "kill_out")),
                       flush=True)
     except (Stop, KeyboardInterrupt) as e:
         print(f"membership_bench: stopped ({e})", file=sys.stderr)

@@ -3,7 +3,7 @@
 // clock Python's time.monotonic_ns() reads, so that bench/membership_bench.py can time a finger's
 // join and exclusion against the moment it started or signalled the finger process.
 //
-//   palm_membership_probe --dds fastdds|cyclone --domain ID [--quiet S] [--max-seconds S]
+//   palm_membership_probe --dds fastdds|cyclone --domain ID [--quiet S] [--gap S] [--max-seconds S]
 //
 // Events (stdout, one line each):
 //   {"ev":"ready"}                                   the reader exists
@@ -11,6 +11,9 @@
 //                                                    it fell silent)
 //   {"ev":"silent","id":N,"last":NS}                 no command for that finger for --quiet s (default
 //                                                    0.2); `last` is the arrival of its last command
+//   {"ev":"gap","id":N,"from":NS,"to":NS}           a command after more than --gap s (default
+//                                                    0.015) without one for that finger (the node
+//                                                    set paused), while it is not silent
 //   {"ev":"command_end","id":N,"t":NS,"why":W}       the command instance ended: "disposed" (the
 //                                                    coordinator took the finger out of its set) or
 //                                                    "no_writers"
@@ -52,12 +55,13 @@ struct Finger {
 int Main(int argc, char** argv) {
   std::string dds = "cyclone";
   int domain = -1;
-  double quiet_s = 0.2, max_seconds = 900;
+  double quiet_s = 0.2, gap_s = 0.015, max_seconds = 900;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--dds") dds = v;
     else if (a == "--domain") domain = std::stoi(v);
     else if (a == "--quiet") quiet_s = std::stod(v);
+    else if (a == "--gap") gap_s = std::stod(v);
     else if (a == "--max-seconds") max_seconds = std::stod(v);
     else {
       std::fprintf(stderr, "palm_membership_probe: unknown flag %s\n", a.c_str());
@@ -66,7 +70,7 @@ int Main(int argc, char** argv) {
   }
   if (domain < 0 || domain > 230) {
     std::fprintf(stderr, "usage: palm_membership_probe --dds fastdds|cyclone --domain ID "
-                         "[--quiet S] [--max-seconds S]\n");
+                         "[--quiet S] [--gap S] [--max-seconds S]\n");
     return 2;
   }
   struct sigaction sa{};
@@ -74,6 +78,7 @@ int Main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
 
+  const auto gap = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap_s));
   std::mutex mu;  // the map and stdout
   std::map<std::uint32_t, Finger> fingers;
   tp::ParticipantOptions o;
@@ -89,6 +94,11 @@ int Main(int argc, char** argv) {
              const auto now = Clock::now();
              std::lock_guard lock(mu);
              Finger& f = fingers[c.finger_id];
+             if (f.active && now - f.last > gap) {
+               std::printf("{\"ev\":\"gap\",\"id\":%u,\"from\":%lld,\"to\":%lld}\n", c.finger_id,
+                           Ns(f.last), Ns(now));
+               std::fflush(stdout);
+             }
              f.last = now;
              if (!f.active) {
                f.active = true;

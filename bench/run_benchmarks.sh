@@ -4,7 +4,7 @@
 # BUILD_DIR defaults to build/, OUT_DIR to out/bench/ (the JSON of each binary); the plot goes to docs/benchmarks.png.
 # Bounded time: each level benchmark runs >= MIN_TIME s (default 0.5) per case, the floor 5000
 # round trips per transport (at most 30 s each), the distributed cycle 36 runs of 5 s worth of
-# steps (at most 7.5 s of wall time after the start) each followed by its chain floor
+# steps (at most 9.5 s of wall time from the first step) each followed by its chain floor
 # (palm_chain_floor, 2 s), and the membership timings (3 cases of 20 SIGTERM + 20 SIGKILL
 # repetitions, at most 75 s each); the whole suite takes about 13 minutes. CYCLE=0 / MEMBERSHIP=0
 # skip the last two.
