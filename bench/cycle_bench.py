@@ -206,12 +206,13 @@ def main(argv):
              "per floor run. `cycle/floor` = node-set cycle over the bare-DDS floor of the same row "
              "(target: p50 within 2x); `load` = 1-minute load average when the row finished (2 CPUs).", "",
              "| rate | fingers | DDS | reliability | cycle p50 [ms] | p99 [ms] | max [ms] | misses/min | rate [steps/s] "
-             "| DDS floor p50 [ms] | floor p99 [ms] | cycle/floor p50 | cycle/floor p99 | p50 within 2x? "
+             "| DDS floor p50 [ms] | floor p99 [ms] | floor rate [steps/s] | cycle/floor p50 | cycle/floor p99 | p50 within 2x? "
              "| UDP floor p50 [ms] | UDP p99 [ms] | cycle/UDP p50 | load |",
-             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
     ms = lambda f, k: f"{f[k]*1e3:.3f}" if f else "–"
     for hz, count, mix, rel, t, floor, udp, load1 in rows:
-        fl = (f"| {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | "
+        frate = f"{floor['steps'] / max(floor['seconds'], 1e-9):.0f}" if floor else "–"
+        fl = (f"| {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | {frate} | "
               f"{ratio(t and t['cycle_p50_s'], floor and floor['cycle_p50_s'])} | "
               f"{ratio(t and t['cycle_p99_s'], floor and floor['cycle_p99_s'])} | "
               + (("yes" if t['cycle_p50_s'] <= 2 * floor['cycle_p50_s'] else "**no**") if t and floor else "–")
@@ -227,6 +228,13 @@ def main(argv):
     if floors:
         met = sum(1 for r in floors if r[4]['cycle_p50_s'] <= 2 * r[5]['cycle_p50_s'])
         lines += ["", f"Cycle p50 within 2x of the bare-DDS floor of the same row: {met} of {len(floors)} rows."]
+    slow = [r for r in floors if r[5]['steps'] / max(r[5]['seconds'], 1e-9) < 0.9 * r[0]]
+    if slow:
+        lines += ["", f"In {len(slow)} of these rows the floor itself ran below 90% of the rate (`floor rate`): "
+                  "the bare chain saturates the 2 CPUs (every finger process reads every finger's "
+                  "joint-state and command samples of palm's keyed topics: N x N deliveries per hop), "
+                  "so a ratio near 1 there says that the middleware, not palm's computation, is the "
+                  "limit; it does not say palm's overhead is small."]
     lines += ["", "Floor rows with `–`: the floor did not connect or completed no cycle within its bounds. "
               "Discovery and failure timings: see the membership section.",
               END]
