@@ -44,6 +44,7 @@ struct Options {
 struct LiveFinger {
   msg::FingerActuation actuation;  // newest
   bool has_actuation = false;
+  bool stale = false;  // missed its actuation deadline: realtime steps do not wait for it
 };
 
 class WorldNode {
@@ -94,12 +95,23 @@ class WorldNode {
                               it == live_.end() ? "no such finger" : "non-finite torque");
                  return;
                }
+               if (it->second.stale) node::Log("finger %u answers again", a.finger_id);
                it->second.actuation = a;
                it->second.has_actuation = true;
+               it->second.stale = false;
                cv_.notify_all();
              },
-         .on_deadline_missed = [this](const msg::FingerActuation*,
-                                      const transport::StatusCount& c) { counters_.AddMissed(c); }},
+         .on_deadline_missed =
+             [this](const msg::FingerActuation* key, const transport::StatusCount& c) {
+               counters_.AddMissed(c);
+               if (key == nullptr) return;
+               std::lock_guard lock(mutex_);
+               auto it = live_.find(key->finger_id);
+               if (it != live_.end() && !it->second.stale) {
+                 it->second.stale = true;
+                 node::Log("finger %u stale (actuation deadline missed)", key->finger_id);
+               }
+             }},
         dl);
     // A finger that leaves says so in its last state (this crosses vendors, unlike disposal).
     // States and commands only feed the recording.
@@ -295,10 +307,13 @@ class WorldNode {
       if (node::StopRequested()) return true;
       // The wrench of this step is recorded with it.
       if (wrench_reader_->matched() > 0 && last_wrench_.step != k) return false;
-      // A finger that joined is waited for once it has answered a first time.
+      // A finger that joined is waited for once it has answered a first time. The first step
+      // also waits until the coordinator commands every starting finger: in realtime a finger
+      // answers its joint state whether or not it has a command, and the object's support ends
+      // on the clock, so the clock must not start before the whole chain is closed.
       for (const auto& [id, f] : live_) {
         if (f.has_actuation && f.actuation.step != k) return false;
-        if (!f.has_actuation && k == 0) return false;
+        if (k == 0 && (!f.has_actuation || commands_.count(id) == 0)) return false;
       }
       return true;
     };
@@ -333,10 +348,12 @@ class WorldNode {
   bool CollectRealtime(Clock::time_point until) {
     const std::uint64_t k = stage_.step();
     std::unique_lock lock(mutex_);
+    // A finger that missed its deadline is not waited for (a killed finger would otherwise hold
+    // every step for a deadline until its lease ends); its next answer makes it current again.
     const bool all = cv_.wait_until(lock, until, [&] {
       if (node::StopRequested()) return true;
       for (const auto& [id, f] : live_) {
-        if (f.has_actuation && f.actuation.step != k) return false;
+        if (f.has_actuation && !f.stale && f.actuation.step != k) return false;
       }
       return true;
     });

@@ -233,8 +233,17 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   StartHold(nodes, {0, 1, 2, 3}, 6.0);
   ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
   const auto kill = Clock::now();
+  const std::uint64_t step_at_kill = observer.Object().step;
   nodes.Get("finger2").Signal(SIGKILL);
   std::this_thread::sleep_for(500ms);
+  const std::uint64_t steps_after_kill = observer.Object().step - step_at_kill;
+  if (std::string(clock()) == "realtime") {
+    // The others go on at the rate (100 steps in 0.5 s at 200 Hz) rather than waiting for the
+    // dead finger each step until its lease ends.
+    std::printf("[ measure  ] SIGKILL: %llu steps in the 0.5 s after the kill\n",
+                static_cast<unsigned long long>(steps_after_kill));
+    EXPECT_GT(steps_after_kill, 60u);
+  }
   const auto last = observer.Finger(2).last_command;
   ASSERT_TRUE(last.has_value());
   const double exclusion = std::max(0.0, Seconds(*last - kill));
