@@ -108,6 +108,10 @@
     <data_writer profile_name="palm.descriptor">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <!-- Fast DDS only: Cyclone's first (pre-emptive) ACKNACK carries count 0, which Fast DDS 2.9
+           ignores, so a Cyclone reader that joins late gets the kept samples only at the writer's
+           next heartbeat: 3.3 s with the default period of 3 s, 0.1-0.3 s with this one -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -119,6 +123,10 @@
     <data_writer profile_name="palm.diagnostics">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <!-- Fast DDS only: Cyclone's first (pre-emptive) ACKNACK carries count 0, which Fast DDS 2.9
+           ignores, so a Cyclone reader that joins late gets the kept samples only at the writer's
+           next heartbeat: 3.3 s with the default period of 3 s, 0.1-0.3 s with this one -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
@@ -130,6 +138,10 @@
     <data_writer profile_name="palm.test.keep_all">
       <topic><historyQos><kind>KEEP_ALL</kind></historyQos>
         <resourceLimitsQos><max_samples>4096</max_samples><max_instances>64</max_instances><max_samples_per_instance>64</max_samples_per_instance></resourceLimitsQos></topic>
+      <!-- Fast DDS only: Cyclone's first (pre-emptive) ACKNACK carries count 0, which Fast DDS 2.9
+           ignores, so a Cyclone reader that joins late gets the kept samples only at the writer's
+           next heartbeat: 3.3 s with the default period of 3 s, 0.1-0.3 s with this one -->
+      <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos>
         <reliability><kind>RELIABLE</kind></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
