@@ -14,6 +14,10 @@ host (the same command on every host, each with its own --host). A deployment fi
       rig-a: [world, planner, coordinator, finger:0, finger:1]
       rig-b: [finger:2, finger:3]
 
+The join and leave events of the fingers a host runs are timed from that host's launch. A host
+without the world runs until its nodes have ended, SIGTERM or SIGINT (which stop every node it
+started, by PID), or --timeout.
+
 Every node prints its log lines with its name; they are kept in --logs DIR.
 """
 
@@ -41,7 +45,7 @@ def parse_args(argv):
     p.add_argument("--network", default="loopback", choices=["loopback", "default", "udp"])
     p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")
     p.add_argument("--deadline-periods", type=float, default=0.0,
-                   help="DEADLINE of the per-cycle streams in periods (default: the nodes' 4)")
+                   help="DEADLINE of the per-cycle streams in periods (default: the nodes' 10)")
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
@@ -108,8 +112,18 @@ class Node:
         return self.proc.returncode
 
 
+class Stopped(Exception):
+    """SIGTERM or SIGINT reached the launcher: it stops its nodes and exits."""
+
+
+def on_stop_signal(signum, frame):
+    raise Stopped(signal.Signals(signum).name)
+
+
 def main(argv):
     a = parse_args(argv)
+    signal.signal(signal.SIGTERM, on_stop_signal)
+    signal.signal(signal.SIGINT, on_stop_signal)
     scenario = load_yaml(a.scenario, "scenario")
     wanted = None
     if a.deployment:
@@ -144,6 +158,7 @@ def main(argv):
     schedule = finger_schedule(scenario)
     mine = lambda n: wanted is None or n in wanted
     nodes = {}
+    world = None
     try:
         for name, index in (("planner", 1), ("coordinator", 1)):
             if mine(name):
@@ -192,7 +207,13 @@ def main(argv):
                 status = 1
             else:
                 status = world.proc.returncode
+    except Stopped as why:
+        print(f"palm_launch: {why}: stopping every node", flush=True)
+        status = 0 if world is None else 1
     finally:
+        # A second signal must not cut the clean stop short.
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
         for name, n in nodes.items():
             n.stop()
     if world is not None:
