@@ -9,42 +9,7 @@ set -euo pipefail
 build="$1"
 src="$2"
 scenario="$src/deploy/scenarios/exp1_grab_sine_angle.yaml"
-tag="palm$$"
-ns_a="${tag}a"
-ns_b="${tag}b"
-net=$(( $$ % 250 ))
-domain=$(( 1 + $$ % 200 ))
-dir=$(mktemp -d "${TMPDIR:-/tmp}/palm_netns_XXXXXX")
-pids=()
-
-cleanup() {
-  for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done
-  sleep 0.5
-  for p in "${pids[@]}"; do kill -KILL "$p" 2>/dev/null || true; done
-  ip netns del "$ns_a" 2>/dev/null || true
-  ip netns del "$ns_b" 2>/dev/null || true
-}
-trap cleanup EXIT
-
-if [ "$(id -u)" -ne 0 ] || ! command -v ip > /dev/null; then
-  echo "two_hosts_test: skipped: needs root and iproute2 for ip netns"
-  exit 77
-fi
-
-ip netns add "$ns_a"
-ip netns add "$ns_b"
-ip link add "${tag}x" type veth peer name "${tag}y"
-ip link set "${tag}x" netns "$ns_a"
-ip link set "${tag}y" netns "$ns_b"
-ip -n "$ns_a" addr add "10.203.$net.1/24" dev "${tag}x"
-ip -n "$ns_b" addr add "10.203.$net.2/24" dev "${tag}y"
-for ns in "$ns_a" "$ns_b"; do
-  ip -n "$ns" link set lo up
-done
-ip -n "$ns_a" link set "${tag}x" up multicast on
-ip -n "$ns_b" link set "${tag}y" up multicast on
-ip -n "$ns_a" route add 224.0.0.0/4 dev "${tag}x"
-ip -n "$ns_b" route add 224.0.0.0/4 dev "${tag}y"
+source "$(dirname "${BASH_SOURCE[0]}")/two_hosts.sh"
 
 "$build/nodes/runner/palm_run" --scenario "$scenario" --record "$dir/inprocess.csv" --quiet > /dev/null
 
