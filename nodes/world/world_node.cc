@@ -219,7 +219,9 @@ class WorldNode {
         std::this_thread::sleep_until(tick);
       }
       ApplyActuation();
+      const auto integrate_start = Clock::now();
       stage_.Step();
+      step_seconds_ = std::chrono::duration<double>(Clock::now() - integrate_start).count();
       Record();
       loop_.Add(std::chrono::duration<double>(Clock::now() - cycle_start).count());
       counters_.live_fingers = static_cast<std::uint32_t>(live_.size());
@@ -394,6 +396,8 @@ class WorldNode {
     sample.commands = record_commands_;
     sample.fingers = record_states_;
     sample.world = &stage_.Report();
+    sample.times.world = step_seconds_;
+    sample.times.levels_measured = false;  // the other levels report their own loop timings
     recorder_->Record(sample);
   }
 
@@ -526,6 +530,7 @@ class WorldNode {
   std::uint64_t late_steps_ = 0;     // realtime: steps whose answers missed the deadline
   std::uint64_t clock_restarts_ = 0;
   double run_seconds_ = 0.0;     // wall time from the first step's start to the end
+  double step_seconds_ = 0.0;    // the last integration (WorldStage::Step) [s]
   Clock::time_point published_;  // when this step's state went out
   node::LoopStats cycle_;  // state out -> every live finger's actuation in  // realtime: the world
                            // fell a deadline behind its clock

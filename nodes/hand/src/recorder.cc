@@ -155,10 +155,12 @@ void RunRecorder::Record(const StepSample& s) {
     last_ref_theta_ = r.theta;
   }
   t_world_.push_back(s.times.world);
-  t_planner_.push_back(s.times.planner);
-  t_coordinator_.push_back(s.times.coordinator);
-  t_finger_.push_back(s.times.finger);
-  t_loop_.push_back(s.times.world + s.times.planner + s.times.coordinator + s.times.finger);
+  if (s.times.levels_measured) {
+    t_planner_.push_back(s.times.planner);
+    t_coordinator_.push_back(s.times.coordinator);
+    t_finger_.push_back(s.times.finger);
+    t_loop_.push_back(s.times.world + s.times.planner + s.times.coordinator + s.times.finger);
+  }
 
   if (csv_ == nullptr) return;
   char buf[768];
@@ -241,7 +243,12 @@ std::string FormatSummary(const RunSummary& s) {
      << s.mean_reference_angular_velocity << "), turns " << s.turns << ", centre deviation "
      << 1e3 * s.centre_deviation << " mm\n";
   auto t = [&](const char* name, const Stats& st) {
-    os << "  " << name << " [us]: median " << 1e6 * st.median << ", p99 " << 1e6 * st.p99 << "\n";
+    os << "  " << name << " [us]: ";
+    if (st.count == 0) {
+      os << "not measured in this process (see each node's report)\n";
+    } else {
+      os << "median " << 1e6 * st.median << ", p99 " << 1e6 * st.p99 << "\n";
+    }
   };
   t("world step", s.time_world);
   t("planner", s.time_planner);

@@ -36,6 +36,9 @@ struct StepTimes {
   double planner = 0.0;
   double coordinator = 0.0;
   double finger = 0.0;  // all fingers' Sense + Act
+  // False where the levels run in other processes (the distributed world): only `world` is
+  // measured, the others' timings are in their own health reports.
+  bool levels_measured = true;
 };
 
 /// Everything about one step the recorder sees.
