@@ -240,8 +240,11 @@ def stats(xs):
 
 
 def section(results, reps):
+    commit = subprocess.run(["git", "-C", ROOT, "rev-parse", "--short", "HEAD"], capture_output=True,
+                            text=True, check=False).stdout.strip() or "?"
     lines = [BEGIN, "## Discovery and failure timings (realtime, 200 Hz)", "",
-             "Command: `/usr/bin/python3 bench/membership_bench.py` (part of `bash bench/run_benchmarks.sh`). "
+             "Command: `/usr/bin/python3 bench/membership_bench.py` (part of `bash bench/run_benchmarks.sh`), "
+             f"commit {commit}. "
              "A node set holds the object with fingers 0-2 of `deploy/scenarios/hold_4f.yaml` on "
              "127.0.0.1 (loopback profiles: participant lease 1 s, writer liveliness 0.5 s, deadline "
              "50 ms); finger 3 is started, then stopped by SIGTERM and SIGKILL in turn, "
@@ -254,15 +257,17 @@ def section(results, reps):
              "(afterwards its share of the wrench goes to the others);",
              "- **others paused**: signal to the end of the last pause of the other fingers' commands "
              "that began after it (a gap of more than 15 ms, 3 periods, between two commands to one "
-             "finger; 0 when they never paused), looked for until the finger is out of the set. "
-             "After a SIGKILL the realtime world waits for the dead finger's torques up to its "
-             "deadline (50 ms) before stepping on, so the whole set stalls: the last command to the "
-             "killed finger went out in the last cycle before the stall, and the others are "
-             "commanded at the rate again only after this time;",
+             "finger; 0 when they never paused), looked for until the finger is out of the set: "
+             "whether the set keeps its rate while a dead finger is still in it. (A realtime world "
+             "that waits for a dead finger's torques up to the deadline every step stalls the whole "
+             "set until the lease; the last command to the killed finger then goes out in the last "
+             "cycle before the stall, which is why its exclusion alone can look short.)",
              "- **out of the set**: signal to the coordinator disposing the finger's command instance "
              "(SIGTERM: on the finger's LEAVING state; SIGKILL: when its state and descriptor "
              "instances end at the lease).", "",
-             "Median / max in ms; n = repetitions measured (exclusion/out of the set when they differ).", "",
+             "Median / max in ms; n = repetitions measured (exclusion/out of the set when they differ). "
+             "A pause can also be a stall of the shared machine: the SIGTERM column of the same metric, "
+             "where nothing waits for a dead finger, shows how large those are.", "",
              "| case | join median | join max | n | SIGTERM excl. median | max | others paused median | max | out of set median | max | n "
              "| SIGKILL excl. median | max | others paused median | max | out of set median | max | n | failures | load (end) |",
              "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
