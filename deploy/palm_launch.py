@@ -46,6 +46,8 @@ def parse_args(argv):
     p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")
     p.add_argument("--deadline-periods", type=float, default=0.0,
                    help="DEADLINE of the per-cycle streams in periods (default: the nodes' 10)")
+    p.add_argument("--best-effort", action="store_true",
+                   help="per-cycle streams best-effort, newest sample wins (realtime only)")
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
@@ -143,6 +145,8 @@ def main(argv):
             c += ["--period", str(a.period)]
         if a.deadline_periods > 0:
             c += ["--deadline-periods", str(a.deadline_periods)]
+        if a.best_effort:
+            c += ["--best-effort", "yes"]
         return c
 
     exe = {
