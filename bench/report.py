@@ -10,7 +10,7 @@ from pathlib import Path
 # benchmark name -> (target on the per-call median in us, what the issue asks)
 TARGETS = {
     "BM_IlqgPlanStep": (50.0, "iLQG step < 50 us"),
-    "BM_ContactForceQp/8": (30.0, "QP 8 fingers < 30 us"),
+    "BM_ContactForceQp/active_set/8": (30.0, "QP 8 fingers < 30 us"),
     "BM_BoundedNewton/saturated:1": (2.0, "bounded Newton < 2 us"),
     "BM_WorldStepGrasp/8": (5.0, "world step 8 fingers < 5 us"),
 }
@@ -124,7 +124,9 @@ def markdown(rows, m, command, plot_name):
 # Sections other scripts write between markers (cycle_bench.py, membership_bench.py): kept as they
 # are when this report is rewritten.
 KEPT = [("<!-- cycle:begin -->", "<!-- cycle:end -->"),
-        ("<!-- membership:begin -->", "<!-- membership:end -->")]
+        ("<!-- membership:begin -->", "<!-- membership:end -->"),
+        # written by hand: the targets, the paper's figure, profiles and long runs (kept as is)
+        ("<!-- analysis:begin -->", "<!-- analysis:end -->")]
 
 
 def kept_sections(path):
