@@ -13,6 +13,7 @@ set_tests_properties(palm_floor_bench_smoke PROPERTIES LABELS bench TIMEOUT 10)
 # processes) with no computation, over UDP or bare DDS; bench/cycle_bench.py runs it beside each
 # node-set configuration.
 add_executable(palm_chain_floor chain_floor.cc)
+target_include_directories(palm_chain_floor PRIVATE include)
 target_link_libraries(palm_chain_floor PRIVATE palm_transport palm_warnings)
 add_test(NAME palm_chain_floor_smoke
          COMMAND palm_chain_floor --transport udp --fingers 3 --rate 200 --seconds 0.5)

@@ -60,6 +60,7 @@
 #include <thread>
 #include <vector>
 
+#include "palm/bench/child.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -109,43 +110,6 @@ std::string VendorOf(const std::string& transport, int process) {
 
 // ------------------------------------------------------------------------------ processes
 
-/// A child process (this executable with `args`), ended by PID.
-class Child {
- public:
-  explicit Child(std::vector<std::string> args) {
-    std::vector<char*> argv;
-    std::string self = "/proc/self/exe";
-    argv.push_back(self.data());
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGKILL);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  /// Sends SIGTERM (the destructor then waits for the exit): ending many children at once.
-  void Terminate() {
-    if (pid_ > 0) kill(pid_, SIGTERM);
-  }
-  ~Child() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGTERM);
-    for (int i = 0; i < 300; ++i) {  // 3 s
-      if (waitpid(pid_, nullptr, WNOHANG) == pid_) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
- private:
-  pid_t pid_ = -1;
-};
 
 // ------------------------------------------------------------------------------------ UDP
 

@@ -37,6 +37,7 @@
 #include <thread>
 #include <vector>
 
+#include "palm/bench/child.h"
 #include "palm/bench/measure.h"
 #include "palm/transport/transport.h"
 
@@ -58,40 +59,6 @@ void OnSignal(int) { g_stop.store(true); }
 
 // ------------------------------------------------------------------------------------- child
 
-/// A child started by the parent; ended by PID.
-class Child {
- public:
-  explicit Child(const std::vector<std::string>& args) {
-    std::vector<char*> argv;
-    std::string self = "/proc/self/exe";
-    argv.push_back(self.data());
-    std::vector<std::string> copy = args;
-    for (std::string& a : copy) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      prctl(PR_SET_PDEATHSIG, SIGTERM);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-  }
-  ~Child() {
-    if (pid_ <= 0) return;
-    kill(pid_, SIGTERM);
-    for (int i = 0; i < 300; ++i) {
-      if (waitpid(pid_, nullptr, WNOHANG) == pid_) return;
-      std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    }
-    kill(pid_, SIGKILL);
-    waitpid(pid_, nullptr, 0);
-  }
-  Child(const Child&) = delete;
-  Child& operator=(const Child&) = delete;
-
- private:
-  pid_t pid_ = -1;
-};
 
 int UdpSocket(sockaddr_in* bound) {
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
@@ -191,7 +158,7 @@ void TimeRoundTrips(benchmark::State& state, Clock::time_point start, F&& round_
 void BM_FloorUdp(benchmark::State& state) {
   sockaddr_in self{};
   const int fd = UdpSocket(&self);
-  Child child({"--palm-echo", "udp", std::to_string(ntohs(self.sin_port))});
+  Child child({"--palm-echo", "udp", std::to_string(ntohs(self.sin_port))}, SIGTERM);
   timeval tv{0, static_cast<suseconds_t>(
                     std::chrono::duration_cast<std::chrono::microseconds>(kReplyTimeout).count())};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &tv, sizeof tv);
@@ -242,7 +209,7 @@ void BM_FloorDds(benchmark::State& state, std::string backend, std::string profi
   };
   auto ping = participant->CreateWriter<msg::FingerState>("palm_floor_ping", profile);
   auto pong = participant->CreateReader<msg::FingerState>("palm_floor_pong", profile, cb);
-  Child child({"--palm-echo", backend, std::to_string(domain), profile});
+  Child child({"--palm-echo", backend, std::to_string(domain), profile}, SIGTERM);
 
   const auto start = Clock::now();
   while ((ping->matched() < 1 || pong->matched() < 1) && !OutOfTime(start)) {
