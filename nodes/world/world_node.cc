@@ -44,7 +44,8 @@ struct Options {
 struct LiveFinger {
   msg::FingerActuation actuation;  // newest
   bool has_actuation = false;
-  bool stale = false;  // missed its actuation deadline: realtime steps do not wait for it
+  bool stale = false;  // missed its actuation deadline (see CollectRealtime)
+  std::chrono::steady_clock::time_point stale_at;
 };
 
 class WorldNode {
@@ -109,6 +110,7 @@ class WorldNode {
                auto it = live_.find(key->finger_id);
                if (it != live_.end() && !it->second.stale) {
                  it->second.stale = true;
+                 it->second.stale_at = Clock::now();
                  node::Log("finger %u stale (actuation deadline missed)", key->finger_id);
                }
              }},
@@ -350,12 +352,19 @@ class WorldNode {
   bool CollectRealtime(Clock::time_point until) {
     const std::uint64_t k = stage_.step();
     std::unique_lock lock(mutex_);
-    // A finger that missed its deadline is not waited for (a killed finger would otherwise hold
-    // every step for a deadline until its lease ends); its next answer makes it current again.
+    // A finger stale for a few periods more is not waited for: a killed finger would otherwise
+    // hold every step for a deadline until its lease ends. One just marked stale still is: after a
+    // stall of the whole machine every finger misses its deadline at once and answers within a
+    // cycle of the world's next state, which should not be integrated without them. Any answer
+    // makes a finger current again.
+    const auto given_up = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(std::min(deadline_, std::max(4 * period_, 0.01))));
     const bool all = cv_.wait_until(lock, until, [&] {
       if (node::StopRequested()) return true;
+      const auto now = Clock::now();
       for (const auto& [id, f] : live_) {
-        if (f.has_actuation && !f.stale && f.actuation.step != k) return false;
+        const bool waited_for = !f.stale || now - f.stale_at < given_up;
+        if (f.has_actuation && waited_for && f.actuation.step != k) return false;
       }
       return true;
     });
