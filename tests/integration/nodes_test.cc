@@ -94,13 +94,8 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
   ASSERT_NO_FATAL_FAILURE(RecordInProcess(scenario));
 
-  NodeSet nodes(scenario, domain_, "lockstep", dir_);
-  Observer observer(domain_);
-  nodes.StartPlanner("fastdds");
-  nodes.StartCoordinator("fastdds");
-  for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, "fastdds");
-  Process& world = nodes.StartWorld("fastdds");
-
+  // The injector (Cyclone) is up before the nodes, so that every node finds it as it starts: the
+  // lockstep run takes under a second, less than a late cross-vendor match can.
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.domain_id = domain_;
@@ -112,6 +107,19 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   auto wrench = injector->CreateWriter<msg::WrenchCommand>("palm/object/wrench",
                                                            "palm.cycle.reliable");
   auto object = injector->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
+
+  NodeSet nodes(scenario, domain_, "lockstep", dir_);
+  Observer observer(domain_);
+  nodes.StartPlanner("fastdds");
+  nodes.StartCoordinator("fastdds");
+  for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, "fastdds");
+  Process& world = nodes.StartWorld("fastdds");
+  // Readers: actuation (world), state (coordinator, world), wrench (world, coordinator), object
+  // state (planner, coordinator).
+  ASSERT_TRUE(WaitUntil([&] {
+    return actuation->matched() >= 1 && state->matched() >= 2 && wrench->matched() >= 2 &&
+           object->matched() >= 2;
+  }, 30s)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= 50; }, 60s)) << nodes.Logs();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < 100 && world.Running(); ++i) {
