@@ -114,11 +114,11 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   nodes.StartCoordinator("fastdds");
   for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, "fastdds");
   Process& world = nodes.StartWorld("fastdds");
-  // Readers: actuation (world), state (coordinator, world), wrench (world, coordinator), object
-  // state (planner, coordinator).
+  // Readers: actuation (world), state (coordinator, world, observer), wrench (world,
+  // coordinator), object state (planner, coordinator, observer).
   ASSERT_TRUE(WaitUntil([&] {
-    return actuation->matched() >= 1 && state->matched() >= 2 && wrench->matched() >= 2 &&
-           object->matched() >= 2;
+    return actuation->matched() >= 1 && state->matched() >= 3 && wrench->matched() >= 2 &&
+           object->matched() >= 3;
   }, 30s)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= 50; }, 60s)) << nodes.Logs();
   const double nan = std::numeric_limits<double>::quiet_NaN();
