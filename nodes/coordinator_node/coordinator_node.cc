@@ -307,7 +307,6 @@ int Main(int argc, char** argv) {
                     "moves the others with the force field.");
   flags.AddNodeOptions(&o);
   if (!flags.Parse(argc, argv)) return 0;
-  if (o.config.empty()) throw std::invalid_argument("--config FILE is required (see --help)");
   node::InstallStopHandlers();
   CoordinatorNode coordinator(o, hand::LoadScenario(o.config));
   return coordinator.Run();

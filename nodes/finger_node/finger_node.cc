@@ -284,7 +284,6 @@ int Main(int argc, char** argv) {
             });
   if (!flags.Parse(argc, argv)) return 0;
   if (o.id < 0) throw std::invalid_argument("--id N is required (see --help)");
-  if (o.node.config.empty()) throw std::invalid_argument("--config FILE is required (see --help)");
   o.node.name = "palm_finger_" + std::to_string(o.id);
   node::SetLogName(o.node.name);
   node::InstallStopHandlers();

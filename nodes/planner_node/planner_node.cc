@@ -112,7 +112,6 @@ int Main(int argc, char** argv) {
                     "The high level: the wrench the object needs to follow its reference.");
   flags.AddNodeOptions(&o);
   if (!flags.Parse(argc, argv)) return 0;
-  if (o.config.empty()) throw std::invalid_argument("--config FILE is required (see --help)");
   node::InstallStopHandlers();
   PlannerNode planner(o, hand::LoadScenario(o.config));
   return planner.Run();

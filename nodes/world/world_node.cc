@@ -578,7 +578,6 @@ int Main(int argc, char** argv) {
   flags.Add("--record", "FILE", "write the recording (CSV) at the end",
             [&](const std::string& v) { o.record = v; });
   if (!flags.Parse(argc, argv)) return 0;
-  if (o.node.config.empty()) throw std::invalid_argument("--config FILE is required (see --help)");
   node::InstallStopHandlers();
   WorldNode world(o, hand::LoadScenario(o.node.config));
   return world.Run();

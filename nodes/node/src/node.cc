@@ -43,9 +43,17 @@ long ParseInt(const std::string& flag, const std::string& value) {
   return v;
 }
 
+void Flags::Require(const std::string& flag) {
+  auto it =
+      std::find_if(flags_.begin(), flags_.end(), [&](const Flag& f) { return f.flag == flag; });
+  if (it == flags_.end()) throw std::logic_error("Flags::Require: no flag " + flag);
+  it->required = true;
+}
+
 void Flags::AddNodeOptions(NodeOptions* o) {
   Add("--config", "FILE", "scenario file (YAML; see deploy/scenarios/)",
       [o](const std::string& v) { o->config = v; });
+  Require("--config");
   Add("--dds", "fastdds|cyclone", "DDS implementation (default fastdds)",
       [o](const std::string& v) {
         o->backend = transport::ParseBackend(v);
@@ -93,6 +101,7 @@ void Flags::AddNodeOptions(NodeOptions* o) {
 }
 
 bool Flags::Parse(int argc, char** argv) {
+  std::vector<bool> seen(flags_.size(), false);
   for (int i = 1; i < argc; ++i) {
     const std::string arg = argv[i];
     if (arg == "--help" || arg == "-h") {
@@ -105,6 +114,13 @@ bool Flags::Parse(int argc, char** argv) {
       throw std::invalid_argument("unknown option '" + arg + "' (see --help)");
     if (i + 1 >= argc) throw std::invalid_argument(arg + " needs a value (" + it->metavar + ")");
     it->set(argv[++i]);
+    seen[static_cast<std::size_t>(it - flags_.begin())] = true;
+  }
+  for (std::size_t k = 0; k < flags_.size(); ++k) {
+    if (flags_[k].required && !seen[k]) {
+      throw std::invalid_argument(flags_[k].flag + " " + flags_[k].metavar +
+                                  " is required (see --help)");
+    }
   }
   return true;
 }

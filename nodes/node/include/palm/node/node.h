@@ -45,10 +45,12 @@ class Flags {
   Flags(std::string program, std::string summary);
   void Add(const std::string& flag, const std::string& metavar, const std::string& help,
            std::function<void(const std::string&)> set);
-  /// Adds the flags of NodeOptions.
+  /// Makes an added flag mandatory: Parse() throws when it is absent.
+  void Require(const std::string& flag);
+  /// Adds the flags of NodeOptions (--config is required).
   void AddNodeOptions(NodeOptions* options);
   /// Parses argv. Returns false after printing usage for --help; throws std::invalid_argument for
-  /// an unknown flag, a missing value or a malformed value.
+  /// an unknown flag, a missing value, a malformed value or a required flag left out.
   bool Parse(int argc, char** argv);
   std::string Usage() const;
 
@@ -56,6 +58,7 @@ class Flags {
   struct Flag {
     std::string flag, metavar, help;
     std::function<void(const std::string&)> set;
+    bool required = false;
   };
   std::string program_, summary_;
   std::vector<Flag> flags_;
