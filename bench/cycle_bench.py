@@ -26,6 +26,8 @@ import tempfile
 import threading
 import time
 
+import benchlib
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
 
@@ -87,12 +89,7 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
         try:
             w.wait(seconds * 1.5 + 2)
         except subprocess.TimeoutExpired:
-            w.terminate()
-            try:
-                w.wait(10)
-            except subprocess.TimeoutExpired:
-                w.kill()
-                w.wait(10)
+            benchlib.stop(w, grace=10)
         for t in readers:
             t.join(5)
         out = "".join(out_lines)
@@ -238,14 +235,7 @@ def main(argv):
     lines += ["", "Floor rows with `–`: the floor did not connect or completed no cycle within its bounds. "
               "Discovery and failure timings: see the membership section.",
               END]
-    section = "\n".join(lines) + "\n"
-    text = open(a.markdown).read() if os.path.exists(a.markdown) else "# palm benchmarks\n"
-    if BEGIN in text and END in text:
-        text = text[:text.index(BEGIN)] + section + text[text.index(END) + len(END) + 1:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    with open(a.markdown, "w") as f:
-        f.write(text)
+    benchlib.write_section(a.markdown, BEGIN, END, "\n".join(lines) + "\n")
     return 0
 
 

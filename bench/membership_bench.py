@@ -41,6 +41,8 @@ import tempfile
 import threading
 import time
 
+import benchlib
+
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 BEGIN, END = "<!-- membership:begin -->", "<!-- membership:end -->"
 SCENARIO = os.path.join(ROOT, "deploy/scenarios/hold_4f.yaml")
@@ -82,15 +84,8 @@ class Procs:
 
     def stop(self, name, timeout=3.0):
         p = self.procs.pop(name, None)
-        if p is None:
-            return
-        if p.poll() is None:
-            p.send_signal(signal.SIGTERM)
-            try:
-                p.wait(timeout)
-            except subprocess.TimeoutExpired:
-                p.kill()
-                p.wait(5)
+        if p is not None:
+            benchlib.stop(p, grace=timeout)
 
     def stop_all(self):
         for name in list(self.procs):
@@ -312,14 +307,7 @@ def main(argv):
     os.makedirs(os.path.dirname(a.json), exist_ok=True)
     with open(a.json, "w") as f:
         json.dump(results, f, indent=1)
-    text = open(a.markdown).read() if os.path.exists(a.markdown) else "# palm benchmarks\n"
-    sec = section(results, a.reps)
-    if BEGIN in text and END in text:
-        text = text[:text.index(BEGIN)] + sec + text[text.index(END) + len(END) + 1:]
-    else:
-        text = text.rstrip("\n") + "\n\n" + sec
-    with open(a.markdown, "w") as f:
-        f.write(text)
+    benchlib.write_section(a.markdown, BEGIN, END, section(results, a.reps))
     return 0
 
 
