@@ -21,4 +21,5 @@ set_tests_properties(palm_chain_floor_smoke PROPERTIES LABELS bench TIMEOUT 30)
 
 # The membership probe: bench/membership_bench.py's observer of the coordinator's commands.
 add_executable(palm_membership_probe membership_probe.cc)
+target_include_directories(palm_membership_probe PRIVATE include)
 target_link_libraries(palm_membership_probe PRIVATE palm_transport palm_warnings)

@@ -61,6 +61,7 @@
 #include <vector>
 
 #include "palm/bench/child.h"
+#include "palm/bench/loopback.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -252,16 +253,6 @@ int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int f
 }
 
 // ------------------------------------------------------------------------------------ DDS
-
-std::unique_ptr<tp::Participant> LoopbackParticipant(const std::string& vendor, int domain,
-                                                     const std::string& name) {
-  tp::ParticipantOptions o;
-  o.backend = tp::ParseBackend(vendor);
-  o.domain_id = domain;
-  o.name = name;
-  o.network = "loopback";
-  return tp::Participant::Create(o);
-}
 
 int DdsChild(const Config& c, int process, double max_life_s) {
   const std::string vendor = VendorOf(c.transport, process);

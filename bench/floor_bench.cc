@@ -38,6 +38,7 @@
 #include <vector>
 
 #include "palm/bench/child.h"
+#include "palm/bench/loopback.h"
 #include "palm/bench/measure.h"
 #include "palm/transport/transport.h"
 
@@ -98,17 +99,6 @@ int UdpEcho(int parent_port) {
       n = recv(fd, buf.data(), buf.size(), 0);
     } while (n <= 0);
   }
-}
-
-/// A participant on loopback only.
-std::unique_ptr<tp::Participant> LoopbackParticipant(const std::string& backend, int domain,
-                                                     const char* name) {
-  tp::ParticipantOptions o;
-  o.backend = tp::ParseBackend(backend);
-  o.domain_id = domain;
-  o.name = name;
-  o.network = "loopback";
-  return tp::Participant::Create(o);
 }
 
 int DdsEcho(const std::string& backend, int domain, const std::string& profile) {

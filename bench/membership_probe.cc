@@ -31,6 +31,7 @@
 #include <string>
 #include <thread>
 
+#include "palm/bench/loopback.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -81,12 +82,7 @@ int Main(int argc, char** argv) {
   const auto gap = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap_s));
   std::mutex mu;  // the map and stdout
   std::map<std::uint32_t, Finger> fingers;
-  tp::ParticipantOptions o;
-  o.backend = tp::ParseBackend(dds);
-  o.domain_id = domain;
-  o.name = "palm_membership_probe";
-  o.network = "loopback";
-  auto participant = tp::Participant::Create(o);
+  auto participant = LoopbackParticipant(dds, domain, "palm_membership_probe");
   auto reader = participant->CreateReader<msg::FingerCommand>(
       topics::kFingerCommand, topics::kMonitorProfile,
       {.on_data =
