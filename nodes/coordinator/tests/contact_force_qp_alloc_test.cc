@@ -9,28 +9,17 @@
 
 #include "palm/bench/measure.h"
 #include "palm/coordinator/contact_force_qp.h"
+#include "ring_contacts.h"
 
 namespace palm::coordinator {
 namespace {
-
-std::vector<ContactInput> Ring(int n, double max_force) {
-  std::vector<ContactInput> c(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    const double th = 2.0 * M_PI * i / n + 0.1;
-    c[i].id = i;
-    c[i].normal = {std::cos(th), std::sin(th)};
-    c[i].offset = 0.03 * c[i].normal;
-    c[i].max_force = max_force;
-  }
-  return c;
-}
 
 // Solves a varying wrench over changing finger sets; returns the allocations inside Solve().
 std::uint64_t AllocationsOfSolves(ContactForceQp* qp) {
   std::vector<std::vector<ContactInput>> sets;
   for (int n = 1; n <= kMaxFingers; ++n) {
-    sets.push_back(Ring(n, INFINITY));
-    sets.push_back(Ring(n, 2.0 + 0.5 * n));
+    sets.push_back(RingContacts(n, INFINITY));
+    sets.push_back(RingContacts(n, 2.0 + 0.5 * n));
   }
   std::vector<Eigen::Vector2d> f(kMaxFingers);
   std::uint64_t allocations = 0;

@@ -12,22 +12,12 @@
 #include "palm/coordinator/coordinator.h"
 #include "palm/coordinator/force_field.h"
 #include "palm/coordinator/workspace.h"
+#include "ring_contacts.h"
 
 namespace palm::coordinator {
 namespace {
 
 using palm::bench::CallStats;
-
-std::vector<ContactInput> Ring(int n) {
-  std::vector<ContactInput> c(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
-    const double th = 2.0 * M_PI * i / n + 0.1;
-    c[i].id = i;
-    c[i].normal = {std::cos(th), std::sin(th)};
-    c[i].offset = 0.03 * c[i].normal;
-  }
-  return c;
-}
 
 void FingerCounts(benchmark::internal::Benchmark* b) {
   for (const int n : {2, 3, 4, 8, 16}) b->Arg(n);
@@ -41,7 +31,7 @@ void BM_ContactForceQp(benchmark::State& state, QpSolver solver) {
   s.solver = solver;
   s.friction_coefficient = 0.8;
   ContactForceQp qp(s);
-  const auto contacts = Ring(static_cast<int>(state.range(0)));
+  const auto contacts = RingContacts(static_cast<int>(state.range(0)));
   std::vector<Eigen::Vector2d> f(contacts.size());
   int k = 0;
   double residual = 0.0;
@@ -70,7 +60,7 @@ void BM_ContactForceQpCold(benchmark::State& state, QpSolver solver) {
   s.min_normal_force = 0.5;
   s.warm_start = false;
   ContactForceQp qp(s);
-  auto contacts = Ring(static_cast<int>(state.range(0)));
+  auto contacts = RingContacts(static_cast<int>(state.range(0)));
   for (auto& c : contacts) c.max_force = 6.0;
   std::vector<Eigen::Vector2d> f(contacts.size());
   int k = 0;
