@@ -41,22 +41,10 @@ double WrapAngle(double a) {
 }
 
 const char* ModeName(msg::FingerMode m) {
-  switch (m) {
-    case msg::FingerMode::kIdle:
-      return "0";
-    case msg::FingerMode::kContact:
-      return "1";
-    case msg::FingerMode::kApproach:
-      return "2";
-    case msg::FingerMode::kBreak:
-      return "3";
-    case msg::FingerMode::kReturn:
-      return "4";
-    case msg::FingerMode::kSafe:
-      return "5";
-    default:
-      return "6";
-  }
+  // The IDL's enum values, as the CSV's mode columns have always written them.
+  static constexpr const char* kNames[] = {"0", "1", "2", "3", "4", "5", "6", "7", "8"};
+  const auto i = static_cast<std::size_t>(m);
+  return i < std::size(kNames) ? kNames[i] : "-1";
 }
 
 }  // namespace

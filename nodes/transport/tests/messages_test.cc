@@ -18,7 +18,7 @@ TEST(Messages, FieldsAreVisitedInIdlOrder) {
   std::vector<std::string> names;
   FingerActuation a;
   ForEachField(a, [&](const char* name, auto&) { names.emplace_back(name); });
-  EXPECT_EQ(names, (std::vector<std::string>{"finger_id", "step", "stamp_ns", "torque"}));
+  EXPECT_EQ(names, (std::vector<std::string>{"finger_id", "step", "stamp_ns", "torque", "incarnation"}));
 }
 
 TEST(Messages, KeysAreTheFirstField) {

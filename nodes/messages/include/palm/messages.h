@@ -33,6 +33,8 @@ enum class FingerMode : std::uint32_t {
   kReturn = 4,
   kSafe = 5,
   kLeaving = 6,
+  kHold = 7,
+  kRelease = 8,
 };
 
 // Field lists: F(type, name). Key fields come first and are listed again in the PALM_KEYS_* lists.
@@ -47,7 +49,7 @@ enum class FingerMode : std::uint32_t {
 #define PALM_FIELDS_WrenchCommand(F)                                                            \
   F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, fx) F(double, fy) F(double, mz)  \
       F(::palm::msg::PlannerKind, planner) F(std::uint32_t, iterations) F(double, cost)         \
-          F(double, solve_time_s)
+          F(double, solve_time_s) F(std::uint32_t, replica)
 
 #define PALM_FIELDS_FingerDescriptor(F)                                                         \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
@@ -66,21 +68,25 @@ enum class FingerMode : std::uint32_t {
                                                       F(std::uint16_t, workspace_grid)         \
                                                           F(std::uint16_t, workspace_rays)     \
                                                               F(::palm::msg::Vec2,             \
-                                                                initial_endpoint)
+                                                                initial_endpoint)    \
+                                                                  F(std::uint64_t,     \
+                                                                    incarnation)
 
 #define PALM_FIELDS_FingerCommand(F)                                                            \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
-      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, force) F(::palm::msg::Vec2, target)
+      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, force) F(::palm::msg::Vec2, target) \
+          F(std::uint32_t, replica)
 
 #define PALM_FIELDS_FingerState(F)                                                              \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
       F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, position)                         \
           F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, force) F(bool, in_contact)      \
-              F(double, contact_angle) F(std::uint32_t, deadline_misses_in_row)
+              F(double, contact_angle) F(std::uint32_t, deadline_misses_in_row)            \
+                  F(std::uint64_t, incarnation)
 
 #define PALM_FIELDS_FingerActuation(F)                                           \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns) \
-      F(::palm::msg::Vec2, torque)
+      F(::palm::msg::Vec2, torque) F(std::uint64_t, incarnation)
 
 #define PALM_FIELDS_JointState(F)                                                               \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \

@@ -58,7 +58,7 @@ const char* FirstOutOfRange(const M& m) {
         if (std::abs(x) > bound) bad = name;
       }
     } else if constexpr (std::is_same_v<V, msg::FingerMode>) {
-      if (static_cast<std::uint32_t>(v) > static_cast<std::uint32_t>(msg::FingerMode::kLeaving)) {
+      if (static_cast<std::uint32_t>(v) > static_cast<std::uint32_t>(msg::FingerMode::kRelease)) {
         bad = name;
       }
     }
