@@ -374,6 +374,8 @@ int WorldNode::Impl::Finish() {
       .Field("deadline_missed", c.deadline_missed.load())
       .Field("past_deadline_steps", ticker_.late_steps() + lockstep_misses_)
       .Field("clock_restarts", ticker_.restarts())
+      .Field("torque_clips", stage_.limits().torque_clips)
+      .Field("reach_stops", stage_.limits().reach_stops)
       .EndObject()
       .EndObject();
   std::printf("%s\n", timing.str().c_str());

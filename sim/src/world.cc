@@ -124,6 +124,8 @@ void World::AddFinger(int id, const FingerConfig& config) {
       finger.base_rotation.transpose() * (state.position - config.base_position);
   state.joints_valid = finger.linkage.InverseKinematics(local, state.joint_angles, &q);
   if (state.joints_valid) state.joint_angles = q;
+  finger.reached = state.joints_valid;
+  finger.last_reachable = state.position;
   const auto pos = std::lower_bound(fingers_.begin(), fingers_.end(), id,
                                     [](const Finger& f, int key) { return f.id < key; });
   const auto offset = pos - fingers_.begin();
@@ -168,9 +170,14 @@ const FingerConfig& World::finger_config(int id) const {
 
 void World::SetFingerState(int id, const Eigen::Vector2d& position,
                            const Eigen::Vector2d& velocity) {
-  FingerState& s = states_[FindOrThrow(id)];
+  const int index = FindOrThrow(id);
+  FingerState& s = states_[index];
+  Finger& f = fingers_[index];
   s.position = position;
   s.velocity = velocity;
+  Eigen::Vector2d q;
+  f.reached = f.linkage.InverseKinematics(ToBase(f, position), s.joint_angles, &q);
+  f.last_reachable = position;
   s.in_contact = false;
   s.slipping = false;
   s.contact_force.setZero();
@@ -193,6 +200,7 @@ void World::ComputeActuation() {
       s.applied_torques.setZero();
     } else {
       s.applied_torques = f.linkage.ClipTorques(f.command_value);
+      if (s.applied_torques != f.command_value) ++limits_.torque_clips;
       s.applied_force =
           f.base_rotation * f.linkage.EndpointForce(s.joint_angles, s.applied_torques);
     }
@@ -440,12 +448,45 @@ void World::UpdateContactGeometry() {
       s.contact_point = BodyToWorld(shape_.Point(s.contact_angle));
       s.contact_normal = rot * shape_.Normal(s.contact_angle);
     }
-    const Eigen::Vector2d local =
-        f.base_rotation.transpose() * (s.position - f.config.base_position);
     Eigen::Vector2d q;
-    s.joints_valid = f.linkage.InverseKinematics(local, s.joint_angles, &q);
-    if (s.joints_valid) s.joint_angles = q;
+    s.joints_valid = f.linkage.InverseKinematics(ToBase(f, s.position), s.joint_angles, &q);
+    if (!s.joints_valid && f.reached && config_.reach_stops) {
+      // The step carried the endpoint out of the linkage's reach or joint ranges: a hard stop
+      // at the last reachable point of its path (bisection, a fixed number of halvings).
+      Eigen::Vector2d inside = f.last_reachable;
+      Eigen::Vector2d outside = s.position;
+      Eigen::Vector2d q_inside = s.joint_angles;
+      for (int k = 0; k < 12; ++k) {
+        const Eigen::Vector2d mid = 0.5 * (inside + outside);
+        if (f.linkage.InverseKinematics(ToBase(f, mid), q_inside, &q)) {
+          inside = mid;
+          q_inside = q;
+        } else {
+          outside = mid;
+        }
+      }
+      const Eigen::Vector2d out = s.position - inside;
+      s.position = inside;
+      if (out.norm() > 0.0) {
+        const Eigen::Vector2d n = out.normalized();
+        const double vn = s.velocity.dot(n);
+        if (vn > 0.0) s.velocity -= vn * n;
+      }
+      s.joint_angles = q_inside;
+      s.joints_valid = true;
+      ++limits_.reach_stops;
+    } else if (s.joints_valid) {
+      s.joint_angles = q;
+    }
+    if (s.joints_valid) {
+      f.reached = true;
+      f.last_reachable = s.position;
+    }
   }
+}
+
+Eigen::Vector2d World::ToBase(const Finger& f, const Eigen::Vector2d& world) const {
+  return f.base_rotation.transpose() * (world - f.config.base_position);
 }
 
 void World::Step() {

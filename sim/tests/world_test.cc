@@ -393,4 +393,42 @@ TEST(WorldTest, RejectsBadConfigurationsWithTheFieldName) {
 }
 
 }  // namespace
+// An outside writer commanding absurd torques: they are clipped and counted, and the endpoint is
+// stopped at its linkage's reach instead of being flung away with frozen joints.
+double RunAbsurdTorques(bool reach_stops, World::Limits* limits, bool* always_valid) {
+  WorldConfig c = ZeroGravity();
+  c.reach_stops = reach_stops;
+  World world(c);
+  world.AddFinger(1, PlaceFingerBase(FingerConfig{}, {0.3, 0.0}, 0.0));
+  const Eigen::Vector2d base = world.finger_config(1).base_position;
+  double farthest = 0.0;
+  *always_valid = true;
+  for (int k = 0; k < 400; ++k) {
+    EXPECT_TRUE(world.SetJointTorques(1, {1e3, -1e3}));
+    world.Step();
+    farthest = std::max(farthest, (world.finger(1).position - base).norm());
+    *always_valid = *always_valid && world.finger(1).joints_valid;
+  }
+  *limits = world.limits();
+  return farthest;
+}
+
+TEST(WorldTest, AbsurdTorquesAreClippedAndTheEndpointStaysWithinReach) {
+  const LinkageParams lp = FingerConfig{}.linkage;
+  const double reach = lp.l1 + lp.l2 + lp.extension + lp.ground_length;  // a loose bound
+  World::Limits limits;
+  bool always_valid = false;
+  const double farthest = RunAbsurdTorques(true, &limits, &always_valid);
+  EXPECT_TRUE(always_valid);
+  EXPECT_LT(farthest, reach);
+  EXPECT_EQ(limits.torque_clips, 400u);
+  EXPECT_GT(limits.reach_stops, 0u);
+
+  // Without the stops the same torques carry the endpoint out of reach (what the stops prevent).
+  const double unbounded = RunAbsurdTorques(false, &limits, &always_valid);
+  EXPECT_FALSE(always_valid);
+  EXPECT_GT(unbounded, 10.0 * reach);
+  EXPECT_EQ(limits.reach_stops, 0u);
+}
+
 }  // namespace palm::sim

@@ -186,6 +186,7 @@ void ReadWorld(Section s, Scenario* sc) {
   s.NonNegative("contact_tolerance", &w.contact_tolerance);
   s.Number("stabilization", &w.stabilization, 0.0, 1.0);
   s.Number("finger_restitution", &w.finger_restitution, 0.0, 1.0);
+  s.Bool("reach_stops", &w.reach_stops);
   s.Vector<3>("initial_pose", &w.initial_object_pose);
   Section o = s.Child("object");
   o.Positive("mass", &w.object.mass);

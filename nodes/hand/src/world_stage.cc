@@ -149,4 +149,9 @@ std::uint64_t WorldStage::rejected() const {
   return impl_->rejected;
 }
 
+WorldStage::Limits WorldStage::limits() const {
+  const sim::World::Limits& l = impl_->world.limits();
+  return {l.torque_clips, l.reach_stops};
+}
+
 }  // namespace palm::hand

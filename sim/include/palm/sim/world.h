@@ -112,6 +112,8 @@ struct WorldConfig {
   double slip_velocity = 1e-4;      ///< [m/s] sliding speed above which a finite-μ contact
                                     ///< keeps slipping instead of trying to stick, > 0.
   double finger_restitution = 0.0;  ///< Restitution of finger-finger collisions, in [0, 1].
+  bool reach_stops = true;  ///< Stop endpoints at their linkage's reach and joint ranges (see
+                            ///< World::limits()); false lets them pass it with frozen joints.
 
   /// @throws std::invalid_argument naming the field ("WorldConfig.time_step", ...).
   void Validate() const;
@@ -198,6 +200,17 @@ class World {
   /// The configuration (with the current pinned flag).
   const WorldConfig& config() const { return config_; }
 
+  /// What the world kept physical, counted since construction.
+  struct Limits {
+    std::uint64_t torque_clips = 0;  ///< torque commands beyond a joint's limit (clipped to it)
+    std::uint64_t reach_stops = 0;   ///< steps an endpoint was stopped at its linkage's reach
+  };
+  /// With WorldConfig::reach_stops, the endpoint of a finger cannot leave its linkage's reach or
+  /// joint ranges: a step that would carry it out stops it at the last reachable point on its
+  /// path (its outward velocity removed), as a hard stop would. Torques beyond the limits are
+  /// clipped. Both are counted here.
+  const Limits& limits() const { return limits_; }
+
   /// Total linear momentum [kg·m/s] of object and fingers (for tests).
   Eigen::Vector2d LinearMomentum() const;
   /// Total angular momentum [kg·m²/s] about the world origin (for tests).
@@ -216,6 +229,8 @@ class World {
     Eigen::Vector2d command_value{0, 0};
     Eigen::Vector2d attachment_body{0, 0};  // Sphere centre in the body frame while in contact.
     double slip_sign = 0.0;                 // Direction of the friction force along the tangent.
+    bool reached = false;                   // The endpoint has been reachable once.
+    Eigen::Vector2d last_reachable{0, 0};   // Its last reachable position, world frame.
   };
   enum class Mode : std::uint8_t { kStick, kSlip };
   enum class Solve { kImpulse, kForce };
@@ -228,6 +243,7 @@ class World {
   bool SolveContacts(Solve kind);
   void Integrate();
   void UpdateContactGeometry();
+  Eigen::Vector2d ToBase(const Finger& f, const Eigen::Vector2d& world) const;
   Eigen::Vector2d BodyToWorld(const Eigen::Vector2d& body) const;
   Eigen::Vector2d WorldToBody(const Eigen::Vector2d& world) const;
 
@@ -237,6 +253,7 @@ class World {
   std::vector<Finger> fingers_;      // Sorted by id, capacity kMaxFingers.
   std::vector<FingerState> states_;  // Parallel to fingers_.
   std::int64_t step_count_ = 0;
+  Limits limits_;
 
   // Per-step scratch (fixed size, no allocation).
   using SolverMatrix =

@@ -9,6 +9,7 @@
 //   name: text                       duration: s (required)       time_step: s
 //   seed: integer (initial finger positions)
 //   world:   gravity, gravity_on_fingers, contact_tolerance, stabilization, finger_restitution,
+//            reach_stops (default true: endpoints stop at their linkage's reach),
 //            initial_pose: [x, y, theta],
 //            object: {mass, inertia, shape: {kind: circle|ellipse|rounded_rectangle, radius,
 //                     semi_axis_x, semi_axis_y, half_width, half_height, corner_radius}},

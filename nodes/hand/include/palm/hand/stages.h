@@ -115,6 +115,13 @@ class WorldStage {
   /// at its max_time).
   bool object_supported() const;
   std::uint64_t rejected() const;
+  /// What the world kept physical (sim::World::limits()): torque commands clipped to the joints'
+  /// limits, and steps an endpoint was stopped at its linkage's reach.
+  struct Limits {
+    std::uint64_t torque_clips = 0;
+    std::uint64_t reach_stops = 0;
+  };
+  Limits limits() const;
 
  private:
   struct Impl;
