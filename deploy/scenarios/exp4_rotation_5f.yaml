@@ -7,11 +7,6 @@ time_step: 0.005
 seed: 7
 world:
   gravity: 9.81
-  # Known gap: with five fingers the regrasps come too late and fingers in contact are carried up
-  # to 0.11 m past their linkage's reach; with the world's reach stops on, the stopped fingers jam
-  # the rotation and the object is dropped. Until the coordinator breaks contact before the reach,
-  # this experiment runs with the stops off (the only scenario that does; see README).
-  reach_stops: false
   initial_pose: [0.004, -0.003, 0.05]
   object:
     mass: 0.5

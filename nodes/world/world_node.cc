@@ -376,6 +376,7 @@ int WorldNode::Impl::Finish() {
       .Field("clock_restarts", ticker_.restarts())
       .Field("torque_clips", stage_.limits().torque_clips)
       .Field("reach_stops", stage_.limits().reach_stops)
+      .Field("contact_overruns", stage_.limits().contact_overruns)
       .EndObject()
       .EndObject();
   std::printf("%s\n", timing.str().c_str());

@@ -450,7 +450,11 @@ void World::UpdateContactGeometry() {
     }
     Eigen::Vector2d q;
     s.joints_valid = f.linkage.InverseKinematics(ToBase(f, s.position), s.joint_angles, &q);
-    if (!s.joints_valid && f.reached && config_.reach_stops) {
+    if (!s.joints_valid && f.reached && config_.reach_stops && s.in_contact) {
+      // Carried past its reach by the object it touches (the contact constraint moves it with
+      // the object): not stopped, counted (a known gap of the regrasp timing, see README).
+      ++limits_.contact_overruns;
+    } else if (!s.joints_valid && f.reached && config_.reach_stops) {
       // The step carried the endpoint out of the linkage's reach or joint ranges: a hard stop
       // at the last reachable point of its path (bisection, a fixed number of halvings).
       Eigen::Vector2d inside = f.last_reachable;

@@ -151,7 +151,7 @@ std::uint64_t WorldStage::rejected() const {
 
 WorldStage::Limits WorldStage::limits() const {
   const sim::World::Limits& l = impl_->world.limits();
-  return {l.torque_clips, l.reach_stops};
+  return {l.torque_clips, l.reach_stops, l.contact_overruns};
 }
 
 }  // namespace palm::hand

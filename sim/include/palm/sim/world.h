@@ -204,11 +204,13 @@ class World {
   struct Limits {
     std::uint64_t torque_clips = 0;  ///< torque commands beyond a joint's limit (clipped to it)
     std::uint64_t reach_stops = 0;   ///< steps an endpoint was stopped at its linkage's reach
+    std::uint64_t contact_overruns = 0;  ///< steps a finger in contact was carried past its reach
   };
-  /// With WorldConfig::reach_stops, the endpoint of a finger cannot leave its linkage's reach or
-  /// joint ranges: a step that would carry it out stops it at the last reachable point on its
-  /// path (its outward velocity removed), as a hard stop would. Torques beyond the limits are
-  /// clipped. Both are counted here.
+  /// With WorldConfig::reach_stops, the endpoint of a free finger cannot leave its linkage's reach
+  /// or joint ranges: a step that would carry it out stops it at the last reachable point on its
+  /// path (its outward velocity removed), as a hard stop would. A finger in contact moves with the
+  /// object (the no-slip constraint) and is not stopped there: a step it spends past its reach is
+  /// counted as a contact overrun. Torques beyond the limits are clipped. All three are counted.
   const Limits& limits() const { return limits_; }
 
   /// Total linear momentum [kg·m/s] of object and fingers (for tests).

@@ -87,6 +87,14 @@ class FingerStage {
   /// Joint torques for this step. `command` is null when no fresh command is at hand: the finger
   /// then applies its safe behaviour (zero force, backing away from the object).
   msg::FingerActuation Act(const msg::FingerCommand* command, const msg::JointState& joints);
+  /// Joint torques while the finger's commands are lost (core::FingerSupervisor's hold and
+  /// release). The first call after a command fixes the hold: a finger that was in contact (its
+  /// last command a contact share, or its plant reporting contact) keeps `force_scale` times its
+  /// last contact force (as commanded: normal and friction parts, its own weight always carried)
+  /// and holds the point where the loss found it with a bounded spring; a finger out of contact
+  /// stops there. `force_scale` in [0, 1]: 1 holding, ramping to 0 releasing. Reports mode HOLD
+  /// (scale 1) or RELEASE.
+  msg::FingerActuation Hold(const msg::JointState& joints, double force_scale);
   std::uint64_t rejected() const;
 
  private:
@@ -116,10 +124,12 @@ class WorldStage {
   bool object_supported() const;
   std::uint64_t rejected() const;
   /// What the world kept physical (sim::World::limits()): torque commands clipped to the joints'
-  /// limits, and steps an endpoint was stopped at its linkage's reach.
+  /// limits, steps a free endpoint was stopped at its linkage's reach, and steps a finger in
+  /// contact was carried past it by the object.
   struct Limits {
     std::uint64_t torque_clips = 0;
     std::uint64_t reach_stops = 0;
+    std::uint64_t contact_overruns = 0;
   };
   Limits limits() const;
 
