@@ -67,7 +67,11 @@ struct FingerNode::Impl {
       : o_(o),
         stage_(s, o.id),
         rt_(o.node, s.time_step, std::move(stop), std::move(bus)),
-        supervisor_({.safe_after = o.safe_after, .lockstep = rt_.lockstep()}),
+        supervisor_({.safe_after = o.safe_after,
+                     .lockstep = rt_.lockstep(),
+                     .command_timeout_s = o.safe_after * rt_.deadline(),
+                     .hold_time_s = o.hold_time_s,
+                     .release_time_s = o.release_time_s}),
         plant_(p ? std::move(p) : std::make_unique<SimulatedPlant>(rt_, o.id)) {
     descriptor_writer_ = rt_.Writer(node::topic::kFingerDescriptor, /*deadline=*/false);
     state_writer_ = rt_.Writer(node::topic::kFingerState);
@@ -152,8 +156,8 @@ int FingerNode::Impl::Run() {
     {
       std::unique_lock lock(rt_.mutex());
       rt_.WaitFor(lock, 0.05, [&] { return supervisor_.HasWork(); });
-      d = supervisor_.Decide();
       const auto now = std::chrono::steady_clock::now();
+      d = supervisor_.Decide(now);
       reannounce = supervisor_.ShouldReannounce(now);
       if (reannounce) supervisor_.OnAnnounced(now);
     }
@@ -173,12 +177,24 @@ int FingerNode::Impl::Run() {
 }
 
 void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
-  if (d.safe_changed) {
-    const std::string why = !supervisor_.plant_ok() ? "plant fault: " + supervisor_.plant_why()
-                                                    : std::to_string(d.misses_in_row) +
-                                                          " command deadlines missed in a row";
-    node::Log(d.safe ? "going safe (%s)" : "leaving the safe state (%s)",
-              d.safe ? why.c_str() : "commands back, plant healthy");
+  using core::FingerPhase;
+  if (d.phase_changed) {
+    switch (d.phase) {
+      case FingerPhase::kCommanded:
+        node::Log("commands back (plant healthy): acting on them again");
+        break;
+      case FingerPhase::kHold:
+        node::Log("commands lost (%u deadlines missed in a row): holding for %.2f s", d.misses_in_row,
+                  o_.hold_time_s);
+        break;
+      case FingerPhase::kRelease:
+        node::Log("commands still lost after %.2f s: releasing over %.2f s", o_.hold_time_s,
+                  o_.release_time_s);
+        break;
+      case FingerPhase::kSafe:
+        node::Log("going safe (plant fault: %s)", supervisor_.plant_why().c_str());
+        break;
+    }
   }
   const auto start = std::chrono::steady_clock::now();
   // A repeated input (the world resending a step in lockstep) gets the same answer again.
@@ -186,7 +202,7 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
     if (!state_.Holds(d.joints.step)) {
       msg::FingerState s = stage_.Sense(d.joints);
       s.deadline_misses_in_row = d.misses_in_row;
-      if (d.safe) s.mode = msg::FingerMode::kSafe;
+      if (d.phase == core::FingerPhase::kSafe) s.mode = msg::FingerMode::kSafe;
       s.stamp_ns = node::NowNs();
       state_.Put(s);
     }
@@ -194,7 +210,10 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
   }
   if (d.act) {
     if (!actuation_.Holds(d.joints.step)) {
-      msg::FingerActuation a = stage_.Act(d.use_command ? &d.command : nullptr, d.joints);
+      msg::FingerActuation a =
+          d.phase == core::FingerPhase::kHold || d.phase == core::FingerPhase::kRelease
+              ? stage_.Hold(d.joints, d.hold_scale)
+              : stage_.Act(d.use_command ? &d.command : nullptr, d.joints);
       a.stamp_ns = node::NowNs();
       actuation_.Put(a);
     }

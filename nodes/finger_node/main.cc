@@ -19,11 +19,27 @@ int main(int argc, char** argv) {
     flags.Require("--id");
     flags.AddNodeOptions(&o.node);
     flags.Add("--safe-after", "N",
-              "missed command deadlines in a row before going safe, 1..100 (default 3)",
+              "missed command deadlines in a row before the commands count as lost (then the "
+              "finger holds, then releases), 1..100 (default 3)",
               [&](const std::string& v) {
                 o.safe_after =
                     static_cast<std::uint32_t>(palm::node::ParseCount("--safe-after", v, 1, 100));
               });
+    auto seconds = [](const char* flag, const std::string& v, double max) {
+      const double s = palm::core::ParseDouble(flag, v);
+      if (!(s >= 0.0 && s <= max)) {
+        throw std::invalid_argument(std::string(flag) + ": expected seconds in [0, " +
+                                    std::to_string(static_cast<int>(max)) + "], got " + v);
+      }
+      return s;
+    };
+    flags.Add("--hold-time", "S",
+              "commands lost: hold the last contact force and position this long, 0..60 s "
+              "(default 2)",
+              [&](const std::string& v) { o.hold_time_s = seconds("--hold-time", v, 60.0); });
+    flags.Add("--release-time", "S",
+              "then ramp the held force down to zero over this long, 0..60 s (default 1)",
+              [&](const std::string& v) { o.release_time_s = seconds("--release-time", v, 60.0); });
     flags.Add("--plant", "simulated|modbot|dynamixel",
               "the finger's plant: palm_world's simulated finger (default), a ModBot board "
               "(--port, --baud) or two DYNAMIXEL servos (--plant-config)",

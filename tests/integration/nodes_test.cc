@@ -4,6 +4,8 @@
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -293,41 +295,68 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
 
 // ---- safety ----------------------------------------------------------------------------------
 
-bool AllSafe(const Observer& o, std::initializer_list<std::uint32_t> ids) {
+bool AllIn(const Observer& o, std::initializer_list<std::uint32_t> ids, msg::FingerMode mode) {
   for (std::uint32_t id : ids) {
-    if (o.Finger(id).state.mode != msg::FingerMode::kSafe) return false;
+    if (o.Finger(id).state.mode != mode) return false;
   }
   return true;
 }
 
-TEST_P(Safety, FingersGoSafeOnTheirOwnWhenCommandsStop) {
-  NodeSet nodes(scenario_, domain_, clock(), dir_);
-  Observer observer(domain_);
-  StartHold(nodes, {0, 1, 2, 3}, 5.0);
-  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
-  const auto kill = Clock::now();
-  nodes.Get("coordinator").Signal(SIGKILL);
-  ASSERT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
-  std::printf("[ measure  ] coordinator killed: all fingers safe after %.3f s\n",
-              Seconds(Clock::now() - kill));
+// The largest distance of the object from `from` seen until `until` (polled; a measurement over a
+// fixed window, not a wait for something to happen).
+double LargestExcursion(const Observer& o, const msg::ObjectState& from, Clock::time_point until) {
+  double largest = 0.0;
+  while (Clock::now() < until) {
+    const msg::ObjectState s = o.Object();
+    largest = std::max(largest, std::hypot(s.x - from.x, s.y - from.y));
+    std::this_thread::sleep_for(10ms);
+  }
+  return largest;
 }
 
-TEST_P(Safety, APlannerThatDiesMakesTheFingersGoSafe) {
+// No commander: the fingers hold what they hold for the hold time (2 s), then release on their own.
+TEST_P(Safety, FingersHoldWhenCommandsStopThenRelease) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 8.0);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  const msg::ObjectState before = observer.Object();
+  const auto kill = Clock::now();
+  nodes.Get("coordinator").Signal(SIGKILL);
+  ASSERT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+      << nodes.Logs();
+  const double holding = Seconds(Clock::now() - kill);
+  const double sag = LargestExcursion(observer, before, kill + 1800ms);
+  std::printf("[ measure  ] coordinator killed: every finger holding after %.3f s; the object "
+              "moved %.1f mm in the first 1.8 s\n",
+              holding, sag * 1e3);
+  EXPECT_LT(sag, 0.01) << "the hold let the object go";
+  ASSERT_TRUE(
+      WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kRelease); }, 3s))
+      << nodes.Logs();
+  std::printf("[ measure  ] releasing %.3f s after the kill\n", Seconds(Clock::now() - kill));
+  EXPECT_NE(nodes.Get("finger0").Log().find("holding for"), std::string::npos);
+}
+
+TEST_P(Safety, APlannerThatDiesMakesTheFingersHold) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 5.0);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   nodes.Get("planner").Signal(SIGKILL);
-  EXPECT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
+  EXPECT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+      << nodes.Logs();
 }
 
+// A coordinator restarted within the hold time takes the held object over: held to the end.
 TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
   StartHold(nodes, {0, 1, 2, 3}, 8.0);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   nodes.Get("coordinator").Signal(SIGKILL);
-  ASSERT_TRUE(WaitUntil([&] { return AllSafe(observer, {0, 1, 2, 3}); }, 2s)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+      << nodes.Logs();
   for (std::uint32_t id : {0u, 1u, 2u, 3u}) observer.Reset(id);
   const auto restart = Clock::now();
   nodes.StartCoordinator("fastdds", "coordinator2");
@@ -335,7 +364,11 @@ TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
       [&] {
         for (std::uint32_t id : {0u, 1u, 2u, 3u}) {
           const auto f = observer.Finger(id);
-          if (!f.first_command || f.state.mode == msg::FingerMode::kSafe) return false;
+          const auto m = f.state.mode;
+          if (!f.first_command || m == msg::FingerMode::kSafe || m == msg::FingerMode::kHold ||
+              m == msg::FingerMode::kRelease) {
+            return false;
+          }
         }
         return true;
       },
@@ -343,6 +376,7 @@ TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
       << nodes.Logs();
   std::printf("[ measure  ] coordinator restarted: every finger commanded again after %.3f s\n",
               Seconds(Clock::now() - restart));
+  ExpectNotDropped(nodes);
 }
 
 auto ClockName = [](const auto& info) { return std::string(info.param); };

@@ -1,5 +1,5 @@
-// The finger's supervision: safe after N missed commands while the plant moves on, back when they
-// return, a fault of its own plant, the repeated step answered from cache, the leave sequence.
+// The finger's supervision: hold, then release, when its commands are lost, back when they return,
+// safe on a fault of its own plant, the repeated step answered from cache, the leave sequence.
 #include "palm/core/finger_policy.h"
 #include "palm/core/time.h"
 
@@ -35,43 +35,105 @@ TEST(FingerPolicy, NothingIsDoneBeforeTheFirstJointState) {
   EXPECT_FALSE(f.HasWork()) << "the early command is consumed, not acted on later";
 }
 
-TEST(FingerPolicy, SafeAfterNMissedCommandsWhileThePlantMovesOnAndBackWhenTheyReturn) {
-  FingerSupervisor f({.safe_after = 3, .lockstep = false});
+TEST(FingerPolicy, LostCommandsHoldThenReleaseAndEndWhenTheyReturn) {
+  FakeClock clock;
+  FingerSupervisor f(
+      {.safe_after = 3, .lockstep = true, .hold_time_s = 2.0, .release_time_s = 1.0});
   f.OnJoints(Joints(10));
-  f.OnCommand(Command(10));
-  auto d = f.Decide();
+  f.OnCommand(Command(10), clock.Now());
+  auto d = f.Decide(clock.Now());
   EXPECT_TRUE(d.sense && d.act && d.use_command);
-  EXPECT_FALSE(d.safe);
+  EXPECT_EQ(d.phase, FingerPhase::kCommanded);
   // Commands stop; the plant keeps stepping; three deadlines pass.
   for (int i = 0; i < 3; ++i) f.OnCommandDeadlineMissed();
   f.OnJoints(Joints(11));
-  d = f.Decide();
-  EXPECT_FALSE(d.safe) << "one step after the last command: the chain may just be slow";
-  EXPECT_FALSE(d.act) << "no fresh command and not safe: nothing is sent";
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kCommanded)
+      << "one step after the last command: the chain may just be slow";
+  EXPECT_FALSE(d.act) << "no fresh command and not lost: nothing is sent";
   f.OnJoints(Joints(12));
-  d = f.Decide();
-  EXPECT_TRUE(d.safe);
-  EXPECT_TRUE(d.safe_changed);
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kHold);
+  EXPECT_TRUE(d.phase_changed);
   EXPECT_TRUE(d.act);
-  EXPECT_FALSE(d.use_command) << "safe: the finger's own behaviour, not the stale command";
+  EXPECT_FALSE(d.use_command) << "holding: the finger's own behaviour, not the stale command";
+  EXPECT_FALSE(d.safe) << "a loss of commands is not a fault of the finger";
+  EXPECT_EQ(d.hold_scale, 1.0);
   EXPECT_EQ(d.misses_in_row, 3u);
-  // Commands return.
-  f.OnCommand(Command(13));
+  // The hold lasts hold_time_s, then the held force ramps down over release_time_s.
+  clock.AdvanceSeconds(1.9);
   f.OnJoints(Joints(13));
-  d = f.Decide();
-  EXPECT_FALSE(d.safe);
-  EXPECT_TRUE(d.safe_changed);
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kHold);
+  EXPECT_FALSE(d.phase_changed);
+  clock.AdvanceSeconds(0.6);  // 2.5 s after the loss: halfway through the release
+  f.OnJoints(Joints(14));
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kRelease);
+  EXPECT_TRUE(d.phase_changed);
+  EXPECT_NEAR(d.hold_scale, 0.5, 1e-9);
+  clock.AdvanceSeconds(5.0);
+  f.OnJoints(Joints(15));
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kRelease);
+  EXPECT_EQ(d.hold_scale, 0.0) << "released: no held force left, the finger stays where it is";
+  // Commands return.
+  f.OnCommand(Command(16), clock.Now());
+  f.OnJoints(Joints(16));
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kCommanded);
+  EXPECT_TRUE(d.phase_changed);
   EXPECT_TRUE(d.use_command);
+  // A second loss starts a new hold of the full time.
+  for (int i = 0; i < 3; ++i) f.OnCommandDeadlineMissed();
+  f.OnJoints(Joints(18));
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kHold);
+  EXPECT_EQ(d.hold_scale, 1.0);
 }
 
-TEST(FingerPolicy, AStallOfTheWholeSetIsNotALoss) {
+TEST(FingerPolicy, RealtimeCommandsAreLostWhenNoneComeEvenWithoutJointStates) {
+  // Cut off from the coordinator and the world alike (the link down, both killed): no deadline
+  // event is relied upon, no joint state comes, and the finger still knows it has lost them.
+  FakeClock clock;
+  FingerSupervisor f({.safe_after = 3,
+                      .lockstep = false,
+                      .command_timeout_s = 0.06,
+                      .hold_time_s = 1.0,
+                      .release_time_s = 0.5});
+  f.OnJoints(Joints(1));
+  f.OnCommand(Command(1), clock.Now());
+  EXPECT_EQ(f.Decide(clock.Now()).phase, FingerPhase::kCommanded);
+  clock.AdvanceSeconds(0.05);
+  EXPECT_EQ(f.Decide(clock.Now()).phase, FingerPhase::kCommanded);
+  clock.AdvanceSeconds(0.02);
+  auto d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kHold);
+  EXPECT_FALSE(d.act) << "no joint state to act on";
+  clock.AdvanceSeconds(1.25);
+  d = f.Decide(clock.Now());
+  EXPECT_EQ(d.phase, FingerPhase::kRelease);
+  EXPECT_NEAR(d.hold_scale, 0.5, 1e-9);
+}
+
+TEST(FingerPolicy, RealtimeMissedDeadlinesAreALossEvenWhenThePlantStalls) {
   FingerSupervisor f({.safe_after = 3, .lockstep = false});
+  f.OnJoints(Joints(10));
+  f.OnCommand(Command(10));
+  f.Decide();
+  for (int i = 0; i < 3; ++i) f.OnCommandDeadlineMissed();
+  f.OnJoints(Joints(10));
+  EXPECT_EQ(f.Decide().phase, FingerPhase::kHold);
+}
+
+TEST(FingerPolicy, ALockstepStallOfTheWholeSetIsNotALoss) {
+  FingerSupervisor f({.safe_after = 3, .lockstep = true});
   f.OnJoints(Joints(10));
   f.OnCommand(Command(10));
   f.Decide();
   for (int i = 0; i < 50; ++i) f.OnCommandDeadlineMissed();
   f.OnJoints(Joints(11));  // the world stalled too: it is only one step further
-  EXPECT_FALSE(f.Decide().safe);
+  EXPECT_EQ(f.Decide().phase, FingerPhase::kCommanded);
 }
 
 TEST(FingerPolicy, APlantFaultSendsTheFingerSafeUntilItClears) {

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <Eigen/Geometry>
 #include <cmath>
 #include <stdexcept>
@@ -38,20 +39,62 @@ struct FingerStage::Impl {
   double gravity;
   msg::FingerMode mode = msg::FingerMode::kIdle;
   std::uint64_t rejected = 0;
+  // The last command acted on, and the hold it leaves when the commands are lost.
+  bool commanded = false;
+  bool commanded_contact = false;
+  Eigen::Vector2d commanded_force = Eigen::Vector2d::Zero();
+  bool holding = false;
+  bool hold_contact = false;
+  Eigen::Vector2d hold_point = Eigen::Vector2d::Zero();
 
   bool JointsValid(const msg::JointState& j) const {
     return j.finger_id == spec.id && Finite(j.position) && Finite(j.velocity) && Finite(j.torque) &&
            Finite(j.endpoint) && Finite(j.endpoint_velocity);
   }
-  // Safe behaviour: carry its own weight, spring back to the workspace centre with damping, so a
-  // finger that loses its commands lets go of the object and backs away.
+  Eigen::Vector2d Weight() const { return {0.0, spec.mass * gravity}; }
+  // Hold: the contact force of the last command (scaled), a spring to the hold point (bounded by
+  // the finger's force limit) and damping; the finger's own weight is always carried.
+  Eigen::Vector2d HoldForce(const msg::JointState& j, double scale) const {
+    const Eigen::Vector2d x(j.endpoint[0], j.endpoint[1]);
+    const Eigen::Vector2d v(j.endpoint_velocity[0], j.endpoint_velocity[1]);
+    constexpr double kStiffness = 300.0;  // [N/m]
+    constexpr double kDamping = 4.0;      // [N s/m]
+    Eigen::Vector2d spring = kStiffness * (hold_point - x) - kDamping * v;
+    const double limit = descriptor.max_force > 0.0 ? descriptor.max_force : 5.0;
+    if (spring.norm() > limit) spring *= limit / spring.norm();
+    Eigen::Vector2d f = spring + Weight();
+    if (hold_contact) f += std::clamp(scale, 0.0, 1.0) * (commanded_force - Weight());
+    return f;
+  }
+  // The low level: endpoint force (world frame) to joint torques, into `a`.
+  msg::FingerActuation Torques(const Eigen::Vector2d& force, const msg::JointState& joints,
+                               msg::FingerActuation a) {
+    const Eigen::Vector2d q(joints.position[0], joints.position[1]);
+    finger::FingerControlInput in;
+    if (!linkage.Jacobian(q, &in.jacobian)) {
+      ++rejected;
+      return a;
+    }
+    in.force_desired = rotation.inverse() * force;  // base frame, as the Jacobian
+    in.tau_max = {spec.linkage.tau1_max, spec.linkage.tau4_max};
+    in.tau_min = -in.tau_max;
+    in.tau_measured = {joints.torque[0], joints.torque[1]};
+    in.q = q;
+    in.qdot = {joints.velocity[0], joints.velocity[1]};
+    in.q_desired = q;
+    const finger::FingerControlOutput out = controller.Step(in);
+    a.torque = {out.tau.x(), out.tau.y()};
+    return a;
+  }
+  // Safe behaviour (a fault of the finger's own): carry its own weight, spring back to the
+  // workspace centre with damping, so the finger lets go of the object and backs away.
   Eigen::Vector2d SafeForce(const msg::JointState& j) const {
     const Eigen::Vector2d x(j.endpoint[0], j.endpoint[1]);
     const Eigen::Vector2d v(j.endpoint_velocity[0], j.endpoint_velocity[1]);
     const Eigen::Vector2d centre(descriptor.workspace_centre[0], descriptor.workspace_centre[1]);
     constexpr double kStiffness = 60.0;  // [N/m]
     constexpr double kDamping = 3.0;     // [N s/m]
-    return kStiffness * (centre - x) - kDamping * v + Eigen::Vector2d(0.0, spec.mass * gravity);
+    return kStiffness * (centre - x) - kDamping * v + Weight();
   }
 };
 
@@ -105,26 +148,35 @@ msg::FingerActuation FingerStage::Act(const msg::FingerCommand* command,
   if (command_ok) {
     force = {command->force[0], command->force[1]};
     m.mode = command->mode;
+    m.commanded = true;
+    m.commanded_contact = command->mode == msg::FingerMode::kContact || joints.in_contact;
+    m.commanded_force = force;
+    m.holding = false;
   } else {
     force = m.SafeForce(joints);
     m.mode = msg::FingerMode::kSafe;
+    m.holding = false;
   }
-  const Eigen::Vector2d q(joints.position[0], joints.position[1]);
-  finger::FingerControlInput in;
-  if (!m.linkage.Jacobian(q, &in.jacobian)) {
+  return m.Torques(force, joints, a);
+}
+
+msg::FingerActuation FingerStage::Hold(const msg::JointState& joints, double force_scale) {
+  Impl& m = *impl_;
+  msg::FingerActuation a;
+  a.finger_id = m.spec.id;
+  a.step = joints.step;
+  a.stamp_ns = joints.stamp_ns;
+  if (!m.JointsValid(joints) || !std::isfinite(force_scale)) {
     ++m.rejected;
-    return a;
+    return a;  // zero torque
   }
-  in.force_desired = m.rotation.inverse() * force;  // base frame, as the Jacobian
-  in.tau_max = {m.spec.linkage.tau1_max, m.spec.linkage.tau4_max};
-  in.tau_min = -in.tau_max;
-  in.tau_measured = {joints.torque[0], joints.torque[1]};
-  in.q = q;
-  in.qdot = {joints.velocity[0], joints.velocity[1]};
-  in.q_desired = q;
-  const finger::FingerControlOutput out = m.controller.Step(in);
-  a.torque = {out.tau.x(), out.tau.y()};
-  return a;
+  if (!m.holding) {
+    m.holding = true;
+    m.hold_point = {joints.endpoint[0], joints.endpoint[1]};
+    m.hold_contact = m.commanded && m.commanded_contact;
+  }
+  m.mode = force_scale >= 1.0 ? msg::FingerMode::kHold : msg::FingerMode::kRelease;
+  return m.Torques(m.HoldForce(joints, force_scale), joints, a);
 }
 
 std::uint64_t FingerStage::rejected() const {

@@ -6,10 +6,11 @@
 //
 // Its plant sits behind palm_plant's seam (nodes/plant): the simulated world over DDS here; a
 // ModBot board or DYNAMIXEL servos take the same place. Supervision (core::FingerSupervisor): when
-// the command stream misses its deadline `safe_after` times in a row while the plant moves on, or
-// the plant reports a fault, the finger goes safe on its own (zero force, backing away) until
-// commands come back and the plant is healthy. On stop it releases, says it is leaving, disposes
-// its instances and returns.
+// its commands are lost (their deadline missed `safe_after` times in a row; in realtime also none
+// for that many periods) the finger holds what it holds for `hold_time_s` (last contact force,
+// position hold), then releases over `release_time_s`; a fault of its own plant sends it safe
+// (zero force, backing away). Commands coming back, with the plant healthy, end either. On stop it
+// releases, says it is leaving, disposes its instances and returns.
 
 #include <functional>
 #include <memory>
@@ -27,7 +28,9 @@ namespace palm::nodes {
 struct FingerOptions {
   node::NodeOptions node;
   std::uint32_t id = 0;
-  std::uint32_t safe_after = 3;  // missed command deadlines in a row before going safe
+  std::uint32_t safe_after = 3;  // missed command deadlines in a row: the commands are lost
+  double hold_time_s = 2.0;      // then hold (last contact force, position) this long
+  double release_time_s = 1.0;   // then ramp the held force down over this long
 };
 
 class FingerNode {
