@@ -69,7 +69,9 @@ struct FingerNode::Impl {
         rt_(o.node, s.time_step, std::move(stop), std::move(bus)),
         supervisor_({.safe_after = o.safe_after,
                      .lockstep = rt_.lockstep(),
-                     .command_timeout_s = o.safe_after * rt_.deadline(),
+                     // Realtime: the world applies an actuation for up to one deadline after
+                     // its step, so the hold must begin within it (half of it here).
+                     .command_timeout_s = 0.5 * rt_.deadline(),
                      .hold_time_s = o.hold_time_s,
                      .release_time_s = o.release_time_s}),
         plant_(p ? std::move(p) : std::make_unique<SimulatedPlant>(rt_, o.id)) {

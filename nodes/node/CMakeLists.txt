@@ -1,5 +1,5 @@
 # What every node executable shares: command line, logging, stop signals, timing, diagnostics.
-add_library(palm_node STATIC src/node.cc src/runtime.cc)
+add_library(palm_node STATIC src/node.cc src/realtime.cc src/runtime.cc)
 target_include_directories(palm_node PUBLIC include)
 target_link_libraries(palm_node PUBLIC palm_transport palm_messages palm_node_core
   PRIVATE palm_hand palm_warnings)

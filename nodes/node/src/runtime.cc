@@ -1,5 +1,7 @@
 #include "palm/node/runtime.h"
 
+#include <algorithm>
+#include <cstdlib>
 #include <stdexcept>
 
 #include "palm/hand/descriptor.h"
@@ -19,6 +21,17 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
                                 " differs from the scenario's time_step " +
                                 std::to_string(period_s) +
                                 " (set time_step in the scenario instead)");
+  }
+  if (o_.backend != transport::Backend::kInMemory) {
+    // Before the participant, so that the middleware's threads inherit the policy. An in-memory
+    // node shares its process with others (tests) and leaves its scheduling alone.
+    // PALM_RT_PRIORITY (0..98) replaces the default of every node started in its environment.
+    const char* env = std::getenv("PALM_RT_PRIORITY");
+    const int fallback = env != nullptr ? std::clamp(std::atoi(env), 0, 98)
+                                        : DefaultRealtimePriority(o_.name);
+    const int priority = o_.rt_priority >= 0 ? o_.rt_priority : fallback;
+    realtime_ = ApplyRealtime(priority);
+    Log("%s", realtime_.message.c_str());
   }
   participant_ = MakeParticipant(o_, std::move(bus));
   diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name);

@@ -38,6 +38,7 @@ struct NodeOptions {
   double deadline_periods =
       10;                    // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
   bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
+  int rt_priority = -1;      // SCHED_FIFO priority; -1: the node's default (realtime.h), 0: off
 };
 
 /// palm's command-line parser (palm/core/flags.h) with the options every node takes.

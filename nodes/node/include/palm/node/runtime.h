@@ -13,6 +13,7 @@
 #include "palm/core/ranges.h"
 #include "palm/core/time.h"
 #include "palm/node/node.h"
+#include "palm/node/realtime.h"
 #include "palm/transport/topics.h"
 
 namespace palm::node {
@@ -82,6 +83,8 @@ class Runtime {
   const NodeOptions& options() const { return o_; }
   bool lockstep() const { return o_.clock == Clock::kLockstep; }
   double period() const { return period_; }
+  /// What realtime scheduling this process got (nothing asked for an in-memory node).
+  const RealtimeResult& realtime() const { return realtime_; }
   /// DEADLINE of the per-cycle streams [s].
   double deadline() const { return deadline_; }
   transport::Participant& participant() { return *participant_; }
@@ -190,6 +193,7 @@ class Runtime {
   void CheckListeners(std::unique_lock<std::mutex>& lock);
 
   NodeOptions o_;
+  RealtimeResult realtime_;
   double period_;
   double deadline_;
   std::function<bool()> stop_;
