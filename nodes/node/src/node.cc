@@ -62,8 +62,9 @@ void Flags::AddNodeOptions(NodeOptions* o) {
         o->best_effort = v == "yes";
       });
   Add("--rt-priority", "N",
-      "SCHED_FIFO priority with memory locked, 1..98, or 0 for the normal scheduler (default: "
-      "world 50, finger 48, coordinator 46, planner 44; a host that refuses is reported)",
+      "SCHED_FIFO priority with memory locked, 1..98, or 0 for the normal scheduler (default "
+      "with --clock realtime: world 50, finger 48, coordinator 46, planner 44; lockstep: 0; a "
+      "host that refuses is reported)",
       [o](const std::string& v) {
         o->rt_priority = static_cast<int>(ParseCount("--rt-priority", v, 0, 98));
       });

@@ -22,7 +22,8 @@ RealtimeResult ApplyRealtime(int priority) {
   RealtimeResult r;
   r.priority = priority;
   if (priority <= 0) {
-    r.message = "realtime scheduling off (--rt-priority 0): normal scheduler";
+    r.message = "normal scheduler (realtime scheduling is asked for by default with the realtime "
+                "clock only; --rt-priority N asks for it)";
     return r;
   }
   sched_param p{};

@@ -27,8 +27,11 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
     // node shares its process with others (tests) and leaves its scheduling alone.
     // PALM_RT_PRIORITY (0..98) replaces the default of every node started in its environment.
     const char* env = std::getenv("PALM_RT_PRIORITY");
-    const int fallback = env != nullptr ? std::clamp(std::atoi(env), 0, 98)
-                                        : DefaultRealtimePriority(o_.name);
+    // A lockstep run goes as fast as its chain allows: at SCHED_FIFO it would starve the host (a
+    // node starting beside it waited 4 s), so only the realtime clock asks by default.
+    const int fallback = env != nullptr                 ? std::clamp(std::atoi(env), 0, 98)
+                         : o_.clock == Clock::kRealtime ? DefaultRealtimePriority(o_.name)
+                                                        : 0;
     const int priority = o_.rt_priority >= 0 ? o_.rt_priority : fallback;
     realtime_ = ApplyRealtime(priority);
     Log("%s", realtime_.message.c_str());

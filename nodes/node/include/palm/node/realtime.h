@@ -8,7 +8,8 @@
 
 namespace palm::node {
 
-/// The default SCHED_FIFO priority of a node, by its name: palm_world 50 (the clock), palm_finger
+/// The default SCHED_FIFO priority of a realtime-clock node (a lockstep run asks for none: it runs
+/// as fast as its chain allows and would starve the host), by its name: palm_world 50 (the clock), palm_finger
 /// 48, palm_coordinator 46, palm_planner 44 (each answers the one before it in the cycle); 0 for
 /// any other process (tools, monitors), which keep the normal scheduler.
 int DefaultRealtimePriority(const std::string& node_name);
