@@ -35,17 +35,27 @@ Process& NodeSet::StartWorld(const std::string& dds, const std::vector<std::stri
   return Start("world", PALM_WORLD_EXE, args);
 }
 
-Process& NodeSet::StartPlanner(const std::string& dds) {
-  return Start("planner", PALM_PLANNER_EXE, {"--dds", dds});
+namespace {
+std::vector<std::string> With(std::vector<std::string> args, const std::vector<std::string>& extra) {
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+}  // namespace
+
+Process& NodeSet::StartPlanner(const std::string& dds, const std::string& name,
+                               const std::vector<std::string>& extra) {
+  return Start(name, PALM_PLANNER_EXE, With({"--dds", dds}, extra));
 }
 
-Process& NodeSet::StartCoordinator(const std::string& dds, const std::string& name) {
-  return Start(name, PALM_COORDINATOR_EXE, {"--dds", dds});
+Process& NodeSet::StartCoordinator(const std::string& dds, const std::string& name,
+                                   const std::vector<std::string>& extra) {
+  return Start(name, PALM_COORDINATOR_EXE, With({"--dds", dds}, extra));
 }
 
-Process& NodeSet::StartFinger(std::uint32_t id, const std::string& dds) {
-  return Start("finger" + std::to_string(id), PALM_FINGER_EXE,
-               {"--id", std::to_string(id), "--dds", dds});
+Process& NodeSet::StartFinger(std::uint32_t id, const std::string& dds,
+                              const std::vector<std::string>& extra, const std::string& name) {
+  return Start(name.empty() ? "finger" + std::to_string(id) : name, PALM_FINGER_EXE,
+               With({"--id", std::to_string(id), "--dds", dds}, extra));
 }
 
 std::string NodeSet::Logs() const {

@@ -27,9 +27,14 @@ class NodeSet {
   ~NodeSet();  // stops every node still running (SIGTERM, then SIGKILL), by PID
 
   Process& StartWorld(const std::string& dds, const std::vector<std::string>& extra = {});
-  Process& StartPlanner(const std::string& dds);
-  Process& StartCoordinator(const std::string& dds, const std::string& name = "coordinator");
-  Process& StartFinger(std::uint32_t id, const std::string& dds);
+  /// `extra`: more flags for the node (e.g. a replica's strength); `name` keys Get() and the log.
+  Process& StartPlanner(const std::string& dds, const std::string& name = "planner",
+                        const std::vector<std::string>& extra = {});
+  Process& StartCoordinator(const std::string& dds, const std::string& name = "coordinator",
+                            const std::vector<std::string>& extra = {});
+  /// `name` empty: "finger<id>".
+  Process& StartFinger(std::uint32_t id, const std::string& dds,
+                       const std::vector<std::string>& extra = {}, const std::string& name = "");
   Process& Get(const std::string& name) { return *nodes_.at(name); }
   /// Every node's log, for failure messages.
   std::string Logs() const;
