@@ -8,3 +8,7 @@ add_test(NAME netns.LauncherTwoHostsRealtime
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/launcher_two_hosts_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(netns.LauncherTwoHostsRealtime PROPERTIES
   LABELS "netns;integration" RUN_SERIAL TRUE TIMEOUT 180 SKIP_RETURN_CODE 77)
+add_test(NAME netns.FingerHostCutOffHoldsReleasesAndRejoins
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/link_down_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} 3)
+set_tests_properties(netns.FingerHostCutOffHoldsReleasesAndRejoins PROPERTIES
+  LABELS "netns;integration;realtime" RUN_SERIAL TRUE TIMEOUT 180 SKIP_RETURN_CODE 77)
