@@ -2,6 +2,7 @@
 # answer from cache) as classes that take timestamped events and return decisions. No DDS, no wall
 # clock: unit-tested with a fake clock.
 add_library(palm_node_core STATIC
+  src/config_file.cc
   src/flags.cc
   src/world_policy.cc
   src/coordinator_policy.cc
@@ -15,6 +16,7 @@ if(BUILD_TESTING)
     tests/world_policy_test.cc
     tests/coordinator_policy_test.cc
     tests/finger_policy_test.cc
+    tests/config_file_test.cc
     tests/flags_test.cc
     tests/json_test.cc
     tests/ranges_test.cc

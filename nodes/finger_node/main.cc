@@ -1,5 +1,6 @@
 // palm_finger --id N: one finger, one process, one DDS participant. Its plant is the simulated
 // world's finger (default), a ModBot board on a serial port, or two DYNAMIXEL servos.
+#include "palm/core/config_file.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/plant/dynamixel_plant.h"
 #include "palm/plant/modbot_plant.h"
@@ -55,7 +56,10 @@ int main(int argc, char** argv) {
       modbot.baud = static_cast<int>(palm::node::ParseCount("--baud", v, 9600, 3000000));
     });
     flags.Add("--plant-config", "FILE", "dynamixel: the finger's servo config (YAML)",
-              [&](const std::string& v) { plant_config = v; });
+              [&](const std::string& v) {
+              palm::core::CheckConfigFile(v);
+              plant_config = v;
+            });
     if (!flags.Parse(argc, argv)) return 0;
     o.node.name = "palm_finger_" + std::to_string(o.id);
     palm::node::SetLogName(o.node.name);

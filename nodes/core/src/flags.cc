@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <sstream>
 #include <stdexcept>
 
 namespace palm::core {
@@ -51,8 +52,9 @@ long ParseInt(const std::string& flag, const std::string& value) {
 double ParseDoubleIn(const std::string& flag, const std::string& value, double min, double max) {
   const double v = ParseDouble(flag, value);
   if (v < min || v > max) {
-    throw std::invalid_argument(flag + ": " + value + " is outside [" + std::to_string(min) + ", " +
-                                std::to_string(max) + "]");
+    std::ostringstream range;
+    range << "[" << min << ", " << max << "]";
+    throw std::invalid_argument(flag + ": " + value + " is outside " + range.str());
   }
   return v;
 }

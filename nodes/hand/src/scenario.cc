@@ -1,10 +1,13 @@
 #include "palm/hand/scenario.h"
 
+#include "palm/core/config_file.h"
+
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <fstream>
+#include <iterator>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <set>
@@ -18,6 +21,148 @@ constexpr double kPi = std::numbers::pi;
 
 [[noreturn]] void Fail(const std::string& where, const std::string& reason) {
   throw std::invalid_argument(where + ": " + reason);
+}
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kMaxFingerCount = sim::kMaxFingers;
+
+// The physical range of every numeric key of a scenario, in one place: a hand of fingers a few
+// centimetres long, an object of grams to kilograms, runs of seconds to a day, gains of a
+// controller that stays stable at 0.1-10 ms steps, with an order of magnitude to spare. A key of
+// fingers[i] is written fingers[].key. `infinite` also takes .inf (a documented meaning).
+constexpr ConfigRange kRanges[] = {
+    // key                                   min      max     open   unit          infinite
+    {"duration",                             0.0,     86400,  true,  "s"},
+    {"time_step",                            1e-4,    0.1,    false, "s"},
+    {"seed",                                 0,       1 << 30, false, ""},
+    {"world.gravity",                        0.0,     100.0,  false, "m/s^2"},
+    {"world.contact_tolerance",              0.0,     0.01,   false, "m"},
+    {"world.stabilization",                  0.0,     1.0,    false, ""},
+    {"world.finger_restitution",             0.0,     1.0,    false, ""},
+    {"world.initial_pose",                   -10.0,   10.0,   false, "m, m, rad"},
+    {"world.object.mass",                    1e-4,    100.0,  false, "kg"},
+    {"world.object.inertia",                 1e-9,    10.0,   false, "kg m^2"},
+    {"world.object.shape.radius",            0.0,     1.0,    true,  "m"},
+    {"world.object.shape.semi_axis_x",       0.0,     1.0,    true,  "m"},
+    {"world.object.shape.semi_axis_y",       0.0,     1.0,    true,  "m"},
+    {"world.object.shape.half_width",        0.0,     1.0,    true,  "m"},
+    {"world.object.shape.half_height",       0.0,     1.0,    true,  "m"},
+    {"world.object.shape.corner_radius",     0.0,     1.0,    false, "m"},
+    {"world.support.until_contacts",         0,       kMaxFingerCount, false, "fingers"},
+    {"world.support.max_time",               0.0,     3600,   false, "s"},
+    {"hand.count",                           1,       kMaxFingerCount, false, "fingers"},
+    {"hand.first_angle",                     -10.0,   10.0,   false, "rad"},
+    {"hand.standoff",                        -0.1,    0.1,    false, "m"},
+    {"hand.start_offset",                    0.0,     0.1,    false, "m"},
+    {"hand.start_clearance",                 0.0,     0.1,    false, "m"},
+    {"hand.finger.linkage.l1",               0.0,     1.0,    true,  "m"},
+    {"hand.finger.linkage.l2",               0.0,     1.0,    true,  "m"},
+    {"hand.finger.linkage.l3",               0.0,     1.0,    true,  "m"},
+    {"hand.finger.linkage.l4",               0.0,     1.0,    true,  "m"},
+    {"hand.finger.linkage.extension",        0.0,     1.0,    false, "m"},
+    {"hand.finger.linkage.ground_length",    0.0,     1.0,    false, "m"},
+    {"hand.finger.linkage.assembly_branch",  -1,      1,      false, "(+1 or -1)"},
+    {"hand.finger.linkage.q1_min",           -10.0,   10.0,   false, "rad"},
+    {"hand.finger.linkage.q1_max",           -10.0,   10.0,   false, "rad"},
+    {"hand.finger.linkage.q4_min",           -10.0,   10.0,   false, "rad"},
+    {"hand.finger.linkage.q4_max",           -10.0,   10.0,   false, "rad"},
+    {"hand.finger.linkage.tau1_max",         0.0,     100.0,  true,  "N m"},
+    {"hand.finger.linkage.tau4_max",         0.0,     100.0,  true,  "N m"},
+    {"hand.finger.mass",                     1e-4,    10.0,   false, "kg"},
+    {"hand.finger.radius",                   0.0,     0.1,    true,  "m"},
+    {"hand.finger.friction",                 0.0,     10.0,   false, "(Coulomb; .inf: sticky)", true},
+    {"hand.finger.max_force",                0.0,     1000.0, true,  "N"},
+    {"hand.finger.control.pd.kp",            0.0,     1e4,    false, "N m/rad"},
+    {"hand.finger.control.pd.kd",            0.0,     1e3,    false, "N m s/rad"},
+    {"planner.pd.kp",                        0.0,     1e6,    false, "N/m, N/m, N m/rad"},
+    {"planner.pd.kd",                        0.0,     1e5,    false, "N s/m, N s/m, N m s/rad"},
+    {"planner.ilqg.horizon",                 1,       200,    false, "steps"},
+    {"planner.ilqg.max_iterations",          1,       1000,   false, ""},
+    {"planner.ilqg.weights.pose",            0.0,     1e9,    false, ""},
+    {"planner.ilqg.weights.velocity",        0.0,     1e9,    false, ""},
+    {"planner.ilqg.weights.control",         0.0,     1e9,    false, ""},
+    {"planner.ilqg.weights.terminal_factor", 0.0,     1e6,    false, ""},
+    {"coordinator.free_damping",             0.0,     1e4,    false, "N s/m"},
+    {"coordinator.break_hold_steps",         0,       100000, false, "steps"},
+    {"coordinator.edge_margin",              -1.0,    0.1,    false, "m (< 0: off)"},
+    {"coordinator.min_holding_contacts",     0,       kMaxFingerCount, false, "fingers"},
+    {"coordinator.break_lift",               0.0,     0.1,    false, "m"},
+    {"coordinator.lift_off_force",           0.0,     1000.0, false, "N"},
+    {"coordinator.settle_steps",             0,       1000000, false, "steps"},
+    {"coordinator.travel_limit",             -1.0,    1.0,    false, "m (< 0: off)"},
+    {"coordinator.clearance",                0.0,     0.1,    false, "m"},
+    {"coordinator.qp.regularization",        0.0,     1e3,    false, ""},
+    {"coordinator.qp.wrench_weights",        0.0,     1e9,    false, ""},
+    {"coordinator.qp.min_normal_force",      0.0,     1000.0, false, "N"},
+    {"coordinator.qp.friction_coefficient",  0.0,     10.0,   false, ""},
+    {"coordinator.qp.max_evaluations",       1,       100000, false, ""},
+    {"coordinator.qp.max_iterations",        1,       100000, false, ""},
+    {"coordinator.field.k_e",                0.0,     1e6,    false, ""},
+    {"coordinator.field.length_scale",       0.0,     10.0,   true,  "m"},
+    {"coordinator.field.k_s",                0.0,     1e6,    false, ""},
+    {"coordinator.field.a",                  0.0,     1e6,    false, ""},
+    {"coordinator.field.k_k",                0.0,     1e6,    false, ""},
+    {"coordinator.field.break_weight",       0.0,     1e6,    true,  ""},
+    {"coordinator.contact_point.lookahead_time", 0.0, 10.0,   false, "s"},
+    {"coordinator.contact_point.blend",      0.0,     1.0,    false, ""},
+    {"reference.pose",                       -10.0,   10.0,   false, "m, m, rad"},
+    {"reference.start_time",                 0.0,     86400,  false, "s"},
+    {"reference.ramp_time",                  0.0,     3600,   false, "s"},
+    {"reference.amplitude",                  -10.0,   10.0,   false, "m, m, rad"},
+    {"reference.frequency",                  0.0,     100.0,  false, "Hz"},
+    {"reference.phase",                      -100.0,  100.0,  false, "rad"},
+    {"reference.radius",                     0.0,     1.0,    false, "m"},
+    {"reference.circle_frequency",           -100.0,  100.0,  false, "Hz"},
+    {"reference.angular_velocity",           -100.0,  100.0,  false, "rad/s"},
+    {"measures.settle_time",                 0.0,     86400,  false, "s"},
+    {"measures.drop_distance",               0.0,     10.0,   true,  "m"},
+    {"fingers[].id",                         0,       kMaxFingerCount - 1, false, ""},
+    {"fingers[].angle",                      -10.0,   10.0,   false, "rad"},
+    {"fingers[].join_time",                  0.0,     86400,  false, "s"},
+    {"fingers[].leave_time",                 0.0,     86400,  true,  "s (.inf: never)", true},
+};
+
+// "fingers[3].angle" -> "fingers[].angle"
+std::string TableKey(const std::string& path) {
+  std::string out;
+  bool in_index = false;
+  for (char c : path) {
+    if (c == '[') {
+      in_index = true;
+      out += "[]";
+    } else if (c == ']') {
+      in_index = false;
+    } else if (!in_index) {
+      out += c;
+    }
+  }
+  return out;
+}
+
+const ConfigRange& RangeOf(const std::string& path) {
+  const std::string key = TableKey(path);
+  for (const ConfigRange& r : kRanges) {
+    if (key == r.key) return r;
+  }
+  throw std::logic_error("scenario key " + key + " has no range in kRanges");
+}
+
+bool InRange(const ConfigRange& r, double v) {
+  if (std::isinf(v)) return r.infinite && v > 0;
+  return (r.open_min ? v > r.min : v >= r.min) && v <= r.max;
+}
+
+std::string Format(double v) {
+  std::ostringstream os;
+  os << v;
+  return os.str();
+}
+
+std::string Describe(const ConfigRange& r) {
+  std::string d = "must be in " + std::string(r.open_min ? "(" : "[") + Format(r.min) + ", " +
+                  Format(r.max) + "]";
+  if (*r.unit != '\0') d += std::string(" ") + r.unit;
+  return d;
 }
 
 // A YAML mapping being read: every key read is marked, Finish() rejects the rest.
@@ -39,42 +184,35 @@ class Section {
     return Has(key) ? node_[key] : YAML::Node();
   }
 
-  void Number(const std::string& key, double* out, double min = -HUGE_VAL, double max = HUGE_VAL,
-              bool strict_min = false) {
+  /// A number within the key's range (kRanges).
+  void Number(const std::string& key, double* out) {
     used_.insert(key);
     if (!Has(key)) return;
+    const ConfigRange& r = RangeOf(Key(key));
     double v = 0.0;
     try {
       v = node_[key].as<double>();
     } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be a number");
+      Fail(Where(key), "must be a number (" + Describe(r) + ")");
     }
-    if (std::isnan(v)) Fail(Where(key), "must not be NaN");
-    if (v < min || (strict_min && v <= min) || v > max) {
-      std::ostringstream os;
-      os << "out of range (" << v << "; must be " << (strict_min ? "> " : ">= ") << min;
-      if (max < HUGE_VAL) os << " and <= " << max;
-      os << ")";
-      Fail(Where(key), os.str());
-    }
+    if (std::isnan(v)) Fail(Where(key), "must not be NaN (" + Describe(r) + ")");
+    if (!InRange(r, v)) Fail(Where(key), "out of range: " + Format(v) + " (" + Describe(r) + ")");
     *out = v;
   }
-  void Positive(const std::string& key, double* out) { Number(key, out, 0.0, HUGE_VAL, true); }
-  void NonNegative(const std::string& key, double* out) { Number(key, out, 0.0); }
 
-  void Integer(const std::string& key, int* out, int min, int max) {
+  /// An integer within the key's range (kRanges).
+  void Integer(const std::string& key, int* out) {
     used_.insert(key);
     if (!Has(key)) return;
-    long long v = 0;
+    const ConfigRange& r = RangeOf(Key(key));
+    double v = 0.0;
     try {
-      v = node_[key].as<long long>();
+      v = node_[key].as<double>();  // then checked whole: 3.5 and 1e300 are refused, not cut
     } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be an integer");
+      Fail(Where(key), "must be an integer (" + Describe(r) + ")");
     }
-    if (v < min || v > max) {
-      Fail(Where(key), "out of range (" + std::to_string(v) + "; must be in " +
-                           std::to_string(min) + ".." + std::to_string(max) + ")");
-    }
+    if (!InRange(r, v)) Fail(Where(key), "out of range: " + Format(v) + " (" + Describe(r) + ")");
+    if (v != std::floor(v)) Fail(Where(key), "must be an integer, not " + Format(v));
     *out = static_cast<int>(v);
   }
   void Bool(const std::string& key, bool* out) {
@@ -95,10 +233,12 @@ class Section {
       Fail(Where(key), "must be a string");
     }
   }
+  /// N numbers, each within the key's range (kRanges).
   template <int N>
-  void Vector(const std::string& key, Eigen::Matrix<double, N, 1>* out, double min = -HUGE_VAL) {
+  void Vector(const std::string& key, Eigen::Matrix<double, N, 1>* out) {
     used_.insert(key);
     if (!Has(key)) return;
+    const ConfigRange& r = RangeOf(Key(key));
     const YAML::Node v = node_[key];
     if (!v.IsSequence() || v.size() != static_cast<std::size_t>(N)) {
       Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
@@ -110,9 +250,9 @@ class Section {
       } catch (const YAML::Exception&) {
         Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
       }
-      if (!std::isfinite(x) || x < min) {
-        Fail(Where(key), "entry " + std::to_string(i) + " must be finite" +
-                             (min > -HUGE_VAL ? " and >= " + std::to_string(min) : ""));
+      if (std::isnan(x) || !InRange(r, x)) {
+        Fail(Where(key), "out of range: entry " + std::to_string(i) + " is " + Format(x) + " (" +
+                             Describe(r) + ")");
       }
       (*out)[i] = x;
     }
@@ -170,32 +310,32 @@ void ReadShape(Section s, sim::ShapeConfig* shape) {
     default:
       break;
   }
-  s.Positive("radius", &shape->radius);
-  s.Positive("semi_axis_x", &shape->semi_axis_x);
-  s.Positive("semi_axis_y", &shape->semi_axis_y);
-  s.Positive("half_width", &shape->half_width);
-  s.Positive("half_height", &shape->half_height);
-  s.NonNegative("corner_radius", &shape->corner_radius);
+  s.Number("radius", &shape->radius);
+  s.Number("semi_axis_x", &shape->semi_axis_x);
+  s.Number("semi_axis_y", &shape->semi_axis_y);
+  s.Number("half_width", &shape->half_width);
+  s.Number("half_height", &shape->half_height);
+  s.Number("corner_radius", &shape->corner_radius);
   s.Finish();
 }
 
 void ReadWorld(Section s, Scenario* sc) {
   sim::WorldConfig& w = sc->world;
-  s.NonNegative("gravity", &w.gravity);
+  s.Number("gravity", &w.gravity);
   s.Bool("gravity_on_fingers", &w.gravity_on_fingers);
-  s.NonNegative("contact_tolerance", &w.contact_tolerance);
-  s.Number("stabilization", &w.stabilization, 0.0, 1.0);
-  s.Number("finger_restitution", &w.finger_restitution, 0.0, 1.0);
+  s.Number("contact_tolerance", &w.contact_tolerance);
+  s.Number("stabilization", &w.stabilization);
+  s.Number("finger_restitution", &w.finger_restitution);
   s.Bool("reach_stops", &w.reach_stops);
   s.Vector<3>("initial_pose", &w.initial_object_pose);
   Section o = s.Child("object");
-  o.Positive("mass", &w.object.mass);
-  o.Positive("inertia", &w.object.inertia);
+  o.Number("mass", &w.object.mass);
+  o.Number("inertia", &w.object.inertia);
   ReadShape(o.Child("shape"), &w.object.shape);
   o.Finish();
   Section sup = s.Child("support");
-  sup.Integer("until_contacts", &sc->support.until_contacts, 0, sim::kMaxFingers);
-  sup.NonNegative("max_time", &sc->support.max_time);
+  sup.Integer("until_contacts", &sc->support.until_contacts);
+  sup.Number("max_time", &sc->support.max_time);
   sup.Finish();
   s.Finish();
 }
@@ -203,25 +343,25 @@ void ReadWorld(Section s, Scenario* sc) {
 void ReadFinger(Section s, FingerSpec* f) {
   Section l = s.Child("linkage");
   sim::LinkageParams& p = f->linkage;
-  l.Positive("l1", &p.l1);
-  l.Positive("l2", &p.l2);
-  l.Positive("l3", &p.l3);
-  l.Positive("l4", &p.l4);
-  l.NonNegative("extension", &p.extension);
-  l.NonNegative("ground_length", &p.ground_length);
-  l.Integer("assembly_branch", &p.assembly_branch, -1, 1);
+  l.Number("l1", &p.l1);
+  l.Number("l2", &p.l2);
+  l.Number("l3", &p.l3);
+  l.Number("l4", &p.l4);
+  l.Number("extension", &p.extension);
+  l.Number("ground_length", &p.ground_length);
+  l.Integer("assembly_branch", &p.assembly_branch);
   if (p.assembly_branch == 0) Fail(l.Where("assembly_branch"), "must be +1 or -1");
   l.Number("q1_min", &p.q1_min);
   l.Number("q1_max", &p.q1_max);
   l.Number("q4_min", &p.q4_min);
   l.Number("q4_max", &p.q4_max);
-  l.Positive("tau1_max", &p.tau1_max);
-  l.Positive("tau4_max", &p.tau4_max);
+  l.Number("tau1_max", &p.tau1_max);
+  l.Number("tau4_max", &p.tau4_max);
   l.Finish();
-  s.Positive("mass", &f->mass);
-  s.Positive("radius", &f->radius);
-  s.NonNegative("friction", &f->friction);
-  s.Positive("max_force", &f->max_force);
+  s.Number("mass", &f->mass);
+  s.Number("radius", &f->radius);
+  s.Number("friction", &f->friction);
+  s.Number("max_force", &f->max_force);
   Section c = s.Child("control");
   c.Bool("bounded_newton", &f->control.use_bounded_newton);
   Section pd = c.Child("pd");
@@ -238,8 +378,8 @@ void ReadFinger(Section s, FingerSpec* f) {
     default:
       break;
   }
-  pd.Vector<2>("kp", &f->control.pd.kp, 0.0);
-  pd.Vector<2>("kd", &f->control.pd.kd, 0.0);
+  pd.Vector<2>("kp", &f->control.pd.kp);
+  pd.Vector<2>("kd", &f->control.pd.kd);
   pd.Finish();
   c.Finish();
   s.Finish();
@@ -257,43 +397,43 @@ void ReadPlanner(Section s, Scenario* sc) {
       break;
   }
   Section pd = s.Child("pd");
-  pd.Vector<3>("kp", &sc->pd.kp, 0.0);
-  pd.Vector<3>("kd", &sc->pd.kd, 0.0);
+  pd.Vector<3>("kp", &sc->pd.kp);
+  pd.Vector<3>("kd", &sc->pd.kd);
   pd.Bool("derivative_from_velocity", &sc->pd.derivative_from_velocity);
   pd.Bool("gravity_feedforward", &sc->pd.gravity_feedforward);
   pd.Bool("acceleration_feedforward", &sc->pd.acceleration_feedforward);
   pd.Finish();
   Section il = s.Child("ilqg");
-  il.Integer("horizon", &sc->ilqg.horizon, 1, 200);
-  il.Integer("max_iterations", &sc->ilqg.solver.max_iterations, 1, 1000);
+  il.Integer("horizon", &sc->ilqg.horizon);
+  il.Integer("max_iterations", &sc->ilqg.solver.max_iterations);
   il.Bool("warm_start", &sc->ilqg.warm_start);
   Section w = il.Child("weights");
-  w.Vector<3>("pose", &sc->ilqg.weights.pose, 0.0);
-  w.Vector<3>("velocity", &sc->ilqg.weights.velocity, 0.0);
-  w.Vector<3>("control", &sc->ilqg.weights.control, 0.0);
-  w.NonNegative("terminal_factor", &sc->ilqg.weights.terminal_factor);
+  w.Vector<3>("pose", &sc->ilqg.weights.pose);
+  w.Vector<3>("velocity", &sc->ilqg.weights.velocity);
+  w.Vector<3>("control", &sc->ilqg.weights.control);
+  w.Number("terminal_factor", &sc->ilqg.weights.terminal_factor);
   w.Finish();
   il.Finish();
   s.Finish();
 }
 
 void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
-  s.NonNegative("free_damping", &c->free_damping);
-  s.Integer("break_hold_steps", &c->break_hold_steps, 0, 100000);
+  s.Number("free_damping", &c->free_damping);
+  s.Integer("break_hold_steps", &c->break_hold_steps);
   s.Number("edge_margin", &c->edge_margin);
-  s.Integer("min_holding_contacts", &c->min_holding_contacts, 0, sim::kMaxFingers);
-  s.NonNegative("break_lift", &c->break_lift);
-  s.NonNegative("lift_off_force", &c->lift_off_force);
-  s.Integer("settle_steps", &c->settle_steps, 0, 1000000);
+  s.Integer("min_holding_contacts", &c->min_holding_contacts);
+  s.Number("break_lift", &c->break_lift);
+  s.Number("lift_off_force", &c->lift_off_force);
+  s.Integer("settle_steps", &c->settle_steps);
   s.Number("travel_limit", &c->travel_limit);
-  s.NonNegative("clearance", &c->clearance);
+  s.Number("clearance", &c->clearance);
   Section qp = s.Child("qp");
-  qp.NonNegative("regularization", &c->qp.regularization);
-  qp.Vector<3>("wrench_weights", &c->qp.wrench_weights, 0.0);
-  qp.NonNegative("min_normal_force", &c->qp.min_normal_force);
-  qp.NonNegative("friction_coefficient", &c->qp.friction_coefficient);
-  qp.Integer("max_evaluations", &c->qp.max_evaluations, 1, 100000);
-  qp.Integer("max_iterations", &c->qp.max_iterations, 1, 100000);
+  qp.Number("regularization", &c->qp.regularization);
+  qp.Vector<3>("wrench_weights", &c->qp.wrench_weights);
+  qp.Number("min_normal_force", &c->qp.min_normal_force);
+  qp.Number("friction_coefficient", &c->qp.friction_coefficient);
+  qp.Integer("max_evaluations", &c->qp.max_evaluations);
+  qp.Integer("max_iterations", &c->qp.max_iterations);
   switch (qp.Choice("solver", {"active_set", "slsqp"})) {
     case 0:
       c->qp.solver = coordinator::QpSolver::kActiveSet;
@@ -306,16 +446,16 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   }
   qp.Finish();
   Section f = s.Child("field");
-  f.NonNegative("k_e", &c->field.k_e);
-  f.Positive("length_scale", &c->field.length_scale);
-  f.NonNegative("k_s", &c->field.k_s);
-  f.NonNegative("a", &c->field.a);
-  f.NonNegative("k_k", &c->field.k_k);
-  f.Positive("break_weight", &c->field.break_weight);
+  f.Number("k_e", &c->field.k_e);
+  f.Number("length_scale", &c->field.length_scale);
+  f.Number("k_s", &c->field.k_s);
+  f.Number("a", &c->field.a);
+  f.Number("k_k", &c->field.k_k);
+  f.Number("break_weight", &c->field.break_weight);
   f.Finish();
   Section cp = s.Child("contact_point");
-  cp.NonNegative("lookahead_time", &c->contact_point.lookahead_time);
-  cp.Number("blend", &c->contact_point.blend, 0.0, 1.0);
+  cp.Number("lookahead_time", &c->contact_point.lookahead_time);
+  cp.Number("blend", &c->contact_point.blend);
   cp.Finish();
   s.Finish();
 }
@@ -338,12 +478,12 @@ void ReadReference(Section s, ReferenceSettings* r) {
       break;
   }
   s.Vector<3>("pose", &r->pose);
-  s.NonNegative("start_time", &r->start_time);
-  s.NonNegative("ramp_time", &r->ramp_time);
+  s.Number("start_time", &r->start_time);
+  s.Number("ramp_time", &r->ramp_time);
   s.Vector<3>("amplitude", &r->amplitude);
-  s.Vector<3>("frequency", &r->frequency, 0.0);
+  s.Vector<3>("frequency", &r->frequency);
   s.Vector<3>("phase", &r->phase);
-  s.NonNegative("radius", &r->radius);
+  s.Number("radius", &r->radius);
   s.Number("circle_frequency", &r->circle_frequency);
   s.Number("angular_velocity", &r->angular_velocity);
   s.Finish();
@@ -357,7 +497,7 @@ void ReadOverrides(const YAML::Node& list, const Section& parent, Scenario* sc) 
     Section s(list[i], "fingers[" + std::to_string(i) + "]", parent.source());
     if (!s.Has("id")) Fail(s.Where("id"), "required");
     int id = 0;
-    s.Integer("id", &id, 0, 1 << 30);
+    s.Integer("id", &id);
     if (id >= sc->layout.count) {
       Fail(s.Where("id"), "unknown finger id " + std::to_string(id) + " (the hand has fingers 0.." +
                               std::to_string(sc->layout.count - 1) + ")");
@@ -368,8 +508,8 @@ void ReadOverrides(const YAML::Node& list, const Section& parent, Scenario* sc) 
     FingerOverride o;
     o.id = static_cast<std::uint32_t>(id);
     s.Number("angle", &o.angle);
-    s.NonNegative("join_time", &o.join_time);
-    s.Number("leave_time", &o.leave_time, 0.0, HUGE_VAL, true);
+    s.Number("join_time", &o.join_time);
+    s.Number("leave_time", &o.leave_time);
     if (!(o.leave_time > o.join_time)) Fail(s.Where("leave_time"), "must be after join_time");
     s.Finish();
     sc->overrides.push_back(o);
@@ -381,6 +521,8 @@ double Smoothstep(double u) {
 }
 
 }  // namespace
+
+std::vector<ConfigRange> ConfigRanges() { return {std::begin(kRanges), std::end(kRanges)}; }
 
 const FingerSpec* Scenario::Finger(std::uint32_t id) const {
   for (const FingerSpec& f : fingers) {
@@ -489,19 +631,19 @@ Scenario ParseScenario(const std::string& text, const std::string& source) {
   Section top(root, "", source);
   top.Text("name", &sc.name);
   if (!top.Has("duration")) Fail(top.Where("duration"), "required");
-  top.Positive("duration", &sc.duration);
-  top.Positive("time_step", &sc.time_step);
+  top.Number("duration", &sc.duration);
+  top.Number("time_step", &sc.time_step);
   int seed = 1;
-  top.Integer("seed", &seed, 0, 1 << 30);
+  top.Integer("seed", &seed);
   sc.seed = static_cast<std::uint64_t>(seed);
   ReadWorld(top.Child("world"), &sc);
   sc.world.time_step = sc.time_step;
   Section hand = top.Child("hand");
-  hand.Integer("count", &sc.layout.count, 1, sim::kMaxFingers);
+  hand.Integer("count", &sc.layout.count);
   hand.Number("first_angle", &sc.layout.first_angle);
   hand.Number("standoff", &sc.layout.standoff);
-  hand.NonNegative("start_offset", &sc.layout.start_offset);
-  hand.NonNegative("start_clearance", &sc.layout.start_clearance);
+  hand.Number("start_offset", &sc.layout.start_offset);
+  hand.Number("start_clearance", &sc.layout.start_clearance);
   ReadFinger(hand.Child("finger"), &sc.finger_defaults);
   hand.Finish();
   ReadOverrides(top.Raw("fingers"), top, &sc);
@@ -509,8 +651,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source) {
   ReadCoordinator(top.Child("coordinator"), &sc.coordinator);
   ReadReference(top.Child("reference"), &sc.reference);
   Section m = top.Child("measures");
-  m.NonNegative("settle_time", &sc.measures.settle_time);
-  m.Positive("drop_distance", &sc.measures.drop_distance);
+  m.Number("settle_time", &sc.measures.settle_time);
+  m.Number("drop_distance", &sc.measures.drop_distance);
   m.Finish();
   top.Finish();
   sc.finger_defaults.control.pd.dt = sc.time_step;
@@ -524,11 +666,8 @@ Scenario ParseScenario(const std::string& text, const std::string& source) {
 }
 
 Scenario LoadScenario(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) Fail(path, "cannot open the file");
-  std::stringstream text;
-  text << in.rdbuf();
-  return ParseScenario(text.str(), path);
+  // A size limit, and no blocking: /dev/zero, a FIFO or a 1 GB file is refused before reading.
+  return ParseScenario(core::ReadConfigFile(path), path);
 }
 
 ReferenceSample SampleReference(const ReferenceSettings& r, double t) {

@@ -2,8 +2,14 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <fstream>
+#include <map>
 #include <string>
+#include <filesystem>
+#include <sys/stat.h>
+#include <unistd.h>
 
 namespace palm::hand {
 namespace {
@@ -61,7 +67,7 @@ reference: {kind: rotation, angular_velocity: 2.5}
 TEST(ScenarioTest, BadFilesNameTheFileTheKeyAndTheReason) {
   EXPECT_NE(LoadError("duration: [1, 2\n").find("test.yaml: malformed YAML"), std::string::npos);
   EXPECT_NE(LoadError("duration: 1\nhand: {finger: {mass: -0.1}}\n")
-                .find("test.yaml: hand.finger.mass: out of range"),
+                .find("test.yaml: hand.finger.mass: out of range: -0.1 (must be in [0.0001, 10] kg)"),
             std::string::npos);
   EXPECT_NE(LoadError("duration: 1\nplaner: {kind: pd}\n").find("test.yaml: planer: unknown key"),
             std::string::npos);
@@ -77,6 +83,104 @@ TEST(ScenarioTest, BadFilesNameTheFileTheKeyAndTheReason) {
             std::string::npos);
   EXPECT_NE(LoadError("duration: abc\n").find("duration: must be a number"), std::string::npos);
   EXPECT_THROW(LoadScenario("/nonexistent/palm.yaml"), std::invalid_argument);
+}
+
+// The YAML text that sets `path` (a ConfigRanges() key) to `value` (a list of `n` for a vector),
+// in a file that is valid otherwise.
+std::string Mutant(const std::string& path, const std::string& value, int n) {
+  std::string v = value;
+  if (n > 1) {
+    v = "[" + value;
+    for (int i = 1; i < n; ++i) v += ", 0";
+    v += "]";
+  }
+  std::string text = path == "duration" ? "" : "duration: 1\n";
+  if (path.rfind("fingers[].", 0) == 0) {
+    const std::string key = path.substr(10);
+    return text + "fingers: [{" + (key == "id" ? "" : "id: 0, ") + key + ": " + v + "}]\n";
+  }
+  std::string open, close;
+  std::size_t from = 0;
+  for (std::size_t dot; (dot = path.find('.', from)) != std::string::npos; from = dot + 1) {
+    open += path.substr(from, dot - from) + ": {";
+    close += "}";
+  }
+  return text + open + path.substr(from) + ": " + v + close + "\n";
+}
+
+// Config mutants with absurd but finite values: every numeric key has a physical range, and a
+// value outside it is refused with the file, the key, the value and the range.
+TEST(ScenarioTest, AbsurdFiniteValuesOfEveryKeyAreRefusedWithTheKeyAndTheRange) {
+  const std::map<std::string, int> vectors = {
+      {"world.initial_pose", 3}, {"hand.finger.control.pd.kp", 2},
+      {"hand.finger.control.pd.kd", 2}, {"planner.pd.kp", 3}, {"planner.pd.kd", 3},
+      {"planner.ilqg.weights.pose", 3}, {"planner.ilqg.weights.velocity", 3},
+      {"planner.ilqg.weights.control", 3}, {"coordinator.qp.wrench_weights", 3},
+      {"reference.pose", 3}, {"reference.amplitude", 3}, {"reference.frequency", 3},
+      {"reference.phase", 3}};
+  const auto ranges = ConfigRanges();
+  EXPECT_GE(ranges.size(), 80u);
+  for (const ConfigRange& r : ranges) {
+    const std::string key = r.key;
+    const int n = vectors.count(key) ? vectors.at(key) : 1;
+    const std::string shown = key.rfind("fingers[].", 0) == 0 ? "fingers[0]." + key.substr(10) : key;
+    for (const char* value : {"1e300", "-1e300"}) {
+      const std::string text = Mutant(key, value, n);
+      const std::string error = LoadError(text);
+      EXPECT_NE(error.find("test.yaml: " + shown + ": out of range: "), std::string::npos)
+          << text << " -> " << error;
+      EXPECT_NE(error.find(value[0] == '-' ? "-1e+300" : "1e+300"), std::string::npos) << error;
+      EXPECT_NE(error.find("must be in "), std::string::npos) << error;
+    }
+    EXPECT_TRUE(r.max > r.min && std::isfinite(r.max) && std::isfinite(r.min)) << key;
+  }
+  // The cases.
+  EXPECT_NE(LoadError("duration: 1\nworld: {object: {mass: 1e300}}\n")
+                .find("world.object.mass: out of range: 1e+300 (must be in [0.0001, 100] kg)"),
+            std::string::npos);
+  EXPECT_NE(LoadError("duration: 1\ntime_step: 10\n")
+                .find("time_step: out of range: 10 (must be in [0.0001, 0.1] s)"),
+            std::string::npos);
+  EXPECT_NE(LoadError("duration: 1e300\n").find("duration: out of range: 1e+300"),
+            std::string::npos);
+  EXPECT_NE(LoadError("duration: 1\ncoordinator: {edge_margin: -1e300}\n")
+                .find("coordinator.edge_margin: out of range: -1e+300 (must be in [-1, 0.1] m"),
+            std::string::npos);
+  EXPECT_NE(LoadError("duration: 1\nhand: {count: 2.5}\n").find("hand.count: must be an integer"),
+            std::string::npos);
+  // Documented infinities are taken; others are not.
+  EXPECT_TRUE(std::isinf(ParseScenario("duration: 1\nhand: {finger: {friction: .inf}}\n", "t")
+                             .fingers[0]
+                             .friction));
+  EXPECT_NE(LoadError("duration: .inf\n").find("duration: out of range: inf"), std::string::npos);
+}
+
+TEST(ScenarioTest, EveryShippedScenarioIsWithinTheRanges) {
+  for (const auto& f : std::filesystem::directory_iterator(PALM_SCENARIO_DIR)) {
+    EXPECT_NO_THROW(LoadScenario(f.path().string())) << f.path();
+  }
+}
+
+// A config that is not a regular file, or too large, is refused at once (it used to hang).
+TEST(ScenarioTest, DevicesFifosAndHugeFilesAreRefusedQuickly) {
+  const auto start = std::chrono::steady_clock::now();
+  try {
+    LoadScenario("/dev/zero");
+    FAIL() << "/dev/zero was taken";
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("/dev/zero: is a character device"), std::string::npos)
+        << e.what();
+  }
+  const std::string dir = (std::filesystem::temp_directory_path() /
+                           ("palm_scenario_" + std::to_string(::getpid()))).string();
+  std::filesystem::create_directories(dir);
+  ASSERT_EQ(::mkfifo((dir + "/fifo.yaml").c_str(), 0600), 0);
+  EXPECT_THROW(LoadScenario(dir + "/fifo.yaml"), std::invalid_argument);
+  { std::ofstream(dir + "/huge.yaml") << "duration: 1\n"; }
+  std::filesystem::resize_file(dir + "/huge.yaml", 1ull << 30);
+  EXPECT_THROW(LoadScenario(dir + "/huge.yaml"), std::invalid_argument);
+  std::filesystem::remove_all(dir);
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(2));
 }
 
 TEST(ScenarioTest, ResizeHandReLaysOutTheFingers) {

@@ -1,8 +1,11 @@
 #include "palm/node/node.h"
 
+#include "palm/core/config_file.h"
 #include "palm/core/quantile.h"
 
 #include <algorithm>
+#include <unistd.h>
+
 #include <csignal>
 #include <cstdarg>
 #include <cstdio>
@@ -29,7 +32,10 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       "udp (UDP only, for network namespaces)",
       [o](const std::string& v) { o->network = v; });
   Add("--qos", "FILE", "QoS profiles (default deploy/dds/palm_qos.xml)",
-      [o](const std::string& v) { o->qos_file = v; });
+      [o](const std::string& v) {
+        core::CheckConfigFile(v);  // the vendor reads it: a device or a FIFO would hang it
+        o->qos_file = v;
+      });
   Add("--clock", "lockstep|realtime",
       "lockstep: the world waits for every live finger each step (deterministic); realtime: the "
       "world steps on the wall clock (default lockstep)",
@@ -42,12 +48,7 @@ void Flags::AddNodeOptions(NodeOptions* o) {
           throw std::invalid_argument("--clock: expected lockstep or realtime, got '" + v + "'");
       });
   Add("--period", "SECONDS", "control period (default: the scenario's time step, 0.005)",
-      [o](const std::string& v) {
-        o->period_s = ParseDouble("--period", v);
-        if (o->period_s < 1e-4 || o->period_s > 1.0) {
-          throw std::invalid_argument("--period: must lie in [0.0001, 1] s");
-        }
-      });
+      [o](const std::string& v) { o->period_s = ParseDoubleIn("--period", v, 1e-4, 1.0); });
   Add("--deadline-periods", "N",
       "DEADLINE of per-cycle streams in periods (default 10; never under 50 ms, 200 ms in "
       "lockstep)",

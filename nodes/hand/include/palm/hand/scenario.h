@@ -139,9 +139,26 @@ struct Scenario {
   void Validate() const;
 };
 
+/// The physical range of a numeric scenario key (YAML path, "fingers[].id" for the list), checked
+/// by the loader: a value outside it is refused with the key, the value and the range. Vectors
+/// (initial_pose, kp, ...) have the range for each entry.
+struct ConfigRange {
+  const char* key;
+  double min;
+  double max;
+  bool open_min;      // (min, max] rather than [min, max]
+  const char* unit;   // and notes
+  bool infinite = false;  // .inf is taken too (friction: sticky; leave_time: never)
+};
+/// Every numeric key's range, as the loader checks them (the one table, in scenario.cc).
+std::vector<ConfigRange> ConfigRanges();
+
 /// Loads a scenario from a YAML file and validates it.
-/// @throws std::invalid_argument "FILE: KEY: reason" for a missing file, malformed YAML, an unknown
-///         key, a value of the wrong type or out of range, or an unknown finger id.
+/// The file is read with a size limit (core::kMaxConfigBytes) and without blocking: a device, a
+/// FIFO or a directory is refused before reading.
+/// @throws std::invalid_argument "FILE: KEY: reason" for a missing file, one that is not a regular
+///         file or too large, malformed YAML, an unknown key, a value of the wrong type or out of
+///         its range (ConfigRanges()), or an unknown finger id.
 Scenario LoadScenario(const std::string& path);
 /// As LoadScenario, from YAML text; `source` names it in error messages.
 Scenario ParseScenario(const std::string& yaml_text, const std::string& source);
