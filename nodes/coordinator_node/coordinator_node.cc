@@ -31,8 +31,8 @@ struct CoordinatorNode::Impl {
                }
              },
          .on_instance_end =
-             [this](const msg::FingerState& key, transport::InstanceEnd) {
-               membership_.Remove(key.finger_id, "state instance gone");
+             [this](const msg::FingerState& key, transport::InstanceEnd end) {
+               membership_.OnInstanceEnd(key.finger_id, end, "state");
              },
          .on_deadline_missed =
              [this](const msg::FingerState* key) {
@@ -151,7 +151,7 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
 
 // The stage's finger set changes on this thread only, between cycles.
 void CoordinatorNode::Impl::ApplyMembership() {
-  const auto [upsert, remove] = membership_.inbox().Take();
+  const auto [upsert, remove] = membership_.Take();
   {
     std::lock_guard lock(rt_.mutex());
     for (std::uint32_t id : remove) book_.Remove(id);
@@ -170,11 +170,14 @@ void CoordinatorNode::Impl::ApplyMembership() {
       node::Log("refused descriptor of finger %u", id);
       if (!book_.IsKnown(id)) {
         book_.ForgetUnknown(id);
-        membership_.inbox().Forget(id);
+        membership_.Forget(id);
       }
       continue;
     }
-    if (!book_.IsKnown(id)) node::Log("finger %u in", id);
+    if (!book_.IsKnown(id)) {
+      node::Log("finger %u in (incarnation %llx on %s)", id,
+                static_cast<unsigned long long>(d.incarnation), d.host.c_str());
+    }
     book_.MarkKnown(id);
   }
 }

@@ -7,6 +7,7 @@ add_library(palm_node_core STATIC
   src/world_policy.cc
   src/coordinator_policy.cc
   src/finger_policy.cc
+  src/membership_policy.cc
 )
 target_include_directories(palm_node_core PUBLIC include)
 target_link_libraries(palm_node_core PUBLIC palm_messages PRIVATE palm_warnings)
@@ -16,6 +17,7 @@ if(BUILD_TESTING)
     tests/world_policy_test.cc
     tests/coordinator_policy_test.cc
     tests/finger_policy_test.cc
+    tests/membership_policy_test.cc
     tests/config_file_test.cc
     tests/flags_test.cc
     tests/json_test.cc

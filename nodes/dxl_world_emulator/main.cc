@@ -20,6 +20,7 @@
 #include "palm/bridge/serial_link.h"
 #include "palm/hand/scenario.h"
 #include "palm/node/runtime.h"
+#include "palm/core/config_file.h"
 #include "palm/nodes/servo_joint_map.h"
 
 namespace {
@@ -64,7 +65,10 @@ int Run(int argc, char** argv) {
   flags.AddNodeOptions(&o);
   flags.Add("--plant-config", "FILE",
             "the finger's servo config (YAML, as palm_finger --plant-config): mapping and model",
-            [&](const std::string& v) { plant_config = v; });
+            [&](const std::string& v) {
+              palm::core::CheckConfigFile(v);
+              plant_config = v;
+            });
   flags.Require("--plant-config");
   flags.Add("--ids", "A,B", "servo ids of joints 1 and 4 (default: the config's)",
             [&](const std::string& v) { ids = ParseIds(v); });
@@ -94,6 +98,20 @@ int Run(int argc, char** argv) {
   bool have_joints = false;
   std::uint64_t step = 0, joint_states = 0;
   auto actuation_writer = rt.Writer(palm::node::topic::kFingerActuation);
+  // The world takes only the actuations of the incarnation holding the id: this board answers for
+  // the finger process that announced finger `id` last.
+  std::uint64_t incarnation = 0;  // under rt.mutex()
+  auto claim_reader = rt.Reader(
+      palm::node::topic::kFingerDescriptor,
+      {.filter =
+           [&](const palm::msg::FingerDescriptor& d) {
+             if (d.finger_id == id) {
+               std::lock_guard lock(rt.mutex());
+               incarnation = d.incarnation;
+             }
+             return false;
+           }},
+      {.deadline = false});
   auto joint_reader =
       rt.Reader(palm::node::topic::kJointState,
                 {.filter = [id](const palm::msg::JointState& js) { return js.finger_id == id; },
@@ -140,6 +158,7 @@ int Run(int argc, char** argv) {
       now_step = step;
       // New goal currents, or a drive current that changed on its own (watchdog, shutdown).
       a.finger_id = id;
+      a.incarnation = incarnation;
       a.step = step;
       for (int j = 0; j < 2; ++j) a.torque[j] = map.ToJointTorque(j, bus.DriveCurrent(eo.ids[j]));
       const bool changed = !any_published || a.torque[0] != published_torque[0] ||

@@ -2,8 +2,12 @@
 
 #include <unistd.h>
 
+#include <atomic>
+#include <random>
+
 #include "palm/core/finger_policy.h"
 #include "palm/core/latest.h"
+#include "palm/core/membership_policy.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
 #include "palm/plant/plant.h"
@@ -14,7 +18,8 @@ namespace {
 /// A finger of palm_world: joint states and torques on palm's DDS topics.
 class SimulatedPlant final : public plant::Plant {
  public:
-  SimulatedPlant(node::Runtime& rt, std::uint32_t id) : rt_(rt), id_(id) {}
+  SimulatedPlant(node::Runtime& rt, std::uint32_t id, std::uint64_t incarnation)
+      : rt_(rt), id_(id), incarnation_(incarnation) {}
 
   plant::Status Configure(msg::FingerDescriptor*) override {
     writer_ = rt_.Writer(node::topic::kFingerActuation);
@@ -39,7 +44,9 @@ class SimulatedPlant final : public plant::Plant {
   }
   plant::Status Write(const msg::FingerActuation& a) override {
     if (!writer_) return plant::Status::kNotActive;
-    return writer_->Write(a) ? plant::Status::kOk : plant::Status::kTimeout;
+    msg::FingerActuation out = a;
+    out.incarnation = incarnation_;  // the world takes only the holder's actuations
+    return writer_->Write(out) ? plant::Status::kOk : plant::Status::kTimeout;
   }
   plant::Status Deactivate() override {
     if (!writer_) return plant::Status::kNotActive;
@@ -55,6 +62,7 @@ class SimulatedPlant final : public plant::Plant {
  private:
   node::Runtime& rt_;
   const std::uint32_t id_;
+  const std::uint64_t incarnation_;
   std::unique_ptr<transport::Writer<msg::FingerActuation>> writer_;
   std::unique_ptr<transport::Reader<msg::JointState>> reader_;
 };
@@ -66,7 +74,8 @@ struct FingerNode::Impl {
        std::function<bool()> stop, std::shared_ptr<transport::InMemoryBus> bus)
       : o_(o),
         stage_(s, o.id),
-        rt_(o.node, s.time_step, std::move(stop), std::move(bus)),
+        rt_(o.node, s.time_step,
+            [this, stop = std::move(stop)] { return yield_.load() || stop(); }, std::move(bus)),
         supervisor_({.safe_after = o.safe_after,
                      .lockstep = rt_.lockstep(),
                      // Realtime: the world applies an actuation for up to one deadline after
@@ -74,7 +83,22 @@ struct FingerNode::Impl {
                      .command_timeout_s = 0.5 * rt_.deadline(),
                      .hold_time_s = o.hold_time_s,
                      .release_time_s = o.release_time_s}),
-        plant_(p ? std::move(p) : std::make_unique<SimulatedPlant>(rt_, o.id)) {
+        incarnation_(core::MakeIncarnation(node::NowNs(), std::random_device{}())),
+        plant_(p ? std::move(p) : std::make_unique<SimulatedPlant>(rt_, o.id, incarnation_)) {
+    // Fencing: this process's claim on the id. Before announcing, the finger looks for another
+    // live incarnation of its id on the descriptor topic (TRANSIENT_LOCAL: every live finger's is
+    // delivered on match) and refuses to start if it finds one (ClaimId); while it is joining,
+    // the later of two processes started together yields (core::OnOwnIdClaimed).
+    claims_reader_ = rt_.Reader(
+        node::topic::kFingerDescriptor,
+        {.filter = [this](const msg::FingerDescriptor& d) {
+          if (d.finger_id == o_.id && d.incarnation != 0 && d.incarnation != incarnation_) {
+            OnOwnIdClaimed(d);
+          }
+          return false;
+        }},
+        {.deadline = false});
+    claims_since_ = std::chrono::steady_clock::now();
     descriptor_writer_ = rt_.Writer(node::topic::kFingerDescriptor, /*deadline=*/false);
     state_writer_ = rt_.Writer(node::topic::kFingerState);
     command_reader_ = rt_.Reader(
@@ -97,15 +121,25 @@ struct FingerNode::Impl {
   int Run();
   void Cycle(const core::FingerSupervisor::Decision& d);
   void Leave();
+  bool ClaimId();
+  void OnOwnIdClaimed(const msg::FingerDescriptor& d);
 
   FingerOptions o_;
   hand::FingerStage stage_;
+  std::atomic<bool> yield_{false};  // another process keeps this id: leave (exit status 1)
+  bool refused_ = false;            // not started: another process held the id
   node::Runtime rt_;
   core::FingerSupervisor supervisor_;  // under rt_.mutex()
   std::uint64_t reannouncements_ = 0;
   core::StepCache<msg::FingerState> state_;
   core::StepCache<msg::FingerActuation> actuation_;
+  const std::uint64_t incarnation_;
+  // Under rt_.mutex(): another live incarnation of this id, as last seen.
+  std::uint64_t other_incarnation_ = 0, other_logged_ = 0;
+  std::string other_host_;
+  std::chrono::steady_clock::time_point claims_since_, announced_at_{};
   std::unique_ptr<plant::Plant> plant_;
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> claims_reader_;
   std::unique_ptr<transport::Writer<msg::FingerDescriptor>> descriptor_writer_;
   std::unique_ptr<transport::Writer<msg::FingerState>> state_writer_;
   std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
@@ -123,10 +157,13 @@ int FingerNode::Impl::Run() {
   descriptor.host = host;
   descriptor.kind = plant_->kind();
   descriptor.stamp_ns = node::NowNs();
+  descriptor.incarnation = incarnation_;
+  if (!ClaimId()) return refused_ ? 1 : 0;  // refused: another process holds the id
   descriptor_writer_->Write(descriptor);
   {
     std::lock_guard lock(rt_.mutex());
     supervisor_.OnAnnounced(std::chrono::steady_clock::now());
+    announced_at_ = std::chrono::steady_clock::now();
   }
   const plant::Status activated = plant_->Activate(
       {.on_joints =
@@ -175,7 +212,55 @@ int FingerNode::Impl::Run() {
     Cycle(d);
   }
   Leave();
-  return 0;
+  return yield_ ? 1 : 0;
+}
+
+// Waits up to kClaimWindow after the descriptor reader was made for another live incarnation of
+// this id; false (with the reason on the log) when one holds it or the node must stop.
+bool FingerNode::Impl::ClaimId() {
+  constexpr double kClaimWindow = 0.25;  // [s] discovery on one network takes 5-20 ms, mostly
+  std::unique_lock lock(rt_.mutex());
+  rt_.WaitUntil(lock, claims_since_ + core::Seconds(kClaimWindow),
+                [&] { return other_incarnation_ != 0; });
+  if (other_incarnation_ != 0) {
+    node::Log("error: finger %u is already live (incarnation %llx on %s): not starting a second "
+              "process with --id %u (this one: incarnation %llx)",
+              o_.id, static_cast<unsigned long long>(other_incarnation_), other_host_.c_str(),
+              o_.id, static_cast<unsigned long long>(incarnation_));
+    refused_ = true;
+    return false;
+  }
+  return !rt_.stopping();
+}
+
+// On the listener thread: a descriptor of this id with another incarnation.
+void FingerNode::Impl::OnOwnIdClaimed(const msg::FingerDescriptor& d) {
+  constexpr double kJoining = 3.0;  // [s] two processes started together see each other by then
+  {
+    std::lock_guard lock(rt_.mutex());
+    const auto now = std::chrono::steady_clock::now();
+    const double since =
+        announced_at_ == std::chrono::steady_clock::time_point{} ? -1.0
+                                                                 : core::ToSeconds(now - announced_at_);
+    other_incarnation_ = d.incarnation;
+    other_host_ = d.host;
+    const auto verdict = core::OnOwnIdClaimed(incarnation_, d.incarnation, since, kJoining);
+    if (verdict == core::SelfClaim::kYield && !yield_) {
+      node::Log("error: finger %u is claimed by an earlier process too (incarnation %llx on %s); "
+                "this one (incarnation %llx) gives the id up and leaves",
+                o_.id, static_cast<unsigned long long>(d.incarnation), d.host.c_str(),
+                static_cast<unsigned long long>(incarnation_));
+      yield_ = true;
+    } else if (verdict == core::SelfClaim::kKeep && other_logged_ != d.incarnation) {
+      other_logged_ = d.incarnation;
+      ++rt_.counters().rejected;
+      node::Log("incarnation %llx on %s claims finger %u too: this finger (incarnation %llx) is "
+                "in use and keeps running; the hand fences the other",
+                static_cast<unsigned long long>(d.incarnation), d.host.c_str(), o_.id,
+                static_cast<unsigned long long>(incarnation_));
+    }
+  }
+  rt_.Notify();
 }
 
 void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
@@ -203,6 +288,7 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
   if (d.sense) {
     if (!state_.Holds(d.joints.step)) {
       msg::FingerState s = stage_.Sense(d.joints);
+      s.incarnation = incarnation_;
       s.deadline_misses_in_row = d.misses_in_row;
       if (d.phase == core::FingerPhase::kSafe) s.mode = msg::FingerMode::kSafe;
       s.stamp_ns = node::NowNs();
@@ -241,6 +327,7 @@ void FingerNode::Impl::Leave() {
       case core::FingerSupervisor::LeaveAction::kAnnounceLeaving: {
         msg::FingerState leaving = state_.value();
         leaving.finger_id = o_.id;
+        leaving.incarnation = incarnation_;
         leaving.mode = msg::FingerMode::kLeaving;
         leaving.stamp_ns = node::NowNs();
         state_writer_->Write(leaving);

@@ -128,6 +128,20 @@ int Run(int argc, char** argv) {
   bool have_joints = false;
   std::uint64_t step = 0, joint_states = 0;
   auto actuation_writer = rt.Writer(palm::node::topic::kFingerActuation);
+  // The world takes only the actuations of the incarnation holding the id: this board answers for
+  // the finger process that announced finger `id` last.
+  std::uint64_t incarnation = 0;  // under rt.mutex()
+  auto claim_reader = rt.Reader(
+      palm::node::topic::kFingerDescriptor,
+      {.filter =
+           [&](const palm::msg::FingerDescriptor& d) {
+             if (d.finger_id == id) {
+               std::lock_guard lock(rt.mutex());
+               incarnation = d.incarnation;
+             }
+             return false;
+           }},
+      {.deadline = false});
   auto joint_reader = rt.Reader(
       palm::node::topic::kJointState,
       {.filter = [id](const palm::msg::JointState& js) { return js.finger_id == id; },
@@ -164,6 +178,7 @@ int Run(int argc, char** argv) {
       const bool changed = !any_published || tau != published_torque;
       publish = have_joints && (commands != commands_seen || changed);
       a.finger_id = id;
+      a.incarnation = incarnation;
       // The step of the command these torques follow (its command_seq is that step's low 32
       // bits), nearest below the newest joint state's.
       a.step = (step & ~0xFFFFFFFFull) | board.last_command_seq();

@@ -38,6 +38,7 @@ struct WorldNode::Impl {
         node::topic::kFingerActuation,
         {.on_sample =
              [this](const msg::FingerActuation& a) {
+               if (!membership_.PassActuation(a)) return;  // another incarnation's
                switch (book_.OnActuation(a, SteadyClock::now())) {
                  case core::ActuationBook::Accepted::kNoSuchFinger:
                    node::Refuse(rt_.counters(), "refused an actuation of finger %u: no such finger",
@@ -65,13 +66,26 @@ struct WorldNode::Impl {
         {.filter = [this](const msg::FingerState& st) { return membership_.PassState(st); },
          .on_sample =
              [this](const msg::FingerState& st) {
-               if (book_.IsLive(st.finger_id)) states_[st.finger_id] = st;
+               if (book_.IsLive(st.finger_id)) {
+                 states_[st.finger_id] = st;
+               } else if (Unknown(st.finger_id)) {
+                 node::Refuse(rt_.counters(), "refused a finger state of finger %u: no such finger",
+                              st.finger_id);
+               }
              }},
         {.deadline = false, .profile = topics::kMonitorProfile});
     command_reader_ = rt_.Reader(node::topic::kFingerCommand,
                                  {.on_sample =
                                       [this](const msg::FingerCommand& c) {
-                                        if (!book_.IsLive(c.finger_id)) return;
+                                        if (!book_.IsLive(c.finger_id)) {
+                                          if (Unknown(c.finger_id)) {
+                                            node::Refuse(rt_.counters(),
+                                                         "refused a command of finger %u: no "
+                                                         "such finger",
+                                                         c.finger_id);
+                                          }
+                                          return;
+                                        }
                                         commands_[c.finger_id] = c;
                                         book_.OnCommanded(c.finger_id);
                                       }},
@@ -93,6 +107,13 @@ struct WorldNode::Impl {
   }
 
   int Run();
+  /// Under rt_.mutex(): a sample of finger `id` names no finger of the hand (not live, not being
+  /// admitted, not gone within the last second: those are in flight, not bad input).
+  bool Unknown(std::uint32_t id) const {
+    if (membership_.Holder(id) != 0) return false;
+    auto it = gone_.find(id);
+    return it == gone_.end() || SteadyClock::now() - it->second > std::chrono::seconds(1);
+  }
   bool WaitForStart(std::size_t fingers);
   void ApplyMembership();
   void Publish(bool repeat);
@@ -117,6 +138,7 @@ struct WorldNode::Impl {
   msg::ObjectReference reference_;
   std::map<std::uint32_t, msg::FingerState> states_;
   std::map<std::uint32_t, msg::FingerCommand> commands_;
+  std::map<std::uint32_t, SteadyClock::time_point> gone_;  // when each finger left
   std::map<std::string, msg::NodeDiagnostics> reports_;
   // The loop's own:
   core::RealtimeTicker ticker_;
@@ -214,11 +236,12 @@ bool WorldNode::Impl::WaitForStart(std::size_t fingers) {
 
 // Fingers join and leave between steps only.
 void WorldNode::Impl::ApplyMembership() {
-  const auto [add, remove] = membership_.inbox().Take();
+  const auto [add, remove] = membership_.Take();
   for (std::uint32_t id : remove) {
     stage_.RemoveFinger(id);
     std::lock_guard lock(rt_.mutex());
     book_.Leave(id);
+    gone_[id] = SteadyClock::now();
     states_.erase(id);
     commands_.erase(id);
   }
@@ -226,14 +249,15 @@ void WorldNode::Impl::ApplyMembership() {
     std::lock_guard lock(rt_.mutex());
     if (book_.IsLive(id)) continue;  // a re-announcement
     if (!stage_.AddFinger(d)) {
-      membership_.inbox().Forget(id);
+      membership_.Forget(id);
       ++rt_.counters().rejected;
       node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
       continue;
     }
     book_.Join(id);
-    node::Log("finger %u in (%s on %s)", id,
-              d.kind == msg::FingerKind::kSimulated ? "simulated" : "hardware", d.host.c_str());
+    node::Log("finger %u in (%s on %s, incarnation %llx)", id,
+              d.kind == msg::FingerKind::kSimulated ? "simulated" : "hardware", d.host.c_str(),
+              static_cast<unsigned long long>(d.incarnation));
   }
 }
 

@@ -32,3 +32,10 @@ target_compile_definitions(palm_inprocess_tests PRIVATE PALM_SOURCE_DIR="${PROJE
 target_link_libraries(palm_inprocess_tests PRIVATE palm_node_set palm_world_node palm_planner_node_lib
   palm_coordinator_node_lib palm_finger_node GTest::gtest_main palm_warnings)
 gtest_discover_tests(palm_inprocess_tests PROPERTIES LABELS integration TIMEOUT 120)
+
+# Membership (fencing of finger ids: duplicates, phantoms), multi-process: label integration.
+add_executable(palm_membership_tests membership_test.cc)
+target_compile_definitions(palm_membership_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(palm_membership_tests PRIVATE palm_node_set palm_hand GTest::gtest_main
+  palm_warnings)
+gtest_discover_tests(palm_membership_tests PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)

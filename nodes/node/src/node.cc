@@ -112,7 +112,16 @@ bool StopRequested() {
 
 void Refuse(Counters& counters, const char* format, ...) {
   const std::uint64_t n = ++counters.rejected;
-  if (n > 10 && n % 1000 != 0) return;
+  // Each kind of refusal (its format) is logged its first 10 times, then every 1000th time: a
+  // flood of one kind neither floods the log nor hides another kind.
+  std::uint64_t of_kind = 0;
+  {
+    static std::mutex mutex;
+    static std::map<const char*, std::uint64_t> kinds;
+    std::lock_guard lock(mutex);
+    of_kind = ++kinds[format];
+  }
+  if (of_kind > 10 && of_kind % 1000 != 0) return;
   char text[512];
   va_list args;
   va_start(args, format);

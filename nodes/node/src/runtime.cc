@@ -84,8 +84,9 @@ msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
   return d;
 }
 
-Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescriptor&)> on_announce)
-    : rt_(rt) {
+Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescriptor&)> on_announce,
+                       core::MembershipSettings settings)
+    : rt_(rt), claims_(settings) {
   descriptors_ = rt_.Reader(
       topic::kFingerDescriptor,
       {.filter =
@@ -98,16 +99,84 @@ Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescript
                Refuse(rt_.counters(), "refused a descriptor: %s", e.what());
                return false;
              }
-             inbox_.Announce(d);
-             if (on_announce) on_announce(d);
-             rt_.Notify();
+             Announce(d, on_announce);
              return false;
            },
        .on_instance_end =
-           [this](const msg::FingerDescriptor& key, transport::InstanceEnd) {
-             Remove(key.finger_id, "descriptor gone");
+           [this](const msg::FingerDescriptor& key, transport::InstanceEnd end) {
+             OnInstanceEnd(key.finger_id, end, "descriptor");
            }},
       {.deadline = false});
+}
+
+void Membership::Announce(const msg::FingerDescriptor& d,
+                          const std::function<void(const msg::FingerDescriptor&)>& on_announce) {
+  const auto inc = static_cast<unsigned long long>(d.incarnation);
+  {
+    std::lock_guard lock(mutex_);
+    const auto r = claims_.OnDescriptor(d.finger_id, d.incarnation,
+                                        std::chrono::steady_clock::now());
+    const auto holder = static_cast<unsigned long long>(r.holder);
+    switch (r.verdict) {
+      case core::FingerClaims::Announce::kNoIncarnation:
+        Refuse(rt_.counters(), "refused the descriptor of finger %u from %s: no incarnation",
+               d.finger_id, d.host.c_str());
+        return;
+      case core::FingerClaims::Announce::kRefuse:
+        Refuse(rt_.counters(),
+               "refused finger %u's descriptor of incarnation %llx (host %s): finger %u is live "
+               "as incarnation %llx (heard %.3f s ago)",
+               d.finger_id, inc, d.host.c_str(), d.finger_id, holder, r.holder_silent_s);
+        return;
+      case core::FingerClaims::Announce::kAdmit:
+        Log("finger %u claimed by incarnation %llx on %s: admitted (nobody held it)", d.finger_id,
+            inc, d.host.c_str());
+        break;
+      case core::FingerClaims::Announce::kTakeOver:
+        Log("finger %u claimed by incarnation %llx on %s: admitted, its holder %llx silent for "
+            "%.3f s",
+            d.finger_id, inc, d.host.c_str(), holder, r.holder_silent_s);
+        break;
+      case core::FingerClaims::Announce::kRefresh: break;
+    }
+    inbox_.Announce(d);
+  }
+  if (on_announce) on_announce(d);
+  rt_.Notify();
+}
+
+FingerInbox::Changes Membership::Take() {
+  {
+    std::lock_guard lock(mutex_);
+    for (std::uint32_t id : claims_.Expire(std::chrono::steady_clock::now())) {
+      inbox_.Remove(id, "disposed, and its incarnation silent since");
+    }
+  }
+  return inbox_.Take();
+}
+
+void Membership::Forget(std::uint32_t id) {
+  std::lock_guard lock(mutex_);
+  claims_.Forget(id);
+  inbox_.Forget(id);
+}
+
+void Membership::OnInstanceEnd(std::uint32_t id, transport::InstanceEnd end, const char* what) {
+  {
+    std::lock_guard lock(mutex_);
+    if (end == transport::InstanceEnd::kNoWriters) {
+      if (!claims_.OnNoWriters(id)) return;
+      inbox_.Remove(id, (std::string(what) + " gone (no writer left)").c_str());
+    } else {
+      // Disposal carries no incarnation: a refused duplicate that leaves disposes the same
+      // instance as the holder. The holder keeps the id while it is heard.
+      if (!claims_.OnDisposed(id, std::chrono::steady_clock::now())) return;
+      Log("finger %u: its %s was disposed; incarnation %llx keeps the id while it is heard", id,
+          what, static_cast<unsigned long long>(claims_.Holder(id)));
+      return;
+    }
+  }
+  rt_.Notify();
 }
 
 void Membership::Remove(std::uint32_t id, const char* why) {
@@ -116,9 +185,57 @@ void Membership::Remove(std::uint32_t id, const char* why) {
 }
 
 bool Membership::PassState(const msg::FingerState& s) {
-  if (s.mode != msg::FingerMode::kLeaving) return true;
-  Remove(s.finger_id, "finger leaving");
+  const bool leaving = s.mode == msg::FingerMode::kLeaving;
+  core::FingerClaims::Sample r;
+  std::uint64_t holder = 0;
+  {
+    std::lock_guard lock(mutex_);
+    r = claims_.OnSample(s.finger_id, s.incarnation, leaving, std::chrono::steady_clock::now());
+    holder = claims_.Holder(s.finger_id);
+  }
+  switch (r) {
+    case core::FingerClaims::Sample::kPass: return true;
+    case core::FingerClaims::Sample::kNotMember: return !leaving;
+    case core::FingerClaims::Sample::kLeave: Remove(s.finger_id, "finger leaving"); return false;
+    case core::FingerClaims::Sample::kOtherIncarnation:
+      if (leaving) {
+        Refuse(rt_.counters(),
+               "refused a LEAVING state of finger %u from incarnation %llx: finger %u is held by "
+               "incarnation %llx, which stays",
+               s.finger_id, static_cast<unsigned long long>(s.incarnation), s.finger_id,
+               static_cast<unsigned long long>(holder));
+      } else {
+        Refuse(rt_.counters(),
+               "refused a state of finger %u from incarnation %llx: finger %u is held by "
+               "incarnation %llx",
+               s.finger_id, static_cast<unsigned long long>(s.incarnation), s.finger_id,
+               static_cast<unsigned long long>(holder));
+      }
+      return false;
+  }
   return false;
+}
+
+bool Membership::PassActuation(const msg::FingerActuation& a) {
+  core::FingerClaims::Sample r;
+  std::uint64_t holder = 0;
+  {
+    std::lock_guard lock(mutex_);
+    r = claims_.OnSample(a.finger_id, a.incarnation, false, std::chrono::steady_clock::now());
+    holder = claims_.Holder(a.finger_id);
+  }
+  if (r != core::FingerClaims::Sample::kOtherIncarnation) return true;
+  Refuse(rt_.counters(),
+         "refused an actuation of finger %u from incarnation %llx: finger %u is held by "
+         "incarnation %llx",
+         a.finger_id, static_cast<unsigned long long>(a.incarnation), a.finger_id,
+         static_cast<unsigned long long>(holder));
+  return false;
+}
+
+std::uint64_t Membership::Holder(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  return claims_.Holder(id);
 }
 
 }  // namespace palm::node

@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 
+#include "palm/core/membership_policy.h"
 #include "palm/core/ranges.h"
 #include "palm/core/time.h"
 #include "palm/node/node.h"
@@ -207,23 +208,44 @@ class Runtime {
   std::unique_ptr<Diagnostics> diagnostics_;
 };
 
-/// The finger set's changes as the hand's nodes learn them: announcements on the descriptor topic
-/// and a descriptor's end go to a FingerInbox; a state of mode LEAVING (which crosses vendors,
-/// unlike disposal) removes its finger. The world and the coordinator apply the inbox's changes
-/// between their cycles.
+/// The finger set's changes as the hand's nodes learn them, with one membership decision
+/// (core::FingerClaims) that the world and the coordinator both take from the same events:
+/// announcements on the descriptor topic (validated by hand::ValidateDescriptor, then claimed by
+/// their incarnation), finger states (a LEAVING state of the holder removes its finger; another
+/// incarnation's states and LEAVING are refused and counted), actuations (the world: another
+/// incarnation's refused and counted) and instance ends (every writer gone removes the finger; a
+/// disposal, which carries no incarnation, removes it only when the holder stays silent after it).
+/// The admitted changes go to a FingerInbox, which the node applies between its cycles (Take()).
 class Membership {
  public:
-  /// `on_announce` runs on the listener thread after the inbox took the descriptor.
+  /// `on_announce` runs on the listener thread after the inbox took an admitted descriptor.
   explicit Membership(Runtime& rt,
-                      std::function<void(const msg::FingerDescriptor&)> on_announce = {});
+                      std::function<void(const msg::FingerDescriptor&)> on_announce = {},
+                      core::MembershipSettings settings = {});
   FingerInbox& inbox() { return inbox_; }
-  void Remove(std::uint32_t id, const char* why);
-  /// The filter of a finger-state reader: false, with the finger removed, for a LEAVING state.
+  /// The changes since the last call (the fingers disposed and silent since are removed first).
+  FingerInbox::Changes Take();
+  /// The node refused the finger's descriptor (its stage could not use it): the id is free again.
+  void Forget(std::uint32_t id);
+  /// An instance of the finger (its descriptor, its state) ended.
+  void OnInstanceEnd(std::uint32_t id, transport::InstanceEnd end, const char* what);
+  /// The filter of a finger-state reader: false for a LEAVING state (the holder's removes its
+  /// finger) and for another incarnation's state (refused and counted).
   bool PassState(const msg::FingerState& s);
+  /// An actuation: false, refused and counted, when another incarnation holds its finger id.
+  bool PassActuation(const msg::FingerActuation& a);
+  /// The incarnation holding `id`, 0 when none.
+  std::uint64_t Holder(std::uint32_t id) const;
 
  private:
+  void Announce(const msg::FingerDescriptor& d,
+                const std::function<void(const msg::FingerDescriptor&)>& on_announce);
+  void Remove(std::uint32_t id, const char* why);
+
   Runtime& rt_;
   FingerInbox inbox_;
+  mutable std::mutex mutex_;  // claims_ (taken before the inbox's)
+  core::FingerClaims claims_;
   std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptors_;
 };
 
