@@ -179,6 +179,10 @@ int WorldNode::Impl::Run() {
             std::string(transport::ToString(o_.node.backend)).c_str(), o_.node.domain_id,
             rt_.lockstep() ? "lockstep" : "realtime");
   if (!WaitForStart(static_cast<std::size_t>(wait))) {
+    if (rt_.stopping()) {
+      node::Log("stopped while waiting for the node set, before the first step");
+      return 0;
+    }
     node::Log("error: the node set did not come up within %.0f s", o_.start_timeout_s);
     return 1;
   }

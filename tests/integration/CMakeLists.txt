@@ -33,9 +33,23 @@ target_link_libraries(palm_inprocess_tests PRIVATE palm_node_set palm_world_node
   palm_coordinator_node_lib palm_finger_node GTest::gtest_main palm_warnings)
 gtest_discover_tests(palm_inprocess_tests PROPERTIES LABELS integration TIMEOUT 120)
 
-# Membership (fencing of finger ids: duplicates, phantoms), multi-process: label integration.
+# Membership (fencing of finger ids: duplicates, phantoms) and start-up (bounded config files and
+# flags, SIGTERM at start-up), multi-process: label integration.
 add_executable(palm_membership_tests membership_test.cc)
 target_compile_definitions(palm_membership_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 target_link_libraries(palm_membership_tests PRIVATE palm_node_set palm_hand GTest::gtest_main
   palm_warnings)
 gtest_discover_tests(palm_membership_tests PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
+
+add_executable(palm_startup_tests startup_test.cc)
+target_compile_definitions(palm_startup_tests PRIVATE
+  PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  PALM_WORLD_EXE="$<TARGET_FILE:palm_world>"
+  PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner_node>"
+  PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator_node>"
+  PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
+  PALM_RUN_EXE="$<TARGET_FILE:palm_run>")
+target_link_libraries(palm_startup_tests PRIVATE palm_test_support GTest::gtest_main palm_warnings)
+add_dependencies(palm_startup_tests palm_world palm_planner_node palm_coordinator_node palm_finger
+  palm_run)
+gtest_discover_tests(palm_startup_tests PROPERTIES LABELS integration TIMEOUT 120)

@@ -76,8 +76,19 @@ std::string g_log_name = "palm";
 std::mutex g_log_mutex;
 std::atomic<bool> g_stop{false};
 
+// A node ends within kStopGrace of the first stop signal whatever it is doing (start-up, a wait
+// in a vendor's library): the signal arms an alarm that ends the process if it is still running.
+constexpr unsigned kStopGrace = 5;  // [s]
+
 void HandleSignal(int) {
-  g_stop = true;
+  if (!g_stop.exchange(true)) ::alarm(kStopGrace);
+}
+
+void HandleAlarm(int) {
+  static const char kMessage[] =
+      "palm: the node did not end within 5 s of its stop signal: exiting now\n";
+  [[maybe_unused]] const ssize_t n = ::write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+  ::_exit(1);
 }
 }  // namespace
 
@@ -104,6 +115,10 @@ void InstallStopHandlers() {
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);
   sigaction(SIGTERM, &sa, nullptr);
+  struct sigaction alarm_action = {};
+  alarm_action.sa_handler = HandleAlarm;
+  sigemptyset(&alarm_action.sa_mask);
+  sigaction(SIGALRM, &alarm_action, nullptr);
 }
 
 bool StopRequested() {
