@@ -218,7 +218,9 @@ int FingerNode::Impl::Run() {
 // Waits up to kClaimWindow after the descriptor reader was made for another live incarnation of
 // this id; false (with the reason on the log) when one holds it or the node must stop.
 bool FingerNode::Impl::ClaimId() {
-  constexpr double kClaimWindow = 0.25;  // [s] discovery on one network takes 5-20 ms, mostly
+  // [s] discovery on one network takes 5-20 ms, mostly; a finger that joins must be used within a
+  // second, so the window is short: a duplicate it misses yields after announcing (OnOwnIdClaimed)
+  constexpr double kClaimWindow = 0.1;
   std::unique_lock lock(rt_.mutex());
   rt_.WaitUntil(lock, claims_since_ + core::Seconds(kClaimWindow),
                 [&] { return other_incarnation_ != 0; });
