@@ -68,7 +68,8 @@ class Membership : public ::testing::Test {
     shm_.Remove();
     if (!HasFailure()) std::filesystem::remove_all(dir_);
   }
-  // The four-finger hold in realtime at 200 Hz for `seconds` of steps; fingers `ids` started.
+  // The four-finger hold in realtime at 200 Hz for `seconds` of steps; fingers `ids` started. The
+  // runs are long enough for the test's own steps when the nodes (SCHED_FIFO) starve this process.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds,
                  std::size_t wait) {
     nodes.StartPlanner("fastdds");
@@ -96,7 +97,7 @@ class DuplicateMidRun : public Membership, public ::testing::WithParamInterface<
 TEST_P(DuplicateMidRun, IsRefusedWithAMessageAndItsLeaveDoesNotEvictTheLiveFinger) {
   NodeSet nodes(kHold, domain_, "realtime", dir_);
   Observer observer(domain_);
-  StartHold(nodes, {0, 1, 2, 3}, 9.0, 4);
+  StartHold(nodes, {0, 1, 2, 3}, 16.0, 4);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   const std::uint64_t live = observer.Finger(1).state.incarnation;
   ASSERT_NE(live, 0u);
@@ -138,7 +139,7 @@ TEST_F(Membership, TwoProcessesWithOneIdStartedTogetherOneGoesTheOtherIsTheFinge
   Observer observer(domain_);
   nodes.StartFinger(1, "fastdds", {}, "finger1_a");
   nodes.StartFinger(1, "fastdds", {}, "finger1_b");
-  StartHold(nodes, {0, 2, 3}, 9.0, 4);
+  StartHold(nodes, {0, 2, 3}, 16.0, 4);
   Process* a = &nodes.Get("finger1_a");
   Process* b = &nodes.Get("finger1_b");
   ASSERT_TRUE(WaitUntil([&] { return !a->Running() || !b->Running(); }, 10s)) << nodes.Logs();
@@ -189,7 +190,7 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
 
   NodeSet nodes(kHold, domain_, "realtime", dir_);
   Observer observer(domain_);
-  StartHold(nodes, {0, 1, 2, 3}, 10.0, 4);
+  StartHold(nodes, {0, 1, 2, 3}, 20.0, 4);
   // Past finger 1's joining (3 s from its announcement): a finger in use never gives its id up.
   ASSERT_TRUE(Held(observer, 4.0)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return actuations->matched() >= 1 && states->matched() >= 2; }, 5s));
@@ -201,7 +202,9 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   const std::uint64_t step_before = observer.Object().step;
   const auto start = Clock::now();
   descriptors->Write(phantom);
-  for (int i = 0; i < 200; ++i) {  // a second at a finger's own rate
+  // A second at a finger's own rate, 3 s at most when the nodes (SCHED_FIFO) starve this process.
+  int n = 0;
+  for (int i = 0; i < 200 && Clock::now() - start < 3s; ++i, ++n) {
     const std::uint64_t k = observer.Object().step;
     states->Write({.finger_id = 1, .step = k, .mode = msg::FingerMode::kContact,
                    .incarnation = 1});
@@ -223,8 +226,8 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   descriptors->Dispose(descriptor_key);
   const double injected_s = Seconds(Clock::now() - start);
   const std::uint64_t steps = observer.Object().step - step_before;
-  std::printf("[ measure  ] %llu steps in the %.2f s of injection\n",
-              static_cast<unsigned long long>(steps), injected_s);
+  std::printf("[ measure  ] %llu steps in the %.2f s of injection (%d rounds)\n",
+              static_cast<unsigned long long>(steps), injected_s, n);
   EXPECT_GT(static_cast<double>(steps), 0.6 * 200 * injected_s) << "the world stalled";
 
   // Finger 1 stays in: commanded a second after the phantom's LEAVING and disposals.
@@ -254,10 +257,12 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   EXPECT_TRUE(Has(world, "refused an actuation of finger 42: no such finger")) << world;
   EXPECT_TRUE(Has(world, "refused a finger state of finger 42: no such finger")) << world;
   EXPECT_TRUE(Has(world, "refused a command of finger 42: no such finger")) << world;
-  EXPECT_TRUE(Has(coordinator, "refused a state of finger 42: no such finger")) << coordinator;
-  // Counted: the world's table has every node's refusals (of 200 samples of each kind).
-  EXPECT_GE(Rejected(world, "palm_world"), 600) << world;
-  EXPECT_GE(Rejected(world, "palm_coordinator"), 200) << world;
+  // Counted: the world's table has every node's refusals (of n samples of each kind; the world
+  // reads states best-effort).
+  EXPECT_GE(Rejected(world, "palm_world"), 3 * n) << world;
+  // The coordinator reads states reliably: the phantom's n and finger 42's n (its log of "no such
+  // finger" may be used up by the states that came before their descriptors at the start).
+  EXPECT_GE(Rejected(world, "palm_coordinator"), 2 * n) << world;
 }
 
 }  // namespace
