@@ -104,6 +104,48 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
+    <!-- Hot standby: the liveliness of a writer of the wrench and finger-command streams is MANUAL_BY_TOPIC
+         with a lease of 50 ms (the realtime per-cycle DEADLINE): only writing asserts it, so a replica whose
+         loop stops writing (killed, frozen, stuck) loses ownership at the readers of both vendors within the
+         lease. Measured: a Cyclone 0.10 reader passes ownership on at the owner's liveliness lease only,
+         never at a missed deadline (with the AUTOMATIC 500 ms lease of the other profiles: 500 ms after a
+         SIGKILL, never while a live owner stops writing); a Fast DDS 2.9 reader passes it on at its deadline.
+         A replica writes every period, so the lease costs no traffic of its own (AUTOMATIC liveliness would
+         need announcements more often than the lease). -->
+    <!-- hot standby (the wrench and finger-command streams): as palm.cycle.reliable, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
+    <data_writer profile_name="palm.cycle.reliable.exclusive">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <!-- Fast DDS only: heartbeats every 5 ms so a lost sample is repaired well within the deadline
+           (the default is 3 s; Cyclone repairs on its own schedule) -->
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>5000000</nanosec></heartbeatPeriod>
+        <nackResponseDelay><sec>0</sec><nanosec>0</nanosec></nackResponseDelay>
+      </times>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>20000000</nanosec></announcement_period></liveliness>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownershipStrength><value>1</value></ownershipStrength>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
+    <!-- hot standby (the wrench and finger-command streams): as palm.cycle.best_effort, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
+    <data_writer profile_name="palm.cycle.best_effort.exclusive">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <liveliness><kind>MANUAL_BY_TOPIC</kind><lease_duration><sec>0</sec><nanosec>50000000</nanosec></lease_duration><announcement_period><sec>0</sec><nanosec>20000000</nanosec></announcement_period></liveliness>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <ownershipStrength><value>1</value></ownershipStrength>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_writer>
     <!-- per-finger static facts: late joiners get every finger at once -->
     <data_writer profile_name="palm.descriptor">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
@@ -183,6 +225,46 @@
         <durability><kind>VOLATILE</kind></durability>
         <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
         <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- readers of the hot-standby streams: as palm.cycle.reliable, EXCLUSIVE ownership (only the strongest live writer's samples of each instance) -->
+    <data_reader profile_name="palm.cycle.reliable.exclusive">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <times>
+        <heartbeatResponseDelay><sec>0</sec><nanosec>0</nanosec></heartbeatResponseDelay>
+      </times>
+      <qos>
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>0</sec><nanosec>1000000</nanosec></max_blocking_time></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- readers of the hot-standby streams: as palm.cycle.best_effort, EXCLUSIVE ownership (only the strongest live writer's samples of each instance) -->
+    <data_reader profile_name="palm.cycle.best_effort.exclusive">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <deadline><period><sec>0</sec><nanosec>20000000</nanosec></period></deadline>
+        <liveliness><kind>AUTOMATIC</kind><lease_duration><sec>0</sec><nanosec>500000000</nanosec></lease_duration></liveliness>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
+        <data_sharing><kind>OFF</kind></data_sharing>
+      </qos>
+    </data_reader>
+    <!-- monitoring tools on the hot-standby streams: as palm.monitor, EXCLUSIVE ownership (they see the owner's samples) -->
+    <data_reader profile_name="palm.monitor.exclusive">
+      <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
+        <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
+      <qos>
+        <reliability><kind>BEST_EFFORT</kind></reliability>
+        <durability><kind>VOLATILE</kind></durability>
+        <ownership><kind>EXCLUSIVE</kind></ownership>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_reader>

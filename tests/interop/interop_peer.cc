@@ -12,7 +12,16 @@
 //            missed deadline (20 ms, palm.cycle.reliable) after the stop.
 // qos      : the writer offers no deadline, the reader asks for one: both must report DEADLINE as
 //            the incompatible policy and no sample may flow.
+// ownership: (WrenchCommand, the hot-standby profile palm.cycle.reliable.exclusive) a writer of
+//            ownership strength --strength S writes every 5 ms, replica = S, stamp_ns = the steady
+//            clock (one clock for every process of the host), until SIGTERM; SIGUSR1 destroys its
+//            DDS writer (the participant stays), SIGUSR2 stops its writing (the writer stays and
+//            misses its deadline). The reader prints a line "owner S at T ..." at every change of
+//            the writer whose samples it gets, until SIGTERM. --deadline-ms sets both sides'
+//            DEADLINE (default 50, the realtime node set's).
 // Exit code 0 when the side saw what it must; 1 on a wrong sample or event; 2 on timeout.
+
+#include <signal.h>
 
 #include <atomic>
 #include <chrono>
@@ -40,6 +49,8 @@ struct Args {
   std::string peer;  // the other side's backend
   int domain = 0;
   int timeout_ms = 15000;
+  int strength = 0;        // ownership: the writer's strength
+  int deadline_ms = 50;    // ownership: both sides' DEADLINE
 };
 
 std::atomic<bool> g_failed{false};
@@ -231,6 +242,102 @@ int RunReader(Participant& p, const Args& a) {
   return Handshake(p, a) ? 0 : 2;
 }
 
+// ---- ownership -------------------------------------------------------------------------------
+
+std::atomic<bool> g_end{false}, g_destroy{false}, g_stop_writing{false};
+void OnSignal(int signal) {
+  if (signal == SIGUSR1) g_destroy = true;
+  else if (signal == SIGUSR2) g_stop_writing = true;
+  else g_end = true;
+}
+void InstallOwnershipSignals() {
+  struct sigaction sa = {};
+  sa.sa_handler = OnSignal;
+  sigemptyset(&sa.sa_mask);
+  for (int s : {SIGTERM, SIGINT, SIGUSR1, SIGUSR2}) sigaction(s, &sa, nullptr);
+}
+
+std::int64_t SteadyNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+constexpr const char* kOwnershipTopic = "palm/test/ownership";
+constexpr const char* kOwnershipProfile = "palm.cycle.reliable.exclusive";
+
+int RunOwnershipWriter(Participant& p, const Args& a) {
+  auto writer = p.CreateWriter<msg::WrenchCommand>(
+      kOwnershipTopic, kOwnershipProfile, {},
+      {.deadline_s = a.deadline_ms * 1e-3, .ownership_strength = a.strength});
+  if (writer->ownership_strength() != a.strength) {
+    Fail("the writer offers strength " + std::to_string(writer->ownership_strength()));
+    return 1;
+  }
+  bool announced = false;
+  msg::WrenchCommand w;
+  w.replica = static_cast<std::uint32_t>(a.strength);
+  w.fx = a.strength;
+  auto next = std::chrono::steady_clock::now();
+  while (!g_end) {
+    if (g_destroy && writer) {
+      writer.reset();
+      std::printf("writer %d: destroyed at %lld\n", a.strength, static_cast<long long>(SteadyNs()));
+      std::fflush(stdout);
+    }
+    if (writer && !announced && writer->matched() > 0) {
+      announced = true;
+      std::printf("writer %d: matched, writing\n", a.strength);
+      std::fflush(stdout);
+    }
+    if (writer && !g_stop_writing) {
+      ++w.step;
+      w.stamp_ns = SteadyNs();
+      writer->Write(w);
+    }
+    next += 5ms;
+    std::this_thread::sleep_until(next);
+  }
+  return 0;
+}
+
+int RunOwnershipReader(Participant& p, const Args& a) {
+  std::mutex mutex;
+  std::uint32_t owner = 0;
+  std::int64_t last_ns = 0;
+  std::uint64_t count = 0;
+  std::map<std::uint32_t, std::uint64_t> samples;
+  transport::ReaderCallbacks<msg::WrenchCommand> cb;
+  cb.on_data = [&](const msg::WrenchCommand& w, const transport::SampleInfo&) {
+    const std::int64_t now = SteadyNs();
+    std::lock_guard lock(mutex);
+    ++samples[w.replica];
+    if (w.replica != owner || count == 0) {
+      std::lock_guard print(g_print);
+      std::printf("owner %u at %lld after %u (its last sample at %lld, %llu samples)\n", w.replica,
+                  static_cast<long long>(now), owner, static_cast<long long>(last_ns),
+                  static_cast<unsigned long long>(count));
+      std::fflush(stdout);
+      owner = w.replica;
+      count = 0;
+    }
+    ++count;
+    last_ns = now;
+  };
+  cb.on_incompatible_qos = [&](const transport::IncompatibleQos& q) {
+    Fail("incompatible QoS: " + q.last_policy);
+  };
+  auto reader = p.CreateReader<msg::WrenchCommand>(kOwnershipTopic, kOwnershipProfile,
+                                                   std::move(cb),
+                                                   {.deadline_s = a.deadline_ms * 1e-3});
+  while (!g_end && !g_failed) std::this_thread::sleep_for(5ms);
+  std::lock_guard lock(mutex);
+  for (const auto& [replica, n] : samples) {
+    std::printf("samples of %u: %llu\n", replica, static_cast<unsigned long long>(n));
+  }
+  return g_failed ? 1 : 0;
+}
+
 template <class M>
 int Run(const Args& a) {
   transport::ParticipantOptions o;
@@ -238,7 +345,16 @@ int Run(const Args& a) {
   o.domain_id = a.domain;
   o.name = "palm_interop_" + a.role;
   auto p = Participant::Create(o);
-  const int rc = a.role == "writer" ? RunWriter<M>(*p, a) : RunReader<M>(*p, a);
+  int rc = 0;
+  if (a.scenario == "ownership") {
+    if constexpr (std::is_same_v<M, msg::WrenchCommand>) {
+      rc = a.role == "writer" ? RunOwnershipWriter(*p, a) : RunOwnershipReader(*p, a);
+    } else {
+      throw std::invalid_argument("--scenario ownership needs --type WrenchCommand");
+    }
+  } else {
+    rc = a.role == "writer" ? RunWriter<M>(*p, a) : RunReader<M>(*p, a);
+  }
   p->RethrowListenerError();
   return rc;
 }
@@ -254,12 +370,16 @@ int Main(int argc, char** argv) {
     else if (k == "--scenario") a.scenario = v;
     else if (k == "--domain") a.domain = std::stoi(v);
     else if (k == "--timeout-ms") a.timeout_ms = std::stoi(v);
+    else if (k == "--strength") a.strength = std::stoi(v);
+    else if (k == "--deadline-ms") a.deadline_ms = std::stoi(v);
     else throw std::invalid_argument("unknown option " + k);
   }
   if (a.role != "writer" && a.role != "reader") throw std::invalid_argument("--role writer|reader");
-  if (a.scenario != "fields" && a.scenario != "deadline" && a.scenario != "qos") {
-    throw std::invalid_argument("--scenario fields|deadline|qos");
+  if (a.scenario != "fields" && a.scenario != "deadline" && a.scenario != "qos" &&
+      a.scenario != "ownership") {
+    throw std::invalid_argument("--scenario fields|deadline|qos|ownership");
   }
+  if (a.scenario == "ownership") InstallOwnershipSignals();
 #define PALM_RUN_TYPE(T) \
   if (a.type == #T) return Run<msg::T>(a);
   PALM_ALL_MESSAGES(PALM_RUN_TYPE)

@@ -178,8 +178,15 @@ class Qos {
     dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
     dds_qset_deadline(qos_,
                       ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
-    dds_qset_liveliness(qos_, DDS_LIVELINESS_AUTOMATIC, ToDuration(q.liveliness_lease_s));
+    dds_qset_liveliness(qos_, q.manual_by_topic ? DDS_LIVELINESS_MANUAL_BY_TOPIC : DDS_LIVELINESS_AUTOMATIC,
+                        ToDuration(q.liveliness_lease_s));
     dds_qset_resource_limits(qos_, q.max_samples, q.max_instances, q.max_samples_per_instance);
+    dds_qset_ownership(qos_, q.exclusive ? DDS_OWNERSHIP_EXCLUSIVE : DDS_OWNERSHIP_SHARED);
+    if (q.exclusive) dds_qset_ownership_strength(qos_, StrengthOf(q, options));
+  }
+  /// The OWNERSHIP_STRENGTH a writer of this profile offers.
+  static int StrengthOf(const EndpointQos& q, const EndpointOptions& options) {
+    return options.ownership_strength >= 0 ? options.ownership_strength : q.ownership_strength;
   }
   ~Qos() { dds_delete_qos(qos_); }
   Qos(const Qos&) = delete;
@@ -211,7 +218,9 @@ class CycloneWriter final : public RawWriter {
         type_(FindCycloneType(ops.type_name)),
         callbacks_(std::move(callbacks)),
         sample_((type_.size + sizeof(std::max_align_t) - 1) / sizeof(std::max_align_t)) {
-    const Qos qos(core_->profiles.Writer(profile), options);
+    const EndpointQos& q = core_->profiles.Writer(profile);
+    const Qos qos(q, options);
+    strength_ = Qos::StrengthOf(q, options);
     const dds_entity_t t = core_->TopicFor(type_, topic);
     Listener listener(this);
     dds_lset_publication_matched(listener.get(), &OnMatched);
@@ -236,6 +245,7 @@ class CycloneWriter final : public RawWriter {
   }
 
   int matched() const override { return matched_.load(); }
+  int ownership_strength() const override { return strength_; }
 
  private:
   static void OnMatched(dds_entity_t, const dds_publication_matched_status_t s, void* arg) {
@@ -267,6 +277,7 @@ class CycloneWriter final : public RawWriter {
   WriterCallbacks callbacks_;
   std::vector<std::max_align_t> sample_;
   dds_entity_t writer_ = 0;
+  int strength_ = 0;
   std::mutex mutex_;
   std::atomic<int> matched_{0};
 };

@@ -141,6 +141,10 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
       throw std::invalid_argument("no data_writer profile '" + profile + "' in the QoS file");
     }
     if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
+    if (options.ownership_strength >= 0) {
+      qos.ownership_strength().value = static_cast<std::uint32_t>(options.ownership_strength);
+    }
+    strength_ = static_cast<int>(qos.ownership_strength().value);
     sample_ = support_.create_data();
     writer_ = core_->publisher->create_datawriter(t, qos, this, dds::StatusMask::all());
     if (writer_ == nullptr) {
@@ -168,6 +172,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
   }
 
   int matched() const override { return matched_.load(); }
+  int ownership_strength() const override { return strength_; }
 
   void on_publication_matched(dds::DataWriter*, const dds::PublicationMatchedStatus& s) override {
     matched_ = s.current_count;
@@ -195,6 +200,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
   dds::TypeSupport support_;
   void* sample_ = nullptr;
   dds::DataWriter* writer_ = nullptr;
+  int strength_ = 0;
   std::mutex mutex_;
   std::atomic<int> matched_{0};
 };
@@ -216,6 +222,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
       throw std::invalid_argument("no data_reader profile '" + profile + "' in the QoS file");
     }
     if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
+    exclusive_ = qos.ownership().kind == dds::EXCLUSIVE_OWNERSHIP_QOS;
     sample_ = support_.create_data();
     message_ = ops_.create();
     reader_ = core_->subscriber->create_datareader(t, qos, this, dds::StatusMask::all());
@@ -259,7 +266,12 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
 
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
     matched_ = s.current_count;
-    if (s.current_count_change < 0) WriterGone(s.last_publication_handle);
+    // With EXCLUSIVE ownership only the owner's samples arrive, so this reader cannot know which
+    // other writers write an instance: while any writer is left, DDS's own instance state says
+    // when an instance has no writers.
+    if (s.current_count_change < 0 && !(exclusive_ && s.current_count > 0)) {
+      WriterGone(s.last_publication_handle);
+    }
     if (callbacks_.on_matched) callbacks_.on_matched({s.current_count, s.current_count_change});
   }
   void on_requested_deadline_missed(dds::DataReader*,
@@ -336,6 +348,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   void* sample_ = nullptr;
   void* message_ = nullptr;
   dds::DataReader* reader_ = nullptr;
+  bool exclusive_ = false;  // EXCLUSIVE ownership
   std::mutex mutex_;
   std::map<dds::InstanceHandle_t, void*> keys_;
   std::map<dds::InstanceHandle_t, std::set<dds::InstanceHandle_t>>

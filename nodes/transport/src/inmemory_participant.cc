@@ -1,10 +1,17 @@
 // The in-memory backend: participants that share an InMemoryBus exchange palm messages directly,
-// with the same matching rules as DDS for the policies palm uses (reliability, durability and
-// deadline compatibility; TRANSIENT_LOCAL replay of the last sample of each instance; disposal
-// when a writer goes). Callbacks run on the writer's thread, synchronously. Deadline timers are
-// not emulated: a test of deadline behaviour runs over a real DDS backend.
+// with the same matching rules as DDS for the policies palm uses (reliability, durability,
+// deadline and ownership compatibility; TRANSIENT_LOCAL replay of the last sample of each instance;
+// disposal when a writer goes). Callbacks run on the writer's thread, synchronously. Deadline
+// timers are not emulated: a test of deadline events runs over a real DDS backend.
+//
+// EXCLUSIVE ownership, per instance and per reader, as the DDS specification has it: a sample is
+// delivered when its writer owns the instance, or is stronger than the owner, or the owner has
+// gone (its writer destroyed) or missed the reader's deadline (checked when the next sample of
+// another writer comes, with the steady clock: no timer); its writer then owns the instance. Equal
+// strengths keep the current owner.
 
 #include <algorithm>
+#include <chrono>
 #include <map>
 #include <mutex>
 #include <stdexcept>
@@ -17,12 +24,24 @@ namespace palm::transport {
 
 class InMemoryBus {
  public:
+  struct WriterEnd;
+  // The owner of one instance at one reader (EXCLUSIVE ownership).
+  struct Owner {
+    void* key;                // the instance's key fields (a message of the reader's type)
+    const WriterEnd* writer;  // null: none (the owner went)
+    int strength;
+    std::chrono::steady_clock::time_point last;  // its last delivered sample
+  };
   struct ReaderEnd {
     const MessageOps* ops;
     detail::EndpointQos qos;
     RawReaderCallbacks callbacks;
     std::mutex mutex;  // serialises deliveries, as a DDS listener does
     int matched = 0;
+    std::vector<Owner> owners;  // under mutex; EXCLUSIVE readers only
+    ~ReaderEnd() {
+      for (auto& o : owners) ops->destroy(o.key);
+    }
   };
   struct WriterEnd {
     const MessageOps* ops;
@@ -56,13 +75,41 @@ std::string Incompatibility(const EndpointQos& offered, const EndpointQos& reque
   if (requested.reliable && !offered.reliable) return "RELIABILITY";
   if (requested.transient_local && !offered.transient_local) return "DURABILITY";
   if (offered.deadline_s > requested.deadline_s) return "DEADLINE";
-  if (offered.liveliness_lease_s > requested.liveliness_lease_s) return "LIVELINESS";
+  if (offered.liveliness_lease_s > requested.liveliness_lease_s ||
+      (requested.manual_by_topic && !offered.manual_by_topic)) {
+    return "LIVELINESS";
+  }
+  if (offered.exclusive != requested.exclusive) return "OWNERSHIP";
   return "";
 }
 
 EndpointQos WithOptions(EndpointQos qos, const EndpointOptions& options) {
   if (options.deadline_s > 0.0) qos.deadline_s = options.deadline_s;
+  if (options.ownership_strength >= 0) qos.ownership_strength = options.ownership_strength;
   return qos;
+}
+
+// EXCLUSIVE ownership: whether `w`'s sample of the instance of `msg` reaches `r`, making `w` its
+// owner. Under r.mutex.
+bool TakesOwnership(ReaderEnd& r, const WriterEnd& w, const void* msg) {
+  const auto now = std::chrono::steady_clock::now();
+  for (auto& o : r.owners) {
+    if (!r.ops->same_key(o.key, msg)) continue;
+    const bool owner_late =
+        std::chrono::duration<double>(now - o.last).count() > r.qos.deadline_s;
+    if (o.writer == &w || o.writer == nullptr || w.qos.ownership_strength > o.strength ||
+        owner_late) {
+      o.writer = &w;
+      o.strength = w.qos.ownership_strength;
+      o.last = now;
+      return true;
+    }
+    return false;
+  }
+  void* key = r.ops->create();
+  r.ops->copy_key(msg, key);
+  r.owners.push_back({key, &w, w.qos.ownership_strength, now});
+  return true;
 }
 
 InMemoryBus::Topic& TopicFor(InMemoryBus& bus, const MessageOps& ops, const std::string& name) {
@@ -74,13 +121,25 @@ InMemoryBus::Topic& TopicFor(InMemoryBus& bus, const MessageOps& ops, const std:
   return topic;
 }
 
-void Deliver(ReaderEnd& r, const void* msg) {
+void Deliver(ReaderEnd& r, const WriterEnd& w, const void* msg) {
   std::lock_guard lock(r.mutex);
+  if (r.qos.exclusive && !TakesOwnership(r, w, msg)) return;
   if (r.callbacks.on_data) r.callbacks.on_data(msg, {});
 }
 
-void EndInstance(ReaderEnd& r, const void* key) {
+// The instance of `key` ends at `r` because `w` disposed it or went. With EXCLUSIVE ownership only
+// the owner's dispose counts, and a writer that goes only frees its instances for the next writer
+// (`others_write`: another writer has written the instance, which stays alive).
+void EndInstance(ReaderEnd& r, const WriterEnd& w, const void* key, bool others_write) {
   std::lock_guard lock(r.mutex);
+  if (r.qos.exclusive) {
+    for (auto& o : r.owners) {
+      if (!r.ops->same_key(o.key, key)) continue;
+      if (o.writer != &w && o.writer != nullptr) return;  // not the owner's
+      o.writer = nullptr;
+    }
+    if (others_write) return;
+  }
   if (r.callbacks.on_instance_end) r.callbacks.on_instance_end(key, InstanceEnd::kDisposed);
 }
 
@@ -124,14 +183,24 @@ class InMemoryWriter final : public RawWriter {
 
   ~InMemoryWriter() override {
     std::vector<std::shared_ptr<ReaderEnd>> readers;
+    std::vector<bool> others_write;  // per instance of this writer
     {
       std::lock_guard lock(bus_->mutex);
       auto& t = bus_->topics[topic_];
       t.writers.erase(std::find(t.writers.begin(), t.writers.end(), end_));
       readers = Matched(t);
+      for (void* instance : end_->instances) {
+        bool other = false;
+        for (const auto& w : t.writers) {
+          for (void* i : w->instances) other = other || end_->ops->same_key(i, instance);
+        }
+        others_write.push_back(other);
+      }
     }
     for (auto& r : readers) {
-      for (void* instance : end_->instances) EndInstance(*r, instance);
+      for (std::size_t i = 0; i < end_->instances.size(); ++i) {
+        EndInstance(*r, *end_, end_->instances[i], others_write[i]);
+      }
       Notify(*r, -1);
     }
     for (void* instance : end_->instances) end_->ops->destroy(instance);
@@ -144,7 +213,7 @@ class InMemoryWriter final : public RawWriter {
       Remember(msg);
       readers = Matched(bus_->topics[topic_]);
     }
-    for (auto& r : readers) Deliver(*r, msg);
+    for (auto& r : readers) Deliver(*r, *end_, msg);
     return true;
   }
 
@@ -155,7 +224,7 @@ class InMemoryWriter final : public RawWriter {
       Forget(key);
       readers = Matched(bus_->topics[topic_]);
     }
-    for (auto& r : readers) EndInstance(*r, key);
+    for (auto& r : readers) EndInstance(*r, *end_, key, /*others_write=*/false);
     return true;
   }
 
@@ -163,6 +232,7 @@ class InMemoryWriter final : public RawWriter {
     std::lock_guard lock(bus_->mutex);
     return end_->matched;
   }
+  int ownership_strength() const override { return end_->qos.ownership_strength; }
 
  private:
   std::vector<std::shared_ptr<ReaderEnd>> Matched(const InMemoryBus::Topic& t) const {
@@ -220,7 +290,7 @@ class InMemoryReader final : public RawReader {
       Notify(*w, +1);
       Notify(*end_, +1);
       if (end_->qos.transient_local) {
-        for (void* instance : w->instances) Deliver(*end_, instance);
+        for (void* instance : w->instances) Deliver(*end_, *w, instance);
       }
     }
   }

@@ -121,11 +121,19 @@ EndpointQos ParseEndpoint(const std::string& file, const XMLElement* profile) {
         } else if (name == "deadline") {
           q.deadline_s = ParseDuration(file, Only(file, p, "period"));
         } else if (name == "liveliness") {
-          bool automatic = true;
-          ParseKind(file, p, "AUTOMATIC", "AUTOMATIC", &automatic);
+          ParseKind(file, p, "MANUAL_BY_TOPIC", "AUTOMATIC", &q.manual_by_topic);
           if (const XMLElement* lease = p->FirstChildElement("lease_duration")) {
             q.liveliness_lease_s = ParseDuration(file, lease);
           }
+        } else if (name == "ownership") {
+          ParseKind(file, p, "EXCLUSIVE", "SHARED", &q.exclusive);
+        } else if (name == "ownershipStrength") {
+          const XMLElement* value = Only(file, p, "value");
+          const double strength = ParseNumber(file, value);
+          if (strength > 1e6 || strength != static_cast<int>(strength)) {
+            Fail(file, value, "ownership strength must be an integer in [0, 1000000]");
+          }
+          q.ownership_strength = static_cast<int>(strength);
         } else if (name == "data_sharing") {
           // A Fast DDS transport choice; nothing to apply on other backends.
         } else {

@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <string>
+#include <thread>
+#include <utility>
 #include <vector>
 
 #include "palm/transport/transport.h"
@@ -113,6 +116,86 @@ TEST(InMemory, ListenerExceptionsAreKeptNotPropagated) {
   EXPECT_EQ(p->listener_errors(), 2u);
   EXPECT_THROW(p->RethrowListenerError(), std::runtime_error);
   EXPECT_NO_THROW(p->RethrowListenerError());  // kept once
+}
+
+// EXCLUSIVE ownership: per instance, only the strongest live writer's samples; when it goes, the
+// next one's, and the instance stays alive while a writer of it is left.
+TEST(InMemory, ExclusiveOwnershipDeliversTheStrongestLiveWritersSamples) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> got;  // (finger, replica)
+  std::vector<std::uint32_t> ended;
+  auto reader = p->CreateReader<msg::FingerCommand>(
+      "palm/finger/command", "palm.cycle.reliable.exclusive",
+      {.on_data = [&](const msg::FingerCommand& c,
+                      const SampleInfo&) { got.emplace_back(c.finger_id, c.replica); },
+       .on_instance_end = [&](const msg::FingerCommand& key, InstanceEnd) {
+         ended.push_back(key.finger_id);
+       }});
+  auto weak = p->CreateWriter<msg::FingerCommand>("palm/finger/command",
+                                                  "palm.cycle.reliable.exclusive", {},
+                                                  {.ownership_strength = 10});
+  auto strong = p->CreateWriter<msg::FingerCommand>("palm/finger/command",
+                                                    "palm.cycle.reliable.exclusive", {},
+                                                    {.ownership_strength = 20});
+  EXPECT_EQ(weak->ownership_strength(), 10);
+  EXPECT_EQ(strong->ownership_strength(), 20);
+  auto write = [](auto& w, std::uint32_t finger) {
+    w->Write({.finger_id = finger, .replica = static_cast<std::uint32_t>(w->ownership_strength())});
+  };
+  write(weak, 0);    // no owner yet: 10 owns finger 0
+  write(strong, 0);  // stronger: 20 takes finger 0
+  write(weak, 0);    // dropped
+  write(weak, 1);    // finger 1 has no other writer: 10's
+  write(strong, 0);
+  using P = std::pair<std::uint32_t, std::uint32_t>;
+  EXPECT_EQ(got, (std::vector<P>{{0, 10}, {0, 20}, {1, 10}, {0, 20}}));
+  EXPECT_TRUE(ended.empty());
+  got.clear();
+  strong.reset();  // the owner goes: finger 0 stays alive (10 writes it) and 10's samples come
+  EXPECT_TRUE(ended.empty());
+  write(weak, 0);
+  EXPECT_EQ(got, (std::vector<P>{{0, 10}}));
+  weak.reset();  // the last writer: the instances end
+  EXPECT_EQ(ended, (std::vector<std::uint32_t>{0, 1}));
+}
+
+TEST(InMemory, AStrongerWriterThatMissedTheDeadlineLosesOwnership) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  std::vector<std::uint32_t> got;
+  auto reader = p->CreateReader<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable.exclusive",
+      {.on_data = [&](const msg::WrenchCommand& w, const SampleInfo&) { got.push_back(w.replica); }},
+      {.deadline_s = 0.02});
+  auto weak = p->CreateWriter<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable.exclusive", {},
+      {.deadline_s = 0.02, .ownership_strength = 10});
+  auto strong = p->CreateWriter<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable.exclusive", {},
+      {.deadline_s = 0.02, .ownership_strength = 20});
+  strong->Write({.replica = 20});
+  weak->Write({.replica = 10});  // dropped: 20 owns and is on time
+  std::this_thread::sleep_for(std::chrono::milliseconds(40));  // 20 misses the 20 ms deadline
+  weak->Write({.replica = 10});
+  strong->Write({.replica = 20});  // back, and stronger: takes the instance again
+  EXPECT_EQ(got, (std::vector<std::uint32_t>{20, 10, 20}));
+}
+
+TEST(InMemory, SharedAndExclusiveOwnershipDoNotMatch) {
+  auto bus = MakeInMemoryBus();
+  auto p = Participant::Create(Options(bus));
+  std::string policy;
+  int samples = 0;
+  auto reader = p->CreateReader<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable.exclusive",
+      {.on_data = [&](const msg::WrenchCommand&, const SampleInfo&) { ++samples; },
+       .on_incompatible_qos = [&](const IncompatibleQos& q) { policy = q.last_policy; }});
+  auto writer = p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable");
+  writer->Write(msg::WrenchCommand{});
+  EXPECT_EQ(policy, "OWNERSHIP");
+  EXPECT_EQ(samples, 0);
+  EXPECT_EQ(writer->matched(), 0);
 }
 
 TEST(Backend, NamesRoundTripAndUnknownNamesAreRefused) {

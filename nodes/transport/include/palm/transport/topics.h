@@ -19,7 +19,13 @@ inline constexpr char kCycleReliable[] = "palm.cycle.reliable";
 inline constexpr char kCycleBestEffort[] = "palm.cycle.best_effort";
 inline constexpr char kDescriptorProfile[] = "palm.descriptor";
 inline constexpr char kDiagnosticsProfile[] = "palm.diagnostics";
-/// Readers of monitoring tools: compatible with every writer profile.
+/// Readers of monitoring tools: compatible with every writer profile of a shared stream.
 inline constexpr char kMonitorProfile[] = "palm.monitor";
+/// The hot-standby streams (wrench, finger commands) have EXCLUSIVE ownership: every endpoint on
+/// them uses the ".exclusive" variant of a profile (DDS does not match SHARED with EXCLUSIVE), and
+/// a reader gets, per instance, the samples of the strongest live writer only.
+inline constexpr char kCycleReliableExclusive[] = "palm.cycle.reliable.exclusive";
+inline constexpr char kCycleBestEffortExclusive[] = "palm.cycle.best_effort.exclusive";
+inline constexpr char kMonitorExclusiveProfile[] = "palm.monitor.exclusive";
 
 }  // namespace palm::topics

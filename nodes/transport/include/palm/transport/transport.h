@@ -107,6 +107,11 @@ struct EndpointOptions {
   /// When positive, replaces the profile's DEADLINE period (seconds): per-cycle streams tie their
   /// deadline to the control period chosen at start.
   double deadline_s = 0.0;
+  /// Writers of a profile with EXCLUSIVE ownership: when zero or more, replaces the profile's
+  /// OWNERSHIP_STRENGTH (hot standby: each replica writes with a strength of its own; readers
+  /// deliver, per instance, only the samples of the strongest live writer). Negative: the
+  /// profile's. Ignored by readers.
+  int ownership_strength = -1;
 };
 
 // ---------------------------------------------------------------------------------------------
@@ -146,6 +151,7 @@ class RawWriter {
   virtual bool Write(const void* msg) = 0;
   virtual bool Dispose(const void* key) = 0;
   virtual int matched() const = 0;
+  virtual int ownership_strength() const = 0;
 };
 
 class RawReader {
@@ -167,6 +173,8 @@ class Writer {
   bool Dispose(const M& key) { return raw_->Dispose(&key); }
   /// Readers matched now.
   int matched() const { return raw_->matched(); }
+  /// The OWNERSHIP_STRENGTH this writer offers (its profile's, or EndpointOptions' override).
+  int ownership_strength() const { return raw_->ownership_strength(); }
 
  private:
   std::unique_ptr<RawWriter> raw_;
