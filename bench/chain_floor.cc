@@ -260,6 +260,8 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   auto participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
   const tp::EndpointOptions dl{.deadline_s = c.deadline()};
   const char* profile = c.profile();
+  // The wrench and command streams are the hot-standby ones (EXCLUSIVE ownership), as the nodes'.
+  const std::string exclusive = std::string(profile) + ".exclusive";
   std::mutex mu;  // the coordinator's join (its inputs arrive on several listener threads)
   Join join(c.fingers);
   // Writers first (the listeners below write to them), readers last; destroyed in reverse.
@@ -275,7 +277,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
     readers.push_back(r);
   };
   if (process == kPlanner) {
-    wrench = participant->CreateWriter<msg::WrenchCommand>(topics::kWrench, profile, {}, dl);
+    wrench = participant->CreateWriter<msg::WrenchCommand>(topics::kWrench, exclusive, {}, dl);
     keep(participant->CreateReader<msg::ObjectState>(
         topics::kObjectState, profile,
         {.on_data =
@@ -287,7 +289,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
              }},
         dl));
   } else if (process == kCoordinator) {
-    command = participant->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, profile, {}, dl);
+    command = participant->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, exclusive, {}, dl);
     auto note = [&](std::uint64_t step, Kind kind, std::uint32_t finger) {
       bool done = false;
       ++g_in;
@@ -304,7 +306,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
       }
     };
     keep(participant->CreateReader<msg::WrenchCommand>(
-        topics::kWrench, profile,
+        topics::kWrench, exclusive,
         {.on_data = [&, note](const msg::WrenchCommand& w,
                               const tp::SampleInfo&) { note(w.step, kWrench, 0); }},
         dl));
@@ -336,7 +338,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
              }},
         dl));
     keep(participant->CreateReader<msg::FingerCommand>(
-        topics::kFingerCommand, profile,
+        topics::kFingerCommand, exclusive,
         {.on_data =
              [&, me](const msg::FingerCommand& cmd, const tp::SampleInfo&) {
                ++g_in;

@@ -84,7 +84,7 @@ int Main(int argc, char** argv) {
   std::map<std::uint32_t, Finger> fingers;
   auto participant = LoopbackParticipant(dds, domain, "palm_membership_probe");
   auto reader = participant->CreateReader<msg::FingerCommand>(
-      topics::kFingerCommand, topics::kMonitorProfile,
+      topics::kFingerCommand, topics::kMonitorExclusiveProfile,
       {.on_data =
            [&](const msg::FingerCommand& c, const tp::SampleInfo&) {
              const auto now = Clock::now();

@@ -28,6 +28,13 @@ starts palm_finger --id N --plant modbot --port that link. A finger's join start
 stops the finger, then its board once the finger has ended. --hil-fault N=ARGS gives board N fault
 flags (e.g. --hil-fault "2=--unplug-after 3 --replug-after 5").
 
+With --planner-replicas N and --coordinator-replicas N (hot standby) it starts N planners and N
+coordinators, named planner:K and coordinator:K for K = N..1 (the strongest first), each with
+--replica K: every replica computes, the readers take the samples of the live replica of the highest
+K (DDS exclusive ownership), and a replica that starts or was stalled writes only once warm. In a
+deployment file a host lists the replicas it runs (e.g. [planner:2, coordinator:2] on one host,
+[planner:1, coordinator:1] on another).
+
 Every node prints its log lines with its name; they are kept in --logs DIR (NODE.log), and the
 world's summary (its stdout) in world.out there; the launcher prints that summary at the end.
 """
@@ -53,8 +60,8 @@ def parse_args(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--scenario", required=True, help="scenario file (deploy/scenarios/*.yaml)")
     p.add_argument("--dds", default="fastdds",
-                   help="fastdds, cyclone, or mixed (world and fingers of even id on Fast DDS, "
-                        "the rest on Cyclone)")
+                   help="fastdds, cyclone, or mixed (world, fingers of even id and replicas of even "
+                        "number on Fast DDS, the rest on Cyclone)")
     p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"])
     p.add_argument("--domain", type=int, default=0, help="DDS domain id (default 0)")
     p.add_argument("--network", default="loopback", choices=["loopback", "default", "udp"])
@@ -74,6 +81,10 @@ def parse_args(argv):
     p.add_argument("--hil-baud", type=int, default=1000000, help="--hil: the boards' baud rate")
     p.add_argument("--hil-fault", action="append", default=[], metavar="N=ARGS",
                    help="--hil: fault flags for board N's emulator (repeatable)")
+    p.add_argument("--planner-replicas", type=int, default=1,
+                   help="hot standby: planner replicas (default 1: a single planner, no --replica)")
+    p.add_argument("--coordinator-replicas", type=int, default=1,
+                   help="hot standby: coordinator replicas (default 1)")
     p.add_argument("--timeout", type=float, default=600.0, help="bound of the whole run [s]")
     a = p.parse_args(argv)
     if (a.deployment is None) != (a.host is None):
@@ -88,7 +99,18 @@ def parse_args(argv):
         p.error("--hil-fault needs --hil")
     if a.dds not in ("fastdds", "cyclone", "mixed"):
         p.error("--dds: fastdds, cyclone or mixed")
+    for flag, n in (("--planner-replicas", a.planner_replicas), ("--coordinator-replicas", a.coordinator_replicas)):
+        if not 1 <= n <= 16:
+            p.error(f"{flag}: 1..16, got {n}")
     return a
+
+
+def replicas(name, count):
+    """(process name, replica flags) of a node's replicas, the strongest first: one process without
+    --replica when count is 1, else name:K with --replica K for K = count..1."""
+    if count == 1:
+        return [(name, [])]
+    return [(f"{name}:{k}", ["--replica", str(k)]) for k in range(count, 0, -1)]
 
 
 def load_yaml(path, what):
@@ -206,9 +228,14 @@ def main(argv):
         return ["--plant", "modbot", "--port", link, "--baud", str(a.hil_baud)]
 
     try:
-        for name, index in (("planner", 1), ("coordinator", 1)):
-            if mine(name) and not stop:
-                nodes.start(name, [exe[name]] + common(name, index), os.path.join(logs, name + ".log"))
+        for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
+            for process, flags in replicas(name, count):
+                # --dds mixed: replica K on Fast DDS for an even K, Cyclone for an odd one (a single
+                # node as replica 1).
+                index = int(flags[1]) if flags else 1
+                if mine(process) and not stop:
+                    nodes.start(process, [exe[name]] + common(name, index) + flags,
+                                os.path.join(logs, process.replace(":", "") + ".log"))
         for fid, join, _ in schedule:
             if join <= 0.0 and mine(f"finger:{fid}") and not stop:
                 start_finger(fid)

@@ -6,6 +6,7 @@
 #include "palm/core/latest.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
+#include "palm/node/standby.h"
 
 namespace palm::nodes {
 
@@ -56,6 +57,7 @@ struct CoordinatorNode::Impl {
 
   hand::CoordinatorStage stage_;
   node::Runtime rt_;
+  node::Standby standby_{rt_};
   // Under rt_.mutex():
   core::FingerStateBook book_;
   core::Latest<msg::ObjectState> object_;
@@ -80,12 +82,17 @@ int CoordinatorNode::Impl::Run() {
   node::Log("up (%s, domain %d, %s, deadline %.4f s)",
             std::string(transport::ToString(rt_.options().backend)).c_str(),
             rt_.options().domain_id, rt_.lockstep() ? "lockstep" : "realtime", rt_.deadline());
+  if (standby_.enabled()) {
+    node::Log("replica %d: hot standby, writes after %u warm cycles", standby_.replica(),
+              node::Standby::kWarmCycles);
+  }
   while (!rt_.stopping()) {
+    standby_.OnWake();
     msg::WrenchCommand wrench;
     bool fresh = false;
     {
       std::unique_lock lock(rt_.mutex());
-      rt_.WaitFor(lock, 0.05, [&] { return wrench_.fresh(); });
+      rt_.WaitFor(lock, standby_.IdleWait(0.05), [&] { return wrench_.fresh(); });
       fresh = wrench_.TakeFresh(&wrench);
     }
     if (!fresh) {
@@ -140,9 +147,16 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     commands_.clear();
     stage_.Step(wrench, object, states_, &commands_);
     const std::int64_t stamp = node::NowNs();
-    for (auto& c : commands_) c.stamp_ns = stamp;
+    const auto replica = static_cast<std::uint32_t>(command_writer_->ownership_strength());
+    for (auto& c : commands_) {
+      c.stamp_ns = stamp;
+      c.replica = replica;
+    }
   }
-  for (const auto& c : commands_) command_writer_->Write(c);
+  // Every replica computes; only a warm one writes (and the strongest live one's commands act).
+  if (standby_.MayWrite()) {
+    for (const auto& c : commands_) command_writer_->Write(c);
+  }
   rt_.counters().stage_rejected = stage_.rejected();
   sequencer_.Done(wrench.step);
   rt_.CycleDone(start);

@@ -1,5 +1,7 @@
 // palm_monitor: watches a running palm system over DDS (either vendor) and prints, once a second,
-// the rate and last step of every topic, the fingers announced, and each node's diagnostics.
+// the rate and last step of every topic, the fingers announced, which replica owns each
+// hot-standby stream (the wrench, each finger's commands: the `replica` field of the samples it
+// receives, whose ownership strength that is), and each node's diagnostics.
 //
 //   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
 //                [--duration SECONDS] [--count N]
@@ -52,6 +54,10 @@ class Monitor {
         fingers_[m.finger_id] = m.host + (m.kind == msg::FingerKind::kModBot ? " modbot" : " sim");
       }
       if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) diagnostics_[m.node] = m;
+      if constexpr (std::is_same_v<M, msg::WrenchCommand>) Own("wrench", m.replica);
+      if constexpr (std::is_same_v<M, msg::FingerCommand>) {
+        Own("command " + std::to_string(m.finger_id), m.replica);
+      }
     };
     cb.on_instance_end = [this](const M& key, transport::InstanceEnd) {
       if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
@@ -59,6 +65,8 @@ class Monitor {
         fingers_.erase(key.finger_id);
       }
     };
+    // A hot-standby stream's reader (EXCLUSIVE, no DEADLINE asked, so it matches any node's
+    // offer) sees a frozen owner replaced at the owner's liveliness lease.
     readers_.push_back(std::make_shared<std::unique_ptr<transport::Reader<M>>>(
         p_.CreateReader<M>(topic, profile, std::move(cb))));
   }
@@ -73,6 +81,14 @@ class Monitor {
                   static_cast<unsigned long long>(s.last_step),
                   static_cast<unsigned long long>(s.total));
       s.window = 0;
+    }
+    if (!owners_.empty()) {
+      std::printf("  owners (replica = ownership strength):");
+      for (const auto& [stream, o] : owners_) {
+        std::printf("  %s: %u", stream.c_str(), o.replica);
+        if (o.changes > 0) std::printf(" (%llu changes)", static_cast<unsigned long long>(o.changes));
+      }
+      std::printf("\n");
     }
     std::printf("  fingers: %zu\n", fingers_.size());
     for (const auto& [id, what] : fingers_) std::printf("    finger %u on %s\n", id, what.c_str());
@@ -96,8 +112,22 @@ class Monitor {
   }
 
  private:
+  struct Owner {
+    std::uint32_t replica = 0;
+    std::uint64_t changes = 0;
+  };
+  // Under mutex_.
+  void Own(const std::string& stream, std::uint32_t replica) {
+    auto [it, first] = owners_.try_emplace(stream, Owner{replica, 0});
+    if (!first && it->second.replica != replica) {
+      it->second.replica = replica;
+      ++it->second.changes;
+    }
+  }
+
   transport::Participant& p_;
   std::mutex mutex_;
+  std::map<std::string, Owner> owners_;
   std::map<std::string, TopicStats> stats_;
   std::map<std::uint32_t, std::string> fingers_;
   std::map<std::string, msg::NodeDiagnostics> diagnostics_;
@@ -134,9 +164,9 @@ int Main(int argc, char** argv) {
   Monitor m(*p);
   m.Watch<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile);
   m.Watch<msg::ObjectReference>(topics::kObjectReference, topics::kMonitorProfile);
-  m.Watch<msg::WrenchCommand>(topics::kWrench, topics::kMonitorProfile);
+  m.Watch<msg::WrenchCommand>(topics::kWrench, topics::kMonitorExclusiveProfile);
   m.Watch<msg::FingerDescriptor>(topics::kFingerDescriptor, topics::kDescriptorProfile);
-  m.Watch<msg::FingerCommand>(topics::kFingerCommand, topics::kMonitorProfile);
+  m.Watch<msg::FingerCommand>(topics::kFingerCommand, topics::kMonitorExclusiveProfile);
   m.Watch<msg::FingerState>(topics::kFingerState, topics::kMonitorProfile);
   m.Watch<msg::FingerActuation>(topics::kFingerActuation, topics::kMonitorProfile);
   m.Watch<msg::JointState>(topics::kJointState, topics::kMonitorProfile);

@@ -3,6 +3,7 @@
 #include "palm/core/latest.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
+#include "palm/node/standby.h"
 
 namespace palm::nodes {
 
@@ -19,12 +20,17 @@ struct PlannerNode::Impl {
   int Run() {
     node::Log("up (%s, domain %d)", std::string(transport::ToString(rt_.options().backend)).c_str(),
               rt_.options().domain_id);
+    if (standby_.enabled()) {
+      node::Log("replica %d: hot standby, writes after %u warm cycles", standby_.replica(),
+                node::Standby::kWarmCycles);
+    }
     std::uint64_t step = 0;
     while (!rt_.stopping()) {
+      standby_.OnWake();
       msg::ObjectState object;
       {
         std::unique_lock lock(rt_.mutex());
-        rt_.WaitFor(lock, 0.05, [&] { return object_.fresh(); });
+        rt_.WaitFor(lock, standby_.IdleWait(0.05), [&] { return object_.fresh(); });
         if (!object_.TakeFresh(&object)) {
           lock.unlock();
           rt_.Tick(step);
@@ -37,11 +43,15 @@ struct PlannerNode::Impl {
         msg::ObjectReference reference;
         msg::WrenchCommand w = stage_.Step(object, &reference);
         w.stamp_ns = reference.stamp_ns = node::NowNs();
+        w.replica = static_cast<std::uint32_t>(wrench_writer_->ownership_strength());
         wrench_.Put(w);
         reference_ = reference;
       }
-      wrench_writer_->Write(wrench_.value());
-      reference_writer_->Write(reference_);
+      // Every replica computes; only a warm one writes (and the strongest live one's wrench acts).
+      if (standby_.MayWrite()) {
+        wrench_writer_->Write(wrench_.value());
+        reference_writer_->Write(reference_);
+      }
       step = object.step;
       rt_.counters().stage_rejected = stage_.rejected();
       rt_.CycleDone(start);
@@ -54,6 +64,7 @@ struct PlannerNode::Impl {
 
   hand::PlannerStage stage_;
   node::Runtime rt_;
+  node::Standby standby_{rt_};
   core::Latest<msg::ObjectState> object_;  // under rt_.mutex()
   core::StepCache<msg::WrenchCommand> wrench_;
   msg::ObjectReference reference_;

@@ -6,6 +6,8 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <map>
@@ -14,6 +16,7 @@
 
 #include "integration/node_set.h"
 #include "palm/hand/hand_loop.h"
+#include "palm/node/standby.h"
 #include "palm/nodes/coordinator_node.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/nodes/planner_node.h"
@@ -73,10 +76,17 @@ void RunNodeSetAndCompare(bool hostile) {
   po.bus = bus;
   po.name = "injector";
   auto injector = transport::Participant::Create(po);
-  auto command = injector->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, topics::kCycleReliable);
   auto actuation =
       injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, topics::kCycleReliable);
-  auto wrench = injector->CreateWriter<msg::WrenchCommand>(topics::kWrench, topics::kCycleReliable);
+  // The command and wrench streams have EXCLUSIVE ownership: an injected sample reaches the
+  // nodes' listeners only from a writer stronger than the node's, which then owns the instance;
+  // each injection writes from a writer of its own, gone at once, so the node's next sample owns
+  // the instance again.
+  auto inject = [&](auto sample, const char* topic) {
+    auto writer = injector->CreateWriter<decltype(sample)>(topic, topics::kCycleReliableExclusive, {},
+                                                           {.ownership_strength = 1000});
+    writer->Write(sample);
+  };
   std::mutex reports_mutex;
   std::map<std::string, std::uint64_t> rejected;
   auto reports = injector->CreateReader<msg::NodeDiagnostics>(
@@ -90,9 +100,10 @@ void RunNodeSetAndCompare(bool hostile) {
       topics::kObjectState, topics::kMonitorProfile,
       {.on_data = [&](const msg::ObjectState& o, const transport::SampleInfo&) {
         if (!hostile || o.step < 20 || o.step > 40 || o.step % 4 != 0) return;
-        command->Write({.finger_id = 0, .step = o.step, .force = {1e300, 0.0}});
+        inject(msg::FingerCommand{.finger_id = 0, .step = o.step, .force = {1e300, 0.0}},
+               topics::kFingerCommand);
         actuation->Write({.finger_id = 1, .step = o.step, .torque = {0.1, -1e300}});
-        wrench->Write({.step = o.step, .mz = 1e300});
+        inject(msg::WrenchCommand{.step = o.step, .mz = 1e300}, topics::kWrench);
         ++injected;
       }});
 
@@ -151,6 +162,178 @@ TEST(InProcessNodeSet, LockstepOnTheInMemoryTransportEqualsTheInProcessRunBitFor
 
 TEST(InProcessNodeSet, AbsurdButFiniteSamplesAreRefusedCountedAndChangeNothing) {
   RunNodeSetAndCompare(/*hostile=*/true);
+}
+
+// ---- hot standby in one process ---------------------------------------------------------------
+
+double Norm(const msg::Vec2& a, const msg::Vec2& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
+
+// Two coordinator replicas (strengths 2 and 1) under the realtime clock on the in-memory bus,
+// with the planner, four fingers and the world (hold_4f). At 2 s the owner (2) stops: its writer
+// stays but writes no more, and the fingers' readers pass each command instance to the standby
+// once the owner's last sample is older than their deadline. At 3 s a new replica of strength 2
+// starts: cold, it writes only after its warm-up, then takes its rank back. Measured: the gap in
+// each finger's commands at each change and the jump of the commanded force across it. Bounds:
+// the standby's commands come within two deadlines; across a change the force moves by no more
+// than the owner's own largest change over an interval as long as the gap (what the state's
+// motion explains) plus 0.5 N; a returning replica computes from the same inputs as the one it
+// replaces, so the change back is a small fraction of that. The object is held.
+TEST(InProcessNodeSet, AStandbyCoordinatorTakesOverWithoutAJumpAndAReturningOneOnlyOnceWarm) {
+  const std::string config = kScenarios + "hold_4f.yaml";
+  const hand::Scenario scenario = hand::LoadScenario(config);
+  auto realtime = [&](const std::string& name, int replica = -1) {
+    node::NodeOptions o = InMemory(name, config);
+    o.clock = node::Clock::kRealtime;
+    o.replica = replica;
+    return o;
+  };
+  auto bus = transport::MakeInMemoryBus();
+  std::atomic<bool> stop{false}, stop_owner{false}, stop_returned{false};
+  auto stopping = [&] { return stop.load(); };
+  nodes::PlannerNode planner(realtime("palm_planner"), scenario, stopping, bus);
+  auto owner = std::make_unique<nodes::CoordinatorNode>(
+      realtime("palm_coordinator_r2", 2), scenario, [&] { return stop || stop_owner; }, bus);
+  nodes::CoordinatorNode standby(realtime("palm_coordinator_r1", 1), scenario, stopping, bus);
+  std::vector<std::unique_ptr<nodes::FingerNode>> fingers;
+  for (std::uint32_t id = 0; id < 4; ++id) {
+    nodes::FingerOptions f;
+    f.node = realtime("palm_finger_" + std::to_string(id));
+    f.id = id;
+    fingers.push_back(std::make_unique<nodes::FingerNode>(f, scenario, nullptr, stopping, bus));
+  }
+  nodes::WorldOptions w;
+  w.node = realtime("palm_world");
+  w.steps = 5 * 200;
+  w.wait_fingers = 4;
+  w.start_timeout_s = 30;
+  nodes::WorldNode world(w, scenario, stopping, bus);
+
+  // What the fingers see: the command stream with their QoS (EXCLUSIVE, their deadline).
+  transport::ParticipantOptions po;
+  po.backend = transport::Backend::kInMemory;
+  po.bus = bus;
+  po.name = "observer";
+  auto observer = transport::Participant::Create(po);
+  using Clock = std::chrono::steady_clock;
+  struct Seen {
+    Clock::time_point at;
+    msg::FingerCommand command;
+  };
+  std::mutex mutex;
+  std::map<std::uint32_t, std::vector<Seen>> seen;
+  std::atomic<std::uint64_t> step{0};
+  const double deadline = node::DeadlineFor(realtime("x"), scenario.time_step);
+  auto commands = observer->CreateReader<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kCycleReliableExclusive,
+      {.on_data =
+           [&](const msg::FingerCommand& c, const transport::SampleInfo&) {
+             std::lock_guard lock(mutex);
+             seen[c.finger_id].push_back({Clock::now(), c});
+           }},
+      {.deadline_s = deadline});
+  auto objects = observer->CreateReader<msg::ObjectState>(
+      topics::kObjectState, topics::kMonitorProfile,
+      {.on_data = [&](const msg::ObjectState& o, const transport::SampleInfo&) { step = o.step; }});
+
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  auto run = [&](auto& n) {
+    threads.emplace_back([&] {
+      try {
+        if (n.Run() != 0) ++failures;
+      } catch (const std::exception& e) {
+        std::fprintf(stderr, "node failed: %s\n", e.what());
+        ++failures;
+      }
+    });
+  };
+  run(planner);
+  run(*owner);
+  run(standby);
+  for (auto& f : fingers) run(*f);
+  std::unique_ptr<nodes::CoordinatorNode> returned;
+  Clock::time_point stopped_at, returned_at;
+  std::thread script([&] {
+    // At 2 s the owner stops; at 3 s a replica of its strength starts again.
+    if (!::palm::testing::WaitUntil([&] { return step >= 400 || stop; }, std::chrono::seconds(60)))
+      return;
+    stopped_at = Clock::now();
+    stop_owner = true;
+    if (!::palm::testing::WaitUntil([&] { return step >= 600 || stop; }, std::chrono::seconds(30)))
+      return;
+    returned_at = Clock::now();
+    returned = std::make_unique<nodes::CoordinatorNode>(
+        realtime("palm_coordinator_r2", 2), scenario, [&] { return stop || stop_returned; }, bus);
+    try {
+      returned->Run();
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "returned replica failed: %s\n", e.what());
+      ++failures;
+    }
+  });
+  ::testing::internal::CaptureStdout();
+  int world_rc = -1;
+  try {
+    world_rc = world.Run();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << "world: " << e.what();
+  }
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  stop = true;
+  for (auto& t : threads) t.join();
+  script.join();
+  ASSERT_EQ(world_rc, 0);
+  EXPECT_EQ(failures.load(), 0);
+  EXPECT_NE(out.find("\"dropped\":false"), std::string::npos) << out;
+
+  std::lock_guard lock(mutex);
+  ASSERT_EQ(seen.size(), 4u);
+  for (auto& [id, log] : seen) {
+    // The owner's largest force change over an interval of `gap` while it owned, before the stop
+    // and after the grasp (1 s).
+    auto largest_change = [&](double gap) {
+      double worst = 0.0;
+      for (std::size_t i = 0; i < log.size(); ++i) {
+        if (log[i].command.replica != 2 || log[i].at >= stopped_at ||
+            log[i].at < stopped_at - std::chrono::seconds(1)) {
+          continue;
+        }
+        for (std::size_t j = i + 1; j < log.size() && log[j].command.replica == 2 &&
+                                    log[j].at < stopped_at;
+             ++j) {
+          if (std::chrono::duration<double>(log[j].at - log[i].at).count() > gap) break;
+          worst = std::max(worst, Norm(log[j].command.force, log[i].command.force));
+        }
+      }
+      return worst;
+    };
+    std::vector<std::size_t> changes;
+    for (std::size_t i = 1; i < log.size(); ++i) {
+      if (log[i].command.replica != log[i - 1].command.replica) changes.push_back(i);
+    }
+    // 2 (from the start: the standby is weaker), then 1 after the stop, then 2 again.
+    ASSERT_GE(changes.size(), 2u) << "finger " << id;
+    const std::size_t to_standby = changes[changes.size() - 2], back = changes.back();
+    ASSERT_EQ(log[to_standby].command.replica, 1u) << "finger " << id;
+    ASSERT_EQ(log[back].command.replica, 2u) << "finger " << id;
+    const double gap =
+        std::chrono::duration<double>(log[to_standby].at - log[to_standby - 1].at).count();
+    const double jump = Norm(log[to_standby].command.force, log[to_standby - 1].command.force);
+    const double explained = largest_change(gap);
+    const double back_gap = std::chrono::duration<double>(log[back].at - log[back - 1].at).count();
+    const double back_jump = Norm(log[back].command.force, log[back - 1].command.force);
+    const double warm = std::chrono::duration<double>(log[back].at - returned_at).count();
+    std::printf("[ measure  ] finger %u: owner stopped -> standby after %.1f ms, force jump %.3f N "
+                "(owner's largest change over %.1f ms: %.3f N); replica 2 back %.1f ms after its "
+                "start, gap %.1f ms, jump %.4f N\n",
+                id, gap * 1e3, jump, gap * 1e3, explained, warm * 1e3, back_gap * 1e3, back_jump);
+    EXPECT_LT(gap, 2 * deadline) << "finger " << id;
+    EXPECT_LE(jump, explained + 0.5) << "finger " << id;
+    EXPECT_LE(back_jump, 0.25 * (explained + 0.5)) << "finger " << id;
+    // The returning replica wrote nothing during its warm-up.
+    EXPECT_GE(warm, node::Standby::kWarmCycles * scenario.time_step * 0.9) << "finger " << id;
+    EXPECT_LT(back_gap, deadline) << "finger " << id;
+  }
 }
 
 }  // namespace

@@ -68,22 +68,42 @@ std::string NodeSet::Logs() const {
   return all;
 }
 
-Observer::Observer(int domain) {
+void Observer::Owners::Note(std::uint32_t replica, Clock::time_point now) {
+  if (any && replica != owner) changes.push_back({owner, replica, last, now});
+  any = true;
+  owner = replica;
+  last = now;
+}
+
+Observer::Observer(int domain, double exclusive_deadline_s) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.domain_id = domain;
   o.name = "palm_test_observer";
   participant_ = transport::Participant::Create(o);
+  const transport::EndpointOptions exclusive{.deadline_s = exclusive_deadline_s};
   commands_ = participant_->CreateReader<msg::FingerCommand>(
-      topics::kFingerCommand, topics::kMonitorProfile,
-      {.on_data = [this](const msg::FingerCommand& c, const transport::SampleInfo&) {
-        std::lock_guard lock(mutex_);
-        auto& f = fingers_[c.finger_id];
-        const auto now = Clock::now();
-        if (!f.first_command) f.first_command = now;
-        f.last_command = now;
-        f.command = c;
-      }});
+      topics::kFingerCommand, topics::kMonitorExclusiveProfile,
+      {.on_data =
+           [this](const msg::FingerCommand& c, const transport::SampleInfo&) {
+             std::lock_guard lock(mutex_);
+             auto& f = fingers_[c.finger_id];
+             const auto now = Clock::now();
+             if (!f.first_command) f.first_command = now;
+             f.last_command = now;
+             f.command = c;
+             command_owners_[c.finger_id].Note(c.replica, now);
+             commands_of_[c.finger_id].emplace_back(now, c);
+           }},
+      exclusive);
+  wrenches_ = participant_->CreateReader<msg::WrenchCommand>(
+      topics::kWrench, topics::kMonitorExclusiveProfile,
+      {.on_data =
+           [this](const msg::WrenchCommand& w, const transport::SampleInfo&) {
+             std::lock_guard lock(mutex_);
+             wrench_owners_.Note(w.replica, Clock::now());
+           }},
+      exclusive);
   states_ = participant_->CreateReader<msg::FingerState>(
       topics::kFingerState, topics::kMonitorProfile,
       {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
@@ -105,6 +125,30 @@ Observer::FingerLog Observer::Finger(std::uint32_t id) const {
   std::lock_guard lock(mutex_);
   auto it = fingers_.find(id);
   return it == fingers_.end() ? FingerLog{} : it->second;
+}
+
+std::vector<Observer::OwnerChange> Observer::CommandOwners(std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  auto it = command_owners_.find(id);
+  return it == command_owners_.end() ? std::vector<OwnerChange>{} : it->second.changes;
+}
+
+std::vector<Observer::OwnerChange> Observer::WrenchOwners() const {
+  std::lock_guard lock(mutex_);
+  return wrench_owners_.changes;
+}
+
+std::uint32_t Observer::WrenchReplica() const {
+  std::lock_guard lock(mutex_);
+  return wrench_owners_.owner;
+}
+
+std::vector<std::pair<Clock::time_point, msg::FingerCommand>> Observer::Commands(
+    std::uint32_t id) const {
+  std::lock_guard lock(mutex_);
+  auto it = commands_of_.find(id);
+  return it == commands_of_.end() ? std::vector<std::pair<Clock::time_point, msg::FingerCommand>>{}
+                                  : it->second;
 }
 
 msg::ObjectState Observer::Object() const {

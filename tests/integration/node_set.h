@@ -48,10 +48,27 @@ class NodeSet {
   std::map<std::string, std::unique_ptr<Process>> nodes_;
 };
 
-/// Watches the node set from the test process (Cyclone, monitor QoS).
+/// Watches the node set from the test process (Cyclone, monitor QoS; the hot-standby streams
+/// with EXCLUSIVE ownership, so it sees the owner's samples).
 class Observer {
  public:
-  explicit Observer(int domain);
+  /// `exclusive_deadline_s` > 0: the command and wrench readers request that DEADLINE (at most the
+  /// writers' offer), so that ownership passes at the observer when the fingers' and the
+  /// coordinators' readers pass it, not only at the owner's liveliness lease.
+  explicit Observer(int domain, double exclusive_deadline_s = 0.0);
+
+  /// A change of the replica whose samples arrive on a hot-standby stream.
+  struct OwnerChange {
+    std::uint32_t from = 0, to = 0;
+    Clock::time_point last_from, first_to;  // the old owner's last sample, the new one's first
+  };
+  /// Owner changes of finger `id`'s commands, and of the wrench.
+  std::vector<OwnerChange> CommandOwners(std::uint32_t id) const;
+  std::vector<OwnerChange> WrenchOwners() const;
+  /// The replica of the newest wrench (0 before the first).
+  std::uint32_t WrenchReplica() const;
+  /// Every command of finger `id` received, with its arrival.
+  std::vector<std::pair<Clock::time_point, msg::FingerCommand>> Commands(std::uint32_t id) const;
 
   struct FingerLog {
     std::optional<Clock::time_point> first_command, last_command;
@@ -66,12 +83,22 @@ class Observer {
   void Reset(std::uint32_t id);
 
  private:
+  struct Owners {
+    std::uint32_t owner = 0;
+    bool any = false;
+    Clock::time_point last;
+    std::vector<OwnerChange> changes;
+    void Note(std::uint32_t replica, Clock::time_point now);
+  };
   mutable std::mutex mutex_;
   std::map<std::uint32_t, FingerLog> fingers_;
+  std::map<std::uint32_t, Owners> command_owners_;
+  std::map<std::uint32_t, std::vector<std::pair<Clock::time_point, msg::FingerCommand>>> commands_of_;
+  Owners wrench_owners_;
   msg::ObjectState object_;
   std::uint64_t object_samples_ = 0;
   std::unique_ptr<transport::Participant> participant_;
-  std::shared_ptr<void> commands_, states_, objects_;
+  std::shared_ptr<void> commands_, states_, objects_, wrenches_;
 };
 
 /// The object-state columns (x, y, theta, vx, vy, omega) of a recording, one row per step.

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <optional>
 #include <thread>
 
 #include "integration/node_set.h"
@@ -106,8 +107,11 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   auto actuation = injector->CreateWriter<msg::FingerActuation>("palm/finger/actuation",
                                                                  "palm.cycle.reliable");
   auto state = injector->CreateWriter<msg::FingerState>("palm/finger/state", "palm.cycle.reliable");
-  auto wrench = injector->CreateWriter<msg::WrenchCommand>("palm/object/wrench",
-                                                           "palm.cycle.reliable");
+  // The wrench stream has EXCLUSIVE ownership: the injector's writer (strength 0) is weaker than
+  // the planner's (1), so its samples never reach a reader while the planner writes (ownership
+  // keeps them out before any listener; the in-process hostile test injects from a stronger one).
+  auto wrench = injector->CreateWriter<msg::WrenchCommand>(
+      "palm/object/wrench", "palm.cycle.reliable.exclusive", {}, {.ownership_strength = 0});
   auto object = injector->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
 
   NodeSet nodes(scenario, domain_, "lockstep", dir_);
@@ -379,6 +383,122 @@ TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
   ExpectNotDropped(nodes);
 }
 
+// ---- hot standby: replicas of the planner and the coordinator ------------------------------------
+
+// Two replicas of the coordinator (or the planner), strengths 2 and 1 on different vendors, with
+// four fingers holding the object in realtime. The owner (2) is killed (SIGKILL) or frozen
+// (SIGSTOP, then SIGCONT): the standby's samples take over and the object is held. Takeovers are
+// measured at the observer, whose readers request the fingers' DEADLINE (50 ms) so that it passes
+// ownership on when they do, and printed; the bound asserted is loose (a timing target is not a
+// test on this shared machine), the hold is the result.
+class Standby : public Realtime {
+ protected:
+  // `planners` and `coordinators`: the vendors of replicas 2 and 1 (one name: a single node).
+  void StartReplicas(NodeSet& nodes, const std::vector<std::string>& planners,
+                     const std::vector<std::string>& coordinators, double seconds) {
+    auto start = [&](const std::vector<std::string>& vendors, bool planner) {
+      for (std::size_t i = 0; i < vendors.size(); ++i) {
+        const std::string k = std::to_string(vendors.size() - i);
+        const std::vector<std::string> replica =
+            vendors.size() > 1 ? std::vector<std::string>{"--replica", k} : std::vector<std::string>{};
+        const std::string name = std::string(planner ? "planner" : "coordinator") +
+                                 (vendors.size() > 1 ? "_r" + k : "");
+        if (planner) {
+          nodes.StartPlanner(vendors[i], name, replica);
+        } else {
+          nodes.StartCoordinator(vendors[i], name, replica);
+        }
+      }
+    };
+    start(planners, true);
+    start(coordinators, false);
+    for (std::uint32_t id : {0u, 1u, 2u, 3u}) nodes.StartFinger(id, "fastdds");
+    nodes.StartWorld("fastdds", {"--steps", std::to_string(static_cast<int>(seconds * 200)),
+                                 "--wait-fingers", "4"});
+  }
+  static bool CommandsFrom(const Observer& o, std::uint32_t replica) {
+    for (std::uint32_t id : {0u, 1u, 2u, 3u}) {
+      if (!o.Finger(id).last_command || o.Finger(id).command.replica != replica) return false;
+    }
+    return true;
+  }
+  // The change of owner to `to` that came after `since`, of finger `id`'s commands (or of the
+  // wrench when id is negative).
+  static std::optional<Observer::OwnerChange> ChangeTo(const Observer& o, int id, std::uint32_t to,
+                                                       Clock::time_point since) {
+    const auto changes = id < 0 ? o.WrenchOwners() : o.CommandOwners(static_cast<std::uint32_t>(id));
+    for (const auto& c : changes) {
+      if (c.to == to && c.first_to > since) return c;
+    }
+    return std::nullopt;
+  }
+  void Report(const char* what, const Observer::OwnerChange& c, Clock::time_point event) {
+    std::printf("[ measure  ] %s: standby's first sample %.1f ms after the event, %.1f ms after "
+                "the owner's last\n",
+                what, Seconds(c.first_to - event) * 1e3, Seconds(c.first_to - c.last_from) * 1e3);
+    EXPECT_LT(Seconds(c.first_to - event), 1.0) << what;
+  }
+  const double kFingersDeadline = 0.05;  // DeadlineFor(realtime, 5 ms)
+};
+
+TEST_P(Standby, AKilledOwnerCoordinatorIsReplacedByItsStandbyAndTheObjectHeld) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_, kFingersDeadline);
+  StartReplicas(nodes, {"fastdds"}, {"cyclone", "fastdds"}, 6.0);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 2s))
+      << "replica 2 does not own every command stream\n" << nodes.Logs();
+  const auto kill = Clock::now();
+  nodes.Get("coordinator_r2").Signal(SIGKILL);
+  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 1); }, 3s)) << nodes.Logs();
+  for (int id = 0; id < 4; ++id) {
+    const auto c = ChangeTo(observer, id, 1, kill);
+    ASSERT_TRUE(c.has_value()) << "finger " << id;
+    Report(("coordinator SIGKILL, finger " + std::to_string(id)).c_str(), *c, kill);
+  }
+  ExpectNotDropped(nodes);
+}
+
+TEST_P(Standby, AKilledOwnerPlannerIsReplacedByItsStandbyAndTheObjectHeld) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_, kFingersDeadline);
+  StartReplicas(nodes, {"cyclone", "fastdds"}, {"fastdds"}, 6.0);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return observer.WrenchReplica() == 2; }, 2s)) << nodes.Logs();
+  const auto kill = Clock::now();
+  nodes.Get("planner_r2").Signal(SIGKILL);
+  ASSERT_TRUE(WaitUntil([&] { return ChangeTo(observer, -1, 1, kill).has_value(); }, 3s))
+      << nodes.Logs();
+  Report("planner SIGKILL, wrench", *ChangeTo(observer, -1, 1, kill), kill);
+  ExpectNotDropped(nodes);
+}
+
+// A frozen owner is replaced; once it runs again it warms up on fresh inputs and takes its rank
+// back, and the object is held throughout.
+TEST_P(Standby, AFrozenOwnerCoordinatorIsReplacedAndTakesItsRankBackOnceWarm) {
+  NodeSet nodes(scenario_, domain_, clock(), dir_);
+  Observer observer(domain_, kFingersDeadline);
+  StartReplicas(nodes, {"fastdds"}, {"fastdds", "cyclone"}, 7.0);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 2s)) << nodes.Logs();
+  Process& owner = nodes.Get("coordinator_r2");
+  const auto freeze = Clock::now();
+  owner.Signal(SIGSTOP);
+  const bool replaced = WaitUntil([&] { return CommandsFrom(observer, 1); }, 3s);
+  std::this_thread::sleep_for(500ms);
+  const auto resume = Clock::now();
+  owner.Signal(SIGCONT);
+  ASSERT_TRUE(replaced) << nodes.Logs();
+  Report("coordinator SIGSTOP, finger 0", *ChangeTo(observer, 0, 1, freeze), freeze);
+  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 3s)) << nodes.Logs();
+  const auto back = ChangeTo(observer, 0, 2, resume);
+  ASSERT_TRUE(back.has_value());
+  std::printf("[ measure  ] SIGCONT: replica 2 owns finger 0's commands again %.1f ms later\n",
+              Seconds(back->first_to - resume) * 1e3);
+  EXPECT_NE(owner.Log().find("warming up"), std::string::npos) << owner.Log();
+  ExpectNotDropped(nodes);
+}
+
 auto ClockName = [](const auto& info) { return std::string(info.param); };
 // Holding through a change of fingers in realtime depends on every cycle finishing within its
 // 5 ms period; on a loaded 2-core machine it does not always (see the notes of the node-set
@@ -386,7 +506,10 @@ auto ClockName = [](const auto& info) { return std::string(info.param); };
 INSTANTIATE_TEST_SUITE_P(Clocks, Hold, ::testing::Values(PALM_HOLD_CLOCK), ClockName);
 #ifndef PALM_REALTIME_HOLD_ONLY
 INSTANTIATE_TEST_SUITE_P(Clocks, Safety, ::testing::Values("realtime", "lockstep"), ClockName);
+GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Standby);
 #else
+// Hot standby is a realtime matter: it runs with the realtime hold cases.
+INSTANTIATE_TEST_SUITE_P(Clocks, Standby, ::testing::Values("realtime"), ClockName);
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Safety);
 GTEST_ALLOW_UNINSTANTIATED_PARAMETERIZED_TEST(Lockstep);
 #endif

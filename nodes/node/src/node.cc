@@ -71,6 +71,14 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       });
 }
 
+void Flags::AddReplicaOption(NodeOptions* o) {
+  Add("--replica", "N",
+      "hot standby: run as the replica of ownership strength N, 1..1000 (default: the only one). "
+      "Every replica computes; readers take the samples of the live replica of the highest N. A "
+      "replica that starts or was stalled writes only after warming up on fresh inputs",
+      [o](const std::string& v) { o->replica = static_cast<int>(ParseCount("--replica", v, 1, 1000)); });
+}
+
 namespace {
 std::string g_log_name = "palm";
 std::mutex g_log_mutex;

@@ -39,6 +39,7 @@ struct NodeOptions {
       10;                    // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
   bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
   int rt_priority = -1;      // SCHED_FIFO priority; -1: the node's default (realtime.h), 0: off
+  int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
 };
 
 /// palm's command-line parser (palm/core/flags.h) with the options every node takes.
@@ -47,6 +48,8 @@ class Flags : public core::Flags {
   using core::Flags::Flags;
   /// Adds the flags of NodeOptions (--config is required).
   void AddNodeOptions(NodeOptions* options);
+  /// Adds --replica N (hot standby; the planner's and the coordinator's).
+  void AddReplicaOption(NodeOptions* options);
 };
 using core::ParseCount;
 using core::ParseDouble;

@@ -22,13 +22,16 @@ namespace palm::node {
 /// A topic with its message type and the QoS profile of its endpoints, fixed together: a writer or
 /// reader of the wrong type for a topic does not compile. `profile` null: the node's per-cycle
 /// profile (reliable, or best-effort with --best-effort in realtime); `what` names a sample in log
-/// lines ("refused a <what> ...").
+/// lines ("refused a <what> ..."). `exclusive`: a hot-standby stream (EXCLUSIVE ownership): every
+/// endpoint on it uses the ".exclusive" variant of its profile, and writers the node's --replica
+/// strength.
 template <class M>
 struct Topic {
   const char* name;
   const char* profile;
   const char* what;    // a sample, with its article: "an actuation"
   const char* values;  // what its checked values are: "torque", "values"
+  bool exclusive = false;
 };
 
 namespace topic {
@@ -36,11 +39,12 @@ inline constexpr Topic<msg::ObjectState> kObjectState{topics::kObjectState, null
                                                       "an object state", "values"};
 inline constexpr Topic<msg::ObjectReference> kObjectReference{topics::kObjectReference, nullptr,
                                                               "a reference", "values"};
-inline constexpr Topic<msg::WrenchCommand> kWrench{topics::kWrench, nullptr, "a wrench", "values"};
+inline constexpr Topic<msg::WrenchCommand> kWrench{topics::kWrench, nullptr, "a wrench", "values",
+                                                   /*exclusive=*/true};
 inline constexpr Topic<msg::FingerDescriptor> kFingerDescriptor{
     topics::kFingerDescriptor, topics::kDescriptorProfile, "a descriptor", "values"};
 inline constexpr Topic<msg::FingerCommand> kFingerCommand{topics::kFingerCommand, nullptr,
-                                                          "a command", "values"};
+                                                          "a command", "values", /*exclusive=*/true};
 inline constexpr Topic<msg::FingerState> kFingerState{topics::kFingerState, nullptr,
                                                       "a finger state", "values"};
 inline constexpr Topic<msg::FingerActuation> kFingerActuation{topics::kFingerActuation, nullptr,
@@ -116,13 +120,13 @@ class Runtime {
   template <class M>
   std::unique_ptr<transport::Writer<M>> Writer(const Topic<M>& t, bool deadline = true) {
     return participant_->CreateWriter<M>(
-        t.name, Profile(t.profile),
+        t.name, Profile(t.profile, t.exclusive),
         {.on_deadline_missed = [this](const transport::StatusCount& c) {
            counters_.AddOfferedMissed(c);
          },
          .on_incompatible_qos = [this, name = t.name](
                                     const transport::IncompatibleQos& q) { Incompatible("writer", name, q); }},
-        Endpoint(deadline));
+        Endpoint(deadline, t.exclusive ? o_.replica : -1));
   }
 
   /// A reader on `t` with the listener skeleton: filter, refuse non-finite samples (counted and
@@ -172,8 +176,9 @@ class Runtime {
     cb.on_incompatible_qos = [this, name = t.name](const transport::IncompatibleQos& q) {
       Incompatible("reader", name, q);
     };
-    return participant_->CreateReader<M>(t.name, Profile(as.profile ? as.profile : t.profile),
-                                         std::move(cb), Endpoint(as.deadline));
+    return participant_->CreateReader<M>(
+        t.name, Profile(as.profile ? as.profile : t.profile, t.exclusive), std::move(cb),
+        Endpoint(as.deadline));
   }
 
   /// Adds a cycle's duration to the loop statistics.
@@ -186,9 +191,11 @@ class Runtime {
   msg::NodeDiagnostics Health(std::uint64_t step) const;
 
  private:
-  const char* Profile(const char* p) const { return p != nullptr ? p : CycleProfile(o_); }
-  transport::EndpointOptions Endpoint(bool deadline) const {
-    return {.deadline_s = deadline ? deadline_ : 0.0};
+  std::string Profile(const char* p, bool exclusive) const {
+    return std::string(p != nullptr ? p : CycleProfile(o_)) + (exclusive ? ".exclusive" : "");
+  }
+  transport::EndpointOptions Endpoint(bool deadline, int strength = -1) const {
+    return {.deadline_s = deadline ? deadline_ : 0.0, .ownership_strength = strength};
   }
   void Incompatible(const char* side, const char* topic, const transport::IncompatibleQos& q);
   void CheckListeners(std::unique_lock<std::mutex>& lock);
