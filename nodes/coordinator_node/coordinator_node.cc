@@ -15,6 +15,7 @@ struct CoordinatorNode::Impl {
        std::shared_ptr<transport::InMemoryBus> bus)
       : stage_(s), rt_(o, s.time_step, std::move(stop), std::move(bus)) {
     command_writer_ = rt_.Writer(node::topic::kFingerCommand);
+    standby_.Watch(rt_, node::topic::kFingerCommand);
     state_reader_ = rt_.Reader(
         node::topic::kFingerState,
         {.filter = [this](const msg::FingerState& st) { return membership_.PassState(st); },

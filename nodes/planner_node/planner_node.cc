@@ -12,6 +12,7 @@ struct PlannerNode::Impl {
        std::shared_ptr<transport::InMemoryBus> bus)
       : stage_(s), rt_(o, s.time_step, std::move(stop), std::move(bus)) {
     wrench_writer_ = rt_.Writer(node::topic::kWrench);
+    standby_.Watch(rt_, node::topic::kWrench);
     reference_writer_ = rt_.Writer(node::topic::kObjectReference);
     object_reader_ = rt_.Reader(node::topic::kObjectState,
                                 {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});

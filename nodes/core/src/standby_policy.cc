@@ -8,6 +8,7 @@ StandbyGate::StandbyGate(const StandbySettings& s) : s_(s) {
   if (s_.warm_cycles < 1) throw std::invalid_argument("standby: warm_cycles must be at least 1");
   if (!(s_.stall_s > 0.0)) throw std::invalid_argument("standby: stall_s must be positive");
   if (!(s_.min_warm_s >= 0.0)) throw std::invalid_argument("standby: min_warm_s must be >= 0");
+  if (!(s_.listen_s >= 0.0)) throw std::invalid_argument("standby: listen_s must be >= 0");
 }
 
 void StandbyGate::Cold() {
@@ -42,7 +43,9 @@ StandbyGate::Decision StandbyGate::OnCycle(TimePoint inputs_at, TimePoint now) {
     warm_ = warm_cycles_done_ >= s_.warm_cycles && ToSeconds(now - cold_since_) >= s_.min_warm_s;
     d.became_warm = warm_;
   }
-  d.write = warm_;
+  const bool others_quiet = !heard_other_ || ToSeconds(now - other_at_) > s_.stall_s;
+  d.alone = !warm_ && others_quiet && ToSeconds(now - cold_since_) >= s_.listen_s;
+  d.write = warm_ || d.alone;
   return d;
 }
 

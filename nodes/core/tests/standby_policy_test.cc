@@ -3,17 +3,20 @@
 #include <gtest/gtest.h>
 
 #include <stdexcept>
+#include <vector>
 
 namespace palm::core {
 namespace {
 
 constexpr double kPeriod = 0.005;
 
-// Runs `n` healthy cycles of one period each; returns how many were written.
+// Runs `n` healthy cycles of one period each while another replica serves the stream; returns
+// how many were written.
 int Cycles(StandbyGate& gate, FakeClock& clock, int n) {
   int written = 0;
   for (int i = 0; i < n; ++i) {
     clock.AdvanceSeconds(kPeriod);
+    gate.OnOtherReplica(clock.Now());
     gate.OnWake(clock.Now());
     const TimePoint inputs = clock.Now();
     clock.AdvanceSeconds(0.001);  // the computation
@@ -83,11 +86,33 @@ TEST(StandbyGate, AWarmUpLastsAtLeastItsMinimumTimeWhateverTheBurstOfInputs) {
   int written = 0;
   for (int i = 0; i < 20; ++i) {  // 20 cycles 0.2 ms apart
     clock.AdvanceSeconds(0.0002);
+    gate.OnOtherReplica(clock.Now());
     gate.OnWake(clock.Now());
     written += gate.OnCycle(clock.Now(), clock.Now()).write ? 1 : 0;
   }
   EXPECT_EQ(written, 0);
   EXPECT_EQ(Cycles(gate, clock, 5), 2);  // cycles 6 ms apart: from 25 ms after the first on
+}
+
+// One host stall froze every replica: nobody serves the stream, so a cold replica writes once it
+// has listened for listen_s instead of waiting out its warm-up.
+TEST(StandbyGate, AColdReplicaThatHearsNoOtherWritesAfterListening) {
+  FakeClock clock;
+  StandbyGate gate({.warm_cycles = 5, .min_warm_s = 0.025, .stall_s = 0.05, .listen_s = 0.01});
+  EXPECT_EQ(Cycles(gate, clock, 10), 5);  // warm after 5 cycles and 25 ms
+  gate.OnOtherReplica(clock.Now());       // (its own samples do not count; another's did)
+  clock.AdvanceSeconds(0.2);              // every replica frozen
+  EXPECT_GT(gate.OnWake(clock.Now()), 0.0);
+  std::vector<bool> written;
+  for (int i = 0; i < 4; ++i) {  // nobody else's samples come
+    clock.AdvanceSeconds(kPeriod);
+    gate.OnWake(clock.Now());
+    const auto d = gate.OnCycle(clock.Now(), clock.Now());
+    written.push_back(d.write);
+    EXPECT_EQ(d.write, d.alone);
+  }
+  // Cycles at 0, 5, 10, 15 ms of the cold period: written from 10 ms on.
+  EXPECT_EQ(written, (std::vector<bool>{false, false, true, true}));
 }
 
 TEST(StandbyGate, RefusesSettingsThatMeanNothing) {

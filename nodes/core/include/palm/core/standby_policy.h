@@ -7,7 +7,9 @@
 // deadline, after which the readers have passed ownership on), writes nothing until it has
 // computed from fresh inputs for `warm_cycles` cycles in a row, so a returning replica never
 // publishes outputs of stale inputs and takes its rank back (a stronger replica takes it back
-// from the standby on its first sample) only once warm. No DDS, no wall clock.
+// from the standby on its first sample) only once warm. A cold replica that hears no other
+// replica serving the stream writes anyway (after listening briefly): when one host stall froze
+// every replica, waiting for a warm-up would only lengthen the gap. No DDS, no wall clock.
 
 #include <cstdint>
 
@@ -21,6 +23,9 @@ struct StandbySettings {
                                   // frozen process arrive in a burst when it resumes), >= 0
   double stall_s = 0.05;          // a gap between loop wake-ups, or a cycle, longer than this is
                                   // a stall (the readers' DEADLINE: ownership may have passed)
+  double listen_s = 0.01;         // a cold replica that has heard no other replica's sample for
+                                  // stall_s writes anyway once it has listened this long (nobody
+                                  // else serves the stream: a host stall froze every replica)
 };
 
 class StandbyGate {
@@ -37,10 +42,18 @@ class StandbyGate {
   /// wake-up longer than stall_s makes the replica cold; returns that gap [s] when it did, else 0.
   double OnWake(TimePoint now);
 
+  /// Another replica's sample of the node's own streams was seen at `at` (the reader of those
+  /// streams gets the owner's samples).
+  void OnOtherReplica(TimePoint at) {
+    heard_other_ = true;
+    other_at_ = at;
+  }
+
   struct Decision {
-    bool write = false;       // the cycle's outputs may be written
-    bool became_warm = false; // this cycle ended the warm-up
-    bool stalled = false;     // the cycle itself took longer than stall_s: cold again
+    bool write = false;        // the cycle's outputs may be written
+    bool became_warm = false;  // this cycle ended the warm-up
+    bool stalled = false;      // the cycle itself took longer than stall_s: cold again
+    bool alone = false;        // written while cold: no other replica serves the stream
   };
   /// A cycle whose inputs were taken at `inputs_at` produced outputs at `now`.
   Decision OnCycle(TimePoint inputs_at, TimePoint now);
@@ -58,6 +71,8 @@ class StandbyGate {
   bool cold_since_set_ = false;
   TimePoint cold_since_{};  // the first cycle after the start or the last stall
   bool warm_ = false;
+  bool heard_other_ = false;
+  TimePoint other_at_{};
   std::uint64_t stalls_ = 0;
 };
 

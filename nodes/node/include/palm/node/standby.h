@@ -5,7 +5,9 @@
 // writes every cycle, as before.
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
+#include <memory>
 
 #include "palm/core/standby_policy.h"
 #include "palm/node/runtime.h"
@@ -22,7 +24,26 @@ class Standby {
       : replica_(rt.options().replica),
         gate_({.warm_cycles = kWarmCycles,
                .min_warm_s = kWarmCycles * rt.period(),
-               .stall_s = rt.deadline()}) {}
+               .stall_s = rt.deadline(),
+               .listen_s = 2 * rt.period()}) {}
+
+  /// Listens to the node's own exclusive output stream `t` (whose reader gets the owner's samples)
+  /// for another replica's samples: a cold replica that hears none writes without waiting for its
+  /// warm-up. Call once, after construction (no-op without --replica).
+  template <class M>
+  void Watch(Runtime& rt, const Topic<M>& t) {
+    if (!enabled()) return;
+    watch_ = std::shared_ptr<void>(rt.Reader(
+        t,
+        {.filter =
+             [this](const M& m) {
+               if (m.replica != static_cast<std::uint32_t>(replica_)) {
+                 other_ns_ = std::chrono::steady_clock::now().time_since_epoch().count();
+               }
+               return false;
+             }},
+        {.deadline = false, .profile = topics::kMonitorProfile}));
+  }
 
   bool enabled() const { return replica_ >= 0; }
   /// The replica's ownership strength (-1 without --replica).
@@ -46,7 +67,14 @@ class Standby {
   /// process, samples queued in its sockets while it was frozen) makes the cycle stale.
   bool MayWrite() {
     if (!enabled()) return true;
+    if (const auto ns = other_ns_.load(); ns != 0) {
+      gate_.OnOtherReplica(core::TimePoint(core::Duration(ns)));
+    }
     const auto d = gate_.OnCycle(wake_, std::chrono::steady_clock::now());
+    if (d.alone && !alone_) {
+      Log("replica %d: no other replica writes: writing while warming up", replica_);
+    }
+    alone_ = d.alone;
     if (d.stalled) {
       Log("replica %d: a cycle stalled: not written, warming up (%u cycles)", replica_,
           kWarmCycles);
@@ -60,6 +88,9 @@ class Standby {
   int replica_;
   core::StandbyGate gate_;
   core::TimePoint wake_{};
+  bool alone_ = false;
+  std::atomic<std::int64_t> other_ns_{0};  // steady clock; written by the watch's listener
+  std::shared_ptr<void> watch_;            // last: destroyed first
 };
 
 }  // namespace palm::node
