@@ -185,8 +185,9 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
       injector->CreateWriter<msg::FingerState>(topics::kFingerState, topics::kCycleReliable);
   auto actuations = injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation,
                                                                  topics::kCycleReliable);
-  auto commands =
-      injector->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, topics::kCycleReliable);
+  // The command stream has EXCLUSIVE ownership (hot standby): a writer of it must be exclusive too.
+  auto commands = injector->CreateWriter<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kCycleReliableExclusive, {}, {.ownership_strength = 0});
 
   NodeSet nodes(kHold, domain_, "realtime", dir_);
   Observer observer(domain_);
