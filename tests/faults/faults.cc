@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <functional>
@@ -92,6 +93,18 @@ std::vector<Fault> Matrix() {
                  pause("finger2", ms)});
   }
   m.push_back({"world SIGKILL", "fingers hold", false, false, 8.0, kill("world")});
+  // With a standby: a second planner and coordinator (strength 10) beside the owners (20).
+  m.push_back({"owner coordinator SIGKILL, standby running", "held", true, true, 8.0,
+               kill("coordinator")});
+  for (int ms : {1000, 5000}) {
+    m.push_back({"owner coordinator SIGSTOP " + std::to_string(ms) + " ms, standby running", "held",
+                 false, true, 12.0, pause("coordinator", ms)});
+  }
+  m.push_back({"owner planner SIGKILL, standby running", "held", false, true, 8.0, kill("planner")});
+  for (int ms : {1000, 5000}) {
+    m.push_back({"owner planner SIGSTOP " + std::to_string(ms) + " ms, standby running", "held",
+                 false, true, 12.0, pause("planner", ms)});
+  }
   m.push_back({"two CPU hogs beside the set", "held", false, false, 10.0, [](Run&) {
                  std::atomic<bool> stop{false};
                  std::vector<std::thread> hogs;
@@ -122,8 +135,15 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   const std::string dir = MakeTempDir("palm_faults");
   NodeSet nodes(scenario, domain, "realtime", dir);
   Observer observer(domain);
-  nodes.StartPlanner("fastdds");
-  nodes.StartCoordinator("cyclone");
+  if (f.standby) {
+    nodes.StartPlanner("fastdds", "planner", {"--replica", "20"});
+    nodes.StartPlanner("cyclone", "planner_b", {"--replica", "10"});
+    nodes.StartCoordinator("cyclone", "coordinator", {"--replica", "20"});
+    nodes.StartCoordinator("fastdds", "coordinator_b", {"--replica", "10"});
+  } else {
+    nodes.StartPlanner("fastdds");
+    nodes.StartCoordinator("cyclone");
+  }
   for (std::uint32_t id = 0; id < kFingers; ++id) nodes.StartFinger(id, "fastdds");
   nodes.StartWorld("fastdds", {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
                                "--wait-fingers", std::to_string(kFingers)});
@@ -212,6 +232,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "palm_faults: %s\n", e.what());
     return 2;
   }
+  // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
+  setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
   const std::string scenario = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml";
   std::ostringstream table;
   table << "| fault | expected | runs | held through the hold time | held to the end | recovery "

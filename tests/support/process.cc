@@ -29,6 +29,10 @@ Process Process::Start(const std::string& exe, const std::vector<std::string>& a
   for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
   argv.push_back(nullptr);
 
+  // The test process that watches the nodes is not realtime: a node set at SCHED_FIFO starved its
+  // observer for seconds on a loaded machine. Nodes a test starts run on the normal scheduler
+  // unless the environment says otherwise (palm_faults measures with the nodes' default, -1).
+  setenv("PALM_RT_PRIORITY", "0", /*overwrite=*/0);
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_file.c_str(),

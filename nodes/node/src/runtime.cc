@@ -25,11 +25,13 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
   if (o_.backend != transport::Backend::kInMemory) {
     // Before the participant, so that the middleware's threads inherit the policy. An in-memory
     // node shares its process with others (tests) and leaves its scheduling alone.
-    // PALM_RT_PRIORITY (0..98) replaces the default of every node started in its environment.
+    // PALM_RT_PRIORITY (0..98; -1: the default) replaces the default of every node started in its
+    // environment.
     const char* env = std::getenv("PALM_RT_PRIORITY");
     // A lockstep run goes as fast as its chain allows: at SCHED_FIFO it would starve the host (a
     // node starting beside it waited 4 s), so only the realtime clock asks by default.
-    const int fallback = env != nullptr                 ? std::clamp(std::atoi(env), 0, 98)
+    const int from_env = env != nullptr ? std::clamp(std::atoi(env), -1, 98) : -1;  // -1: default
+    const int fallback = from_env >= 0                  ? from_env
                          : o_.clock == Clock::kRealtime ? DefaultRealtimePriority(o_.name)
                                                         : 0;
     const int priority = o_.rt_priority >= 0 ? o_.rt_priority : fallback;
