@@ -121,10 +121,35 @@ std::vector<Fault> Matrix() {
   return m;
 }
 
-int CountIn(NodeSet& nodes, const char* what) {
+// The timestamp (seconds since the epoch, as the nodes log it) of each line of `log` containing
+// `what`.
+std::vector<double> StampsOf(const std::string& log, const char* what) {
+  std::vector<double> out;
+  std::istringstream in(log);
+  for (std::string line; std::getline(in, line);) {
+    if (line.find(what) == std::string::npos) continue;
+    char* end = nullptr;
+    const double t = std::strtod(line.c_str(), &end);
+    if (end != line.c_str()) out.push_back(t);
+  }
+  return out;
+}
+
+double EpochNow() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// Fingers whose log says `what` in [from, until): the fault's effect, not the hold every finger
+// enters when the world ends its run.
+int CountIn(NodeSet& nodes, const char* what, double from, double until) {
   int n = 0;
   for (std::uint32_t id = 0; id < kFingers; ++id) {
-    if (nodes.Get("finger" + std::to_string(id)).Log().find(what) != std::string::npos) ++n;
+    for (double t : StampsOf(nodes.Get("finger" + std::to_string(id)).Log(), what)) {
+      if (t >= from && t < until) {
+        ++n;
+        break;
+      }
+    }
   }
   return n;
 }
@@ -145,8 +170,12 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
     nodes.StartCoordinator("cyclone");
   }
   for (std::uint32_t id = 0; id < kFingers; ++id) nodes.StartFinger(id, "fastdds");
-  nodes.StartWorld("fastdds", {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
-                               "--wait-fingers", std::to_string(kFingers)});
+  std::vector<std::string> world_flags = {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
+                                          "--wait-fingers", std::to_string(kFingers)};
+  if (const char* rec = std::getenv("PALM_FAULTS_RECORD")) {
+    world_flags.insert(world_flags.end(), {"--record", rec});
+  }
+  nodes.StartWorld("fastdds", world_flags);
   if (!WaitUntil([&] { return observer.Object().step >= 400; }, 60s)) {
     std::fprintf(stderr, "%s: the node set did not start\n%s\n", f.name.c_str(),
                  nodes.Logs().c_str());
@@ -166,16 +195,18 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
     }
   });
   Run r{nodes, observer};
+  const double fault_epoch = EpochNow();
   f.inject(r);
   const auto ended = Clock::now();
-  watcher.join();
-  o.held_hold_time = excursion < 0.01;
-  // Recovery: every finger still running commanded again after the fault ended.
+  // Recovery: every finger still running commanded again after the fault ended, measured while
+  // the watcher still runs (joining it first would add the rest of the hold time). Not measured
+  // when the world was killed: no finger is commanded again without it.
   std::vector<std::uint32_t> live;
   for (std::uint32_t id = 0; id < kFingers; ++id) {
     if (nodes.Get("finger" + std::to_string(id)).Running()) live.push_back(id);
   }
-  const bool recovered = WaitUntil(
+  const bool world_gone = !nodes.Get("world").Running();
+  const bool recovered = !world_gone && WaitUntil(
       [&] {
         for (std::uint32_t id : live) {
           const auto fl = observer.Finger(id);
@@ -189,12 +220,22 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
       },
       5s);
   if (recovered) o.recover_s = Seconds(Clock::now() - ended);
+  watcher.join();
+  o.held_hold_time = excursion < 0.01;
   Process& world = nodes.Get("world");
   const auto status = world.WaitFor(std::chrono::milliseconds(static_cast<int>(f.run_s * 1000) + 30000));
   const std::string summary = LastJsonLine(world.Log());
   o.held_end = status && *status == 0 && summary.find("\"dropped\":false") != std::string::npos;
-  o.fingers_hold = CountIn(nodes, "holding for");
-  o.fingers_safe = CountIn(nodes, "going safe");
+  // The world's end of its run (its last line, "done: ..."); a killed world ends nothing.
+  const std::vector<double> done = StampsOf(world.Log(), "] done:");
+  const double until = world_gone || done.empty() ? INFINITY : done.back();
+  o.fingers_hold = CountIn(nodes, "holding for", fault_epoch, until);
+  o.fingers_safe = CountIn(nodes, "going safe", fault_epoch, until);
+  if ((!o.held_hold_time || !o.held_end) && std::getenv("PALM_FAULTS_LOGS") != nullptr) {
+    std::fprintf(stderr, "----- %s: the logs of a run that dropped the object -----\n%s\n",
+                 f.name.c_str(), nodes.Logs().c_str());
+    std::fprintf(stderr, "----- world (whole) -----\n%s\n", nodes.Get("world").Log().c_str());
+  }
   std::filesystem::remove_all(dir);
   return o;
 }

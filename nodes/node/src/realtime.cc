@@ -11,10 +11,9 @@ namespace palm::node {
 
 int DefaultRealtimePriority(const std::string& node_name) {
   const std::string_view n(node_name);
-  if (n.starts_with("palm_world")) return 50;
-  if (n.starts_with("palm_finger")) return 48;
-  if (n.starts_with("palm_coordinator")) return 46;
-  if (n.starts_with("palm_planner")) return 44;
+  for (const char* role : {"palm_world", "palm_finger", "palm_coordinator", "palm_planner"}) {
+    if (n.starts_with(role)) return kNodeRealtimePriority;
+  }
   return 0;
 }
 

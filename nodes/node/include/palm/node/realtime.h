@@ -1,17 +1,25 @@
 #pragma once
 
-// Realtime scheduling of a node process: SCHED_FIFO at a priority that follows the cycle's
-// critical path, and its memory locked, asked for by default and reported either way. The DDS
+// Realtime scheduling of a node process: SCHED_FIFO, one priority for every node of the cycle, and
+// its memory locked, asked for by default and reported either way. The DDS
 // threads a node creates afterwards inherit the policy, so it is applied before the participant.
 
 #include <string>
 
 namespace palm::node {
 
+/// The SCHED_FIFO priority every node of the cycle asks for by default. One priority for all: each
+/// node's work is short and runs to completion, none preempts another, and all preempt any program
+/// on the normal scheduler. Staggered priorities (world 50, finger 48, coordinator 46, planner 44)
+/// were measured worse: the fingers' middleware threads, which deliver every other finger's samples
+/// too, preempted the coordinator on a 2-core host, and a finger's death then dropped the object in
+/// 9 of 18 runs (palm_faults --only "finger 2 SIGKILL"; 0 of 6 at one priority, 0 of 12 unscheduled).
+inline constexpr int kNodeRealtimePriority = 40;
+
 /// The default SCHED_FIFO priority of a realtime-clock node (a lockstep run asks for none: it runs
-/// as fast as its chain allows and would starve the host), by its name: palm_world 50 (the clock), palm_finger
-/// 48, palm_coordinator 46, palm_planner 44 (each answers the one before it in the cycle); 0 for
-/// any other process (tools, monitors), which keep the normal scheduler.
+/// as fast as its chain allows and would starve the host), by its name: kNodeRealtimePriority for
+/// palm_world, palm_finger, palm_coordinator and palm_planner; 0 for any other process (tools,
+/// monitors), which keep the normal scheduler.
 int DefaultRealtimePriority(const std::string& node_name);
 
 struct RealtimeResult {
