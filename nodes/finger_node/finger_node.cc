@@ -39,7 +39,13 @@ class SimulatedPlant final : public plant::Plant {
                            }
                            on_joints(js);
                            return false;
-                         }});
+                         },
+                          // Only this finger's own instance: another finger's joint states
+                          // stopping (it left) are not this finger's misses.
+                          .on_deadline_missed =
+                              [this](const msg::JointState* key) {
+                                return key == nullptr || key->finger_id == id_;
+                              }});
     return plant::Status::kOk;
   }
   plant::Status Write(const msg::FingerActuation& a) override {

@@ -243,6 +243,9 @@ void WorldNode::Impl::ApplyMembership() {
   const auto [add, remove] = membership_.Take();
   for (std::uint32_t id : remove) {
     stage_.RemoveFinger(id);
+    msg::JointState key;  // its joint states end: no deadline of a gone finger's instance
+    key.finger_id = id;
+    joint_writer_->Dispose(key);
     std::lock_guard lock(rt_.mutex());
     book_.Leave(id);
     gone_[id] = SteadyClock::now();

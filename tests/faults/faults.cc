@@ -40,6 +40,7 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 struct Run {
   NodeSet& nodes;
   Observer& observer;
+  bool duplicate_refused = true;  // a duplicate finger process started by the fault was refused
 };
 
 struct Fault {
@@ -92,6 +93,17 @@ std::vector<Fault> Matrix() {
     m.push_back({"finger 2 SIGSTOP " + std::to_string(ms) + " ms", "held", false, false, 12.0,
                  pause("finger2", ms)});
   }
+  // A second process with a live finger's id: it must refuse to start and change nothing.
+  m.push_back({"a second finger 2 process started", "held", false, false, 8.0, [](Run& r) {
+                 Process& dup = r.nodes.StartFinger(2, "cyclone", {}, "finger2_dup");
+                 const auto status = dup.WaitFor(std::chrono::seconds(10));
+                 if (!status || *status != 1) {
+                   std::printf("a second finger 2 process: not refused (%s)\n",
+                               status ? ("exit status " + std::to_string(*status)).c_str()
+                                      : "still running after 10 s");
+                   r.duplicate_refused = false;
+                 }
+               }});
   m.push_back({"world SIGKILL", "fingers hold", false, false, 8.0, kill("world")});
   // With a standby: a second planner and coordinator (strength 10) beside the owners (20).
   m.push_back({"owner coordinator SIGKILL, standby running", "held", true, true, 8.0,
@@ -225,7 +237,8 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   Process& world = nodes.Get("world");
   const auto status = world.WaitFor(std::chrono::milliseconds(static_cast<int>(f.run_s * 1000) + 30000));
   const std::string summary = LastJsonLine(world.Log());
-  o.held_end = status && *status == 0 && summary.find("\"dropped\":false") != std::string::npos;
+  o.held_end = status && *status == 0 && summary.find("\"dropped\":false") != std::string::npos &&
+               r.duplicate_refused;
   // The world's end of its run (its last line, "done: ..."); a killed world ends nothing.
   const std::vector<double> done = StampsOf(world.Log(), "] done:");
   const double until = world_gone || done.empty() ? INFINITY : done.back();

@@ -241,7 +241,10 @@ class CycloneWriter final : public RawWriter {
   bool Dispose(const void* key) override {
     std::lock_guard lock(mutex_);
     type_.to_vendor(key, sample_.data());
-    return dds_dispose(writer_, sample_.data()) == DDS_RETCODE_OK;
+    // Unregistered too: the writer is done with the instance (its offered deadline ends).
+    const bool disposed = dds_dispose(writer_, sample_.data()) == DDS_RETCODE_OK;
+    const bool unregistered = dds_unregister_instance(writer_, sample_.data()) == DDS_RETCODE_OK;
+    return disposed && unregistered;
   }
 
   int matched() const override { return matched_.load(); }

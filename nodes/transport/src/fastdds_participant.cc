@@ -168,7 +168,12 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
   bool Dispose(const void* key) override {
     std::lock_guard lock(mutex_);
     type_.to_vendor(key, sample_);
-    return writer_->dispose(sample_, dds::HANDLE_NIL) == ReturnCode_t::RETCODE_OK;
+    // Unregistered too: the writer is done with the instance, so its offered deadline no longer
+    // applies to it (a left finger's instance kept counting misses at 20/s).
+    const bool disposed = writer_->dispose(sample_, dds::HANDLE_NIL) == ReturnCode_t::RETCODE_OK;
+    const bool unregistered =
+        writer_->unregister_instance(sample_, dds::HANDLE_NIL) == ReturnCode_t::RETCODE_OK;
+    return disposed && unregistered;
   }
 
   int matched() const override { return matched_.load(); }

@@ -169,7 +169,9 @@ class Writer {
   explicit Writer(std::unique_ptr<RawWriter> raw) : raw_(std::move(raw)) {}
   /// Publishes one sample; false on a middleware error (never throws).
   bool Write(const M& msg) { return raw_->Write(&msg); }
-  /// Disposes the instance whose key fields `key` carries; false on error.
+  /// Disposes the instance whose key fields `key` carries and unregisters it (the writer is done
+  /// with it: no offered deadline for it any more; a later Write registers it again); false on
+  /// error.
   bool Dispose(const M& key) { return raw_->Dispose(&key); }
   /// Readers matched now.
   int matched() const { return raw_->matched(); }
