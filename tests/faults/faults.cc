@@ -210,6 +210,10 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   const double fault_epoch = EpochNow();
   f.inject(r);
   const auto ended = Clock::now();
+  // Commands are stamped with their writer's wall clock when computed: a command computed after
+  // the fault ended proves a live commander (commands of a killed coordinator still in flight, or
+  // a frozen one's from before its stop, do not).
+  const auto ended_ns = static_cast<long long>(EpochNow() * 1e9);
   // Recovery: every finger still running commanded again after the fault ended, measured while
   // the watcher still runs (joining it first would add the rest of the hold time). Not measured
   // when the world was killed: no finger is commanded again without it.
@@ -223,7 +227,8 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
         for (std::uint32_t id : live) {
           const auto fl = observer.Finger(id);
           const auto m = fl.state.mode;
-          if (!fl.last_command || *fl.last_command < ended || m == msg::FingerMode::kHold ||
+          if (!fl.last_command || *fl.last_command < ended || fl.command.stamp_ns < ended_ns ||
+              m == msg::FingerMode::kHold ||
               m == msg::FingerMode::kRelease || m == msg::FingerMode::kSafe) {
             return false;
           }
