@@ -8,7 +8,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   cyclonedds-dev cyclonedds-tools
   libeigen3-dev libnlopt-dev libnlopt-cxx-dev libtinyxml2-dev libyaml-cpp-dev
-  libgtest-dev libgmock-dev libbenchmark-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libzstd-dev zlib1g-dev
   clang-14 libclang-rt-14-dev
   python3 python3-matplotlib python3-numpy python3-yaml
   iproute2 procps
@@ -23,11 +23,18 @@ done
 
 if [ ${#missing[@]} -eq 0 ]; then
   echo "install-deps: all ${#packages[@]} packages present"
-  exit 0
+else
+  echo "install-deps: installing ${missing[*]}"
+  sudo_cmd=()
+  if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
+  "${sudo_cmd[@]}" apt-get update
+  DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
 fi
 
-echo "install-deps: installing ${missing[*]}"
-sudo_cmd=()
-if [ "$(id -u)" -ne 0 ]; then sudo_cmd=(sudo); fi
-"${sudo_cmd[@]}" apt-get update
-DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
+# The official MCAP library (npm registry, versions pinned in tests/mcap/package-lock.json) for the
+# test that reads palm_record's files; without Node.js that one test is skipped.
+mcap_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/../tests/mcap" && pwd)"
+if command -v npm > /dev/null && [ ! -d "$mcap_dir/node_modules/@mcap/core" ]; then
+  (cd "$mcap_dir" && npm ci --no-audit --no-fund) ||
+    echo "install-deps: npm ci in tests/mcap failed: the MCAP reader test will be skipped"
+fi

@@ -73,7 +73,8 @@ def parse_args(argv):
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
-    p.add_argument("--record", help="recording written by the world (CSV)")
+    p.add_argument("--record", help="the run's recording: FILE.mcap is written by palm_record (every topic, "
+                                    "MCAP with omgidl schemas and cdr messages), any other name by the world (CSV)")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
     p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new temporary one)")
     p.add_argument("--hil", action="store_true",
@@ -194,6 +195,9 @@ def main(argv):
     }
     if a.hil:
         exe["board"] = os.path.join(a.build, "nodes/modbot_world_emulator/palm_modbot_world_emulator")
+    mcap = a.record is not None and a.record.endswith(".mcap")
+    if mcap:
+        exe["record"] = os.path.join(a.build, "nodes/record/palm_record")
     for path in exe.values():
         if not os.access(path, os.X_OK):
             sys.exit(f"palm_launch: {path} is missing: build first (cmake --build --preset default)")
@@ -228,6 +232,12 @@ def main(argv):
         return ["--plant", "modbot", "--port", link, "--baud", str(a.hil_baud)]
 
     try:
+        if mcap and (wanted is None or "world" in wanted) and not stop:
+            # First, so that it hears every topic from its first sample; stopped with the others
+            # (SIGTERM: it closes the file with its summary and index).
+            nodes.start("record", [exe["record"], "--out", a.record, "--dds", dds_for("record", 0),
+                                   "--domain", str(a.domain), "--network", a.network],
+                        os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
             for process, flags in replicas(name, count):
                 # --dds mixed: replica K on Fast DDS for an even K, Cyclone for an odd one (a single
@@ -242,7 +252,7 @@ def main(argv):
         if mine("world") and not stop:
             w = [exe["world"]] + common("world")
             w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
-            if a.record:
+            if a.record and not mcap:
                 w += ["--record", a.record]
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
             world = nodes.start("world", w, os.path.join(logs, "world.log"),
@@ -303,7 +313,7 @@ def main(argv):
                  if stuck else ""), flush=True)
     if world is not None:
         report_world(world)
-    if a.plot and a.record and status == 0:
+    if a.plot and a.record and not mcap and status == 0:
         subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.record, "--out", a.plot],
                        check=False)
     return status

@@ -162,15 +162,9 @@ int Main(int argc, char** argv) {
   std::signal(SIGTERM, OnSignal);
   auto p = transport::Participant::Create(o);
   Monitor m(*p);
-  m.Watch<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile);
-  m.Watch<msg::ObjectReference>(topics::kObjectReference, topics::kMonitorProfile);
-  m.Watch<msg::WrenchCommand>(topics::kWrench, topics::kMonitorExclusiveProfile);
-  m.Watch<msg::FingerDescriptor>(topics::kFingerDescriptor, topics::kDescriptorProfile);
-  m.Watch<msg::FingerCommand>(topics::kFingerCommand, topics::kMonitorExclusiveProfile);
-  m.Watch<msg::FingerState>(topics::kFingerState, topics::kMonitorProfile);
-  m.Watch<msg::FingerActuation>(topics::kFingerActuation, topics::kMonitorProfile);
-  m.Watch<msg::JointState>(topics::kJointState, topics::kMonitorProfile);
-  m.Watch<msg::NodeDiagnostics>(topics::kDiagnostics, topics::kDiagnosticsProfile);
+  topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
+    m.Watch<decltype(type)>(topic, profile);
+  });
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   while (!g_stop) {

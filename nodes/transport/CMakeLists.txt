@@ -16,7 +16,8 @@ if(BUILD_TESTING)
   add_executable(palm_transport_tests
     tests/messages_test.cc
     tests/qos_profile_test.cc
-    tests/inmemory_test.cc)
+    tests/inmemory_test.cc
+    tests/cdr_test.cc)
   target_include_directories(palm_transport_tests PRIVATE src)
   target_compile_definitions(palm_transport_tests PRIVATE
     PALM_TEST_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")

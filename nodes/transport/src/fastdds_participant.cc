@@ -19,6 +19,7 @@
 #include <stdexcept>
 
 #include "backends.h"
+#include "palm/transport/vendor_cdr.h"
 #include "fastdds/palmPubSubTypes.h"
 #include "fastdds/palmTypeObject.h"
 #include "field_convert.h"
@@ -425,3 +426,19 @@ std::unique_ptr<Participant> CreateFastDdsParticipant(const ParticipantOptions& 
 }
 
 }  // namespace palm::transport::detail
+
+namespace palm::transport {
+
+std::vector<std::uint8_t> FastDdsCdr(const void* message, const char* type_name) {
+  const detail::FastType& t = detail::FindFastType(type_name);
+  std::unique_ptr<eprosima::fastdds::dds::TopicDataType> type(t.make());
+  void* sample = type->createData();
+  t.to_vendor(message, sample);
+  eprosima::fastrtps::rtps::SerializedPayload_t payload(type->getSerializedSizeProvider(sample)());
+  const bool ok = type->serialize(sample, &payload);
+  type->deleteData(sample);
+  if (!ok) throw std::runtime_error(std::string("Fast DDS could not serialise a ") + type_name);
+  return std::vector<std::uint8_t>(payload.data, payload.data + payload.length);
+}
+
+}  // namespace palm::transport

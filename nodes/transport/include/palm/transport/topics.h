@@ -2,6 +2,8 @@
 
 // palm's topic names and the QoS profile each stream uses (profiles: deploy/dds/palm_qos.xml).
 
+#include "palm/messages.h"
+
 namespace palm::topics {
 
 inline constexpr char kObjectState[] = "palm/object/state";
@@ -27,5 +29,20 @@ inline constexpr char kMonitorProfile[] = "palm.monitor";
 inline constexpr char kCycleReliableExclusive[] = "palm.cycle.reliable.exclusive";
 inline constexpr char kCycleBestEffortExclusive[] = "palm.cycle.best_effort.exclusive";
 inline constexpr char kMonitorExclusiveProfile[] = "palm.monitor.exclusive";
+
+/// Every palm topic with the reader profile of a tool that watches them all (monitor, recorder):
+/// calls f(M{}, topic, profile) per topic, M its message type.
+template <class F>
+void ForEachWatchedTopic(F&& f) {
+  f(msg::ObjectState{}, kObjectState, kMonitorProfile);
+  f(msg::ObjectReference{}, kObjectReference, kMonitorProfile);
+  f(msg::WrenchCommand{}, kWrench, kMonitorExclusiveProfile);
+  f(msg::FingerDescriptor{}, kFingerDescriptor, kDescriptorProfile);
+  f(msg::FingerCommand{}, kFingerCommand, kMonitorExclusiveProfile);
+  f(msg::FingerState{}, kFingerState, kMonitorProfile);
+  f(msg::FingerActuation{}, kFingerActuation, kMonitorProfile);
+  f(msg::JointState{}, kJointState, kMonitorProfile);
+  f(msg::NodeDiagnostics{}, kDiagnostics, kDiagnosticsProfile);
+}
 
 }  // namespace palm::topics

@@ -1,0 +1,34 @@
+# palm_mcap: an MCAP writer (no DDS); palm_record: the node that records every palm topic of a
+# domain into MCAP (omgidl schemas from idl/palm.idl, cdr messages).
+find_package(ZLIB REQUIRED)
+find_library(PALM_ZSTD_LIBRARY zstd REQUIRED)
+find_path(PALM_ZSTD_INCLUDE zstd.h REQUIRED)
+
+# The IDL text, embedded as the MCAP schemas' data (regenerated when idl/palm.idl changes).
+set(PALM_IDL_TEXT_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/palm/record/idl_text.h)
+add_custom_command(
+  OUTPUT ${PALM_IDL_TEXT_HEADER}
+  COMMAND ${CMAKE_COMMAND} -DIDL=${PROJECT_SOURCE_DIR}/idl/palm.idl -DOUT=${PALM_IDL_TEXT_HEADER}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
+  DEPENDS ${PROJECT_SOURCE_DIR}/idl/palm.idl ${CMAKE_CURRENT_SOURCE_DIR}/embed_idl.cmake
+  COMMENT "Embedding idl/palm.idl for the MCAP schemas")
+add_custom_target(palm_idl_text DEPENDS ${PALM_IDL_TEXT_HEADER})
+
+add_library(palm_mcap STATIC src/mcap_writer.cc src/mcap_reader.cc)
+target_include_directories(palm_mcap PUBLIC include ${CMAKE_CURRENT_BINARY_DIR}/generated
+                           PRIVATE ${PALM_ZSTD_INCLUDE})
+target_link_libraries(palm_mcap PRIVATE ZLIB::ZLIB ${PALM_ZSTD_LIBRARY} palm_warnings)
+add_dependencies(palm_mcap palm_idl_text)
+
+if(PALM_WITH_DDS)
+  add_executable(palm_record record_node.cc)
+  target_link_libraries(palm_record PRIVATE palm_mcap palm_transport palm_node_core palm_warnings)
+endif()
+
+if(BUILD_TESTING)
+  add_executable(palm_mcap_tests tests/mcap_writer_test.cc tests/mcap_reader_test.cc)
+  target_link_libraries(palm_mcap_tests PRIVATE palm_mcap palm_messages ZLIB::ZLIB
+                        ${PALM_ZSTD_LIBRARY} GTest::gtest_main palm_warnings)
+  target_include_directories(palm_mcap_tests PRIVATE ${PALM_ZSTD_INCLUDE})
+  gtest_discover_tests(palm_mcap_tests PROPERTIES LABELS unit)
+endif()

@@ -1,0 +1,7 @@
+# palm_record's MCAP files read by the official MCAP library (Node.js, @mcap/core installed by
+# deploy/install-deps.sh with npm ci in this folder): a recorded realtime run, and a recorder killed
+# mid-run.
+add_test(NAME mcap.RecordedRunReadsWithTheOfficialReader
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/record_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.RecordedRunReadsWithTheOfficialReader PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
