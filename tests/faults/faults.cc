@@ -249,8 +249,9 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   const double until = world_gone || done.empty() ? INFINITY : done.back();
   o.fingers_hold = CountIn(nodes, "holding for", fault_epoch, until);
   o.fingers_safe = CountIn(nodes, "going safe", fault_epoch, until);
-  if ((!o.held_hold_time || !o.held_end) && std::getenv("PALM_FAULTS_LOGS") != nullptr) {
-    std::fprintf(stderr, "----- %s: the logs of a run that dropped the object -----\n%s\n",
+  const bool unrecovered = !world_gone && std::isnan(o.recover_s);
+  if ((!o.held_hold_time || !o.held_end || unrecovered) && std::getenv("PALM_FAULTS_LOGS") != nullptr) {
+    std::fprintf(stderr, "----- %s: the logs of a run that dropped the object or did not recover -----\n%s\n",
                  f.name.c_str(), nodes.Logs().c_str());
     std::fprintf(stderr, "----- world (whole) -----\n%s\n", nodes.Get("world").Log().c_str());
   }

@@ -67,7 +67,18 @@ void Runtime::CycleDone(core::TimePoint start) {
   loop_.Add(core::ToSeconds(std::chrono::steady_clock::now() - start));
 }
 
-void Runtime::Tick(std::uint64_t step) { diagnostics_->Tick(step, loop_, counters_); }
+void Runtime::Tick(std::uint64_t step) {
+  // A loop that did not come round for half the participant lease (1 s in palm's profiles) was
+  // stalled (a frozen process, a host stall): the peers may have removed this participant, so its
+  // endpoints are announced again (see transport::Participant::Reannounce).
+  const auto now = std::chrono::steady_clock::now();
+  if (last_tick_ != core::TimePoint{} && now - last_tick_ > std::chrono::milliseconds(500)) {
+    Log("loop stalled %.2f s: announcing this node's endpoints again", core::ToSeconds(now - last_tick_));
+    participant_->Reannounce();
+  }
+  last_tick_ = now;
+  diagnostics_->Tick(step, loop_, counters_);
+}
 
 void Runtime::Report(std::uint64_t step) { diagnostics_->Publish(step, loop_, counters_); }
 

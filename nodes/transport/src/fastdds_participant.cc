@@ -387,6 +387,23 @@ class FastParticipant final : public ParticipantBase {
     }
   }
 
+  void Reannounce() override {
+    // A new USER_DATA value per round: set_qos with a changed policy makes Fast DDS publish the
+    // endpoint's discovery data anew (an unacknowledged change, sent and repaired at once).
+    const std::uint8_t round = ++reannounced_;
+    auto touch = [round](auto* entity) {
+      auto qos = entity->get_qos();
+      qos.user_data().data_vec() = {'p', 'a', 'l', 'm', round};
+      (void)entity->set_qos(qos);
+    };
+    std::vector<dds::DataWriter*> writers;
+    core_->publisher->get_datawriters(writers);
+    for (auto* w : writers) touch(w);
+    std::vector<dds::DataReader*> readers;
+    core_->subscriber->get_datareaders(readers);
+    for (auto* r : readers) touch(r);
+  }
+
  protected:
   std::unique_ptr<RawWriter> CreateRawWriter(const MessageOps& ops, const std::string& topic,
                                              const std::string& profile, WriterCallbacks callbacks,
@@ -417,6 +434,7 @@ class FastParticipant final : public ParticipantBase {
   }
 
   std::shared_ptr<FastCore> core_;
+  std::uint8_t reannounced_ = 0;
 };
 
 }  // namespace

@@ -184,7 +184,7 @@ class Runtime {
   /// Adds a cycle's duration to the loop statistics.
   void CycleDone(core::TimePoint start);
   /// Publishes the diagnostics when a second has passed (call from the node's loop).
-  void Tick(std::uint64_t step);
+  void Tick(std::uint64_t step);  // also: a stall past half the lease re-announces the endpoints
   /// Publishes the diagnostics now.
   void Report(std::uint64_t step);
   /// The node's health as last reported (the world prints its own in its table).
@@ -210,6 +210,7 @@ class Runtime {
   Counters counters_;
   LoopStats loop_;
   std::uint64_t listener_errors_seen_ = 0;
+  core::TimePoint last_tick_{};  // the loop's previous Tick (a stall check)
   // DDS entities last: destroyed first.
   std::unique_ptr<transport::Participant> participant_;
   std::unique_ptr<Diagnostics> diagnostics_;

@@ -226,6 +226,14 @@ class Participant {
   Backend backend() const { return options_.backend; }
   const ParticipantOptions& options() const { return options_; }
 
+  /// Announces every endpoint of this participant to the domain again (an updated endpoint
+  /// discovery sample each). For a process that was frozen past its participant lease: the peers
+  /// removed it, and a Cyclone peer learns its endpoints again only from new discovery data, which
+  /// a Fast DDS participant that never removed the peer does not otherwise send (measured: a Fast
+  /// DDS planner frozen 1 s or 5 s was never heard again by a Cyclone coordinator, 19 of 20 runs).
+  /// Fast DDS: every writer and reader updates its USER_DATA; Cyclone and the in-memory bus: no-op.
+  virtual void Reannounce() {}
+
   /// Exceptions caught on listener threads so far.
   std::uint64_t listener_errors() const;
   /// Rethrows, on the caller's thread, the first exception a callback threw (then forgets it).
