@@ -1,5 +1,6 @@
 # palm_mcap: an MCAP writer (no DDS); palm_record: the node that records every palm topic of a
-# domain into MCAP (omgidl schemas from idl/palm.idl, cdr messages).
+# domain into MCAP (omgidl schemas from idl/palm.idl, cdr messages); palm_replay: a recording
+# published into a domain again.
 find_package(ZLIB REQUIRED)
 find_library(PALM_ZSTD_LIBRARY zstd REQUIRED)
 find_path(PALM_ZSTD_INCLUDE zstd.h REQUIRED)
@@ -23,6 +24,8 @@ add_dependencies(palm_mcap palm_idl_text)
 if(PALM_WITH_DDS)
   add_executable(palm_record record_node.cc)
   target_link_libraries(palm_record PRIVATE palm_mcap palm_transport palm_node_core palm_warnings)
+  add_executable(palm_replay replay_node.cc)
+  target_link_libraries(palm_replay PRIVATE palm_mcap palm_transport palm_node_core palm_warnings)
 endif()
 
 if(BUILD_TESTING)

@@ -6,16 +6,19 @@
 //   node check_mcap.mjs FILE --stream   record by record from the start (McapStreamReader), up to
 //                                       the first incomplete record: how a file cut short by a
 //                                       SIGKILL is read
+//   node check_mcap.mjs FILE --dump T   the SHA-1 of each message of topic T, in log-time order,
+//                                       one per line (through the index)
 //
 // The JSON: schemas (name, encoding, whether the data holds "module palm"), channels (topic,
 // message encoding, schema name), per topic the message count, the finger ids seen (the @key
 // finger_id, the first field after the CDR header) and whether every message's CDR header says
 // CDR_LE, and the first and last log times.
+import { createHash } from "node:crypto";
 import { readFile } from "node:fs/promises";
 import { McapIndexedReader, McapStreamReader } from "@mcap/core";
 import { decompress } from "fzstd";
 
-const [file, mode] = process.argv.slice(2);
+const [file, mode, topic] = process.argv.slice(2);
 const decompressHandlers = { zstd: (buffer, size) => decompress(buffer, new Uint8Array(Number(size))) };
 
 function summarise(schemas, channels, messages) {
@@ -52,12 +55,26 @@ function summarise(schemas, channels, messages) {
   };
 }
 
-async function indexed(bytes) {
+async function open(bytes) {
   const readable = {
     size: async () => BigInt(bytes.byteLength),
     read: async (offset, size) => bytes.subarray(Number(offset), Number(offset + size)),
   };
-  const reader = await McapIndexedReader.Initialize({ readable, decompressHandlers });
+  return McapIndexedReader.Initialize({ readable, decompressHandlers });
+}
+
+async function dump(bytes) {
+  const reader = await open(bytes);
+  const ids = [...reader.channelsById.values()].filter((c) => c.topic === topic).map((c) => c.id);
+  const lines = [];
+  for await (const m of reader.readMessages({ topics: [topic] })) {
+    if (ids.includes(m.channelId)) lines.push(createHash("sha1").update(m.data).digest("hex"));
+  }
+  return lines.join("\n");
+}
+
+async function indexed(bytes) {
+  const reader = await open(bytes);
   const messages = [];
   for await (const m of reader.readMessages()) messages.push(m);
   const out = summarise(reader.schemasById, reader.channelsById, messages);
@@ -95,8 +112,11 @@ function stream(bytes) {
 
 try {
   const bytes = new Uint8Array(await readFile(file));
-  const out = mode === "--stream" ? stream(bytes) : await indexed(bytes);
-  console.log(JSON.stringify(out));
+  if (mode === "--dump") {
+    console.log(await dump(bytes));
+  } else {
+    console.log(JSON.stringify(mode === "--stream" ? stream(bytes) : await indexed(bytes)));
+  }
 } catch (e) {
   console.error(`check_mcap: ${file}: ${e.message}`);
   process.exit(1);

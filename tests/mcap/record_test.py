@@ -6,7 +6,10 @@
    omgidl schema per palm type holding idl/palm.idl, one cdr channel per topic, nearly every object
    state the world published, every finger on each per-finger topic, CDR_LE headers, and
    statistics that count what was read; read record by record it ends with its footer.
-2. A recorder SIGKILLed mid-run: the file reads record by record up to its last complete chunk
+2. palm_replay publishes that recording's world streams (object states, joint states) into a
+   fresh domain at 4x its pace while palm_record records them: the new file's messages are the
+   recorded ones, byte for byte and in order (at least 90% of them: the recorder reads best-effort).
+3. A recorder SIGKILLed mid-run: the file reads record by record up to its last complete chunk
    (more than a second of object states), and has no footer.
 
   record_test.py BUILD_DIR SOURCE_DIR
@@ -98,7 +101,30 @@ def main():
                    sum(t["messages"] for t in s["topics"].values()) == total,
                    f"read record by record: {err or (s['complete'], s['topics'].keys())}")
 
-        # 2. A recorder SIGKILLed while the run goes on.
+        # 2. The world's streams replayed at 4x into another domain and recorded again.
+        replayed = os.path.join(tmp, "replayed.mcap")
+        other = DOMAIN + 20 if DOMAIN + 20 <= 230 else DOMAIN - 20
+        recorder = subprocess.Popen([os.path.join(BUILD, "nodes/record/palm_record"), "--out", replayed,
+                                     "--dds", "fastdds", "--domain", str(other)],
+                                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        world_topics = ["palm/object/state", "palm/finger/joint_state"]
+        r = subprocess.run([os.path.join(BUILD, "nodes/record/palm_replay"), "--in", mcap, "--dds", "cyclone",
+                            "--domain", str(other), "--topics", ",".join(world_topics), "--speed", "4",
+                            "--wait-readers", "1"], capture_output=True, text=True, timeout=120)
+        recorder.send_signal(signal.SIGTERM)
+        recorder.wait(timeout=20)
+        recorder = None
+        expect(r.returncode == 0, f"palm_replay ended with {r.returncode}: {r.stderr[-2000:]}")
+        for t in world_topics:
+            a = subprocess.run(["node", CHECK, mcap, "--dump", t], capture_output=True, text=True).stdout.split()
+            b = subprocess.run(["node", CHECK, replayed, "--dump", t], capture_output=True, text=True).stdout.split()
+            it = iter(a)
+            in_order = all(any(x == y for y in it) for x in b)  # b is a subsequence of a
+            expect(in_order and len(b) >= 0.9 * len(a),
+                   f"{t}: {len(b)} of {len(a)} replayed messages recorded again, in order and equal: {in_order}")
+            print(f"record_test: replayed {t}: {len(b)} of {len(a)} messages back byte for byte", flush=True)
+
+        # 3. A recorder SIGKILLed while the run goes on.
         killed = os.path.join(tmp, "killed.mcap")
         recorder = subprocess.Popen([os.path.join(BUILD, "nodes/record/palm_record"), "--out", killed,
                                      "--dds", "cyclone", "--domain", str(DOMAIN)],
@@ -111,7 +137,7 @@ def main():
         # Killed once the file holds more than a second of the run (chunks go out every 0.5 s).
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and runner.poll() is None:
-            s, _ = check(killed, "--stream") if os.path.getsize(killed) > 0 else (None, "")
+            s, _ = check(killed, "--stream") if os.path.exists(killed) and os.path.getsize(killed) > 0 else (None, "")
             if s and s["topics"].get("palm/object/state", {}).get("messages", 0) > 250:
                 break
             time.sleep(0.2)
