@@ -49,7 +49,9 @@ sleep 2  # the object held by all four before the cut (the fault's timing)
 above_nodes() { chrt -f 60 "$@" 2>/dev/null || "$@"; }
 t_down=$(above_nodes sh -c 'date +%s.%N; ip -n "$1" link set "$2" down' _ "$ns_b" "${tag}y")
 sleep "$down"  # the cut's duration
-t_up=$(above_nodes sh -c 'ip -n "$1" link set "$2" up multicast on; date +%s.%N' _ "$ns_b" "${tag}y")
+# Stamped before the link comes up: a finger commanded again within the few ms of the command's
+# return would otherwise log its line before the stamp and count as never commanded again.
+t_up=$(above_nodes sh -c 'date +%s.%N; ip -n "$1" link set "$2" up multicast on' _ "$ns_b" "${tag}y")
 ip -n "$ns_b" route add 224.0.0.0/4 dev "${tag}y" 2>/dev/null || true
 
 for f in 3; do
