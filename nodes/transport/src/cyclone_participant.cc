@@ -4,6 +4,7 @@
 #include <dds/dds.h>
 
 #include <atomic>
+#include <limits>
 #include <chrono>
 #include <fstream>
 #include <map>
@@ -177,7 +178,9 @@ class Qos {
         qos_, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
     dds_qset_deadline(qos_,
-                      ToDuration(options.deadline_s > 0.0 ? options.deadline_s : q.deadline_s));
+                      ToDuration(options.deadline_s < 0.0   ? std::numeric_limits<double>::infinity()
+                                 : options.deadline_s > 0.0 ? options.deadline_s
+                                                            : q.deadline_s));
     dds_qset_liveliness(qos_, q.manual_by_topic ? DDS_LIVELINESS_MANUAL_BY_TOPIC : DDS_LIVELINESS_AUTOMATIC,
                         ToDuration(q.liveliness_lease_s));
     dds_qset_resource_limits(qos_, q.max_samples, q.max_instances, q.max_samples_per_instance);

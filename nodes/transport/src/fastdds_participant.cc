@@ -228,6 +228,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
       throw std::invalid_argument("no data_reader profile '" + profile + "' in the QoS file");
     }
     if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
+    if (options.deadline_s < 0.0) qos.deadline().period = eprosima::fastrtps::c_TimeInfinite;
     exclusive_ = qos.ownership().kind == dds::EXCLUSIVE_OWNERSHIP_QOS;
     sample_ = support_.create_data();
     message_ = ops_.create();

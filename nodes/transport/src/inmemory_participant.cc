@@ -85,6 +85,7 @@ std::string Incompatibility(const EndpointQos& offered, const EndpointQos& reque
 
 EndpointQos WithOptions(EndpointQos qos, const EndpointOptions& options) {
   if (options.deadline_s > 0.0) qos.deadline_s = options.deadline_s;
+  if (options.deadline_s < 0.0) qos.deadline_s = std::numeric_limits<double>::infinity();
   if (options.ownership_strength >= 0) qos.ownership_strength = options.ownership_strength;
   return qos;
 }

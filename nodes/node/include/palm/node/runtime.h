@@ -178,7 +178,7 @@ class Runtime {
     };
     return participant_->CreateReader<M>(
         t.name, Profile(as.profile ? as.profile : t.profile, t.exclusive), std::move(cb),
-        Endpoint(as.deadline));
+        ReaderEndpoint(as.deadline));
   }
 
   /// Adds a cycle's duration to the loop statistics.
@@ -196,6 +196,10 @@ class Runtime {
   }
   transport::EndpointOptions Endpoint(bool deadline, int strength = -1) const {
     return {.deadline_s = deadline ? deadline_ : 0.0, .ownership_strength = strength};
+  }
+  // A reader that does not request the deadline requests none (it matches any writer's offer).
+  transport::EndpointOptions ReaderEndpoint(bool deadline) const {
+    return {.deadline_s = deadline ? deadline_ : -1.0};
   }
   void Incompatible(const char* side, const char* topic, const transport::IncompatibleQos& q);
   void CheckListeners(std::unique_lock<std::mutex>& lock);

@@ -105,7 +105,9 @@ struct WriterCallbacks {
 /// Per-endpoint settings that complement the XML profile.
 struct EndpointOptions {
   /// When positive, replaces the profile's DEADLINE period (seconds): per-cycle streams tie their
-  /// deadline to the control period chosen at start.
+  /// deadline to the control period chosen at start. Negative: no deadline (infinite period), for a
+  /// reader of a per-cycle stream that does not watch its rate (it then matches any writer's offer;
+  /// the profile's own period could be shorter than the writer's). Zero: the profile's.
   double deadline_s = 0.0;
   /// Writers of a profile with EXCLUSIVE ownership: when zero or more, replaces the profile's
   /// OWNERSHIP_STRENGTH (hot standby: each replica writes with a strength of its own; readers
