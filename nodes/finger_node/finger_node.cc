@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <optional>
 #include <random>
 
 #include "palm/core/finger_policy.h"
@@ -64,6 +65,7 @@ class SimulatedPlant final : public plant::Plant {
   }
   plant::Health health() const override { return {}; }
   msg::FingerKind kind() const override { return msg::FingerKind::kSimulated; }
+  bool senses_contact() const override { return true; }  // the world reports each contact
 
  private:
   node::Runtime& rt_;
@@ -91,6 +93,18 @@ struct FingerNode::Impl {
                      .release_time_s = o.release_time_s}),
         incarnation_(core::MakeIncarnation(node::NowNs(), std::random_device{}())),
         plant_(p ? std::move(p) : std::make_unique<SimulatedPlant>(rt_, o.id, incarnation_)) {
+    if (!plant_->senses_contact()) {
+      const hand::FingerSpec* spec = s.Finger(o.id);
+      contact_.emplace(sim::ObjectShape::FromConfig(s.world.object.shape),
+                       spec != nullptr ? spec->radius : s.finger_defaults.radius, o.contact);
+      object_reader_ = rt_.Reader(
+          node::topic::kObjectState,
+          // Non-finite and out-of-range poses are refused and counted by the runtime first.
+          {.on_sample = [this](const msg::ObjectState& obj) {
+            contact_->OnObject(obj, node::NowNs());
+          }},
+          {.deadline = false});
+    }
     // Fencing: this process's claim on the id. Before announcing, the finger looks for another
     // live incarnation of its id on the descriptor topic (TRANSIENT_LOCAL: every live finger's is
     // delivered on match) and refuses to start if it finds one (ClaimId); while it is joining,
@@ -149,6 +163,9 @@ struct FingerNode::Impl {
   std::unique_ptr<transport::Writer<msg::FingerDescriptor>> descriptor_writer_;
   std::unique_ptr<transport::Writer<msg::FingerState>> state_writer_;
   std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
+  // A plant without contact sensing: the estimate (under rt_.mutex()) and the object's pose.
+  std::optional<hand::ContactEstimator> contact_;
+  std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
 };
 
 int FingerNode::Impl::Run() {
@@ -176,7 +193,13 @@ int FingerNode::Impl::Run() {
            [this](const msg::JointState& js) {
              {
                std::lock_guard lock(rt_.mutex());
-               supervisor_.OnJoints(js);
+               if (contact_) {
+                 msg::JointState estimated = js;
+                 contact_->Estimate(&estimated, node::NowNs());
+                 supervisor_.OnJoints(estimated);
+               } else {
+                 supervisor_.OnJoints(js);
+               }
              }
              rt_.Notify();
            },
@@ -192,9 +215,10 @@ int FingerNode::Impl::Run() {
     node::Log("error: the plant could not be activated: %s", plant::ToString(activated));
     return 1;
   }
-  node::Log("finger %u up (%s, domain %d, deadline %.4f s, safe after %u misses)", o_.id,
+  node::Log("finger %u up (%s, domain %d, deadline %.4f s, safe after %u misses%s)", o_.id,
             std::string(transport::ToString(rt_.options().backend)).c_str(),
-            rt_.options().domain_id, rt_.deadline(), o_.safe_after);
+            rt_.options().domain_id, rt_.deadline(), o_.safe_after,
+            contact_ ? "; contact estimated from palm/object/state" : "");
   while (!rt_.stopping()) {
     core::FingerSupervisor::Decision d;
     bool reannounce = false;

@@ -1,5 +1,8 @@
 // palm_finger --id N: one finger, one process, one DDS participant. Its plant is the simulated
 // world's finger (default), a ModBot board on a serial port, or two DYNAMIXEL servos.
+#include <algorithm>
+#include <cmath>
+
 #include "palm/core/config_file.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/plant/dynamixel_plant.h"
@@ -55,18 +58,60 @@ int main(int argc, char** argv) {
     flags.Add("--baud", "N", "modbot: baud rate (default 1000000)", [&](const std::string& v) {
       modbot.baud = static_cast<int>(palm::node::ParseCount("--baud", v, 9600, 3000000));
     });
+    auto millis = [](const char* flag, const std::string& v, long min, long max) {
+      return std::chrono::milliseconds(palm::node::ParseCount(flag, v, min, max));
+    };
+    flags.Add("--board-watchdog", "MS",
+              "modbot: the board zeroes its torques when no command came for this long, "
+              "1..10000 ms (default 20)",
+              [&](const std::string& v) {
+                modbot.watchdog = millis("--board-watchdog", v, 1, 10000);
+              });
+    flags.Add("--board-silent-after", "MS",
+              "modbot: no frame from the board for this long makes the finger go safe, "
+              "1..10000 ms (default 20)",
+              [&](const std::string& v) {
+                modbot.silent_after = millis("--board-silent-after", v, 1, 10000);
+              });
+    int board_rate = -1;  // the scenario's control rate unless given
+    flags.Add("--board-rate", "HZ",
+              "modbot: the board streams its state at this rate, each state one cycle of the "
+              "finger, 1..10000 Hz (default: the scenario's control rate, 1/time_step)",
+              [&](const std::string& v) {
+                board_rate = static_cast<int>(palm::node::ParseCount("--board-rate", v, 1, 10000));
+              });
+    auto metres = [](const char* flag, const std::string& v) {
+      const double m = palm::core::ParseDouble(flag, v);
+      if (!(m >= 0.0 && m <= 0.05)) {
+        throw std::invalid_argument(std::string(flag) + ": expected metres in [0, 0.05], got " + v);
+      }
+      return m;
+    };
+    flags.Add("--contact-enter-gap", "M",
+              "hardware plants (contact estimated from palm/object/state): the finger touches "
+              "when its sphere is this close to the object, 0..0.05 m (default 0.002)",
+              [&](const std::string& v) { o.contact.enter_gap = metres("--contact-enter-gap", v); });
+    flags.Add("--contact-leave-gap", "M",
+              "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.004)",
+              [&](const std::string& v) { o.contact.leave_gap = metres("--contact-leave-gap", v); });
     flags.Add("--plant-config", "FILE", "dynamixel: the finger's servo config (YAML)",
               [&](const std::string& v) {
               palm::core::CheckConfigFile(v);
               plant_config = v;
             });
     if (!flags.Parse(argc, argv)) return 0;
+    o.contact.Validate();
     o.node.name = "palm_finger_" + std::to_string(o.id);
     palm::node::SetLogName(o.node.name);
     palm::node::InstallStopHandlers();
+    const palm::hand::Scenario scenario = palm::hand::LoadScenario(o.node.config);
     std::unique_ptr<palm::plant::Plant> p;  // null: the simulated finger over DDS
     if (plant == "modbot") {
       if (modbot.port.empty()) throw std::invalid_argument("--plant modbot needs --port PATH");
+      modbot.stream_rate_hz =
+          board_rate > 0 ? board_rate
+                         : std::clamp(static_cast<int>(std::lround(1.0 / scenario.time_step)), 1,
+                                      10000);
       p = std::make_unique<palm::plant::ModBotPlant>(o.id, modbot);
     } else if (plant == "dynamixel") {
       if (plant_config.empty()) {
@@ -74,7 +119,7 @@ int main(int argc, char** argv) {
       }
       p = palm::plant::MakeDynamixelPlant(o.id, plant_config);
     }
-    palm::nodes::FingerNode finger(o, palm::hand::LoadScenario(o.node.config), std::move(p));
+    palm::nodes::FingerNode finger(o, scenario, std::move(p));
     return finger.Run();
   });
 }

@@ -1,6 +1,7 @@
 # palm_hand: the four stages of the hierarchy as message-in/message-out steps (stages.h), the
 # scenario description and its YAML loader, the in-process loop and the run recorder/measures.
 add_library(palm_hand
+  src/contact_estimator.cc
   src/coordinator_stage.cc
   src/descriptor.cc
   src/finger_stage.cc
@@ -21,6 +22,7 @@ if(BUILD_TESTING)
     tests/scenario_test.cc
     tests/stages_test.cc
     tests/descriptor_test.cc
+    tests/contact_estimator_test.cc
   )
   target_link_libraries(palm_hand_test PRIVATE palm_hand GTest::gtest_main palm_warnings)
   target_compile_definitions(palm_hand_test PRIVATE

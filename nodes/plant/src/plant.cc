@@ -73,9 +73,15 @@ void MockPlant::Deliver(std::uint64_t step) {
     js.finger_id = id_;
     js.step = step;
     js.torque = last_.torque;
+    js.endpoint = endpoint_;
     on_joints = callbacks_.on_joints;
   }
   if (on_joints) on_joints(js);
+}
+
+void MockPlant::SetEndpoint(double x, double y) {
+  std::lock_guard lock(mutex_);
+  endpoint_ = {x, y};
 }
 
 void MockPlant::SetFault(const std::string& why) {

@@ -11,10 +11,17 @@
 // position hold), then releases over `release_time_s`; a fault of its own plant sends it safe
 // (zero force, backing away). Commands coming back, with the plant healthy, end either. On stop it
 // releases, says it is leaving, disposes its instances and returns.
+//
+// Contact: the simulated world says in each joint state whether the finger touches the object. A
+// hardware plant cannot (Plant::senses_contact() false); the finger then reads the object's pose on
+// palm/object/state (the world's, or a rig's object tracker) and estimates its contact from its
+// endpoint and the scenario's object shape (hand::ContactEstimator), so that the coordinator gives
+// it a share of the wrench like any other finger in contact.
 
 #include <functional>
 #include <memory>
 
+#include "palm/hand/contact_estimator.h"
 #include "palm/hand/scenario.h"
 #include "palm/node/node.h"
 #include "palm/plant/plant.h"
@@ -31,6 +38,9 @@ struct FingerOptions {
   std::uint32_t safe_after = 3;  // missed command deadlines in a row: the commands are lost
   double hold_time_s = 2.0;      // then hold (last contact force, position) this long
   double release_time_s = 1.0;   // then ramp the held force down over this long
+  // A plant that cannot sense contact (a ModBot board, DYNAMIXEL servos): the finger estimates it
+  // from the tracked object pose on palm/object/state (hand::ContactEstimator).
+  hand::ContactEstimatorSettings contact;
 };
 
 class FingerNode {

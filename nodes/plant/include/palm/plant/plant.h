@@ -62,6 +62,10 @@ class Plant {
   /// Health now; safe from any thread.
   virtual Health health() const = 0;
   virtual msg::FingerKind kind() const = 0;
+  /// True when the plant's joint states say whether the finger touches the object (the simulated
+  /// world does); false for hardware that cannot (a ModBot board, DYNAMIXEL servos): the finger
+  /// then estimates its contact from the tracked object pose (hand::ContactEstimator).
+  virtual bool senses_contact() const { return false; }
 };
 
 /// A plant for tests: every Write() is mirrored to a joint state at once (the torques applied,
@@ -76,6 +80,11 @@ class MockPlant final : public Plant {
   Status Deactivate() override;
   Health health() const override;
   msg::FingerKind kind() const override { return msg::FingerKind::kSimulated; }
+  bool senses_contact() const override { return senses_contact_; }
+  /// As a hardware plant: its joint states carry no contact (set before the finger runs).
+  void SetSensesContact(bool senses) { senses_contact_ = senses; }
+  /// The endpoint [m, world frame] of the joint states Deliver() sends from now on.
+  void SetEndpoint(double x, double y);
 
   /// Sends a joint state of step `step` now (as the world would), with the last torques written.
   void Deliver(std::uint64_t step);
@@ -92,7 +101,8 @@ class MockPlant final : public Plant {
   const std::uint32_t id_;
   mutable std::mutex mutex_;
   Callbacks callbacks_;
-  bool configured_ = false, active_ = false, silent_ = false;
+  bool configured_ = false, active_ = false, silent_ = false, senses_contact_ = true;
+  msg::Vec2 endpoint_{};
   Health health_;
   int writes_ = 0;
   msg::FingerActuation last_;
