@@ -9,12 +9,11 @@
 // palm_finger does. The board's semantics are BoardEmulator's (bridge/modbot/emulator), including
 // the wire time at --baud and its fault injection.
 //
-// The world's step: palm_finger's ModBotPlant takes a joint state's step from its command_seq
-// (the echo of the command it follows). Here the board sends a joint state for each of the
-// world's JointStates (it streams at the world's rate) and every state's command_seq carries the
-// world's step of its joints (low 32 bits), so that the finger's cycle follows the world's steps
-// as with the simulated plant. A real board echoes the command instead (see the report of issue
-// 14: a plant-side sample counter, as the DYNAMIXEL plant has, would remove this).
+// The world's clock: palm_finger configures the board to stream its state (ModBotPlant counts the
+// streamed states as its steps). Here the board's stream is the world's: it sends one joint state
+// for each of the world's JointStates of finger N, at the world's rate, so that the finger's cycle
+// follows the world's steps as with the simulated plant (a real board streams on its own clock).
+// The actuation it writes carries the newest world step (the world applies it as of that step).
 //
 // Prints "pty: PATH" on its first line of standard output once the pty is open (and again after a
 // replug), "unplugged" when --unplug-after closes it.
@@ -179,11 +178,7 @@ int Run(int argc, char** argv) {
       publish = have_joints && (commands != commands_seen || changed);
       a.finger_id = id;
       a.incarnation = incarnation;
-      // The step of the command these torques follow (its command_seq is that step's low 32
-      // bits), nearest below the newest joint state's.
-      a.step = (step & ~0xFFFFFFFFull) | board.last_command_seq();
-      if (a.step > step && a.step >= (1ull << 32)) a.step -= 1ull << 32;
-      if (commands == 0) a.step = step;
+      a.step = step;  // the newest world step (the board's command_seq is the finger's count)
     }
     if (board.unplugged() != was_unplugged) {
       was_unplugged = board.unplugged();

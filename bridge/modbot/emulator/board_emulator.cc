@@ -1,5 +1,8 @@
 #include "board_emulator.h"
 
+#include <sys/eventfd.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -72,6 +75,10 @@ void EmulatorOptions::Validate() const {
 
 BoardEmulator::BoardEmulator(EmulatorOptions options)
     : options_((options.Validate(), std::move(options))), pty_(options_.link), rng_(options_.seed) {
+  if (options_.external_step_tag) {
+    wake_fd_ = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+    if (wake_fd_ < 0) throw std::runtime_error("board emulator: eventfd failed");
+  }
   config_.mode = ControlMode::kIdle;
   config_.stream_rate_hz = options_.stream_rate_hz;
   config_.torque_limit = options_.identity.torque_max;
@@ -81,13 +88,23 @@ BoardEmulator::BoardEmulator(EmulatorOptions options)
   external_q_ = q_;
 }
 
+BoardEmulator::~BoardEmulator() {
+  if (wake_fd_ >= 0) ::close(wake_fd_);
+}
+
 void BoardEmulator::SetJointState(const std::array<double, kJoints>& angle,
                                   const std::array<double, kJoints>& velocity, std::uint32_t tag) {
-  std::lock_guard lock(external_mutex_);
-  external_q_ = angle;
-  external_qd_ = velocity;
-  external_tag_ = tag;
-  external_new_ = true;
+  {
+    std::lock_guard lock(external_mutex_);
+    external_q_ = angle;
+    external_qd_ = velocity;
+    external_tag_ = tag;
+    external_new_ = true;
+  }
+  if (wake_fd_ >= 0) {
+    const std::uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = ::write(wake_fd_, &one, sizeof one);  // wakes Poll()
+  }
 }
 
 double BoardEmulator::Seconds(Clock::time_point t) const {
@@ -382,12 +399,11 @@ void BoardEmulator::Poll() {
 
     auto wait = std::clamp(duration_cast<microseconds>(NextWake(now) - now), microseconds(0),
                            microseconds(1000));
-    // A tagged external motor's sample is sent at the next pass: look every 200 us.
-    if (options_.external_step_tag) wait = std::min(wait, microseconds(200));
     // A punctual board: within --spin-us of an event, poll without sleeping (a sleep's wake-up
     // is late by tens of microseconds on a loaded machine).
     if (wait < options_.spin) wait = microseconds(0);
-    const ReadResult r = pty_.Read(buf.data(), buf.size(), wait);
+    // A tagged external motor's sample wakes the wait (SetJointState), and is sent at once.
+    const ReadResult r = pty_.Read(buf.data(), buf.size(), wait, wake_fd_);
     now = Clock::now();
     if (r.status == IoStatus::kOk) {
       decoder_.Feed(std::span<const std::uint8_t>(buf.data(), r.count), [&](const Frame& f) {
@@ -422,7 +438,16 @@ void BoardEmulator::Poll() {
         fresh = external_new_;
         external_new_ = false;
       }
-      if (fresh) Answer(MessageType::kJointState, MakeState(now), own_seq_++, now);
+      if (fresh) {
+        Answer(MessageType::kJointState, MakeState(now), own_seq_++, now);
+        // The external motor's samples are the stream (e.g. palm_world's steps); the board's own
+        // clock sends the last sample again only when none came for one and a half periods (a
+        // board keeps streaming whatever its motors do: a late world is not a silent board).
+        if (config_.stream_rate_hz > 0) {
+          next_stream_ = now + duration_cast<nanoseconds>(
+                                   duration<double>(1.5 / config_.stream_rate_hz));
+        }
+      }
     }
     if (configured_ && config_.stream_rate_hz > 0 && now >= next_stream_) {
       Answer(MessageType::kJointState, MakeState(now), own_seq_++, now);

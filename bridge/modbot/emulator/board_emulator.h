@@ -71,6 +71,9 @@ class BoardEmulator {
  public:
   /// Opens the pty. @throws std::invalid_argument (options), std::runtime_error (pty).
   explicit BoardEmulator(EmulatorOptions options);
+  ~BoardEmulator();
+  BoardEmulator(const BoardEmulator&) = delete;
+  BoardEmulator& operator=(const BoardEmulator&) = delete;
   /// What a host opens (the symlink, or the slave path).
   const std::string& path() const { return pty_.path(); }
   /// Runs until `stop` becomes true (Poll() in a loop).
@@ -149,6 +152,7 @@ class BoardEmulator {
   std::array<double, kJoints> external_q_{}, external_qd_{};
   std::uint32_t external_tag_ = 0;
   bool external_new_ = false;
+  int wake_fd_ = -1;  // eventfd: SetJointState wakes Poll()'s wait (external_step_tag)
 };
 
 }  // namespace palm::bridge::modbot

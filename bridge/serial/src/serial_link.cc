@@ -120,7 +120,8 @@ void SetRawMode(int fd, int baud) {
   }
 }
 
-ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait) {
+ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait,
+                  int wake_fd) {
   if (fd < 0) return {IoStatus::kDisconnected, 0};
   if (max == 0) return {IoStatus::kOk, 0};
   const auto deadline = Clock::now() + wait;
@@ -135,16 +136,22 @@ ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::micro
     const auto remaining =
         std::chrono::duration_cast<std::chrono::microseconds>(deadline - Clock::now());
     if (remaining.count() <= 0) return {IoStatus::kTimeout, 0};
-    pollfd p{fd, POLLIN, 0};
+    pollfd fds[2] = {{fd, POLLIN, 0}, {wake_fd, POLLIN, 0}};
+    const pollfd& p = fds[0];
     // ppoll: microsecond precision (poll has milliseconds only).
     timespec ts{static_cast<time_t>(remaining.count() / 1000000),
                 static_cast<long>((remaining.count() % 1000000) * 1000)};
-    const int r = ::ppoll(&p, 1, &ts, nullptr);
+    const int r = ::ppoll(fds, wake_fd >= 0 ? 2 : 1, &ts, nullptr);
     if (r < 0) {
       if (errno == EINTR) continue;
       return {IoStatus::kError, 0};
     }
     if (r == 0) return {IoStatus::kTimeout, 0};
+    if (wake_fd >= 0 && (fds[1].revents & POLLIN) && !(p.revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) {
+      std::uint64_t count;
+      [[maybe_unused]] const ssize_t drained = ::read(wake_fd, &count, sizeof count);
+      return {IoStatus::kTimeout, 0};  // woken before any byte came
+    }
     if (p.revents & POLLNVAL) return {IoStatus::kDisconnected, 0};
     if ((p.revents & (POLLHUP | POLLERR)) && !(p.revents & POLLIN)) {
       return {IoStatus::kDisconnected, 0};
@@ -429,12 +436,13 @@ void Pty::Replug() {
   OpenPty();
 }
 
-ReadResult Pty::Read(std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait) {
+ReadResult Pty::Read(std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait,
+                     int wake_fd) {
   if (!plugged()) {
     std::this_thread::sleep_for(wait);
     return {IoStatus::kDisconnected, 0};
   }
-  return ReadFd(master_, buf, max, wait);
+  return ReadFd(master_, buf, max, wait, wake_fd);
 }
 
 IoStatus Pty::Write(std::span<const std::uint8_t> data, std::chrono::microseconds wait) {

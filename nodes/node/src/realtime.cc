@@ -11,7 +11,10 @@ namespace palm::node {
 
 int DefaultRealtimePriority(const std::string& node_name) {
   const std::string_view n(node_name);
-  for (const char* role : {"palm_world", "palm_finger", "palm_coordinator", "palm_planner"}) {
+  // The world emulators stand for a finger's hardware (a board's firmware, a servo's): on time
+  // like the nodes, or the emulated hardware is what lags.
+  for (const char* role : {"palm_world", "palm_finger", "palm_coordinator", "palm_planner",
+                           "palm_modbot_world_emulator", "palm_dxl_world_emulator"}) {
     if (n.starts_with(role)) return kNodeRealtimePriority;
   }
   return 0;

@@ -62,6 +62,9 @@ void ModBotPlantConfig::Validate() const {
   if (silent_after.count() <= 0) {
     throw std::invalid_argument("ModBot plant: silent_after: must be > 0");
   }
+  if (stream_rate_hz < 0 || stream_rate_hz > 10000) {
+    throw std::invalid_argument("ModBot plant: stream_rate_hz: must be in 0 (answer mode) .. 10000");
+  }
   if (reopen_interval.count() < 0) {
     throw std::invalid_argument("ModBot plant: reopen_interval: must be >= 0");
   }
@@ -118,7 +121,7 @@ Status ModBotPlant::Configure(msg::FingerDescriptor* descriptor) {
   }
   mb::Configure c;
   c.mode = mb::ControlMode::kTorque;
-  c.stream_rate_hz = 0;  // a state answers each command
+  c.stream_rate_hz = static_cast<std::uint16_t>(config_.stream_rate_hz);
   c.watchdog_timeout_us = static_cast<std::uint32_t>(config_.watchdog.count());
   c.torque_limit = id.torque_max;
   const mb::LinkStatus cs = link_->Configure(c, config_.identify_timeout);
@@ -201,10 +204,14 @@ void ModBotPlant::OnState(const mb::JointState& s) {
   std::function<void(const msg::JointState&)> cb;
   {
     std::lock_guard lock(mutex_);
-    // The step whose low 32 bits the board echoed, nearest below the newest step written.
-    std::uint64_t step = (last_step_ & ~0xFFFFFFFFull) | s.command_seq;
-    if (step > last_step_ && step >= (1ull << 32)) step -= 1ull << 32;
-    js.step = step;
+    if (config_.stream_rate_hz > 0) {
+      js.step = states_.load(std::memory_order_relaxed) + 1;  // each streamed sample a step
+    } else {
+      // The step whose low 32 bits the board echoed, nearest below the newest step written.
+      std::uint64_t step = (last_step_ & ~0xFFFFFFFFull) | s.command_seq;
+      if (step > last_step_ && step >= (1ull << 32)) step -= 1ull << 32;
+      js.step = step;
+    }
     cb = callbacks_.on_joints;
   }
   states_.fetch_add(1, std::memory_order_relaxed);

@@ -57,6 +57,7 @@ ModBotPlantConfig ConfigFor(const std::string& port) {
   c.silent_after = milliseconds(20);
   c.reopen_interval = milliseconds(5);
   c.watchdog = milliseconds(200);  // longer than this shared machine's stalls of the test
+  c.stream_rate_hz = 0;            // answer mode: the test's writes clock the cycle
   return c;
 }
 
@@ -128,6 +129,35 @@ TEST(ModBotPlant, DescriptorFromTheBoardAndJointStatesWithEndpoint) {
   ASSERT_FALSE(rec.health.empty());
   EXPECT_TRUE(rec.health.back().ok);
   EXPECT_EQ(emu.process.Stop(), 0);
+}
+
+// palm_finger's mode: the board streams its state at the control rate, and each streamed state is a
+// step of its own, whatever the commands do (here twice as many as states): the finger's cycle is
+// the board's stream, not the round trip of its own commands.
+TEST(ModBotPlant, StreamedStatesAreStepsOfTheirOwnAtTheBoardsRate) {
+  auto emu = EmulatorProcess::Start({"--baud", "1000000"});
+  Recorder rec;  // outlives the plant, whose thread calls it
+  ModBotPlantConfig c = ConfigFor(emu.link);
+  c.stream_rate_hz = 500;
+  ModBotPlant plant(3, c);
+  ASSERT_EQ(plant.Configure(nullptr), Status::kOk) << plant.health().why;
+  ASSERT_EQ(plant.Activate(rec.callbacks()), Status::kOk);
+  std::uint64_t step = 1000;
+  WriteUntil(plant, &step, [] { return false; }, milliseconds(1000));
+  const std::uint64_t writes = step - 1000;
+  EXPECT_EQ(plant.Deactivate(), Status::kOk);
+  EXPECT_EQ(emu.process.Stop(), 0);
+  std::lock_guard lock(rec.mutex);
+  ASSERT_FALSE(rec.states.empty());
+  for (std::size_t i = 0; i < rec.states.size(); ++i) {
+    ASSERT_EQ(rec.states[i].step, i + 1) << "each streamed state a step of its own, in order";
+  }
+  const double ratio = static_cast<double>(rec.states.size()) / static_cast<double>(writes);
+  std::printf("streamed at 500 Hz: %zu states for %llu commands written at 1 kHz\n",
+              rec.states.size(), static_cast<unsigned long long>(writes));
+  EXPECT_GT(ratio, 0.25) << "the board streams";
+  EXPECT_LT(ratio, 0.8) << "commands are not answered one by one";
+  EXPECT_FLOAT_EQ(rec.states.back().torque[0], 0.05f) << "the commanded torque is applied";
 }
 
 TEST(ModBotPlant, FaultAndUnplugGoUnhealthyWithTheReasonAndComeBack) {

@@ -63,7 +63,9 @@ void SetRawMode(int fd, int baud);
 
 /// Reads up to `max` bytes from a non-blocking descriptor, waiting at most `wait` for the first
 /// byte (poll). Never blocks longer. Disconnection: EIO, ENXIO, or POLLHUP with nothing to read.
-ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait);
+/// `wake_fd` (an eventfd, or -1): readable, it ends the wait early (drained; kTimeout, no bytes).
+ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait,
+                  int wake_fd = -1);
 /// Writes every byte of `data` to a non-blocking descriptor within `wait` (poll between partial
 /// writes). kTimeout if the device did not take every byte in time (some may have been written).
 IoStatus WriteFd(int fd, std::span<const std::uint8_t> data, std::chrono::microseconds wait);
@@ -153,7 +155,9 @@ class Pty {
   void Replug();
   bool plugged() const { return master_ >= 0; }
 
-  ReadResult Read(std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait);
+  /// As ReadFd(); `wake_fd` readable ends the wait early, also while unplugged.
+  ReadResult Read(std::uint8_t* buf, std::size_t max, std::chrono::microseconds wait,
+                  int wake_fd = -1);
   /// kDisconnected if unplugged.
   IoStatus Write(std::span<const std::uint8_t> data, std::chrono::microseconds wait);
 
