@@ -111,7 +111,8 @@ int Main(int argc, char** argv) {
                          key.finger_id, Ns(now),
                          why == tp::InstanceEnd::kDisposed ? "disposed" : "no_writers");
              std::fflush(stdout);
-           }});
+           }},
+      {.partition = topics::kEveryFingerPartition});
   std::printf("{\"ev\":\"ready\"}\n");
   std::fflush(stdout);
   const auto start = Clock::now();

@@ -14,7 +14,8 @@ struct CoordinatorNode::Impl {
   Impl(const node::NodeOptions& o, const hand::Scenario& s, std::function<bool()> stop,
        std::shared_ptr<transport::InMemoryBus> bus)
       : stage_(s), rt_(o, s.time_step, std::move(stop), std::move(bus)) {
-    command_writer_ = rt_.Writer(node::topic::kFingerCommand);
+    command_writers_ = std::make_unique<node::PerFingerWriters<msg::FingerCommand>>(
+        rt_, node::topic::kFingerCommand);
     standby_.Watch(rt_, node::topic::kFingerCommand);
     state_reader_ = rt_.Reader(
         node::topic::kFingerState,
@@ -73,7 +74,8 @@ struct CoordinatorNode::Impl {
                                  std::lock_guard lock(rt_.mutex());
                                  book_.Announce(d.finger_id);
                                }};
-  std::unique_ptr<transport::Writer<msg::FingerCommand>> command_writer_;
+  // One per finger, each in the finger's partition: a finger receives its own commands only.
+  std::unique_ptr<node::PerFingerWriters<msg::FingerCommand>> command_writers_;
   std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
   std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
   std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
@@ -148,15 +150,14 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     commands_.clear();
     stage_.Step(wrench, object, states_, &commands_);
     const std::int64_t stamp = node::NowNs();
-    const auto replica = static_cast<std::uint32_t>(command_writer_->ownership_strength());
     for (auto& c : commands_) {
       c.stamp_ns = stamp;
-      c.replica = replica;
+      c.replica = static_cast<std::uint32_t>(command_writers_->For(c.finger_id).ownership_strength());
     }
   }
   // Every replica computes; only a warm one writes (and the strongest live one's commands act).
   if (standby_.MayWrite()) {
-    for (const auto& c : commands_) command_writer_->Write(c);
+    for (const auto& c : commands_) command_writers_->Write(c);
   }
   rt_.counters().stage_rejected = stage_.rejected();
   sequencer_.Done(wrench.step);
@@ -175,7 +176,7 @@ void CoordinatorNode::Impl::ApplyMembership() {
     stage_.RemoveFinger(id);
     msg::FingerCommand key;
     key.finger_id = id;
-    command_writer_->Dispose(key);
+    command_writers_->Dispose(key);
   }
   for (const auto& [id, d] : upsert) {
     const bool valid = stage_.UpsertFinger(d);  // validates the descriptor

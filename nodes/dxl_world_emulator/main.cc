@@ -125,7 +125,8 @@ int Run(int argc, char** argv) {
                        step = js.step;
                        have_joints = true;
                        ++joint_states;
-                     }});
+                     }},
+                {.finger = id});  // finger N's partition: its joint states only
 
   palm::bridge::Pty pty(link);
   std::printf("PTY %s\n", pty.path().c_str());

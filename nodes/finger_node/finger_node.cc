@@ -31,7 +31,13 @@ class SimulatedPlant final : public plant::Plant {
     reader_ = rt_.Reader(node::topic::kJointState,
                          {.filter = [this, on_joints = std::move(callbacks.on_joints)](
                                         const msg::JointState& js) {
-                           if (js.finger_id != id_) return false;  // another finger's instance
+                           if (js.finger_id != id_) {  // in its partition only its own belong
+                             node::Refuse(rt_.counters(),
+                                          "refused a joint state of finger %u in finger %u's "
+                                          "partition",
+                                          js.finger_id, id_);
+                             return false;
+                           }
                            if (!node::AllFinite(js)) {
                              node::Refuse(rt_.counters(),
                                           "refused a joint state of step %llu: non-finite values",
@@ -46,7 +52,8 @@ class SimulatedPlant final : public plant::Plant {
                           .on_deadline_missed =
                               [this](const msg::JointState* key) {
                                 return key == nullptr || key->finger_id == id_;
-                              }});
+                              }},
+                         {.finger = id_});  // its own partition: its own joint states only
     return plant::Status::kOk;
   }
   plant::Status Write(const msg::FingerActuation& a) override {
@@ -102,6 +109,7 @@ struct FingerNode::Impl {
           // Non-finite and out-of-range poses are refused and counted by the runtime first.
           {.on_sample = [this](const msg::ObjectState& obj) {
             contact_->OnObject(obj, node::NowNs());
+            object_step_.store(std::max(object_step_.load(), obj.step));
           }},
           {.deadline = false});
     }
@@ -123,7 +131,14 @@ struct FingerNode::Impl {
     state_writer_ = rt_.Writer(node::topic::kFingerState);
     command_reader_ = rt_.Reader(
         node::topic::kFingerCommand,
-        {.filter = [this](const msg::FingerCommand& c) { return c.finger_id == o_.id; },
+        {.filter =
+             [this](const msg::FingerCommand& c) {
+               // In this finger's partition only its own commands belong.
+               if (c.finger_id == o_.id) return true;
+               node::Refuse(rt_.counters(), "refused a command of finger %u in finger %u's partition",
+                            c.finger_id, o_.id);
+               return false;
+             },
          .on_sample =
              [this](const msg::FingerCommand& c) {
                supervisor_.OnCommand(c, std::chrono::steady_clock::now());
@@ -135,7 +150,8 @@ struct FingerNode::Impl {
                if (key == nullptr || key->finger_id != o_.id) return false;
                supervisor_.OnCommandDeadlineMissed();
                return true;
-             }});
+             }},
+        {.finger = o_.id});  // its own partition: its own commands only
   }
 
   int Run();
@@ -166,6 +182,10 @@ struct FingerNode::Impl {
   // A plant without contact sensing: the estimate (under rt_.mutex()) and the object's pose.
   std::optional<hand::ContactEstimator> contact_;
   std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
+  // The newest object step seen: a hardware finger's state carries it (its plant counts samples
+  // of its own, which are no step of the hand's), so that the coordinator, which waits for the
+  // fingers' states of its wrench's step, takes this state as of the object pose it sensed after.
+  std::atomic<std::uint64_t> object_step_{0};
 };
 
 int FingerNode::Impl::Run() {
@@ -326,7 +346,13 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
       s.stamp_ns = node::NowNs();
       state_.Put(s);
     }
-    state_writer_->Write(state_.value());
+    if (contact_) {
+      msg::FingerState out = state_.value();
+      out.step = object_step_.load();
+      state_writer_->Write(out);
+    } else {
+      state_writer_->Write(state_.value());
+    }
   }
   if (d.act) {
     if (!actuation_.Holds(d.joints.step)) {

@@ -89,10 +89,10 @@ int main(int argc, char** argv) {
     };
     flags.Add("--contact-enter-gap", "M",
               "hardware plants (contact estimated from palm/object/state): the finger touches "
-              "when its sphere is this close to the object, 0..0.05 m (default 0.002)",
+              "when its sphere is this close to the object, 0..0.05 m (default 0.0005)",
               [&](const std::string& v) { o.contact.enter_gap = metres("--contact-enter-gap", v); });
     flags.Add("--contact-leave-gap", "M",
-              "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.004)",
+              "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.0015)",
               [&](const std::string& v) { o.contact.leave_gap = metres("--contact-leave-gap", v); });
     flags.Add("--plant-config", "FILE", "dynamixel: the finger's servo config (YAML)",
               [&](const std::string& v) {

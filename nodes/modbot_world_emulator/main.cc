@@ -151,7 +151,8 @@ int Run(int argc, char** argv) {
              step = js.step;
              have_joints = true;
              ++joint_states;
-           }});
+           }},
+      {.finger = id});  // finger N's partition: its joint states only
 
   std::printf("pty: %s\n", board.path().c_str());
   std::fflush(stdout);

@@ -68,7 +68,8 @@ class Monitor {
     // A hot-standby stream's reader (EXCLUSIVE, no DEADLINE asked, so it matches any node's
     // offer) sees a frozen owner replaced at the owner's liveliness lease.
     readers_.push_back(std::make_shared<std::unique_ptr<transport::Reader<M>>>(
-        p_.CreateReader<M>(topic, profile, std::move(cb))));
+        p_.CreateReader<M>(topic, profile, std::move(cb),
+                           {.partition = topics::WatchPartition(topic)})));  // every finger's
   }
 
   void Print(double seconds) {

@@ -70,7 +70,8 @@ class Recorder {
         g_stop = true;
       }
     };
-    readers_.push_back(std::shared_ptr<void>(p_.CreateReader<M>(topic, profile, std::move(cb))));
+    readers_.push_back(std::shared_ptr<void>(p_.CreateReader<M>(
+        topic, profile, std::move(cb), {.partition = topics::WatchPartition(topic)})));
   }
 
   /// Writes the open chunk, then asks for it on disk outside the lock (the listeners go on).

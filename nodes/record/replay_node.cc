@@ -15,6 +15,7 @@
 // decode is refused and counted. Prints one JSON line at the end:
 // {"palm_replay":{"messages":N,"refused":N,"seconds":S,"per_topic":{...}}}.
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
@@ -130,6 +131,36 @@ int Main(int argc, char** argv) {
       eo.deadline_s = deadline;
     }
     if (profile == topics::kCycleReliableExclusive) eo.ownership_strength = static_cast<int>(strength);
+    if constexpr (requires { M{}.finger_id; }) {
+      if (topics::IsPerFingerTopic(topic)) {
+        // A per-finger stream: a writer per finger, each in its finger's partition (made for every
+        // finger the recording holds, before the replay, so that --wait-readers waits for them).
+        auto per_finger = std::make_shared<std::map<std::uint32_t, std::unique_ptr<transport::Writer<M>>>>();
+        for (const auto& it : items) {
+          M m;
+          if (it.topic != topic || !msg::DecodeCdr(it.data.data(), it.data.size(), &m)) continue;
+          auto& w = (*per_finger)[m.finger_id];
+          if (w) continue;
+          transport::EndpointOptions fo = eo;
+          fo.partition = topics::FingerPartition(m.finger_id);
+          w = p->CreateWriter<M>(topic, profile, {}, fo);
+        }
+        writers[topic] = ByteWriter{[per_finger](const std::vector<std::uint8_t>& b) {
+                                      M m;
+                                      if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
+                                      auto w = per_finger->find(m.finger_id);
+                                      if (w != per_finger->end()) w->second->Write(m);
+                                      return true;
+                                    },
+                                    [per_finger] {  // the fewest readers of any finger's writer
+                                      int fewest = per_finger->empty() ? 0 : 1 << 30;
+                                      for (auto& [id, w] : *per_finger) fewest = std::min(fewest, w->matched());
+                                      return fewest;
+                                    },
+                                    per_finger};
+        return;
+      }
+    }
     std::shared_ptr<transport::Writer<M>> w(p->CreateWriter<M>(topic, profile, {}, eo));
     writers[topic] = ByteWriter{[w](const std::vector<std::uint8_t>& b) {
                                   M m;

@@ -33,7 +33,8 @@ struct WorldNode::Impl {
     }
     recorder_ = std::make_unique<hand::RunRecorder>(scenario_, o_.record.empty() ? nullptr : &csv_);
     object_writer_ = rt_.Writer(node::topic::kObjectState);
-    joint_writer_ = rt_.Writer(node::topic::kJointState);
+    joint_writers_ = std::make_unique<node::PerFingerWriters<msg::JointState>>(
+        rt_, node::topic::kJointState);
     actuation_reader_ = rt_.Reader(
         node::topic::kFingerActuation,
         {.on_sample =
@@ -115,6 +116,18 @@ struct WorldNode::Impl {
     return it == gone_.end() || SteadyClock::now() - it->second > std::chrono::seconds(1);
   }
   bool WaitForStart(std::size_t fingers);
+  // Every live finger's joint-state writer has matched its finger's reader.
+  bool EveryFingerReadsItsJoints() {
+    std::vector<std::uint32_t> ids;
+    {
+      std::lock_guard lock(rt_.mutex());
+      ids = book_.ids();
+    }
+    for (std::uint32_t id : ids) {
+      if (joint_writers_->For(id).matched() < 1) return false;
+    }
+    return true;
+  }
   void ApplyMembership();
   void Publish(bool repeat);
   void CollectLockstep(double timeout_s, bool first);
@@ -157,7 +170,8 @@ struct WorldNode::Impl {
   // DDS entities last: destroyed first, so no listener runs on members already gone.
   node::Membership membership_{rt_};
   std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
-  std::unique_ptr<transport::Writer<msg::JointState>> joint_writer_;
+  // One per finger, each in the finger's partition: a finger receives its own joint states only.
+  std::unique_ptr<node::PerFingerWriters<msg::JointState>> joint_writers_;
   std::unique_ptr<transport::Reader<msg::FingerActuation>> actuation_reader_;
   std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
   std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
@@ -228,8 +242,7 @@ bool WorldNode::Impl::WaitForStart(std::size_t fingers) {
   while (!rt_.stopping() && SteadyClock::now() < end) {
     ApplyMembership();
     // Planner and coordinator both read the object state; each finger reads the joint state.
-    if (book_.size() >= fingers && object_writer_->matched() >= 2 &&
-        joint_writer_->matched() >= static_cast<int>(fingers)) {
+    if (book_.size() >= fingers && object_writer_->matched() >= 2 && EveryFingerReadsItsJoints()) {
       return true;
     }
     std::unique_lock lock(rt_.mutex());
@@ -245,7 +258,7 @@ void WorldNode::Impl::ApplyMembership() {
     stage_.RemoveFinger(id);
     msg::JointState key;  // its joint states end: no deadline of a gone finger's instance
     key.finger_id = id;
-    joint_writer_->Dispose(key);
+    joint_writers_->Dispose(key);
     std::lock_guard lock(rt_.mutex());
     book_.Leave(id);
     gone_[id] = SteadyClock::now();
@@ -287,7 +300,7 @@ void WorldNode::Impl::Publish(bool repeat) {
     }
   }
   object_writer_->Write(object_);
-  for (const auto& js : joints_) joint_writer_->Write(js);
+  for (const auto& js : joints_) joint_writers_->Write(js);
 }
 
 void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {

@@ -83,8 +83,12 @@ void RunNodeSetAndCompare(bool hostile) {
   // each injection writes from a writer of its own, gone at once, so the node's next sample owns
   // the instance again.
   auto inject = [&](auto sample, const char* topic) {
-    auto writer = injector->CreateWriter<decltype(sample)>(topic, topics::kCycleReliableExclusive, {},
-                                                           {.ownership_strength = 1000});
+    transport::EndpointOptions eo{.ownership_strength = 1000};
+    if constexpr (requires { sample.finger_id; }) {
+      if (topics::IsPerFingerTopic(topic)) eo.partition = topics::FingerPartition(sample.finger_id);
+    }
+    auto writer =
+        injector->CreateWriter<decltype(sample)>(topic, topics::kCycleReliableExclusive, {}, eo);
     writer->Write(sample);
   };
   std::mutex reports_mutex;
@@ -230,7 +234,7 @@ TEST(InProcessNodeSet, AStandbyCoordinatorTakesOverWithoutAJumpAndAReturningOneO
              std::lock_guard lock(mutex);
              seen[c.finger_id].push_back({Clock::now(), c});
            }},
-      {.deadline_s = deadline});
+      {.deadline_s = deadline, .partition = topics::kEveryFingerPartition});
   auto objects = observer->CreateReader<msg::ObjectState>(
       topics::kObjectState, topics::kMonitorProfile,
       {.on_data = [&](const msg::ObjectState& o, const transport::SampleInfo&) { step = o.step; }});

@@ -187,7 +187,8 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
                                                                  topics::kCycleReliable);
   // The command stream has EXCLUSIVE ownership (hot standby): a writer of it must be exclusive too.
   auto commands = injector->CreateWriter<msg::FingerCommand>(
-      topics::kFingerCommand, topics::kCycleReliableExclusive, {}, {.ownership_strength = 0});
+      topics::kFingerCommand, topics::kCycleReliableExclusive, {},
+      {.ownership_strength = 0, .partition = topics::FingerPartition(42)});  // the unknown id's
 
   NodeSet nodes(kHold, domain_, "realtime", dir_);
   Observer observer(domain_);

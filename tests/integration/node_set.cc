@@ -95,7 +95,8 @@ Observer::Observer(int domain, double exclusive_deadline_s) {
              command_owners_[c.finger_id].Note(c.replica, now);
              commands_of_[c.finger_id].emplace_back(now, c);
            }},
-      exclusive);
+      transport::EndpointOptions{.deadline_s = exclusive_deadline_s,
+                                 .partition = topics::kEveryFingerPartition});
   wrenches_ = participant_->CreateReader<msg::WrenchCommand>(
       topics::kWrench, topics::kMonitorExclusiveProfile,
       {.on_data =

@@ -34,14 +34,14 @@ bool FingerStateBook::OnDeadlineMissed(std::uint32_t id) {
 bool FingerStateBook::StatesComplete(std::uint64_t step) const {
   return std::all_of(slots_.begin(), slots_.end(), [&](const auto& kv) {
     const Slot& f = kv.second;
-    return !f.known || f.stale || (f.has_state && f.state.step == step);
+    return !f.known || f.stale || (f.has_state && f.state.step >= step);
   });
 }
 
 std::string FingerStateBook::Missing(std::uint64_t step) const {
   std::string out;
   for (const auto& [id, f] : slots_) {
-    if (f.known && !f.stale && (!f.has_state || f.state.step != step)) {
+    if (f.known && !f.stale && (!f.has_state || f.state.step < step)) {
       out += " " + std::to_string(id) + "@" +
              (f.has_state ? std::to_string(f.state.step) : std::string("none"));
     }

@@ -81,6 +81,24 @@ TEST(CoordinatorPolicy, LockstepUsesOnlyStatesOfTheWrenchsStepAndNamesTheMissing
   EXPECT_EQ(used.size(), 2u) << "realtime uses the newest of each";
 }
 
+// A hardware finger's state carries the newest object step it sensed after, which may be ahead of
+// the wrench being solved (its board streams on its own clock): a newer state is no missing one.
+TEST(CoordinatorPolicy, AStateNewerThanTheStepCompletesIt) {
+  FingerStateBook book;
+  for (std::uint32_t id : {0u, 1u}) {
+    book.Announce(id);
+    book.MarkKnown(id);
+  }
+  book.OnState(State(0, 7));
+  book.OnState(State(1, 6));
+  EXPECT_TRUE(book.StatesComplete(6));
+  EXPECT_FALSE(book.StatesComplete(7));
+  EXPECT_EQ(book.Missing(7), " 1@6");
+  book.OnState(State(1, 8));
+  EXPECT_TRUE(book.StatesComplete(7));
+  EXPECT_EQ(book.Missing(7), "");
+}
+
 TEST(CoordinatorPolicy, ARepeatedStepIsAnsweredAgainAndAnOlderOneIgnored) {
   WrenchSequencer seq;
   EXPECT_EQ(seq.OnWrench(0), WrenchSequencer::Action::kSolve) << "the first wrench, whatever its step";

@@ -41,12 +41,12 @@ TEST(ContactEstimator, TouchesWithinTheEnterGapAtTheObjectFrameAngle) {
   ContactEstimator e(Circle(), kFingerRadius, {});
   const msg::ObjectState o = Object(0.1, 0.2, 0.3);
   ASSERT_TRUE(e.OnObject(o, 0));
-  msg::JointState js = EndpointAt(o, 1.2, 0.001);
+  msg::JointState js = EndpointAt(o, 1.2, 0.0003);  // within the default enter gap (0.5 mm)
   e.Estimate(&js, 10 * kMs);
   EXPECT_TRUE(js.in_contact);
   EXPECT_NEAR(js.contact_angle, 1.2 - 0.3, 1e-6);  // object frame
   ASSERT_TRUE(e.last_gap().has_value());
-  EXPECT_NEAR(*e.last_gap(), 0.001, 1e-6);
+  EXPECT_NEAR(*e.last_gap(), 0.0003, 1e-6);
   EXPECT_EQ(js.contact_force[0], 0.0);
   EXPECT_EQ(e.onsets(), 1u);
 }

@@ -2,6 +2,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 
@@ -235,9 +236,14 @@ void ModBotPlant::UpdateHealth() {
 
 void ModBotPlant::Loop() {
   const auto heartbeat_after = config_.silent_after / 2;
+  // A frame ends the wait at once; the bound only paces the silence check and the heartbeats (a
+  // 1 ms bound woke the thread 1000 times a second for nothing).
+  const auto idle = std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(
+                                   config_.silent_after / 4),
+                               std::chrono::microseconds(500), std::chrono::microseconds(5000));
   auto last_heartbeat = Clock::now();
   while (!stop_.load()) {
-    link_->Poll(std::chrono::microseconds(1000));
+    link_->Poll(idle);
     const auto now = Clock::now();
     // No commands flowing (the finger is idle or safe): keep the board talking.
     if (link_->health().since_last_frame > heartbeat_after &&

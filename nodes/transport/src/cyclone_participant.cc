@@ -166,6 +166,33 @@ struct CycloneCore {
     topics.emplace(name, topic);
     return topic;
   }
+
+  // The publisher (subscriber) of a partition, made on first use and kept (deleted with the
+  // participant); "" is the participant itself (its implicit default-partition ones).
+  dds_entity_t PublisherFor(const std::string& partition) {
+    return EntityFor(partition, publishers, true);
+  }
+  dds_entity_t SubscriberFor(const std::string& partition) {
+    return EntityFor(partition, subscribers, false);
+  }
+  std::map<std::string, dds_entity_t> publishers, subscribers;  // under mutex, by partition
+
+ private:
+  dds_entity_t EntityFor(const std::string& partition, std::map<std::string, dds_entity_t>& cache,
+                         bool publisher) {
+    if (partition.empty()) return participant;
+    std::lock_guard lock(mutex);
+    if (auto it = cache.find(partition); it != cache.end()) return it->second;
+    dds_qos_t* qos = dds_create_qos();
+    dds_qset_partition1(qos, partition.c_str());
+    const dds_entity_t e = publisher ? dds_create_publisher(participant, qos, nullptr)
+                                     : dds_create_subscriber(participant, qos, nullptr);
+    dds_delete_qos(qos);
+    Check(e, std::string(publisher ? "create publisher" : "create subscriber") + " in '" +
+                 partition + "'");
+    cache.emplace(partition, e);
+    return e;
+  }
 };
 
 // A dds_qos_t with the policies of a profile, deleted with the object.
@@ -229,7 +256,8 @@ class CycloneWriter final : public RawWriter {
     dds_lset_publication_matched(listener.get(), &OnMatched);
     dds_lset_offered_deadline_missed(listener.get(), &OnDeadline);
     dds_lset_offered_incompatible_qos(listener.get(), &OnIncompatible);
-    writer_ = dds_create_writer(core_->participant, t, qos.get(), listener.get());
+    writer_ = dds_create_writer(core_->PublisherFor(options.partition), t, qos.get(),
+                                listener.get());
     Check(writer_, "create writer on '" + topic + "'");
   }
 
@@ -308,7 +336,8 @@ class CycloneReader final : public RawReader {
     dds_lset_requested_deadline_missed(listener.get(), &OnDeadline);
     dds_lset_liveliness_changed(listener.get(), &OnLiveliness);
     dds_lset_requested_incompatible_qos(listener.get(), &OnIncompatible);
-    reader_ = dds_create_reader(core_->participant, t, qos.get(), listener.get());
+    reader_ = dds_create_reader(core_->SubscriberFor(options.partition), t, qos.get(),
+                                listener.get());
     if (reader_ < 0) {
       ops_.destroy(message_);
       ops_.destroy(key_);

@@ -125,6 +125,46 @@ struct FastCore {
     std::lock_guard lock(mutex);
     return types.at(ops.type_name);
   }
+
+  // The publisher (subscriber) of a partition, made on first use and kept: "" is the default one.
+  dds::Publisher* PublisherFor(const std::string& partition) {
+    if (partition.empty()) return publisher;
+    std::lock_guard lock(mutex);
+    auto& p = publishers[partition];
+    if (p == nullptr) {
+      dds::PublisherQos qos = dds::PUBLISHER_QOS_DEFAULT;
+      qos.partition().push_back(partition.c_str());
+      p = participant->create_publisher(qos);
+      if (p == nullptr) throw std::runtime_error("Fast DDS could not create a publisher in '" + partition + "'");
+    }
+    return p;
+  }
+  dds::Subscriber* SubscriberFor(const std::string& partition) {
+    if (partition.empty()) return subscriber;
+    std::lock_guard lock(mutex);
+    auto& s = subscribers[partition];
+    if (s == nullptr) {
+      dds::SubscriberQos qos = dds::SUBSCRIBER_QOS_DEFAULT;
+      qos.partition().push_back(partition.c_str());
+      s = participant->create_subscriber(qos);
+      if (s == nullptr) throw std::runtime_error("Fast DDS could not create a subscriber in '" + partition + "'");
+    }
+    return s;
+  }
+  std::vector<dds::Publisher*> AllPublishers() {
+    std::lock_guard lock(mutex);
+    std::vector<dds::Publisher*> v{publisher};
+    for (auto& [name, p] : publishers) v.push_back(p);
+    return v;
+  }
+  std::vector<dds::Subscriber*> AllSubscribers() {
+    std::lock_guard lock(mutex);
+    std::vector<dds::Subscriber*> v{subscriber};
+    for (auto& [name, s] : subscribers) v.push_back(s);
+    return v;
+  }
+  std::map<std::string, dds::Publisher*> publishers;    // under mutex, by partition
+  std::map<std::string, dds::Subscriber*> subscribers;  // under mutex, by partition
 };
 
 class FastWriter final : public RawWriter, public dds::DataWriterListener {
@@ -136,8 +176,9 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
         callbacks_(std::move(callbacks)) {
     dds::Topic* t = core_->TopicFor(ops, topic);
     support_ = core_->Type(ops);
+    publisher_ = core_->PublisherFor(options.partition);
     dds::DataWriterQos qos;
-    if (core_->publisher->get_datawriter_qos_from_profile(profile, qos) !=
+    if (publisher_->get_datawriter_qos_from_profile(profile, qos) !=
         ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("no data_writer profile '" + profile + "' in the QoS file");
     }
@@ -147,7 +188,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
     }
     strength_ = static_cast<int>(qos.ownership_strength().value);
     sample_ = support_.create_data();
-    writer_ = core_->publisher->create_datawriter(t, qos, this, dds::StatusMask::all());
+    writer_ = publisher_->create_datawriter(t, qos, this, dds::StatusMask::all());
     if (writer_ == nullptr) {
       support_.delete_data(sample_);
       throw std::runtime_error("Fast DDS could not create a writer on '" + topic + "'");
@@ -156,7 +197,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
 
   ~FastWriter() override {
     writer_->set_listener(nullptr);
-    core_->publisher->delete_datawriter(writer_);
+    publisher_->delete_datawriter(writer_);
     support_.delete_data(sample_);
   }
 
@@ -205,6 +246,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
   WriterCallbacks callbacks_;
   dds::TypeSupport support_;
   void* sample_ = nullptr;
+  dds::Publisher* publisher_ = nullptr;  // its partition's (the core's)
   dds::DataWriter* writer_ = nullptr;
   int strength_ = 0;
   std::mutex mutex_;
@@ -222,8 +264,9 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
         callbacks_(std::move(callbacks)) {
     dds::Topic* t = core_->TopicFor(ops, topic);
     support_ = core_->Type(ops);
+    subscriber_ = core_->SubscriberFor(options.partition);
     dds::DataReaderQos qos;
-    if (core_->subscriber->get_datareader_qos_from_profile(profile, qos) !=
+    if (subscriber_->get_datareader_qos_from_profile(profile, qos) !=
         ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("no data_reader profile '" + profile + "' in the QoS file");
     }
@@ -232,7 +275,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     exclusive_ = qos.ownership().kind == dds::EXCLUSIVE_OWNERSHIP_QOS;
     sample_ = support_.create_data();
     message_ = ops_.create();
-    reader_ = core_->subscriber->create_datareader(t, qos, this, dds::StatusMask::all());
+    reader_ = subscriber_->create_datareader(t, qos, this, dds::StatusMask::all());
     if (reader_ == nullptr) {
       support_.delete_data(sample_);
       ops_.destroy(message_);
@@ -246,7 +289,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
       // Wait for a listener call in progress.
       std::lock_guard lock(mutex_);
     }
-    core_->subscriber->delete_datareader(reader_);
+    subscriber_->delete_datareader(reader_);
     support_.delete_data(sample_);
     ops_.destroy(message_);
     for (auto& [handle, key] : keys_) ops_.destroy(key);
@@ -354,6 +397,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   dds::TypeSupport support_;
   void* sample_ = nullptr;
   void* message_ = nullptr;
+  dds::Subscriber* subscriber_ = nullptr;  // its partition's (the core's)
   dds::DataReader* reader_ = nullptr;
   bool exclusive_ = false;  // EXCLUSIVE ownership
   std::mutex mutex_;
@@ -397,12 +441,16 @@ class FastParticipant final : public ParticipantBase {
       qos.user_data().data_vec() = {'p', 'a', 'l', 'm', round};
       (void)entity->set_qos(qos);
     };
-    std::vector<dds::DataWriter*> writers;
-    core_->publisher->get_datawriters(writers);
-    for (auto* w : writers) touch(w);
-    std::vector<dds::DataReader*> readers;
-    core_->subscriber->get_datareaders(readers);
-    for (auto* r : readers) touch(r);
+    for (dds::Publisher* p : core_->AllPublishers()) {
+      std::vector<dds::DataWriter*> writers;
+      p->get_datawriters(writers);
+      for (auto* w : writers) touch(w);
+    }
+    for (dds::Subscriber* s : core_->AllSubscribers()) {
+      std::vector<dds::DataReader*> readers;
+      s->get_datareaders(readers);
+      for (auto* r : readers) touch(r);
+    }
   }
 
  protected:

@@ -84,6 +84,7 @@ std::string Incompatibility(const EndpointQos& offered, const EndpointQos& reque
 }
 
 EndpointQos WithOptions(EndpointQos qos, const EndpointOptions& options) {
+  qos.partition = options.partition;
   if (options.deadline_s > 0.0) qos.deadline_s = options.deadline_s;
   if (options.deadline_s < 0.0) qos.deadline_s = std::numeric_limits<double>::infinity();
   if (options.ownership_strength >= 0) qos.ownership_strength = options.ownership_strength;
@@ -173,6 +174,7 @@ class InMemoryWriter final : public RawWriter {
     auto& t = TopicFor(*bus_, ops, topic_);
     t.writers.push_back(end_);
     for (auto& r : t.readers) {
+      if (!PartitionsMatch(end_->qos.partition, r->qos.partition)) continue;
       if (const std::string bad = Incompatibility(end_->qos, r->qos); !bad.empty()) {
         Refuse(*end_, *r, bad);
         continue;
@@ -239,7 +241,10 @@ class InMemoryWriter final : public RawWriter {
   std::vector<std::shared_ptr<ReaderEnd>> Matched(const InMemoryBus::Topic& t) const {
     std::vector<std::shared_ptr<ReaderEnd>> out;
     for (const auto& r : t.readers) {
-      if (Incompatibility(end_->qos, r->qos).empty()) out.push_back(r);
+      if (PartitionsMatch(end_->qos.partition, r->qos.partition) &&
+          Incompatibility(end_->qos, r->qos).empty()) {
+        out.push_back(r);
+      }
     }
     return out;
   }
@@ -284,6 +289,7 @@ class InMemoryReader final : public RawReader {
     auto& t = TopicFor(*bus_, ops, topic_);
     t.readers.push_back(end_);
     for (auto& w : t.writers) {
+      if (!PartitionsMatch(w->qos.partition, end_->qos.partition)) continue;
       if (const std::string bad = Incompatibility(w->qos, end_->qos); !bad.empty()) {
         Refuse(*w, *end_, bad);
         continue;
@@ -301,7 +307,10 @@ class InMemoryReader final : public RawReader {
     auto& t = bus_->topics[topic_];
     t.readers.erase(std::find(t.readers.begin(), t.readers.end(), end_));
     for (auto& w : t.writers) {
-      if (Incompatibility(w->qos, end_->qos).empty()) Notify(*w, -1);
+      if (PartitionsMatch(w->qos.partition, end_->qos.partition) &&
+          Incompatibility(w->qos, end_->qos).empty()) {
+        Notify(*w, -1);
+      }
     }
   }
 

@@ -1,3 +1,5 @@
+#include <fnmatch.h>
+
 #include <cstdlib>
 #include <mutex>
 #include <stdexcept>
@@ -6,6 +8,12 @@
 #include "palm/transport/transport.h"
 
 namespace palm::transport {
+
+bool PartitionsMatch(const std::string& writer, const std::string& reader) {
+  if (writer == reader) return true;
+  return fnmatch(reader.c_str(), writer.c_str(), 0) == 0 ||
+         fnmatch(writer.c_str(), reader.c_str(), 0) == 0;
+}
 
 std::string_view ToString(Backend backend) {
   switch (backend) {

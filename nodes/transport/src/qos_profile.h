@@ -27,6 +27,7 @@ struct EndpointQos {
   int max_samples_per_instance = -1;
   bool exclusive = false;      // OWNERSHIP kind EXCLUSIVE (true) or SHARED
   int ownership_strength = 0;  // writers: OWNERSHIP_STRENGTH (used with EXCLUSIVE ownership)
+  std::string partition;       // from EndpointOptions (in-memory backend), not from the profile
 };
 
 class QosProfiles {

@@ -34,7 +34,8 @@ class FingerStateBook {
   /// once the world has moved on without it).
   bool OnDeadlineMissed(std::uint32_t id);
 
-  /// True when every known finger that is not stale has its state of `step`.
+  /// True when every known finger that is not stale has its state of `step` or a newer one (a
+  /// hardware finger's state carries the newest object step it has seen, and may be ahead).
   bool StatesComplete(std::uint64_t step) const;
   /// "id@step" (or "id@none") of the fingers StatesComplete() waits for.
   std::string Missing(std::uint64_t step) const;

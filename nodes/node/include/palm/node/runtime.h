@@ -7,6 +7,7 @@
 
 #include <condition_variable>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 
@@ -32,6 +33,8 @@ struct Topic {
   const char* what;    // a sample, with its article: "an actuation"
   const char* values;  // what its checked values are: "torque", "values"
   bool exclusive = false;
+  // A per-finger stream (topics::IsPerFingerTopic): each finger's samples in its own partition.
+  bool per_finger = false;
 };
 
 namespace topic {
@@ -44,19 +47,23 @@ inline constexpr Topic<msg::WrenchCommand> kWrench{topics::kWrench, nullptr, "a 
 inline constexpr Topic<msg::FingerDescriptor> kFingerDescriptor{
     topics::kFingerDescriptor, topics::kDescriptorProfile, "a descriptor", "values"};
 inline constexpr Topic<msg::FingerCommand> kFingerCommand{topics::kFingerCommand, nullptr,
-                                                          "a command", "values", /*exclusive=*/true};
+                                                          "a command", "values", /*exclusive=*/true,
+                                                          /*per_finger=*/true};
 inline constexpr Topic<msg::FingerState> kFingerState{topics::kFingerState, nullptr,
                                                       "a finger state", "values"};
 inline constexpr Topic<msg::FingerActuation> kFingerActuation{topics::kFingerActuation, nullptr,
                                                               "an actuation", "torque"};
 inline constexpr Topic<msg::JointState> kJointState{topics::kJointState, nullptr, "a joint state",
-                                                    "values"};
+                                                    "values", /*exclusive=*/false,
+                                                    /*per_finger=*/true};
 }  // namespace topic
 
 /// How a reader is made.
 struct ReadAs {
   bool deadline = true;           // request the per-cycle DEADLINE (per-cycle streams)
   const char* profile = nullptr;  // replaces the topic's profile (e.g. topics::kMonitorProfile)
+  // A per-finger topic: this finger's partition only (its own samples); -1: every finger's.
+  std::int64_t finger = -1;
 };
 
 /// What a node does with a stream's samples and events.
@@ -116,9 +123,17 @@ class Runtime {
     return WaitUntil(lock, std::chrono::steady_clock::now() + core::Seconds(seconds), pred);
   }
 
-  /// A writer on `t`; offered deadline misses are counted, a QoS incompatibility is logged.
+  /// A writer on `t`; offered deadline misses are counted, a QoS incompatibility is logged. A
+  /// per-finger topic needs the finger whose samples it writes (`finger`, its partition): see
+  /// PerFingerWriters.
   template <class M>
-  std::unique_ptr<transport::Writer<M>> Writer(const Topic<M>& t, bool deadline = true) {
+  std::unique_ptr<transport::Writer<M>> Writer(const Topic<M>& t, bool deadline = true,
+                                               std::int64_t finger = -1) {
+    if (t.per_finger && finger < 0) {
+      throw std::logic_error(std::string("a writer on ") + t.name + " needs its finger's id");
+    }
+    transport::EndpointOptions endpoint = Endpoint(deadline, t.exclusive ? o_.replica : -1);
+    if (t.per_finger) endpoint.partition = topics::FingerPartition(static_cast<std::uint32_t>(finger));
     return participant_->CreateWriter<M>(
         t.name, Profile(t.profile, t.exclusive),
         {.on_deadline_missed = [this](const transport::StatusCount& c) {
@@ -126,7 +141,7 @@ class Runtime {
          },
          .on_incompatible_qos = [this, name = t.name](
                                     const transport::IncompatibleQos& q) { Incompatible("writer", name, q); }},
-        Endpoint(deadline, t.exclusive ? o_.replica : -1));
+        endpoint);
   }
 
   /// A reader on `t` with the listener skeleton: filter, refuse non-finite samples (counted and
@@ -178,7 +193,7 @@ class Runtime {
     };
     return participant_->CreateReader<M>(
         t.name, Profile(as.profile ? as.profile : t.profile, t.exclusive), std::move(cb),
-        ReaderEndpoint(as.deadline));
+        ReaderEndpoint(as.deadline, t.per_finger, as.finger));
   }
 
   /// Adds a cycle's duration to the loop statistics.
@@ -198,8 +213,15 @@ class Runtime {
     return {.deadline_s = deadline ? deadline_ : 0.0, .ownership_strength = strength};
   }
   // A reader that does not request the deadline requests none (it matches any writer's offer).
-  transport::EndpointOptions ReaderEndpoint(bool deadline) const {
-    return {.deadline_s = deadline ? deadline_ : -1.0};
+  // A reader of a per-finger topic is in its finger's partition, or in every finger's.
+  transport::EndpointOptions ReaderEndpoint(bool deadline, bool per_finger,
+                                            std::int64_t finger) const {
+    transport::EndpointOptions e{.deadline_s = deadline ? deadline_ : -1.0};
+    if (per_finger) {
+      e.partition = finger >= 0 ? topics::FingerPartition(static_cast<std::uint32_t>(finger))
+                                : std::string(topics::kEveryFingerPartition);
+    }
+    return e;
   }
   void Incompatible(const char* side, const char* topic, const transport::IncompatibleQos& q);
   void CheckListeners(std::unique_lock<std::mutex>& lock);
@@ -218,6 +240,39 @@ class Runtime {
   // DDS entities last: destroyed first.
   std::unique_ptr<transport::Participant> participant_;
   std::unique_ptr<Diagnostics> diagnostics_;
+};
+
+/// The writers of a per-finger topic (palm/finger/command, palm/finger/joint_state): one per
+/// finger, in the finger's partition (topics::FingerPartition), made at its first sample (when the
+/// finger is taken in, not in the cycle) and kept while the node runs (a finger that comes back
+/// writes through it again). Thread-safe.
+template <class M>
+class PerFingerWriters {
+ public:
+  PerFingerWriters(Runtime& rt, const Topic<M>& t, bool deadline = true)
+      : rt_(rt), topic_(t), deadline_(deadline) {}
+  /// Writes `m` in its finger's partition.
+  bool Write(const M& m) { return For(m.finger_id).Write(m); }
+  /// Disposes (and unregisters) the instance of `key`'s finger, if a writer of it was made.
+  bool Dispose(const M& key) {
+    std::lock_guard lock(mutex_);
+    auto it = writers_.find(key.finger_id);
+    return it != writers_.end() && it->second->Dispose(key);
+  }
+  /// The writer of finger `id` (made now if it is not yet).
+  transport::Writer<M>& For(std::uint32_t id) {
+    std::lock_guard lock(mutex_);
+    auto& w = writers_[id];
+    if (!w) w = rt_.Writer(topic_, deadline_, id);
+    return *w;
+  }
+
+ private:
+  Runtime& rt_;
+  const Topic<M> topic_;
+  const bool deadline_;
+  std::mutex mutex_;
+  std::map<std::uint32_t, std::unique_ptr<transport::Writer<M>>> writers_;
 };
 
 /// The finger set's changes as the hand's nodes learn them, with one membership decision

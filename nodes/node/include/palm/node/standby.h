@@ -42,7 +42,7 @@ class Standby {
                }
                return false;
              }},
-        {.deadline = false, .profile = topics::kMonitorProfile}));
+        {.deadline = false, .profile = topics::kMonitorProfile}));  // every finger's partition
   }
 
   bool enabled() const { return replica_ >= 0; }

@@ -2,6 +2,10 @@
 
 // palm's topic names and the QoS profile each stream uses (profiles: deploy/dds/palm_qos.xml).
 
+#include <cstdint>
+#include <string>
+#include <string_view>
+
 #include "palm/messages.h"
 
 namespace palm::topics {
@@ -30,8 +34,29 @@ inline constexpr char kCycleReliableExclusive[] = "palm.cycle.reliable.exclusive
 inline constexpr char kCycleBestEffortExclusive[] = "palm.cycle.best_effort.exclusive";
 inline constexpr char kMonitorExclusiveProfile[] = "palm.monitor.exclusive";
 
+/// The per-finger streams: a finger's commands (palm/finger/command) and its joint states
+/// (palm/finger/joint_state) are written in a DDS partition of the finger's own,
+/// "palm_finger_<id>". A finger's readers (and a board emulator's) are in its partition only, so
+/// that it receives its own samples and no other finger's (without partitions every finger got
+/// every finger's samples: N x N deliveries a cycle); the topic stays one stream for monitoring
+/// tools, which read every partition with the pattern "palm_finger_*". The other streams are in
+/// the default partition.
+inline constexpr char kFingerPartitionPrefix[] = "palm_finger_";
+inline constexpr char kEveryFingerPartition[] = "palm_finger_*";
+inline std::string FingerPartition(std::uint32_t finger_id) {
+  return kFingerPartitionPrefix + std::to_string(finger_id);
+}
+inline constexpr bool IsPerFingerTopic(std::string_view topic) {
+  return topic == kFingerCommand || topic == kJointState;
+}
+/// The partition a tool that reads a whole topic uses: every finger's for a per-finger topic.
+inline constexpr const char* WatchPartition(std::string_view topic) {
+  return IsPerFingerTopic(topic) ? kEveryFingerPartition : "";
+}
+
 /// Every palm topic with the reader profile of a tool that watches them all (monitor, recorder):
-/// calls f(M{}, topic, profile) per topic, M its message type.
+/// calls f(M{}, topic, profile) per topic, M its message type; its readers use the partition
+/// WatchPartition(topic).
 template <class F>
 void ForEachWatchedTopic(F&& f) {
   f(msg::ObjectState{}, kObjectState, kMonitorProfile);

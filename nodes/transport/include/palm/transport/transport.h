@@ -114,7 +114,17 @@ struct EndpointOptions {
   /// deliver, per instance, only the samples of the strongest live writer). Negative: the
   /// profile's. Ignored by readers.
   int ownership_strength = -1;
+  /// The DDS PARTITION of the endpoint (its publisher's or subscriber's): empty, the default
+  /// partition. A writer names one partition; a reader's may hold wildcards ('*', '?', as
+  /// fnmatch), e.g. "palm_finger_*" reads every finger's partition. Endpoints match only within a
+  /// partition: palm puts each finger's per-cycle streams in a partition of its own (topics.h,
+  /// FingerPartition), so that a finger receives its own samples only and the topic stays one.
+  std::string partition;
 };
+
+/// Whether a writer in partition `writer` and a reader in partition `reader` match (equal names,
+/// or one a wildcard pattern that matches the other, as both vendors do).
+bool PartitionsMatch(const std::string& writer, const std::string& reader);
 
 // ---------------------------------------------------------------------------------------------
 // Type erasure between the typed front and the backends (an implementation detail of the seam).
