@@ -3,7 +3,9 @@
 # in realtime at 200 Hz (one process and one DDS participant per finger, on this machine): three
 # simulated fingers grab an object and rotate it while a fourth finger joins and one leaves. The
 # world prints the run's measures at the end; the recording and its figures go to out/demo/.
-# Extra arguments go to the launcher (e.g. --dds cyclone, --dds mixed, --clock lockstep).
+# Extra arguments go to the launcher (e.g. --dds cyclone, --dds mixed, --clock lockstep); with
+# --hil every finger runs on an emulated ModBot board, on the rotation of hil_rotation.yaml (four
+# fingers at any time: three hold while one regrasps).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -11,7 +13,9 @@ bash deploy/install-deps.sh
 cmake --preset default
 cmake --build --preset default
 mkdir -p out/demo
-/usr/bin/python3 deploy/palm_launch.py --scenario deploy/scenarios/demo_rotation.yaml \
-  --clock realtime --domain "${PALM_DEMO_DOMAIN:-42}" --record out/demo/demo_rotation.csv \
-  --plot out/demo/demo_rotation --logs out/demo/logs "$@"
+scenario=demo_rotation
+for a in "$@"; do [ "$a" = "--hil" ] && scenario=hil_rotation; done
+/usr/bin/python3 deploy/palm_launch.py --scenario "deploy/scenarios/$scenario.yaml" \
+  --clock realtime --domain "${PALM_DEMO_DOMAIN:-42}" --record "out/demo/$scenario.csv" \
+  --plot "out/demo/$scenario" --logs out/demo/logs "$@"
 echo "figures: $(ls out/demo/*.png 2>/dev/null | tr '\n' ' ')"

@@ -24,8 +24,11 @@ if(BUILD_TESTING)
     PALM_DXL_WORLD_EMULATOR_EXE="$<TARGET_FILE:palm_dxl_world_emulator>")
   add_dependencies(palm_dxl_world_hold_tests palm_dxl_world_emulator palm_finger)
   # One test case; add_test, since gtest_discover_tests splits a list of labels into properties.
-  add_test(NAME DxlWorldHold.ADynamixelFingerThroughTheEmulatorHelpsHoldTheObject
-           COMMAND palm_dxl_world_hold_tests)
-  set_tests_properties(DxlWorldHold.ADynamixelFingerThroughTheEmulatorHelpsHoldTheObject PROPERTIES
-                       LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
+  foreach(case ADynamixelFingerThroughTheEmulatorHelpsHoldTheObject
+               ADynamixelFingerRotatesTheObjectWithTheOthers)
+    add_test(NAME DxlWorldHold.${case}
+             COMMAND palm_dxl_world_hold_tests --gtest_filter=DxlWorldHold.${case})
+    set_tests_properties(DxlWorldHold.${case} PROPERTIES
+                         LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
+  endforeach()
 endif()

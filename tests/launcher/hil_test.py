@@ -1,13 +1,19 @@
 #!/usr/bin/python3
-"""deploy/palm_launch.py --hil: the realtime rotation (demo_rotation.yaml: four fingers, finger 3
-joins at 2.5 s, finger 1 leaves at 4.5 s) with every finger on an emulated ModBot board over a
-pty (palm_modbot_world_emulator between palm_world and palm_finger --plant modbot). Asserted: the
-world ran the scenario to its summary, every board was commanded and sent the world actuations,
-the join and the leave went through, and every process the launcher started is gone by the end.
-The world's measures are printed (not asserted) beside the same scenario run without --hil. The
-hold is not asserted: with every finger on a board the object is dropped today, because a board's
-joint state carries no contact, so no finger reports contact and the coordinator gives none of them
-a share of the wrench (issue 14 stays open on it); the test prints whether it was held.
+"""deploy/palm_launch.py --hil: every finger on an emulated ModBot board over a pty
+(palm_modbot_world_emulator between palm_world and palm_finger --plant modbot), in realtime.
+
+- The rotation (hil_rotation.yaml: four fingers rotate the object at 3 rad/s, finger 4 joins at
+  2.5 s, finger 1 leaves at 4.5 s). Asserted: the world ran the scenario to its summary, every
+  board was commanded and sent the world actuations, the join and the leave went through, the
+  fingers on boards were given shares of the wrench (they report contact, estimated from the
+  object's pose: regrasps happen), and every process the launcher started is gone by the end.
+  The hold and the measures are printed beside the same scenario run without --hil, not asserted:
+  on this 2-core machine the 13 SCHED_FIFO processes of the HIL run (5 fingers, 5 boards, world,
+  planner, coordinator) keep the cycle at 3-5 ms of the 5 ms period, and the run holds in about
+  two of three (issue 14's note: what dominates is the middleware's per-process cost, issue 13).
+- The hold (hold_4f.yaml) with board 2 unplugged at 3 s and plugged in again at 4 s: held;
+  finger 2 goes safe with the reason, is out of the force distribution within a few periods of
+  the unplug, and is used again within a second of the replug (asserted from the nodes' logs).
 
     /usr/bin/python3 tests/launcher/hil_test.py BUILD_DIR SOURCE_DIR
 """
@@ -25,7 +31,8 @@ sys.path.insert(0, os.path.join(SOURCE_DIR, "deploy"))
 import palm_proc  # noqa: E402
 
 DOMAIN = 100 + (os.getpid() + 37) % 101  # a domain of its own, 100..200
-SCENARIO = os.path.join(SOURCE_DIR, "deploy/scenarios/demo_rotation.yaml")
+ROTATION = os.path.join(SOURCE_DIR, "deploy/scenarios/hil_rotation.yaml")
+HOLD = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
 RUN_BOUND_S = 120.0  # the 7 s scenario, the launch and the stop, on a loaded machine
 
 
@@ -46,9 +53,9 @@ def node_pids(logs):
     return pids
 
 
-def launch(extra, logs):
+def launch(extra, logs, scenario=ROTATION):
     """Runs the launcher to the end (bounded); returns (returncode, its stdout, the summary)."""
-    argv = ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario", SCENARIO,
+    argv = ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario", scenario,
             "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR, "--logs", logs,
             "--timeout", str(RUN_BOUND_S - 30)] + extra
     p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
@@ -70,6 +77,18 @@ def steps_per_s(logs):
     return 0.0, 1.0
 
 
+def stamped(path, text):
+    """The time stamps (s) of a log's lines that contain `text`."""
+    out = []
+    for line in palm_proc.read_text(path).splitlines():
+        if text in line:
+            try:
+                out.append(float(line.split()[0]))
+            except (ValueError, IndexError):
+                pass
+    return out
+
+
 def brief(m):
     cd = m.get("centre_deviation")
     if isinstance(cd, dict):
@@ -88,24 +107,58 @@ class HilRotation(unittest.TestCase):
             self.assertEqual(node_pids(hil_logs), [], "nodes left behind by the --hil run")
             self.assertIsNotNone(hil, f"no summary from the world (logs: {os.listdir(hil_logs)})")
             self.assertEqual(rc, 0, out)
-            # Every finger ran on its board: four boards, each answered commands.
-            for fid in range(4):
+            # Every finger ran on its board: five boards, each answered commands.
+            for fid in range(5):
                 log = palm_proc.read_text(os.path.join(hil_logs, f"modbot{fid}.log"))
                 self.assertIn("done:", log, f"board {fid} did not report")
                 done = [l for l in log.splitlines() if "done:" in l][-1]
                 print(f"board {fid}: {done.split('done: ', 1)[1]}")
                 self.assertNotIn(" 0 commands", done, f"board {fid} was never commanded")
                 self.assertNotIn(" 0 actuations out", done, f"board {fid} sent the world nothing")
+                flog = palm_proc.read_text(os.path.join(hil_logs, f"finger{fid}.log"))
+                self.assertIn("contact estimated from palm/object/state", flog)
             self.assertIn("finger 1 leaves", out)
-            self.assertIn("finger 3 joins", out)
+            self.assertIn("finger 4 joins", out)
+            # Fingers on boards report contact (estimated), so the coordinator shares the wrench
+            # among them and they regrasp: without contact no finger ever breaks one.
+            self.assertGreater(hil.get("regrasps", 0), 10, brief(hil))
             rc_sim, out_sim, sim = launch([], sim_logs)
             self.assertEqual(node_pids(sim_logs), [], "nodes left behind by the simulated run")
             rate_hil, rate_sim = steps_per_s(hil_logs), steps_per_s(sim_logs)
             print(f"measures --hil:      {brief(hil)}; world {rate_hil[0]} steps/s of {rate_hil[1]}")
             print(f"measures simulated:  {brief(sim) if sim else None} (launcher status {rc_sim}); "
                   f"world {rate_sim[0]} steps/s of {rate_sim[1]}")
-            print(f"hold not asserted (boards report no contact yet): --hil "
-                  f"{'dropped' if hil['dropped'] else 'held'}")
+            print(f"hold not asserted (see the docstring): --hil {'dropped' if hil['dropped'] else 'held'}")
+
+    def test_unplugged_board_goes_safe_and_is_used_again(self):
+        with tempfile.TemporaryDirectory(prefix="palm_hil_unplug_") as logs:
+            rc, out, m = launch(["--hil", "--hil-fault", "2=--unplug-after 3 --replug-after 4"], logs,
+                                scenario=HOLD)
+            print(out)
+            self.assertEqual(node_pids(logs), [], "nodes left behind")
+            self.assertIsNotNone(m, f"no summary from the world (logs: {os.listdir(logs)})")
+            self.assertEqual(rc, 0, out)
+            board, finger = os.path.join(logs, "modbot2.log"), os.path.join(logs, "finger2.log")
+            coord = os.path.join(logs, "coordinator.log")
+            unplugged = stamped(board, "board unplugged")
+            replugged = stamped(board, "board plugged in again")
+            self.assertEqual(len(unplugged), 1, palm_proc.read_text(board))
+            self.assertEqual(len(replugged), 1, palm_proc.read_text(board))
+            safe = [t for t in stamped(finger, "going safe (plant fault: device gone") if t >= unplugged[0] - 0.01]
+            self.assertTrue(safe, palm_proc.read_text(finger))
+            out_at = [t for t in stamped(coord, "finger 2 stale") + stamped(coord, "finger 2 out")
+                      if t >= unplugged[0] - 0.01]
+            self.assertTrue(out_at, palm_proc.read_text(coord))
+            back = [t for t in stamped(coord, "finger 2 back in") + stamped(coord, "finger 2 in (")
+                    if t >= replugged[0] - 0.01]
+            self.assertTrue(back, palm_proc.read_text(coord))
+            print(f"unplug: finger 2 safe after {safe[0] - unplugged[0]:.3f} s, out of the distribution "
+                  f"after {out_at[0] - unplugged[0]:.3f} s; replug: used again after {back[0] - replugged[0]:.3f} s; "
+                  f"{brief(m)}")
+            # "Within a few periods": the 50 ms state deadline of the realtime profile is 10 periods.
+            self.assertLess(out_at[0] - unplugged[0], 0.25)
+            self.assertLess(back[0] - replugged[0], 1.0)
+            self.assertFalse(m["dropped"], brief(m))
 
 
 if __name__ == "__main__":

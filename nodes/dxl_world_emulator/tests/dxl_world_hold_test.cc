@@ -27,7 +27,10 @@ using namespace std::chrono_literals;
 
 const std::string kScenario = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml";
 constexpr double kSeconds = 8.0;  // realtime at 200 Hz
-constexpr int kSteps = static_cast<int>(kSeconds * 200);
+// The rotation of experiment 2 with four fingers (Fig. 8; regrasps at the workspace edges).
+const std::string kRotation =
+    std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp4_rotation_4f.yaml";
+constexpr double kRotationSeconds = 6.5;
 
 // The share of recorded steps in which finger `id` touched the object (column f<id>_contact).
 double ContactShare(const std::string& csv, std::uint32_t id) {
@@ -88,20 +91,22 @@ class DxlWorldHold : public ::testing::Test {
     double watchdog_s = -1;  // SIGKILL of finger 3 to a zero-torque actuation from the emulator
   };
 
-  // One realtime run of the hold scenario in `dir`; finger 3 DYNAMIXEL when `dxl`.
-  Run RunHold(const std::string& name, bool dxl) {
+  // One realtime run of `scenario` (`seconds` at 200 Hz) in `dir`; finger 3 DYNAMIXEL when `dxl`.
+  Run RunHold(const std::string& name, bool dxl, const std::string& scenario = kScenario,
+              double seconds = kSeconds) {
+    const int steps = static_cast<int>(seconds * 200);
     const std::string dir = root_ + "/" + name;
     std::filesystem::create_directories(dir);
     const int domain = TestDomainId();
     const std::vector<std::string> common = {
-        "--config", kScenario,  "--domain", std::to_string(domain),
+        "--config", scenario,   "--domain", std::to_string(domain),
         "--clock",  "realtime", "--dds",    "fastdds"};
     auto with = [&](std::vector<std::string> a) {
       a.insert(a.end(), common.begin(), common.end());
       return a;
     };
     std::optional<Process> emulator, finger3;
-    NodeSet nodes(kScenario, domain, "realtime", dir);
+    NodeSet nodes(scenario, domain, "realtime", dir);
     Run run;
     // Finger 3's actuations as the world receives them (from the emulator when `dxl`).
     std::mutex m;
@@ -147,9 +152,9 @@ class DxlWorldHold : public ::testing::Test {
     nodes.StartCoordinator("cyclone");
     for (std::uint32_t id : {0u, 1u, 2u}) nodes.StartFinger(id, "fastdds");
     Process& world =
-        nodes.StartWorld("fastdds", {"--steps", std::to_string(kSteps), "--wait-fingers", "4"});
+        nodes.StartWorld("fastdds", {"--steps", std::to_string(steps), "--wait-fingers", "4"});
     const std::optional<int> rc =
-        world.WaitFor(std::chrono::milliseconds(static_cast<int>((kSeconds + 60) * 1000)));
+        world.WaitFor(std::chrono::milliseconds(static_cast<int>((seconds + 60) * 1000)));
     auto all_logs = [&] {
       std::string s = nodes.Logs();
       if (emulator) s += "----- dxl emulator -----\n" + emulator->Log();
@@ -223,6 +228,25 @@ TEST_F(DxlWorldHold, ADynamixelFingerThroughTheEmulatorHelpsHoldTheObject) {
   EXPECT_GT(dxl.contact3, 0.05) << dxl.world_log;
   // The world simulated it as a hardware finger.
   EXPECT_NE(dxl.world_log.find("finger 3 in (hardware"), std::string::npos) << dxl.world_log;
+}
+
+// The rotation with finger 3 a DYNAMIXEL finger: it reports contact (estimated from the object's
+// pose, as every hardware finger), so the coordinator gives it its share and it regrasps with the
+// others. Held, and the scenario tests' measures of a continuous rotation: mean angular velocity
+// within 10 % of the reference, at least four regrasps, centre within 1 cm.
+TEST_F(DxlWorldHold, ADynamixelFingerRotatesTheObjectWithTheOthers) {
+  const Run dxl = RunHold("dynamixel_rotation", true, kRotation, kRotationSeconds);
+  std::printf("[ measure  ] exp4_rotation_4f realtime, finger 3 DYNAMIXEL: finger 3 in contact "
+              "%.0f%% of steps; %s\n",
+              100 * dxl.contact3, dxl.summary.c_str());
+  ASSERT_FALSE(dxl.summary.empty()) << dxl.world_log;
+  EXPECT_NE(dxl.summary.find("\"dropped\":false"), std::string::npos) << dxl.summary;
+  EXPECT_GT(dxl.contact3, 0.05) << dxl.world_log;
+  const double omega = Field(dxl.summary, "mean_angular_velocity");
+  const double reference = Field(dxl.summary, "mean_reference_angular_velocity");
+  EXPECT_NEAR(omega, reference, 0.1 * std::abs(reference)) << dxl.summary;
+  EXPECT_GE(Field(dxl.summary, "regrasps"), 4) << dxl.summary;
+  EXPECT_LT(Field(dxl.summary, "centre_deviation"), 0.01) << dxl.summary;
 }
 
 }  // namespace
