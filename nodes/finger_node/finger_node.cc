@@ -9,6 +9,7 @@
 #include "palm/core/finger_policy.h"
 #include "palm/core/latest.h"
 #include "palm/core/membership_policy.h"
+#include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
 #include "palm/plant/plant.h"
@@ -194,6 +195,15 @@ int FingerNode::Impl::Run() {
     node::Log("error: the plant could not be configured: %s (%s)", plant::ToString(s),
               plant_->health().why.c_str());
     return 1;
+  }
+  if (plant_->kind() != msg::FingerKind::kSimulated) {
+    // The linkage came from the hardware: so does the workspace the coordinator plans in.
+    try {
+      hand::FillWorkspace(&descriptor);
+    } catch (const std::exception& e) {
+      node::Log("error: the hardware's linkage gives no workspace: %s", e.what());
+      return 1;
+    }
   }
   char host[64] = {};
   gethostname(host, sizeof host - 1);

@@ -8,6 +8,27 @@
 #include <stdexcept>
 
 namespace palm::hand {
+namespace {
+
+// The linkage's usable workspace placed by the base pose, at msg::kMaxWorkspacePoints points.
+void SetWorkspace(const sim::Linkage& linkage, const Eigen::Vector2d& base, double base_angle,
+                  msg::FingerDescriptor* d) {
+  const Eigen::Rotation2Dd rot(base_angle);
+  const Eigen::Vector2d centre = base + rot * linkage.WorkspaceCentre();
+  d->workspace_centre = {centre.x(), centre.y()};
+  const auto n = static_cast<int>(msg::kMaxWorkspacePoints);
+  d->workspace_points = static_cast<std::uint16_t>(n);
+  // The boundary is star-shaped about the centre; the base rotation keeps the orientation.
+  const sim::ObjectShape& boundary = linkage.WorkspaceBoundary();
+  for (int k = 0; k < n; ++k) {
+    const double angle = 2.0 * std::numbers::pi * k / n;
+    const Eigen::Vector2d q = base + rot * (linkage.WorkspaceCentre() + boundary.Point(angle));
+    d->workspace_x[static_cast<std::size_t>(k)] = q.x();
+    d->workspace_y[static_cast<std::size_t>(k)] = q.y();
+  }
+}
+
+}  // namespace
 
 msg::FingerDescriptor MakeDescriptor(const FingerSpec& f) {
   const sim::Linkage linkage(f.linkage);
@@ -33,21 +54,13 @@ msg::FingerDescriptor MakeDescriptor(const FingerSpec& f) {
   d.workspace_grid = static_cast<std::uint16_t>(p.workspace_grid);
   d.workspace_rays = static_cast<std::uint16_t>(p.workspace_rays);
   d.initial_endpoint = {f.initial_position.x(), f.initial_position.y()};
-  const Eigen::Rotation2Dd rot(f.base_angle);
-  const Eigen::Vector2d centre = f.base_position + rot * linkage.WorkspaceCentre();
-  d.workspace_centre = {centre.x(), centre.y()};
-  const auto n = static_cast<int>(msg::kMaxWorkspacePoints);
-  d.workspace_points = static_cast<std::uint16_t>(n);
-  // The boundary is star-shaped about the centre; the base rotation keeps the orientation.
-  const sim::ObjectShape& boundary = linkage.WorkspaceBoundary();
-  for (int k = 0; k < n; ++k) {
-    const double angle = 2.0 * std::numbers::pi * k / n;
-    const Eigen::Vector2d q =
-        f.base_position + rot * (linkage.WorkspaceCentre() + boundary.Point(angle));
-    d.workspace_x[static_cast<std::size_t>(k)] = q.x();
-    d.workspace_y[static_cast<std::size_t>(k)] = q.y();
-  }
+  SetWorkspace(linkage, f.base_position, f.base_angle, &d);
   return d;
+}
+
+void FillWorkspace(msg::FingerDescriptor* d) {
+  const sim::FingerConfig c = ToFingerConfig(*d);
+  SetWorkspace(sim::Linkage(c.linkage), c.base_position, c.base_angle, d);
 }
 
 sim::FingerConfig ToFingerConfig(const msg::FingerDescriptor& d) {

@@ -32,6 +32,29 @@ TEST(DescriptorValidation, EveryScenarioFingerPasses) {
   for (const auto& f : Hold().fingers) EXPECT_NO_THROW(ValidateDescriptor(MakeDescriptor(f)));
 }
 
+// A hardware finger's linkage comes from the hardware: its workspace follows that linkage (here a
+// board with a longer crank), the same as a simulated finger of that linkage would have.
+TEST(DescriptorWorkspace, FollowsTheLinkageTheHardwareReported) {
+  FingerSpec spec = Hold().fingers.front();
+  msg::FingerDescriptor d = MakeDescriptor(spec);
+  const msg::FingerDescriptor scenario = d;
+  spec.linkage.l1 *= 1.2;
+  spec.linkage.l3 *= 1.2;
+  const msg::FingerDescriptor expected = MakeDescriptor(spec);
+  d.link_lengths[0] = spec.linkage.l1;  // as a board's identify answer would set them
+  d.link_lengths[2] = spec.linkage.l3;
+  FillWorkspace(&d);
+  EXPECT_EQ(d.workspace_points, expected.workspace_points);
+  EXPECT_EQ(d.workspace_centre, expected.workspace_centre);
+  EXPECT_EQ(d.workspace_x, expected.workspace_x);
+  EXPECT_EQ(d.workspace_y, expected.workspace_y);
+  EXPECT_NE(d.workspace_x, scenario.workspace_x) << "the scenario's workspace was kept";
+  EXPECT_NO_THROW(ValidateDescriptor(d));
+  msg::FingerDescriptor bad = d;
+  bad.assembly_branch = 0;
+  EXPECT_THROW(FillWorkspace(&bad), std::invalid_argument);
+}
+
 TEST(DescriptorValidation, HostileDescriptorsAreRefusedByWorldAndCoordinatorAlike) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const Hostile cases[] = {

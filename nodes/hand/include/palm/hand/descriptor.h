@@ -17,6 +17,12 @@ namespace palm::hand {
 /// Allocates (builds the linkage). @throws std::invalid_argument for an invalid linkage.
 msg::FingerDescriptor MakeDescriptor(const FingerSpec& finger);
 
+/// Sets the descriptor's usable workspace (workspace_centre, workspace_points, workspace_x/y) from
+/// its own base pose and linkage, as MakeDescriptor does: a hardware finger whose linkage came from
+/// the hardware (a board's identify answer) gets the workspace of that linkage, not the scenario's.
+/// Allocates. @throws std::invalid_argument as ToFingerConfig.
+void FillWorkspace(msg::FingerDescriptor* descriptor);
+
 /// The sim finger a descriptor describes. @throws std::invalid_argument naming the bad field
 /// (non-finite or out-of-range values, effector_offset across != 0, branch not +-1, ...).
 sim::FingerConfig ToFingerConfig(const msg::FingerDescriptor& descriptor);
