@@ -296,6 +296,10 @@ ResultCode ServoBusEmulator::Write(Servo& s, std::uint16_t address,
 void ServoBusEmulator::Receive(std::span<const std::uint8_t> bytes, double t_s,
                                std::vector<EmulatorAnswer>* answers) {
   Advance(t_s);
+  if (options_.deaf_after_s >= 0 && t_s >= options_.deaf_after_s &&
+      t_s < options_.deaf_after_s + options_.deaf_for_s) {
+    return;  // the bus is cut: nothing reaches the servos (their watchdogs run on)
+  }
   while (!bytes.empty()) {
     const std::size_t n = decoder_.Feed(bytes);
     bytes = bytes.subspan(n);

@@ -132,6 +132,8 @@ std::int16_t DxlFinger::GoalCounts(int joint, double tau) {
 
 FingerHealth DxlFinger::Setup() {
   set_up_ = false;
+  silent_ = {};
+  back_ = {};
   missed_in_row_ = {};
   hw_error_ = {};
   result_error_ = {};
@@ -255,10 +257,11 @@ FingerHealth DxlFinger::Cycle(const std::array<double, 2>& tau, FingerFeedback* 
     result_error_[j].clear();
     if (!replies[j].answered) {
       ++stats_.misses[j];
-      ++missed_in_row_[j];
+      if (++missed_in_row_[j] >= config_.miss_limit) silent_[j] = true;
       continue;
     }
     missed_in_row_[j] = 0;
+    if (silent_[j]) back_[j] = true;
     const ErrorByte e = replies[j].error;
     if (e.result() != ResultCode::kOk) {
       result_error_[j] = std::string("status error: ") + ToString(e.result());

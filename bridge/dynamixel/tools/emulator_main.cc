@@ -35,7 +35,9 @@ const char* kUsage =
     "  --voltage-after S     an input voltage error appears after S seconds (no shutdown)\n"
     "  --fault-id N          only servo N gets the error (default all); may repeat\n"
     "  --inertia J           output-shaft inertia [kg m^2] (default 0.012)\n"
-    "  --damping B           output-shaft damping [N m s/rad] (default 0.05)\n";
+    "  --damping B           output-shaft damping [N m s/rad] (default 0.05)\n"
+    "  --deaf-after S        the bus is cut at S seconds: every packet is lost...\n"
+    "  --deaf-for S          ... for S seconds (the servos' bus watchdogs run on)\n";
 
 std::vector<std::uint8_t> ParseIds(const std::string& s) {
   std::vector<std::uint8_t> ids;
@@ -88,6 +90,10 @@ int main(int argc, char** argv) {
         opt.inertia = std::stod(value());
       } else if (a == "--damping") {
         opt.damping = std::stod(value());
+      } else if (a == "--deaf-after") {
+        opt.deaf_after_s = std::stod(value());
+      } else if (a == "--deaf-for") {
+        opt.deaf_for_s = std::stod(value());
       } else {
         throw std::invalid_argument("unknown option " + a);
       }

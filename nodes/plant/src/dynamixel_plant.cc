@@ -136,6 +136,7 @@ Status DynamixelPlant::Activate(Callbacks callbacks) {
   }
   cycles_ = 0;
   missed_ = 0;
+  last_setup_ = Clock::now();
   active_ = true;
   thread_ = std::thread([this] { Loop(); });
   return Status::kOk;
@@ -158,8 +159,18 @@ void DynamixelPlant::Loop() {
       std::lock_guard lock(mutex_);
       a = newest_;
     }
-    const dxl::FingerHealth h = finger_->Cycle({a.torque[0], a.torque[1]}, &fb);
+    dxl::FingerHealth h = finger_->Cycle({a.torque[0], a.torque[1]}, &fb);
     ++cycles_;
+    // Servos that stopped on their own (bus watchdog: a host stall longer than it, a cut bus) or
+    // came back from a power loss are set up again, at most twice a second, and the finger stays
+    // safe until then (its health says why).
+    if (finger_->NeedsSetup() && Clock::now() - last_setup_ >= std::chrono::milliseconds(500)) {
+      last_setup_ = Clock::now();
+      SetHealth(h);  // the reason, first
+      h = finger_->Setup();
+      ++setups_;
+      if (!h.ok) h.why = "set up again failed: " + h.why;
+    }
     if (!fb.fresh[0] || !fb.fresh[1]) ++missed_;
     SetHealth(h);
     if (fb.fresh[0] && fb.fresh[1]) {

@@ -8,6 +8,7 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <fstream>
@@ -161,6 +162,65 @@ TEST(DynamixelPlant, HardwareErrorGoesToTheHealthCallback) {
   EXPECT_EQ(bad->why, "servo 2: overheating");
   msg::FingerActuation a;
   EXPECT_EQ(plant.Write(a), Status::kFault);
+  plant.Deactivate();
+}
+
+// The bus cut for longer than the servos' bus watchdog (as a host stall past it would be): the
+// servos stop on their own and refuse goals; once they answer again the plant sets them up again
+// and the finger is driven again, without a restart.
+TEST(DynamixelPlant, ServosStoppedByTheirWatchdogAreSetUpAgain) {
+  Emulator emu({"--ids", "1,2", "--deaf-after", "0.8", "--deaf-for", "0.8"});
+  bridge::dxl::FingerConfig c = Config(emu.path);
+  c.watchdog_ms = 200;            // shorter than the cut
+  c.watchdog_check_cycles = 20;   // the expiry is read every 20 ms at 1 kHz
+  c.miss_limit = 20;              // this shared host's stalls are not a cut
+  DynamixelPlant plant(4, c);
+  ASSERT_EQ(plant.Configure(nullptr), Status::kOk) << plant.health().why;
+  std::mutex m;
+  std::vector<Health> seen;
+  msg::JointState last;
+  Callbacks cb;
+  cb.on_health = [&](const Health& h) {
+    std::lock_guard lock(m);
+    seen.push_back(h);
+  };
+  cb.on_joints = [&](const msg::JointState& js) {
+    std::lock_guard lock(m);
+    last = js;
+  };
+  ASSERT_EQ(plant.Activate(cb), Status::kOk) << plant.health().why;
+  msg::FingerActuation a;
+  a.torque = {0.2, -0.1};
+  plant.Write(a);
+  // Unhealthy during the cut, then healthy again once set up again.
+  ASSERT_TRUE(palm::testing::WaitUntil(
+      [&] {
+        std::lock_guard lock(m);
+        return std::any_of(seen.begin(), seen.end(), [](const Health& h) { return !h.ok; });
+      },
+      5000ms));
+  ASSERT_TRUE(palm::testing::WaitUntil([&] { return plant.setups_again() >= 1 && plant.health().ok; },
+                                       5000ms))
+      << plant.health().why;
+  {
+    std::lock_guard lock(m);
+    const bool watchdog_named = std::any_of(seen.begin(), seen.end(), [](const Health& h) {
+      return h.why.find("bus watchdog expired") != std::string::npos ||
+             h.why.find("no answer") != std::string::npos;
+    });
+    EXPECT_TRUE(watchdog_named) << "the reason was said";
+  }
+  // Driven again: the goal current acts (present current follows the torque written).
+  ASSERT_TRUE(palm::testing::WaitUntil(
+      [&] {
+        plant.Write(a);
+        std::lock_guard lock(m);
+        return std::abs(last.torque[0] - 0.2) < 0.02;
+      },
+      2000ms))
+      << last.torque[0];
+  std::printf("set up again %llu time(s) after the cut\n",
+              static_cast<unsigned long long>(plant.setups_again()));
   plant.Deactivate();
 }
 

@@ -50,6 +50,8 @@ class DynamixelPlant final : public Plant {
   /// Cycles run and cycles with an answer missing, since Activate().
   std::uint64_t cycles() const { return cycles_.load(); }
   std::uint64_t missed_cycles() const { return missed_.load(); }
+  /// Times the servos were set up again after they stopped on their own (watchdog, power loss).
+  std::uint64_t setups_again() const { return setups_.load(); }
 
  private:
   void Loop();
@@ -72,7 +74,8 @@ class DynamixelPlant final : public Plant {
   bool configured_ = false;
   std::atomic<bool> active_{false};
   std::thread thread_;
-  std::atomic<std::uint64_t> cycles_{0}, missed_{0};
+  std::atomic<std::uint64_t> cycles_{0}, missed_{0}, setups_{0};
+  std::chrono::steady_clock::time_point last_setup_{};  // the loop's own
 };
 
 /// Reads the finger config file (bridge/dynamixel LoadFingerConfig) and makes the plant.

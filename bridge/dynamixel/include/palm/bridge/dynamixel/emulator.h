@@ -58,6 +58,8 @@ struct EmulatorOptions {
   std::uint8_t fault_bits = hw::kOverheating;  ///< Hardware Error Status bits it sets
   std::vector<std::uint8_t> fault_ids;         ///< servos that get it; empty: all
   bool external_motor = false;  ///< motor state from SetMotorState(), not the model above
+  double deaf_after_s = -1;     ///< the bus is cut from this time on [s] (< 0 never): every
+  double deaf_for_s = 0;        ///< packet is lost for this long, the servos' watchdogs run on
 
   /// @throws std::invalid_argument for a bad id, duplicate ids, a model without current mode,
   ///         non-positive baud, inertia or negative damping.

@@ -100,6 +100,13 @@ class DxlFinger {
   TxStatus Reboot(int joint);
 
   FingerHealth health() const { return health_; }
+  /// True when the servos need Setup() again to be driven: a Bus Watchdog expiry (they stopped on
+  /// their own and refuse goals until it is cleared), or a servo answering again after a silence of
+  /// `miss_limit` cycles (a servo that lost power comes back torque off, in its default mode); a
+  /// hardware error is not among them: it needs a reboot (Reboot()), which is for the operator.
+  bool NeedsSetup() const {
+    return set_up_ && (watchdog_expired_[0] || watchdog_expired_[1] || back_[0] || back_[1]);
+  }
   const FingerStats& stats() const { return stats_; }
   DxlBus& bus() { return *bus_; }
   const FingerConfig& config() const { return config_; }
@@ -125,6 +132,8 @@ class DxlFinger {
   std::array<std::uint8_t, 2> hw_error_{};  // last Hardware Error Status read on an alert
   std::array<std::string, 2> result_error_{};
   std::array<bool, 2> watchdog_expired_{};
+  std::array<bool, 2> silent_{};  // went `miss_limit` cycles without an answer since Setup()
+  std::array<bool, 2> back_{};    // ... and answers again
   int cycles_since_check_ = 0;  // this cycle's result error, if any
   FingerHealth health_;
   FingerStats stats_;
