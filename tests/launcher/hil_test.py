@@ -5,12 +5,13 @@
 - The rotation (hil_rotation.yaml: four fingers rotate the object at 3 rad/s, finger 4 joins at
   2.5 s, finger 1 leaves at 4.5 s). Asserted: the world ran the scenario to its summary, every
   board was commanded and sent the world actuations, the join and the leave went through, the
-  fingers on boards were given shares of the wrench (they report contact, estimated from the
-  object's pose: regrasps happen), and every process the launcher started is gone by the end.
-  The hold and the measures are printed beside the same scenario run without --hil, not asserted:
-  on this 2-core machine the 13 SCHED_FIFO processes of the HIL run (5 fingers, 5 boards, world,
-  planner, coordinator) keep the cycle at 3-5 ms of the 5 ms period, and the run holds in about
-  two of three (issue 14's note: what dominates is the middleware's per-process cost, issue 13).
+  fingers on boards report contact (estimated from the object's pose), and the rotation of the
+  scenario tests: held, mean angular velocity within 10 % of the reference, at least two turns
+  and four regrasps; every process the launcher started is gone by the end. The centre's
+  deviation is printed, not asserted (the scenario tests bound it at 1 cm; on this 2-core machine,
+  where the HIL run's 13 SCHED_FIFO processes keep the world's cycle at 3.4-5 ms of its 5 ms
+  period, it was 0.7-3.6 mm in 17 of 18 runs and 16.5 mm in one). The simulated run of the same
+  scenario is printed beside it.
 - The hold (hold_4f.yaml) with board 2 unplugged at 3 s and plugged in again at 4 s: held;
   finger 2 goes safe with the reason, is out of the force distribution within a few periods of
   the unplug, and is used again within a second of the replug (asserted from the nodes' logs).
@@ -120,15 +121,20 @@ class HilRotation(unittest.TestCase):
             self.assertIn("finger 1 leaves", out)
             self.assertIn("finger 4 joins", out)
             # Fingers on boards report contact (estimated), so the coordinator shares the wrench
-            # among them and they regrasp: without contact no finger ever breaks one.
-            self.assertGreater(hil.get("regrasps", 0), 10, brief(hil))
+            # among them and they regrasp: without contact no finger ever breaks one. The
+            # rotation's measures of the scenario tests (ExpectContinuousRotation).
+            self.assertFalse(hil["dropped"], brief(hil))
+            self.assertGreaterEqual(hil.get("regrasps", 0), 4, brief(hil))
+            self.assertGreaterEqual(hil.get("turns", 0), 2.0, brief(hil))
+            ref = hil.get("mean_reference_angular_velocity", 0)
+            self.assertLess(abs(hil.get("mean_angular_velocity", 0) - ref), 0.1 * abs(ref), brief(hil))
             rc_sim, out_sim, sim = launch([], sim_logs)
             self.assertEqual(node_pids(sim_logs), [], "nodes left behind by the simulated run")
             rate_hil, rate_sim = steps_per_s(hil_logs), steps_per_s(sim_logs)
             print(f"measures --hil:      {brief(hil)}; world {rate_hil[0]} steps/s of {rate_hil[1]}")
             print(f"measures simulated:  {brief(sim) if sim else None} (launcher status {rc_sim}); "
                   f"world {rate_sim[0]} steps/s of {rate_sim[1]}")
-            print(f"hold not asserted (see the docstring): --hil {'dropped' if hil['dropped'] else 'held'}")
+            print(f"centre deviation --hil {hil.get('centre_deviation')} m (printed; see the docstring)")
 
     def test_unplugged_board_goes_safe_and_is_used_again(self):
         with tempfile.TemporaryDirectory(prefix="palm_hil_unplug_") as logs:
