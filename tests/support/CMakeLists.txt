@@ -3,3 +3,9 @@
 add_library(palm_test_support STATIC process.cc)
 target_include_directories(palm_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_link_libraries(palm_test_support PRIVATE palm_warnings)
+
+if(BUILD_TESTING)
+  add_executable(palm_test_support_tests process_test.cc)
+  target_link_libraries(palm_test_support_tests PRIVATE palm_test_support GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_test_support_tests PROPERTIES LABELS unit)
+endif()

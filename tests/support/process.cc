@@ -8,6 +8,9 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <array>
+#include <exception>
+#include <mutex>
 #include <atomic>
 #include <cstdlib>
 #include <cstring>
@@ -21,6 +24,44 @@
 extern char** environ;
 
 namespace palm::testing {
+namespace {
+
+// The children started and not yet reaped, for the terminate handler (lock-free: it may run
+// while any lock is held). A test process that dies of an uncaught exception skips the Process
+// destructors; its nodes (SCHED_FIFO in palm_faults) would run on as orphans, loading the machine
+// for every later test: the handler kills them first.
+constexpr std::size_t kMaxLive = 512;
+std::array<std::atomic<pid_t>, kMaxLive> g_live{};
+std::terminate_handler g_previous = nullptr;
+
+void Register(pid_t pid) {
+  for (auto& slot : g_live) {
+    pid_t empty = 0;
+    if (slot.compare_exchange_strong(empty, pid)) return;
+  }
+}
+
+void Unregister(pid_t pid) {
+  for (auto& slot : g_live) {
+    pid_t expected = pid;
+    if (slot.compare_exchange_strong(expected, 0)) return;
+  }
+}
+
+void KillChildrenThenTerminate() {
+  for (auto& slot : g_live) {
+    if (const pid_t pid = slot.load(); pid > 0) ::kill(pid, SIGKILL);
+  }
+  if (g_previous != nullptr) g_previous();
+  std::abort();
+}
+
+void InstallTerminateHandler() {
+  static std::once_flag once;
+  std::call_once(once, [] { g_previous = std::set_terminate(KillChildrenThenTerminate); });
+}
+
+}  // namespace
 
 Process Process::Start(const std::string& exe, const std::vector<std::string>& args,
                        const std::string& log_file) {
@@ -45,6 +86,8 @@ Process Process::Start(const std::string& exe, const std::vector<std::string>& a
   if (rc != 0) {
     throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
   }
+  InstallTerminateHandler();
+  Register(pid);
   return Process(pid, log_file);
 }
 
@@ -90,6 +133,7 @@ bool Process::Running() {
   } else {
     exit_code_ = -1;  // not our child any more
   }
+  Unregister(pid_);
   return false;
 }
 

@@ -1,7 +1,8 @@
 #pragma once
 
 // Multi-process test helpers. Every process a test starts is ended by PID before the test returns
-// (the destructor kills and reaps whatever is still running), every wait has a bound, and every
+// (the destructor kills and reaps whatever is still running; a test process that dies of an
+// uncaught exception kills them from its terminate handler), every wait has a bound, and every
 // run picks a DDS domain id of its own.
 
 #include <sys/types.h>
