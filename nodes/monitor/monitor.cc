@@ -21,6 +21,7 @@
 #include "palm/core/flags.h"
 #include "palm/messages.h"
 #include "palm/transport/topics.h"
+#include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
 
 namespace palm {
@@ -51,7 +52,9 @@ class Monitor {
       ++s.window;
       s.last_step = m.step;
       if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
-        fingers_[m.finger_id] = m.host + (m.kind == msg::FingerKind::kModBot ? " modbot" : " sim");
+        fingers_[m.finger_id] = m.host + (m.kind == msg::FingerKind::kModBot      ? " modbot"
+                                          : m.kind == msg::FingerKind::kDynamixel ? " dynamixel"
+                                                                                  : " sim");
       }
       if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) diagnostics_[m.node] = m;
       if constexpr (std::is_same_v<M, msg::WrenchCommand>) Own("wrench", m.replica);
@@ -147,13 +150,7 @@ int Main(int argc, char** argv) {
   double duration = 0.0;
   long count = 0;
   core::Flags flags("palm_monitor", kSummary);
-  flags.Add("--dds", "fastdds|cyclone", "DDS implementation (default cyclone)",
-            [&](const std::string& v) { o.backend = transport::ParseBackend(v); });
-  flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [&](const std::string& v) {
-    o.domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
-  });
-  flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
-            [&](const std::string& v) { o.network = v; });
+  transport::AddParticipantFlags(flags, &o);
   flags.Add("--duration", "SECONDS", "exit after this long (default: until SIGINT)",
             [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e6); });
   flags.Add("--count", "N", "exit 0 once every per-cycle topic carried N samples",

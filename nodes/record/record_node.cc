@@ -28,6 +28,7 @@
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
 #include "palm/transport/topics.h"
+#include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
 
 namespace palm {
@@ -122,13 +123,7 @@ int Main(int argc, char** argv) {
   core::Flags flags("palm_record", kSummary);
   flags.Add("--out", "FILE", "the MCAP file to write (required)",
             [&](const std::string& v) { out = v; });
-  flags.Add("--dds", "fastdds|cyclone", "DDS implementation (default cyclone)",
-            [&](const std::string& v) { o.backend = transport::ParseBackend(v); });
-  flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [&](const std::string& v) {
-    o.domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
-  });
-  flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
-            [&](const std::string& v) { o.network = v; });
+  transport::AddParticipantFlags(flags, &o);
   flags.Add("--duration", "SECONDS", "stop after this long (default: until SIGINT or SIGTERM)",
             [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e7); });
   flags.Add("--flush-seconds", "S", "write the open chunk at least this often, 0.01..60 (default 0.5)",

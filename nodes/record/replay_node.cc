@@ -32,6 +32,7 @@
 #include "palm/messages.h"
 #include "palm/record/mcap_reader.h"
 #include "palm/transport/topics.h"
+#include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
 
 namespace palm {
@@ -74,13 +75,7 @@ int Main(int argc, char** argv) {
   long strength = 1, wait_readers = 0;
   core::Flags flags("palm_replay", kSummary);
   flags.Add("--in", "FILE", "the MCAP recording (required)", [&](const std::string& v) { in = v; });
-  flags.Add("--dds", "fastdds|cyclone", "DDS implementation (default cyclone)",
-            [&](const std::string& v) { o.backend = transport::ParseBackend(v); });
-  flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [&](const std::string& v) {
-    o.domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
-  });
-  flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
-            [&](const std::string& v) { o.network = v; });
+  transport::AddParticipantFlags(flags, &o);
   flags.Add("--topics", "T,T,...", "replay only these topics (default every topic recorded)",
             [&](const std::string& v) {
               std::stringstream ss(v);

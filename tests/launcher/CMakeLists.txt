@@ -13,3 +13,9 @@ add_test(NAME launcher.HilRotation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher.HilRotation PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300)
+# palm_monitor (Cyclone) on a realtime node set (Fast DDS): every stream, every finger's partition,
+# the owners of the hot-standby streams, the fingers and the nodes' health.
+add_test(NAME launcher.MonitorReportsStreamsFingersAndOwners
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(launcher.MonitorReportsStreamsFingersAndOwners PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 180)
