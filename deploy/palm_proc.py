@@ -257,6 +257,24 @@ def json_lines(text, key):
     return found
 
 
+def domain_pids(domain):
+    """PIDs of the processes on this machine started with `--domain DOMAIN` (a run's nodes), from
+    /proc; never the calling process. For tests that check that no process of their run is left."""
+    pids = []
+    for d in os.listdir("/proc"):
+        if not d.isdigit() or int(d) == os.getpid():
+            continue
+        try:
+            with open(f"/proc/{d}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        if b"--domain" in argv and argv.index(b"--domain") + 1 < len(argv) and \
+                argv[argv.index(b"--domain") + 1] == str(domain).encode():
+            pids.append(int(d))
+    return pids
+
+
 def read_text(path):
     """The text of the file `path`, "" when it does not exist."""
     try:

@@ -37,23 +37,6 @@ HOLD = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
 RUN_BOUND_S = 120.0  # the 7 s scenario, the launch and the stop, on a loaded machine
 
 
-def node_pids(logs):
-    """PIDs of the processes whose command line names the run's log folder or domain (the nodes
-    the launcher started), from /proc."""
-    pids = []
-    for d in os.listdir("/proc"):
-        if not d.isdigit():
-            continue
-        try:
-            with open(f"/proc/{d}/cmdline", "rb") as f:
-                argv = f.read().split(b"\0")
-        except OSError:
-            continue
-        if b"--domain" in argv and str(DOMAIN).encode() in argv and int(d) != os.getpid():
-            pids.append(int(d))
-    return pids
-
-
 def launch(extra, logs, scenario=ROTATION):
     """Runs the launcher to the end (bounded); returns (returncode, its stdout, the summary)."""
     argv = ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario", scenario,
@@ -105,7 +88,7 @@ class HilRotation(unittest.TestCase):
                 tempfile.TemporaryDirectory(prefix="palm_sim_") as sim_logs:
             rc, out, hil = launch(["--hil"], hil_logs)
             print(out)
-            self.assertEqual(node_pids(hil_logs), [], "nodes left behind by the --hil run")
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "nodes left behind by the --hil run")
             self.assertIsNotNone(hil, f"no summary from the world (logs: {os.listdir(hil_logs)})")
             self.assertEqual(rc, 0, out)
             # Every finger ran on its board: five boards, each answered commands.
@@ -129,7 +112,7 @@ class HilRotation(unittest.TestCase):
             ref = hil.get("mean_reference_angular_velocity", 0)
             self.assertLess(abs(hil.get("mean_angular_velocity", 0) - ref), 0.1 * abs(ref), brief(hil))
             rc_sim, out_sim, sim = launch([], sim_logs)
-            self.assertEqual(node_pids(sim_logs), [], "nodes left behind by the simulated run")
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "nodes left behind by the simulated run")
             rate_hil, rate_sim = steps_per_s(hil_logs), steps_per_s(sim_logs)
             print(f"measures --hil:      {brief(hil)}; world {rate_hil[0]} steps/s of {rate_hil[1]}")
             print(f"measures simulated:  {brief(sim) if sim else None} (launcher status {rc_sim}); "
@@ -141,7 +124,7 @@ class HilRotation(unittest.TestCase):
             rc, out, m = launch(["--hil", "--hil-fault", "2=--unplug-after 3 --replug-after 4"], logs,
                                 scenario=HOLD)
             print(out)
-            self.assertEqual(node_pids(logs), [], "nodes left behind")
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "nodes left behind")
             self.assertIsNotNone(m, f"no summary from the world (logs: {os.listdir(logs)})")
             self.assertEqual(rc, 0, out)
             board, finger = os.path.join(logs, "modbot2.log"), os.path.join(logs, "finger2.log")

@@ -21,27 +21,13 @@ import unittest
 BUILD_DIR, SOURCE_DIR = (sys.argv.pop(1), sys.argv.pop(1)) if len(sys.argv) > 2 else (None, None)
 if SOURCE_DIR is None:
     sys.exit("usage: monitor_test.py BUILD_DIR SOURCE_DIR")
+sys.path.insert(0, os.path.join(SOURCE_DIR, "deploy"))
+import palm_proc  # noqa: E402
 
 DOMAIN = 100 + (os.getpid() + 61) % 101  # a domain of its own, 100..200
 SCENARIO = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
 MONITOR_BOUND_S = 60.0  # start-up of the node set and 300 steps at 200 Hz, on a loaded machine
 STOP_BOUND_S = 20.0
-
-
-def run_pids():
-    """PIDs of the processes whose command line names the run's domain (the nodes), from /proc."""
-    pids = []
-    for d in os.listdir("/proc"):
-        if not d.isdigit() or int(d) == os.getpid():
-            continue
-        try:
-            with open(f"/proc/{d}/cmdline", "rb") as f:
-                argv = f.read().split(b"\0")
-        except OSError:
-            continue
-        if b"--domain" in argv and str(DOMAIN).encode() in argv:
-            pids.append(int(d))
-    return pids
 
 
 class Monitor(unittest.TestCase):
@@ -64,7 +50,7 @@ class Monitor(unittest.TestCase):
                 except subprocess.TimeoutExpired:
                     launcher.kill()
                     out, _ = launcher.communicate()
-            self.assertEqual(run_pids(), [], "processes of the run left behind")
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "processes of the run left behind")
             self.assertEqual(mon.returncode, 0, mon.stdout + mon.stderr + out)
             report = mon.stdout.rsplit("--- palm_monitor", 1)[-1]
             print("--- palm_monitor" + report)
