@@ -59,9 +59,12 @@ class Monitor(unittest.TestCase):
             for topic in ("palm/object/state", "palm/object/wrench", "palm/finger/command",
                           "palm/finger/state", "palm/finger/actuation", "palm/finger/joint_state"):
                 self.assertGreaterEqual(totals.get(topic, 0), 300, f"{topic}: {totals}")
-            # The per-finger streams carry the four fingers' samples (every partition read).
-            for topic in ("palm/finger/command", "palm/finger/joint_state"):
-                self.assertGreaterEqual(totals[topic], 3 * totals["palm/object/state"], totals)
+            # The per-finger streams carry the four fingers' samples (every partition read): four
+            # per step of the stream beside them, counted over the same time (each reader counts
+            # from its own match: the hot-standby streams match later than the others).
+            self.assertGreaterEqual(totals["palm/finger/command"], 3 * totals["palm/object/wrench"], totals)
+            self.assertGreaterEqual(totals["palm/finger/joint_state"], 3 * totals["palm/object/state"],
+                                    totals)
             owners = re.search(r"owners \(replica = ownership strength\):(.*)$", report, re.M)
             self.assertIsNotNone(owners, report)
             for fid in range(4):
