@@ -150,9 +150,14 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     commands_.clear();
     stage_.Step(wrench, object, states_, &commands_);
     const std::int64_t stamp = node::NowNs();
+    // Every finger's writer has the node's one strength: read it once a cycle.
+    const auto replica = commands_.empty()
+                             ? 0u
+                             : static_cast<std::uint32_t>(
+                                   command_writers_->For(commands_.front().finger_id).ownership_strength());
     for (auto& c : commands_) {
       c.stamp_ns = stamp;
-      c.replica = static_cast<std::uint32_t>(command_writers_->For(c.finger_id).ownership_strength());
+      c.replica = replica;
     }
   }
   // Every replica computes; only a warm one writes (and the strongest live one's commands act).
