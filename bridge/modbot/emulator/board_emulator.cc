@@ -339,7 +339,7 @@ void BoardEmulator::Transmit(Clock::time_point now) {
 }
 
 BoardEmulator::Clock::time_point BoardEmulator::NextWake(Clock::time_point now) const {
-  Clock::time_point t = now + microseconds(options_.external_step_tag ? 5000 : 1000);
+  Clock::time_point t = now + IdleCap();
   if (!incoming_.empty()) t = std::min(t, incoming_.front().at);
   if (!outgoing_.empty()) {
     const auto& o = outgoing_.front();
@@ -399,8 +399,8 @@ void BoardEmulator::Poll() {
 
     // Bytes from the host (and a tagged sample's eventfd) end the wait at once, timed events are
     // in NextWake(): the bound is a safety net (a tagged board idles longer: it is woken).
-    const microseconds cap(options_.external_step_tag ? 5000 : 1000);
-    auto wait = std::clamp(duration_cast<microseconds>(NextWake(now) - now), microseconds(0), cap);
+    auto wait =
+        std::clamp(duration_cast<microseconds>(NextWake(now) - now), microseconds(0), IdleCap());
     // A punctual board: within --spin-us of an event, poll without sleeping (a sleep's wake-up
     // is late by tens of microseconds on a loaded machine).
     if (wait < options_.spin) wait = microseconds(0);

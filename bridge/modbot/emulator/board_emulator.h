@@ -121,6 +121,10 @@ class BoardEmulator {
   void Answer(MessageType type, const M& m, std::uint16_t seq, Clock::time_point now);
   void Transmit(Clock::time_point now);
   Clock::time_point NextWake(Clock::time_point now) const;
+  // The longest idle wait: 1 ms, 5 ms for a tagged external motor (its samples wake the wait).
+  std::chrono::microseconds IdleCap() const {
+    return std::chrono::microseconds(options_.external_step_tag ? 5000 : 1000);
+  }
 
   EmulatorOptions options_;
   Pty pty_;
