@@ -128,39 +128,37 @@ struct FastCore {
 
   // The publisher (subscriber) of a partition, made on first use and kept: "" is the default one.
   dds::Publisher* PublisherFor(const std::string& partition) {
-    if (partition.empty()) return publisher;
-    std::lock_guard lock(mutex);
-    auto& p = publishers[partition];
-    if (p == nullptr) {
-      dds::PublisherQos qos = dds::PUBLISHER_QOS_DEFAULT;
-      qos.partition().push_back(partition.c_str());
-      p = participant->create_publisher(qos);
-      if (p == nullptr) throw std::runtime_error("Fast DDS could not create a publisher in '" + partition + "'");
-    }
-    return p;
+    return EntityFor(partition, publisher, publishers, dds::PUBLISHER_QOS_DEFAULT,
+                     [this](const dds::PublisherQos& q) { return participant->create_publisher(q); });
   }
   dds::Subscriber* SubscriberFor(const std::string& partition) {
-    if (partition.empty()) return subscriber;
+    return EntityFor(partition, subscriber, subscribers, dds::SUBSCRIBER_QOS_DEFAULT,
+                     [this](const dds::SubscriberQos& q) { return participant->create_subscriber(q); });
+  }
+  std::vector<dds::Publisher*> AllPublishers() { return All(publisher, publishers); }
+  std::vector<dds::Subscriber*> AllSubscribers() { return All(subscriber, subscribers); }
+
+  template <class Entity, class Qos, class Create>
+  Entity* EntityFor(const std::string& partition, Entity* default_entity,
+                    std::map<std::string, Entity*>& cache, Qos qos, Create create) {
+    if (partition.empty()) return default_entity;
     std::lock_guard lock(mutex);
-    auto& s = subscribers[partition];
-    if (s == nullptr) {
-      dds::SubscriberQos qos = dds::SUBSCRIBER_QOS_DEFAULT;
+    auto& e = cache[partition];
+    if (e == nullptr) {
       qos.partition().push_back(partition.c_str());
-      s = participant->create_subscriber(qos);
-      if (s == nullptr) throw std::runtime_error("Fast DDS could not create a subscriber in '" + partition + "'");
+      e = create(qos);
+      if (e == nullptr) {
+        throw std::runtime_error("Fast DDS could not create a publisher or subscriber in '" +
+                                 partition + "'");
+      }
     }
-    return s;
+    return e;
   }
-  std::vector<dds::Publisher*> AllPublishers() {
+  template <class Entity>
+  std::vector<Entity*> All(Entity* default_entity, const std::map<std::string, Entity*>& cache) {
     std::lock_guard lock(mutex);
-    std::vector<dds::Publisher*> v{publisher};
-    for (auto& [name, p] : publishers) v.push_back(p);
-    return v;
-  }
-  std::vector<dds::Subscriber*> AllSubscribers() {
-    std::lock_guard lock(mutex);
-    std::vector<dds::Subscriber*> v{subscriber};
-    for (auto& [name, s] : subscribers) v.push_back(s);
+    std::vector<Entity*> v{default_entity};
+    for (const auto& [name, e] : cache) v.push_back(e);
     return v;
   }
   std::map<std::string, dds::Publisher*> publishers;    // under mutex, by partition
