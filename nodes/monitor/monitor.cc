@@ -77,8 +77,9 @@ class Monitor {
 
   void Print(double seconds) {
     std::lock_guard lock(mutex_);
-    std::printf("--- palm_monitor (%s, domain %d)\n",
-                std::string(transport::ToString(p_.backend())).c_str(), p_.options().domain_id);
+    std::printf("--- palm_monitor (%s, domain %d), rates over the last %.2f s\n",
+                std::string(transport::ToString(p_.backend())).c_str(), p_.options().domain_id,
+                seconds);
     for (auto& [topic, s] : stats_) {
       std::printf("  %-26s %8.1f Hz  step %-10llu total %llu\n", topic.c_str(),
                   static_cast<double>(s.window) / seconds,

@@ -1,9 +1,9 @@
 #!/usr/bin/python3
 """palm_monitor on a running node set: hold_4f.yaml in realtime (nodes on Fast DDS), the monitor on
-Cyclone DDS (the other vendor). `--count 300` must end it with status 0, within its bound, once
-every per-cycle topic carried 300 samples; its last report must show every stream, the per-finger
-streams of all four fingers (their partitions are read with the pattern palm_finger_*: four
-fingers' samples a step), the owner of each finger's command stream and of the wrench (the
+Cyclone DDS (the other vendor). `--count 600` must end it with status 0, within its bound, once
+every per-cycle topic carried 600 samples (3 s of the slowest at 200 Hz); its last report must
+show every stream, the per-finger streams of all four fingers (their partitions are read with the
+pattern palm_finger_*: four fingers' samples a step), the owner of each finger's command stream and of the wrench (the
 replica's ownership strength), the four fingers with their host and kind, and each node's health.
 The launcher is then stopped (SIGINT) and no process of the run is left.
 
@@ -26,7 +26,7 @@ import palm_proc  # noqa: E402
 
 DOMAIN = 100 + (os.getpid() + 61) % 101  # a domain of its own, 100..200
 SCENARIO = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
-MONITOR_BOUND_S = 60.0  # start-up of the node set and 300 steps at 200 Hz, on a loaded machine
+MONITOR_BOUND_S = 60.0  # start-up of the node set and 600 steps at 200 Hz, on a loaded machine
 STOP_BOUND_S = 20.0
 
 
@@ -41,7 +41,7 @@ class Monitor(unittest.TestCase):
             try:
                 mon = subprocess.run(
                     [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN),
-                     "--count", "300"],
+                     "--count", "600"],
                     capture_output=True, text=True, timeout=MONITOR_BOUND_S)
             finally:
                 launcher.send_signal(signal.SIGINT)  # by its PID; it stops its nodes
@@ -54,17 +54,30 @@ class Monitor(unittest.TestCase):
             self.assertEqual(mon.returncode, 0, mon.stdout + mon.stderr + out)
             report = mon.stdout.rsplit("--- palm_monitor", 1)[-1]
             print("--- palm_monitor" + report)
-            totals = {m.group(1): int(m.group(3)) for m in
-                      re.finditer(r"^\s+(palm/\S+)\s+([0-9.]+) Hz\s+step \d+\s+total (\d+)", report, re.M)}
+            rows = {m.group(1): (float(m.group(2)), int(m.group(3))) for m in
+                    re.finditer(r"^\s+(palm/\S+)\s+([0-9.]+) Hz\s+step \d+\s+total (\d+)", report, re.M)}
+            totals = {topic: total for topic, (_, total) in rows.items()}
             for topic in ("palm/object/state", "palm/object/wrench", "palm/finger/command",
                           "palm/finger/state", "palm/finger/actuation", "palm/finger/joint_state"):
-                self.assertGreaterEqual(totals.get(topic, 0), 300, f"{topic}: {totals}")
+                self.assertGreaterEqual(totals.get(topic, 0), 600, f"{topic}: {totals}")
             # The per-finger streams carry the four fingers' samples (every partition read): four
-            # per step of the stream beside them, counted over the same time (each reader counts
-            # from its own match: the hot-standby streams match later than the others).
-            self.assertGreaterEqual(totals["palm/finger/command"], 3 * totals["palm/object/wrench"], totals)
-            self.assertGreaterEqual(totals["palm/finger/joint_state"], 3 * totals["palm/object/state"],
-                                    totals)
+            # per step of the stream beside them. Compared as rates, which the monitor counts over
+            # one window for every topic; the totals count from each reader's own match, which
+            # came up to a second apart between streams on a loaded machine. The last report's
+            # window ends when the count is reached (20 ms to 1 s): the newest report whose window
+            # is at least half a second is the one compared.
+            windows = [(float(m.group(1)), m.start()) for m in
+                       re.finditer(r"^--- palm_monitor .*rates over the last ([0-9.]+) s$", mon.stdout, re.M)]
+            long_enough = [start for seconds, start in windows if seconds >= 0.5]
+            self.assertTrue(long_enough, mon.stdout)
+            full = mon.stdout[long_enough[-1]:].split("\n--- palm_monitor", 1)[0]
+            rates = {m.group(1): float(m.group(2)) for m in
+                     re.finditer(r"^\s+(palm/\S+)\s+([0-9.]+) Hz", full, re.M)}
+            self.assertGreater(rates["palm/object/wrench"], 0.0, rates)
+            self.assertGreater(rates["palm/object/state"], 0.0, rates)
+            self.assertGreaterEqual(rates["palm/finger/command"] / rates["palm/object/wrench"], 3.5, rates)
+            self.assertGreaterEqual(rates["palm/finger/joint_state"] / rates["palm/object/state"], 3.5,
+                                    rates)
             owners = re.search(r"owners \(replica = ownership strength\):(.*)$", report, re.M)
             self.assertIsNotNone(owners, report)
             for fid in range(4):
