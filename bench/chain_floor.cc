@@ -23,17 +23,26 @@
 //                        bare DDS through palm's transport seam (no node logic): palm's topics and
 //                        generated types (msg::ObjectState ... msg::FingerActuation), the same QoS
 //                        profile as the nodes (palm.cycle.reliable / palm.cycle.best_effort) and the
-//                        same deadline; keyed topics as in palm, so every finger-like process reads
-//                        every finger's JointState / FingerCommand sample and keeps its own.
+//                        same deadline.
+//   --fan-out per-finger (default) as the nodes: each finger's JointState and FingerCommand
+//                        samples in the finger's own DDS partition (topics::FingerPartition), one
+//                        writer per finger, so a finger-like process receives its own only;
+//             keyed      the topology before partitions: one writer, every finger-like process
+//                        reads every finger's sample of the keyed topics and keeps its own (N x N
+//                        deliveries a hop), for the before/after.
 //                        mixed: the vendors of bench/cycle_bench.py's mixed node set (world and
 //                        coordinator Fast DDS, planner Cyclone, finger i Fast DDS when i is even).
 //
 // Output: one JSON line {"palm_chain_floor":{...}} with cycle_p50_s, cycle_p99_s, cycle_max_s over
-// every measured step (after a warm-up), complete and lost cycles. Network: 127.0.0.1 only (DDS
+// every measured step (after a warm-up), complete and lost cycles, and the wake-ups (context
+// switches of every thread, from /proc) per measured cycle of the world-like process, the
+// planner-like, the coordinator-like and the mean finger-like one; then, as each DDS child ends, a
+// line {"palm_chain_child":{...}} with the samples it received and the answers it wrote. Network: 127.0.0.1 only (DDS
 // network profile "loopback"), on the --domain given. Every child is ended by PID (SIGTERM, then
 // SIGKILL), dies with this process (PR_SET_PDEATHSIG) and exits by itself after a time bound.
 
 #include <arpa/inet.h>
+#include <dirent.h>
 #include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
@@ -84,6 +93,7 @@ double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 struct Config {
   std::string transport = "udp";  // udp | fastdds | cyclone | mixed
   bool best_effort = false;
+  bool per_finger = true;  // --fan-out per-finger | keyed
   int fingers = 3;
   double rate_hz = 200;
   double seconds = 3;
@@ -93,6 +103,9 @@ struct Config {
   double period() const { return 1.0 / rate_hz; }
   // The nodes' realtime deadline (node::DeadlineFor): max(10 periods, period + 3 ms, 50 ms).
   double deadline() const { return std::max({10 * period(), period() + 0.003, 0.05}); }
+  bool qos_deadline = true;  // --qos-deadline yes|no: the DEADLINE QoS on every endpoint (the nodes')
+  /// The endpoints' DEADLINE: the nodes' deadline, or none (an infinite period) with --qos-deadline no.
+  double endpoint_deadline() const { return qos_deadline ? deadline() : -1.0; }
   const char* profile() const {
     return best_effort ? topics::kCycleBestEffort : topics::kCycleReliable;
   }
@@ -258,7 +271,7 @@ int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int f
 int DdsChild(const Config& c, int process, double max_life_s) {
   const std::string vendor = VendorOf(c.transport, process);
   auto participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
-  const tp::EndpointOptions dl{.deadline_s = c.deadline()};
+  const tp::EndpointOptions dl{.deadline_s = c.endpoint_deadline()};
   const char* profile = c.profile();
   // The wrench and command streams are the hot-standby ones (EXCLUSIVE ownership), as the nodes'.
   const std::string exclusive = std::string(profile) + ".exclusive";
@@ -266,7 +279,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   Join join(c.fingers);
   // Writers first (the listeners below write to them), readers last; destroyed in reverse.
   std::unique_ptr<tp::Writer<msg::WrenchCommand>> wrench;
-  std::unique_ptr<tp::Writer<msg::FingerCommand>> command;
+  std::vector<std::unique_ptr<tp::Writer<msg::FingerCommand>>> commands;  // one, or one per finger
   std::unique_ptr<tp::Writer<msg::FingerState>> state;
   std::unique_ptr<tp::Writer<msg::FingerActuation>> actuation;
   std::vector<std::shared_ptr<void>> readers;
@@ -289,7 +302,12 @@ int DdsChild(const Config& c, int process, double max_life_s) {
              }},
         dl));
   } else if (process == kCoordinator) {
-    command = participant->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, exclusive, {}, dl);
+    for (int i = 0; i < (c.per_finger ? c.fingers : 1); ++i) {
+      tp::EndpointOptions e = dl;
+      if (c.per_finger) e.partition = topics::FingerPartition(static_cast<std::uint32_t>(i));
+      commands.push_back(
+          participant->CreateWriter<msg::FingerCommand>(topics::kFingerCommand, exclusive, {}, e));
+    }
     auto note = [&](std::uint64_t step, Kind kind, std::uint32_t finger) {
       bool done = false;
       ++g_in;
@@ -302,7 +320,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
       m.step = step;
       for (int i = 0; i < c.fingers; ++i) {
         m.finger_id = static_cast<std::uint32_t>(i);
-        if (command->Write(m)) ++g_out;
+        if (commands[c.per_finger ? static_cast<std::size_t>(i) : 0]->Write(m)) ++g_out;
       }
     };
     keep(participant->CreateReader<msg::WrenchCommand>(
@@ -322,6 +340,8 @@ int DdsChild(const Config& c, int process, double max_life_s) {
         dl));
   } else {
     const std::uint32_t me = static_cast<std::uint32_t>(process - kFirstFinger);
+    tp::EndpointOptions mine = dl;  // its own partition, or the default one (keyed)
+    if (c.per_finger) mine.partition = topics::FingerPartition(me);
     state = participant->CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl);
     actuation =
         participant->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, profile, {}, dl);
@@ -336,7 +356,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
                s.step = js.step;
                if (state->Write(s)) ++g_out;
              }},
-        dl));
+        mine));
     keep(participant->CreateReader<msg::FingerCommand>(
         topics::kFingerCommand, exclusive,
         {.on_data =
@@ -348,7 +368,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
                a.step = cmd.step;
                if (actuation->Write(a)) ++g_out;
              }},
-        dl));
+        mine));
   }
   const auto born = Clock::now();
   while (!g_stop.load() && Since(born) < max_life_s) {
@@ -361,9 +381,14 @@ int DdsChild(const Config& c, int process, double max_life_s) {
                  vendor.c_str(), static_cast<unsigned long long>(g_in.load()),
                  static_cast<unsigned long long>(g_out.load()), m.c_str());
   }
+  std::printf("{\"palm_chain_child\":{\"process\":%d,\"role\":\"%s\",\"received\":%llu,"
+              "\"written\":%llu}}\n",
+              process, process == kPlanner ? "planner" : process == kCoordinator ? "coordinator" : "finger",
+              static_cast<unsigned long long>(g_in.load()), static_cast<unsigned long long>(g_out.load()));
+  std::fflush(stdout);
   readers.clear();
   wrench.reset();
-  command.reset();
+  commands.clear();
   state.reset();
   actuation.reset();
   participant.reset();
@@ -424,9 +449,13 @@ class DdsWorld final : public WorldLink {
  public:
   explicit DdsWorld(const Config& c) : fingers_(c.fingers) {
     participant_ = LoopbackParticipant(VendorOf(c.transport, kWorld), c.domain, "palm_chain_world");
-    const tp::EndpointOptions dl{.deadline_s = c.deadline()};
+    const tp::EndpointOptions dl{.deadline_s = c.endpoint_deadline()};
     object_ = participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, c.profile(), {}, dl);
-    joints_ = participant_->CreateWriter<msg::JointState>(topics::kJointState, c.profile(), {}, dl);
+    for (int i = 0; i < (c.per_finger ? c.fingers : 1); ++i) {
+      tp::EndpointOptions e = dl;
+      if (c.per_finger) e.partition = topics::FingerPartition(static_cast<std::uint32_t>(i));
+      joints_.push_back(participant_->CreateWriter<msg::JointState>(topics::kJointState, c.profile(), {}, e));
+    }
     actuation_ = participant_->CreateReader<msg::FingerActuation>(
         topics::kFingerActuation, c.profile(),
         {.on_data =
@@ -443,13 +472,17 @@ class DdsWorld final : public WorldLink {
   }
   ~DdsWorld() override {
     actuation_.reset();
-    joints_.reset();
+    joints_.clear();
     object_.reset();
     participant_.reset();
   }
   bool Ready() override {
-    return object_->matched() >= 2 && joints_->matched() >= fingers_ &&
-           actuation_->matched() >= fingers_;
+    // Keyed: the one joint-state writer matched by every finger; per finger: each by its own.
+    const int each = joints_.size() == 1 ? fingers_ : 1;
+    for (const auto& w : joints_) {
+      if (w->matched() < each) return false;
+    }
+    return object_->matched() >= 2 && actuation_->matched() >= fingers_;
   }
   void Send(std::uint64_t step) override {
     {
@@ -465,7 +498,7 @@ class DdsWorld final : public WorldLink {
     js.step = step;
     for (int i = 0; i < fingers_; ++i) {
       js.finger_id = static_cast<std::uint32_t>(i);
-      joints_->Write(js);
+      joints_[joints_.size() == 1 ? 0 : static_cast<std::size_t>(i)]->Write(js);
     }
   }
   bool Wait(std::uint64_t step, Clock::time_point until) override {
@@ -483,9 +516,34 @@ class DdsWorld final : public WorldLink {
   int count_ = 0;
   std::unique_ptr<tp::Participant> participant_;
   std::unique_ptr<tp::Writer<msg::ObjectState>> object_;
-  std::unique_ptr<tp::Writer<msg::JointState>> joints_;
+  std::vector<std::unique_ptr<tp::Writer<msg::JointState>>> joints_;  // one, or one per finger
   std::unique_ptr<tp::Reader<msg::FingerActuation>> actuation_;
 };
+
+/// Context switches (voluntary and not) of every thread of `pid` so far, from /proc; -1 when the
+/// process is gone. A thread that ended between two readings takes its count with it.
+long long ContextSwitches(pid_t pid) {
+  const std::string dir = "/proc/" + std::to_string(pid) + "/task";
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return -1;
+  long long total = 0;
+  while (const dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') continue;
+    std::FILE* f = std::fopen((dir + "/" + e->d_name + "/status").c_str(), "r");
+    if (f == nullptr) continue;
+    char line[256];
+    while (std::fgets(line, sizeof line, f) != nullptr) {
+      long long n = 0;
+      if (std::sscanf(line, "voluntary_ctxt_switches: %lld", &n) == 1 ||
+          std::sscanf(line, "nonvoluntary_ctxt_switches: %lld", &n) == 1) {
+        total += n;
+      }
+    }
+    std::fclose(f);
+  }
+  closedir(d);
+  return total;
+}
 
 double Quantile(const std::vector<double>& sorted, double p) {
   return core::QuantileOfSorted(sorted, p);
@@ -499,6 +557,8 @@ int RunWorld(const Config& c) {
                                      "--fingers",    std::to_string(c.fingers),
                                      "--rate",       std::to_string(c.rate_hz),
                                      "--domain",     std::to_string(c.domain),
+                                     "--fan-out",    c.per_finger ? "per-finger" : "keyed",
+                                     "--qos-deadline", c.qos_deadline ? "yes" : "no",
                                      "--max-life",   std::to_string(max_life)};
   std::unique_ptr<WorldLink> link;
   std::vector<int> fds;
@@ -546,6 +606,15 @@ int RunWorld(const Config& c) {
     std::fprintf(stderr, "palm_chain_floor: the chain did not connect within %.0f s (endpoints %s)\n",
                  c.start_timeout_s, link->Ready() ? "matched" : "not matched");
   }
+  // Wake-ups of each process over the measured steps: world, planner, coordinator, fingers.
+  std::vector<pid_t> pids = {getpid()};
+  for (const auto& child : children) pids.push_back(child->pid());
+  auto switches = [&] {
+    std::vector<long long> n;
+    for (pid_t pid : pids) n.push_back(ContextSwitches(pid));
+    return n;
+  };
+  std::vector<long long> switches_at_start, switches_at_end;
   std::vector<double> cycles;
   std::uint64_t lost = 0, measured_steps = 0, clock_restarts = 0;
   double measured_s = 0;
@@ -563,6 +632,7 @@ int RunWorld(const Config& c) {
       const auto t0 = Clock::now();
       if (!measuring && t0 >= warm_end) {
         measuring = true;
+        switches_at_start = switches();
         measure_start = t0;
         end = t0 + Seconds(c.seconds);
       }
@@ -586,18 +656,37 @@ int RunWorld(const Config& c) {
       std::this_thread::sleep_until(tick);
     }
     measured_s = Since(measure_start);
+    switches_at_end = switches();
   }
+  // Per measured cycle: world, planner, coordinator, and the mean of the fingers (-1: unknown).
+  auto wakeups = [&](std::size_t from, std::size_t to) {
+    if (switches_at_start.size() != pids.size() || switches_at_end.size() != pids.size() ||
+        measured_steps == 0) {
+      return -1.0;
+    }
+    double sum = 0;
+    for (std::size_t i = from; i < to; ++i) {
+      if (switches_at_start[i] < 0 || switches_at_end[i] < 0) return -1.0;
+      sum += static_cast<double>(switches_at_end[i] - switches_at_start[i]);
+    }
+    return sum / static_cast<double>(to - from) / static_cast<double>(measured_steps);
+  };
+  const std::size_t first_finger = static_cast<std::size_t>(kFirstFinger);
   std::sort(cycles.begin(), cycles.end());
   std::printf(
       "{\"palm_chain_floor\":{\"transport\":\"%s\",\"reliability\":\"%s\",\"fingers\":%d,"
       "\"rate_hz\":%g,\"connected\":%s,\"discovery_s\":%.3f,\"steps\":%llu,\"seconds\":%.3f,"
       "\"complete_cycles\":%zu,\"lost_cycles\":%llu,\"clock_restarts\":%llu,"
-      "\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g}}\n",
+      "\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g,\"fan_out\":\"%s\","
+      "\"wakeups_per_cycle\":{\"world\":%.2f,\"planner\":%.2f,\"coordinator\":%.2f,"
+      "\"finger\":%.2f}}}\n",
       c.transport.c_str(), c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
       c.fingers, c.rate_hz, connected ? "true" : "false", discovery_s,
       static_cast<unsigned long long>(measured_steps), measured_s, cycles.size(),
       static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
-      Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back());
+      Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back(),
+      c.per_finger ? "per-finger" : "keyed", wakeups(0, 1), wakeups(1, 2), wakeups(2, 3),
+      wakeups(first_finger, pids.size()));
   std::fflush(stdout);
   for (auto& child : children) child->Terminate();
   children.clear();  // each waited for by PID (SIGKILL after 3 s)
@@ -622,7 +711,7 @@ void Usage() {
   std::fprintf(stderr,
                "usage: palm_chain_floor --transport udp|fastdds|cyclone|mixed [--reliability "
                "reliable|best-effort] [--fingers N] [--rate HZ] [--seconds S] [--warmup S] "
-               "[--start-timeout S] [--domain ID]\n");
+               "[--start-timeout S] [--domain ID] [--fan-out per-finger|keyed] [--qos-deadline yes|no]\n");
 }
 
 int Main(int argc, char** argv) {
@@ -649,6 +738,8 @@ int Main(int argc, char** argv) {
     else if (a == "--warmup") c.warmup_s = std::stod(v);
     else if (a == "--start-timeout") c.start_timeout_s = std::stod(v);
     else if (a == "--domain") c.domain = std::stoi(v);
+    else if (a == "--fan-out" && (v == "per-finger" || v == "keyed")) c.per_finger = v == "per-finger";
+    else if (a == "--qos-deadline" && (v == "yes" || v == "no")) c.qos_deadline = v == "yes";
     else if (a == "--child") child = std::stoi(v);
     else if (a == "--fd") fd = std::stoi(v);
     else if (a == "--ports") ports = v;

@@ -22,6 +22,7 @@ import random
 import re
 import sys
 import tempfile
+import time
 
 import benchlib
 
@@ -32,6 +33,36 @@ import palm_proc  # noqa: E402 (deploy/, where the launcher has it)
 # SIGINT / SIGTERM set it: the run in progress ends (its nodes stopped by PID) and no table is written.
 STOP = palm_proc.StopFlag()
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
+ROLES = ("world", "planner", "coordinator", "finger")
+# The totals line every node logs as it ends (nodes/node/src/runtime.cc).
+TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a cycle\)")
+
+
+def context_switches(pid):
+    """Context switches (voluntary and not) of every thread of `pid` so far, or None."""
+    total = 0
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/status") as f:
+                for line in f:
+                    if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
+                        total += int(line.split()[1])
+    except OSError:
+        return None
+    return total
+
+
+def role(name):
+    return re.sub(r"\d+$", "", name)  # finger3 -> finger, coordinator2 -> coordinator
+
+
+def per_role(values):
+    """{role: mean over the nodes of that role} of {node name: value}."""
+    out = {}
+    for r in ROLES:
+        v = [x for n, x in values.items() if role(n) == r and x is not None]
+        out[r] = sum(v) / len(v) if v else None
+    return out
 
 
 def scenario(count, time_step, tmp):
@@ -70,28 +101,63 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
                         log("world"), out=os.path.join(tmp, "world.out"))
         # the world's own start timeout is 30 s
         palm_proc.wait_line(w.log_path, "starting:", 40, child=w, flag=STOP)
-        w.wait(seconds * 1.5 + 2, flag=STOP)
+        # Wake-ups: every node's context switches (all its threads, /proc) over a window inside
+        # the run, from 20% to 80% of its steps' time, per step of the rate actually run.
+        w.wait(seconds * 0.2, flag=STOP)
+        t0 = time.monotonic()
+        before = {c.name: context_switches(c.pid) for c in nodes.children}
+        w.wait(seconds * 0.6, flag=STOP)
+        after = {c.name: context_switches(c.pid) for c in nodes.children}
+        window = time.monotonic() - t0
+        w.wait(seconds * 0.9 + 2, flag=STOP)
     finally:
         # The world first (it prints the timing of the steps it ran), then the others at once.
         nodes.stop(first=[w], first_grace=10)
     timing = palm_proc.json_lines(palm_proc.read_text(w.out_path), "palm_world_timing") if w else []
-    return timing[-1]["palm_world_timing"] if timing else None
+    if not timing:
+        return None
+    t = timing[-1]["palm_world_timing"]
+    rate = t["steps"] / max(t["seconds"], 1e-9)
+    switches = {n: (after[n] - before[n]) / (window * rate)
+                if before.get(n) is not None and after.get(n) is not None and rate > 0 else None
+                for n in before}
+    t["wakeups_per_cycle"] = per_role(switches)
+    received = {}
+    for c in nodes.children:
+        m = TOTALS.search(palm_proc.read_text(c.log_path))
+        # per step the world ran (a finger's own loop runs once per sample it answers)
+        received[c.name] = int(m.group(2)) / t["steps"] if m and t["steps"] > 0 else None
+    t["received_per_cycle"] = per_role(received)
+    return t
 
 
-def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp):
-    """palm_chain_floor beside a node-set run; its JSON result, or None."""
+def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp, fan_out="per-finger"):
+    """palm_chain_floor beside a node-set run; its JSON result (with the deliveries per cycle of
+    its children by role, `received_per_cycle`), or None."""
     argv = [os.path.join(build, "bench", "palm_chain_floor"), "--transport", transport,
             "--fingers", str(count), "--rate", str(hz), "--seconds", str(seconds),
             "--reliability", "best-effort" if best_effort else "reliable",
-            "--domain", str(domain), "--start-timeout", "20"]
+            "--domain", str(domain), "--start-timeout", "20", "--fan-out", fan_out]
     floor = palm_proc.Child("floor", argv, os.path.join(tmp, "floor.log"), out=os.path.join(tmp, "floor.out"))
     # The floor ends its children by PID itself; the bound is a last resort (SIGTERM, SIGKILL of
     # the floor; its children die with it through PR_SET_PDEATHSIG).
     floor.wait(seconds + 60, flag=STOP)
     palm_proc.stop(floor)
-    for line in palm_proc.json_lines(palm_proc.read_text(floor.out_path), "palm_chain_floor"):
+    text = palm_proc.read_text(floor.out_path)
+    for line in palm_proc.json_lines(text, "palm_chain_floor"):
         t = line["palm_chain_floor"]
-        return t if t.get("connected") and t.get("complete_cycles", 0) > 0 else None
+        if not t.get("connected") or t.get("complete_cycles", 0) == 0:
+            return None
+        # A child's deliveries per cycle: samples received over the steps it answered (a finger
+        # writes two samples a step, the planner one, the coordinator one per finger).
+        per_step = {"planner": 1, "coordinator": count, "finger": 2}
+        received = {}
+        for child in palm_proc.json_lines(text, "palm_chain_child"):
+            c = child["palm_chain_child"]
+            steps = c["written"] / per_step[c["role"]]
+            received[f"{c['role']}{c['process']}"] = c["received"] / steps if steps > 0 else None
+        t["received_per_cycle"] = per_role(received)
+        return t
     return None
 
 
@@ -136,71 +202,99 @@ def main(argv):
                         n += 1
                         t = run(a.build, config, count, period, mix, best_effort, a.seconds,
                                 100 + (offset + n) % 50, tmp)
-                        floor = None
+                        floor = keyed = None
                         if a.floor_seconds > 0:
                             floor = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
                                               150 + (offset + n) % 50, tmp)
+                            # The same floor with the topology before per-finger partitions.
+                            keyed = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
+                                              150 + (offset + n + 25) % 50, tmp, fan_out="keyed")
                         if STOP:
                             print(f"cycle_bench: {STOP.name}: stopped, no table written", file=sys.stderr)
                             return 1
                         rows.append((hz, count, mix, "best-effort" if best_effort else "reliable", t,
-                                     floor, udp, " ".join(open("/proc/loadavg").read().split()[:1])))
+                                     floor, udp, " ".join(open("/proc/loadavg").read().split()[:1]),
+                                     keyed))
                         print(f"{hz} Hz {count} fingers {mix} {rows[-1][3]}: "
                               + (json.dumps(t) if t else "no result") + " floor: "
-                              + (json.dumps(floor) if floor else "no result"), flush=True)
+                              + (json.dumps(floor) if floor else "no result") + " keyed floor: "
+                              + (json.dumps(keyed) if keyed else "no result"), flush=True)
     load = open("/proc/loadavg").read().split()[:3]
     lines = [BEGIN, "## The distributed cycle (realtime)", "",
              "Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
              f"Each run: {a.seconds:g} s worth of steps at the rate (stopped after {a.seconds * 1.5 + 2:g} s of "
-             "wall time from the first step when the set cannot keep the rate: see `rate`), all nodes on this machine over 127.0.0.1, a hold "
-             "scenario with that many fingers. Cycle = the world's state of step k out to every "
-             "live finger's torques of step k in (world -> finger and planner -> coordinator -> "
-             "finger -> world, with the computation of each level). `misses/min` = requested "
-             "deadline misses the world counted on the actuation streams, per minute; `rate` = steps "
-             f"per second actually integrated. Load average at the end: {' '.join(load)}.", "",
-             "Floor: `palm_chain_floor` (bench/chain_floor.cc), run right after each node-set run "
-             "with the same rate, finger count, vendors and reliability: the same processes (world, "
-             "planner, coordinator, one per finger) and hops (object state to planner and "
-             "coordinator, joint state to each finger, wrench, finger states, commands, "
-             "actuations) with samples of the real messages' sizes, each relayed at once from the "
-             "receive path with no computation; the world-like process steps at the rate and "
-             "times its samples of step k out to every finger's actuation of step k in. DDS floor: "
-             "palm's generated types and topics through the transport seam (no node logic), the "
-             "nodes' QoS profile and deadline. UDP floor: one datagram per hop and destination on "
-             f"127.0.0.1 (best-effort by nature), once per rate and finger count. {a.floor_seconds:g} s "
-             "per floor run. `cycle/floor` = node-set cycle over the bare-DDS floor of the same row "
-             "(target: p50 within 2x); `load` = 1-minute load average when the row finished (2 CPUs).", "",
+             "wall time from the first step when the set cannot keep the rate: see `rate`), all nodes on "
+             "this machine over 127.0.0.1, a hold scenario with that many fingers, each finger's "
+             "commands and joint states in its own DDS partition. Cycle = the world's state of step k "
+             "out to every live finger's torques of step k in (world -> finger and planner -> "
+             "coordinator -> finger -> world, with the computation of each level). `misses/min` = "
+             "requested deadline misses the world counted on the actuation streams, per minute; `rate` "
+             f"= steps per second actually integrated. Load average at the end: {' '.join(load)}.", "",
+             "Floors: `palm_chain_floor` (bench/chain_floor.cc): the same processes (world, planner, "
+             "coordinator, one per finger) and hops (object state to planner and coordinator, joint "
+             "state to each finger, wrench, finger states, commands, actuations) with samples of the "
+             "real messages' sizes, each relayed at once from the receive path with no computation; "
+             "the world-like process steps at the rate and times its samples of step k out to every "
+             "finger's actuation of step k in. **UDP floor (the wire)**: one datagram per hop and "
+             "destination on 127.0.0.1, once per rate and finger count; `cycle/UDP` is the headline "
+             "ratio (target: p50 within 3x, p99 under 1 ms, at least 990 steps/s at 1 kHz). DDS "
+             "floor: palm's generated types and topics through the transport seam (no node logic), the "
+             "nodes' QoS profile, deadline and per-finger partitions, run right after each node-set "
+             "run with the same rate, finger count, vendors and reliability; `keyed floor`: the same "
+             "with the topology before partitions (every finger reads every finger's samples). "
+             f"{a.floor_seconds:g} s per floor run. `load` = 1-minute load average when the row "
+             "finished (2 CPUs).", "",
              "| rate | fingers | DDS | reliability | cycle p50 [ms] | p99 [ms] | max [ms] | misses/min | rate [steps/s] "
-             "| DDS floor p50 [ms] | floor p99 [ms] | floor rate [steps/s] | cycle/floor p50 | cycle/floor p99 | p50 within 2x? "
-             "| UDP floor p50 [ms] | UDP p99 [ms] | cycle/UDP p50 | load |",
-             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: |"]
+             "| UDP floor p50 [ms] | UDP p99 [ms] | cycle/UDP p50 | within 3x? | DDS floor p50 [ms] | floor p99 [ms] "
+             "| floor rate [steps/s] | cycle/floor p50 | keyed floor p50 [ms] | keyed floor rate | load |",
+             "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     ms = lambda f, k: f"{f[k]*1e3:.3f}" if f else "–"
-    for hz, count, mix, rel, t, floor, udp, load1 in rows:
-        frate = f"{floor['steps'] / max(floor['seconds'], 1e-9):.0f}" if floor else "–"
-        fl = (f"| {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | {frate} | "
-              f"{ratio(t and t['cycle_p50_s'], floor and floor['cycle_p50_s'])} | "
-              f"{ratio(t and t['cycle_p99_s'], floor and floor['cycle_p99_s'])} | "
-              + (("yes" if t['cycle_p50_s'] <= 2 * floor['cycle_p50_s'] else "**no**") if t and floor else "–")
-              + f" | {ms(udp, 'cycle_p50_s')} | {ms(udp, 'cycle_p99_s')} | "
-              f"{ratio(t and t['cycle_p50_s'], udp and udp['cycle_p50_s'])} | {load1} |")
-        if not t:
-            lines.append(f"| {hz} | {count} | {mix} | {rel} | – | – | – | – | no result " + fl)
-            continue
-        minutes = max(t["seconds"], 1e-9) / 60.0
-        lines.append(f"| {hz} | {count} | {mix} | {rel} | {t['cycle_p50_s']*1e3:.3f} | {t['cycle_p99_s']*1e3:.3f} | "
-                     f"{t['cycle_max_s']*1e3:.1f} | {t['deadline_missed']/minutes:.0f} | {t['steps']/max(t['seconds'],1e-9):.0f} " + fl)
-    floors = [r for r in rows if r[4] and r[5]]
-    if floors:
-        met = sum(1 for r in floors if r[4]['cycle_p50_s'] <= 2 * r[5]['cycle_p50_s'])
-        lines += ["", f"Cycle p50 within 2x of the bare-DDS floor of the same row: {met} of {len(floors)} rows."]
-    slow = [r for r in floors if r[5]['steps'] / max(r[5]['seconds'], 1e-9) < 0.9 * r[0]]
-    if slow:
-        lines += ["", f"In {len(slow)} of these rows the floor itself ran below 90% of the rate (`floor rate`): "
-                  "the bare chain saturates the 2 CPUs (every finger process reads every finger's "
-                  "joint-state and command samples of palm's keyed topics: N x N deliveries per hop), "
-                  "so a ratio near 1 there says that the middleware, not palm's computation, is the "
-                  "limit; it does not say palm's overhead is small."]
-    lines += ["", "Floor rows with `–`: the floor did not connect or completed no cycle within its bounds. "
+    steps_s = lambda f: f"{f['steps'] / max(f['seconds'], 1e-9):.0f}" if f else "–"
+    for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
+        if t:
+            minutes = max(t["seconds"], 1e-9) / 60.0
+            node = (f"{t['cycle_p50_s']*1e3:.3f} | {t['cycle_p99_s']*1e3:.3f} | {t['cycle_max_s']*1e3:.1f} | "
+                    f"{t['deadline_missed']/minutes:.0f} | {steps_s(t)}")
+        else:
+            node = "– | – | – | – | no result"
+        within = (("yes" if t['cycle_p50_s'] <= 3 * udp['cycle_p50_s'] else "**no**") if t and udp else "–")
+        lines.append(f"| {hz} | {count} | {mix} | {rel} | {node} | {ms(udp, 'cycle_p50_s')} | "
+                     f"{ms(udp, 'cycle_p99_s')} | {ratio(t and t['cycle_p50_s'], udp and udp['cycle_p50_s'])} | "
+                     f"{within} | {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | {steps_s(floor)} | "
+                     f"{ratio(t and t['cycle_p50_s'], floor and floor['cycle_p50_s'])} | "
+                     f"{ms(keyed, 'cycle_p50_s')} | {steps_s(keyed)} | {load1} |")
+    with_udp = [r for r in rows if r[4] and r[6]]
+    if with_udp:
+        met = sum(1 for r in with_udp if r[4]['cycle_p50_s'] <= 3 * r[6]['cycle_p50_s'])
+        full = sum(1 for r in with_udp if r[0] == 1000 and r[1] == 8 and r[4]['steps'] / max(r[4]['seconds'], 1e-9) >= 990
+                   and r[4]['cycle_p99_s'] < 1e-3 and r[4]['cycle_p50_s'] <= 3 * r[6]['cycle_p50_s'])
+        lines += ["", f"Cycle p50 within 3x of the UDP floor of the same run: {met} of {len(with_udp)} rows. "
+                  f"1 kHz with 8 fingers at >= 990 steps/s, p99 < 1 ms and p50 within 3x of UDP: {full} of "
+                  f"{sum(1 for r in with_udp if r[0] == 1000 and r[1] == 8)} rows."]
+    lines += ["", "### What a cycle costs: deliveries and wake-ups", "",
+              "Per cycle, by role (fingers: the mean over the finger processes). `deliveries`: samples "
+              "delivered to a process's readers per cycle (nodes: the `totals:` line each node logs as "
+              "it ends, samples received over the steps the world ran; floors: each child's count over the steps it "
+              "answered). `wake-ups`: context switches of every thread of the process (the "
+              "middleware's too, from /proc/PID/task/*/status) per step actually run (nodes: from 20% "
+              "to 80% of the run; floors: over the measured steps). World, planner, coordinator, "
+              "finger, in that order (the floors' world-like process reads no delivery count; palm_world "
+              "also reads every finger's state and command, for its membership book and recording).", "",
+              "| rate | fingers | DDS | reliability | node deliveries w/p/c/f | node wake-ups w/p/c/f "
+              "| floor deliveries p/c/f | floor wake-ups w/p/c/f | keyed floor deliveries p/c/f | keyed floor wake-ups w/p/c/f |",
+              "| ---: | ---: | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    def roles(d, key, names, digits):
+        if not d or not d.get(key):
+            return "–"
+        v = d[key]
+        return " / ".join("–" if v.get(n) is None else f"{v[n]:.{digits}f}" for n in names)
+    pcf, wpcf = ("planner", "coordinator", "finger"), ROLES
+    for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
+        lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
+                     f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(floor, 'received_per_cycle', pcf, 1)} | "
+                     f"{roles(floor, 'wakeups_per_cycle', wpcf, 1)} | {roles(keyed, 'received_per_cycle', pcf, 1)} | "
+                     f"{roles(keyed, 'wakeups_per_cycle', wpcf, 1)} |")
+    lines += ["", "Rows with `–`: the run or floor did not connect or completed no cycle within its bounds. "
               "Discovery and failure timings: see the membership section.",
               END]
     benchlib.write_section(a.markdown, BEGIN, END, "\n".join(lines) + "\n")

@@ -1,5 +1,7 @@
 #include "palm/node/runtime.h"
 
+#include <sys/resource.h>
+
 #include <algorithm>
 #include <cstdlib>
 #include <stdexcept>
@@ -42,7 +44,27 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
   diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name);
 }
 
-Runtime::~Runtime() = default;
+Runtime::~Runtime() {
+  // The node's totals over its life, for the benchmarks (bench/cycle_bench.py reads this line) and
+  // for whoever reads the log: deliveries and wake-ups per cycle are what the transport costs. An
+  // in-memory node shares its process, so its context switches are not its own.
+  const std::uint64_t cycles = loop_.count();
+  const std::uint64_t received = counters_.received.load();
+  const auto per_cycle = [cycles](double n) { return cycles > 0 ? n / static_cast<double>(cycles) : 0.0; };
+  if (o_.backend == transport::Backend::kInMemory) {
+    Log("totals: %llu cycles, %llu samples received (%.2f a cycle)",
+        static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
+        per_cycle(static_cast<double>(received)));
+    return;
+  }
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);  // every thread of the process, the middleware's too
+  const long switches = u.ru_nvcsw + u.ru_nivcsw;
+  Log("totals: %llu cycles, %llu samples received (%.2f a cycle), %ld context switches (%.1f a "
+      "cycle)",
+      static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
+      per_cycle(static_cast<double>(received)), switches, per_cycle(static_cast<double>(switches)));
+}
 
 void Runtime::Incompatible(const char* side, const char* topic,
                            const transport::IncompatibleQos& q) {

@@ -119,6 +119,7 @@ struct Counters {
   std::atomic<std::uint64_t> rejected{0};        // samples the node's listeners refused
   std::atomic<std::uint64_t> stage_rejected{0};  // inputs the node's stage refused (its own count)
   std::atomic<std::uint64_t> incompatible_qos{0};
+  std::atomic<std::uint64_t> received{0};  // samples delivered to the node's readers (Runtime::Reader)
   std::atomic<std::uint32_t> live_fingers{0};
 
   /// Every refusal, the listeners' and the stage's: they refuse different samples, so the sum.

@@ -150,6 +150,7 @@ class Runtime {
   std::unique_ptr<transport::Reader<M>> Reader(const Topic<M>& t, Handlers<M> h, ReadAs as = {}) {
     transport::ReaderCallbacks<M> cb;
     cb.on_data = [this, h, t](const M& m, const transport::SampleInfo&) {
+      counters_.received.fetch_add(1, std::memory_order_relaxed);
       if (h.filter && !h.filter(m)) return;
       if (!AllFinite(m)) {
         if constexpr (requires { m.finger_id; }) {
