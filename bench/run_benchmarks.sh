@@ -4,9 +4,9 @@
 # BUILD_DIR defaults to build/, OUT_DIR to out/bench/ (the JSON of each binary); the plot goes to docs/benchmarks.png.
 # Bounded time: each level benchmark runs >= MIN_TIME s (default 0.5) per case, the floor 5000
 # round trips per transport (at most 30 s each), the distributed cycle 36 runs of 5 s worth of
-# steps (at most 9.5 s of wall time from the first step) each followed by its chain floor
-# (palm_chain_floor, 2 s), and the membership timings (3 cases of 20 SIGTERM + 20 SIGKILL
-# repetitions, at most 75 s each); the whole suite takes about 13 minutes. CYCLE=0 / MEMBERSHIP=0
+# steps (at most 9.5 s of wall time from the first step) each followed by its two chain floors
+# (palm_chain_floor per-finger and keyed, 2 s each), and the membership timings (3 cases of 20
+# SIGTERM + 20 SIGKILL repetitions, at most 75 s each); the whole suite takes about 17 minutes. CYCLE=0 / MEMBERSHIP=0
 # skip the last two.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -40,8 +40,8 @@ if [ "${CYCLE:-1}" != "0" ] || [ "${MEMBERSHIP:-1}" != "0" ]; then
   cmake --build "$build" -j2 --target palm_world palm_planner_node palm_coordinator_node palm_finger \
     palm_chain_floor palm_membership_probe
 fi
-# The distributed cycle (the node set in realtime, 36 configurations, each beside its chain floor;
-# about 7 minutes); CYCLE=0 skips it.
+# The distributed cycle (the node set in realtime, 36 configurations, each beside its chain floors;
+# about 11 minutes); CYCLE=0 skips it.
 if [ "${CYCLE:-1}" != "0" ]; then
   "$python" "$root/bench/cycle_bench.py" --build "$build" --markdown "$root/BENCHMARKS.md"
 fi

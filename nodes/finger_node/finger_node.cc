@@ -144,6 +144,7 @@ struct FingerNode::Impl {
              [this](const msg::FingerCommand& c) {
                supervisor_.OnCommand(c, std::chrono::steady_clock::now());
              },
+         .after_sample = [this](const msg::FingerCommand&) { AnswerOrWake(); },
          .on_deadline_missed =
              [this](const msg::FingerCommand* key) {
                // One event per missed period of this finger's own instance; another finger's
@@ -156,12 +157,21 @@ struct FingerNode::Impl {
   }
 
   int Run();
-  void Cycle(const core::FingerSupervisor::Decision& d);
+  /// On a listener thread, right after an input: the cycle's answer from the receive path when
+  /// --answer-from-listener is on (no thread hand-off), else the loop is woken to give it.
+  void AnswerOrWake();
+  /// One cycle's answer, under cycle_mutex_. On the loop thread (not `from_listener`) it reports
+  /// the diagnostics too; a listener's cycle makes no entity call beyond its writes.
+  void Cycle(const core::FingerSupervisor::Decision& d, bool from_listener = false);
   void Leave();
   bool ClaimId();
   void OnOwnIdClaimed(const msg::FingerDescriptor& d);
 
   FingerOptions o_;
+  // One cycle at a time, whichever thread gives it (the loop, or a listener answering from the
+  // receive path); taken before rt_.mutex(), never while holding it.
+  std::mutex cycle_mutex_;
+  bool leaving_ = false;  // under cycle_mutex_: the leave sequence runs, no more answers
   hand::FingerStage stage_;
   std::atomic<bool> yield_{false};  // another process keeps this id: leave (exit status 1)
   bool refused_ = false;            // not started: another process held the id
@@ -231,7 +241,13 @@ int FingerNode::Impl::Run() {
                  supervisor_.OnJoints(js);
                }
              }
-             rt_.Notify();
+             // A hardware plant calls from its own reader thread, which must not write to the
+             // plant itself: the loop answers those.
+             if (plant_->kind() == msg::FingerKind::kSimulated) {
+               AnswerOrWake();
+             } else {
+               rt_.Notify();
+             }
            },
        .on_health =
            [this](const plant::Health& h) {
@@ -255,13 +271,22 @@ int FingerNode::Impl::Run() {
     {
       std::unique_lock lock(rt_.mutex());
       rt_.WaitFor(lock, 0.05, [&] { return supervisor_.HasWork(); });
-      const auto now = std::chrono::steady_clock::now();
-      d = supervisor_.Decide(now);
-      reannounce = supervisor_.ShouldReannounce(now);
-      if (reannounce) supervisor_.OnAnnounced(now);
+    }
+    rt_.CheckStall();  // outside cycle_mutex_: a listener may wait for it while holding its reader
+    {
+      std::lock_guard cycle(cycle_mutex_);
+      {
+        std::unique_lock lock(rt_.mutex());
+        const auto now = std::chrono::steady_clock::now();
+        d = supervisor_.Decide(now);
+        reannounce = supervisor_.ShouldReannounce(now);
+        if (reannounce) supervisor_.OnAnnounced(now);
+      }
+      Cycle(d);
     }
     if (reannounce) {
-      // Removed at its lease (paused, cut off) or not yet taken in: ask back in.
+      // Removed at its lease (paused, cut off) or not yet taken in: ask back in. Outside
+      // cycle_mutex_ (the descriptor reaches this node's own claims reader too).
       descriptor.stamp_ns = node::NowNs();
       descriptor_writer_->Write(descriptor);
       if (++reannouncements_ <= 3 || reannouncements_ % 100 == 0) {
@@ -269,10 +294,31 @@ int FingerNode::Impl::Run() {
                   static_cast<unsigned long long>(reannouncements_));
       }
     }
-    Cycle(d);
+  }
+  {
+    std::lock_guard cycle(cycle_mutex_);
+    leaving_ = true;
   }
   Leave();
   return yield_ ? 1 : 0;
+}
+
+void FingerNode::Impl::AnswerOrWake() {
+  // The in-memory transport calls listeners on the writer's thread, synchronously: an answer from
+  // there would run the next node's cycle inside the writer's, so its nodes are woken instead.
+  if (!o_.answer_from_listener || rt_.options().backend == transport::Backend::kInMemory) {
+    rt_.Notify();
+    return;
+  }
+  std::lock_guard cycle(cycle_mutex_);
+  if (leaving_ || rt_.stopping()) return;
+  core::FingerSupervisor::Decision d;
+  {
+    std::lock_guard lock(rt_.mutex());
+    if (!supervisor_.HasWork()) return;  // the loop took it first
+    d = supervisor_.Decide(std::chrono::steady_clock::now());
+  }
+  Cycle(d, /*from_listener=*/true);
 }
 
 // Waits up to kClaimWindow after the descriptor reader was made for another live incarnation of
@@ -325,7 +371,7 @@ void FingerNode::Impl::OnOwnIdClaimed(const msg::FingerDescriptor& d) {
   rt_.Notify();
 }
 
-void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
+void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, bool from_listener) {
   using core::FingerPhase;
   if (d.phase_changed) {
     switch (d.phase) {
@@ -377,7 +423,7 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d) {
   }
   rt_.counters().stage_rejected = stage_.rejected();
   if (d.sense || d.act) rt_.CycleDone(start);
-  rt_.Tick(d.joints.step);
+  if (!from_listener) rt_.TickDiagnostics(d.joints.step);  // the loop comes round every 50 ms
 }
 
 void FingerNode::Impl::Leave() {

@@ -5,7 +5,7 @@ target_link_libraries(palm_node PUBLIC palm_transport palm_messages palm_node_co
   PRIVATE palm_hand palm_warnings)
 
 if(BUILD_TESTING)
-  add_executable(palm_node_tests tests/finger_inbox_test.cc)
+  add_executable(palm_node_tests tests/finger_inbox_test.cc tests/runtime_wake_test.cc)
   target_link_libraries(palm_node_tests PRIVATE palm_node GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_node_tests PROPERTIES LABELS unit)
 endif()

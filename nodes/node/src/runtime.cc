@@ -90,6 +90,11 @@ void Runtime::CycleDone(core::TimePoint start) {
 }
 
 void Runtime::Tick(std::uint64_t step) {
+  CheckStall();
+  TickDiagnostics(step);
+}
+
+void Runtime::CheckStall() {
   // A loop that did not come round for half the participant lease (1 s in palm's profiles) was
   // stalled (a frozen process, a host stall): the peers may have removed this participant, so its
   // endpoints are announced again (see transport::Participant::Reannounce).
@@ -99,8 +104,9 @@ void Runtime::Tick(std::uint64_t step) {
     participant_->Reannounce();
   }
   last_tick_ = now;
-  diagnostics_->Tick(step, loop_, counters_);
 }
+
+void Runtime::TickDiagnostics(std::uint64_t step) { diagnostics_->Tick(step, loop_, counters_); }
 
 void Runtime::Report(std::uint64_t step) { diagnostics_->Publish(step, loop_, counters_); }
 

@@ -72,8 +72,13 @@ struct Handlers {
   /// Runs first, on the listener thread without the node's lock: false drops the sample silently
   /// (e.g. another finger's instance) or after handling it itself.
   std::function<bool(const M&)> filter;
-  /// A valid sample (every value finite), under the node's lock; the node's loop is woken after.
+  /// A valid sample (every value finite), under the node's lock; the node's loop is woken after
+  /// (unless `after_sample` is set).
   std::function<void(const M&)> on_sample;
+  /// When set: runs after on_sample on the listener thread, without the node's lock, in place of
+  /// waking the node's loop. A node whose answer is short gives it here, from the receive path,
+  /// with no thread hand-off (it wakes its loop itself when it does not answer).
+  std::function<void(const M&)> after_sample;
   /// The instance with these key fields ended (not under the lock).
   std::function<void(const M& key, transport::InstanceEnd)> on_instance_end;
   /// A requested deadline missed, under the node's lock; `key` null when the instance is not
@@ -109,12 +114,19 @@ class Runtime {
 
   /// Waits under `lock` until `pred` holds, the node must stop, or `until`. Returns pred's value
   /// (true as well when stopping). A listener that threw ends the node here: its exception is
-  /// rethrown on this thread.
+  /// rethrown on this thread. While it waits, a reader's listener that stored a sample evaluates
+  /// the same predicate under the same lock and wakes the waiter only when it holds: a sample that
+  /// completes nothing (one finger's state of eight) costs no wake-up of the loop.
   template <class Pred>
   bool WaitUntil(std::unique_lock<std::mutex>& lock, core::TimePoint until, Pred pred) {
-    const bool ok = cv_.wait_until(lock, until, [&] {
+    auto ready = [&] {
       return stopping() || participant_->listener_errors() > listener_errors_seen_ || pred();
-    });
+    };
+    const Waiting previous = waiting_;
+    waiting_ = {[](const void* f) { return (*static_cast<const decltype(ready)*>(f))(); }, &ready,
+                previous.depth + 1};
+    const bool ok = cv_.wait_until(lock, until, ready);
+    waiting_ = previous;
     CheckListeners(lock);
     return ok;
   }
@@ -173,11 +185,17 @@ class Runtime {
         return;
       }
       if (!h.on_sample) return;
+      bool wake = false;
       {
         std::lock_guard lock(mutex_);
         h.on_sample(m);
+        wake = WaiterReady();
       }
-      cv_.notify_all();
+      if (h.after_sample) {
+        h.after_sample(m);
+      } else if (wake) {
+        cv_.notify_all();
+      }
     };
     if (h.on_instance_end) cb.on_instance_end = h.on_instance_end;
     cb.on_deadline_missed = [this, h](const M* key, const transport::StatusCount& c) {
@@ -201,6 +219,14 @@ class Runtime {
   void CycleDone(core::TimePoint start);
   /// Publishes the diagnostics when a second has passed (call from the node's loop).
   void Tick(std::uint64_t step);  // also: a stall past half the lease re-announces the endpoints
+  /// Tick() in its two halves, for a node whose cycles run on listener threads too (palm_finger
+  /// answering from the receive path). The stall check re-announces the endpoints (entity calls
+  /// that take the middleware's discovery locks): on the loop thread only, never from a listener
+  /// nor under a lock a listener waits for (Fast DDS 2.9 deadlocked so: a listener holding its
+  /// reader's lock waited for discovery, the discovery thread for that reader's lock).
+  void CheckStall();
+  /// The diagnostics half: under whatever serializes the node's cycles (it reads loop()).
+  void TickDiagnostics(std::uint64_t step);
   /// Publishes the diagnostics now.
   void Report(std::uint64_t step);
   /// The node's health as last reported (the world prints its own in its table).
@@ -224,6 +250,20 @@ class Runtime {
     }
     return e;
   }
+  // The loop's current wait (under mutex_): its predicate, called through `call`. One thread, the
+  // node's loop, waits at a time; a wait nested in another's predicate (none is) would make every
+  // sample wake (depth > 1).
+  struct Waiting {
+    bool (*call)(const void*) = nullptr;
+    const void* pred = nullptr;
+    int depth = 0;
+  };
+  /// Under mutex_: whether a sample just stored must wake the waiter. Nobody waiting: no (the loop
+  /// checks its predicate under the lock before it waits).
+  bool WaiterReady() const {
+    if (waiting_.depth == 0) return false;
+    return waiting_.depth > 1 || waiting_.call(waiting_.pred);
+  }
   void Incompatible(const char* side, const char* topic, const transport::IncompatibleQos& q);
   void CheckListeners(std::unique_lock<std::mutex>& lock);
 
@@ -234,6 +274,7 @@ class Runtime {
   std::function<bool()> stop_;
   std::mutex mutex_;
   std::condition_variable cv_;
+  Waiting waiting_;  // under mutex_
   Counters counters_;
   LoopStats loop_;
   std::uint64_t listener_errors_seen_ = 0;
