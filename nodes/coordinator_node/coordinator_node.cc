@@ -114,7 +114,7 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
   const auto action = sequencer_.OnWrench(wrench.step);
   if (action == core::WrenchSequencer::Action::kIgnore) return;
   const bool again = action == core::WrenchSequencer::Action::kAgain;
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = rt_.CycleStart();
   ApplyMembership();
   msg::ObjectState object;
   {

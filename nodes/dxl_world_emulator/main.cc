@@ -144,7 +144,7 @@ int Run(int argc, char** argv) {
   while (!rt.stopping()) {
     const palm::bridge::ReadResult r =
         pty.Read(buf.data(), buf.size(), std::chrono::microseconds(1000));
-    const auto cycle_start = SteadyClock::now();
+    const auto cycle_start = rt.CycleStart();
     const double t = seconds();
     bool publish = false;
     palm::msg::FingerActuation a;

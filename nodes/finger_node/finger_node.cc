@@ -391,7 +391,7 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, bool fro
         break;
     }
   }
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = rt_.CycleStart();
   // A repeated input (the world resending a step in lockstep) gets the same answer again.
   if (d.sense) {
     if (!state_.Holds(d.joints.step)) {

@@ -165,7 +165,7 @@ int Run(int argc, char** argv) {
   std::uint64_t trips_seen = 0;
   while (!rt.stopping()) {
     board.Poll();
-    const auto cycle_start = std::chrono::steady_clock::now();
+    const auto cycle_start = rt.CycleStart();
     const std::array<double, modbot::kJoints> tau = board.applied_torque();
     const std::uint64_t commands = board.stats().commands;
     bool publish = false;

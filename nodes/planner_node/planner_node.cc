@@ -38,7 +38,7 @@ struct PlannerNode::Impl {
           continue;
         }
       }
-      const auto start = std::chrono::steady_clock::now();
+      const auto start = rt_.CycleStart();
       // A repeated state (the world resending a step in lockstep) gets the same answer again.
       if (!wrench_.Holds(object.step)) {
         msg::ObjectReference reference;

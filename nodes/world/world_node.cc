@@ -157,6 +157,8 @@ struct WorldNode::Impl {
   core::RealtimeTicker ticker_;
   msg::ObjectState object_;
   std::vector<msg::JointState> joints_;
+  std::vector<std::uint32_t> ids_;                // the live fingers of the step (reused)
+  std::vector<msg::FingerActuation> apply_;       // the actuations it applies (reused)
   hand::StepSample sample_;
   std::vector<msg::FingerState> record_states_;
   std::vector<msg::FingerCommand> record_commands_;
@@ -204,7 +206,7 @@ int WorldNode::Impl::Run() {
             rt_.period(), rt_.deadline());
   auto tick_start = SteadyClock::now();
   for (long k = 0; k < steps && !rt_.stopping(); ++k) {
-    const auto cycle_start = SteadyClock::now();
+    const auto cycle_start = rt_.CycleStart();
     ApplyMembership();
     Publish(/*repeat=*/false);
     if (k == 0) {
@@ -289,12 +291,11 @@ void WorldNode::Impl::Publish(bool repeat) {
     object_ = stage_.Object();
     object_.stamp_ns = node::NowNs();
     joints_.clear();
-    std::vector<std::uint32_t> ids;
     {
       std::lock_guard lock(rt_.mutex());
-      ids = book_.ids();
+      book_.Ids(&ids_);
     }
-    for (std::uint32_t id : ids) {
+    for (std::uint32_t id : ids_) {
       joints_.push_back(stage_.Joints(id));
       joints_.back().stamp_ns = object_.stamp_ns;
     }
@@ -355,12 +356,11 @@ bool WorldNode::Impl::CollectRealtime(core::TimePoint until) {
 }
 
 void WorldNode::Impl::ApplyActuation() {
-  std::vector<msg::FingerActuation> apply;
   {
     std::lock_guard lock(rt_.mutex());
-    apply = book_.ToApply(stage_.step(), &current_actuations_, &late_actuations_);
+    book_.ToApply(stage_.step(), &current_actuations_, &late_actuations_, &apply_);
   }
-  for (const auto& a : apply) {
+  for (const auto& a : apply_) {
     if (!stage_.Apply(a)) ++rt_.counters().rejected;
   }
 }

@@ -50,7 +50,7 @@ TEST(ContactForceQpAllocationTest, ActiveSetSolveAllocatesNothing) {
 
 // The counter works: NLopt's SLSQP allocates its workspace inside every solve.
 TEST(ContactForceQpAllocationTest, SlsqpSolveAllocatesAndIsCounted) {
-  if (PALM_BENCH_COUNT_NEW_ONLY) GTEST_SKIP() << "under a sanitizer NLopt's malloc is not counted";
+  if (PALM_ALLOC_COUNT_NEW_ONLY) GTEST_SKIP() << "under a sanitizer NLopt's malloc is not counted";
   ContactForceQpSettings s;
   s.solver = QpSolver::kSlsqp;
   ContactForceQp qp(s);

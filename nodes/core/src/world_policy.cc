@@ -19,9 +19,14 @@ void ActuationBook::Leave(std::uint32_t id) { fingers_.erase(id); }
 
 std::vector<std::uint32_t> ActuationBook::ids() const {
   std::vector<std::uint32_t> out;
-  out.reserve(fingers_.size());
-  for (const auto& [id, f] : fingers_) out.push_back(id);
+  Ids(&out);
   return out;
+}
+
+void ActuationBook::Ids(std::vector<std::uint32_t>* out) const {
+  out->clear();
+  out->reserve(fingers_.size());
+  for (const auto& [id, f] : fingers_) out->push_back(id);
 }
 
 ActuationBook::Accepted ActuationBook::OnActuation(const msg::FingerActuation& a, TimePoint) {
@@ -71,6 +76,13 @@ std::vector<std::uint32_t> ActuationBook::Missing(std::uint64_t k, bool first) c
 std::vector<msg::FingerActuation> ActuationBook::ToApply(std::uint64_t k, std::uint64_t* current,
                                                          std::uint64_t* late) const {
   std::vector<msg::FingerActuation> out;
+  ToApply(k, current, late, &out);
+  return out;
+}
+
+void ActuationBook::ToApply(std::uint64_t k, std::uint64_t* current, std::uint64_t* late,
+                            std::vector<msg::FingerActuation>* out) const {
+  out->clear();
   const std::uint64_t fresh_steps = s_.FreshSteps();
   for (const auto& [id, f] : fingers_) {
     if (!f.has_actuation) continue;
@@ -83,9 +95,8 @@ std::vector<msg::FingerActuation> ActuationBook::ToApply(std::uint64_t k, std::u
     } else {
       ++*late;
     }
-    out.push_back(f.actuation);
+    out->push_back(f.actuation);
   }
-  return out;
 }
 
 LockstepCollector::Action LockstepCollector::Next(TimePoint now, bool complete) {

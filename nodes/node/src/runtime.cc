@@ -8,7 +8,15 @@
 
 #include "palm/hand/descriptor.h"
 
+// Defined by the counting allocator of the node executables (nodes/node/src/alloc_count.cc); weak:
+// a binary without it (a test linking palm_node) counts nothing.
+extern "C" std::uint64_t palm_alloc_thread_count() __attribute__((weak));
+
 namespace palm::node {
+namespace {
+bool AllocationsCounted() { return palm_alloc_thread_count != nullptr; }
+std::uint64_t ThreadAllocations() { return AllocationsCounted() ? palm_alloc_thread_count() : 0; }
+}  // namespace
 
 Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> stop,
                  std::shared_ptr<transport::InMemoryBus> bus)
@@ -64,6 +72,16 @@ Runtime::~Runtime() {
       "cycle)",
       static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
       per_cycle(static_cast<double>(received)), switches, per_cycle(static_cast<double>(switches)));
+  if (!AllocationsCounted()) return;
+  Log("allocations: %llu in the first %llu cycles, %llu in the %llu after (%.3f a cycle, at most "
+      "%llu in one)",
+      static_cast<unsigned long long>(warm_allocations_),
+      static_cast<unsigned long long>(std::min(cycles, kWarmCycles)),
+      static_cast<unsigned long long>(steady_allocations_),
+      static_cast<unsigned long long>(steady_cycles_),
+      steady_cycles_ > 0 ? static_cast<double>(steady_allocations_) / static_cast<double>(steady_cycles_)
+                         : 0.0,
+      static_cast<unsigned long long>(most_allocations_));
 }
 
 void Runtime::Incompatible(const char* side, const char* topic,
@@ -85,8 +103,21 @@ void Runtime::CheckListeners(std::unique_lock<std::mutex>& lock) {
   lock.lock();
 }
 
-void Runtime::CycleDone(core::TimePoint start) {
-  loop_.Add(core::ToSeconds(std::chrono::steady_clock::now() - start));
+Runtime::CycleMark Runtime::CycleStart() const {
+  return {std::chrono::steady_clock::now(), ThreadAllocations()};
+}
+
+void Runtime::CycleDone(const CycleMark& start) {
+  loop_.Add(core::ToSeconds(std::chrono::steady_clock::now() - start.time));
+  if (!AllocationsCounted()) return;
+  const std::uint64_t n = ThreadAllocations() - start.allocations;
+  if (loop_.count() <= kWarmCycles) {
+    warm_allocations_ += n;
+    return;
+  }
+  steady_allocations_ += n;
+  ++steady_cycles_;
+  most_allocations_ = std::max(most_allocations_, n);
 }
 
 void Runtime::Tick(std::uint64_t step) {

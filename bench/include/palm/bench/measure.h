@@ -26,13 +26,13 @@
 #include <new>
 #include <vector>
 
+#include "palm/core/counting_allocator.h"  // defines the allocation functions of this binary
 #include "palm/core/quantile.h"
 
 namespace palm::bench {
 
-inline std::atomic<std::uint64_t> g_allocations{0};
-
-inline std::uint64_t Allocations() { return g_allocations.load(std::memory_order_relaxed); }
+/// Heap allocations of the whole process so far (palm/core/counting_allocator.h).
+inline std::uint64_t Allocations() { return core::alloc::Process(); }
 
 inline std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -92,96 +92,6 @@ class CallStats {
 };
 
 }  // namespace palm::bench
-
-// ---- counting allocator (one definition per binary: this header in one .cc only) ----
-// malloc, calloc, realloc and the aligned variants are interposed (glibc: the executable's
-// definitions win over libc's for every shared library too, so C libraries such as NLopt are
-// counted), and operator new/delete go through them. Every successful allocation counts once.
-
-// Under a sanitizer (which brings its own allocator) malloc is left alone and only operator new
-// counts: C libraries' allocations are then not seen.
-#if defined(__SANITIZE_THREAD__) || defined(__SANITIZE_ADDRESS__)
-#define PALM_BENCH_COUNT_NEW_ONLY 1
-#else
-#define PALM_BENCH_COUNT_NEW_ONLY 0
-#endif
-
-#if !PALM_BENCH_COUNT_NEW_ONLY
-extern "C" {
-void* __libc_malloc(std::size_t size);
-void* __libc_calloc(std::size_t n, std::size_t size);
-void* __libc_realloc(void* p, std::size_t size);
-void* __libc_memalign(std::size_t alignment, std::size_t size);
-void __libc_free(void* p);
-
-void* malloc(std::size_t size) noexcept {
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) noexcept {
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) noexcept {
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void* aligned_alloc(std::size_t alignment, std::size_t size) noexcept {
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(alignment, size);
-}
-void* memalign(std::size_t alignment, std::size_t size) noexcept {
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(alignment, size);
-}
-int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept {
-  if (alignment < sizeof(void*) || (alignment & (alignment - 1)) != 0) return 22;  // EINVAL
-  palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  void* p = __libc_memalign(alignment, size);
-  if (p == nullptr) return 12;  // ENOMEM
-  *out = p;
-  return 0;
-}
-void free(void* p) noexcept { __libc_free(p); }
-}
-#endif
-
-// GCC inlines these into callers and then sees malloc'd memory reach free() through operator
-// delete, a false -Wmismatched-new-delete (the pair below is consistent by construction).
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
-#endif
-void* operator new(std::size_t size) {
-  if (PALM_BENCH_COUNT_NEW_ONLY) palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new[](std::size_t size, const std::nothrow_t&) noexcept {
-  return std::malloc(size == 0 ? 1 : size);
-}
-void* operator new(std::size_t size, std::align_val_t align) {
-  if (PALM_BENCH_COUNT_NEW_ONLY) palm::bench::g_allocations.fetch_add(1, std::memory_order_relaxed);
-  const std::size_t a = static_cast<std::size_t>(align);
-  if (void* p = memalign(a, size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size, std::align_val_t align) { return ::operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-#if defined(__GNUC__) && !defined(__clang__)
-#pragma GCC diagnostic pop
-#endif
 
 namespace palm::bench {
 

@@ -36,6 +36,9 @@ class ActuationBook {
   bool IsLive(std::uint32_t id) const { return fingers_.count(id) != 0; }
   std::size_t size() const { return fingers_.size(); }
   std::vector<std::uint32_t> ids() const;
+  /// The same into `out` (cleared first): no allocation once `out` holds the finger set (the
+  /// world's cycle).
+  void Ids(std::vector<std::uint32_t>* out) const;
 
   enum class Accepted { kNoSuchFinger, kAccepted, kAnswersAgain };
   /// An actuation arrived at `now`. kAnswersAgain: the finger was stale and is current again.
@@ -57,6 +60,9 @@ class ActuationBook {
   /// of the last FreshSteps() steps. `current` / `late` count answers of step k and older ones.
   std::vector<msg::FingerActuation> ToApply(std::uint64_t k, std::uint64_t* current,
                                             std::uint64_t* late) const;
+  /// The same into `out` (cleared first), allocation-free once it has the capacity.
+  void ToApply(std::uint64_t k, std::uint64_t* current, std::uint64_t* late,
+               std::vector<msg::FingerActuation>* out) const;
 
  private:
   struct Finger {

@@ -215,8 +215,19 @@ class Runtime {
         ReaderEndpoint(as.deadline, t.per_finger, as.finger));
   }
 
-  /// Adds a cycle's duration to the loop statistics.
-  void CycleDone(core::TimePoint start);
+  /// A cycle's start: its time and the calling thread's heap allocations so far.
+  struct CycleMark {
+    core::TimePoint time;
+    std::uint64_t allocations = 0;
+  };
+  /// Marks the start of a cycle (on the thread that runs it).
+  CycleMark CycleStart() const;
+  /// Adds a cycle's duration to the loop statistics and, in a node executable (one with the
+  /// counting allocator, palm_alloc_count), its heap allocations on the cycle's thread to the
+  /// totals logged at the end: the first kWarmCycles apart (first samples, a finger taken in),
+  /// then the steady state's total and its most in one cycle.
+  void CycleDone(const CycleMark& start);
+  static constexpr std::uint64_t kWarmCycles = 100;
   /// Publishes the diagnostics when a second has passed (call from the node's loop).
   void Tick(std::uint64_t step);  // also: a stall past half the lease re-announces the endpoints
   /// Tick() in its two halves, for a node whose cycles run on listener threads too (palm_finger
@@ -277,6 +288,9 @@ class Runtime {
   Waiting waiting_;  // under mutex_
   Counters counters_;
   LoopStats loop_;
+  // Allocations of the cycles (the cycle's thread; serialized as the cycles are).
+  std::uint64_t warm_allocations_ = 0, steady_allocations_ = 0, steady_cycles_ = 0,
+                most_allocations_ = 0;
   std::uint64_t listener_errors_seen_ = 0;
   core::TimePoint last_tick_{};  // the loop's previous Tick (a stall check)
   // DDS entities last: destroyed first.
