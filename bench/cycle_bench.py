@@ -36,6 +36,7 @@ BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
 ROLES = ("world", "planner", "coordinator", "finger")
 # The totals line every node logs as it ends (nodes/node/src/runtime.cc).
 TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a cycle\)")
+ALLOCATIONS = re.compile(r"allocations: \d+ in the first \d+ cycles, \d+ in the \d+ after \(([0-9.]+) a cycle")
 
 
 def context_switches(pid):
@@ -122,12 +123,16 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
                 if before.get(n) is not None and after.get(n) is not None and rate > 0 else None
                 for n in before}
     t["wakeups_per_cycle"] = per_role(switches)
-    received = {}
+    received, allocations = {}, {}
     for c in nodes.children:
-        m = TOTALS.search(palm_proc.read_text(c.log_path))
+        text = palm_proc.read_text(c.log_path)
+        m = TOTALS.search(text)
         # per step the world ran (a finger's own loop runs once per sample it answers)
         received[c.name] = int(m.group(2)) / t["steps"] if m and t["steps"] > 0 else None
+        a = ALLOCATIONS.search(text)  # per cycle of the node's own, after its first 100
+        allocations[c.name] = float(a.group(1)) if a else None
     t["received_per_cycle"] = per_role(received)
+    t["allocations_per_cycle"] = per_role(allocations)
     return t
 
 
@@ -279,10 +284,14 @@ def main(argv):
               "middleware's too, from /proc/PID/task/*/status) per step actually run (nodes: from 20% "
               "to 80% of the run; floors: over the measured steps). World, planner, coordinator, "
               "finger, in that order (the floors' world-like process reads no delivery count; palm_world "
-              "also reads every finger's state and command, for its membership book and recording).", "",
+              "also reads every finger's state and command, for its membership book and recording). "
+              "`allocations`: heap allocations per cycle of each node after its first 100 cycles, on "
+              "the thread that ran the cycle (the `allocations:` line each node logs; the "
+              "middleware's own allocations inside a write from the cycle count too).", "",
               "| rate | fingers | DDS | reliability | node deliveries w/p/c/f | node wake-ups w/p/c/f "
-              "| floor deliveries p/c/f | floor wake-ups w/p/c/f | keyed floor deliveries p/c/f | keyed floor wake-ups w/p/c/f |",
-              "| ---: | ---: | --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| node allocations w/p/c/f | floor deliveries p/c/f | floor wake-ups w/p/c/f "
+              "| keyed floor deliveries p/c/f | keyed floor wake-ups w/p/c/f |",
+              "| ---: | ---: | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
     def roles(d, key, names, digits):
         if not d or not d.get(key):
             return "–"
@@ -291,7 +300,8 @@ def main(argv):
     pcf, wpcf = ("planner", "coordinator", "finger"), ROLES
     for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
         lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
-                     f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(floor, 'received_per_cycle', pcf, 1)} | "
+                     f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(t, 'allocations_per_cycle', wpcf, 2)} | "
+                     f"{roles(floor, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(floor, 'wakeups_per_cycle', wpcf, 1)} | {roles(keyed, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(keyed, 'wakeups_per_cycle', wpcf, 1)} |")
     lines += ["", "Rows with `–`: the run or floor did not connect or completed no cycle within its bounds. "
