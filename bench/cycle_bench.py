@@ -179,10 +179,16 @@ def main(argv):
     p.add_argument("--quick", action="store_true", help="only 3 and 8 fingers, reliable")
     p.add_argument("--only", default="", help="RATE:FINGERS:MIX subset, e.g. 200:3: (a try-out)")
     p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
+    p.add_argument("--rates", default="200,1000", help="control rates [Hz], comma-separated")
+    p.add_argument("--counts", default="", help="finger counts, comma-separated (default 3,8,16)")
+    p.add_argument("--section", default="",
+                   help="write a section of its own (<!-- cycle:NAME:begin -->), e.g. a long run, "
+                        "instead of the main table")
+    p.add_argument("--title", default="The distributed cycle (realtime)")
     a = p.parse_args(argv)
     STOP.install()
-    rates = [(200, 0.005), (1000, 0.001)]
-    counts = [3, 8] if a.quick else [3, 8, 16]
+    rates = [(int(r), 1.0 / int(r)) for r in a.rates.split(",")]
+    counts = [int(c) for c in a.counts.split(",")] if a.counts else ([3, 8] if a.quick else [3, 8, 16])
     mixes = ["fastdds", "cyclone", "mixed"]
     if a.only:  # e.g. "200:3:cyclone" (rate:fingers:mix, each part optional)
         want = (a.only.split(":") + ["", "", ""])[:3]
@@ -225,8 +231,13 @@ def main(argv):
                               + (json.dumps(floor) if floor else "no result") + " keyed floor: "
                               + (json.dumps(keyed) if keyed else "no result"), flush=True)
     load = open("/proc/loadavg").read().split()[:3]
-    lines = [BEGIN, "## The distributed cycle (realtime)", "",
-             "Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
+    begin, end = (BEGIN, END) if not a.section else (f"<!-- cycle:{a.section}:begin -->",
+                                                      f"<!-- cycle:{a.section}:end -->")
+    lines = [begin, ("## " if not a.section else "### ") + a.title, "",
+             ("Command: `/usr/bin/python3 bench/cycle_bench.py` (part of `bash bench/run_benchmarks.sh`). "
+              if not a.section else
+              f"Command: `/usr/bin/python3 bench/cycle_bench.py {' '.join(argv)}` (not part of "
+              "`bash bench/run_benchmarks.sh`: a longer run of a few rows). ") +
              f"Each run: {a.seconds:g} s worth of steps at the rate (stopped after {a.seconds * 1.5 + 2:g} s of "
              "wall time from the first step when the set cannot keep the rate: see `rate`), all nodes on "
              "this machine over 127.0.0.1, a hold scenario with that many fingers, each finger's "
@@ -276,7 +287,7 @@ def main(argv):
         lines += ["", f"Cycle p50 within 3x of the UDP floor of the same run: {met} of {len(with_udp)} rows. "
                   f"1 kHz with 8 fingers at >= 990 steps/s, p99 < 1 ms and p50 within 3x of UDP: {full} of "
                   f"{sum(1 for r in with_udp if r[0] == 1000 and r[1] == 8)} rows."]
-    lines += ["", "### What a cycle costs: deliveries and wake-ups", "",
+    lines += ["", ("### " if not a.section else "#### ") + "What a cycle costs: deliveries and wake-ups", "",
               "Per cycle, by role (fingers: the mean over the finger processes). `deliveries`: samples "
               "delivered to a process's readers per cycle (nodes: the `totals:` line each node logs as "
               "it ends, samples received over the steps the world ran; floors: each child's count over the steps it "
@@ -306,8 +317,8 @@ def main(argv):
                      f"{roles(keyed, 'wakeups_per_cycle', wpcf, 1)} |")
     lines += ["", "Rows with `–`: the run or floor did not connect or completed no cycle within its bounds. "
               "Discovery and failure timings: see the membership section.",
-              END]
-    benchlib.write_section(a.markdown, BEGIN, END, "\n".join(lines) + "\n")
+              end]
+    benchlib.write_section(a.markdown, begin, end, "\n".join(lines) + "\n")
     return 0
 
 
