@@ -212,7 +212,9 @@ class Hold : public Realtime {
     const double join = Seconds(*observer.Finger(3).first_command - start);
     std::printf("[ measure  ] join (%s finger): process start to first command %.3f s\n",
                 finger_dds, join);
-    EXPECT_LT(join, 1.0);
+    EXPECT_LT(join, 1.0) << "the finger's first command came " << join
+                         << " s after its process started\n"
+                         << nodes.Logs();
     ExpectNotDropped(nodes);
   }
 };
