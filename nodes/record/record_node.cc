@@ -24,9 +24,11 @@
 
 #include "palm/cdr.h"
 #include "palm/core/flags.h"
+#include "palm/core/json.h"
 #include "palm/messages.h"
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
+#include "palm/record/summary.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
@@ -161,14 +163,12 @@ int Main(int argc, char** argv) {
   }
   r.Close();
   const std::string error = r.error();
-  std::printf("{\"palm_record\":{\"out\":\"%s\",\"messages\":%llu,\"chunks\":%u,\"per_topic\":{",
-              out.c_str(), static_cast<unsigned long long>(writer.messages()), writer.chunks());
-  bool first = true;
-  for (const auto& [topic, n] : r.counts()) {
-    std::printf("%s\"%s\":%llu", first ? "" : ",", topic.c_str(), static_cast<unsigned long long>(n));
-    first = false;
-  }
-  std::printf("}}}\n");
+  core::JsonWriter j;
+  j.BeginObject().Key("palm_record").BeginObject();
+  j.Field("out", out).Field("messages", writer.messages()).Field("chunks", writer.chunks());
+  record::PerTopicCounts(j, r.counts());
+  j.EndObject().EndObject();
+  std::printf("%s\n", j.str().c_str());
   if (!error.empty()) {
     std::fprintf(stderr, "palm_record: error: %s\n", error.c_str());
     return 1;

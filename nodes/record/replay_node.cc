@@ -29,8 +29,10 @@
 
 #include "palm/cdr.h"
 #include "palm/core/flags.h"
+#include "palm/core/json.h"
 #include "palm/messages.h"
 #include "palm/record/mcap_reader.h"
+#include "palm/record/summary.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
@@ -211,14 +213,12 @@ int Main(int argc, char** argv) {
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  std::printf("{\"palm_replay\":{\"messages\":%llu,\"refused\":%llu,\"seconds\":%.3f,\"per_topic\":{",
-              static_cast<unsigned long long>(sent), static_cast<unsigned long long>(refused), seconds);
-  bool first = true;
-  for (const auto& [t, n] : counts) {
-    std::printf("%s\"%s\":%llu", first ? "" : ",", t.c_str(), static_cast<unsigned long long>(n));
-    first = false;
-  }
-  std::printf("}}}\n");
+  core::JsonWriter j;
+  j.BeginObject().Key("palm_replay").BeginObject();
+  j.Field("messages", sent).Field("refused", refused).Field("seconds", seconds);
+  record::PerTopicCounts(j, counts);
+  j.EndObject().EndObject();
+  std::printf("%s\n", j.str().c_str());
   std::fflush(stdout);
   // A linger for the last samples' repairs before the writers go (the transport seam has no wait
   // for acknowledgments yet).
