@@ -105,6 +105,17 @@ int main(int argc, char** argv) {
     flags.Add("--contact-leave-gap", "M",
               "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.0015)",
               [&](const std::string& v) { o.contact.leave_gap = metres("--contact-leave-gap", v); });
+    flags.Add("--contact-max-normal-speed", "V",
+              "and starts touching only while moving along the object's normal no faster than "
+              "this, (0, 10] m/s (default 0.05)",
+              [&](const std::string& v) {
+                const double speed = palm::core::ParseDouble("--contact-max-normal-speed", v);
+                if (!(speed > 0.0 && speed <= 10.0)) {
+                  throw std::invalid_argument(
+                      "--contact-max-normal-speed: expected m/s in (0, 10], got " + v);
+                }
+                o.contact.max_normal_speed = speed;
+              });
     flags.Add("--plant-config", "FILE", "dynamixel: the finger's servo config (YAML)",
               [&](const std::string& v) {
               palm::core::CheckConfigFile(v);

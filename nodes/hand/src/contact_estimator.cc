@@ -14,6 +14,9 @@ void ContactEstimatorSettings::Validate() const {
   if (!std::isfinite(enter_gap) || enter_gap < 0.0) bad("enter_gap", "must be finite and >= 0");
   if (!std::isfinite(leave_gap) || leave_gap < enter_gap) bad("leave_gap", "must be >= enter_gap");
   if (!std::isfinite(max_age_s) || max_age_s <= 0.0) bad("max_age_s", "must be finite and > 0");
+  if (!std::isfinite(max_normal_speed) || max_normal_speed <= 0.0) {
+    bad("max_normal_speed", "must be finite and > 0");
+  }
 }
 
 ContactEstimator::ContactEstimator(sim::ObjectShape shape, double finger_radius,
@@ -50,6 +53,7 @@ void ContactEstimator::Estimate(msg::JointState* js, std::int64_t now_ns) {
   const Eigen::Vector2d body(c * d.x() + s * d.y(), -s * d.x() + c * d.y());  // Rᵀ d
   double gap;
   double theta = theta_;
+  double normal_speed = 0.0;  // [m/s] the sphere's, along the outward normal, relative to the surface
   if (body.norm() > shape_.MaxRadius() + radius_ + s_.leave_gap) {
     gap = body.norm() - shape_.MaxRadius() - radius_;  // a lower bound: far enough
   } else {
@@ -57,9 +61,20 @@ void ContactEstimator::Estimate(msg::JointState* js, std::int64_t now_ns) {
         touching_ ? shape_.ClosestPointNear(body, theta_) : shape_.ClosestPoint(body);
     gap = cp.signed_distance - radius_;
     theta = cp.theta;
+    const Eigen::Vector2d n(c * cp.normal.x() - s * cp.normal.y(), s * cp.normal.x() + c * cp.normal.y());
+    const Eigen::Vector2d r(c * cp.point.x() - s * cp.point.y(), s * cp.point.x() + c * cp.point.y());
+    const Eigen::Vector2d surface(object_->vx - object_->omega * r.y(),
+                                  object_->vy + object_->omega * r.x());
+    const Eigen::Vector2d v(js->endpoint_velocity[0], js->endpoint_velocity[1]);
+    if (v.allFinite() && surface.allFinite()) normal_speed = (v - surface).dot(n);
   }
   const bool was = touching_;
-  touching_ = touching_ ? gap <= s_.leave_gap : gap <= s_.enter_gap;
+  if (touching_) {
+    touching_ = gap <= s_.leave_gap;
+  } else if (gap <= s_.enter_gap) {
+    touching_ = std::abs(normal_speed) <= s_.max_normal_speed;
+    if (!touching_) ++too_fast_;
+  }
   if (touching_ && !was) ++onsets_;
   if (touching_) theta_ = theta;
   last_gap_ = gap;

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
+
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -74,6 +76,56 @@ TEST(ContactEstimator, LetsGoOnlyPastTheLeaveGap) {
   EXPECT_EQ(e.onsets(), 1u);
 }
 
+// A finger that arrives fast, overshoots into the boundary and bounces off touches nothing (in the
+// world its drive pulls it back, and the world reports no contact); one that comes to rest on the
+// surface, or moves with it, touches.
+TEST(ContactEstimator, AFingerPassingThroughTheGapFastStartsNoContact) {
+  ContactEstimator e(Circle(), kFingerRadius, {});
+  msg::ObjectState o = Object(0.0, 0.0, 0.0);
+  e.OnObject(o, 0);
+  const double phi = 0.7;
+  const Eigen::Vector2d n(std::cos(phi), std::sin(phi));
+  auto at = [&](double gap, double normal_speed) {
+    msg::JointState js = EndpointAt(o, phi, gap);
+    js.endpoint_velocity = {normal_speed * n.x(), normal_speed * n.y()};
+    return js;
+  };
+  msg::JointState js = at(-0.0013, -0.4);  // 1.3 mm in, still going in at 0.4 m/s
+  e.Estimate(&js, kMs);
+  EXPECT_FALSE(js.in_contact);
+  js = at(-0.0007, 0.11);  // bouncing back out
+  e.Estimate(&js, 2 * kMs);
+  EXPECT_FALSE(js.in_contact);
+  js = at(0.0004, 0.22);
+  e.Estimate(&js, 3 * kMs);
+  EXPECT_FALSE(js.in_contact);
+  EXPECT_EQ(e.too_fast(), 3u);
+  EXPECT_EQ(e.onsets(), 0u);
+  js = at(-0.0002, -0.01);  // landed: at rest on the surface
+  e.Estimate(&js, 4 * kMs);
+  EXPECT_TRUE(js.in_contact);
+  js = at(0.001, 0.3);  // a touching finger lets go by its gap only (hysteresis)
+  e.Estimate(&js, 5 * kMs);
+  EXPECT_TRUE(js.in_contact);
+  EXPECT_EQ(e.onsets(), 1u);
+
+  // Riding on an object that moves at 0.3 m/s along the normal and turns: the relative speed
+  // counts, not the finger's own.
+  ContactEstimator riding(Circle(), kFingerRadius, {});
+  o = Object(0.01, 0.02, 0.4);
+  o.vx = 0.3 * n.x();
+  o.vy = 0.3 * n.y();
+  o.omega = 3.0;
+  riding.OnObject(o, 0);
+  js = EndpointAt(o, phi, 0.0);
+  // The finger moves with the boundary point under it: the object's velocity plus ω × r.
+  const Eigen::Vector2d r = (kObjectRadius)*n;
+  js.endpoint_velocity = {o.vx - o.omega * r.y(), o.vy + o.omega * r.x()};
+  riding.Estimate(&js, kMs);
+  EXPECT_TRUE(js.in_contact);
+  EXPECT_EQ(riding.too_fast(), 0u);
+}
+
 TEST(ContactEstimator, FollowsTheObjectAsItTurns) {
   ContactEstimator e(Circle(), kFingerRadius, {});
   // The finger stays on the object's boundary at body angle 2.0 while the object turns a full turn.
@@ -135,6 +187,8 @@ TEST(ContactEstimator, BadSettingsAreRefusedByName) {
   EXPECT_NE(message({.enter_gap = 0.003, .leave_gap = 0.002}).find("leave_gap"), std::string::npos);
   EXPECT_NE(message({.enter_gap = -1.0}).find("enter_gap"), std::string::npos);
   EXPECT_NE(message({.max_age_s = 0.0}).find("max_age_s"), std::string::npos);
+  EXPECT_NE(message({.max_normal_speed = 0.0}).find("max_normal_speed"), std::string::npos);
+  EXPECT_NE(message({.max_normal_speed = NAN}).find("max_normal_speed"), std::string::npos);
   EXPECT_NE(message({}, 0.0).find("finger radius"), std::string::npos);
   EXPECT_EQ(message({}), "");
 }
