@@ -3,6 +3,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <stdexcept>
 
@@ -59,20 +60,19 @@ Runtime::~Runtime() {
   const std::uint64_t cycles = loop_.count();
   const std::uint64_t received = counters_.received.load();
   const auto per_cycle = [cycles](double n) { return cycles > 0 ? n / static_cast<double>(cycles) : 0.0; };
-  if (o_.backend == transport::Backend::kInMemory) {
-    Log("totals: %llu cycles, %llu samples received (%.2f a cycle)",
-        static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
-        per_cycle(static_cast<double>(received)));
-    return;
+  char switches[96] = "";
+  const bool own_process = o_.backend != transport::Backend::kInMemory;
+  if (own_process) {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);  // every thread of the process, the middleware's too
+    const long n = u.ru_nvcsw + u.ru_nivcsw;
+    std::snprintf(switches, sizeof(switches), ", %ld context switches (%.1f a cycle)", n,
+                  per_cycle(static_cast<double>(n)));
   }
-  rusage u{};
-  getrusage(RUSAGE_SELF, &u);  // every thread of the process, the middleware's too
-  const long switches = u.ru_nvcsw + u.ru_nivcsw;
-  Log("totals: %llu cycles, %llu samples received (%.2f a cycle), %ld context switches (%.1f a "
-      "cycle)",
+  Log("totals: %llu cycles, %llu samples received (%.2f a cycle)%s",
       static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
-      per_cycle(static_cast<double>(received)), switches, per_cycle(static_cast<double>(switches)));
-  if (!AllocationsCounted()) return;
+      per_cycle(static_cast<double>(received)), switches);
+  if (!own_process || !AllocationsCounted()) return;
   Log("allocations: %llu in the first %llu cycles, %llu in the %llu after (%.3f a cycle, at most "
       "%llu in one)",
       static_cast<unsigned long long>(warm_allocations_),
