@@ -172,6 +172,8 @@ struct FingerNode::Impl {
   // receive path); taken before rt_.mutex(), never while holding it.
   std::mutex cycle_mutex_;
   bool leaving_ = false;  // under cycle_mutex_: the leave sequence runs, no more answers
+  // --answer-from-listener: cycles run on a listener, and inputs handed to the loop (a cycle ran).
+  std::atomic<std::uint64_t> listener_answers_{0}, busy_answers_{0};
   hand::FingerStage stage_;
   std::atomic<bool> yield_{false};  // another process keeps this id: leave (exit status 1)
   bool refused_ = false;            // not started: another process held the id
@@ -300,6 +302,12 @@ int FingerNode::Impl::Run() {
     leaving_ = true;
   }
   Leave();
+  if (o_.answer_from_listener) {
+    node::Log("answers: %llu cycles on a listener, %llu inputs handed to the loop (a cycle was "
+              "running)",
+              static_cast<unsigned long long>(listener_answers_.load()),
+              static_cast<unsigned long long>(busy_answers_.load()));
+  }
   return yield_ ? 1 : 0;
 }
 
@@ -310,7 +318,16 @@ void FingerNode::Impl::AnswerOrWake() {
     rt_.Notify();
     return;
   }
-  std::lock_guard cycle(cycle_mutex_);
+  // A listener never waits for a cycle: it runs on a middleware thread that may hold the reader's
+  // lock and delivers every other reader's samples too, and the cycle it would wait for writes
+  // through the same middleware. When the loop (or another listener) is in a cycle, the loop
+  // answers this input next (the sample is stored: its wait predicate holds).
+  std::unique_lock cycle(cycle_mutex_, std::try_to_lock);
+  if (!cycle.owns_lock()) {
+    ++busy_answers_;
+    rt_.Notify();
+    return;
+  }
   if (leaving_ || rt_.stopping()) return;
   core::FingerSupervisor::Decision d;
   {
@@ -318,6 +335,7 @@ void FingerNode::Impl::AnswerOrWake() {
     if (!supervisor_.HasWork()) return;  // the loop took it first
     d = supervisor_.Decide(std::chrono::steady_clock::now());
   }
+  ++listener_answers_;
   Cycle(d, /*from_listener=*/true);
 }
 
