@@ -214,14 +214,7 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       }
     }
     bool broke = false;
-    // The contacts that hold the object up: an estimated one only once settled.
-    auto holds = [&](int s) {
-      const FingerInput& f = input.fingers[contact_index_[s]];
-      const FingerMemory* mem = Memory(f.id);
-      return !f.contact_estimated || mem == nullptr || mem->contact_steps >= settings_.settle_steps;
-    };
-    int holding = 0;
-    for (int s = 0; s < m; ++s) holding += holds(s) ? 1 : 0;
+    int holding = m;
     for (;;) {
       // The most urgent contact that wants to break (limit passed or field wins).
       int pick = -1;
@@ -237,11 +230,9 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
           best = score;
         }
       }
-      if (pick < 0 || (holds(pick) ? holding - 1 : holding) < settings_.min_holding_contacts) {
-        break;
-      }
+      if (pick < 0 || holding - 1 < settings_.min_holding_contacts) break;
       const int i = contact_index_[pick];
-      if (holds(pick)) --holding;
+      --holding;
       pending_[i] = true;
       pending_mode_[i] = commands[i].mode;
       candidate_[i] = false;

@@ -41,9 +41,7 @@ struct CoordinatorSettings {
   // sticky contact lets go instead of dragging the object tangentially. 0: the break drive as is.
   double lift_off_force = 0.0;  // [N] >= 0
   // After touching down, a finger is exempt from the edge rule for this many steps, so the grasp
-  // settles before the next finger lets go. A finger whose contact is estimated also counts
-  // among the min_holding_contacts only after them: an estimate that lasts fewer steps (a bounce,
-  // a finger hovering at the surface) never lets another finger go.
+  // settles before the next finger lets go.
   int settle_steps = 0;  // >= 0
   // With a shape: a settled finger in contact also breaks when its contact point is farther
   // than travel_limit from its chosen contact target (Fig. 5), so each finger works a sector of
@@ -66,9 +64,6 @@ struct FingerInput {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();          // endpoint [m]
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();          // endpoint [m/s]
   bool in_contact = false;                                     // touching the object
-  // The contact is an estimate (a finger without a contact sensor, e.g. on servos or a board):
-  // such a contact counts among the min_holding_contacts only once settled (settle_steps).
-  bool contact_estimated = false;
   Eigen::Vector2d contact_point = Eigen::Vector2d::Zero();     // world contact point [m]
   Eigen::Vector2d contact_normal = Eigen::Vector2d::UnitX();   // outward object normal there
   const Workspace* workspace = nullptr;                        // required, not owned
