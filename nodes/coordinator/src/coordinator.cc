@@ -36,6 +36,9 @@ void CoordinatorSettings::Validate() const {
   if (settle_steps < 0) {
     throw std::invalid_argument("CoordinatorSettings: settle_steps must be >= 0");
   }
+  if (estimated_contact_steps < 0) {
+    throw std::invalid_argument("CoordinatorSettings: estimated_contact_steps must be >= 0");
+  }
   if (!std::isfinite(travel_limit)) {
     throw std::invalid_argument("CoordinatorSettings: travel_limit must be finite");
   }
@@ -214,7 +217,15 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       }
     }
     bool broke = false;
-    int holding = m;
+    // The contacts that hold the object up: an estimated one only once it has lasted.
+    auto holds = [&](int s) {
+      const FingerInput& f = input.fingers[contact_index_[s]];
+      const FingerMemory* mem = Memory(f.id);
+      return !f.contact_estimated || mem == nullptr ||
+             mem->contact_steps >= settings_.estimated_contact_steps;
+    };
+    int holding = 0;
+    for (int s = 0; s < m; ++s) holding += holds(s) ? 1 : 0;
     for (;;) {
       // The most urgent contact that wants to break (limit passed or field wins).
       int pick = -1;
@@ -230,9 +241,11 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
           best = score;
         }
       }
-      if (pick < 0 || holding - 1 < settings_.min_holding_contacts) break;
+      if (pick < 0 || (holds(pick) ? holding - 1 : holding) < settings_.min_holding_contacts) {
+        break;
+      }
       const int i = contact_index_[pick];
-      --holding;
+      if (holds(pick)) --holding;
       pending_[i] = true;
       pending_mode_[i] = commands[i].mode;
       candidate_[i] = false;

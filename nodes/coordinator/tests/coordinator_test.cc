@@ -277,6 +277,51 @@ TEST(CoordinatorRegraspTest, TravelLimitBreaksTheFarthestSettledContactFirst) {
   EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3);
 }
 
+// A finger without a contact sensor (servos, a board) estimates its contact; an estimate that
+// just began may be a finger hovering at the surface, so it lets no other finger go until it has
+// lasted estimated_contact_steps. A sensed (simulated) contact counts at once.
+TEST(CoordinatorRegraspTest, AnEstimatedContactHoldsTheObjectUpOnlyOnceSettled) {
+  CoordinatorSettings settings = GaitSettings();
+  settings.edge_margin = 0.01;
+  settings.min_holding_contacts = 3;
+  settings.settle_steps = 5;
+  settings.estimated_contact_steps = 3;
+  CircleWorkspace right_edge(Eigen::Vector2d(kR + 0.045, 0.0), 0.05);  // finger 1 at its edge
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  CircleWorkspace top(Eigen::Vector2d(0.0, kR), 0.05);
+  for (const bool estimated : {false, true}) {
+    Coordinator coordinator(settings);
+    std::vector<FingerCommand> out(kMaxFingers);
+    CoordinatorInput in;
+    in.wrench = {0.0, 9.81, 0.0};
+    FingerInput approaching = Touching(4, M_PI / 2, &top);
+    approaching.in_contact = false;
+    approaching.position = {0.0, kR + 0.01};
+    std::vector<FingerInput> fingers = {Touching(1, 0.0, &right_edge), Touching(2, M_PI, &left),
+                                        Touching(3, -M_PI / 2, &bottom), approaching};
+    // Three settled contacts: finger 1 wants to go, but three must stay.
+    for (int step = 0; step < 8; ++step) {
+      in.fingers = fingers;
+      coordinator.Step(in, out);
+      ASSERT_EQ(out[0].mode, FingerMode::kContact) << step;
+    }
+    // Finger 4 touches down.
+    fingers[3] = Touching(4, M_PI / 2, &top);
+    fingers[3].contact_estimated = estimated;
+    int broke_after = -1;
+    for (int step = 0; step < 10 && broke_after < 0; ++step) {
+      in.fingers = fingers;
+      coordinator.Step(in, out);
+      ASSERT_EQ(out[3].mode, FingerMode::kContact) << step;
+      if (out[0].mode == FingerMode::kBreak) broke_after = step;
+    }
+    EXPECT_EQ(broke_after, estimated ? settings.estimated_contact_steps : 0)
+        << "estimated " << estimated;
+    EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3);
+  }
+}
+
 TEST(CoordinatorRegraspTest, ClearanceRemovesTheInwardDriveOfAReturningFinger) {
   const auto disc = sim::ObjectShape::FromRadii({0.0, 2.0, 4.0}, {kR, kR, kR});
   // The workspace is across the object: eq. 17 alone would spring the finger through it.

@@ -116,6 +116,8 @@ void CoordinatorStage::Step(const msg::WrenchCommand& wrench, const msg::ObjectS
     in.position = {s.position[0], s.position[1]};
     in.velocity = {s.velocity[0], s.velocity[1]};
     in.in_contact = s.in_contact;
+    // Only the simulated world senses contact; every other finger estimates it.
+    in.contact_estimated = k->descriptor.kind != msg::FingerKind::kSimulated;
     // The world applies a finger's force at its end-effector centre; the normal is the object's
     // at the contact angle.
     in.contact_point = in.position;

@@ -89,6 +89,7 @@ constexpr ConfigRange kRanges[] = {
     {"coordinator.break_lift",               0.0,     0.1,    false, "m"},
     {"coordinator.lift_off_force",           0.0,     1000.0, false, "N"},
     {"coordinator.settle_steps",             0,       1000000, false, "steps"},
+    {"coordinator.estimated_contact_steps",  0,       1000000, false, "steps"},
     {"coordinator.travel_limit",             -1.0,    1.0,    false, "m (< 0: off)"},
     {"coordinator.clearance",                0.0,     0.1,    false, "m"},
     {"coordinator.qp.regularization",        0.0,     1e3,    false, ""},
@@ -425,6 +426,7 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   s.Number("break_lift", &c->break_lift);
   s.Number("lift_off_force", &c->lift_off_force);
   s.Integer("settle_steps", &c->settle_steps);
+  s.Integer("estimated_contact_steps", &c->estimated_contact_steps);
   s.Number("travel_limit", &c->travel_limit);
   s.Number("clearance", &c->clearance);
   Section qp = s.Child("qp");

@@ -43,6 +43,12 @@ struct CoordinatorSettings {
   // After touching down, a finger is exempt from the edge rule for this many steps, so the grasp
   // settles before the next finger lets go.
   int settle_steps = 0;  // >= 0
+  // A finger whose contact is estimated (FingerInput::contact_estimated) counts among the
+  // min_holding_contacts only once it has been in contact this many steps: an estimate that
+  // lasts fewer (a finger hovering at the surface, where the world has no contact yet) never lets
+  // another finger go. Measured: 2 keeps a DYNAMIXEL finger's rotation within 2.4 mm (6 of 6);
+  // settle_steps (5) there too slowed the all-board rotation's regrasps and dropped it once in 5.
+  int estimated_contact_steps = 2;  // >= 0
   // With a shape: a settled finger in contact also breaks when its contact point is farther
   // than travel_limit from its chosen contact target (Fig. 5), so each finger works a sector of
   // the surface around its target instead of sliding on into its neighbours' (large, overlapping
@@ -64,6 +70,10 @@ struct FingerInput {
   Eigen::Vector2d position = Eigen::Vector2d::Zero();          // endpoint [m]
   Eigen::Vector2d velocity = Eigen::Vector2d::Zero();          // endpoint [m/s]
   bool in_contact = false;                                     // touching the object
+  // The contact is an estimate (a finger without a contact sensor, e.g. on servos or a board):
+  // such a contact counts among the min_holding_contacts only once it has lasted
+  // (estimated_contact_steps).
+  bool contact_estimated = false;
   Eigen::Vector2d contact_point = Eigen::Vector2d::Zero();     // world contact point [m]
   Eigen::Vector2d contact_normal = Eigen::Vector2d::UnitX();   // outward object normal there
   const Workspace* workspace = nullptr;                        // required, not owned

@@ -24,8 +24,8 @@
 //             acceleration_feedforward}, ilqg: {horizon, max_iterations, warm_start,
 //             weights: {pose, velocity, control, terminal_factor}}}
 //   coordinator: {free_damping, break_hold_steps, edge_margin, min_holding_contacts, break_lift,
-//                 lift_off_force, settle_steps, travel_limit, clearance, qp: {regularization,
-//                 wrench_weights, min_normal_force, friction_coefficient, max_evaluations}, field:
+//                 lift_off_force, settle_steps, estimated_contact_steps, travel_limit, clearance,
+//                 qp: {regularization, wrench_weights, min_normal_force, friction_coefficient, max_evaluations}, field:
 //                 {k_e, length_scale, k_s, a, k_k, break_weight}, contact_point: {lookahead_time,
 //                 blend}}
 //   reference: {kind: hold|sinusoid|circle|rotation, pose, start_time, ramp_time, amplitude,
