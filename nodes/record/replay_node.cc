@@ -5,9 +5,18 @@
 //
 //   palm_replay --in FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
 //               [--topics palm/object/state,palm/finger/joint_state,...] [--speed X]
+//               [--lockstep ANSWER_TOPIC [--resend-after S] [--step-timeout S]]
 //               [--deadline S] [--strength N] [--wait-readers N] [--wait-timeout S]
 //
 // --speed 1 (default) keeps the recorded pace, 2 twice as fast, 0 as fast as possible.
+// --lockstep T steps the replay against a live node, as palm_world steps the node set: the
+// descriptors first, then for each step k (the messages' `step` field, ascending) the replayed
+// topics' messages of step k (the first recorded of each instance), then a wait for the live
+// node's answers of step k on topic T (one per instance the recording answered at step k), sent
+// again every --resend-after (0.05 s) and given up at --step-timeout (2 s). Each answer is
+// compared with the recorded one, its stamp_ns aside (the writer's wall clock): their CDR bytes
+// equal or not. The JSON line then also holds "lockstep":{"steps":N,"answers_equal":N,
+// "answers_differ":N,"answers_missing":N,"resends":N,"first_difference":"..."}.
 // --deadline S is the DEADLINE offered on per-cycle topics (default 0.01 s: at most a live
 // reader's, which DDS requires to match). --strength N is the ownership strength on the hot-standby
 // topics (wrench, finger commands; default 1). --wait-readers N waits (up to --wait-timeout,
@@ -17,14 +26,17 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
 #include <csignal>
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <mutex>
 #include <set>
 #include <sstream>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "palm/cdr.h"
@@ -56,16 +68,194 @@ struct ByteWriter {
   std::shared_ptr<void> keep;
 };
 
-const char* WriterProfile(const std::string& topic) {
+// The profile of palm's endpoints on a topic (each has a writer and a reader variant).
+const char* ProfileOf(const std::string& topic) {
   if (topic == topics::kFingerDescriptor) return topics::kDescriptorProfile;
   if (topic == topics::kDiagnostics) return topics::kDiagnosticsProfile;
   if (topic == topics::kWrench || topic == topics::kFingerCommand) return topics::kCycleReliableExclusive;
   return topics::kCycleReliable;
 }
 
+
+// The instance of a message as text: its key field (finger id, node name), empty for an unkeyed
+// type.
+template <class M>
+std::string KeyOf(const M& m) {
+  if constexpr (msg::KeyTraits<M>::kKeyed) {
+    const auto& k = msg::KeyTraits<M>::Key(m);
+    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, std::string>) {
+      return k;
+    } else {
+      return std::to_string(k);
+    }
+  } else {
+    return {};
+  }
+}
+
+// What lockstep needs of a topic's bytes without knowing its type.
+struct TopicOps {
+  /// The message's instance and step; false when the bytes do not decode.
+  std::function<bool(const std::vector<std::uint8_t>&, std::string* key, std::uint64_t* step)> meta;
+  /// The message's bytes again with stamp_ns zero (the writer's wall clock, never reproduced).
+  std::function<bool(const std::vector<std::uint8_t>&, std::vector<std::uint8_t>*)> unstamped;
+};
+
+template <class M>
+TopicOps OpsFor() {
+  return {[](const std::vector<std::uint8_t>& b, std::string* key, std::uint64_t* step) {
+            M m;
+            if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
+            *key = KeyOf(m);
+            *step = m.step;
+            return true;
+          },
+          [](const std::vector<std::uint8_t>& b, std::vector<std::uint8_t>* out) {
+            M m;
+            if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
+            m.stamp_ns = 0;
+            *out = msg::EncodeCdr(m);
+            return true;
+          }};
+}
+
+using StepKey = std::pair<std::string, std::uint64_t>;  // (instance, step)
+
+// The live node's answers on the lockstep topic, unstamped, the newest per instance and step.
+struct Answers {
+  std::mutex mutex;
+  std::condition_variable arrived;
+  std::map<StepKey, std::vector<std::uint8_t>> got;
+  std::uint64_t refused = 0;
+};
+
+struct LockstepResult {
+  std::uint64_t steps = 0, equal = 0, differ = 0, missing = 0, resends = 0, unanswered_steps = 0;
+  std::string first_difference;
+};
+
+// Steps `items` against a live node (see the header): descriptors and diagnostics first, then step
+// by step, each step's messages (the first recorded of every instance) and a wait for the node's
+// answers on `answer_topic`, compared with `recorded` (the recording's answers, unstamped).
+LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& items,
+                        const std::vector<Item>& recorded, const std::string& answer_topic,
+                        double resend_after, double step_timeout,
+                        const std::function<void(const Item&)>& publish, std::uint64_t* refused) {
+  std::map<std::string, TopicOps> ops;
+  Answers answers;
+  std::shared_ptr<void> reader;  // destroyed before `answers`
+  topics::ForEachWatchedTopic([&](auto type, const char* topic, const char*) {
+    using M = decltype(type);
+    ops[topic] = OpsFor<M>();
+    if (answer_topic != topic) return;
+    transport::ReaderCallbacks<M> cb;
+    cb.on_data = [&answers](const M& m, const transport::SampleInfo&) {
+      M u = m;
+      u.stamp_ns = 0;
+      auto bytes = msg::EncodeCdr(u);
+      std::lock_guard lock(answers.mutex);
+      answers.got[{KeyOf(m), m.step}] = std::move(bytes);
+      answers.arrived.notify_all();
+    };
+    reader = std::shared_ptr<void>(p.CreateReader<M>(
+        topic, ProfileOf(topic), std::move(cb),
+        {.deadline_s = -1, .partition = topics::WatchPartition(topic)}));
+  });
+
+  // The recording's answers: the last of each instance and step (a resent step is answered again).
+  std::map<std::uint64_t, std::map<std::string, std::vector<std::uint8_t>>> expected;
+  for (const auto& it : recorded) {
+    std::string key;
+    std::uint64_t step = 0;
+    std::vector<std::uint8_t> bytes;
+    if (!ops[it.topic].meta(it.data, &key, &step) || !ops[it.topic].unstamped(it.data, &bytes)) {
+      ++*refused;
+      continue;
+    }
+    expected[step][key] = std::move(bytes);
+  }
+  // The inputs: static facts once, the rest by step, the first recorded of each instance.
+  std::vector<const Item*> once;
+  std::map<std::uint64_t, std::vector<const Item*>> steps;
+  std::set<std::tuple<std::string, std::string, std::uint64_t>> seen;
+  for (const auto& it : items) {
+    if (it.topic == topics::kFingerDescriptor || it.topic == topics::kDiagnostics) {
+      once.push_back(&it);
+      continue;
+    }
+    std::string key;
+    std::uint64_t step = 0;
+    if (!ops[it.topic].meta(it.data, &key, &step)) {
+      ++*refused;
+      continue;
+    }
+    if (seen.insert({it.topic, key, step}).second) steps[step].push_back(&it);
+  }
+
+  LockstepResult r;
+  for (const Item* it : once) publish(*it);
+  std::set<std::string> wanted;  // the instances a step's answers come from
+  for (const auto& [step, inputs] : steps) {
+    if (g_stop) break;
+    ++r.steps;
+    auto e = expected.find(step);
+    if (e != expected.end()) {
+      wanted.clear();
+      for (const auto& [key, bytes] : e->second) wanted.insert(key);
+    } else {
+      ++r.unanswered_steps;  // the recording holds no answer of this step: wait for the last ones
+    }
+    const auto begin = std::chrono::steady_clock::now();
+    const auto give_up = begin + std::chrono::duration<double>(step_timeout);
+    auto complete = [&] {
+      for (const auto& key : wanted) {
+        if (answers.got.count({key, step}) == 0) return false;
+      }
+      return true;
+    };
+    for (const Item* it : inputs) publish(*it);
+    std::unique_lock lock(answers.mutex);
+    for (auto resend = begin + std::chrono::duration<double>(resend_after);;) {
+      const auto until = std::min(resend, give_up);
+      answers.arrived.wait_until(lock, std::chrono::time_point_cast<std::chrono::steady_clock::duration>(until),
+                                 complete);
+      if (complete() || g_stop || std::chrono::steady_clock::now() >= give_up) break;
+      if (std::chrono::steady_clock::now() >= resend) {
+        lock.unlock();
+        for (const Item* it : inputs) publish(*it);
+        ++r.resends;
+        lock.lock();
+        resend = std::chrono::steady_clock::now() + std::chrono::duration<double>(resend_after);
+      }
+    }
+    for (const auto& key : wanted) {
+      auto got = answers.got.find({key, step});
+      if (got == answers.got.end()) {
+        ++r.missing;
+        if (r.first_difference.empty()) {
+          r.first_difference = "step " + std::to_string(step) + ", instance " + key + ": no answer";
+        }
+        continue;
+      }
+      if (e == expected.end() || e->second.count(key) == 0) continue;  // nothing to compare with
+      if (got->second == e->second.at(key)) {
+        ++r.equal;
+      } else {
+        ++r.differ;
+        if (r.first_difference.empty()) {
+          r.first_difference = "step " + std::to_string(step) + ", instance " + key + ": other bytes";
+        }
+      }
+    }
+    // Answers of steps done are not needed again.
+    std::erase_if(answers.got, [&](const auto& a) { return a.first.second <= step; });
+  }
+  return r;
+}
+
 constexpr const char* kSummary =
-    "Publishes a palm_record MCAP recording into a domain at its recorded pace, faster, or as "
-    "fast as possible, with topic selection.";
+    "Publishes a palm_record MCAP recording into a domain at its recorded pace, faster, as fast "
+    "as possible, or stepped in lockstep against a live node, with topic selection.";
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
@@ -75,6 +265,8 @@ int Main(int argc, char** argv) {
   std::set<std::string> only;
   double speed = 1.0, deadline = 0.01, wait_timeout = 10.0;
   long strength = 1, wait_readers = 0;
+  std::string lockstep;
+  double resend_after = 0.05, step_timeout = 2.0;
   core::Flags flags("palm_replay", kSummary);
   flags.Add("--in", "FILE", "the MCAP recording (required)", [&](const std::string& v) { in = v; });
   transport::AddParticipantFlags(flags, &o);
@@ -87,6 +279,17 @@ int Main(int argc, char** argv) {
             });
   flags.Add("--speed", "X", "pace: 1 recorded (default), 2 twice as fast, 0 as fast as possible",
             [&](const std::string& v) { speed = core::ParseDoubleIn("--speed", v, 0, 1000); });
+  flags.Add("--lockstep", "TOPIC",
+            "step against a live node: each step's messages, then wait for its answers on TOPIC",
+            [&](const std::string& v) { lockstep = v; });
+  flags.Add("--resend-after", "S", "lockstep: send a step again after S without every answer, "
+            "0.001..10 (default 0.05)", [&](const std::string& v) {
+              resend_after = core::ParseDoubleIn("--resend-after", v, 0.001, 10);
+            });
+  flags.Add("--step-timeout", "S", "lockstep: go on without the missing answers after S, "
+            "0.01..600 (default 2)", [&](const std::string& v) {
+              step_timeout = core::ParseDoubleIn("--step-timeout", v, 0.01, 600);
+            });
   flags.Add("--deadline", "S", "DEADLINE offered on per-cycle topics, 0.001..10 s (default 0.01)",
             [&](const std::string& v) { deadline = core::ParseDoubleIn("--deadline", v, 0.001, 10); });
   flags.Add("--strength", "N", "ownership strength on the hot-standby topics, 0..1000 (default 1)",
@@ -98,14 +301,24 @@ int Main(int argc, char** argv) {
   });
   if (!flags.Parse(argc, argv)) return 0;
   if (in.empty()) throw std::invalid_argument("--in FILE is required");
+  bool palm_topic = lockstep.empty();
+  topics::ForEachWatchedTopic([&](auto, const char* topic, const char*) { palm_topic |= lockstep == topic; });
+  if (!palm_topic) throw std::invalid_argument("--lockstep " + lockstep + ": not a palm topic");
+  if (!lockstep.empty() && only.count(lockstep) != 0) {
+    throw std::invalid_argument("--lockstep " + lockstep + ": the answers' topic is not replayed");
+  }
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
 
-  std::vector<Item> items;
+  std::vector<Item> items, recorded_answers;
   const record::McapReadResult read =
       record::ReadMcap(in, [&](const record::McapMessage& m, const record::McapChannel& c,
                                const record::McapSchema&) {
-        if (only.empty() || only.count(c.topic) != 0) items.push_back({m.log_time, c.topic, m.data});
+        if (!lockstep.empty() && c.topic == lockstep) {
+          recorded_answers.push_back({m.log_time, c.topic, m.data});
+        } else if (only.empty() || only.count(c.topic) != 0) {
+          items.push_back({m.log_time, c.topic, m.data});
+        }
       });
   if (!read.error.empty()) {
     std::fprintf(stderr, "palm_replay: %s: %s (replaying the %zu messages before it)\n", in.c_str(),
@@ -122,7 +335,7 @@ int Main(int argc, char** argv) {
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char*) {
     using M = decltype(type);
     if (used.count(topic) == 0) return;
-    const std::string profile = WriterProfile(topic);
+    const std::string profile = ProfileOf(topic);
     transport::EndpointOptions eo;
     if (profile != topics::kDescriptorProfile && profile != topics::kDiagnosticsProfile) {
       eo.deadline_s = deadline;
@@ -190,17 +403,9 @@ int Main(int argc, char** argv) {
 
   std::map<std::string, std::uint64_t> counts;
   std::uint64_t sent = 0, refused = 0;
-  const auto start = std::chrono::steady_clock::now();
-  const std::uint64_t t0 = items.empty() ? 0 : items.front().log_time;
-  for (const auto& it : items) {
-    if (g_stop) break;
+  auto publish = [&](const Item& it) {
     auto w = writers.find(it.topic);
-    if (w == writers.end()) continue;
-    if (speed > 0 && it.log_time > t0) {
-      const double at = static_cast<double>(it.log_time - t0) * 1e-9 / speed;
-      std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                std::chrono::duration<double>(at)));
-    }
+    if (w == writers.end()) return;
     if (w->second.write(it.data)) {
       ++sent;
       ++counts[it.topic];
@@ -211,12 +416,36 @@ int Main(int argc, char** argv) {
                      it.topic.c_str());
       }
     }
+  };
+  const auto start = std::chrono::steady_clock::now();
+  LockstepResult ls;
+  if (!lockstep.empty()) {
+    ls = Lockstep(*p, items, recorded_answers, lockstep, resend_after, step_timeout, publish, &refused);
+  } else {
+    const std::uint64_t t0 = items.empty() ? 0 : items.front().log_time;
+    for (const auto& it : items) {
+      if (g_stop) break;
+      if (speed > 0 && it.log_time > t0) {
+        const double at = static_cast<double>(it.log_time - t0) * 1e-9 / speed;
+        std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                  std::chrono::duration<double>(at)));
+      }
+      publish(it);
+    }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   core::JsonWriter j;
   j.BeginObject().Key("palm_replay").BeginObject();
   j.Field("messages", sent).Field("refused", refused).Field("seconds", seconds);
   record::PerTopicCounts(j, counts);
+  if (!lockstep.empty()) {
+    j.Key("lockstep").BeginObject();
+    j.Field("answers_topic", lockstep).Field("steps", ls.steps).Field("answers_equal", ls.equal);
+    j.Field("answers_differ", ls.differ).Field("answers_missing", ls.missing);
+    j.Field("unanswered_recorded_steps", ls.unanswered_steps).Field("resends", ls.resends);
+    j.Field("first_difference", ls.first_difference);
+    j.EndObject();
+  }
   j.EndObject().EndObject();
   std::printf("%s\n", j.str().c_str());
   std::fflush(stdout);

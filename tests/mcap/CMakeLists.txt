@@ -5,3 +5,11 @@ add_test(NAME mcap.RecordedRunReadsWithTheOfficialReader
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/record_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.RecordedRunReadsWithTheOfficialReader PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# A lockstep recording's coordinator inputs stepped by palm_replay into a live coordinator: its
+# commands equal the recorded ones bit for bit (stamp aside), checked by palm_replay and by the
+# official reader; a coordinator with other gains differs.
+add_test(NAME mcap.LockstepReplayReproducesCommands
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_replay_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.LockstepReplayReproducesCommands PROPERTIES
+  LABELS "integration" RUN_SERIAL TRUE TIMEOUT 400 SKIP_RETURN_CODE 77)
