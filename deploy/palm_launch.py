@@ -73,8 +73,9 @@ def parse_args(argv):
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
-    p.add_argument("--record", help="the run's recording: FILE.mcap is written by palm_record (every topic, "
-                                    "MCAP with omgidl schemas and cdr messages), any other name by the world (CSV)")
+    p.add_argument("--record", action="append", default=[],
+                   help="the run's recording: FILE.mcap is written by palm_record (every topic, MCAP with omgidl "
+                        "schemas and cdr messages), any other name by the world (CSV); given twice, both")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
     p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new temporary one)")
     p.add_argument("--hil", action="store_true",
@@ -98,6 +99,12 @@ def parse_args(argv):
         a.hil_faults[int(fid)] = args.split()
     if a.hil_fault and not a.hil:
         p.error("--hil-fault needs --hil")
+    a.mcap = [r for r in a.record if r.endswith(".mcap")]
+    a.csv = [r for r in a.record if not r.endswith(".mcap")]
+    if len(a.mcap) > 1 or len(a.csv) > 1:
+        p.error("--record: at most one FILE.mcap and one CSV file")
+    a.mcap = a.mcap[0] if a.mcap else None
+    a.csv = a.csv[0] if a.csv else None
     if a.dds not in ("fastdds", "cyclone", "mixed"):
         p.error("--dds: fastdds, cyclone or mixed")
     for flag, n in (("--planner-replicas", a.planner_replicas), ("--coordinator-replicas", a.coordinator_replicas)):
@@ -195,7 +202,7 @@ def main(argv):
     }
     if a.hil:
         exe["board"] = os.path.join(a.build, "nodes/modbot_world_emulator/palm_modbot_world_emulator")
-    mcap = a.record is not None and a.record.endswith(".mcap")
+    mcap = a.mcap is not None
     if mcap:
         exe["record"] = os.path.join(a.build, "nodes/record/palm_record")
     for path in exe.values():
@@ -235,7 +242,7 @@ def main(argv):
         if mcap and (wanted is None or "world" in wanted) and not stop:
             # First, so that it hears every topic from its first sample; stopped with the others
             # (SIGTERM: it closes the file with its summary and index).
-            nodes.start("record", [exe["record"], "--out", a.record, "--dds", dds_for("record", 0),
+            nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain), "--network", a.network],
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
@@ -252,8 +259,8 @@ def main(argv):
         if mine("world") and not stop:
             w = [exe["world"]] + common("world")
             w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
-            if a.record and not mcap:
-                w += ["--record", a.record]
+            if a.csv:
+                w += ["--record", a.csv]
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
             world = nodes.start("world", w, os.path.join(logs, "world.log"),
                                 out=os.path.join(logs, "world.out"))
@@ -313,8 +320,8 @@ def main(argv):
                  if stuck else ""), flush=True)
     if world is not None:
         report_world(world)
-    if a.plot and a.record and not mcap and status == 0:
-        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.record, "--out", a.plot],
+    if a.plot and a.csv and status == 0:
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.csv, "--out", a.plot],
                        check=False)
     return status
 

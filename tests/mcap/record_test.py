@@ -2,10 +2,14 @@
 """palm_record read back by the official MCAP library (@mcap/core, tests/mcap/check_mcap.mjs).
 
 1. A realtime run (hold_4f, 4 fingers, 3 s, --dds mixed: nodes on both vendors) recorded with
-   `palm_launch.py --record FILE.mcap`: the file reads through its summary and index; it has one
-   omgidl schema per palm type holding idl/palm.idl, one cdr channel per topic, nearly every object
-   state the world published, every finger on each per-finger topic, CDR_LE headers, and
-   statistics that count what was read; read record by record it ends with its footer.
+   `palm_launch.py --record FILE.mcap --record FILE.csv` (palm_record, and the world's own CSV):
+   the file reads through its summary and index; it has one omgidl schema per palm type holding
+   idl/palm.idl, each parsed by @foxglove/omgidl-parser, one cdr channel per topic, every message
+   decoded by @foxglove/omgidl-serialization with its channel's schema, nearly every object state
+   the world published, every finger on each per-finger topic (the decoded finger_id), CDR_LE
+   headers, and statistics that count what was read; read record by record it ends with its
+   footer. The decoded object poses (step, x, y, theta) equal the world's CSV rows of the same
+   steps to the last bit.
 2. palm_replay publishes that recording's world streams (object states, joint states) into a
    fresh domain at 4x its pace while palm_record records them: the new file's messages are the
    recorded ones, byte for byte and in order (at least 90% of them: the recorder reads best-effort).
@@ -15,6 +19,7 @@
   record_test.py BUILD_DIR SOURCE_DIR
 Exit 77 (skipped) when Node.js or the MCAP library (npm ci in tests/mcap) is missing.
 """
+import csv
 import json
 import os
 import re
@@ -49,6 +54,27 @@ def check(path, *args):
     return json.loads(r.stdout), ""
 
 
+def compare_poses(mcap, csv_path, steps):
+    """The object poses decoded from the MCAP equal the world's CSV rows of the same steps."""
+    r = subprocess.run(["node", CHECK, mcap, "--poses"], capture_output=True, text=True, timeout=120)
+    expect(r.returncode == 0, f"--poses: {r.stderr.strip()}")
+    decoded = {}
+    for line in r.stdout.split():
+        step, x, y, theta = line.split(",")
+        decoded[int(step)] = (float(x), float(y), float(theta))
+    rows = {}
+    with open(csv_path) as f:
+        for row in csv.DictReader(f):
+            rows[int(row["step"])] = (float(row["x"]), float(row["y"]), float(row["theta"]))
+    shared = sorted(decoded.keys() & rows.keys())
+    differ = [k for k in shared if decoded[k] != rows[k]]
+    expect(len(rows) >= 0.99 * steps and len(shared) >= 0.9 * len(rows),
+           f"{len(shared)} steps in both the MCAP ({len(decoded)}) and the CSV ({len(rows)}) of {steps}")
+    expect(not differ, f"{len(differ)} of {len(shared)} decoded object poses differ from the CSV, first "
+           f"{[(k, decoded[k], rows[k]) for k in differ[:2]]}")
+    print(f"record_test: {len(shared)} object poses decoded from the MCAP equal the world's CSV", flush=True)
+
+
 def launch(tmp, scenario, extra):
     cmd = ["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
            "--build", BUILD, "--clock", "realtime", "--dds", "mixed", "--domain", str(DOMAIN),
@@ -73,15 +99,17 @@ def main():
 
         # 1. A recorded run, closed cleanly by the launcher's SIGTERM.
         mcap = os.path.join(tmp, "run.mcap")
-        rc, steps, log = launch(tmp, scenario, ["--record", mcap])
+        csv_path = os.path.join(tmp, "run.csv")
+        rc, steps, log = launch(tmp, scenario, ["--record", mcap, "--record", csv_path])
         expect(rc == 0 and steps > 0, f"the recorded run ended with {rc} after {steps} steps:\n{log[-3000:]}")
         out, err = check(mcap)
         expect(out is not None, f"the official reader refused the file: {err}")
         if out is not None:
             names = {s["name"] for s in out["schemas"]}
             expect(names == TYPES, f"schemas {sorted(names)}")
-            expect(all(s["encoding"] == "omgidl" and s["palm_idl"] for s in out["schemas"]),
-                   "every schema omgidl with the text of idl/palm.idl")
+            expect(all(s["encoding"] == "omgidl" and s["palm_idl"] and s["parsed_types"] == 12
+                       for s in out["schemas"]),
+                   f"every schema omgidl with the text of idl/palm.idl, its 12 types parsed: {out['schemas']}")
             expect(len(out["channels"]) == 9 and all(c["message_encoding"] == "cdr" for c in out["channels"]),
                    f"channels {out['channels']}")
             topics = out["topics"]
@@ -91,11 +119,15 @@ def main():
                 ids = topics.get(t, {}).get("finger_ids")
                 expect(ids == [0, 1, 2, 3], f"{t}: fingers {ids}")
             expect(all(t["cdr_le"] for t in topics.values()), "every message's CDR header CDR_LE")
+            undecoded = {k: (t["undecoded"], t.get("first_error")) for k, t in topics.items() if t["undecoded"]}
+            expect(not undecoded and all(t["decoded"] == t["messages"] for t in topics.values()),
+                   f"messages the omgidl reader did not decode: {undecoded}")
             total = sum(t["messages"] for t in topics.values())
             expect(out["statistics_messages"] == total, f"statistics {out['statistics_messages']} of {total} read")
             expect(out["chunks"] >= 2, f"{out['chunks']} chunks")
             print(f"record_test: {total} messages in {out['chunks']} chunks, {states} object states of "
                   f"{steps} steps", flush=True)
+            compare_poses(mcap, csv_path, steps)
             s, err = check(mcap, "--stream")
             expect(s is not None and s["complete"] and
                    sum(t["messages"] for t in s["topics"].values()) == total,
