@@ -8,7 +8,7 @@ packages=(
   libfastrtps-dev libfastcdr-dev fastddsgen fastdds-tools default-jre-headless
   cyclonedds-dev cyclonedds-tools
   libeigen3-dev libnlopt-dev libnlopt-cxx-dev libtinyxml2-dev libyaml-cpp-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libzstd-dev zlib1g-dev
+  libgtest-dev libgmock-dev libbenchmark-dev libzstd-dev zlib1g-dev libwebsocketpp-dev libasio-dev
   clang-14 libclang-rt-14-dev
   python3 python3-matplotlib python3-numpy python3-yaml
   iproute2 procps
@@ -31,10 +31,14 @@ else
   DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"
 fi
 
-# The official MCAP library (npm registry, versions pinned in tests/mcap/package-lock.json) for the
-# test that reads palm_record's files; without Node.js that one test is skipped.
+# The tests' third-party clients (npm registry, versions pinned in tests/mcap/package-lock.json):
+# the official MCAP library, Foxglove's omgidl parser and CDR reader, and its WebSocket protocol
+# client; without Node.js those tests are skipped. Installed again when the lock file is newer than
+# the installed tree.
 mcap_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/../tests/mcap" && pwd)"
-if command -v npm > /dev/null && [ ! -d "$mcap_dir/node_modules/@mcap/core" ]; then
+if command -v npm > /dev/null &&
+   { [ ! -f "$mcap_dir/node_modules/.package-lock.json" ] ||
+     [ "$mcap_dir/package-lock.json" -nt "$mcap_dir/node_modules/.package-lock.json" ]; }; then
   (cd "$mcap_dir" && npm ci --no-audit --no-fund) ||
-    echo "install-deps: npm ci in tests/mcap failed: the MCAP reader test will be skipped"
+    echo "install-deps: npm ci in tests/mcap failed: the MCAP and Foxglove tests will be skipped"
 fi

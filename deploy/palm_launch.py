@@ -77,6 +77,9 @@ def parse_args(argv):
                    help="the run's recording: FILE.mcap is written by palm_record (every topic, MCAP with omgidl "
                         "schemas and cdr messages), any other name by the world (CSV); given twice, both")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
+    p.add_argument("--foxglove", type=int, metavar="PORT",
+                   help="the live view: palm_foxglove serves every topic and the hand's scene on "
+                        "ws://127.0.0.1:PORT (Foxglove WebSocket protocol; 0: a free port, in LOGS/foxglove.log)")
     p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new temporary one)")
     p.add_argument("--hil", action="store_true",
                    help="every finger on an emulated ModBot board over a pty (palm_modbot_world_emulator)")
@@ -105,6 +108,8 @@ def parse_args(argv):
         p.error("--record: at most one FILE.mcap and one CSV file")
     a.mcap = a.mcap[0] if a.mcap else None
     a.csv = a.csv[0] if a.csv else None
+    if a.foxglove is not None and not 0 <= a.foxglove <= 65535:
+        p.error(f"--foxglove: a TCP port 0..65535, got {a.foxglove}")
     if a.dds not in ("fastdds", "cyclone", "mixed"):
         p.error("--dds: fastdds, cyclone or mixed")
     for flag, n in (("--planner-replicas", a.planner_replicas), ("--coordinator-replicas", a.coordinator_replicas)):
@@ -205,6 +210,8 @@ def main(argv):
     mcap = a.mcap is not None
     if mcap:
         exe["record"] = os.path.join(a.build, "nodes/record/palm_record")
+    if a.foxglove is not None:
+        exe["foxglove"] = os.path.join(a.build, "nodes/foxglove/palm_foxglove")
     for path in exe.values():
         if not os.access(path, os.X_OK):
             sys.exit(f"palm_launch: {path} is missing: build first (cmake --build --preset default)")
@@ -245,6 +252,11 @@ def main(argv):
             nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain), "--network", a.network],
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
+        if a.foxglove is not None and (wanted is None or "world" in wanted) and not stop:
+            nodes.start("foxglove", [exe["foxglove"], "--config", a.scenario, "--port", str(a.foxglove),
+                                     "--dds", dds_for("foxglove", 0), "--domain", str(a.domain),
+                                     "--network", a.network],
+                        os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
             for process, flags in replicas(name, count):
                 # --dds mixed: replica K on Fast DDS for an even K, Cyclone for an odd one (a single

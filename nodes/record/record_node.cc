@@ -180,10 +180,5 @@ int Main(int argc, char** argv) {
 }  // namespace palm
 
 int main(int argc, char** argv) {
-  try {
-    return palm::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "palm_record: %s\n", e.what());
-    return 2;
-  }
+  return palm::core::RunTool("palm_record", [&] { return palm::Main(argc, argv); });
 }

@@ -13,3 +13,11 @@ add_test(NAME mcap.LockstepReplayReproducesCommands
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_replay_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.LockstepReplayReproducesCommands PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 400 SKIP_RETURN_CODE 77)
+
+# palm_foxglove during a realtime run (palm_launch.py --foxglove 0), seen by @foxglove/ws-protocol's
+# client: the channels and schemas, status errors for bad requests, object states and scenes equal
+# to the world's CSV, unsubscribe, bad handshakes and frames refused.
+add_test(NAME mcap.FoxgloveLiveViewMatchesTheRun
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.FoxgloveLiveViewMatchesTheRun PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
