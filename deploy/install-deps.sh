@@ -10,7 +10,7 @@ packages=(
   libeigen3-dev libnlopt-dev libnlopt-cxx-dev libtinyxml2-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libzstd-dev zlib1g-dev libwebsocketpp-dev libasio-dev
   clang-14 libclang-rt-14-dev
-  python3 python3-matplotlib python3-numpy python3-yaml
+  python3 python3-matplotlib python3-numpy python3-yaml python3-zstandard
   iproute2 procps
 )
 

@@ -1,16 +1,29 @@
 #!/usr/bin/python3
-"""Turns a palm_run recording (CSV, columns in nodes/hand/include/palm/hand/recorder.h) into PNG
-figures like the paper's: Fig. 6 (reference force against the sum of finger forces, and the
-force-sum error), Fig. 7 (object pose against reference per axis) and Fig. 8 (finger endpoint
-paths with the object and the contact points).
+"""Turns a palm recording into PNG figures like the paper's: Fig. 6 (reference force against the
+sum of finger forces, and the force-sum error), Fig. 7 (object pose against reference per axis) and
+Fig. 8 (finger endpoint paths with the object and the contact points).
 
-usage: palm_plot.py RECORDING.csv [--out PREFIX] [--figure all|forces|tracking|paths]
-Writes PREFIX_forces.png, PREFIX_tracking.png, PREFIX_paths.png (PREFIX defaults to the CSV name).
+usage: palm_plot.py RECORDING.csv|RECORDING.mcap [--out PREFIX] [--figure all|forces|tracking|paths]
+                    [--time-step S]
+Writes PREFIX_forces.png, PREFIX_tracking.png, PREFIX_paths.png (PREFIX defaults to the recording's
+name without its extension).
+
+RECORDING.csv: the world's CSV (columns in nodes/hand/include/palm/hand/recorder.h).
+RECORDING.mcap: palm_record's file; the same series are rebuilt from its messages, per step of the
+object state: the pose (palm/object/state), the reference (palm/object/reference) and the wrench
+(palm/object/wrench) of that step, and each finger's state of that step (palm/finger/state:
+endpoint, in_contact, force) and command of that step (palm/finger/command: its mode), t = step x
+--time-step (default 0.005 s, palm's scenarios). The force sums are over the fingers commanded in
+contact mode, of their states' forces (the CSV's: of the world's actuator forces, less the fingers'
+weight when gravity acts on them); the world's own contact forces are not on any topic (NaN) and
+the support phase is not either (0). The MCAP is read record by
+record (zstd chunks, python3-zstandard), so a file cut short plots up to its last complete chunk.
 """
 
 import argparse
 import csv
 import math
+import struct
 import sys
 
 import matplotlib
@@ -18,6 +31,156 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+
+# palm's CDR (XCDR1, little endian, 4-byte header; every primitive aligned to its size from the
+# first byte after the header) for the fields the figures use, in idl/palm.idl order.
+CDR_FIELDS = {
+    "palm::ObjectState": "step:Q stamp_ns:q x:d y:d theta:d vx:d vy:d omega:d",
+    "palm::ObjectReference": "step:Q stamp_ns:q x:d y:d theta:d vx:d vy:d omega:d ax:d ay:d alpha:d",
+    "palm::WrenchCommand": "step:Q stamp_ns:q fx:d fy:d mz:d",
+    "palm::FingerState": "finger_id:I step:Q stamp_ns:q mode:I px:d py:d vx:d vy:d fx:d fy:d in_contact:?",
+    "palm::FingerCommand": "finger_id:I step:Q stamp_ns:q mode:I",
+}
+CONTACT_MODE = 1  # palm::FingerMode FINGER_MODE_CONTACT
+
+
+def decode_cdr(schema, data):
+    """The fields of CDR_FIELDS[schema] from a message's bytes; None when they do not decode."""
+    if len(data) < 4 or data[0] != 0x00 or data[1] != 0x01:
+        return None
+    out, at = {}, 4
+    for field in CDR_FIELDS[schema].split():
+        name, code = field.split(":")
+        size = struct.calcsize(code)
+        at += (size - (at - 4) % size) % size
+        if at + size > len(data):
+            return None
+        out[name] = struct.unpack_from("<" + code, data, at)[0]
+        at += size
+    return out
+
+
+def read_mcap(path):
+    """(topic, schema name, message bytes) of every message of an MCAP file, in file order, up to
+    its last complete record; chunks decompressed (zstd or none) and their CRC checked."""
+    import zlib
+    data = open(path, "rb").read()
+    if not data.startswith(b"\x89MCAP0\r\n"):
+        raise SystemExit(f"{path}: not an MCAP file")
+    schemas, channels, out = {}, {}, []
+
+    def string(b, at):
+        n = struct.unpack_from("<I", b, at)[0]
+        return b[at + 4:at + 4 + n].decode("utf-8", "replace"), at + 4 + n
+
+    def records(b, at, end):
+        while at + 9 <= end:
+            op, n = struct.unpack_from("<BQ", b, at)
+            if at + 9 + n > end:
+                return  # cut short: up to the last complete record
+            yield op, b[at + 9:at + 9 + n]
+            at += 9 + n
+
+    def handle(op, body):
+        if op == 0x03:  # Schema: id, name, encoding, data
+            sid = struct.unpack_from("<H", body, 0)[0]
+            name, _ = string(body, 2)
+            schemas[sid] = name
+        elif op == 0x04:  # Channel: id, schema id, topic, ...
+            cid, sid = struct.unpack_from("<HH", body, 0)
+            topic, _ = string(body, 4)
+            channels[cid] = (topic, sid)
+        elif op == 0x05:  # Message: channel, sequence, log time, publish time, data
+            cid = struct.unpack_from("<H", body, 0)[0]
+            topic, sid = channels.get(cid, (None, None))
+            if topic is not None:
+                out.append((topic, schemas.get(sid), body[22:]))
+        elif op == 0x06:  # Chunk: start, end, size, crc, compression, records
+            size, crc = struct.unpack_from("<QI", body, 16)
+            compression, at = string(body, 28)
+            n = struct.unpack_from("<Q", body, at)[0]
+            packed = body[at + 8:at + 8 + n]
+            if compression == "zstd":
+                import zstandard
+                plain = zstandard.ZstdDecompressor().decompress(packed, max_output_size=size)
+            elif compression == "":
+                plain = packed
+            else:
+                raise SystemExit(f"{path}: chunk compression '{compression}' not supported")
+            if crc != 0 and zlib.crc32(plain) & 0xffffffff != crc:
+                raise SystemExit(f"{path}: a chunk's CRC does not match")
+            for op2, body2 in records(plain, 0, len(plain)):
+                handle(op2, body2)
+
+    for op, body in records(data, 8, len(data)):
+        if op == 0x02:  # Footer: the end
+            break
+        handle(op, body)
+    return out
+
+
+def load_mcap(path, time_step):
+    """The CSV's columns the figures use, rebuilt per object-state step from an MCAP recording."""
+    by_step = {}
+    for topic, schema, data in read_mcap(path):
+        if schema not in CDR_FIELDS:
+            continue
+        m = decode_cdr(schema, data)
+        if m is None:
+            continue
+        row = by_step.setdefault(m["step"], {"fingers": {}, "commands": {}})
+        if topic == "palm/object/state":
+            row["object"] = m
+        elif topic == "palm/object/reference":
+            row.setdefault("reference", m)
+        elif topic == "palm/object/wrench":
+            row.setdefault("wrench", m)
+        elif topic == "palm/finger/state":
+            row["fingers"].setdefault(m["finger_id"], m)
+        elif topic == "palm/finger/command":
+            row["commands"][m["finger_id"]] = m  # the last: a resent step is answered again
+    steps = sorted(k for k, r in by_step.items() if "object" in r)
+    if not steps:
+        raise SystemExit(f"{path}: no object state")
+    fingers = sorted({i for r in by_step.values() for i in r["fingers"]})
+    nan = float("nan")
+    cols = {k: [] for k in ("t", "step", "x", "y", "theta", "ref_x", "ref_y", "ref_theta", "fx", "fy",
+                            "sum_fx", "sum_fy", "force_err", "contact_force_err", "contacts", "supported")}
+    for i in fingers:
+        for k in ("mode", "x", "y", "contact"):
+            cols[f"f{i}_{k}"] = []
+    for k in steps:
+        r = by_step[k]
+        o, ref, w = r["object"], r.get("reference"), r.get("wrench")
+        cols["t"].append(k * time_step)
+        cols["step"].append(k)
+        for a in ("x", "y", "theta"):
+            cols[a].append(o[a])
+            cols["ref_" + a].append(ref[a] if ref else nan)
+        cols["fx"].append(w["fx"] if w else nan)
+        cols["fy"].append(w["fy"] if w else nan)
+        sx = sy = 0.0
+        touching = 0
+        for i in fingers:
+            st = r["fingers"].get(i)
+            cmd = r["commands"].get(i)
+            cols[f"f{i}_mode"].append(cmd["mode"] if cmd else 0.0)
+            cols[f"f{i}_x"].append(st["px"] if st else nan)
+            cols[f"f{i}_y"].append(st["py"] if st else nan)
+            cols[f"f{i}_contact"].append((1.0 if st["in_contact"] else 0.0) if st else nan)
+            if st and st["in_contact"]:
+                touching += 1
+            if st and cmd and cmd["mode"] == CONTACT_MODE:
+                sx += st["fx"]
+                sy += st["fy"]
+        cols["sum_fx"].append(sx)
+        cols["sum_fy"].append(sy)
+        cols["force_err"].append(math.hypot(cols["fx"][-1] - sx, cols["fy"][-1] - sy))
+        cols["contact_force_err"].append(nan)
+        cols["contacts"].append(touching)
+        cols["supported"].append(0.0)
+    return {k: np.array(v, dtype=float) for k, v in cols.items()}, [str(i) for i in fingers]
 
 
 def load(path):
@@ -105,9 +268,12 @@ def main(argv):
     p.add_argument("recording")
     p.add_argument("--out", default=None, help="output prefix (default: recording without .csv)")
     p.add_argument("--figure", default="all", choices=["all", "forces", "tracking", "paths"])
+    p.add_argument("--time-step", type=float, default=0.005, help="an MCAP recording's step [s] (default 0.005)")
     a = p.parse_args(argv)
-    prefix = a.out or (a.recording[:-4] if a.recording.endswith(".csv") else a.recording)
-    c, fingers = load(a.recording)
+    base, ext = (a.recording[:-4], a.recording[-4:]) if a.recording.endswith(".csv") else (
+        (a.recording[:-5], ".mcap") if a.recording.endswith(".mcap") else (a.recording, ""))
+    prefix = a.out or base
+    c, fingers = load_mcap(a.recording, a.time_step) if ext == ".mcap" else load(a.recording)
     if a.figure in ("all", "forces"):
         forces(c, prefix + "_forces.png")
     if a.figure in ("all", "tracking"):

@@ -21,3 +21,10 @@ add_test(NAME mcap.FoxgloveLiveViewMatchesTheRun
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.FoxgloveLiveViewMatchesTheRun PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# palm_plot.py from an MCAP recording and from the world's CSV of the same lockstep run: the same
+# series, the figures drawn from both.
+add_test(NAME mcap.PlotFromMcapEqualsCsv
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.PlotFromMcapEqualsCsv PROPERTIES
+  LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
