@@ -11,7 +11,8 @@
 // Chunks (zstd) are written when full and every --flush-seconds (default 0.5), so a recorder
 // killed (SIGKILL, power loss) leaves a file readable up to its last complete chunk; SIGINT or
 // SIGTERM close the file with its summary and index. Prints one JSON line at the end:
-// {"palm_record":{"out":..., "messages":N, "chunks":N, "per_topic":{...}}}.
+// {"palm_record":{"out":..., "messages":N, "chunks":N, "seconds":S, "cpu_seconds":S,
+// "per_topic":{...}}} (seconds: wall time recording; cpu_seconds: the process's CPU time).
 
 #include <atomic>
 #include <chrono>
@@ -19,6 +20,7 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <sys/resource.h>
 #include <string>
 #include <thread>
 
@@ -166,6 +168,14 @@ int Main(int argc, char** argv) {
   core::JsonWriter j;
   j.BeginObject().Key("palm_record").BeginObject();
   j.Field("out", out).Field("messages", writer.messages()).Field("chunks", writer.chunks());
+  // Its cost: CPU time of the whole process (every thread: the middleware's and the listeners')
+  // over the wall time it recorded.
+  rusage ru{};
+  getrusage(RUSAGE_SELF, &ru);
+  const double cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+                     1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  j.Field("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  j.Field("cpu_seconds", cpu);
   record::PerTopicCounts(j, r.counts());
   j.EndObject().EndObject();
   std::printf("%s\n", j.str().c_str());
