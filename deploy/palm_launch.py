@@ -77,6 +77,9 @@ def parse_args(argv):
                    help="the run's recording: FILE.mcap is written by palm_record (every topic, MCAP with omgidl "
                         "schemas and cdr messages), any other name by the world (CSV); given twice, both")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
+    p.add_argument("--replay", metavar="FILE.mcap",
+                   help="no nodes: palm_replay publishes the recording into the domain at its recorded pace "
+                        "(with --foxglove, to watch it); ends when the recording does")
     p.add_argument("--foxglove", type=int, metavar="PORT",
                    help="the live view: palm_foxglove serves every topic and the hand's scene on "
                         "ws://127.0.0.1:PORT (Foxglove WebSocket protocol; 0: a free port, in LOGS/foxglove.log)")
@@ -171,6 +174,35 @@ def report_world(world):
     print(f"palm_launch: world: {steps}object {'dropped' if measures[-1]['dropped'] else 'held'}", flush=True)
 
 
+def start_foxglove(a, nodes, logs, dds):
+    return nodes.start("foxglove", [os.path.join(a.build, "nodes/foxglove/palm_foxglove"), "--config", a.scenario,
+                                    "--port", str(a.foxglove), "--dds", dds, "--domain", str(a.domain),
+                                    "--network", a.network],
+                       os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
+
+
+def replay(a, stop, logs, dds):
+    """--replay: palm_replay (and palm_foxglove with --foxglove) instead of the node set."""
+    exe = os.path.join(a.build, "nodes/record/palm_replay")
+    if not os.access(exe, os.X_OK):
+        sys.exit(f"palm_launch: {exe} is missing: build first (cmake --build --preset default)")
+    nodes = palm_proc.Group()
+    r = None
+    try:
+        if a.foxglove is not None:
+            start_foxglove(a, nodes, logs, dds)
+        r = nodes.start("replay", [exe, "--in", a.replay, "--dds", dds, "--domain", str(a.domain),
+                                   "--network", a.network, "--speed", "1"],
+                        os.path.join(logs, "replay.log"), out=os.path.join(logs, "replay.out"))
+        print(f"palm_launch: replaying {a.replay} (logs in {logs})", flush=True)
+        r.wait(a.timeout, flag=stop)
+        status = 1 if stop or r.running() else r.returncode
+    finally:
+        nodes.stop(first=[r], first_grace=WORLD_GRACE_S, grace=NODE_GRACE_S)
+    sys.stdout.write(palm_proc.read_text(os.path.join(logs, "replay.out")))
+    return status
+
+
 def main(argv):
     a = parse_args(argv)
     # SIGTERM and SIGINT only set the flag: the loop below sees it and stops every node it
@@ -187,6 +219,9 @@ def main(argv):
         if a.dds != "mixed":
             return a.dds
         return "fastdds" if (name == "world" or index % 2 == 0) else "cyclone"
+
+    if a.replay:
+        return replay(a, stop, logs, dds_for("replay", 0))
 
     def common(name, index=0):
         c = ["--config", a.scenario, "--dds", dds_for(name, index), "--domain", str(a.domain),
@@ -253,10 +288,7 @@ def main(argv):
                                    "--domain", str(a.domain), "--network", a.network],
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
         if a.foxglove is not None and (wanted is None or "world" in wanted) and not stop:
-            nodes.start("foxglove", [exe["foxglove"], "--config", a.scenario, "--port", str(a.foxglove),
-                                     "--dds", dds_for("foxglove", 0), "--domain", str(a.domain),
-                                     "--network", a.network],
-                        os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
+            start_foxglove(a, nodes, logs, dds_for("foxglove", 0))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
             for process, flags in replicas(name, count):
                 # --dds mixed: replica K on Fast DDS for an even K, Cyclone for an odd one (a single

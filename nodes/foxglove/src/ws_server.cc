@@ -55,6 +55,7 @@ struct WsServer::Impl {
     return true;
   }
   std::atomic<std::uint64_t> dropped{0};
+  std::atomic<bool> stopping{false};  // the pending accept's abort at shutdown is no bad client
 };
 
 WsServer::WsServer(const std::string& address, std::uint16_t port, std::string subprotocol,
@@ -95,6 +96,7 @@ WsServer::WsServer(const std::string& address, std::uint16_t port, std::string s
     if (m.cb.on_open) m.cb.on_open(id, remote);
   });
   s.set_fail_handler([&m](Hdl h) {
+    if (m.stopping) return;
     websocketpp::lib::error_code ec;
     auto con = m.server.get_con_from_hdl(h, ec);
     if (!ec && m.cb.on_refused) m.cb.on_refused(con->get_remote_endpoint(), con->get_ec().message());
@@ -160,6 +162,7 @@ WsServer::WsServer(const std::string& address, std::uint16_t port, std::string s
 
 WsServer::~WsServer() {
   Impl& m = *impl_;
+  m.stopping = true;
   asio::post(m.server.get_io_service(), [&m] {
     websocketpp::lib::error_code ec;
     m.server.stop_listening(ec);
