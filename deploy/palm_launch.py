@@ -73,9 +73,16 @@ def parse_args(argv):
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
     p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
-    p.add_argument("--record", help="the run's recording: FILE.mcap is written by palm_record (every topic, "
-                                    "MCAP with omgidl schemas and cdr messages), any other name by the world (CSV)")
+    p.add_argument("--record", action="append", default=[],
+                   help="the run's recording: FILE.mcap is written by palm_record (every topic, MCAP with omgidl "
+                        "schemas and cdr messages), any other name by the world (CSV); given twice, both")
     p.add_argument("--plot", help="figure prefix: draws the recording's figures at the end")
+    p.add_argument("--replay", metavar="FILE.mcap",
+                   help="no nodes: palm_replay publishes the recording into the domain at its recorded pace "
+                        "(with --foxglove, to watch it); ends when the recording does")
+    p.add_argument("--foxglove", type=int, metavar="PORT",
+                   help="the live view: palm_foxglove serves every topic and the hand's scene on "
+                        "ws://127.0.0.1:PORT (Foxglove WebSocket protocol; 0: a free port, in LOGS/foxglove.log)")
     p.add_argument("--logs", default=None, help="directory for the nodes' logs (default: a new temporary one)")
     p.add_argument("--hil", action="store_true",
                    help="every finger on an emulated ModBot board over a pty (palm_modbot_world_emulator)")
@@ -98,6 +105,14 @@ def parse_args(argv):
         a.hil_faults[int(fid)] = args.split()
     if a.hil_fault and not a.hil:
         p.error("--hil-fault needs --hil")
+    a.mcap = [r for r in a.record if r.endswith(".mcap")]
+    a.csv = [r for r in a.record if not r.endswith(".mcap")]
+    if len(a.mcap) > 1 or len(a.csv) > 1:
+        p.error("--record: at most one FILE.mcap and one CSV file")
+    a.mcap = a.mcap[0] if a.mcap else None
+    a.csv = a.csv[0] if a.csv else None
+    if a.foxglove is not None and not 0 <= a.foxglove <= 65535:
+        p.error(f"--foxglove: a TCP port 0..65535, got {a.foxglove}")
     if a.dds not in ("fastdds", "cyclone", "mixed"):
         p.error("--dds: fastdds, cyclone or mixed")
     for flag, n in (("--planner-replicas", a.planner_replicas), ("--coordinator-replicas", a.coordinator_replicas)):
@@ -159,6 +174,35 @@ def report_world(world):
     print(f"palm_launch: world: {steps}object {'dropped' if measures[-1]['dropped'] else 'held'}", flush=True)
 
 
+def start_foxglove(a, nodes, logs, dds):
+    return nodes.start("foxglove", [os.path.join(a.build, "nodes/foxglove/palm_foxglove"), "--config", a.scenario,
+                                    "--port", str(a.foxglove), "--dds", dds, "--domain", str(a.domain),
+                                    "--network", a.network],
+                       os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
+
+
+def replay(a, stop, logs, dds):
+    """--replay: palm_replay (and palm_foxglove with --foxglove) instead of the node set."""
+    exe = os.path.join(a.build, "nodes/record/palm_replay")
+    if not os.access(exe, os.X_OK):
+        sys.exit(f"palm_launch: {exe} is missing: build first (cmake --build --preset default)")
+    nodes = palm_proc.Group()
+    r = None
+    try:
+        if a.foxglove is not None:
+            start_foxglove(a, nodes, logs, dds)
+        r = nodes.start("replay", [exe, "--in", a.replay, "--dds", dds, "--domain", str(a.domain),
+                                   "--network", a.network, "--speed", "1"],
+                        os.path.join(logs, "replay.log"), out=os.path.join(logs, "replay.out"))
+        print(f"palm_launch: replaying {a.replay} (logs in {logs})", flush=True)
+        r.wait(a.timeout, flag=stop)
+        status = 1 if stop or r.running() else r.returncode
+    finally:
+        nodes.stop(first=[r], first_grace=WORLD_GRACE_S, grace=NODE_GRACE_S)
+    sys.stdout.write(palm_proc.read_text(os.path.join(logs, "replay.out")))
+    return status
+
+
 def main(argv):
     a = parse_args(argv)
     # SIGTERM and SIGINT only set the flag: the loop below sees it and stops every node it
@@ -175,6 +219,9 @@ def main(argv):
         if a.dds != "mixed":
             return a.dds
         return "fastdds" if (name == "world" or index % 2 == 0) else "cyclone"
+
+    if a.replay:
+        return replay(a, stop, logs, dds_for("replay", 0))
 
     def common(name, index=0):
         c = ["--config", a.scenario, "--dds", dds_for(name, index), "--domain", str(a.domain),
@@ -195,9 +242,11 @@ def main(argv):
     }
     if a.hil:
         exe["board"] = os.path.join(a.build, "nodes/modbot_world_emulator/palm_modbot_world_emulator")
-    mcap = a.record is not None and a.record.endswith(".mcap")
+    mcap = a.mcap is not None
     if mcap:
         exe["record"] = os.path.join(a.build, "nodes/record/palm_record")
+    if a.foxglove is not None:
+        exe["foxglove"] = os.path.join(a.build, "nodes/foxglove/palm_foxglove")
     for path in exe.values():
         if not os.access(path, os.X_OK):
             sys.exit(f"palm_launch: {path} is missing: build first (cmake --build --preset default)")
@@ -235,9 +284,11 @@ def main(argv):
         if mcap and (wanted is None or "world" in wanted) and not stop:
             # First, so that it hears every topic from its first sample; stopped with the others
             # (SIGTERM: it closes the file with its summary and index).
-            nodes.start("record", [exe["record"], "--out", a.record, "--dds", dds_for("record", 0),
+            nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain), "--network", a.network],
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
+        if a.foxglove is not None and (wanted is None or "world" in wanted) and not stop:
+            start_foxglove(a, nodes, logs, dds_for("foxglove", 0))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
             for process, flags in replicas(name, count):
                 # --dds mixed: replica K on Fast DDS for an even K, Cyclone for an odd one (a single
@@ -252,8 +303,8 @@ def main(argv):
         if mine("world") and not stop:
             w = [exe["world"]] + common("world")
             w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
-            if a.record and not mcap:
-                w += ["--record", a.record]
+            if a.csv:
+                w += ["--record", a.csv]
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
             world = nodes.start("world", w, os.path.join(logs, "world.log"),
                                 out=os.path.join(logs, "world.out"))
@@ -313,8 +364,8 @@ def main(argv):
                  if stuck else ""), flush=True)
     if world is not None:
         report_world(world)
-    if a.plot and a.record and not mcap and status == 0:
-        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.record, "--out", a.plot],
+    if a.plot and a.csv and status == 0:
+        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.csv, "--out", a.plot],
                        check=False)
     return status
 
