@@ -5,7 +5,10 @@
 # world prints the run's measures at the end; the recording and its figures go to out/demo/.
 # Extra arguments go to the launcher (e.g. --dds cyclone, --dds mixed, --clock lockstep); with
 # --hil every finger runs on an emulated ModBot board, on the rotation of hil_rotation.yaml (four
-# fingers at any time: three hold while one regrasps).
+# fingers at any time: three hold while one regrasps). With --secure the run is secured with
+# DDS-Security: a PKI is made into out/demo/pki (deploy/security/make_pki.sh; kept for later runs)
+# and every node authenticates with its own identity (one vendor: Fast DDS by default, or
+# --dds cyclone).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
@@ -14,8 +17,17 @@ cmake --preset default
 cmake --build --preset default
 mkdir -p out/demo
 scenario=demo_rotation
-for a in "$@"; do [ "$a" = "--hil" ] && scenario=hil_rotation; done
+launcher_args=()
+for a in "$@"; do
+  case "$a" in
+    --hil) scenario=hil_rotation; launcher_args+=("$a") ;;
+    --secure)
+      [ -d out/demo/pki ] || bash deploy/security/make_pki.sh out/demo/pki --fingers 8
+      launcher_args+=(--security out/demo/pki) ;;
+    *) launcher_args+=("$a") ;;
+  esac
+done
 /usr/bin/python3 deploy/palm_launch.py --scenario "deploy/scenarios/$scenario.yaml" \
   --clock realtime --domain "${PALM_DEMO_DOMAIN:-42}" --record "out/demo/$scenario.csv" \
-  --plot "out/demo/$scenario" --logs out/demo/logs "$@"
+  --plot "out/demo/$scenario" --logs out/demo/logs "${launcher_args[@]}"
 echo "figures: $(ls out/demo/*.png 2>/dev/null | tr '\n' ' ')"

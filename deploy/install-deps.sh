@@ -12,6 +12,7 @@ packages=(
   clang-14 libclang-rt-14-dev
   python3 python3-matplotlib python3-numpy python3-yaml
   iproute2 procps
+  openssl libssl-dev  # DDS-Security: deploy/security/make_pki.sh, palm's check of the files
 )
 
 missing=()

@@ -87,6 +87,9 @@ def parse_args(argv):
     p.add_argument("--coordinator-replicas", type=int, default=1,
                    help="hot standby: coordinator replicas (default 1)")
     p.add_argument("--timeout", type=float, default=600.0, help="bound of the whole run [s]")
+    p.add_argument("--security", metavar="DIR",
+                   help="DDS-Security: every node authenticates with its identity in DIR (made by "
+                        "deploy/security/make_pki.sh DIR) and may write its role's streams only")
     a = p.parse_args(argv)
     if (a.deployment is None) != (a.host is None):
         p.error("--deployment and --host go together")
@@ -100,6 +103,16 @@ def parse_args(argv):
         p.error("--hil-fault needs --hil")
     if a.dds not in ("fastdds", "cyclone", "mixed"):
         p.error("--dds: fastdds, cyclone or mixed")
+    if a.security:
+        if not os.path.isdir(a.security):
+            p.error(f"--security: no directory {a.security} (make one: deploy/security/make_pki.sh {a.security})")
+        a.security = os.path.abspath(a.security)
+        if a.dds == "mixed":
+            # Measured with Debian's Fast DDS 2.9 and Cyclone 0.10 (README, Security): the
+            # handshake between the two vendors' PKI-DH plugins fails.
+            p.error("--security works with one vendor only: --dds fastdds or --dds cyclone")
+        if a.hil:
+            p.error("--security: the board emulators of --hil have no DDS-Security identity")
     for flag, n in (("--planner-replicas", a.planner_replicas), ("--coordinator-replicas", a.coordinator_replicas)):
         if not 1 <= n <= 16:
             p.error(f"{flag}: 1..16, got {n}")
@@ -185,6 +198,8 @@ def main(argv):
             c += ["--deadline-periods", str(a.deadline_periods)]
         if a.best_effort:
             c += ["--best-effort", "yes"]
+        if a.security:
+            c += ["--security", a.security]
         return c
 
     exe = {
@@ -236,7 +251,8 @@ def main(argv):
             # First, so that it hears every topic from its first sample; stopped with the others
             # (SIGTERM: it closes the file with its summary and index).
             nodes.start("record", [exe["record"], "--out", a.record, "--dds", dds_for("record", 0),
-                                   "--domain", str(a.domain), "--network", a.network],
+                                   "--domain", str(a.domain), "--network", a.network]
+                                  + (["--security", a.security] if a.security else []),
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
             for process, flags in replicas(name, count):

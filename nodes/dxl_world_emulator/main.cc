@@ -97,7 +97,7 @@ int Run(int argc, char** argv) {
   // Under rt.mutex(): the servos and the newest joint state's step.
   bool have_joints = false;
   std::uint64_t step = 0, joint_states = 0;
-  auto actuation_writer = rt.Writer(palm::node::topic::kFingerActuation);
+  auto actuation_writer = rt.Writer(palm::node::topic::kFingerActuation, /*deadline=*/true, id);
   // The world takes only the actuations of the incarnation holding the id: this board answers for
   // the finger process that announced finger `id` last.
   std::uint64_t incarnation = 0;  // under rt.mutex()
@@ -111,7 +111,7 @@ int Run(int argc, char** argv) {
              }
              return false;
            }},
-      {.deadline = false});
+      {.deadline = false, .finger = id});
   auto joint_reader =
       rt.Reader(palm::node::topic::kJointState,
                 {.filter = [id](const palm::msg::JointState& js) { return js.finger_id == id; },

@@ -24,7 +24,7 @@ class SimulatedPlant final : public plant::Plant {
       : rt_(rt), id_(id), incarnation_(incarnation) {}
 
   plant::Status Configure(msg::FingerDescriptor*) override {
-    writer_ = rt_.Writer(node::topic::kFingerActuation);
+    writer_ = rt_.Writer(node::topic::kFingerActuation, /*deadline=*/true, id_);
     return plant::Status::kOk;
   }
   plant::Status Activate(plant::Callbacks callbacks) override {
@@ -126,10 +126,10 @@ struct FingerNode::Impl {
           }
           return false;
         }},
-        {.deadline = false});
+        {.deadline = false, .finger = o_.id});  // its own partition: its id's claims
     claims_since_ = std::chrono::steady_clock::now();
-    descriptor_writer_ = rt_.Writer(node::topic::kFingerDescriptor, /*deadline=*/false);
-    state_writer_ = rt_.Writer(node::topic::kFingerState);
+    descriptor_writer_ = rt_.Writer(node::topic::kFingerDescriptor, /*deadline=*/false, o_.id);
+    state_writer_ = rt_.Writer(node::topic::kFingerState, /*deadline=*/true, o_.id);
     command_reader_ = rt_.Reader(
         node::topic::kFingerCommand,
         {.filter =

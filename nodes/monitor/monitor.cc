@@ -148,6 +148,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_monitor";
+  o.security.identity = "monitor";
   double duration = 0.0;
   long count = 0;
   core::Flags flags("palm_monitor", kSummary);
@@ -192,6 +193,9 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return palm::Main(argc, argv);
+  } catch (const palm::transport::SecurityError& e) {
+    std::fprintf(stderr, "palm_monitor: error: %s\n", e.what());
+    return palm::transport::kSecurityExitCode;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "palm_monitor: %s\n", e.what());
     return 2;

@@ -119,6 +119,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_record";
+  o.security.identity = "recorder";
   std::string out;
   double duration = 0.0, flush_s = 0.5;
   record::McapOptions mcap;
@@ -182,6 +183,9 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return palm::Main(argc, argv);
+  } catch (const palm::transport::SecurityError& e) {
+    std::fprintf(stderr, "palm_record: error: %s\n", e.what());
+    return palm::transport::kSecurityExitCode;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "palm_record: %s\n", e.what());
     return 2;

@@ -71,6 +71,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_replay";
+  o.security.identity = "replay";
   std::string in;
   std::set<std::string> only;
   double speed = 1.0, deadline = 0.01, wait_timeout = 10.0;
@@ -232,6 +233,9 @@ int Main(int argc, char** argv) {
 int main(int argc, char** argv) {
   try {
     return palm::Main(argc, argv);
+  } catch (const palm::transport::SecurityError& e) {
+    std::fprintf(stderr, "palm_replay: error: %s\n", e.what());
+    return palm::transport::kSecurityExitCode;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "palm_replay: %s\n", e.what());
     return 2;

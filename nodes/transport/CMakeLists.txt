@@ -5,11 +5,12 @@ add_library(palm_transport STATIC
   src/qos_profile.cc
   src/fastdds_participant.cc
   src/cyclone_participant.cc
-  src/inmemory_participant.cc)
+  src/inmemory_participant.cc
+  src/security.cc)
 target_include_directories(palm_transport PUBLIC include PRIVATE src)
 target_compile_definitions(palm_transport PRIVATE PALM_DEFAULT_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
 target_link_libraries(palm_transport
-  PRIVATE palm_idl_fastdds palm_idl_cyclone tinyxml2::tinyxml2 palm_warnings
+  PRIVATE palm_idl_fastdds palm_idl_cyclone tinyxml2::tinyxml2 OpenSSL::Crypto ${CMAKE_DL_LIBS} palm_warnings
   PUBLIC palm_messages Threads::Threads)
 
 if(BUILD_TESTING)

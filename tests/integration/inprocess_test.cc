@@ -76,8 +76,9 @@ void RunNodeSetAndCompare(bool hostile) {
   po.bus = bus;
   po.name = "injector";
   auto injector = transport::Participant::Create(po);
-  auto actuation =
-      injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, topics::kCycleReliable);
+  auto actuation = injector->CreateWriter<msg::FingerActuation>(
+      topics::kFingerActuation, topics::kCycleReliable, {},
+      {.partition = topics::FingerPartition(1)});  // finger 1's stream, in its partition
   // The command and wrench streams have EXCLUSIVE ownership: an injected sample reaches the
   // nodes' listeners only from a writer stronger than the node's, which then owns the instance;
   // each injection writes from a writer of its own, gone at once, so the node's next sample owns

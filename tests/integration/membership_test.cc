@@ -179,12 +179,19 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   o.domain_id = domain_;
   o.name = "palm_test_phantom";
   auto injector = transport::Participant::Create(o);
-  auto descriptors = injector->CreateWriter<msg::FingerDescriptor>(topics::kFingerDescriptor,
-                                                                   topics::kDescriptorProfile);
+  // A finger's streams are in its partition: writers of finger 1's and of the unknown id 42's.
+  const transport::EndpointOptions in1{.partition = topics::FingerPartition(1)};
+  const transport::EndpointOptions in42{.partition = topics::FingerPartition(42)};
+  auto descriptors = injector->CreateWriter<msg::FingerDescriptor>(
+      topics::kFingerDescriptor, topics::kDescriptorProfile, {}, in1);
   auto states =
-      injector->CreateWriter<msg::FingerState>(topics::kFingerState, topics::kCycleReliable);
-  auto actuations = injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation,
-                                                                 topics::kCycleReliable);
+      injector->CreateWriter<msg::FingerState>(topics::kFingerState, topics::kCycleReliable, {}, in1);
+  auto actuations = injector->CreateWriter<msg::FingerActuation>(
+      topics::kFingerActuation, topics::kCycleReliable, {}, in1);
+  auto states42 = injector->CreateWriter<msg::FingerState>(topics::kFingerState,
+                                                           topics::kCycleReliable, {}, in42);
+  auto actuations42 = injector->CreateWriter<msg::FingerActuation>(
+      topics::kFingerActuation, topics::kCycleReliable, {}, in42);
   // The command stream has EXCLUSIVE ownership (hot standby): a writer of it must be exclusive too.
   auto commands = injector->CreateWriter<msg::FingerCommand>(
       topics::kFingerCommand, topics::kCycleReliableExclusive, {},
@@ -212,8 +219,8 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
                    .incarnation = 1});
     actuations->Write({.finger_id = 1, .step = k, .torque = {0.05, -0.05}, .incarnation = 1});
     // An id the hand does not have.
-    states->Write({.finger_id = 42, .step = k, .incarnation = 5});
-    actuations->Write({.finger_id = 42, .step = k, .incarnation = 5});
+    states42->Write({.finger_id = 42, .step = k, .incarnation = 5});
+    actuations42->Write({.finger_id = 42, .step = k, .incarnation = 5});
     commands->Write({.finger_id = 42, .step = k});
     if (i % 50 == 0) descriptors->Write(phantom);
     std::this_thread::sleep_for(5ms);

@@ -1,5 +1,9 @@
 #include "integration/node_set.h"
 
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -21,6 +25,7 @@ Process& NodeSet::Start(const std::string& name, const std::string& exe,
   const std::vector<std::string> common = {"--config", scenario_, "--domain",
                                            std::to_string(domain_), "--clock", clock_};
   args.insert(args.end(), common.begin(), common.end());
+  args.insert(args.end(), common_.begin(), common_.end());
   auto it = nodes_.find(name);
   if (it != nodes_.end()) it->second->Stop();
   auto p = std::make_unique<Process>(Process::Start(exe, args, dir_ + "/" + name + ".log"));
@@ -75,11 +80,13 @@ void Observer::Owners::Note(std::uint32_t replica, Clock::time_point now) {
   last = now;
 }
 
-Observer::Observer(int domain, double exclusive_deadline_s) {
+Observer::Observer(int domain, double exclusive_deadline_s, transport::SecurityOptions security,
+                   transport::Backend backend) {
   transport::ParticipantOptions o;
-  o.backend = transport::Backend::kCyclone;
+  o.backend = backend;
   o.domain_id = domain;
   o.name = "palm_test_observer";
+  o.security = std::move(security);
   participant_ = transport::Participant::Create(o);
   const transport::EndpointOptions exclusive{.deadline_s = exclusive_deadline_s};
   commands_ = participant_->CreateReader<msg::FingerCommand>(
@@ -112,7 +119,8 @@ Observer::Observer(int domain, double exclusive_deadline_s) {
         auto& f = fingers_[s.finger_id];
         f.state = s;
         f.last_state = Clock::now();
-      }});
+      }},
+      {.partition = topics::kEveryFingerPartition});
   objects_ = participant_->CreateReader<msg::ObjectState>(
       topics::kObjectState, topics::kMonitorProfile,
       {.on_data = [this](const msg::ObjectState& s, const transport::SampleInfo&) {
@@ -192,6 +200,37 @@ std::string LastJsonLine(const std::string& text) {
     if (!line.empty() && line[0] == '{') last = line;
   }
   return last;
+}
+
+void RecordInProcess(const std::string& scenario, const std::string& dir) {
+  Process reference = Process::Start(
+      PALM_RUN_EXE, {"--scenario", scenario, "--record", dir + "/inprocess.csv", "--quiet"},
+      dir + "/palm_run.log");
+  ASSERT_EQ(reference.WaitFor(std::chrono::seconds(60)), 0) << reference.Log();
+}
+
+double LargestStateDifference(const std::string& expected_csv, const std::string& actual_csv) {
+  const auto expected = ReadObjectTrajectory(expected_csv);
+  const auto actual = ReadObjectTrajectory(actual_csv);
+  EXPECT_EQ(actual.size(), expected.size());
+  double worst = actual.size() == expected.size() && !actual.empty() ? 0.0 : INFINITY;
+  for (std::size_t k = 0; k < std::min(expected.size(), actual.size()); ++k) {
+    for (std::size_t c = 0; c < expected[k].size(); ++c) {
+      worst = std::max(worst, std::abs(actual[k][c] - expected[k][c]));
+    }
+  }
+  return worst;
+}
+
+bool HeldFor(const Observer& o, double seconds) {
+  return WaitUntil([&] { return o.Object().step >= seconds * 200; }, std::chrono::seconds(60));
+}
+
+void ExpectWorldNotDropped(NodeSet& nodes) {
+  Process& world = nodes.Get("world");
+  ASSERT_EQ(world.WaitFor(std::chrono::seconds(90)), 0) << nodes.Logs();
+  const std::string summary = LastJsonLine(world.Log());
+  EXPECT_NE(summary.find("\"dropped\":false"), std::string::npos) << summary;
 }
 
 }  // namespace palm::testing

@@ -36,6 +36,10 @@ class NodeSet {
   Process& StartFinger(std::uint32_t id, const std::string& dds,
                        const std::vector<std::string>& extra = {}, const std::string& name = "");
   Process& Get(const std::string& name) { return *nodes_.at(name); }
+  /// Flags every node started from now on gets too (e.g. {"--security", DIR}).
+  void AddCommonFlags(const std::vector<std::string>& flags) {
+    common_.insert(common_.end(), flags.begin(), flags.end());
+  }
   /// Every node's log, for failure messages.
   std::string Logs() const;
   const std::string& dir() const { return dir_; }
@@ -45,6 +49,7 @@ class NodeSet {
                  std::vector<std::string> args);
   std::string scenario_, clock_, dir_;
   int domain_;
+  std::vector<std::string> common_;
   std::map<std::string, std::unique_ptr<Process>> nodes_;
 };
 
@@ -55,7 +60,11 @@ class Observer {
   /// `exclusive_deadline_s` > 0: the command and wrench readers request that DEADLINE (at most the
   /// writers' offer), so that ownership passes at the observer when the fingers' and the
   /// coordinators' readers pass it, not only at the owner's liveliness lease.
-  explicit Observer(int domain, double exclusive_deadline_s = 0.0);
+  /// `security`: the observer's DDS-Security identity (e.g. a deployment's "monitor"), and
+  /// `backend` its vendor (a secured node set talks to its own vendor only).
+  explicit Observer(int domain, double exclusive_deadline_s = 0.0,
+                    transport::SecurityOptions security = {},
+                    transport::Backend backend = transport::Backend::kCyclone);
 
   /// A change of the replica whose samples arrive on a hot-standby stream.
   struct OwnerChange {
@@ -106,5 +115,17 @@ std::vector<std::vector<double>> ReadObjectTrajectory(const std::string& csv);
 
 /// The last line of a node's output that starts with '{' (the world's JSON summary), or "".
 std::string LastJsonLine(const std::string& text);
+
+/// Runs `scenario` in one process (palm_run), recorded to DIR/inprocess.csv; a failed run is a
+/// fatal gtest failure.
+void RecordInProcess(const std::string& scenario, const std::string& dir);
+/// The largest difference of the object's state between two recordings over every step (both
+/// must have the same steps: a gtest failure and infinity otherwise, or when they are empty).
+double LargestStateDifference(const std::string& expected_csv, const std::string& actual_csv);
+
+/// True once the observer saw `seconds` of the object held at 200 Hz (60 s bound).
+bool HeldFor(const Observer& o, double seconds);
+/// The world ran to its end (90 s bound) and did not drop the object (gtest assertions).
+void ExpectWorldNotDropped(NodeSet& nodes);
 
 }  // namespace palm::testing

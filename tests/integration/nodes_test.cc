@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "integration/node_set.h"
+#include "palm/transport/topics.h"
 
 namespace palm::testing {
 namespace {
@@ -35,25 +36,11 @@ class NodesTest : public ::testing::Test {
     if (!HasFailure()) std::filesystem::remove_all(dir_);
   }
   // The in-process run of `scenario` (palm_run), recorded to inprocess.csv in the test's dir.
-  void RecordInProcess(const std::string& scenario) {
-    Process reference = Process::Start(
-        PALM_RUN_EXE, {"--scenario", scenario, "--record", dir_ + "/inprocess.csv", "--quiet"},
-        dir_ + "/palm_run.log");
-    ASSERT_EQ(reference.WaitFor(60s), 0) << reference.Log();
-  }
+  void RecordInProcess(const std::string& scenario) { testing::RecordInProcess(scenario, dir_); }
   // The largest difference of the object's state between the world's recording and the
   // in-process one, over every step (both must have the same steps).
   double LargestDifferenceFromInProcess() {
-    const auto expected = ReadObjectTrajectory(dir_ + "/inprocess.csv");
-    const auto actual = ReadObjectTrajectory(dir_ + "/world.csv");
-    EXPECT_EQ(actual.size(), expected.size());
-    double worst = actual.size() == expected.size() ? 0.0 : INFINITY;
-    for (std::size_t k = 0; k < std::min(expected.size(), actual.size()); ++k) {
-      for (std::size_t c = 0; c < expected[k].size(); ++c) {
-        worst = std::max(worst, std::abs(actual[k][c] - expected[k][c]));
-      }
-    }
-    return worst;
+    return LargestStateDifference(dir_ + "/inprocess.csv", dir_ + "/world.csv");
   }
   std::string dir_;
   int domain_ = 0;
@@ -104,9 +91,17 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   o.domain_id = domain_;
   o.name = "palm_test_injector";
   auto injector = transport::Participant::Create(o);
-  auto actuation = injector->CreateWriter<msg::FingerActuation>("palm/finger/actuation",
-                                                                 "palm.cycle.reliable");
-  auto state = injector->CreateWriter<msg::FingerState>("palm/finger/state", "palm.cycle.reliable");
+  // A finger's streams are in its partition (finger 0's actuation, finger 1's state, and the
+  // unknown finger 99's actuation).
+  auto in = [](std::uint32_t id) {
+    return transport::EndpointOptions{.partition = topics::FingerPartition(id)};
+  };
+  auto actuation = injector->CreateWriter<msg::FingerActuation>(
+      topics::kFingerActuation, topics::kCycleReliable, {}, in(0));
+  auto actuation99 = injector->CreateWriter<msg::FingerActuation>(
+      topics::kFingerActuation, topics::kCycleReliable, {}, in(99));
+  auto state = injector->CreateWriter<msg::FingerState>(topics::kFingerState,
+                                                        topics::kCycleReliable, {}, in(1));
   // The wrench stream has EXCLUSIVE ownership: the injector's writer (strength 0) is weaker than
   // the planner's (1), so its samples never reach a reader while the planner writes (ownership
   // keeps them out before any listener; the in-process hostile test injects from a stronger one).
@@ -123,7 +118,8 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   // Readers: actuation (world), state (coordinator, world, observer), wrench (world,
   // coordinator), object state (planner, coordinator, observer).
   ASSERT_TRUE(WaitUntil([&] {
-    return actuation->matched() >= 1 && state->matched() >= 3 && wrench->matched() >= 2 &&
+    return actuation->matched() >= 1 && actuation99->matched() >= 1 && state->matched() >= 3 &&
+           wrench->matched() >= 2 &&
            object->matched() >= 3;
   }, 30s)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= 50; }, 60s)) << nodes.Logs();
@@ -131,7 +127,7 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   for (int i = 0; i < 100 && world.Running(); ++i) {
     const std::uint64_t k = observer.Object().step;
     actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}});
-    actuation->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}});  // no such finger
+    actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}});  // no such finger
     state->Write({.finger_id = 1, .step = k, .position = {nan, 0.0}});
     wrench->Write({.step = k, .fx = nan});
     object->Write({.step = k, .x = nan});

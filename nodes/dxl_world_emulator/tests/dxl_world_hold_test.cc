@@ -122,7 +122,8 @@ class DxlWorldHold : public ::testing::Test {
           if (a.finger_id != 3) return;
           std::lock_guard lock(m);
           actuation3 = a;
-        }});
+        }},
+        {.partition = topics::FingerPartition(3)});
     auto last3 = [&] {
       std::lock_guard lock(m);
       return actuation3;

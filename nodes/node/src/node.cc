@@ -69,6 +69,25 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       [o](const std::string& v) {
         o->rt_priority = static_cast<int>(ParseCount("--rt-priority", v, 0, 98));
       });
+  Add("--security", "DIR",
+      "DDS-Security on: authenticate with this node's identity in DIR (made by "
+      "deploy/security/make_pki.sh; DIR/<role>/cert.pem, key.pem, permissions.p7s) and talk only "
+      "to authenticated nodes, each allowed its role's streams (default: off)",
+      [o](const std::string& v) {
+        if (v.empty()) throw std::invalid_argument("--security: expected a directory");
+        o->security_dir = v;
+      });
+}
+
+std::string SecurityIdentity(const std::string& node_name) {
+  std::string id = node_name;
+  if (id.rfind("palm_", 0) == 0) id.erase(0, 5);
+  const std::size_t r = id.rfind("_r");
+  if (r != std::string::npos && r + 2 < id.size() &&
+      id.find_first_not_of("0123456789", r + 2) == std::string::npos) {
+    id.erase(r);
+  }
+  return id;
 }
 
 void Flags::AddReplicaOption(NodeOptions* o) {
@@ -250,6 +269,7 @@ std::unique_ptr<transport::Participant> MakeParticipant(
   p.network = o.network;
   p.qos_file = o.qos_file;
   p.bus = std::move(bus);
+  p.security = {o.security_dir, SecurityIdentity(o.name)};
   return transport::Participant::Create(p);
 }
 
@@ -257,6 +277,9 @@ int RunMain(const std::string& name, const std::function<int()>& body) {
   SetLogName(name);
   try {
     return body();
+  } catch (const transport::SecurityError& e) {
+    Log("error: %s", e.what());
+    return transport::kSecurityExitCode;
   } catch (const std::exception& e) {
     Log("error: %s", e.what());
     return 2;

@@ -2,6 +2,8 @@
 // profile file as Fast DDS's (read by QosProfiles); network settings from cyclone-<network>.xml.
 
 #include <dds/dds.h>
+#include <dlfcn.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <limits>
@@ -69,6 +71,9 @@ const CycloneType& FindCycloneType(std::string_view type_name) {
 }
 
 void Check(dds_return_t rc, const std::string& what) {
+  if (rc == DDS_RETCODE_NOT_ALLOWED_BY_SECURITY) {
+    throw SecurityError("Cyclone DDS: " + what + ": not allowed by this identity's permissions");
+  }
   if (rc < 0) throw std::runtime_error("Cyclone DDS: " + what + ": " + dds_strretcode(rc));
 }
 
@@ -195,6 +200,49 @@ struct CycloneCore {
   }
 };
 
+// Cyclone's DDS-Security plugins: Debian installs them in the library's private folder
+// (libddsc0debian/ beside libddsc.so), where the loader does not look; elsewhere they are beside
+// it. Their full path, from where this process loaded libddsc.
+std::string CyclonePluginPath(const char* name) {
+  Dl_info info{};
+  std::string dir;
+  if (dladdr(reinterpret_cast<void*>(&dds_create_participant), &info) != 0 &&
+      info.dli_fname != nullptr) {
+    dir = info.dli_fname;
+    dir.erase(dir.find_last_of('/') + 1);
+  }
+  const std::string file = std::string("lib") + name + ".so";
+  for (const std::string& candidate : {dir + "libddsc0debian/" + file, dir + file}) {
+    if (!dir.empty() && ::access(candidate.c_str(), R_OK) == 0) return candidate;
+  }
+  return name;  // the loader's search path
+}
+
+// The participant properties of Cyclone's builtin DDS-Security plugins (the plugins by path and
+// entry points, as Cyclone needs them when security comes from the QoS); file: URIs.
+void AddSecurity(const SecurityOptions& security, dds_qos_t* qos) {
+  const SecurityFiles f = ResolveSecurityFiles(security);
+  auto uri = [](const std::string& path) { return "file:" + path; };
+  const std::pair<const char*, std::string> kProperties[] = {
+      {"dds.sec.auth.library.path", CyclonePluginPath("dds_security_auth")},
+      {"dds.sec.auth.library.init", "init_authentication"},
+      {"dds.sec.auth.library.finalize", "finalize_authentication"},
+      {"dds.sec.crypto.library.path", CyclonePluginPath("dds_security_crypto")},
+      {"dds.sec.crypto.library.init", "init_crypto"},
+      {"dds.sec.crypto.library.finalize", "finalize_crypto"},
+      {"dds.sec.access.library.path", CyclonePluginPath("dds_security_ac")},
+      {"dds.sec.access.library.init", "init_access_control"},
+      {"dds.sec.access.library.finalize", "finalize_access_control"},
+      {"dds.sec.auth.identity_ca", uri(f.identity_ca)},
+      {"dds.sec.auth.identity_certificate", uri(f.certificate)},
+      {"dds.sec.auth.private_key", uri(f.private_key)},
+      {"dds.sec.access.permissions_ca", uri(f.permissions_ca)},
+      {"dds.sec.access.governance", uri(f.governance)},
+      {"dds.sec.access.permissions", uri(f.permissions)},
+  };
+  for (const auto& [name, value] : kProperties) dds_qset_prop(qos, name, value.c_str());
+}
+
 // A dds_qos_t with the policies of a profile, deleted with the object.
 class Qos {
  public:
@@ -258,7 +306,7 @@ class CycloneWriter final : public RawWriter {
     dds_lset_offered_incompatible_qos(listener.get(), &OnIncompatible);
     writer_ = dds_create_writer(core_->PublisherFor(options.partition), t, qos.get(),
                                 listener.get());
-    Check(writer_, "create writer on '" + topic + "'");
+    Check(writer_, "create writer on '" + topic + "' in partition '" + options.partition + "'");
   }
 
   ~CycloneWriter() override { dds_delete(writer_); }
@@ -341,7 +389,7 @@ class CycloneReader final : public RawReader {
     if (reader_ < 0) {
       ops_.destroy(message_);
       ops_.destroy(key_);
-      Check(reader_, "create reader on '" + topic + "'");
+      Check(reader_, "create reader on '" + topic + "' in partition '" + options.partition + "'");
     }
   }
 
@@ -453,9 +501,17 @@ class CycloneParticipant final : public ParticipantBase {
     core_->domain_id = this->options().domain_id;
     dds_qos_t* qos = dds_create_qos();
     dds_qset_entity_name(qos, this->options().name.c_str());
+    const SecurityOptions& security = this->options().security;
+    if (security.enabled()) AddSecurity(security, qos);
     core_->participant = dds_create_participant(
         static_cast<dds_domainid_t>(this->options().domain_id), qos, nullptr);
     dds_delete_qos(qos);
+    if (core_->participant < 0 && security.enabled()) {
+      throw SecurityError("Cyclone DDS's security plugins refused the participant of identity '" +
+                          security.identity + "' from " + security.dir + " (" +
+                          dds_strretcode(core_->participant) +
+                          "; its reason is in the vendor's log)");
+    }
     Check(core_->participant,
           "create participant on domain " + std::to_string(this->options().domain_id));
   }

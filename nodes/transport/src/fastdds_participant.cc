@@ -73,6 +73,27 @@ const FastType& FindFastType(std::string_view type_name) {
   return it->second;
 }
 
+// The participant properties of Fast DDS's builtin DDS-Security plugins (PKI-DH authentication,
+// Access-Permissions access control, AES-GCM-GMAC crypto); Fast DDS wants file:/// URIs.
+void AddSecurity(const SecurityOptions& security, dds::DomainParticipantQos& qos) {
+  const SecurityFiles f = ResolveSecurityFiles(security);
+  auto uri = [](const std::string& path) { return "file://" + path; };
+  const std::pair<const char*, std::string> kProperties[] = {
+      {"dds.sec.auth.plugin", "builtin.PKI-DH"},
+      {"dds.sec.auth.builtin.PKI-DH.identity_ca", uri(f.identity_ca)},
+      {"dds.sec.auth.builtin.PKI-DH.identity_certificate", uri(f.certificate)},
+      {"dds.sec.auth.builtin.PKI-DH.private_key", uri(f.private_key)},
+      {"dds.sec.access.plugin", "builtin.Access-Permissions"},
+      {"dds.sec.access.builtin.Access-Permissions.permissions_ca", uri(f.permissions_ca)},
+      {"dds.sec.access.builtin.Access-Permissions.governance", uri(f.governance)},
+      {"dds.sec.access.builtin.Access-Permissions.permissions", uri(f.permissions)},
+      {"dds.sec.crypto.plugin", "builtin.AES-GCM-GMAC"},
+  };
+  for (const auto& [name, value] : kProperties) {
+    qos.properties().properties().emplace_back(name, value);
+  }
+}
+
 eprosima::fastrtps::Duration_t ToDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(seconds);
 }
@@ -86,6 +107,14 @@ struct FastCore {
   std::mutex mutex;
   std::map<std::string, dds::Topic*> topics;
   std::map<std::string, dds::TypeSupport> types;
+  std::string security_identity;  // DDS-Security on: the identity (a refusal names it); "" off
+
+  // The error of an entity Fast DDS did not make: with security on, most likely its permissions.
+  [[noreturn]] void Refused(const std::string& what) const {
+    if (security_identity.empty()) throw std::runtime_error("Fast DDS could not " + what);
+    throw SecurityError("Fast DDS could not " + what + ": not allowed by the permissions of '" +
+                        security_identity + "' (or see Fast DDS's log)");
+  }
 
   ~FastCore() {
     if (participant == nullptr) return;
@@ -115,8 +144,7 @@ struct FastCore {
       types.emplace(ops.type_name, type);
     }
     dds::Topic* topic = participant->create_topic(name, ops.type_name, dds::TOPIC_QOS_DEFAULT);
-    if (topic == nullptr)
-      throw std::runtime_error("Fast DDS could not create topic '" + name + "'");
+    if (topic == nullptr) Refused("create topic '" + name + "'");
     topics.emplace(name, topic);
     return topic;
   }
@@ -189,7 +217,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
     writer_ = publisher_->create_datawriter(t, qos, this, dds::StatusMask::all());
     if (writer_ == nullptr) {
       support_.delete_data(sample_);
-      throw std::runtime_error("Fast DDS could not create a writer on '" + topic + "'");
+      core_->Refused("create a writer on '" + topic + "' in partition '" + options.partition + "'");
     }
   }
 
@@ -277,7 +305,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     if (reader_ == nullptr) {
       support_.delete_data(sample_);
       ops_.destroy(message_);
-      throw std::runtime_error("Fast DDS could not create a reader on '" + topic + "'");
+      core_->Refused("create a reader on '" + topic + "' in partition '" + options.partition + "'");
     }
   }
 
@@ -417,8 +445,16 @@ class FastParticipant final : public ParticipantBase {
                                this->options().qos_file);
     }
     qos.name(this->options().name);
+    const SecurityOptions& security = this->options().security;
+    if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();
+    if (security.enabled()) core_->security_identity = security.identity;
     core_->participant = factory->create_participant(this->options().domain_id, qos);
+    if (core_->participant == nullptr && security.enabled()) {
+      throw SecurityError("Fast DDS's security plugins refused the participant of identity '" +
+                          security.identity + "' from " + security.dir +
+                          " (its reason is in the vendor's log)");
+    }
     if (core_->participant == nullptr) {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
                                std::to_string(this->options().domain_id));

@@ -92,6 +92,12 @@ std::unique_ptr<Participant> Participant::Create(const ParticipantOptions& optio
     throw std::invalid_argument("unknown network profile '" + options.network +
                                 "' (expected loopback, default or udp)");
   }
+  if (options.security.enabled()) {
+    if (options.backend == Backend::kInMemory) {
+      throw std::invalid_argument("DDS-Security needs a DDS backend (fastdds or cyclone)");
+    }
+    CheckSecurityFiles(ResolveSecurityFiles(options.security));
+  }
   switch (options.backend) {
     case Backend::kFastDds:
       return detail::CreateFastDdsParticipant(options);

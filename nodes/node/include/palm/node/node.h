@@ -40,7 +40,13 @@ struct NodeOptions {
   bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
   int rt_priority = -1;      // SCHED_FIFO priority; -1: the node's default (realtime.h), 0: off
   int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
+  std::string security_dir;  // DDS-Security: a directory of deploy/security/make_pki.sh; "": off
 };
+
+/// The node's DDS-Security identity in its --security directory: its name without "palm_" and
+/// without a replica's "_r<N>" ("palm_finger_2" -> "finger_2", "palm_coordinator_r2" ->
+/// "coordinator"): every replica of a role shares the role's identity.
+std::string SecurityIdentity(const std::string& node_name);
 
 /// palm's command-line parser (palm/core/flags.h) with the options every node takes.
 class Flags : public core::Flags {
@@ -194,7 +200,8 @@ std::unique_ptr<transport::Participant> MakeParticipant(
     const NodeOptions& o, std::shared_ptr<transport::InMemoryBus> bus = nullptr);
 
 /// Runs `body` and turns an exception into a clear message and exit code 2 (1 is left to the
-/// node for "ran but failed").
+/// node for "ran but failed"); a refusal of its DDS-Security files (transport::SecurityError)
+/// into exit code 3 (transport::kSecurityExitCode).
 int RunMain(const std::string& name, const std::function<int()>& body);
 
 }  // namespace palm::node

@@ -45,14 +45,17 @@ inline constexpr Topic<msg::ObjectReference> kObjectReference{topics::kObjectRef
 inline constexpr Topic<msg::WrenchCommand> kWrench{topics::kWrench, nullptr, "a wrench", "values",
                                                    /*exclusive=*/true};
 inline constexpr Topic<msg::FingerDescriptor> kFingerDescriptor{
-    topics::kFingerDescriptor, topics::kDescriptorProfile, "a descriptor", "values"};
+    topics::kFingerDescriptor, topics::kDescriptorProfile, "a descriptor", "values",
+    /*exclusive=*/false, /*per_finger=*/true};
 inline constexpr Topic<msg::FingerCommand> kFingerCommand{topics::kFingerCommand, nullptr,
                                                           "a command", "values", /*exclusive=*/true,
                                                           /*per_finger=*/true};
 inline constexpr Topic<msg::FingerState> kFingerState{topics::kFingerState, nullptr,
-                                                      "a finger state", "values"};
-inline constexpr Topic<msg::FingerActuation> kFingerActuation{topics::kFingerActuation, nullptr,
-                                                              "an actuation", "torque"};
+                                                      "a finger state", "values",
+                                                      /*exclusive=*/false, /*per_finger=*/true};
+inline constexpr Topic<msg::FingerActuation> kFingerActuation{
+    topics::kFingerActuation, nullptr, "an actuation", "torque", /*exclusive=*/false,
+    /*per_finger=*/true};
 inline constexpr Topic<msg::JointState> kJointState{topics::kJointState, nullptr, "a joint state",
                                                     "values", /*exclusive=*/false,
                                                     /*per_finger=*/true};

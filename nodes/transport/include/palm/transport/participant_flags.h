@@ -1,8 +1,9 @@
 #pragma once
 
 // The participant flags every DDS tool shares (palm_monitor, palm_record, palm_replay): --dds,
-// --domain and --network, with one text and one range. Header-only: for programs that parse their
-// flags with core::Flags (palm_node_core) and make a participant (palm_transport).
+// --domain, --network and --security (each tool sets its own identity), with one text and one
+// range. Header-only: for programs that parse their flags with core::Flags (palm_node_core) and
+// make a participant (palm_transport).
 
 #include <string>
 
@@ -19,6 +20,13 @@ inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
   });
   flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
             [o](const std::string& v) { o->network = v; });
+  flags.Add("--security", "DIR",
+            "DDS-Security on, with this tool's identity in DIR (deploy/security/make_pki.sh; "
+            "default: off)",
+            [o](const std::string& v) {
+              if (v.empty()) throw std::invalid_argument("--security: expected a directory");
+              o->security.dir = v;
+            });
 }
 
 }  // namespace palm::transport

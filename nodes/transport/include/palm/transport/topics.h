@@ -39,15 +39,19 @@ inline constexpr char kMonitorExclusiveProfile[] = "palm.monitor.exclusive";
 /// "palm_finger_<id>". A finger's readers (and a board emulator's) are in its partition only, so
 /// that it receives its own samples and no other finger's (without partitions every finger got
 /// every finger's samples: N x N deliveries a cycle); the topic stays one stream for monitoring
-/// tools, which read every partition with the pattern "palm_finger_*". The other streams are in
-/// the default partition.
+/// tools, which read every partition with the pattern "palm_finger_*". What a finger writes (its
+/// state, actuation and descriptor) is in its partition too, so that DDS-Security permissions can
+/// say "finger 2 writes finger 2's streams only" (a permission names partitions, not key values:
+/// deploy/security/make_pki.sh); the world and the coordinator read them with the pattern. The
+/// other streams are in the default partition.
 inline constexpr char kFingerPartitionPrefix[] = "palm_finger_";
 inline constexpr char kEveryFingerPartition[] = "palm_finger_*";
 inline std::string FingerPartition(std::uint32_t finger_id) {
   return kFingerPartitionPrefix + std::to_string(finger_id);
 }
 inline constexpr bool IsPerFingerTopic(std::string_view topic) {
-  return topic == kFingerCommand || topic == kJointState;
+  return topic == kFingerCommand || topic == kJointState || topic == kFingerState ||
+         topic == kFingerActuation || topic == kFingerDescriptor;
 }
 /// The partition a tool that reads a whole topic uses: every finger's for a per-finger topic.
 inline constexpr const char* WatchPartition(std::string_view topic) {

@@ -21,6 +21,7 @@
 #include <string_view>
 
 #include "palm/messages.h"
+#include "palm/transport/security.h"
 
 namespace palm::transport {
 
@@ -43,6 +44,9 @@ struct ParticipantOptions {
   std::string qos_file;              // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
   std::string network = "loopback";  // network profile: loopback | default | udp
   std::shared_ptr<InMemoryBus> bus;  // kInMemory only: the bus to join (required)
+  /// DDS-Security (Fast DDS and Cyclone): the identity's files are checked (CheckSecurityFiles)
+  /// before the participant is made; a refusal throws SecurityError. Disabled: unauthenticated.
+  SecurityOptions security;
 };
 
 /// The deploy/dds/palm_qos.xml of this build, or of $PALM_DEPLOY_DIR/dds when that is set.
