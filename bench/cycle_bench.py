@@ -78,11 +78,12 @@ def scenario(count, time_step, tmp):
     return path
 
 
-def run(build, config, count, period, mix, best_effort, seconds, domain, tmp):
+def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, extra=()):
+    """One node-set run; `extra`: flags every node gets too (e.g. --security DIR)."""
     exe = lambda d, n: os.path.join(build, "nodes", d, n)
     vendor = lambda i: mix if mix != "mixed" else ("fastdds" if i % 2 == 0 else "cyclone")
     common = ["--config", config, "--domain", str(domain), "--clock", "realtime",
-              "--best-effort", "yes" if best_effort else "no"]
+              "--best-effort", "yes" if best_effort else "no"] + list(extra)
     log = lambda name: os.path.join(tmp, name + ".log")
     nodes = palm_proc.Group()
     w = None

@@ -103,10 +103,13 @@ class Probe:
                 return out
 
 
-def run_case(build, name, v, reps, case_seconds, tmp):
+def run_case(build, name, v, reps, case_seconds, tmp, security=None):
+    """One vendor case; `security`: a deploy/security/make_pki.sh directory every node and the
+    probe (as "monitor") authenticate with."""
     exe = lambda d, n: os.path.join(build, "nodes", d, n)
     domain = random.randint(100, 200)
-    common = ["--config", SCENARIO, "--domain", str(domain), "--clock", "realtime", "--network", "loopback"]
+    secured = ["--security", security] if security else []
+    common = ["--config", SCENARIO, "--domain", str(domain), "--clock", "realtime", "--network", "loopback"] + secured
     procs = palm_proc.Group()
     log = lambda name: os.path.join(tmp, name + ".log")
     res = dict(case=name, domain=domain, join=[], term_excl=[], term_out=[], term_pause=[], kill_excl=[],
@@ -116,7 +119,7 @@ def run_case(build, name, v, reps, case_seconds, tmp):
     try:
         probe = Probe(procs.start("probe", [os.path.join(build, "bench", "palm_membership_probe"),
                                             "--dds", v["coordinator"], "--domain", str(domain),
-                                            "--max-seconds", str(case_seconds + 60)],
+                                            "--max-seconds", str(case_seconds + 60)] + secured,
                                   log("probe"), out=palm_proc.PIPE, append=True).proc)
         if not probe.wait(lambda e: e["ev"] == "ready", 10):
             res["failures"].append("probe did not start")

@@ -57,6 +57,7 @@ int Main(int argc, char** argv) {
   std::string dds = "cyclone";
   int domain = -1;
   double quiet_s = 0.2, gap_s = 0.015, max_seconds = 900;
+  std::string security_dir;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
     if (a == "--dds") dds = v;
@@ -64,6 +65,7 @@ int Main(int argc, char** argv) {
     else if (a == "--quiet") quiet_s = std::stod(v);
     else if (a == "--gap") gap_s = std::stod(v);
     else if (a == "--max-seconds") max_seconds = std::stod(v);
+    else if (a == "--security") security_dir = v;  // as a monitor: its identity "monitor"
     else {
       std::fprintf(stderr, "palm_membership_probe: unknown flag %s\n", a.c_str());
       return 2;
@@ -71,7 +73,7 @@ int Main(int argc, char** argv) {
   }
   if (domain < 0 || domain > 230) {
     std::fprintf(stderr, "usage: palm_membership_probe --dds fastdds|cyclone --domain ID "
-                         "[--quiet S] [--gap S] [--max-seconds S]\n");
+                         "[--quiet S] [--gap S] [--max-seconds S] [--security DIR]\n");
     return 2;
   }
   struct sigaction sa{};
@@ -82,7 +84,9 @@ int Main(int argc, char** argv) {
   const auto gap = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap_s));
   std::mutex mu;  // the map and stdout
   std::map<std::uint32_t, Finger> fingers;
-  auto participant = LoopbackParticipant(dds, domain, "palm_membership_probe");
+  auto participant = LoopbackParticipant(
+      dds, domain, "palm_membership_probe",
+      security_dir.empty() ? tp::SecurityOptions{} : tp::SecurityOptions{security_dir, "monitor"});
   auto reader = participant->CreateReader<msg::FingerCommand>(
       topics::kFingerCommand, topics::kMonitorExclusiveProfile,
       {.on_data =

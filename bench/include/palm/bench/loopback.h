@@ -10,10 +10,12 @@
 
 namespace palm::bench {
 
-inline std::unique_ptr<transport::Participant> LoopbackParticipant(const std::string& vendor,
-                                                                   int domain,
-                                                                   const std::string& name) {
+/// `security`: DDS-Security with that identity of a deploy/security/make_pki.sh directory.
+inline std::unique_ptr<transport::Participant> LoopbackParticipant(
+    const std::string& vendor, int domain, const std::string& name,
+    transport::SecurityOptions security = {}) {
   transport::ParticipantOptions o;
+  o.security = std::move(security);
   o.backend = transport::ParseBackend(vendor);
   o.domain_id = domain;
   o.name = name;
