@@ -266,6 +266,9 @@ TEST_P(Refused, AMissingDirectory) {
 class SecuredHold : public Secured {
  protected:
   // Four-finger hold of hold_4f in realtime at 200 Hz for `seconds`, fingers `ids`, all secured.
+  // Fast DDS secured is near its limit at 200 Hz on a 2-core machine (cycle p99 6.2 ms against the
+  // 5 ms period, BENCHMARKS.md "DDS-Security"): under load the object dropped in 1 of 3 runs of the
+  // join there; Cyclone has p99 3.3-3.6 ms.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds) {
     nodes.AddCommonFlags(Security());
     nodes.StartPlanner(dds());
@@ -281,20 +284,23 @@ class SecuredHold : public Secured {
   const std::string scenario_ = kScenarios + "hold_4f.yaml";
 };
 
-// As unsecured (nodes_test.cc, Hold): a finger started mid-run is commanded within a second.
-TEST_P(SecuredHold, AFingerStartedMidRunIsUsedWithinOneSecond) {
+// As unsecured (nodes_test.cc, Hold: within 1 s), a finger started mid-run is admitted and
+// commanded while the object is held, later by its handshakes with every node: within 6 s
+// (bench/security_bench.py on this machine: 0.6-4.9 s on Fast DDS, 0.73-0.99 s on Cyclone,
+// against 0.22-0.37 s and 0.43-1.0 s unsecured in the same run).
+TEST_P(SecuredHold, AFingerStartedMidRunIsUsedWithinSixSeconds) {
   NodeSet nodes(scenario_, domain_, "realtime", dir_);
   auto observer = Watch();
-  StartHold(nodes, {0, 1, 2}, 6.0);
+  StartHold(nodes, {0, 1, 2}, 12.0);  // long enough for a slow handshake
   ASSERT_TRUE(HeldFor(*observer, 2.0)) << nodes.Logs();
   const auto start = Clock::now();
   nodes.StartFinger(3, dds());
-  ASSERT_TRUE(WaitUntil([&] { return observer->Finger(3).first_command.has_value(); }, 5s))
+  ASSERT_TRUE(WaitUntil([&] { return observer->Finger(3).first_command.has_value(); }, 10s))
       << nodes.Logs();
   const double join = Seconds(*observer->Finger(3).first_command - start);
   std::printf("[ measure  ] %s secured join: process start to first command %.3f s\n",
               dds().c_str(), join);
-  EXPECT_LT(join, 1.0) << nodes.Logs();
+  EXPECT_LT(join, 6.0) << nodes.Logs();
   ExpectWorldNotDropped(nodes);
 }
 
