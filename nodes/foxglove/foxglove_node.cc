@@ -214,6 +214,8 @@ int Main(int argc, char** argv) {
                          }});
   bridge.Start(&ws);
 
+  // Secured, the live view reads as the monitor does (read everything, write nothing).
+  o.security.identity = "monitor";
   auto p = transport::Participant::Create(o);
   std::vector<std::shared_ptr<void>> readers;
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
@@ -273,5 +275,5 @@ int Main(int argc, char** argv) {
 }  // namespace palm
 
 int main(int argc, char** argv) {
-  return palm::core::RunTool("palm_foxglove", [&] { return palm::Main(argc, argv); });
+  return palm::transport::RunTool("palm_foxglove", [&] { return palm::Main(argc, argv); });
 }

@@ -148,6 +148,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_monitor";
+  o.security.identity = "monitor";
   double duration = 0.0;
   long count = 0;
   core::Flags flags("palm_monitor", kSummary);
@@ -190,5 +191,5 @@ int Main(int argc, char** argv) {
 }  // namespace palm
 
 int main(int argc, char** argv) {
-  return palm::core::RunTool("palm_monitor", [&] { return palm::Main(argc, argv); });
+  return palm::transport::RunTool("palm_monitor", [&] { return palm::Main(argc, argv); });
 }

@@ -121,6 +121,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_record";
+  o.security.identity = "recorder";
   std::string out;
   double duration = 0.0, flush_s = 0.5;
   record::McapOptions mcap;
@@ -190,5 +191,5 @@ int Main(int argc, char** argv) {
 }  // namespace palm
 
 int main(int argc, char** argv) {
-  return palm::core::RunTool("palm_record", [&] { return palm::Main(argc, argv); });
+  return palm::transport::RunTool("palm_record", [&] { return palm::Main(argc, argv); });
 }

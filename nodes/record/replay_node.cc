@@ -261,6 +261,7 @@ int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
   o.backend = transport::Backend::kCyclone;
   o.name = "palm_replay";
+  o.security.identity = "replay";
   std::string in;
   std::set<std::string> only;
   double speed = 1.0, deadline = 0.01, wait_timeout = 10.0;
@@ -459,5 +460,5 @@ int Main(int argc, char** argv) {
 }  // namespace palm
 
 int main(int argc, char** argv) {
-  return palm::core::RunTool("palm_replay", [&] { return palm::Main(argc, argv); });
+  return palm::transport::RunTool("palm_replay", [&] { return palm::Main(argc, argv); });
 }

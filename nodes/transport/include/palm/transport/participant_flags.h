@@ -1,12 +1,16 @@
 #pragma once
 
 // The participant flags every DDS tool shares (palm_monitor, palm_record, palm_replay): --dds,
-// --domain and --network, with one text and one range. Header-only: for programs that parse their
-// flags with core::Flags (palm_node_core) and make a participant (palm_transport).
+// --domain, --network and --security (each tool sets its own identity), with one text and one
+// range. Header-only: for programs that parse their flags with core::Flags (palm_node_core) and
+// make a participant (palm_transport).
 
+#include <cstdio>
+#include <functional>
 #include <string>
 
 #include "palm/core/flags.h"
+#include "palm/transport/security.h"
 #include "palm/transport/transport.h"
 
 namespace palm::transport {
@@ -19,6 +23,27 @@ inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
   });
   flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
             [o](const std::string& v) { o->network = v; });
+  flags.Add("--security", "DIR",
+            "DDS-Security on, with this tool's identity in DIR (deploy/security/make_pki.sh; "
+            "default: off)",
+            [o](const std::string& v) {
+              if (v.empty()) throw std::invalid_argument("--security: expected a directory");
+              o->security.dir = v;
+            });
+}
+
+/// A DDS tool's main (palm_monitor, palm_record, palm_replay, palm_foxglove): core::RunTool (an
+/// exception: "NAME: what", exit status 2), and a refused identity (SecurityError): "NAME: error:
+/// security: ...", exit status kSecurityExitCode, as the nodes.
+inline int RunTool(const char* name, const std::function<int()>& body) {
+  return core::RunTool(name, [&] {
+    try {
+      return body();
+    } catch (const SecurityError& e) {
+      std::fprintf(stderr, "%s: error: %s\n", name, e.what());
+      return kSecurityExitCode;
+    }
+  });
 }
 
 }  // namespace palm::transport
