@@ -7,11 +7,11 @@
   board was commanded and sent the world actuations, the join and the leave went through, the
   fingers on boards report contact (estimated from the object's pose) and regrasp (at least four
   regrasps: a finger without contact never breaks one); every process the launcher started is
-  gone by the end. The rotation's measures (held, mean angular velocity, turns, centre) are
-  printed beside the simulated run of the same scenario, not asserted: on this 2-core machine the
-  HIL run's 13 SCHED_FIFO processes keep the world's cycle at 3.4-5 ms of its 5 ms period, and the
-  rotation held in 22 of 23 runs (issue 14's note; the margin is the middleware's per-process
-  cost, issue 13).
+  gone by the end; and the rotation is held within the scenario tests' bounds (at least 2 turns,
+  mean angular velocity within 10 % of the reference, centre within 1 cm). The measures are
+  printed beside the simulated run of the same scenario. On this 2-core machine the HIL run's 13
+  SCHED_FIFO processes keep the world's cycle at 3.4-5 ms of its 5 ms period: it needs the machine
+  to itself (the test runs serially; beside CPU-bound realtime work it drops).
 - The hold (hold_4f.yaml) with board 2 unplugged at 3 s and plugged in again at 4 s: held;
   finger 2 goes safe with the reason, is out of the force distribution within a few periods of
   the unplug, and is used again within a second of the replug (asserted from the nodes' logs).
@@ -116,9 +116,10 @@ class HilRotation(unittest.TestCase):
             within = (not hil["dropped"] and hil.get("turns", 0) >= 2.0 and
                       abs(hil.get("mean_angular_velocity", 0) - ref) < 0.1 * abs(ref) and
                       hil.get("centre_deviation", 1.0) < 0.01)
-            print(f"rotation on boards (printed, not asserted; see the docstring): "
-                  f"{'held' if not hil['dropped'] else 'DROPPED'}, "
+            print(f"rotation on boards: {'held' if not hil['dropped'] else 'DROPPED'}, "
                   f"{'within' if within else 'outside'} the scenario tests' bounds")
+            self.assertFalse(hil["dropped"], brief(hil))
+            self.assertTrue(within, brief(hil))
 
     def test_unplugged_board_goes_safe_and_is_used_again(self):
         with tempfile.TemporaryDirectory(prefix="palm_hil_unplug_") as logs:
