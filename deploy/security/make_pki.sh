@@ -2,6 +2,8 @@
 # Makes the DDS-Security PKI of one palm deployment with OpenSSL, into the directory given:
 #
 #   identity_ca.pem            the identity CA's certificate (it signs every node's certificate)
+#   identity_crl.pem           the identity CA's revocation list (empty; deploy/security/revoke.sh
+#                              DIR ROLE revokes a node's certificate)
 #   permissions_ca.pem         the permissions CA's certificate (it signs governance and permissions)
 #   governance.xml, .p7s       the domain's rules, and the same signed (S/MIME, clear text)
 #   <role>/cert.pem, key.pem   a node's identity: CN=palm_<role>, O=palm (EC prime256v1)
@@ -31,7 +33,8 @@
 # holding one flawed finger_0: expired (certificate valid 2020-01-01..02), wrong_ca (certificate
 # signed by another CA), tampered (permissions.p7s edited after signing: finger_0 made finger_*),
 # not_yet_valid (certificate valid from 2090), other_permissions (finger_0's certificate with
-# finger_1's permissions, both valid: the subjects differ, which only the vendor's plugin checks).
+# finger_1's permissions, both valid: the subjects differ, which only the vendor's plugin checks),
+# revoked (a certificate of the identity CA listed in its revocation list, bad/revoked/identity_crl.pem).
 set -euo pipefail
 
 usage() {
@@ -93,6 +96,7 @@ make_ca() {  # name subject
   mkdir -p "$dir/issued"
   : >"$dir/index.txt"
   echo 1000 >"$dir/serial"
+  echo 1000 >"$dir/crlnumber"
   cat >"$dir/openssl.cnf" <<EOF
 [ca]
 default_ca = palm_ca
@@ -101,6 +105,8 @@ dir = $dir
 database = \$dir/index.txt
 new_certs_dir = \$dir/issued
 serial = \$dir/serial
+crlnumber = \$dir/crlnumber
+default_crl_days = $DAYS
 certificate = \$dir/cert.pem
 private_key = \$dir/key.pem
 default_md = sha256
@@ -154,6 +160,7 @@ domains_xml() {
 make_ca identity "/O=palm/CN=palm identity CA"
 make_ca permissions "/O=palm/CN=palm permissions CA"
 cp "$OUT/ca/identity/cert.pem" "$OUT/identity_ca.pem"
+openssl ca -gencrl -config "$OUT/ca/identity/openssl.cnf" -out "$OUT/identity_crl.pem" 2>/dev/null
 cp "$OUT/ca/permissions/cert.pem" "$OUT/permissions_ca.pem"
 
 cat >"$OUT/governance.xml" <<EOF
@@ -271,7 +278,7 @@ for role in "${ROLES[@]}"; do make_node "$role" "$OUT/$role"; done
 
 if [[ $BAD == 1 ]]; then
   make_ca rogue "/O=palm/CN=palm identity CA"  # the same name as the real one: only the key differs
-  for kind in expired wrong_ca tampered not_yet_valid other_permissions; do
+  for kind in expired wrong_ca tampered not_yet_valid other_permissions revoked; do
     d=$OUT/bad/$kind
     mkdir -p "$d"
     cp "$OUT/identity_ca.pem" "$OUT/permissions_ca.pem" "$OUT/governance.p7s" "$d/"
@@ -279,6 +286,9 @@ if [[ $BAD == 1 ]]; then
   make_node finger_0 "$OUT/bad/expired/finger_0" identity 20200101000000Z 20200102000000Z
   make_node finger_0 "$OUT/bad/not_yet_valid/finger_0" identity 20900101000000Z 20900102000000Z
   make_node finger_0 "$OUT/bad/wrong_ca/finger_0" rogue
+  make_node finger_0 "$OUT/bad/revoked/finger_0"
+  bash "$(dirname "${BASH_SOURCE[0]}")/revoke.sh" "$OUT" bad/revoked/finger_0 >/dev/null
+  cp "$OUT/identity_crl.pem" "$OUT/bad/revoked/"
   cp -r "$OUT/finger_0" "$OUT/bad/tampered/finger_0"
   cp -r "$OUT/finger_0" "$OUT/bad/other_permissions/finger_0"
   cp "$OUT/finger_1/permissions.xml" "$OUT/finger_1/permissions.p7s" "$OUT/bad/other_permissions/finger_0/"

@@ -214,6 +214,46 @@ TEST_P(Secured, AFingersIdentityCannotCommandNorWriteAnotherFingersStreams) {
                std::runtime_error);
 }
 
+// ---- a revoked peer ------------------------------------------------------------------------
+
+// A peer that holds a revoked certificate and skips palm's own check (its copy of the deployment
+// has no revocation list): Cyclone's nodes give the list to their authentication plugin and
+// refuse its handshake, so it matches nothing; Fast DDS 2.9 reads no revocation list and its
+// nodes accept it (README "Revoking an identity": there a new identity CA shuts a key out). The
+// node set's own list (Pki()/identity_crl.pem) revokes bad/revoked's finger_0 certificate.
+TEST_P(Secured, ARevokedPeerIsRefusedByCycloneNodesAndNotByFastDds) {
+  const std::string copy = dir_ + "/revoked_without_list";
+  std::filesystem::copy(Pki() + "/bad/revoked", copy, std::filesystem::copy_options::recursive);
+  ASSERT_TRUE(std::filesystem::remove(copy + "/identity_crl.pem"));
+  transport::ParticipantOptions o;
+  o.backend = BackendOf(dds());
+  o.domain_id = domain_;
+  o.name = "palm_test_revoked";
+  o.security = {copy, "finger_0"};
+  auto revoked = transport::Participant::Create(o);  // palm's check passes: no list in its copy
+  std::atomic<int> heard{0};
+  auto objects = revoked->CreateReader<msg::ObjectState>(
+      topics::kObjectState, topics::kMonitorProfile,
+      {.on_data = [&](const msg::ObjectState&, const transport::SampleInfo&) { ++heard; }});
+  const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
+  NodeSet nodes(scenario, domain_, "lockstep", dir_);
+  Process& world = StartLockstep(nodes);
+  int matched = 0;
+  for (int k = 0; world.Running() && k < 60000; ++k) {
+    matched = std::max(matched, objects->matched());
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
+  std::printf("[ measure  ] %s: the revoked peer matched %d writers, heard %d object states\n",
+              dds().c_str(), matched, heard.load());
+  if (dds() == "cyclone") {
+    EXPECT_EQ(matched, 0);
+    EXPECT_EQ(heard.load(), 0);
+  } else {
+    EXPECT_GT(heard.load(), 0) << "Fast DDS refused the revoked peer: update the README";
+  }
+}
+
 // ---- refused identities --------------------------------------------------------------------
 
 struct BadIdentity {
@@ -256,6 +296,9 @@ TEST_P(Refused, TamperedPermissions) {
 }
 TEST_P(Refused, PermissionsOfAnotherIdentity) {
   ExpectRefused({"other_permissions", "not the subject of the certificate"});
+}
+TEST_P(Refused, ARevokedCertificate) {
+  ExpectRefused({"revoked", "certificate revoked"});
 }
 TEST_P(Refused, AMissingDirectory) {
   ExpectRefused({"missing", "no security directory"});

@@ -241,6 +241,9 @@ void AddSecurity(const SecurityOptions& security, dds_qos_t* qos) {
       {"dds.sec.access.permissions", uri(f.permissions)},
   };
   for (const auto& [name, value] : kProperties) dds_qset_prop(qos, name, value.c_str());
+  // Cyclone's authentication refuses a peer whose certificate the list revokes (Fast DDS 2.9 has
+  // no such property: there only palm's own check, CheckSecurityFiles, refuses a revoked identity).
+  if (!f.crl.empty()) dds_qset_prop(qos, "org.eclipse.cyclonedds.sec.auth.crl", uri(f.crl).c_str());
 }
 
 // A dds_qos_t with the policies of a profile, deleted with the object.

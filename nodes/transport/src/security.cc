@@ -29,6 +29,7 @@ using Key = Owned<EVP_PKEY, EVP_PKEY_free>;
 using Store = Owned<X509_STORE, X509_STORE_free>;
 using StoreCtx = Owned<X509_STORE_CTX, X509_STORE_CTX_free>;
 using Pkcs7 = Owned<PKCS7, PKCS7_free>;
+using Crl = Owned<X509_CRL, X509_CRL_free>;
 
 // The reason of the newest OpenSSL error (and the queue emptied), or "".
 std::string OpenSslReason() {
@@ -169,6 +170,9 @@ SecurityFiles ResolveSecurityFiles(const SecurityOptions& o) {
   f.certificate = Existing(mine / "cert.pem", "certificate");
   f.private_key = Existing(mine / "key.pem", "private key");
   f.permissions = Existing(mine / "permissions.p7s", "signed permissions");
+  if (std::filesystem::exists(dir / "identity_crl.pem", ec)) {
+    f.crl = Existing(dir / "identity_crl.pem", "revocation list");
+  }
   return f;
 }
 
@@ -190,6 +194,19 @@ void CheckSecurityFiles(const SecurityFiles& f) {
   }
 
   Store store = TrustOnly(identity_ca.get());
+  if (!f.crl.empty()) {
+    Bio crl_bio = Open(f.crl, "revocation list");
+    Crl crl(PEM_read_bio_X509_CRL(crl_bio.get(), nullptr, nullptr, nullptr));
+    if (!crl) {
+      throw SecurityError("the revocation list " + f.crl + " is not a PEM CRL (" +
+                          OpenSslReason() + ")");
+    }
+    if (X509_STORE_add_crl(store.get(), crl.get()) != 1) {
+      throw SecurityError("OpenSSL could not use the revocation list " + f.crl + " (" +
+                          OpenSslReason() + ")");
+    }
+    X509_STORE_set_flags(store.get(), X509_V_FLAG_CRL_CHECK);
+  }
   StoreCtx ctx(X509_STORE_CTX_new());
   if (!ctx || X509_STORE_CTX_init(ctx.get(), store.get(), cert.get(), nullptr) != 1) {
     throw SecurityError("OpenSSL could not verify " + f.certificate + " (" + OpenSslReason() + ")");
@@ -197,11 +214,17 @@ void CheckSecurityFiles(const SecurityFiles& f) {
   if (X509_verify_cert(ctx.get()) != 1) {
     const int e = X509_STORE_CTX_get_error(ctx.get());
     ERR_clear_error();
-    const std::string why = e == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY ||
-                                    e == X509_V_ERR_CERT_SIGNATURE_FAILURE ||
-                                    e == X509_V_ERR_UNABLE_TO_VERIFY_LEAF_SIGNATURE
-                                ? "not signed by the identity CA " + f.identity_ca
-                                : "refused against the identity CA " + f.identity_ca;
+    const bool crl = e == X509_V_ERR_CERT_REVOKED || e == X509_V_ERR_CRL_HAS_EXPIRED ||
+                     e == X509_V_ERR_CRL_NOT_YET_VALID || e == X509_V_ERR_CRL_SIGNATURE_FAILURE ||
+                     e == X509_V_ERR_UNABLE_TO_GET_CRL;
+    const std::string why =
+        crl ? "by the revocation list " + f.crl +
+                  (e == X509_V_ERR_CERT_REVOKED ? "" : ": make it again with deploy/security/revoke.sh")
+        : e == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY ||
+                e == X509_V_ERR_CERT_SIGNATURE_FAILURE ||
+                e == X509_V_ERR_UNABLE_TO_VERIFY_LEAF_SIGNATURE
+            ? "not signed by the identity CA " + f.identity_ca
+            : "refused against the identity CA " + f.identity_ca;
     throw SecurityError("the certificate " + f.certificate + ": " +
                         X509_verify_cert_error_string(e) + " (" + why + ")");
   }

@@ -25,6 +25,7 @@ struct SecurityFiles {
   std::string certificate;     // DIR/<identity>/cert.pem
   std::string private_key;     // DIR/<identity>/key.pem
   std::string permissions;     // DIR/<identity>/permissions.p7s
+  std::string crl;             // DIR/identity_crl.pem, "" when the deployment has none
 };
 
 /// A refusal of palm's security set-up: a missing, expired, wrongly signed or tampered file, or
@@ -40,7 +41,8 @@ inline constexpr int kSecurityExitCode = 3;
 SecurityFiles ResolveSecurityFiles(const SecurityOptions& options);
 
 /// Checks the files as the vendors' plugins will, with OpenSSL, now: the certificate is signed by
-/// the identity CA and valid today, the private key is the certificate's, governance and
+/// the identity CA, valid today and not revoked (when the deployment has a revocation list: signed
+/// by the identity CA and not expired), the private key is the certificate's, governance and
 /// permissions are S/MIME documents signed by the permissions CA whose content is unchanged, and
 /// a grant of the permissions names the certificate's subject.
 /// Throws SecurityError naming the file and what is wrong with it.
