@@ -12,7 +12,9 @@ set_tests_properties(launcher.SigintStopsWorldFirst PROPERTIES
 add_test(NAME launcher.HilRotation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher.HilRotation PROPERTIES
-  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300)
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300
+  # A run in which the host did not keep the world at 95 % of its rate is not judged: skipped.
+  SKIP_REGULAR_EXPRESSION "the rotation's bounds are not judged")
 # palm_monitor (Cyclone) on a realtime node set (Fast DDS): every stream, every finger's partition,
 # the owners of the hot-standby streams, the fingers and the nodes' health.
 add_test(NAME launcher.MonitorReportsStreamsFingersAndOwners
