@@ -10,9 +10,9 @@
   gone by the end. The rotation's measures (held, mean angular velocity, turns, centre) are
   printed beside the simulated run of the same scenario, not asserted: on this 2-core machine the
   HIL run's 13 SCHED_FIFO processes keep the world's cycle at 3.4-5 ms of its 5 ms period. Held
-  within bounds in 17 of 17 runs on a quiet machine in session 8, but dropped in a slow spell of
+  within bounds in 12 of 12 runs on a quiet machine in session 8, but dropped in a slow spell of
   the shared host (8 of 10, the world at 163-182 steps/s) and once in a fresh-clone CI run (the
-  world at 190.9 steps/s): asserting it would fail CI on the host, not on palm (issue 14's note).
+  world at 190.9 steps/s): not asserted until the cause of those drops is found (issue 14's note).
 - The hold (hold_4f.yaml) with board 2 unplugged at 3 s and plugged in again at 4 s: held;
   finger 2 goes safe with the reason, is out of the force distribution within a few periods of
   the unplug, and is used again within a second of the replug (asserted from the nodes' logs).
