@@ -41,7 +41,9 @@ struct CoordinatorNode::Impl {
              [this](const msg::FingerState* key) {
                if (key == nullptr) return true;
                if (!book_.IsKnown(key->finger_id)) return false;  // it left: gone, not late
-               if (book_.OnDeadlineMissed(key->finger_id)) {
+               // Lockstep decides nothing on the wall clock: a late state is waited for (a stalled
+               // host changes no step), a dead finger leaves at its lease (Membership).
+               if (!rt_.lockstep() && book_.OnDeadlineMissed(key->finger_id)) {
                  node::Log("finger %u stale (state deadline missed): out of the distribution",
                            key->finger_id);
                }
@@ -70,10 +72,17 @@ struct CoordinatorNode::Impl {
   std::vector<msg::FingerCommand> commands_;
   // DDS entities last: destroyed first, so no listener runs on members already gone. The states
   // of an announced finger are kept from its announcement on.
-  node::Membership membership_{rt_, [this](const msg::FingerDescriptor& d) {
-                                 std::lock_guard lock(rt_.mutex());
-                                 book_.Announce(d.finger_id);
-                               }};
+  node::Membership membership_{rt_,
+                               {.on_announce =
+                                    [this](const msg::FingerDescriptor& d) {
+                                      std::lock_guard lock(rt_.mutex());
+                                      book_.Announce(d.finger_id);
+                                    },
+                                .on_remove =
+                                    [this](std::uint32_t id) {
+                                      std::lock_guard lock(rt_.mutex());
+                                      book_.Depart(id);
+                                    }}};
   // One per finger, each in the finger's partition: a finger receives its own commands only.
   std::unique_ptr<node::PerFingerWriters<msg::FingerCommand>> command_writers_;
   std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
@@ -124,13 +133,20 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
       return;
     }
     if (!again) {
-      // Everything of this step, or what has come within the bound: the deadline in lockstep,
-      // half a period in realtime (then the newest states are used).
-      const double bound = rt_.lockstep() ? rt_.deadline() : 0.5 * rt_.period();
+      // Everything of this step, or what has come within the bound: in lockstep the stall limit
+      // (a finger that dies departs at its lease and is not waited for from then on), half a
+      // period in realtime (then the newest states are used).
+      const double bound = rt_.lockstep() ? rt_.lockstep_stall() : 0.5 * rt_.period();
+      const auto outdated = [&] {
+        return object_.has() && core::WrenchSequencer::Outdated(wrench.step, object_.value().step);
+      };
       const bool complete = rt_.WaitFor(lock, bound, [&] {
-        return object_.has() && object_.value().step == wrench.step &&
-               book_.StatesComplete(wrench.step);
+        return outdated() || (object_.has() && object_.value().step == wrench.step &&
+                              book_.StatesComplete(wrench.step, sequencer_.first()));
       });
+      // Lockstep: a wrench of a step the world has left (a coordinator started mid-run sees an
+      // old one first) is not answered; the wrench of the world's step follows.
+      if (rt_.lockstep() && outdated()) return;
       if (!complete && rt_.lockstep() && !rt_.stopping()) {
         node::Log("step %llu: went on after %.3f s without the object state (have %llu)%s or the "
                   "states of fingers:%s",

@@ -55,7 +55,8 @@ struct WorldNode::Impl {
              [this](const msg::FingerActuation* key) {
                if (key == nullptr) return true;
                if (!book_.IsLive(key->finger_id)) return false;  // it left: gone, not late
-               if (book_.OnDeadlineMissed(key->finger_id, SteadyClock::now())) {
+               // Lockstep decides nothing on a deadline: a late finger is waited for.
+               if (!rt_.lockstep() && book_.OnDeadlineMissed(key->finger_id, SteadyClock::now())) {
                  node::Log("finger %u stale (actuation deadline missed)", key->finger_id);
                }
                return true;
@@ -170,7 +171,19 @@ struct WorldNode::Impl {
   std::uint64_t current_actuations_ = 0, late_actuations_ = 0;
   double run_seconds_ = 0.0, step_seconds_ = 0.0;
   // DDS entities last: destroyed first, so no listener runs on members already gone.
-  node::Membership membership_{rt_};
+  // A finger that leaves is not waited for from the event on (its removal is applied between
+  // steps); one announced again before that is waited for again.
+  node::Membership membership_{rt_,
+                               {.on_announce =
+                                    [this](const msg::FingerDescriptor& d) {
+                                      std::lock_guard lock(rt_.mutex());
+                                      book_.Return(d.finger_id);
+                                    },
+                                .on_remove =
+                                    [this](std::uint32_t id) {
+                                      std::lock_guard lock(rt_.mutex());
+                                      book_.Depart(id);
+                                    }}};
   std::unique_ptr<transport::Writer<msg::ObjectState>> object_writer_;
   // One per finger, each in the finger's partition: a finger receives its own joint states only.
   std::unique_ptr<node::PerFingerWriters<msg::JointState>> joint_writers_;
@@ -216,7 +229,7 @@ int WorldNode::Impl::Run() {
       tick_start = SteadyClock::now();
       ticker_.Start(tick_start);
     } else if (rt_.lockstep()) {
-      CollectLockstep(rt_.deadline(), /*first=*/false);
+      CollectLockstep(rt_.lockstep_stall(), /*first=*/false);
     } else {
       // A late cycle waits for its answers up to the deadline rather than integrating with stale
       // torques; the clock then catches up (RealtimeTicker).
@@ -306,12 +319,19 @@ void WorldNode::Impl::Publish(bool repeat) {
 
 void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
   const std::uint64_t k = stage_.step();
-  core::LockstepCollector collect(SteadyClock::now(), core::Seconds(timeout_s),
+  const auto start = SteadyClock::now();
+  core::LockstepCollector collect(start, core::Seconds(timeout_s),
                                   core::Seconds(std::max(rt_.period(), 0.002)));
-  // Read before taking the node's lock: the in-memory bus takes its own lock in matched() and
-  // holds it while it calls this node's listeners, which take the node's lock (an inversion
+  // Read without the node's lock: the in-memory bus takes its own lock in matched() and holds it
+  // while it calls this node's listeners, which take the node's lock (an inversion
   // ThreadSanitizer found).
-  const bool planner_matched = wrench_reader_->matched() > 0;
+  bool planner_matched = wrench_reader_->matched() > 0;
+  // While the planner and the coordinator are there, a step waits for its answers up to the stall
+  // limit: no wall-clock bound shorter than a lease changes a lockstep run. With either of them
+  // gone (unmatched at its lease) the fingers get no commands for the step: the world steps on
+  // without them after the deadline, and the fingers, seeing the plant move on, hold.
+  const auto chain_broken = [&] { return !planner_matched || command_reader_->matched() == 0; };
+  if (!first && chain_broken()) collect.Shorten(start + core::Seconds(rt_.deadline()));
   auto complete = [&] {
     // The wrench of this step is recorded with it.
     if (planner_matched && wrench_.step != k) return false;
@@ -330,6 +350,10 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
         ++resends_;
         lock.unlock();
         Publish(/*repeat=*/true);
+        if (!first) {
+          planner_matched = wrench_reader_->matched() > 0;
+          if (chain_broken()) collect.Shorten(start + core::Seconds(rt_.deadline()));
+        }
         lock.lock();
         continue;
       case core::LockstepCollector::Action::kGiveUp:
@@ -337,7 +361,8 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
           ++lockstep_misses_;
           if (lockstep_misses_ <= 10 || lockstep_misses_ % 1000 == 0) {
             node::Log("step %llu: no actuation of finger %u within %.3f s, stepping on without it",
-                      static_cast<unsigned long long>(k), id, timeout_s);
+                      static_cast<unsigned long long>(k), id,
+                      core::ToSeconds(SteadyClock::now() - start));
           }
         }
         return;

@@ -147,6 +147,42 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
 }
 #endif
 
+// Lockstep decides nothing on the wall clock: a finger, the coordinator and the planner, each
+// stopped (SIGSTOP) for longer than the lockstep deadline (0.2 s) and shorter than its writers'
+// liveliness lease (0.5 s), are waited for: the world does not step on without them, and the run
+// equals the in-process run. (Before, the world stepped on without a finger after 0.2 s and the
+// coordinator left a finger late by 0.2 s out of the distribution.)
+TEST_F(NodesTest, LockstepNodesStoppedPastTheDeadlineChangeNoStep) {
+  const std::string scenario = kScenarios + "exp1_grab_sine_angle.yaml";
+  ASSERT_NO_FATAL_FAILURE(RecordInProcess(scenario));
+  NodeSet nodes(scenario, domain_, "lockstep", dir_);
+  Observer observer(domain_);
+  nodes.StartPlanner("fastdds");
+  nodes.StartCoordinator("cyclone");
+  for (std::uint32_t i = 0; i < 3; ++i) nodes.StartFinger(i, "fastdds");
+  Process& world = nodes.StartWorld("fastdds");
+  std::uint64_t next = 20;
+  for (const char* victim : {"finger1", "coordinator", "planner"}) {
+    ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= next; }, 60s)) << nodes.Logs();
+    ASSERT_TRUE(world.Running()) << "the run ended before " << victim << " was stopped";
+    nodes.Get(victim).Signal(SIGSTOP);
+    const std::uint64_t at_stop = observer.Object().step;
+    std::this_thread::sleep_for(300ms);  // the stall itself: past the deadline, within the lease
+    const std::uint64_t at_cont = observer.Object().step;
+    nodes.Get(victim).Signal(SIGCONT);
+    std::printf("[ measure  ] %s stopped 0.3 s at step %llu: the world stepped %llu times\n", victim,
+                static_cast<unsigned long long>(at_stop),
+                static_cast<unsigned long long>(at_cont - at_stop));
+    EXPECT_LE(at_cont - at_stop, 1u) << "the world stepped on without " << victim;
+    next = at_cont + 150;
+  }
+  ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
+  EXPECT_EQ(world.Log().find("stepping on without"), std::string::npos) << world.Log();
+  EXPECT_EQ(nodes.Get("coordinator").Log().find("went on after"), std::string::npos)
+      << nodes.Get("coordinator").Log();
+  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the stalled run differs from the in-process run";
+}
+
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Lockstep,
     ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
@@ -260,7 +296,11 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   ASSERT_TRUE(last.has_value());
   const double exclusion = std::max(0.0, Seconds(*last - kill));
   std::printf("[ measure  ] SIGKILL: last command %.4f s after the kill\n", exclusion);
-  EXPECT_LT(exclusion, 0.25);
+  // Realtime excludes a dead finger at its missed deadlines. Lockstep decides nothing on the wall
+  // clock: the world waits for the step's answer (the coordinator answers each resend with the
+  // step's commands) until DDS ends the finger's instances at its writers' liveliness lease
+  // (500 ms, deploy/dds/palm_qos.xml).
+  EXPECT_LT(exclusion, std::string(clock()) == "realtime" ? 0.25 : 0.5 + 0.25);
   EXPECT_TRUE(WaitUntil(
       [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
       << nodes.Logs();

@@ -24,6 +24,11 @@ FingerStateBook::Accepted FingerStateBook::OnState(const msg::FingerState& s) {
   return was_stale ? Accepted::kBackIn : Accepted::kAccepted;
 }
 
+void FingerStateBook::Depart(std::uint32_t id) {
+  auto it = slots_.find(id);
+  if (it != slots_.end()) it->second.departed = true;
+}
+
 bool FingerStateBook::OnDeadlineMissed(std::uint32_t id) {
   auto it = slots_.find(id);
   if (it == slots_.end() || it->second.stale) return false;
@@ -31,17 +36,19 @@ bool FingerStateBook::OnDeadlineMissed(std::uint32_t id) {
   return true;
 }
 
-bool FingerStateBook::StatesComplete(std::uint64_t step) const {
+bool FingerStateBook::StatesComplete(std::uint64_t step, bool first) const {
   return std::all_of(slots_.begin(), slots_.end(), [&](const auto& kv) {
     const Slot& f = kv.second;
-    return !f.known || f.stale || (f.has_state && f.state.step >= step);
+    // After the first cycle a finger is waited for once it has sent a state: one taken in
+    // mid-run gets joint states only from the world's next step on.
+    return !f.Awaited() || (f.has_state ? f.state.step >= step : !first);
   });
 }
 
 std::string FingerStateBook::Missing(std::uint64_t step) const {
   std::string out;
   for (const auto& [id, f] : slots_) {
-    if (f.known && !f.stale && (!f.has_state || f.state.step < step)) {
+    if (f.Awaited() && (!f.has_state || f.state.step < step)) {
       out += " " + std::to_string(id) + "@" +
              (f.has_state ? std::to_string(f.state.step) : std::string("none"));
     }
@@ -54,7 +61,8 @@ void FingerStateBook::Usable(std::uint64_t wrench_step, std::uint64_t object_ste
   out->clear();
   for (const auto& [id, f] : slots_) {
     const bool lagging = f.stale && f.state.step < object_step;
-    if (f.known && f.has_state && !lagging && (!lockstep || f.state.step == wrench_step)) {
+    if (f.known && !f.departed && f.has_state && !lagging &&
+        (!lockstep || f.state.step == wrench_step)) {
       out->push_back(f.state);
     }
   }

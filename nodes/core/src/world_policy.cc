@@ -17,6 +17,16 @@ void ActuationBook::Join(std::uint32_t id) { fingers_.try_emplace(id); }
 
 void ActuationBook::Leave(std::uint32_t id) { fingers_.erase(id); }
 
+void ActuationBook::Depart(std::uint32_t id) {
+  auto it = fingers_.find(id);
+  if (it != fingers_.end()) it->second.departed = true;
+}
+
+void ActuationBook::Return(std::uint32_t id) {
+  auto it = fingers_.find(id);
+  if (it != fingers_.end()) it->second.departed = false;
+}
+
 std::vector<std::uint32_t> ActuationBook::ids() const {
   std::vector<std::uint32_t> out;
   Ids(&out);
@@ -56,6 +66,7 @@ void ActuationBook::OnCommanded(std::uint32_t id) {
 bool ActuationBook::Complete(std::uint64_t k, TimePoint now, bool first) const {
   const Duration grace = Seconds(s_.StaleGrace());
   for (const auto& [id, f] : fingers_) {
+    if (f.departed) continue;
     if (first && (!f.has_actuation || !f.commanded)) return false;
     const bool waited_for = s_.lockstep || !f.stale || now - f.stale_at < grace;
     if (f.has_actuation && waited_for && f.actuation.step != k) return false;
@@ -66,7 +77,7 @@ bool ActuationBook::Complete(std::uint64_t k, TimePoint now, bool first) const {
 std::vector<std::uint32_t> ActuationBook::Missing(std::uint64_t k, bool first) const {
   std::vector<std::uint32_t> out;
   for (const auto& [id, f] : fingers_) {
-    if ((f.has_actuation || first) && (!f.has_actuation || f.actuation.step != k)) {
+    if (!f.departed && (f.has_actuation || first) && (!f.has_actuation || f.actuation.step != k)) {
       out.push_back(id);
     }
   }

@@ -21,7 +21,7 @@ TEST(CoordinatorPolicy, AStateBeforeItsDescriptorIsRefusedThenKeptFromTheAnnounc
   std::vector<msg::FingerState> used;
   book.Usable(1, 1, true, &used);
   EXPECT_TRUE(used.empty()) << "not used before the stage knows the finger";
-  EXPECT_TRUE(book.StatesComplete(1)) << "an unknown finger is not waited for";
+  EXPECT_TRUE(book.StatesComplete(1, false)) << "an unknown finger is not waited for";
   book.MarkKnown(3);
   book.Usable(1, 1, true, &used);
   ASSERT_EQ(used.size(), 1u);
@@ -46,11 +46,11 @@ TEST(CoordinatorPolicy, ALaggingStaleFingerIsLeftOutButNotWhenTheWholeSetStalls)
     book.MarkKnown(id);
     book.OnState(State(id, 10));
   }
-  EXPECT_TRUE(book.StatesComplete(10));
+  EXPECT_TRUE(book.StatesComplete(10, false));
   // Finger 1 misses its deadline.
   EXPECT_TRUE(book.OnDeadlineMissed(1));
   book.OnState(State(0, 11));
-  EXPECT_TRUE(book.StatesComplete(11)) << "a stale finger is not waited for";
+  EXPECT_TRUE(book.StatesComplete(11, false)) << "a stale finger is not waited for";
   std::vector<msg::FingerState> used;
   book.Usable(11, 11, false, &used);
   ASSERT_EQ(used.size(), 1u) << "the world moved on without finger 1: it is left out";
@@ -72,7 +72,7 @@ TEST(CoordinatorPolicy, LockstepUsesOnlyStatesOfTheWrenchsStepAndNamesTheMissing
   }
   book.OnState(State(0, 5));
   book.OnState(State(1, 4));
-  EXPECT_FALSE(book.StatesComplete(5));
+  EXPECT_FALSE(book.StatesComplete(5, false));
   EXPECT_EQ(book.Missing(5), " 1@4");
   std::vector<msg::FingerState> used;
   book.Usable(5, 5, true, &used);
@@ -91,12 +91,54 @@ TEST(CoordinatorPolicy, AStateNewerThanTheStepCompletesIt) {
   }
   book.OnState(State(0, 7));
   book.OnState(State(1, 6));
-  EXPECT_TRUE(book.StatesComplete(6));
-  EXPECT_FALSE(book.StatesComplete(7));
+  EXPECT_TRUE(book.StatesComplete(6, false));
+  EXPECT_FALSE(book.StatesComplete(7, false));
   EXPECT_EQ(book.Missing(7), " 1@6");
   book.OnState(State(1, 8));
-  EXPECT_TRUE(book.StatesComplete(7));
+  EXPECT_TRUE(book.StatesComplete(7, false));
   EXPECT_EQ(book.Missing(7), "");
+}
+
+// Lockstep decides nothing on a deadline (the node does not call OnDeadlineMissed there): a late
+// state is waited for; a finger that departs is neither waited for nor used, until announced again.
+TEST(CoordinatorPolicy, ADepartedFingerIsNeitherWaitedForNorUsedUntilAnnouncedAgain) {
+  FingerStateBook book;
+  for (std::uint32_t id : {0u, 1u}) {
+    book.Announce(id);
+    book.MarkKnown(id);
+    book.OnState(State(id, 4));
+  }
+  book.OnState(State(0, 5));
+  EXPECT_FALSE(book.StatesComplete(5, false)) << "a late state is waited for";
+  book.Depart(1);
+  EXPECT_TRUE(book.StatesComplete(5, false)) << "a departed finger is still waited for";
+  EXPECT_EQ(book.Missing(5), "");
+  std::vector<msg::FingerState> used;
+  book.Usable(4, 4, false, &used);
+  ASSERT_EQ(used.size(), 1u) << "a departed finger's state is still used";
+  EXPECT_EQ(used[0].finger_id, 0u);
+  book.Announce(1);  // readmitted before its removal was applied
+  EXPECT_FALSE(book.StatesComplete(5, false));
+  book.Usable(4, 4, false, &used);
+  EXPECT_EQ(used.size(), 2u);
+}
+
+// A finger without any state is waited for in the first cycle (the run's start: the world sends
+// every starting finger its joints) and not after it (one taken in mid-run is stepped by the
+// world only from its next step on).
+TEST(CoordinatorPolicy, AFingerWithoutAStateIsWaitedForInTheFirstCycleOnly) {
+  FingerStateBook book;
+  book.Announce(0);
+  book.MarkKnown(0);
+  EXPECT_FALSE(book.StatesComplete(0, true));
+  EXPECT_EQ(book.Missing(0), " 0@none");
+  EXPECT_TRUE(book.StatesComplete(0, false));
+  book.OnState(State(0, 0));
+  EXPECT_TRUE(book.StatesComplete(0, true));
+  WrenchSequencer seq;
+  EXPECT_TRUE(seq.first());
+  seq.Done(0);
+  EXPECT_FALSE(seq.first());
 }
 
 TEST(CoordinatorPolicy, ARepeatedStepIsAnsweredAgainAndAnOlderOneIgnored) {

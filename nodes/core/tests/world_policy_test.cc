@@ -150,6 +150,26 @@ TEST(WorldPolicy, LockstepGivesUpAtTheDeadlineAndNamesTheMissingFinger) {
   EXPECT_FALSE(book.Complete(1, clock.Now(), false));
 }
 
+// A finger that departs (it left, or DDS ended its instances at its lease) is not waited for from
+// that event on, in lockstep as in realtime, and is waited for again once it returns.
+TEST(WorldPolicy, ADepartedFingerIsNotWaitedForUntilItReturns) {
+  FakeClock clock;
+  ActuationBook book({.lockstep = true, .period_s = 0.005, .deadline_s = 0.2});
+  book.Join(0);
+  book.Join(1);
+  AllAnswer(book, 0, clock, {0, 1});
+  book.OnActuation(Actuation(0, 1), clock.Now());
+  EXPECT_FALSE(book.Complete(1, clock.Now(), false));
+  book.Depart(1);
+  EXPECT_TRUE(book.Complete(1, clock.Now(), false)) << "a departed finger is still waited for";
+  EXPECT_TRUE(book.Missing(1, false).empty()) << "a departed finger is still counted as a miss";
+  EXPECT_TRUE(book.IsLive(1)) << "the removal itself is applied between steps";
+  book.Return(1);
+  EXPECT_FALSE(book.Complete(1, clock.Now(), false)) << "a returned finger is not waited for";
+  book.OnActuation(Actuation(1, 1), clock.Now());
+  EXPECT_TRUE(book.Complete(1, clock.Now(), false));
+}
+
 TEST(WorldPolicy, TheRealtimeClockCatchesUpAndRestartsWhenADeadlineBehind) {
   FakeClock clock;
   RealtimeTicker ticker(Realtime());

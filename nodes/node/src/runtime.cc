@@ -156,13 +156,12 @@ msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
   return d;
 }
 
-Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescriptor&)> on_announce,
-                       core::MembershipSettings settings)
-    : rt_(rt), claims_(settings) {
+Membership::Membership(Runtime& rt, Hooks hooks, core::MembershipSettings settings)
+    : rt_(rt), hooks_(std::move(hooks)), claims_(settings) {
   descriptors_ = rt_.Reader(
       topic::kFingerDescriptor,
       {.filter =
-           [this, on_announce = std::move(on_announce)](const msg::FingerDescriptor& d) {
+           [this](const msg::FingerDescriptor& d) {
              // One validation for every node that keeps a finger set: a descriptor out of range
              // is refused here, counted, and never reaches the set.
              try {
@@ -171,7 +170,7 @@ Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescript
                Refuse(rt_.counters(), "refused a descriptor: %s", e.what());
                return false;
              }
-             Announce(d, on_announce);
+             Announce(d);
              return false;
            },
        .on_instance_end =
@@ -181,8 +180,7 @@ Membership::Membership(Runtime& rt, std::function<void(const msg::FingerDescript
       {.deadline = false});
 }
 
-void Membership::Announce(const msg::FingerDescriptor& d,
-                          const std::function<void(const msg::FingerDescriptor&)>& on_announce) {
+void Membership::Announce(const msg::FingerDescriptor& d) {
   const auto inc = static_cast<unsigned long long>(d.incarnation);
   {
     std::lock_guard lock(mutex_);
@@ -213,7 +211,7 @@ void Membership::Announce(const msg::FingerDescriptor& d,
     }
     inbox_.Announce(d);
   }
-  if (on_announce) on_announce(d);
+  if (hooks_.on_announce) hooks_.on_announce(d);
   rt_.Notify();
 }
 
@@ -234,11 +232,12 @@ void Membership::Forget(std::uint32_t id) {
 }
 
 void Membership::OnInstanceEnd(std::uint32_t id, transport::InstanceEnd end, const char* what) {
+  bool removed = false;
   {
     std::lock_guard lock(mutex_);
     if (end == transport::InstanceEnd::kNoWriters) {
       if (!claims_.OnNoWriters(id)) return;
-      inbox_.Remove(id, (std::string(what) + " gone (no writer left)").c_str());
+      removed = inbox_.Remove(id, (std::string(what) + " gone (no writer left)").c_str());
     } else {
       // Disposal carries no incarnation: a refused duplicate that leaves disposes the same
       // instance as the holder. The holder keeps the id while it is heard.
@@ -248,11 +247,23 @@ void Membership::OnInstanceEnd(std::uint32_t id, transport::InstanceEnd end, con
       return;
     }
   }
-  rt_.Notify();
+  if (removed) {
+    Removed(id);
+  } else {
+    rt_.Notify();
+  }
 }
 
 void Membership::Remove(std::uint32_t id, const char* why) {
-  inbox_.Remove(id, why);
+  if (inbox_.Remove(id, why)) {
+    Removed(id);
+  } else {
+    rt_.Notify();
+  }
+}
+
+void Membership::Removed(std::uint32_t id) {
+  if (hooks_.on_remove) hooks_.on_remove(id);
   rt_.Notify();
 }
 

@@ -18,25 +18,31 @@ class FingerStateBook {
  public:
   /// A descriptor of `id` was announced: its states are kept from now on (the descriptor itself
   /// is validated and applied between cycles: MarkKnown()).
-  void Announce(std::uint32_t id) { slots_.try_emplace(id); }
+  void Announce(std::uint32_t id) { slots_[id].departed = false; }
   /// The stage holds the finger's descriptor: its states are used from now on.
   void MarkKnown(std::uint32_t id) { slots_[id].known = true; }
   bool IsKnown(std::uint32_t id) const;
   /// Forgets a finger whose descriptor was refused before it was ever known.
   void ForgetUnknown(std::uint32_t id);
   void Remove(std::uint32_t id) { slots_.erase(id); }
+  /// The finger left the set (its removal is applied between cycles): no cycle waits for it or
+  /// uses its state from now on, until it is announced again.
+  void Depart(std::uint32_t id);
   std::size_t size() const { return slots_.size(); }
 
   enum class Accepted { kNoSuchFinger, kAccepted, kBackIn };
   /// A state arrived. kBackIn: the finger was stale and speaks again.
   Accepted OnState(const msg::FingerState& s);
   /// The finger's state deadline passed; true when it just became stale (out of the distribution
-  /// once the world has moved on without it).
+  /// once the world has moved on without it). Realtime only: in lockstep nothing is decided on a
+  /// wall-clock deadline.
   bool OnDeadlineMissed(std::uint32_t id);
 
-  /// True when every known finger that is not stale has its state of `step` or a newer one (a
-  /// hardware finger's state carries the newest object step it has seen, and may be ahead).
-  bool StatesComplete(std::uint64_t step) const;
+  /// True when every known finger that is neither stale nor departed has its state of `step` or a
+  /// newer one (a hardware finger's state carries the newest object step it has seen, and may be
+  /// ahead). A finger without a state yet is waited for in the `first` cycle only (one taken in
+  /// mid-run gets joint states from the world's next step on).
+  bool StatesComplete(std::uint64_t step, bool first) const;
   /// "id@step" (or "id@none") of the fingers StatesComplete() waits for.
   std::string Missing(std::uint64_t step) const;
   /// The states a cycle for the wrench of `wrench_step` uses, with the object at `object_step`:
@@ -52,6 +58,8 @@ class FingerStateBook {
     bool has_state = false;
     bool known = false;
     bool stale = false;
+    bool departed = false;
+    bool Awaited() const { return known && !stale && !departed; }
   };
   std::map<std::uint32_t, Slot> slots_;
 };
@@ -78,6 +86,8 @@ class WrenchSequencer {
     first_ = false;
   }
   std::uint64_t done() const { return done_; }
+  /// No cycle answered yet.
+  bool first() const { return first_; }
 
  private:
   std::uint64_t done_ = 0;

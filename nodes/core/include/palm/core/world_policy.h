@@ -4,6 +4,7 @@
 // the inputs of a step are sent again (lockstep), and how the realtime clock catches up. No DDS and
 // no wall clock: events carry their time, decisions are returned.
 
+#include <algorithm>
 #include <cstdint>
 #include <map>
 #include <vector>
@@ -33,6 +34,10 @@ class ActuationBook {
 
   void Join(std::uint32_t id);
   void Leave(std::uint32_t id);
+  /// The finger left the set (its removal is applied between steps): no step waits for it from
+  /// now on, until Return() (it was announced again before the removal was applied).
+  void Depart(std::uint32_t id);
+  void Return(std::uint32_t id);
   bool IsLive(std::uint32_t id) const { return fingers_.count(id) != 0; }
   std::size_t size() const { return fingers_.size(); }
   std::vector<std::uint32_t> ids() const;
@@ -70,6 +75,7 @@ class ActuationBook {
     bool has_actuation = false;
     bool commanded = false;
     bool stale = false;
+    bool departed = false;
     TimePoint stale_at;
   };
   WorldPolicySettings s_;
@@ -84,6 +90,8 @@ class LockstepCollector {
   enum class Action { kIntegrate, kWait, kResend, kGiveUp };
   LockstepCollector(TimePoint start, Duration timeout, Duration resend)
       : end_(start + timeout), resend_(resend), next_resend_(start + resend) {}
+  /// Gives up at `end` if that is earlier than the present end.
+  void Shorten(TimePoint end) { end_ = std::min(end_, end); }
   /// The instant until which the node may wait for answers before calling Next() again.
   TimePoint WaitUntil() const { return std::min(end_, next_resend_); }
   /// What to do at `now`, given whether the step is complete.

@@ -76,9 +76,16 @@ bool StopRequested();
 /// an idle machine), and a cycle crosses four processes; a shorter deadline raises false misses in
 /// a healthy run (Fast DDS 2.9 also fires up to ~1 ms early).
 inline constexpr double kMinDeadline = 0.05;
-/// In lockstep the deadline bounds how long the chain may stall before the world steps on without
-/// a finger; lockstep is about determinism, not latency, so it waits longer still.
+/// In lockstep the deadline only counts misses (diagnostics, monitoring tools): no lockstep node
+/// decides anything on it (kLockstepStallLimit).
 inline constexpr double kLockstepMinDeadline = 0.2;
+
+/// How long a lockstep node waits for the inputs of a step from a finger (or a planner) that is
+/// still a member before it steps on without them. Lockstep is deterministic: no wall-clock bound
+/// shorter than a node's liveliness decides what a step uses. A finger that dies leaves at its
+/// lease (DDS ends its instances, 0.5-1 s) and is not waited for from then on; this bound is only
+/// for a member that is heard (its participant alive) but does not answer.
+inline constexpr double kLockstepStallLimit = 5.0;
 
 /// The DEADLINE of per-cycle streams for a control period.
 inline double DeadlineFor(const NodeOptions& o, double period_s) {

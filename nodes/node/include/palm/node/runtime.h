@@ -107,6 +107,8 @@ class Runtime {
   const RealtimeResult& realtime() const { return realtime_; }
   /// DEADLINE of the per-cycle streams [s].
   double deadline() const { return deadline_; }
+  /// Lockstep: the wait for a step's inputs from a member before stepping on without them.
+  double lockstep_stall() const { return std::max(kLockstepStallLimit, deadline_); }
   transport::Participant& participant() { return *participant_; }
   Counters& counters() { return counters_; }
   LoopStats& loop() { return loop_; }
@@ -344,10 +346,14 @@ class PerFingerWriters {
 /// The admitted changes go to a FingerInbox, which the node applies between its cycles (Take()).
 class Membership {
  public:
-  /// `on_announce` runs on the listener thread after the inbox took an admitted descriptor.
-  explicit Membership(Runtime& rt,
-                      std::function<void(const msg::FingerDescriptor&)> on_announce = {},
-                      core::MembershipSettings settings = {});
+  struct Hooks {
+    /// On the listener thread after the inbox took an admitted descriptor.
+    std::function<void(const msg::FingerDescriptor&)> on_announce;
+    /// On the listener thread after a member was removed (it left, or DDS ended its instances):
+    /// the node stops waiting for it at once; the removal itself is applied between cycles.
+    std::function<void(std::uint32_t id)> on_remove;
+  };
+  explicit Membership(Runtime& rt, Hooks hooks = {}, core::MembershipSettings settings = {});
   FingerInbox& inbox() { return inbox_; }
   /// The changes since the last call (the fingers disposed and silent since are removed first).
   FingerInbox::Changes Take();
@@ -364,11 +370,12 @@ class Membership {
   std::uint64_t Holder(std::uint32_t id) const;
 
  private:
-  void Announce(const msg::FingerDescriptor& d,
-                const std::function<void(const msg::FingerDescriptor&)>& on_announce);
+  void Announce(const msg::FingerDescriptor& d);
   void Remove(std::uint32_t id, const char* why);
+  void Removed(std::uint32_t id);
 
   Runtime& rt_;
+  const Hooks hooks_;
   FingerInbox inbox_;
   mutable std::mutex mutex_;  // claims_ (taken before the inbox's)
   core::FingerClaims claims_;
