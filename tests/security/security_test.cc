@@ -25,19 +25,29 @@ const std::string kScenarios = kSource + "/deploy/scenarios/";
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-// One PKI for the whole test program (4 fingers, signed topics, and the flawed identities).
+// A PKI of make_pki.sh for 4 fingers with `flags`.
+std::string MakePki(std::vector<std::string> flags) {
+  const std::string root = MakeTempDir("palm_pki_");
+  const std::string pki = root + "/pki";
+  std::vector<std::string> args = {kSource + "/deploy/security/make_pki.sh", pki, "--fingers", "4"};
+  args.insert(args.end(), flags.begin(), flags.end());
+  Process make = Process::Start("/bin/bash", args, root + "/make_pki.log");
+  const auto rc = make.WaitFor(120s);
+  if (rc != 0) throw std::runtime_error("make_pki.sh failed: " + make.Log());
+  return pki;
+}
+
+// One PKI for the whole test program (signed topics, and the flawed identities).
 const std::string& Pki() {
-  static const std::string dir = [] {
-    const std::string root = MakeTempDir("palm_pki_");
-    const std::string pki = root + "/pki";
-    Process make = Process::Start("/bin/bash",
-                                  {kSource + "/deploy/security/make_pki.sh", pki, "--fingers",
-                                   "4", "--protection", "sign", "--bad"},
-                                  root + "/make_pki.log");
-    const auto rc = make.WaitFor(120s);
-    if (rc != 0) throw std::runtime_error("make_pki.sh failed: " + make.Log());
-    return pki;
-  }();
+  static const std::string dir = MakePki({"--protection", "sign", "--bad"});
+  return dir;
+}
+
+// The realtime holds run encrypted: on this 2-core machine Fast DDS 2.9 secured is at its limit
+// at 200 Hz, and its encrypted cycle is the shorter one (bench/security_bench.py, one run: p50
+// 2.98 ms encrypted against 4.01 ms signed, p99 4.4 against 7.6 ms for the 5 ms period).
+const std::string& EncryptedPki() {
+  static const std::string dir = MakePki({"--protection", "encrypt"});
   return dir;
 }
 
@@ -308,12 +318,12 @@ TEST_P(Refused, AMissingDirectory) {
 
 class SecuredHold : public Secured {
  protected:
-  // Four-finger hold of hold_4f in realtime at 200 Hz for `seconds`, fingers `ids`, all secured.
-  // Fast DDS secured is near its limit at 200 Hz on a 2-core machine (cycle p99 6.2 ms against the
-  // 5 ms period, BENCHMARKS.md "DDS-Security"): under load the object dropped in 1 of 3 runs of the
-  // join there; Cyclone has p99 3.3-3.6 ms.
+  // Four-finger hold of hold_4f in realtime at 200 Hz for `seconds`, fingers `ids`, all secured
+  // (encrypted: EncryptedPki()). Fast DDS secured is near its limit at 200 Hz on a 2-core machine
+  // (cycle p99 4.4-7.6 ms against the 5 ms period, BENCHMARKS.md "DDS-Security"): the object
+  // dropped after the SIGKILL in 1 of 3 fresh-clone CI runs signed; Cyclone has p99 3.3-3.6 ms.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds) {
-    nodes.AddCommonFlags(Security());
+    nodes.AddCommonFlags(Security(EncryptedPki()));
     nodes.StartPlanner(dds());
     nodes.StartCoordinator(dds());
     for (std::uint32_t id : ids) nodes.StartFinger(id, dds());
@@ -321,7 +331,7 @@ class SecuredHold : public Secured {
                              "--wait-fingers", std::to_string(ids.size())});
   }
   std::unique_ptr<Observer> Watch() {
-    return std::make_unique<Observer>(domain_, 0.0, transport::SecurityOptions{Pki(), "monitor"},
+    return std::make_unique<Observer>(domain_, 0.0, transport::SecurityOptions{EncryptedPki(), "monitor"},
                                       BackendOf(dds()));
   }
   const std::string scenario_ = kScenarios + "hold_4f.yaml";

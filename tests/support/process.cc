@@ -175,11 +175,39 @@ int TestDomainId() {
   return 1 + start;
 }
 
+namespace {
+// Every directory MakeTempDir made in this process, removed when the process ends (after its
+// tests, failed ones too: their logs are in the test's output), unless PALM_KEEP_TEST_DIRS is set.
+class TempDirs {
+ public:
+  void Add(const std::string& dir) {
+    std::lock_guard lock(mutex_);
+    dirs_.push_back(dir);
+  }
+  ~TempDirs() {
+    if (std::getenv("PALM_KEEP_TEST_DIRS") != nullptr) return;
+    for (const auto& d : dirs_) {
+      std::error_code ec;
+      std::filesystem::remove_all(d, ec);
+    }
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<std::string> dirs_;
+};
+TempDirs& MadeDirs() {
+  static TempDirs dirs;
+  return dirs;
+}
+}  // namespace
+
 std::string MakeTempDir(const std::string& prefix) {
   std::string pattern = (std::filesystem::temp_directory_path() / (prefix + "XXXXXX")).string();
   if (::mkdtemp(pattern.data()) == nullptr) {
     throw std::runtime_error("cannot create a temporary directory from " + pattern);
   }
+  MadeDirs().Add(pattern);
   return pattern;
 }
 

@@ -55,7 +55,8 @@ class Process {
 /// processes and successive tests of one process stay apart.
 int TestDomainId();
 
-/// A fresh directory under the system temporary directory, for a test's logs.
+/// A fresh directory under the system temporary directory, for a test's logs; removed with
+/// everything in it when the process ends (PALM_KEEP_TEST_DIRS=1 keeps them).
 std::string MakeTempDir(const std::string& prefix);
 
 /// Lists Fast DDS shared-memory files (/dev/shm/fastrtps_*, fast_datasharing_*) that appear
