@@ -380,6 +380,31 @@ TEST_P(SecuredHold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   ExpectWorldNotDropped(nodes);
 }
 
+// As unsecured (nodes_test.cc, Hold): a finger stopped by SIGTERM leaves cleanly (its LEAVING
+// state, then its instances disposed): no command to it 0.1 s after it ended, out of the set, held.
+TEST_P(SecuredHold, AFingerStoppedBySigtermLeavesTheSet) {
+  NodeSet nodes(scenario_, domain_, "realtime", dir_);
+  auto observer = Watch();
+  StartHold(nodes, {0, 1, 2, 3}, 6.0);
+  ASSERT_TRUE(HeldFor(*observer, 2.5)) << nodes.Logs();
+  const auto stop = Clock::now();
+  nodes.Get("finger2").Signal(SIGTERM);
+  ASSERT_EQ(nodes.Get("finger2").WaitFor(5s), 0) << nodes.Logs();
+  const auto ended = Clock::now();
+  EXPECT_TRUE(WaitUntil(
+      [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
+      << nodes.Logs();
+  const double out = Seconds(Clock::now() - ended);
+  const auto last = observer->Finger(2).last_command;
+  ASSERT_TRUE(last.has_value());
+  const double exclusion = std::max(0.0, Seconds(*last - stop));
+  std::printf("[ measure  ] %s secured SIGTERM: process ended %.3f s after the signal, out of the "
+              "set %.3f s after that, last command %.4f s after the signal\n",
+              dds().c_str(), Seconds(ended - stop), out, exclusion);
+  EXPECT_LT(Seconds(*last - ended), 0.1) << "commands kept coming after the finger ended";
+  ExpectWorldNotDropped(nodes);
+}
+
 auto VendorName = [](const auto& p) { return std::string(p.param); };
 INSTANTIATE_TEST_SUITE_P(Vendors, Secured, ::testing::Values("fastdds", "cyclone"), VendorName);
 INSTANTIATE_TEST_SUITE_P(Vendors, Refused, ::testing::Values("fastdds", "cyclone"), VendorName);
