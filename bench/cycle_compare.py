@@ -12,7 +12,9 @@ wake-ups and deliveries per cycle by role (bench/cycle_bench.py says how each is
         --title "Answers from the receive path" [--only 1000:8:] [--repeat 3] [--seconds 5]
 
 A build of another commit: `git worktree add /tmp/old <commit>`, then `cmake --preset default` and
-`cmake --build --preset default` there (the node binaries are what is run).
+`cmake --build --preset default` there (the node binaries are what is run). One build with two
+settings: `--before build --after build --flags-before "--network loopback" --flags-after
+"--network shm"`.
 """
 
 import argparse
@@ -58,6 +60,9 @@ def main(argv):
     p.add_argument("--reliability", default="reliable", choices=["reliable", "best-effort", "both"])
     p.add_argument("--repeat", type=int, default=3)
     p.add_argument("--seconds", type=float, default=5.0)
+    p.add_argument("--flags-before", default="", help="flags every node of the 'before' side gets, "
+                   "e.g. \"--network loopback\" (one build, two settings)")
+    p.add_argument("--flags-after", default="", help="the same for the 'after' side")
     p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
     a = p.parse_args(argv)
     cycle_bench.STOP.install()
@@ -80,8 +85,9 @@ def main(argv):
                             for side in ("before", "after"):
                                 n += 1
                                 build = a.before if side == "before" else a.after
+                                extra = (a.flags_before if side == "before" else a.flags_after).split()
                                 t = cycle_bench.run(build, config, count, period, mix, best_effort,
-                                                    a.seconds, 100 + (offset + n) % 50, tmp)
+                                                    a.seconds, 100 + (offset + n) % 50, tmp, extra)
                                 if cycle_bench.STOP:
                                     print(f"cycle_compare: {cycle_bench.STOP.name}: stopped, no table written",
                                           file=sys.stderr)
@@ -97,7 +103,10 @@ def main(argv):
     load = " ".join(open("/proc/loadavg").read().split()[:3])
     lines = [begin, f"### Before/after: {a.title}", "",
              f"Command: `/usr/bin/python3 bench/cycle_compare.py --section {a.section} --only {a.only} "
-             f"--repeat {a.repeat} --seconds {a.seconds:g}` with `--before` a build of {a.label_before} "
+             f"--repeat {a.repeat} --seconds {a.seconds:g}"
+             + (f" --flags-before \"{a.flags_before}\"" if a.flags_before else "")
+             + (f" --flags-after \"{a.flags_after}\"" if a.flags_after else "")
+             + f"` with `--before` a build of {a.label_before} "
              f"and `--after` a build of {a.label_after}. The two node sets run in turn, {a.repeat} times "
              "each, on this machine over 127.0.0.1 (the cycle section's scenario and measures); medians "
              f"over the runs. Wake-ups and deliveries per cycle: world / planner / coordinator / finger. "

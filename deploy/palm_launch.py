@@ -64,7 +64,7 @@ def parse_args(argv):
                         "number on Fast DDS, the rest on Cyclone)")
     p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"])
     p.add_argument("--domain", type=int, default=0, help="DDS domain id (default 0)")
-    p.add_argument("--network", default="loopback", choices=["loopback", "default", "udp"])
+    p.add_argument("--network", default="loopback", choices=["loopback", "shm", "default", "udp"])
     p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")
     p.add_argument("--deadline-periods", type=float, default=0.0,
                    help="DEADLINE of the per-cycle streams in periods (default: the nodes' 10)")
@@ -268,6 +268,8 @@ def main(argv):
 
     schedule = finger_schedule(scenario)
     mine = lambda n: wanted is None or n in wanted
+    if a.network == "shm":
+        palm_proc.clean_shm(a.domain)  # what killed nodes of an earlier run of this domain left
     nodes = palm_proc.Group()
     world = None
 
@@ -378,6 +380,12 @@ def main(argv):
         print(f"palm_launch: stopped every node in {time.monotonic() - t0:.1f} s"
               + (f"; still alive after SIGKILL: {', '.join(f'{c.name} (pid {c.pid})' for c in stuck)}"
                  if stuck else ""), flush=True)
+        if a.network == "shm":
+            # A node killed during the run (SIGKILL, a crash) leaves its shared-memory files.
+            left = palm_proc.clean_shm(a.domain)
+            if left:
+                print(f"palm_launch: removed {len(left)} shared-memory file(s) of killed nodes "
+                      f"from /dev/shm", flush=True)
     if world is not None:
         report_world(world)
     if a.plot and a.csv and status == 0:

@@ -19,8 +19,10 @@ the benchmark scripts import it from deploy/):
 Times are in seconds (time.monotonic()); a bound is never exceeded by more than one poll (10 ms).
 """
 
+import fcntl
 import json
 import os
+import re
 import signal
 import subprocess
 import time
@@ -273,6 +275,71 @@ def domain_pids(domain):
                 argv[argv.index(b"--domain") + 1] == str(domain).encode():
             pids.append(int(d))
     return pids
+
+
+SHM_DIR = "/dev/shm"
+
+
+def _lock_free(path):
+    """True when nobody holds the lock file `path` (Fast DDS's owner of a segment or a port keeps a
+    lock on its "_el" file while it lives; the lock ends with its process, even killed)."""
+    try:
+        fd = os.open(path, os.O_RDWR)
+    except OSError:
+        return False
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return True
+    except OSError:
+        return False
+    finally:
+        os.close(fd)
+
+
+def _ancestors():
+    """The PIDs of the calling process's parents (a `timeout` or a shell that started it)."""
+    out, pid = set(), os.getppid()
+    while pid > 1 and pid not in out:
+        out.add(pid)
+        try:
+            with open(f"/proc/{pid}/stat") as f:
+                pid = int(f.read().rsplit(")", 1)[1].split()[1])
+        except (OSError, ValueError, IndexError):
+            break
+    return out
+
+
+def clean_shm(domain, shm_dir=SHM_DIR):
+    """Removes what Fast DDS's shared-memory transport left in /dev/shm for `domain` once none of
+    its processes runs (a participant that ends cleanly removes its files; a killed one leaves its
+    ports, their semaphores and lock files): every port file of the domain's port range (Fast DDS:
+    7400 + 250 * domain .. + 249), and every participant segment whose lock nobody holds (a
+    segment in use by any live process on the machine is kept). Returns the names removed."""
+    if set(domain_pids(domain)) - _ancestors():
+        return []
+    low = 7400 + 250 * domain
+    removed = []
+    try:
+        names = os.listdir(shm_dir)
+    except OSError:
+        return []
+    for name in sorted(names):
+        port = re.fullmatch(r"(?:sem\.)?fastrtps_port(\d+)(?:_el|_mutex)?", name)
+        segment = re.fullmatch(r"fastrtps_([0-9a-f]{16})", name)
+        if port and low <= int(port.group(1)) < low + 250:
+            victims = [name]
+        elif segment and _lock_free(os.path.join(shm_dir, name + "_el")):
+            victims = [name, name + "_el"]
+        else:
+            continue
+        for v in victims:
+            try:
+                os.remove(os.path.join(shm_dir, v))
+                removed.append(v)
+            except FileNotFoundError:
+                pass
+    return removed
 
 
 def read_text(path):

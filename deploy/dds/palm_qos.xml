@@ -4,6 +4,8 @@
      palm's Cyclone backend reads the data_writer/data_reader profiles of this same file and applies
      them through the Cyclone C API; Cyclone's network settings live in cyclone-<network>.xml beside it.
      Participant profiles are named palm.participant.<network>: loopback (tests, one host, 127.0.0.1 only),
+     shm (one host: loopback's discovery, data by Fast DDS's shared-memory transport between Fast DDS
+     participants, UDP on 127.0.0.1 to the others),
      default (multicast discovery on every interface), udp (UDPv4 only, no shared memory: network
      namespaces that emulate hosts on one kernel).
      Every profile keeps data-sharing off, so no shared-memory segment is left behind by a killed node.
@@ -25,6 +27,12 @@
       <transport_descriptor>
         <transport_id>palm_udp</transport_id>
         <type>UDPv4</type>
+      </transport_descriptor>
+      <!-- shm: Fast DDS's shared-memory transport between participants of one host (segments under
+           /dev/shm, removed by a participant that ends cleanly; palm removes a killed one's) -->
+      <transport_descriptor>
+        <transport_id>palm_shm</transport_id>
+        <type>SHM</type>
       </transport_descriptor>
     </transport_descriptors>
     <participant profile_name="palm.participant.loopback">
@@ -48,6 +56,28 @@
         <defaultUnicastLocatorList>
           <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
         </defaultUnicastLocatorList>
+      </rtps>
+    </participant>
+    <participant profile_name="palm.participant.shm">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>palm_shm</transport_id><transport_id>palm_udp_loopback</transport_id></userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
+            <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
+          </discovery_config>
+          <!-- a non-empty metatraffic unicast list suppresses the default multicast locator -->
+          <metatrafficUnicastLocatorList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </metatrafficUnicastLocatorList>
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
+        </builtin>
+        <!-- no defaultUnicastLocatorList: each transport gives its own (the SHM transport its
+             port, UDP 127.0.0.1 by the whitelist); an explicit UDP list would leave SHM unused -->
       </rtps>
     </participant>
     <participant profile_name="palm.participant.default">

@@ -3,7 +3,7 @@
 // hot-standby stream (the wrench, each finger's commands: the `replica` field of the samples it
 // receives, whose ownership strength that is), and each node's diagnostics.
 //
-//   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
+//   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
 //                [--duration SECONDS] [--count N]
 //
 // --count N exits 0 as soon as every per-cycle topic has carried N samples (a scripted check),

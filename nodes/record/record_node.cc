@@ -5,7 +5,7 @@
 // sample's stamp_ns, the writer's clock). Keyed topics carry every finger's instances on one
 // channel, so a finger that joins is recorded from its first sample.
 //
-//   palm_record --out FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
+//   palm_record --out FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
 //               [--duration SECONDS] [--flush-seconds S] [--chunk-kib N] [--no-compression]
 //
 // Chunks (zstd) are written when full and every --flush-seconds (default 0.5), so a recorder

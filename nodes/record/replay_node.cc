@@ -3,7 +3,7 @@
 // the writer profiles palm's nodes use, at the recorded pace (log times), faster, or as fast as
 // possible.
 //
-//   palm_replay --in FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|default|udp]
+//   palm_replay --in FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
 //               [--topics palm/object/state,palm/finger/joint_state,...] [--speed X]
 //               [--lockstep ANSWER_TOPIC [--resend-after S] [--step-timeout S]]
 //               [--deadline S] [--strength N] [--wait-readers N] [--wait-timeout S]

@@ -5,16 +5,21 @@ add_test(NAME launcher.PalmProc
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/palm_proc_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher.PalmProc PROPERTIES LABELS unit TIMEOUT 60)
 add_test(NAME launcher.SigintStopsWorldFirst
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/launcher_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/launcher_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          LauncherTest)
 set_tests_properties(launcher.SigintStopsWorldFirst PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 180)
+# --network shm: two runs on one domain, a finger SIGKILLed in each: nothing left in /dev/shm.
+add_test(NAME launcher.SharedMemoryKilledNodeLeavesNothing
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/launcher_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          SharedMemoryTest)
+set_tests_properties(launcher.SharedMemoryKilledNodeLeavesNothing PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 180)
 # The realtime rotation with every finger on an emulated ModBot board (palm_launch.py --hil).
 add_test(NAME launcher.HilRotation
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/hil_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher.HilRotation PROPERTIES
-  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300
-  # A run in which the host did not keep the world at 95 % of its rate is not judged: skipped.
-  SKIP_REGULAR_EXPRESSION "the rotation's bounds are not judged")
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300)
 # palm_monitor (Cyclone) on a realtime node set (Fast DDS): every stream, every finger's partition,
 # the owners of the hot-standby streams, the fingers and the nodes' health.
 add_test(NAME launcher.MonitorReportsStreamsFingersAndOwners

@@ -1,11 +1,12 @@
 #!/usr/bin/python3
-"""deploy/palm_launch.py interrupted: SIGINT to the launcher (what Ctrl-C at the terminal sends it;
+"""deploy/palm_launch.py interrupted (LauncherTest): SIGINT to the launcher (what Ctrl-C at the terminal sends it;
 its nodes run in process groups of their own) during a realtime run of hold_4f.yaml on 127.0.0.1,
 once the fingers hold the object. The launcher must stop the world first (it ends before any
 other node), print the world's summary (the object held, since the fingers were still there when
 the world ended), stop every node it started within its bounds and leave none behind.
+SharedMemoryTest: --network shm with a finger SIGKILLed leaves nothing in /dev/shm (its docstring).
 
-    /usr/bin/python3 tests/launcher/launcher_test.py BUILD_DIR SOURCE_DIR
+    /usr/bin/python3 tests/launcher/launcher_test.py BUILD_DIR SOURCE_DIR [LauncherTest|SharedMemoryTest]
 """
 
 import csv
@@ -73,7 +74,9 @@ def held_since(record_path):
     return last - first if first >= 0 else -1.0
 
 
-class LauncherTest(unittest.TestCase):
+class LauncherCase(unittest.TestCase):
+    """A launcher run of the test and the nodes it started, stopped by PID whatever happens."""
+
     def setUp(self):
         self.tmp = tempfile.TemporaryDirectory(prefix="palm_launcher_test_")
         self.launcher = None
@@ -99,6 +102,8 @@ class LauncherTest(unittest.TestCase):
                 tail = "".join(palm_proc.read_text(path).splitlines(True)[-15:])
                 print(f"---- {os.path.relpath(path, self.tmp.name)} (last lines)\n{tail}", file=sys.stderr)
 
+
+class LauncherTest(LauncherCase):
     def test_sigint_stops_the_world_first_and_prints_its_summary(self):
         for exe in ("world/palm_world", "planner_node/palm_planner", "coordinator_node/palm_coordinator",
                     "finger_node/palm_finger"):
@@ -166,6 +171,59 @@ class LauncherTest(unittest.TestCase):
         self.assertIn("object held", text)
         print(f"launcher_test: stopped {len(self.nodes)} nodes {took:.2f} s after SIGINT, world first; "
               f"{timing[0]['palm_world_timing']['steps']} steps, object held", file=sys.stderr)
+
+
+def shm_files(domain):
+    """The files of /dev/shm that belong to `domain`'s Fast DDS ports (7400 + 250 * domain ..
+    + 249), and every participant segment."""
+    low, out = 7400 + 250 * domain, set()
+    for name in os.listdir(palm_proc.SHM_DIR):
+        digits = name.replace("sem.", "").replace("fastrtps_port", "").split("_")[0]
+        if name.startswith(("fastrtps_port", "sem.fastrtps_port")) and digits.isdigit() and \
+                low <= int(digits) < low + 250:
+            out.add(name)
+        elif name.startswith("fastrtps_") and not name.startswith("fastrtps_port"):
+            out.add(name)
+    return out
+
+
+class SharedMemoryTest(LauncherCase):
+    """--network shm: Fast DDS's nodes share memory. A finger SIGKILLed mid-run leaves its ports and
+    their semaphores in /dev/shm (Fast DDS 2.9 removes them only for a participant that ends
+    cleanly); the launcher removes its domain's at the end. Two runs on one domain, a finger killed
+    in each: nothing of either run is left, and the second (the node set restarted) runs."""
+
+    def test_a_killed_node_leaves_nothing_in_dev_shm(self):
+        before = shm_files(DOMAIN)
+        for run in (1, 2):
+            logs = os.path.join(self.tmp.name, f"logs{run}")
+            self.launcher = palm_proc.Child(
+                "launcher", ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy", "palm_launch.py"),
+                             "--scenario", os.path.join(SOURCE_DIR, "deploy", "scenarios", "exp1_grab_sine_angle.yaml"),
+                             "--clock", "realtime", "--network", "shm", "--dds", "fastdds",
+                             "--domain", str(DOMAIN), "--build", BUILD_DIR, "--logs", logs, "--timeout", "60"],
+                os.path.join(self.tmp.name, f"launcher{run}.err"), out=os.path.join(self.tmp.name, f"launcher{run}.out"))
+            try:
+                self.assertIsNotNone(palm_proc.wait_line(os.path.join(logs, "world.log"), "starting:", 60,
+                                                         child=self.launcher), "the world did not start")
+                # The shared-memory transport is in use: the domain has port files while it runs.
+                self.assertTrue(shm_files(DOMAIN) - before, "no shared-memory file while the run goes on")
+                self.nodes = children_of(self.launcher.pid)
+                finger = next(pid for pid, n in self.nodes.items() if n == "palm_finger")
+                os.kill(finger, signal.SIGKILL)
+                self.assertEqual(self.launcher.wait(90), 0, "the launcher's status")
+                text = palm_proc.read_text(os.path.join(self.tmp.name, f"launcher{run}.out"))
+                self.assertIn("removed", text, "the launcher removed no file of the killed finger")
+                self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "nodes left behind")
+                left = shm_files(DOMAIN) - before
+                self.assertEqual(left, set(), f"run {run} left shared-memory files")
+                print(f"launcher_test: shm run {run}: a finger SIGKILLed, "
+                      f"{text.split('removed ', 1)[1].split(' ', 1)[0]} file(s) removed, none left",
+                      file=sys.stderr)
+            except BaseException:
+                self.dump()
+                raise
+            self.launcher = None
 
 
 if __name__ == "__main__":

@@ -26,10 +26,10 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       });
   Add("--domain", "ID", "DDS domain id, 0..230 (default 0)",
       [o](const std::string& v) { o->domain_id = static_cast<int>(ParseCount("--domain", v, 0, 230)); });
-  Add("--network", "loopback|default|udp",
-      "network profile: loopback (this host only, default), default (multicast on every "
-      "interface), "
-      "udp (UDP only, for network namespaces)",
+  Add("--network", "loopback|shm|default|udp",
+      "network profile: loopback (this host only, default), shm (this host only, Fast DDS "
+      "nodes share memory), default (multicast on every interface), udp (UDP only, for network "
+      "namespaces)",
       [o](const std::string& v) { o->network = v; });
   Add("--qos", "FILE", "QoS profiles (default deploy/dds/palm_qos.xml)",
       [o](const std::string& v) {

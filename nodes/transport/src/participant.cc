@@ -88,9 +88,10 @@ std::unique_ptr<Participant> Participant::Create(const ParticipantOptions& optio
     throw std::invalid_argument("DDS domain id " + std::to_string(options.domain_id) +
                                 " is out of range 0..230");
   }
-  if (options.network != "loopback" && options.network != "default" && options.network != "udp") {
+  if (options.network != "loopback" && options.network != "shm" && options.network != "default" &&
+      options.network != "udp") {
     throw std::invalid_argument("unknown network profile '" + options.network +
-                                "' (expected loopback, default or udp)");
+                                "' (expected loopback, shm, default or udp)");
   }
   if (options.security.enabled()) {
     if (options.backend == Backend::kInMemory) {

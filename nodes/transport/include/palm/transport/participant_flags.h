@@ -21,7 +21,7 @@ inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
   flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
     o->domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
   });
-  flags.Add("--network", "loopback|default|udp", "network profile (default loopback)",
+  flags.Add("--network", "loopback|shm|default|udp", "network profile (default loopback)",
             [o](const std::string& v) { o->network = v; });
   flags.Add("--security", "DIR",
             "DDS-Security on, with this tool's identity in DIR (deploy/security/make_pki.sh; "

@@ -42,7 +42,7 @@ struct ParticipantOptions {
   int domain_id = 0;                 // DDS domain id, 0..230
   std::string name = "palm";         // participant name shown by monitoring tools
   std::string qos_file;              // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
-  std::string network = "loopback";  // network profile: loopback | default | udp
+  std::string network = "loopback";  // network profile: loopback | shm | default | udp
   std::shared_ptr<InMemoryBus> bus;  // kInMemory only: the bus to join (required)
   /// DDS-Security (Fast DDS and Cyclone): the identity's files are checked (CheckSecurityFiles)
   /// before the participant is made; a refusal throws SecurityError. Disabled: unauthenticated.
