@@ -22,12 +22,14 @@
 #include <mutex>
 #include <sys/resource.h>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include "palm/cdr.h"
 #include "palm/core/flags.h"
 #include "palm/core/json.h"
 #include "palm/messages.h"
+#include "palm/node/realtime.h"
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
 #include "palm/record/summary.h"
@@ -139,8 +141,19 @@ int Main(int argc, char** argv) {
             });
   flags.AddSwitch("--no-compression", "chunks uncompressed (default zstd)",
                   [&] { mcap.compression = record::Compression::kNone; });
+  int rt_priority = 0;
+  flags.Add("--rt-priority", "N",
+            "SCHED_FIFO priority, 0..98 (default 0: the normal scheduler; palm_launch.py gives a "
+                "realtime run's recorder " + std::to_string(node::kRecorderRealtimePriority) +
+                ", below the nodes': a loaded host then delays the recorder less, never the nodes)",
+            [&](const std::string& v) {
+              rt_priority = static_cast<int>(core::ParseCount("--rt-priority", v, 0, 98));
+            });
   if (!flags.Parse(argc, argv)) return 0;
   if (out.empty()) throw std::invalid_argument("--out FILE is required");
+  // Before the participant: the middleware's threads (its listeners) inherit the policy.
+  const node::RealtimeResult rt = node::ApplyRealtime(rt_priority);
+  std::fprintf(stderr, "palm_record: %s\n", rt.message.c_str());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
   mcap.library = "palm_record";
@@ -148,7 +161,11 @@ int Main(int argc, char** argv) {
   auto p = transport::Participant::Create(o);
   Recorder r(*p, writer);
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
-    r.Record<decltype(type)>(topic, profile);
+    // The monitors' profiles keep the newest sample only: the recorder keeps a history.
+    const std::string_view p(profile);
+    r.Record<decltype(type)>(topic, p == topics::kMonitorProfile            ? "palm.record"
+                                    : p == topics::kMonitorExclusiveProfile ? "palm.record.exclusive"
+                                                                            : profile);
   });
   std::fprintf(stderr, "palm_record: recording domain %d (%s) into %s\n", o.domain_id,
                std::string(transport::ToString(o.backend)).c_str(), out.c_str());

@@ -15,6 +15,11 @@ namespace palm::node {
 /// too, preempted the coordinator on a 2-core host, and a finger's death then dropped the object in
 /// 9 of 18 runs (palm_faults --only "finger 2 SIGKILL"; 0 of 6 at one priority, 0 of 12 unscheduled).
 inline constexpr int kNodeRealtimePriority = 40;
+/// palm_record's in a realtime run (palm_launch.py): below the nodes (it never delays a cycle),
+/// above the host's normal load. Not in lockstep, where the nodes keep the normal scheduler: a
+/// recorder at SCHED_FIFO there starves them (seen: the plot test's MCAP and CSV then differed at
+/// one step in 2 of 6 runs).
+inline constexpr int kRecorderRealtimePriority = 20;
 
 /// The default SCHED_FIFO priority of a realtime-clock node (a lockstep run asks for none: it runs
 /// as fast as its chain allows and would starve the host), by its name: kNodeRealtimePriority for
