@@ -278,6 +278,19 @@ def domain_pids(domain):
 
 
 SHM_DIR = "/dev/shm"
+SHM_SEGMENT = re.compile(r"fastrtps_[0-9a-f]{16}")  # a participant's segment ("_el": its lock)
+
+
+def domain_ports(domain):
+    """The UDP/SHM port numbers of a DDS domain by the RTPS mapping (7400 + 250 * domain, 250 wide)."""
+    return range(7400 + 250 * domain, 7400 + 250 * (domain + 1))
+
+
+def shm_port(name):
+    """The port of a Fast DDS shared-memory port file of /dev/shm (the port, its "_el" lock, its
+    "sem.*_mutex"), None for any other name."""
+    m = re.fullmatch(r"(?:sem\.)?fastrtps_port(\d+)(?:_el|_mutex)?", name)
+    return int(m.group(1)) if m else None
 
 
 def _lock_free(path):
@@ -310,32 +323,30 @@ def _ancestors():
     return out
 
 
-def clean_shm(domain, shm_dir=SHM_DIR):
+def clean_shm(domain):
     """Removes what Fast DDS's shared-memory transport left in /dev/shm for `domain` once none of
     its processes runs (a participant that ends cleanly removes its files; a killed one leaves its
-    ports, their semaphores and lock files): every port file of the domain's port range (Fast DDS:
-    7400 + 250 * domain .. + 249), and every participant segment whose lock nobody holds (a
-    segment in use by any live process on the machine is kept). Returns the names removed."""
+    ports, their semaphores and lock files): every port file of domain_ports(domain), and every
+    participant segment whose lock nobody holds (a segment in use by any live process on the
+    machine is kept). Returns the names removed."""
     if set(domain_pids(domain)) - _ancestors():
         return []
-    low = 7400 + 250 * domain
+    ports = domain_ports(domain)
     removed = []
     try:
-        names = os.listdir(shm_dir)
+        names = os.listdir(SHM_DIR)
     except OSError:
         return []
     for name in sorted(names):
-        port = re.fullmatch(r"(?:sem\.)?fastrtps_port(\d+)(?:_el|_mutex)?", name)
-        segment = re.fullmatch(r"fastrtps_([0-9a-f]{16})", name)
-        if port and low <= int(port.group(1)) < low + 250:
+        if shm_port(name) in ports:
             victims = [name]
-        elif segment and _lock_free(os.path.join(shm_dir, name + "_el")):
+        elif SHM_SEGMENT.fullmatch(name) and _lock_free(os.path.join(SHM_DIR, name + "_el")):
             victims = [name, name + "_el"]
         else:
             continue
         for v in victims:
             try:
-                os.remove(os.path.join(shm_dir, v))
+                os.remove(os.path.join(SHM_DIR, v))
                 removed.append(v)
             except FileNotFoundError:
                 pass

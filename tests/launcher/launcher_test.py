@@ -174,17 +174,12 @@ class LauncherTest(LauncherCase):
 
 
 def shm_files(domain):
-    """The files of /dev/shm that belong to `domain`'s Fast DDS ports (7400 + 250 * domain ..
-    + 249), and every participant segment."""
-    low, out = 7400 + 250 * domain, set()
-    for name in os.listdir(palm_proc.SHM_DIR):
-        digits = name.replace("sem.", "").replace("fastrtps_port", "").split("_")[0]
-        if name.startswith(("fastrtps_port", "sem.fastrtps_port")) and digits.isdigit() and \
-                low <= int(digits) < low + 250:
-            out.add(name)
-        elif name.startswith("fastrtps_") and not name.startswith("fastrtps_port"):
-            out.add(name)
-    return out
+    """The files of /dev/shm that belong to `domain`'s Fast DDS ports, and every participant
+    segment (and its lock)."""
+    ports = palm_proc.domain_ports(domain)
+    return {name for name in os.listdir(palm_proc.SHM_DIR)
+            if palm_proc.shm_port(name) in ports
+            or palm_proc.SHM_SEGMENT.fullmatch(name.removesuffix("_el"))}
 
 
 class SharedMemoryTest(LauncherCase):
