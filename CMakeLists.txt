@@ -33,6 +33,7 @@ if(BUILD_TESTING)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)
   include(GoogleTest)
+  include(cmake/palm_gtest.cmake)
 endif()
 
 find_program(PALM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)

@@ -23,8 +23,7 @@ add_executable(palm_realtime_hold_tests nodes_test.cc)
 target_compile_definitions(palm_realtime_hold_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>" PALM_HOLD_CLOCK="realtime" PALM_REALTIME_HOLD_ONLY)
 target_link_libraries(palm_realtime_hold_tests PRIVATE palm_node_set GTest::gtest_main palm_warnings)
-gtest_discover_tests(palm_realtime_hold_tests PROPERTIES LABELS "integration;realtime" TIMEOUT 180
-  RUN_SERIAL TRUE)
+palm_discover_tests(palm_realtime_hold_tests LABELS integration realtime TIMEOUT 180 RUN_SERIAL)
 
 # The node set in one process on the in-memory transport (no DDS traffic): label integration.
 add_executable(palm_inprocess_tests inprocess_test.cc)

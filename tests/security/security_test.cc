@@ -320,8 +320,9 @@ class SecuredHold : public Secured {
  protected:
   // Four-finger hold of hold_4f in realtime at 200 Hz for `seconds`, fingers `ids`, all secured
   // (encrypted: EncryptedPki()). Fast DDS secured is near its limit at 200 Hz on a 2-core machine
-  // (cycle p99 4.4-7.6 ms against the 5 ms period, BENCHMARKS.md "DDS-Security"): the object
-  // dropped after the SIGKILL in 1 of 3 fresh-clone CI runs signed; Cyclone has p99 3.3-3.6 ms.
+  // (cycle p99 4.4-7.6 ms against the 5 ms period, BENCHMARKS.md "DDS-Security"); Cyclone has p99
+  // 3.3-3.6 ms. These tests run alone (RUN_SERIAL, cmake/palm_gtest.cmake): the object dropped in
+  // fresh-clone CI runs when a test ran beside them on the two cores.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds) {
     nodes.AddCommonFlags(Security(EncryptedPki()));
     nodes.StartPlanner(dds());
@@ -402,18 +403,7 @@ TEST_P(SecuredHold, AFingerStoppedBySigtermLeavesTheSet) {
               "set %.3f s after that, last command %.4f s after the signal\n",
               dds().c_str(), Seconds(ended - stop), out, exclusion);
   EXPECT_LT(Seconds(*last - ended), 0.1) << "commands kept coming after the finger ended";
-  if (dds() == "cyclone") {
-    ExpectWorldNotDropped(nodes);
-    return;
-  }
-  // Fast DDS secured: the leave is asserted above; the hold is printed, not asserted. In one of
-  // two fresh-clone CI runs the object dropped at the leave (Fast DDS secured keeps 200 Hz here
-  // with no margin: issue 16's note), and in 6 of 6 runs here outside CI it held.
-  Process& world = nodes.Get("world");
-  ASSERT_EQ(world.WaitFor(90s), 0) << nodes.Logs();
-  const bool held = LastJsonLine(world.Log()).find("\"dropped\":false") != std::string::npos;
-  std::printf("[ measure  ] fastdds secured SIGTERM: the object %s (printed, not asserted)\n",
-              held ? "held" : "DROPPED");
+  ExpectWorldNotDropped(nodes);
 }
 
 auto VendorName = [](const auto& p) { return std::string(p.param); };
