@@ -43,7 +43,8 @@ struct CoordinatorNode::Impl {
                if (!book_.IsKnown(key->finger_id)) return false;  // it left: gone, not late
                // Lockstep decides nothing on the wall clock: a late state is waited for (a stalled
                // host changes no step), a dead finger leaves at its lease (Membership).
-               if (!rt_.lockstep() && book_.OnDeadlineMissed(key->finger_id)) {
+               if (!rt_.lockstep() &&
+                   book_.OnDeadlineMissed(key->finger_id, std::chrono::steady_clock::now())) {
                  node::Log("finger %u stale (state deadline missed): out of the distribution",
                            key->finger_id);
                }
@@ -63,7 +64,8 @@ struct CoordinatorNode::Impl {
   node::Runtime rt_;
   node::Standby standby_{rt_};
   // Under rt_.mutex():
-  core::FingerStateBook book_;
+  // A finger just stale is still waited for (StaleGraceSeconds), as the world waits for it.
+  core::FingerStateBook book_{core::Seconds(core::StaleGraceSeconds(rt_.period(), rt_.deadline()))};
   core::Latest<msg::ObjectState> object_;
   core::Latest<msg::WrenchCommand> wrench_;
   // The loop's own:
@@ -142,7 +144,8 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
       };
       const bool complete = rt_.WaitFor(lock, bound, [&] {
         return outdated() || (object_.has() && object_.value().step == wrench.step &&
-                              book_.StatesComplete(wrench.step, sequencer_.first()));
+                              book_.StatesComplete(wrench.step, sequencer_.first(),
+                                                   std::chrono::steady_clock::now()));
       });
       // Lockstep: a wrench of a step the world has left (a coordinator started mid-run sees an
       // old one first) is not answered; the wrench of the world's step follows.
@@ -152,7 +155,7 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
                   "states of fingers:%s",
                   static_cast<unsigned long long>(wrench.step), bound,
                   static_cast<unsigned long long>(object_.value().step),
-                  object_.has() ? "" : " (none)", book_.Missing(wrench.step).c_str());
+                  object_.has() ? "" : " (none)", book_.Missing(wrench.step, std::chrono::steady_clock::now()).c_str());
       }
     }
     if (!object_.has()) return;

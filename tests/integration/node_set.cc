@@ -233,4 +233,30 @@ void ExpectWorldNotDropped(NodeSet& nodes) {
   EXPECT_NE(summary.find("\"dropped\":false"), std::string::npos) << summary;
 }
 
+std::optional<Takeover> MeasureTakeover(
+    const std::vector<std::pair<Clock::time_point, msg::FingerCommand>>& commands,
+    std::uint32_t from, std::uint32_t to, Clock::time_point since) {
+  auto norm = [](const msg::FingerCommand& a, const msg::FingerCommand& b) {
+    return std::hypot(a.force[0] - b.force[0], a.force[1] - b.force[1]);
+  };
+  for (std::size_t k = 1; k < commands.size(); ++k) {
+    const auto& [at, first] = commands[k];
+    const msg::FingerCommand& last = commands[k - 1].second;
+    if (at <= since || first.replica != to || last.replica != from) continue;
+    Takeover t;
+    t.gap_steps = first.step > last.step ? first.step - last.step : 1;
+    t.jump = norm(first, last);
+    constexpr std::uint64_t kWindow = 200;
+    for (std::size_t i = 0; i < k; ++i) {
+      const msg::FingerCommand& a = commands[i].second;
+      if (a.replica != from || a.step + kWindow < last.step) continue;
+      for (std::size_t j = i + 1; j < k && commands[j].second.step <= a.step + t.gap_steps; ++j) {
+        if (commands[j].second.replica == from) t.explained = std::max(t.explained, norm(commands[j].second, a));
+      }
+    }
+    return t;
+  }
+  return std::nullopt;
+}
+
 }  // namespace palm::testing

@@ -110,6 +110,20 @@ class Observer {
   std::shared_ptr<void> commands_, states_, objects_, wrenches_;
 };
 
+/// The first change of owner of a finger's command stream from replica `from` to `to` whose first
+/// sample arrived after `since`, measured by the commands' steps (the observer's arrival times
+/// carry its own scheduling; the steps do not): the commanded force's jump across the change, and
+/// what the state explains, the owner's own largest force change over as many steps, in the 200
+/// steps (1 s at 200 Hz) before the change.
+struct Takeover {
+  std::uint64_t gap_steps = 0;  // the new owner's first step minus the old one's last
+  double jump = 0.0;            // |force of the first new sample - force of the last old one| [N]
+  double explained = 0.0;       // the old owner's largest change over gap_steps [N]
+};
+std::optional<Takeover> MeasureTakeover(
+    const std::vector<std::pair<Clock::time_point, msg::FingerCommand>>& commands,
+    std::uint32_t from, std::uint32_t to, Clock::time_point since);
+
 /// The object-state columns (x, y, theta, vx, vy, omega) of a recording, one row per step.
 std::vector<std::vector<double>> ReadObjectTrajectory(const std::string& csv);
 

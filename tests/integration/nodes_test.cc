@@ -478,6 +478,23 @@ class Standby : public Realtime {
     // sees nothing for seconds (seen: 4 s) while the fingers were commanded all along; the hold is
     // the result.
   }
+  // The change of owner of every finger's commands from `from` to `to` after `since`: no jump in
+  // the commanded force beyond what the state explains (the old owner's own largest change over as
+  // many steps, plus 0.5 N, as the in-process test InProcessNodeSet.AStandbyCoordinator...);
+  // `share` < 1 bounds a warm replica's return tighter.
+  static void ExpectNoJump(const Observer& o, std::uint32_t from, std::uint32_t to,
+                             Clock::time_point since, double share = 1.0) {
+    for (std::uint32_t id : {0u, 1u, 2u, 3u}) {
+      const auto t = MeasureTakeover(o.Commands(id), from, to, since);
+      EXPECT_TRUE(t.has_value()) << "finger " << id << ": no change " << from << " -> " << to;
+      if (!t) continue;
+      std::printf("[ measure  ] finger %u, replica %u -> %u: %llu steps apart, force jump %.3f N "
+                  "(the old owner's largest change over as many steps %.3f N)\n",
+                  id, from, to, static_cast<unsigned long long>(t->gap_steps), t->jump,
+                  t->explained);
+      EXPECT_LE(t->jump, share * (t->explained + 0.5)) << "finger " << id;
+    }
+  }
   const double kFingersDeadline = 0.05;  // DeadlineFor(realtime, 5 ms)
 };
 
@@ -496,6 +513,7 @@ TEST_P(Standby, AKilledOwnerCoordinatorIsReplacedByItsStandbyAndTheObjectHeld) {
     ASSERT_TRUE(c.has_value()) << "finger " << id;
     Report(("coordinator SIGKILL, finger " + std::to_string(id)).c_str(), *c, kill);
   }
+  ExpectNoJump(observer, 2, 1, kill);
   ExpectNotDropped(nodes);
 }
 
@@ -536,6 +554,9 @@ TEST_P(Standby, AFrozenOwnerCoordinatorIsReplacedAndTakesItsRankBackOnceWarm) {
   std::printf("[ measure  ] SIGCONT: replica 2 owns finger 0's commands again %.1f ms later\n",
               Seconds(back->first_to - resume) * 1e3);
   EXPECT_NE(owner.Log().find("warming up"), std::string::npos) << owner.Log();
+  ExpectNoJump(observer, 2, 1, freeze);
+  // The returning replica computes from the same inputs as the one it replaces.
+  ExpectNoJump(observer, 1, 2, resume, 0.25);
   ExpectNotDropped(nodes);
 }
 

@@ -29,26 +29,27 @@ void FingerStateBook::Depart(std::uint32_t id) {
   if (it != slots_.end()) it->second.departed = true;
 }
 
-bool FingerStateBook::OnDeadlineMissed(std::uint32_t id) {
+bool FingerStateBook::OnDeadlineMissed(std::uint32_t id, TimePoint now) {
   auto it = slots_.find(id);
   if (it == slots_.end() || it->second.stale) return false;
   it->second.stale = true;
+  it->second.stale_at = now;
   return true;
 }
 
-bool FingerStateBook::StatesComplete(std::uint64_t step, bool first) const {
+bool FingerStateBook::StatesComplete(std::uint64_t step, bool first, TimePoint now) const {
   return std::all_of(slots_.begin(), slots_.end(), [&](const auto& kv) {
     const Slot& f = kv.second;
     // After the first cycle a finger is waited for once it has sent a state: one taken in
     // mid-run gets joint states only from the world's next step on.
-    return !f.Awaited() || (f.has_state ? f.state.step >= step : !first);
+    return !Awaited(f, now) || (f.has_state ? f.state.step >= step : !first);
   });
 }
 
-std::string FingerStateBook::Missing(std::uint64_t step) const {
+std::string FingerStateBook::Missing(std::uint64_t step, TimePoint now) const {
   std::string out;
   for (const auto& [id, f] : slots_) {
-    if (f.Awaited() && (!f.has_state || f.state.step < step)) {
+    if (Awaited(f, now) && (!f.has_state || f.state.step < step)) {
       out += " " + std::to_string(id) + "@" +
              (f.has_state ? std::to_string(f.state.step) : std::string("none"));
     }

@@ -5,9 +5,7 @@
 
 namespace palm::core {
 
-double WorldPolicySettings::StaleGrace() const {
-  return std::min(deadline_s, std::max(4 * period_s, 0.01));
-}
+double WorldPolicySettings::StaleGrace() const { return StaleGraceSeconds(period_s, deadline_s); }
 
 std::uint64_t WorldPolicySettings::FreshSteps() const {
   return static_cast<std::uint64_t>(std::ceil(deadline_s / period_s));

@@ -64,6 +64,43 @@ TEST(CoordinatorPolicy, ALaggingStaleFingerIsLeftOutButNotWhenTheWholeSetStalls)
   EXPECT_EQ(used.size(), 2u);
 }
 
+// Realtime, after a stall of the whole set (the world waited out a deadline): every finger misses
+// its state deadline at once. Within the grace the cycle still waits for each of them, so the
+// wrench is not shared among the first to answer (a one-step force jump of up to 3 N at a standby
+// coordinator's takeover, seen in Clocks/Standby.AKilledOwnerCoordinator...); a finger stale for
+// longer than the grace (dead) is no longer waited for.
+TEST(CoordinatorPolicy, AFingerJustStaleIsWaitedForDuringTheGraceOnly) {
+  const Duration grace = Seconds(StaleGraceSeconds(0.005, 0.05));
+  EXPECT_EQ(grace, Seconds(0.02));
+  FingerStateBook book(grace);
+  FakeClock clock;
+  for (std::uint32_t id : {0u, 1u, 2u}) {
+    book.Announce(id);
+    book.MarkKnown(id);
+    book.OnState(State(id, 10));
+  }
+  for (std::uint32_t id : {0u, 1u, 2u}) EXPECT_TRUE(book.OnDeadlineMissed(id, clock.Now()));
+  // The world steps again; finger 0's state of step 11 comes first.
+  book.OnState(State(0, 11));
+  clock.AdvanceSeconds(0.001);
+  EXPECT_FALSE(book.StatesComplete(11, false, clock.Now())) << "just stale: still waited for";
+  EXPECT_EQ(book.Missing(11, clock.Now()), " 1@10 2@10");
+  EXPECT_EQ(book.OnState(State(1, 11)), FingerStateBook::Accepted::kBackIn);
+  EXPECT_EQ(book.OnState(State(2, 11)), FingerStateBook::Accepted::kBackIn);
+  EXPECT_TRUE(book.StatesComplete(11, false, clock.Now()));
+  std::vector<msg::FingerState> used;
+  book.Usable(11, 11, false, &used);
+  EXPECT_EQ(used.size(), 3u) << "nobody is left out after the stall";
+  // Finger 2 dies: stale, and past the grace it is no longer waited for.
+  EXPECT_TRUE(book.OnDeadlineMissed(2, clock.Now()));
+  book.OnState(State(0, 12));
+  book.OnState(State(1, 12));
+  EXPECT_FALSE(book.StatesComplete(12, false, clock.Now() + grace / 2));
+  EXPECT_TRUE(book.StatesComplete(12, false, clock.Now() + grace));
+  book.Usable(12, 12, false, &used);
+  EXPECT_EQ(used.size(), 2u) << "the dead finger lags the object: left out";
+}
+
 TEST(CoordinatorPolicy, LockstepUsesOnlyStatesOfTheWrenchsStepAndNamesTheMissing) {
   FingerStateBook book;
   for (std::uint32_t id : {0u, 1u}) {

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "palm/core/time.h"
 #include "palm/messages.h"
 
 namespace palm::core {
@@ -16,6 +17,10 @@ namespace palm::core {
 /// The newest state of every finger the coordinator knows of.
 class FingerStateBook {
  public:
+  /// `stale_grace`: a finger just marked stale is still waited for this long (realtime:
+  /// StaleGraceSeconds of the period and deadline). Zero: a stale finger is never waited for.
+  explicit FingerStateBook(Duration stale_grace = Duration::zero()) : grace_(stale_grace) {}
+
   /// A descriptor of `id` was announced: its states are kept from now on (the descriptor itself
   /// is validated and applied between cycles: MarkKnown()).
   void Announce(std::uint32_t id) { slots_[id].departed = false; }
@@ -33,18 +38,20 @@ class FingerStateBook {
   enum class Accepted { kNoSuchFinger, kAccepted, kBackIn };
   /// A state arrived. kBackIn: the finger was stale and speaks again.
   Accepted OnState(const msg::FingerState& s);
-  /// The finger's state deadline passed; true when it just became stale (out of the distribution
-  /// once the world has moved on without it). Realtime only: in lockstep nothing is decided on a
-  /// wall-clock deadline.
-  bool OnDeadlineMissed(std::uint32_t id);
+  /// The finger's state deadline passed at `now`; true when it just became stale (out of the
+  /// distribution once the world has moved on without it). Realtime only: in lockstep nothing is
+  /// decided on a wall-clock deadline.
+  bool OnDeadlineMissed(std::uint32_t id, TimePoint now = {});
 
-  /// True when every known finger that is neither stale nor departed has its state of `step` or a
-  /// newer one (a hardware finger's state carries the newest object step it has seen, and may be
-  /// ahead). A finger without a state yet is waited for in the `first` cycle only (one taken in
-  /// mid-run gets joint states from the world's next step on).
-  bool StatesComplete(std::uint64_t step, bool first) const;
-  /// "id@step" (or "id@none") of the fingers StatesComplete() waits for.
-  std::string Missing(std::uint64_t step) const;
+  /// True when every known finger that is not departed, and not stale for longer than the grace
+  /// at `now`, has its state of `step` or a newer one (a hardware finger's state carries the newest
+  /// object step it has seen, and may be ahead). So after a stall of the whole set, when every
+  /// finger missed its deadline at once, the first cycle still waits for all of them rather than
+  /// sharing the wrench among the first to answer. A finger without a state yet is waited for in
+  /// the `first` cycle only (one taken in mid-run gets joint states from the world's next step on).
+  bool StatesComplete(std::uint64_t step, bool first, TimePoint now = {}) const;
+  /// "id@step" (or "id@none") of the fingers StatesComplete() waits for at `now`.
+  std::string Missing(std::uint64_t step, TimePoint now = {}) const;
   /// The states a cycle for the wrench of `wrench_step` uses, with the object at `object_step`:
   /// every known finger with a state, except one that missed its deadline and lags the object
   /// (when the whole set stalls, the world too, nobody is to blame and nobody is left out); in
@@ -59,8 +66,12 @@ class FingerStateBook {
     bool known = false;
     bool stale = false;
     bool departed = false;
-    bool Awaited() const { return known && !stale && !departed; }
+    TimePoint stale_at{};
   };
+  bool Awaited(const Slot& f, TimePoint now) const {
+    return f.known && !f.departed && (!f.stale || now - f.stale_at < grace_);
+  }
+  Duration grace_;
   std::map<std::uint32_t, Slot> slots_;
 };
 

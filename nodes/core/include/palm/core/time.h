@@ -4,6 +4,7 @@
 // clock the node injects (the steady clock in a node, a fake one in a test), so every policy runs
 // the same under a unit test's fake clock as in a node.
 
+#include <algorithm>
 #include <chrono>
 
 namespace palm::core {
@@ -16,6 +17,15 @@ inline Duration Seconds(double s) {
   return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(s));
 }
 inline double ToSeconds(Duration d) { return std::chrono::duration<double>(d).count(); }
+
+/// How long a peer that just missed its per-cycle deadline is still waited for in realtime (4
+/// periods, at least 10 ms, at most the deadline): after a stall of the whole node set (the world
+/// waited out a deadline, or the host stalled) every peer misses its deadline at once and answers
+/// within a cycle; a dead one is skipped after it. The world (its fingers' actuations) and the
+/// coordinator (their states) use the same grace.
+inline double StaleGraceSeconds(double period_s, double deadline_s) {
+  return std::min(deadline_s, std::max(4 * period_s, 0.01));
+}
 
 /// The clock a node reads; tests use FakeClock.
 class MonotonicClock {

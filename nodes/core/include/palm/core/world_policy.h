@@ -19,9 +19,9 @@ struct WorldPolicySettings {
   double period_s = 0.005;  // control period [s]
   double deadline_s = 0.05;  // DEADLINE of the per-cycle streams [s]
 
-  /// A finger just marked stale is still waited for during this time (4 periods, at least 10 ms,
-  /// at most the deadline): after a stall of the whole machine every finger misses its deadline at
-  /// once and answers within a cycle; a killed finger is skipped after it.
+  /// A finger just marked stale is still waited for during this time (StaleGraceSeconds): after a
+  /// stall of the whole machine every finger misses its deadline at once and answers within a
+  /// cycle; a killed finger is skipped after it.
   double StaleGrace() const;
   /// Realtime: an actuation answering one of the last this-many steps is still applied.
   std::uint64_t FreshSteps() const;
