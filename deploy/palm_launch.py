@@ -54,6 +54,8 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 WORLD_GRACE_S = 5.0  # the world's time from SIGTERM to its summary printed and its exit
 NODE_GRACE_S = 3.0   # every other node's (together) from SIGTERM to exit, then SIGKILL
 LEAVE_GRACE_S = 3.0  # a leaving finger's from SIGTERM to exit, then SIGKILL
+NODE_RT_PRIORITY = 40      # kNodeRealtimePriority (nodes/node/include/palm/node/realtime.h)
+RECORDER_RT_PRIORITY = 20  # kRecorderRealtimePriority (the same header)
 
 
 def parse_args(argv):
@@ -272,6 +274,11 @@ def main(argv):
         palm_proc.clean_shm(a.domain)  # what killed nodes of an earlier run of this domain left
     nodes = palm_proc.Group()
     world = None
+    # A realtime run's nodes start at the SCHED_FIFO priority they ask for themselves
+    # (kNodeRealtimePriority, nodes/node/include/palm/node/realtime.h), the recorder at its own
+    # (kRecorderRealtimePriority): a node that joins a running set on the normal scheduler is
+    # starved while it loads (palm_proc.Child, rt_priority). A lockstep run's nodes ask for none.
+    node_rt = NODE_RT_PRIORITY if a.clock == "realtime" else None
 
     def start_finger(fid):
         plant = []
@@ -280,7 +287,7 @@ def main(argv):
             if plant is None:
                 return None
         return nodes.start(f"finger:{fid}", [exe["finger"], "--id", str(fid)] + common("finger", fid) + plant,
-                           os.path.join(logs, f"finger{fid}.log"))
+                           os.path.join(logs, f"finger{fid}.log"), rt_priority=node_rt)
 
     def start_board(fid):
         """Starts finger fid's board emulator; the finger's plant flags once its pty is open."""
@@ -291,7 +298,7 @@ def main(argv):
         board = nodes.start(f"board:{fid}",
                             [exe["board"], "--id", str(fid), "--link", link, "--baud", str(a.hil_baud)]
                             + common("board", fid) + a.hil_faults.get(fid, []),
-                            os.path.join(logs, f"modbot{fid}.log"), out=out)
+                            os.path.join(logs, f"modbot{fid}.log"), out=out, rt_priority=node_rt)
         if palm_proc.wait_line(out, "pty: ", 10.0, child=board, flag=stop) is None:
             print(f"palm_launch: board {fid} opened no pty (its log: {board.log_path})", file=sys.stderr, flush=True)
             return None
@@ -306,9 +313,10 @@ def main(argv):
             # states recorded at the normal scheduler, 99.0 % so).
             nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain), "--network", a.network]
-                                  + (["--rt-priority", "20"] if a.clock == "realtime" else [])
+                                  + (["--rt-priority", str(RECORDER_RT_PRIORITY)] if node_rt else [])
                                   + (["--security", a.security] if a.security else []),
-                        os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"))
+                        os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"),
+                        rt_priority=RECORDER_RT_PRIORITY if node_rt else None)
         if a.foxglove is not None and (wanted is None or "world" in wanted) and not stop:
             start_foxglove(a, nodes, logs, dds_for("foxglove", 0))
         for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
@@ -318,7 +326,7 @@ def main(argv):
                 index = int(flags[1]) if flags else 1
                 if mine(process) and not stop:
                     nodes.start(process, [exe[name]] + common(name, index) + flags,
-                                os.path.join(logs, process.replace(":", "") + ".log"))
+                                os.path.join(logs, process.replace(":", "") + ".log"), rt_priority=node_rt)
         for fid, join, _ in schedule:
             if join <= 0.0 and mine(f"finger:{fid}") and not stop:
                 start_finger(fid)
@@ -329,7 +337,7 @@ def main(argv):
                 w += ["--record", a.csv]
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
             world = nodes.start("world", w, os.path.join(logs, "world.log"),
-                                out=os.path.join(logs, "world.out"))
+                                out=os.path.join(logs, "world.out"), rt_priority=node_rt)
         print(f"palm_launch: started {', '.join(c.name for c in nodes.children)} (logs in {logs})", flush=True)
 
         # Join and leave events, timed from the launch (the world starts stepping once its first

@@ -58,6 +58,16 @@ class StopFlag:
         return signal.Signals(self.signum).name if self.signum is not None else ""
 
 
+def _fifo(priority):
+    """A preexec_fn that puts the child at SCHED_FIFO `priority` if the host lets it."""
+    def apply():
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        except OSError:
+            pass  # the node says what it got once it runs
+    return apply
+
+
 class Child:
     """A process started with its own log; `pid` is what every signal goes to.
 
@@ -69,12 +79,18 @@ class Child:
         text, for a reader of the caller's).
       append: append to `log` and `out` instead of truncating them.
       env: the environment (default: this process's).
+      rt_priority: start it at SCHED_FIFO of this priority (None: the launcher's own policy). A
+        realtime node asks for SCHED_FIFO itself, but only once its libraries are loaded: started on
+        the normal scheduler beside a set of SCHED_FIFO nodes that keep the CPUs busy, it gets the
+        5 % the kernel leaves to normal tasks (sched_rt_runtime_us) and took 2-3 s to load and
+        start, so that a finger meant to join at 2.5 s came in at 4.1-4.3 s, after the one it
+        replaces had left. A host that refuses (no CAP_SYS_NICE) starts it normally.
 
     Raises:
       OSError: `log` or `out` cannot be opened, or `argv[0]` cannot be executed.
     """
 
-    def __init__(self, name, argv, log, out=None, append=False, env=None):
+    def __init__(self, name, argv, log, out=None, append=False, env=None, rt_priority=None):
         self.name = name
         self.argv = list(argv)
         self.log_path = log
@@ -91,7 +107,8 @@ class Child:
         try:
             # process_group=0: a group of its own, out of reach of the terminal's Ctrl-C.
             self.proc = subprocess.Popen(self.argv, stdin=subprocess.DEVNULL, stdout=stdout,
-                                         stderr=self._files[0], text=True, env=env, process_group=0)
+                                         stderr=self._files[0], text=True, env=env, process_group=0,
+                                         preexec_fn=_fifo(rt_priority) if rt_priority else None)
         except BaseException:
             self.close()
             raise
@@ -180,9 +197,9 @@ class Group:
     def __init__(self):
         self.children = []
 
-    def start(self, name, argv, log, out=None, append=False, env=None):
+    def start(self, name, argv, log, out=None, append=False, env=None, rt_priority=None):
         """Starts a Child (same arguments) and records it before anything else can happen."""
-        c = Child(name, argv, log, out=out, append=append, env=env)
+        c = Child(name, argv, log, out=out, append=append, env=env, rt_priority=rt_priority)
         self.children.append(c)
         return c
 

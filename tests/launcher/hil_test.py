@@ -7,12 +7,13 @@
   board was commanded and sent the world actuations, the join and the leave went through, the
   fingers on boards report contact (estimated from the object's pose) and regrasp (at least four
   regrasps: a finger without contact never breaks one); every process the launcher started is
-  gone by the end. The rotation's measures (held, mean angular velocity, turns, centre) are
-  printed beside the simulated run of the same scenario, not asserted: on this 2-core machine the
-  HIL run's 13 SCHED_FIFO processes keep the world's cycle at 3.4-5 ms of its 5 ms period. Held
-  within bounds in 12 of 12 runs on a quiet machine in session 8, but dropped in a slow spell of
-  the shared host (8 of 10, the world at 163-182 steps/s) and once in a fresh-clone CI run (the
-  world at 190.9 steps/s): not asserted until the cause of those drops is found (issue 14's note).
+  gone by the end; and the rotation is held within the bounds of the scenario tests
+  (nodes/hand/tests/experiments_test.cc, ExpectContinuousRotation: at least two turns, the mean
+  angular velocity within 10 % of the reference's, the centre within 1 cm), its measures printed
+  beside the simulated run of the same scenario. The drops of earlier sessions under a stall of
+  the host (the world at 163-193 steps/s) came from the coordinator sharing the wrench among the
+  first fingers to answer after every finger's state deadline passed at once; it now waits for a
+  finger just stale during a grace (core::StaleGraceSeconds).
 - The hold (hold_4f.yaml) with board 2 unplugged at 3 s and plugged in again at 4 s: held;
   finger 2 goes safe with the reason, is out of the force distribution within a few periods of
   the unplug, and is used again within a second of the replug (asserted from the nodes' logs).
@@ -114,12 +115,10 @@ class HilRotation(unittest.TestCase):
             print(f"measures simulated:  {brief(sim) if sim else None} (launcher status {rc_sim}); "
                   f"world {rate_sim[0]} steps/s of {rate_sim[1]}")
             ref = hil.get("mean_reference_angular_velocity", 0)
-            within = (not hil["dropped"] and hil.get("turns", 0) >= 2.0 and
-                      abs(hil.get("mean_angular_velocity", 0) - ref) < 0.1 * abs(ref) and
-                      hil.get("centre_deviation", 1.0) < 0.01)
-            print(f"rotation on boards (printed, not asserted; see the docstring): "
-                  f"{'held' if not hil['dropped'] else 'DROPPED'}, "
-                  f"{'within' if within else 'outside'} the scenario tests' bounds")
+            self.assertFalse(hil["dropped"], brief(hil))
+            self.assertGreaterEqual(hil.get("turns", 0), 2.0, brief(hil))
+            self.assertLess(abs(hil.get("mean_angular_velocity", 0) - ref), 0.1 * abs(ref), brief(hil))
+            self.assertLess(hil.get("centre_deviation", 1.0), 0.01, brief(hil))
 
     def test_unplugged_board_goes_safe_and_is_used_again(self):
         with tempfile.TemporaryDirectory(prefix="palm_hil_unplug_") as logs:

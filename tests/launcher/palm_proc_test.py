@@ -131,6 +131,24 @@ class ProcTest(unittest.TestCase):
         self.assertEqual(palm_proc.json_lines(out, "summary"), [{"summary": {"steps": 7}}])
         self.assertEqual(palm_proc.json_lines(out, "other"), [])
 
+    def test_a_child_starts_at_the_fifo_priority_asked_for_from_its_first_instruction(self):
+        # What the child runs first is already SCHED_FIFO (set between fork and exec): a node that
+        # joins a running realtime set is not starved while it loads.
+        try:
+            os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(1))
+            os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+        except OSError:
+            self.skipTest("this host grants no SCHED_FIFO")
+        report = "import os; print(os.sched_getscheduler(0), os.sched_getparam(0).sched_priority)"
+        g = palm_proc.Group()
+        fifo = self.start(g, "fifo", [PY, "-c", report], out=self.path("fifo.out"), rt_priority=7)
+        plain = self.start(g, "plain", [PY, "-c", report], out=self.path("plain.out"))
+        self.assertEqual(fifo.wait(10), 0)
+        self.assertEqual(plain.wait(10), 0)
+        g.stop()
+        self.assertEqual(palm_proc.read_text(fifo.out_path).split(), [str(os.SCHED_FIFO), "7"])
+        self.assertEqual(palm_proc.read_text(plain.out_path).split(), [str(os.SCHED_OTHER), "0"])
+
     def test_wait_line_returns_early_when_the_child_ends_without_it(self):
         g = palm_proc.Group()
         c = self.start(g, "printer", [PY, "-c", PRINTS_THEN_EXITS], out=self.path("printer.out"))
