@@ -54,7 +54,14 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 WORLD_GRACE_S = 5.0  # the world's time from SIGTERM to its summary printed and its exit
 NODE_GRACE_S = 3.0   # every other node's (together) from SIGTERM to exit, then SIGKILL
 LEAVE_GRACE_S = 3.0  # a leaving finger's from SIGTERM to exit, then SIGKILL
-NODE_RT_PRIORITY = 40      # kNodeRealtimePriority (nodes/node/include/palm/node/realtime.h)
+# With --hil in realtime the nodes start at SCHED_FIFO NODE_RT_PRIORITY (kNodeRealtimePriority,
+# nodes/node/include/palm/node/realtime.h), their own. The 13 SCHED_FIFO processes of a HIL run
+# keep both CPUs busy, and a finger (and its board) joining on the normal scheduler got the
+# kernel's 5 % for normal tasks and took 2-3 s to load: it came in after the finger it replaces had
+# left (HIL rotation: 5 of 12 runs dropped; started at 40: 10 of 10 held). Without --hil the CPUs
+# have room and the nodes start on the normal scheduler, then raise themselves: the demo with two
+# busy loops beside it held 8 of 8 so, but 26 of 28 started at 40 and 6 of 8 at 20.
+NODE_RT_PRIORITY = 40
 RECORDER_RT_PRIORITY = 20  # kRecorderRealtimePriority (the same header)
 
 
@@ -274,11 +281,9 @@ def main(argv):
         palm_proc.clean_shm(a.domain)  # what killed nodes of an earlier run of this domain left
     nodes = palm_proc.Group()
     world = None
-    # A realtime run's nodes start at the SCHED_FIFO priority they ask for themselves
-    # (kNodeRealtimePriority, nodes/node/include/palm/node/realtime.h), the recorder at its own
-    # (kRecorderRealtimePriority): a node that joins a running set on the normal scheduler is
-    # starved while it loads (palm_proc.Child, rt_priority). A lockstep run's nodes ask for none.
-    node_rt = NODE_RT_PRIORITY if a.clock == "realtime" else None
+    # A realtime HIL run's nodes start at their SCHED_FIFO priority (NODE_RT_PRIORITY), its
+    # recorder at its own (palm_proc.Child, rt_priority).
+    node_rt = NODE_RT_PRIORITY if a.clock == "realtime" and a.hil else None
 
     def start_finger(fid):
         plant = []
@@ -313,7 +318,7 @@ def main(argv):
             # states recorded at the normal scheduler, 99.0 % so).
             nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain), "--network", a.network]
-                                  + (["--rt-priority", str(RECORDER_RT_PRIORITY)] if node_rt else [])
+                                  + (["--rt-priority", str(RECORDER_RT_PRIORITY)] if a.clock == "realtime" else [])
                                   + (["--security", a.security] if a.security else []),
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"),
                         rt_priority=RECORDER_RT_PRIORITY if node_rt else None)

@@ -69,7 +69,8 @@ class FingerStateBook {
     TimePoint stale_at{};
   };
   bool Awaited(const Slot& f, TimePoint now) const {
-    return f.known && !f.departed && (!f.stale || now - f.stale_at < grace_);
+    return f.known && !f.departed &&
+           (!f.stale || (grace_ > Duration::zero() && now - f.stale_at < grace_));
   }
   Duration grace_;
   std::map<std::uint32_t, Slot> slots_;
