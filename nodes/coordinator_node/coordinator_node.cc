@@ -151,11 +151,12 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
       // old one first) is not answered; the wrench of the world's step follows.
       if (rt_.lockstep() && outdated()) return;
       if (!complete && rt_.lockstep() && !rt_.stopping()) {
-        node::Log("step %llu: went on after %.3f s without the object state (have %llu)%s or the "
-                  "states of fingers:%s",
-                  static_cast<unsigned long long>(wrench.step), bound,
-                  static_cast<unsigned long long>(object_.value().step),
-                  object_.has() ? "" : " (none)", book_.Missing(wrench.step, std::chrono::steady_clock::now()).c_str());
+        node::Log(
+            "step %llu: went on after %.3f s without the object state (have %llu)%s or the "
+            "states of fingers:%s",
+            static_cast<unsigned long long>(wrench.step), bound,
+            static_cast<unsigned long long>(object_.value().step), object_.has() ? "" : " (none)",
+            book_.Missing(wrench.step, std::chrono::steady_clock::now()).c_str());
       }
     }
     if (!object_.has()) return;

@@ -251,7 +251,8 @@ std::optional<Takeover> MeasureTakeover(
       const msg::FingerCommand& a = commands[i].second;
       if (a.replica != from || a.step + kWindow < last.step) continue;
       for (std::size_t j = i + 1; j < k && commands[j].second.step <= a.step + t.gap_steps; ++j) {
-        if (commands[j].second.replica == from) t.explained = std::max(t.explained, norm(commands[j].second, a));
+        if (commands[j].second.replica == from)
+          t.explained = std::max(t.explained, norm(commands[j].second, a));
       }
     }
     return t;
