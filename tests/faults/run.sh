@@ -14,7 +14,7 @@ build/tests/faults/palm_faults --runs "${RUNS:-10}" --out "$table" "$@" || statu
 # A finger host's link down (tests/netns/link_down_test.sh: two network namespaces, finger 3 on
 # rig-b on Cyclone, the rest on rig-a on Fast DDS), RUNS runs per duration; needs root. "Held to
 # the end" counts runs whose every check passed (the finger held while cut off, released after
-# the hold time when the cut was longer, was commanded again within 1.5 s, the object held);
+# the hold time when the cut was longer, was commanded again within 1 s, the object held);
 # the recovery column is the time from the link's return to finger 3's first command. LINK_DOWN=0
 # leaves them out.
 if [ "${LINK_DOWN:-1}" = 1 ] && [ "$(id -u)" -eq 0 ] && command -v ip > /dev/null; then

@@ -4,8 +4,8 @@
 # realtime, the object held (hold_4f, 14 s; any three of its four fingers hold it). Once finger 3
 # is in, rig-b's link goes down for DOWN seconds (default 3) and comes back. Checked: finger 3
 # holds, then releases, on its own while cut off (its log, timed against the link's going down);
-# it is commanded again within 1.5 s of the link's return (the target is 1 s: see below); the world
-# ends with the object held (by rig-a's fingers while rig-b is cut off). Prints the measured times.
+# it is commanded again within 1 s of the link's return; the world ends with the object held (by
+# rig-a's fingers while rig-b is cut off). Prints the measured times.
 #   link_down_test.sh BUILD_DIR SOURCE_DIR [DOWN]
 set -euo pipefail
 build="$1"
@@ -79,11 +79,10 @@ for f in 3; do
     in=$(first_after "$dir/rig-a/$node.log" "finger $f in" "$t_up")
     [ -n "$in" ] && echo "link_down_test: finger $f readmitted by the $node $(calc "$in - $t_up") s after it"
   done
-  # The target is 1 s. Across vendors (Cyclone finger, Fast DDS world and coordinator) 4 runs of 14
-  # took 1.02-1.09 s: one Fast DDS participant matches the finger's endpoints a discovery heartbeat
-  # late (with rig-b on Fast DDS too, 6 of 6 rejoined within 0.13 s). The bound guards against a
-  # regression to seconds (before readmission existed the finger never came back).
-  holds "$rejoin < 1.5" || fail "finger $f rejoined after $rejoin s (over 1.5 s)"
+  # The target: within 1 s. Across vendors (Cyclone finger, Fast DDS world and coordinator) this
+  # took 1.03-1.10 s in 5 runs of 6 until the Fast DDS participants announced their endpoints again
+  # after meeting a Cyclone peer anew (transport: PeerDiscovery); 0.11-0.40 s since.
+  holds "$rejoin < 1.0" || fail "finger $f rejoined after $rejoin s (over 1 s)"
 done
 rc=0
 wait "$launcher_a" || rc=$?

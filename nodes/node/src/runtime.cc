@@ -133,6 +133,9 @@ void Runtime::CheckStall() {
   if (last_tick_ != core::TimePoint{} && now - last_tick_ > std::chrono::milliseconds(500)) {
     Log("loop stalled %.2f s: announcing this node's endpoints again", core::ToSeconds(now - last_tick_));
     participant_->Reannounce();
+  } else if (participant_->ReannounceIfDue() && ++peer_reannouncements_ <= 10) {
+    Log("a peer of another vendor came (back): endpoints announced again (%llu times)",
+        static_cast<unsigned long long>(peer_reannouncements_));
   }
   last_tick_ = now;
 }

@@ -1,9 +1,11 @@
 // The Fast DDS 2.9 backend of the transport seam.
 
 #include <atomic>
+#include <chrono>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
+#include <fastdds/dds/domain/DomainParticipantListener.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -19,10 +21,10 @@
 #include <stdexcept>
 
 #include "backends.h"
-#include "palm/transport/vendor_cdr.h"
 #include "fastdds/palmPubSubTypes.h"
 #include "fastdds/palmTypeObject.h"
 #include "field_convert.h"
+#include "palm/transport/vendor_cdr.h"
 
 namespace palm::transport::detail {
 namespace {
@@ -98,9 +100,60 @@ eprosima::fastrtps::Duration_t ToDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(seconds);
 }
 
+// Fast DDS 2.9 meets a Cyclone peer it (re)discovers a second late in about two runs of three: it
+// answers the peer's announcement (SPDP) at once with a HEARTBEAT of its endpoint-discovery
+// writers, which Cyclone drops when it has not yet handled the announcement, and it repeats that
+// HEARTBEAT only once a second (see FACTS.md and cyclone_participant.cc). So the Cyclone peer
+// learns this participant's endpoints only then: measured with a Cyclone finger whose host's link
+// was down 3 s, it was commanded again 1.03-1.10 s after the link's return in 5 runs of 6. New
+// endpoint-discovery data, sent a little after the discovery, carries a HEARTBEAT Cyclone answers.
+// The listener marks when; the owner's loop announces (Participant::ReannounceIfDue), since the
+// endpoints are made and deleted on that thread. Three rounds: the later ones cover a peer that
+// was still busy at the first (a loaded host).
+class PeerDiscovery final : public dds::DomainParticipantListener {
+ public:
+  static constexpr std::chrono::milliseconds kRounds[] = {std::chrono::milliseconds(50),
+                                                          std::chrono::milliseconds(150),
+                                                          std::chrono::milliseconds(400)};
+
+  void on_participant_discovery(
+      dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
+    if (info.status != Status::DISCOVERED_PARTICIPANT) return;
+    if (info.info.m_VendorId == eprosima::fastrtps::rtps::c_VendorId_eProsima) return;
+    discovered_ns_.store(Now(), std::memory_order_release);
+  }
+
+  // Whether a round is due since the last discovery of a foreign peer (each round once).
+  bool Due() {
+    const std::int64_t at = discovered_ns_.load(std::memory_order_acquire);
+    if (at == 0) return false;
+    if (at != served_for_) {
+      served_for_ = at;
+      round_ = 0;
+    }
+    if (round_ >= std::size(kRounds)) return false;
+    if (Now() - at < std::chrono::nanoseconds(kRounds[round_]).count()) return false;
+    ++round_;
+    return true;
+  }
+
+ private:
+  static std::int64_t Now() {
+    return std::chrono::duration_cast<std::chrono::nanoseconds>(
+               std::chrono::steady_clock::now().time_since_epoch())
+        .count();
+  }
+
+  std::atomic<std::int64_t> discovered_ns_{0};
+  std::int64_t served_for_ = 0;  // the owner's loop's: the discovery its rounds are for
+  std::size_t round_ = 0;
+};
+
 // The DDS entities of one participant, shared by every endpoint made from it so that the
 // participant outlives its endpoints whatever order the owner destroys them in.
 struct FastCore {
+  PeerDiscovery peers;  // the participant's listener: declared first, so it outlives it
   dds::DomainParticipant* participant = nullptr;
   dds::Publisher* publisher = nullptr;
   dds::Subscriber* subscriber = nullptr;
@@ -449,7 +502,8 @@ class FastParticipant final : public ParticipantBase {
     if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();
     if (security.enabled()) core_->security_identity = security.identity;
-    core_->participant = factory->create_participant(this->options().domain_id, qos);
+    core_->participant = factory->create_participant(this->options().domain_id, qos, &core_->peers,
+                                                     dds::StatusMask::none());
     if (core_->participant == nullptr && security.enabled()) {
       throw SecurityError("Fast DDS's security plugins refused the participant of identity '" +
                           security.identity + "' from " + security.dir +
@@ -464,6 +518,12 @@ class FastParticipant final : public ParticipantBase {
     if (core_->publisher == nullptr || core_->subscriber == nullptr) {
       throw std::runtime_error("Fast DDS could not create a publisher or subscriber");
     }
+  }
+
+  bool ReannounceIfDue() override {
+    if (!core_->peers.Due()) return false;
+    Reannounce();
+    return true;
   }
 
   void Reannounce() override {

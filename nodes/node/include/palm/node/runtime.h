@@ -298,6 +298,7 @@ class Runtime {
                 most_allocations_ = 0;
   std::uint64_t listener_errors_seen_ = 0;
   core::TimePoint last_tick_{};  // the loop's previous Tick (a stall check)
+  std::uint64_t peer_reannouncements_ = 0;  // ReannounceIfDue rounds (logged, the first 10)
   // DDS entities last: destroyed first.
   std::unique_ptr<transport::Participant> participant_;
   std::unique_ptr<Diagnostics> diagnostics_;

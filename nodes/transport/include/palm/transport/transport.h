@@ -250,6 +250,11 @@ class Participant {
   /// Fast DDS: every writer and reader updates its USER_DATA; Cyclone and the in-memory bus: no-op.
   virtual void Reannounce() {}
 
+  /// For the owner's loop, often (every cycle): announces the endpoints again when this vendor
+  /// needs it to meet a peer just discovered (Fast DDS: a Cyclone peer, found anew after its lease
+  /// expired or for the first time, 50, 150 and 400 ms after). True when it announced.
+  virtual bool ReannounceIfDue() { return false; }
+
   /// Exceptions caught on listener threads so far.
   std::uint64_t listener_errors() const;
   /// Rethrows, on the caller's thread, the first exception a callback threw (then forgets it).
