@@ -134,7 +134,8 @@ void Runtime::CheckStall() {
     Log("loop stalled %.2f s: announcing this node's endpoints again", core::ToSeconds(now - last_tick_));
     participant_->Reannounce();
   } else if (participant_->ReannounceIfDue() && ++peer_reannouncements_ <= 10) {
-    Log("a peer of another vendor came (back): endpoints announced again (%llu times)",
+    Log("endpoints announced again for peers that take this node in anew (a peer of another "
+        "vendor met, or this node back from a stall; %llu rounds)",
         static_cast<unsigned long long>(peer_reannouncements_));
   }
   last_tick_ = now;

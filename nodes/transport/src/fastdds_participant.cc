@@ -107,9 +107,11 @@ eprosima::fastrtps::Duration_t ToDuration(double seconds) {
 // learns this participant's endpoints only then: measured with a Cyclone finger whose host's link
 // was down 3 s, it was commanded again 1.03-1.10 s after the link's return in 5 runs of 6. New
 // endpoint-discovery data, sent a little after the discovery, carries a HEARTBEAT Cyclone answers.
-// The listener marks when; the owner's loop announces (Participant::ReannounceIfDue), since the
-// endpoints are made and deleted on that thread. Three rounds: the later ones cover a peer that
-// was still busy at the first (a loaded host).
+// The same holds for this participant coming back from a stall past its lease (Reannounce): its
+// peers take it in anew as they hear its SPDP again, so the data sent at once can come too early.
+// The listener (or Reannounce) marks when; the owner's loop announces (ReannounceIfDue), since
+// the endpoints are made and deleted on that thread. Three rounds: the later ones cover a peer
+// that was still busy at the first (a loaded host).
 class PeerDiscovery final : public dds::DomainParticipantListener {
  public:
   static constexpr std::chrono::milliseconds kRounds[] = {std::chrono::milliseconds(50),
@@ -121,20 +123,26 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     if (info.status != Status::DISCOVERED_PARTICIPANT) return;
     if (info.info.m_VendorId == eprosima::fastrtps::rtps::c_VendorId_eProsima) return;
-    discovered_ns_.store(Now(), std::memory_order_release);
+    Arm();
   }
 
-  // Whether a round is due since the last discovery of a foreign peer (each round once).
+  // Rounds from now on (any thread).
+  void Arm() { since_ns_.store(Now(), std::memory_order_release); }
+
+  // On the owner's loop: whether a round is due (each once; rounds a late loop missed are one).
   bool Due() {
-    const std::int64_t at = discovered_ns_.load(std::memory_order_acquire);
-    if (at == 0) return false;
-    if (at != served_for_) {
-      served_for_ = at;
-      round_ = 0;
+    const std::int64_t since = since_ns_.load(std::memory_order_acquire);
+    if (since == 0) return false;
+    if (since != served_for_) {
+      served_for_ = since;
+      next_round_ = 0;
     }
-    if (round_ >= std::size(kRounds)) return false;
-    if (Now() - at < std::chrono::nanoseconds(kRounds[round_]).count()) return false;
-    ++round_;
+    const std::int64_t elapsed = Now() - since;
+    std::size_t due = next_round_;
+    while (due < std::size(kRounds) && elapsed >= std::chrono::nanoseconds(kRounds[due]).count())
+      ++due;
+    if (due == next_round_) return false;
+    next_round_ = due;
     return true;
   }
 
@@ -145,9 +153,9 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
         .count();
   }
 
-  std::atomic<std::int64_t> discovered_ns_{0};
-  std::int64_t served_for_ = 0;  // the owner's loop's: the discovery its rounds are for
-  std::size_t round_ = 0;
+  std::atomic<std::int64_t> since_ns_{0};
+  std::int64_t served_for_ = 0;  // the owner's loop's: the mark its rounds are for
+  std::size_t next_round_ = 0;
 };
 
 // The DDS entities of one participant, shared by every endpoint made from it so that the
@@ -522,11 +530,17 @@ class FastParticipant final : public ParticipantBase {
 
   bool ReannounceIfDue() override {
     if (!core_->peers.Due()) return false;
-    Reannounce();
+    Announce();
     return true;
   }
 
   void Reannounce() override {
+    Announce();
+    core_->peers.Arm();  // and again in rounds, as the peers take this participant in anew
+  }
+
+ private:
+  void Announce() {
     // A new USER_DATA value per round: set_qos with a changed policy makes Fast DDS publish the
     // endpoint's discovery data anew (an unacknowledged change, sent and repaired at once).
     const std::uint8_t round = ++reannounced_;

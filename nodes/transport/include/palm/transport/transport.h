@@ -247,12 +247,13 @@ class Participant {
   /// removed it, and a Cyclone peer learns its endpoints again only from new discovery data, which
   /// a Fast DDS participant that never removed the peer does not otherwise send (measured: a Fast
   /// DDS planner frozen 1 s or 5 s was never heard again by a Cyclone coordinator, 19 of 20 runs).
-  /// Fast DDS: every writer and reader updates its USER_DATA; Cyclone and the in-memory bus: no-op.
+  /// Fast DDS: every writer and reader updates its USER_DATA, now and in ReannounceIfDue's rounds;
+  /// Cyclone and the in-memory bus: no-op.
   virtual void Reannounce() {}
 
   /// For the owner's loop, often (every cycle): announces the endpoints again when this vendor
-  /// needs it to meet a peer just discovered (Fast DDS: a Cyclone peer, found anew after its lease
-  /// expired or for the first time, 50, 150 and 400 ms after). True when it announced.
+  /// needs it to meet a peer that takes it in anew (Fast DDS: 50, 150 and 400 ms after a Cyclone
+  /// peer was found, first or again after its lease, and after a Reannounce). True when it did.
   virtual bool ReannounceIfDue() { return false; }
 
   /// Exceptions caught on listener threads so far.
