@@ -84,6 +84,11 @@ std::vector<Fault> Matrix() {
                  ms == 1000, false, 12.0, pause("coordinator", ms)});
   }
   m.push_back({"planner SIGKILL", "hold time", false, false, 8.0, kill("planner")});
+  m.push_back({"planner SIGKILL, restarted after 0.5 s", "held", false, false, 10.0, [](Run& r) {
+                 r.nodes.Get("planner").Signal(SIGKILL);
+                 std::this_thread::sleep_for(500ms);  // the restart's delay
+                 r.nodes.StartPlanner("fastdds", "planner");
+               }});
   for (int ms : {300, 1000, 5000}) {
     m.push_back({"planner SIGSTOP " + std::to_string(ms) + " ms", ms <= 1000 ? "held" : "hold time",
                  false, false, 12.0, pause("planner", ms)});

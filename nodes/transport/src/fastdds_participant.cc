@@ -100,7 +100,7 @@ eprosima::fastrtps::Duration_t ToDuration(double seconds) {
   return eprosima::fastrtps::Duration_t(seconds);
 }
 
-// Fast DDS 2.9 meets a Cyclone peer it (re)discovers a second late in about two runs of three: it
+// Fast DDS 2.9 meets a Cyclone peer it rediscovers a second late in about two runs of three: it
 // answers the peer's announcement (SPDP) at once with a HEARTBEAT of its endpoint-discovery
 // writers, which Cyclone drops when it has not yet handled the announcement, and it repeats that
 // HEARTBEAT only once a second (see FACTS.md and cyclone_participant.cc). So the Cyclone peer
@@ -118,12 +118,21 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
                                                           std::chrono::milliseconds(150),
                                                           std::chrono::milliseconds(400)};
 
+  // Only a peer found again after it was lost: a first meeting is the Cyclone side's to get right
+  // (cyclone_participant.cc), and rounds at every join of a Cyclone finger cost every Fast DDS node
+  // three discovery bursts of all its endpoints in the middle of the run (seen: a HIL rotation
+  // fell to 160 steps/s of 200 with them).
   void on_participant_discovery(
       dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
-    if (info.status != Status::DISCOVERED_PARTICIPANT) return;
     if (info.info.m_VendorId == eprosima::fastrtps::rtps::c_VendorId_eProsima) return;
-    Arm();
+    const auto& peer = info.info.m_guid.guidPrefix;
+    std::lock_guard lock(mutex_);
+    if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
+      if (lost_.size() < kMostLost) lost_.insert(peer);
+    } else if (info.status == Status::DISCOVERED_PARTICIPANT && lost_.erase(peer) != 0) {
+      Arm();
+    }
   }
 
   // Rounds from now on (any thread).
@@ -153,6 +162,9 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
         .count();
   }
 
+  static constexpr std::size_t kMostLost = 1024;  // a bound on what a flood of peers can take
+  std::mutex mutex_;
+  std::set<eprosima::fastrtps::rtps::GuidPrefix_t> lost_;  // foreign peers lost, not yet back
   std::atomic<std::int64_t> since_ns_{0};
   std::int64_t served_for_ = 0;  // the owner's loop's: the mark its rounds are for
   std::size_t next_round_ = 0;

@@ -253,7 +253,7 @@ class Participant {
 
   /// For the owner's loop, often (every cycle): announces the endpoints again when this vendor
   /// needs it to meet a peer that takes it in anew (Fast DDS: 50, 150 and 400 ms after a Cyclone
-  /// peer was found, first or again after its lease, and after a Reannounce). True when it did.
+  /// peer was found again after its lease, and after a Reannounce). True when it did.
   virtual bool ReannounceIfDue() { return false; }
 
   /// Exceptions caught on listener threads so far.
