@@ -135,7 +135,7 @@ void Runtime::CheckStall() {
     participant_->Reannounce();
   } else if (participant_->ReannounceIfDue() && ++peer_reannouncements_ <= 10) {
     Log("endpoints announced again for peers that take this node in anew (a peer of another "
-        "vendor met, or this node back from a stall; %llu rounds)",
+        "vendor found again, or this node back from a stall; %llu rounds)",
         static_cast<unsigned long long>(peer_reannouncements_));
   }
   last_tick_ = now;
