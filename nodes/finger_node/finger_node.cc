@@ -172,6 +172,7 @@ struct FingerNode::Impl {
   // receive path); taken before rt_.mutex(), never while holding it.
   std::mutex cycle_mutex_;
   bool leaving_ = false;  // under cycle_mutex_: the leave sequence runs, no more answers
+  bool active_ = false;   // under cycle_mutex_: the id claimed and the plant active (answers)
   // --answer-from-listener: cycles run on a listener, and inputs handed to the loop (a cycle ran).
   std::atomic<std::uint64_t> listener_answers_{0}, busy_answers_{0};
   hand::FingerStage stage_;
@@ -263,6 +264,10 @@ int FingerNode::Impl::Run() {
     node::Log("error: the plant could not be activated: %s", plant::ToString(activated));
     return 1;
   }
+  {
+    std::lock_guard cycle(cycle_mutex_);
+    active_ = true;
+  }
   node::Log("finger %u up (%s, domain %d, deadline %.4f s, safe after %u misses%s)", o_.id,
             std::string(transport::ToString(rt_.options().backend)).c_str(),
             rt_.options().domain_id, rt_.deadline(), o_.safe_after,
@@ -328,7 +333,9 @@ void FingerNode::Impl::AnswerOrWake() {
     rt_.Notify();
     return;
   }
-  if (leaving_ || rt_.stopping()) return;
+  // Not before the id is claimed and the plant active: a process refused its id (or still
+  // looking for another holder) gives no answer to the commands it receives meanwhile.
+  if (leaving_ || !active_ || rt_.stopping()) return;
   core::FingerSupervisor::Decision d;
   {
     std::lock_guard lock(rt_.mutex());

@@ -46,8 +46,8 @@ int main(int argc, char** argv) {
               [&](const std::string& v) { o.release_time_s = seconds("--release-time", v, 60.0); });
     flags.Add("--answer-from-listener", "yes|no",
               "answer the simulated world's joint states and the coordinator's commands from the "
-              "DDS listener that delivered them, with no thread hand-off (default no: the node's "
-              "loop thread answers each; yes is faster, see BENCHMARKS.md, and still under test)",
+              "DDS listener that delivered them, with no thread hand-off (default yes; no: the "
+              "node's loop thread answers each, one wake-up more per sample, see BENCHMARKS.md)",
               [&](const std::string& v) {
                 if (v != "yes" && v != "no") {
                   throw std::invalid_argument("--answer-from-listener: expected yes or no, got '" +
