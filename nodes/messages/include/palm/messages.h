@@ -89,10 +89,10 @@ enum class FingerMode : std::uint32_t {
       F(::palm::msg::Vec2, torque) F(std::uint64_t, incarnation)
 
 #define PALM_FIELDS_JointState(F)                                                               \
-  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
+  F(std::uint32_t, finger_id) F(bool, in_contact) F(std::uint64_t, step) F(std::int64_t, stamp_ns) \
       F(::palm::msg::Vec2, position) F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, torque) \
           F(::palm::msg::Vec2, endpoint) F(::palm::msg::Vec2, endpoint_velocity)             \
-              F(bool, in_contact) F(double, contact_angle) F(::palm::msg::Vec2, contact_force)
+              F(double, contact_angle) F(::palm::msg::Vec2, contact_force)
 
 #define PALM_FIELDS_NodeDiagnostics(F)                                                          \
   F(::palm::msg::Name, node) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                 \
