@@ -57,6 +57,21 @@ def role(name):
     return re.sub(r"\d+$", "", name)  # finger3 -> finger, coordinator2 -> coordinator
 
 
+def schedstat(pid):
+    """(CPU time, time runnable but waiting for a CPU) of every thread of `pid` so far [ns], from
+    /proc/PID/task/*/schedstat, or None."""
+    cpu = wait = 0
+    try:
+        for task in os.listdir(f"/proc/{pid}/task"):
+            with open(f"/proc/{pid}/task/{task}/schedstat") as f:
+                fields = f.read().split()
+            cpu += int(fields[0])
+            wait += int(fields[1])
+    except (OSError, IndexError, ValueError):
+        return None
+    return cpu, wait
+
+
 def per_role(values):
     """{role: mean over the nodes of that role} of {node name: value}."""
     out = {}
@@ -108,8 +123,10 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
         w.wait(seconds * 0.2, flag=STOP)
         t0 = time.monotonic()
         before = {c.name: context_switches(c.pid) for c in nodes.children}
+        sched_before = {c.name: schedstat(c.pid) for c in nodes.children}
         w.wait(seconds * 0.6, flag=STOP)
         after = {c.name: context_switches(c.pid) for c in nodes.children}
+        sched_after = {c.name: schedstat(c.pid) for c in nodes.children}
         window = time.monotonic() - t0
         w.wait(seconds * 0.9 + 2, flag=STOP)
     finally:
@@ -124,6 +141,15 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
                 if before.get(n) is not None and after.get(n) is not None and rate > 0 else None
                 for n in before}
     t["wakeups_per_cycle"] = per_role(switches)
+    # CPU time and run-queue wait of the whole node set per step (every thread of every node):
+    # how much of the two cores a cycle takes, and how long its threads stood ready without one.
+    cycles = window * rate
+    if cycles > 0 and all(sched_before.get(n) and sched_after.get(n) for n in sched_before):
+        t["cpu_per_cycle_s"] = sum(sched_after[n][0] - sched_before[n][0] for n in sched_before) / cycles / 1e9
+        t["runq_wait_per_cycle_s"] = sum(sched_after[n][1] - sched_before[n][1]
+                                         for n in sched_before) / cycles / 1e9
+        t["cpu_per_cycle_by_role_s"] = per_role({n: (sched_after[n][0] - sched_before[n][0]) / cycles / 1e9
+                                                 for n in sched_before})
     received, allocations = {}, {}
     for c in nodes.children:
         text = palm_proc.read_text(c.log_path)
@@ -299,11 +325,16 @@ def main(argv):
               "also reads every finger's state and command, for its membership book and recording). "
               "`allocations`: heap allocations per cycle of each node after its first 100 cycles, on "
               "the thread that ran the cycle (the `allocations:` line each node logs; the "
-              "middleware's own allocations inside a write from the cycle count too).", "",
+              "middleware's own allocations inside a write from the cycle count too). `CPU`: CPU "
+              "time of every thread of every node per cycle (/proc/PID/task/*/schedstat, same window "
+              "as the wake-ups), and what share of the machine's "
+              f"{os.cpu_count()} CPUs over the period that is; `run-queue wait`: the time those threads "
+              "stood ready to run without a CPU, summed per cycle (several threads can wait at once).", "",
               "| rate | fingers | DDS | reliability | node deliveries w/p/c/f | node wake-ups w/p/c/f "
-              "| node allocations w/p/c/f | floor deliveries p/c/f | floor wake-ups w/p/c/f "
+              "| node allocations w/p/c/f | node CPU a cycle w/p/c/f [us] | CPU of all nodes [ms] "
+              "| share of the CPUs | run-queue wait [ms] | floor deliveries p/c/f | floor wake-ups w/p/c/f "
               "| keyed floor deliveries p/c/f | keyed floor wake-ups w/p/c/f |",
-              "| ---: | ---: | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+              "| ---: | ---: | --- | --- | --- | --- | --- | --- | ---: | ---: | ---: | --- | --- | --- | --- |"]
     def roles(d, key, names, digits):
         if not d or not d.get(key):
             return "–"
@@ -311,8 +342,13 @@ def main(argv):
         return " / ".join("–" if v.get(n) is None else f"{v[n]:.{digits}f}" for n in names)
     pcf, wpcf = ("planner", "coordinator", "finger"), ROLES
     for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
+        us = {"cpu_per_cycle_by_role_us": {k: v * 1e6 for k, v in t["cpu_per_cycle_by_role_s"].items()
+                                           if v is not None}} if t and t.get("cpu_per_cycle_by_role_s") else None
+        cpu = (f"{t['cpu_per_cycle_s']*1e3:.3f} | {t['cpu_per_cycle_s']*hz/os.cpu_count()*100:.0f} % | "
+               f"{t['runq_wait_per_cycle_s']*1e3:.3f}") if t and "cpu_per_cycle_s" in t else "– | – | –"
         lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
                      f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(t, 'allocations_per_cycle', wpcf, 2)} | "
+                     f"{roles(us, 'cpu_per_cycle_by_role_us', wpcf, 0)} | {cpu} | "
                      f"{roles(floor, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(floor, 'wakeups_per_cycle', wpcf, 1)} | {roles(keyed, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(keyed, 'wakeups_per_cycle', wpcf, 1)} |")

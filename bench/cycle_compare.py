@@ -42,7 +42,9 @@ def summary(results):
         return None
     out = {"runs": len(ok), "p50": median([t["cycle_p50_s"] for t in ok]),
            "p99": median([t["cycle_p99_s"] for t in ok]),
-           "rate": median([t["steps"] / max(t["seconds"], 1e-9) for t in ok])}
+           "rate": median([t["steps"] / max(t["seconds"], 1e-9) for t in ok]),
+           "cpu": median([t.get("cpu_per_cycle_s") for t in ok]),
+           "runq": median([t.get("runq_wait_per_cycle_s") for t in ok])}
     for key in ("wakeups_per_cycle", "received_per_cycle"):
         out[key] = {r: median([(t.get(key) or {}).get(r) for t in ok]) for r in cycle_bench.ROLES}
     return out
@@ -109,11 +111,12 @@ def main(argv):
              + f"` with `--before` a build of {a.label_before} "
              f"and `--after` a build of {a.label_after}. The two node sets run in turn, {a.repeat} times "
              "each, on this machine over 127.0.0.1 (the cycle section's scenario and measures); medians "
-             f"over the runs. Wake-ups and deliveries per cycle: world / planner / coordinator / finger. "
+             f"over the runs. Wake-ups and deliveries per cycle: world / planner / coordinator / finger; CPU "
+             f"and run-queue wait: every thread of every node, per cycle (/proc/PID/task/*/schedstat). "
              f"Load average at the end: {load}.", "",
              "| rate | fingers | DDS | reliability | build | cycle p50 [ms] | p99 [ms] | rate [steps/s] "
-             "| wake-ups w/p/c/f | deliveries w/p/c/f |",
-             "| ---: | ---: | --- | --- | --- | ---: | ---: | ---: | --- | --- |"]
+             "| wake-ups w/p/c/f | deliveries w/p/c/f | CPU of all nodes a cycle [ms] | run-queue wait a cycle [ms] |",
+             "| ---: | ---: | --- | --- | --- | ---: | ---: | ---: | --- | --- | ---: | ---: |"]
 
     def roles(d):
         return " / ".join("–" if d.get(r) is None else f"{d[r]:.1f}" for r in cycle_bench.ROLES)
@@ -121,10 +124,12 @@ def main(argv):
     for hz, count, mix, rel, before, after in rows:
         for label, s in ((a.label_before, before), (a.label_after, after)):
             if not s:
-                lines.append(f"| {hz} | {count} | {mix} | {rel} | {label} | – | – | no result | – | – |")
+                lines.append(f"| {hz} | {count} | {mix} | {rel} | {label} | – | – | no result | – | – | – | – |")
                 continue
             lines.append(f"| {hz} | {count} | {mix} | {rel} | {label} | {s['p50']*1e3:.3f} | {s['p99']*1e3:.3f} | "
-                         f"{s['rate']:.0f} | {roles(s['wakeups_per_cycle'])} | {roles(s['received_per_cycle'])} |")
+                         f"{s['rate']:.0f} | {roles(s['wakeups_per_cycle'])} | {roles(s['received_per_cycle'])} | "
+                         + (f"{s['cpu']*1e3:.3f} | {s['runq']*1e3:.3f} |" if s.get("cpu") is not None
+                            and s.get("runq") is not None else "– | – |"))
     lines += [end]
     benchlib.write_section(a.markdown, begin, end, "\n".join(lines) + "\n")
     return 0

@@ -2,6 +2,7 @@
 
 #include "palm/core/config_file.h"
 #include "palm/core/quantile.h"
+#include "palm/node/realtime.h"
 
 #include <algorithm>
 #include <unistd.h>
@@ -64,10 +65,18 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       });
   Add("--rt-priority", "N",
       "SCHED_FIFO priority with memory locked, 1..98, or 0 for the normal scheduler (default "
-      "with --clock realtime: world 50, finger 48, coordinator 46, planner 44; lockstep: 0; a "
-      "host that refuses is reported)",
+      "with --clock realtime: 40 for the world, the fingers, the coordinator and the planner; "
+      "lockstep: 0; a host that refuses is reported)",
       [o](const std::string& v) {
         o->rt_priority = static_cast<int>(ParseCount("--rt-priority", v, 0, 98));
+      });
+  Add("--cpus", "LIST|auto",
+      "bind the node to these CPUs (0,2 or 1-3), or auto: world on CPU 0, coordinator and planner "
+      "on the last, finger N on N mod the CPU count (default: unbound, the kernel places it; "
+      "measured in BENCHMARKS.md; a host that refuses is reported)",
+      [o](const std::string& v) {
+        ParseCpus(v, "", 1);  // the syntax now; "auto" is resolved with the node's name
+        o->cpus = v;
       });
   Add("--security", "DIR",
       "DDS-Security on: authenticate with this node's identity in DIR (made by "

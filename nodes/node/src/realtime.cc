@@ -5,6 +5,7 @@
 
 #include <cerrno>
 #include <cstring>
+#include <stdexcept>
 #include <string_view>
 
 namespace palm::node {
@@ -18,6 +19,71 @@ int DefaultRealtimePriority(const std::string& node_name) {
     if (n.starts_with(role)) return kNodeRealtimePriority;
   }
   return 0;
+}
+
+int AutoCpu(const std::string& node_name, int cpu_count) {
+  if (cpu_count <= 1) return 0;
+  const std::string_view n(node_name);
+  if (n.starts_with("palm_coordinator") || n.starts_with("palm_planner")) return cpu_count - 1;
+  constexpr std::string_view kFinger = "palm_finger_";
+  if (n.starts_with(kFinger)) {
+    unsigned long id = 0;
+    for (char c : n.substr(kFinger.size())) {
+      if (c < '0' || c > '9') return 0;
+      id = id * 10 + static_cast<unsigned long>(c - '0');
+      if (id > 1000000) return 0;
+    }
+    return static_cast<int>(id % static_cast<unsigned long>(cpu_count));
+  }
+  return 0;  // palm_world, and any other process
+}
+
+std::vector<int> ParseCpus(const std::string& text, const std::string& node_name, int cpu_count) {
+  if (text.empty()) return {};
+  if (text == "auto") return {AutoCpu(node_name, cpu_count)};
+  const auto bad = [&](const std::string& why) {
+    return std::invalid_argument("--cpus: expected CPU numbers and ranges such as 0,2 or 1-3, "
+                                 "or auto, got '" + text + "' (" + why + ")");
+  };
+  std::vector<int> cpus;
+  std::size_t at = 0;
+  while (at <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', at), text.size());
+    const std::string part = text.substr(at, comma - at);
+    const std::size_t dash = part.find('-');
+    const auto number = [&](const std::string& digits) {
+      if (digits.empty() || digits.size() > 4 ||
+          digits.find_first_not_of("0123456789") != std::string::npos) {
+        throw bad("'" + part + "' is not a CPU number or range");
+      }
+      const int v = std::stoi(digits);
+      if (v >= CPU_SETSIZE) throw bad("CPU " + digits + " is past " + std::to_string(CPU_SETSIZE));
+      return v;
+    };
+    const int first = number(dash == std::string::npos ? part : part.substr(0, dash));
+    const int last = dash == std::string::npos ? first : number(part.substr(dash + 1));
+    if (last < first) throw bad("range " + part + " ends before it starts");
+    for (int c = first; c <= last; ++c) cpus.push_back(c);
+    at = comma + 1;
+  }
+  return cpus;
+}
+
+std::string ApplyAffinity(const std::vector<int>& cpus) {
+  if (cpus.empty()) return "";
+  cpu_set_t set;
+  CPU_ZERO(&set);
+  std::string list;
+  for (int c : cpus) {
+    CPU_SET(c, &set);
+    list += (list.empty() ? "" : ",") + std::to_string(c);
+  }
+  if (sched_setaffinity(0, sizeof set, &set) != 0) {
+    const int e = errno;
+    return "CPU affinity refused (CPUs " + list + ": " + std::strerror(e) +
+           "): the kernel places this node";
+  }
+  return "bound to CPU " + list;
 }
 
 RealtimeResult ApplyRealtime(int priority) {

@@ -1,6 +1,7 @@
 #include "palm/node/runtime.h"
 
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
@@ -48,6 +49,10 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
     const int priority = o_.rt_priority >= 0 ? o_.rt_priority : fallback;
     realtime_ = ApplyRealtime(priority);
     Log("%s", realtime_.message.c_str());
+    const long online = sysconf(_SC_NPROCESSORS_ONLN);
+    const std::string bound =
+        ApplyAffinity(ParseCpus(o_.cpus, o_.name, online > 0 ? static_cast<int>(online) : 1));
+    if (!bound.empty()) Log("%s", bound.c_str());
   }
   participant_ = MakeParticipant(o_, std::move(bus));
   diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name);

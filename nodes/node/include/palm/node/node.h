@@ -39,6 +39,7 @@ struct NodeOptions {
       10;                    // DEADLINE = max(deadline_periods * period, 50 ms); see DeadlineFor
   bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
   int rt_priority = -1;      // SCHED_FIFO priority; -1: the node's default (realtime.h), 0: off
+  std::string cpus;          // --cpus: CPU list or "auto" (realtime.h ParseCpus); "": unbound
   int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
   std::string security_dir;  // DDS-Security: a directory of deploy/security/make_pki.sh; "": off
 };

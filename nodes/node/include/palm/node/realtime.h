@@ -5,6 +5,7 @@
 // threads a node creates afterwards inherit the policy, so it is applied before the participant.
 
 #include <string>
+#include <vector>
 
 namespace palm::node {
 
@@ -33,6 +34,21 @@ struct RealtimeResult {
   int priority = 0;       // the priority asked for (0: not asked)
   std::string message;    // one line for the log, saying what was granted and what was not
 };
+
+/// The CPUs of `--cpus`: a list of CPU numbers and ranges ("0", "0,2", "1-3"), or "auto" (the
+/// node's place by its name and id, AutoCpu), or "" (none asked for: the kernel places the
+/// node). Throws std::invalid_argument, naming the flag, on anything else.
+std::vector<int> ParseCpus(const std::string& text, const std::string& node_name, int cpu_count);
+
+/// "auto": one CPU per node along the cycle's critical path, with `cpu_count` CPUs: the world on
+/// CPU 0, the coordinator and the planner on the last CPU (away from the world, which steps while
+/// the coordinator shares the wrench), finger N on CPU N mod cpu_count (the fingers of a cycle run
+/// at once, spread over every CPU); any other process on CPU 0. One CPU: everything on it.
+int AutoCpu(const std::string& node_name, int cpu_count);
+
+/// Binds this process (and the threads it creates afterwards: call it before the participant) to
+/// `cpus`; empty asks for nothing. Never throws: the message says what was granted or refused.
+std::string ApplyAffinity(const std::vector<int>& cpus);
 
 /// Asks for SCHED_FIFO at `priority` (1..98) and for mlockall; `priority` 0 asks for nothing.
 /// Never throws: a host that refuses (no CAP_SYS_NICE, a container, RLIMIT_RTPRIO) is reported in
