@@ -4,8 +4,11 @@
 // measured call (its own cost is BM_GraspControllerOnly).
 #include <benchmark/benchmark.h>
 
+#include <cmath>
+
 #include "grasp_fixture.h"
 #include "palm/bench/measure.h"
+#include "palm/sim/object_shape.h"
 
 namespace palm::sim {
 namespace {
@@ -57,6 +60,21 @@ void BM_GraspControllerOnly(benchmark::State& state) {
   stats.Publish();
 }
 BENCHMARK(BM_GraspControllerOnly)->Arg(8);
+
+// One closest-point query on the default circle's spline (128 knots: a 256-point coarse search,
+// then Newton), from points around the object: what the coordinator asks twice per finger and cycle.
+void BM_ClosestPoint(benchmark::State& state) {
+  const ObjectShape shape = ObjectShape::FromConfig(ShapeConfig{});
+  CallStats stats(state);
+  int i = 0;
+  for (auto _ : state) {
+    const double a = 0.37 * (i++ % 17);
+    const Eigen::Vector2d p(0.06 * std::cos(a), 0.055 * std::sin(a));
+    stats.Measure([&] { benchmark::DoNotOptimize(shape.ClosestPoint(p)); });
+  }
+  stats.Publish();
+}
+BENCHMARK(BM_ClosestPoint);
 
 BENCHMARK(palm::bench::BM_ClockOverhead);
 

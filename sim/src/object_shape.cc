@@ -146,6 +146,11 @@ ObjectShape::ObjectShape(PeriodicSpline spline) : spline_(std::move(spline)) {
         "ObjectShape: the spline through the samples reaches a non-positive radius (" +
         std::to_string(min_radius_) + " m); give more or smoother samples");
   }
+  // The coarse search's boundary points, made once: a closest-point query (every finger, every
+  // cycle, in the coordinator and the world) then evaluates the spline only in its Newton steps.
+  const int n = std::max<int>(72, static_cast<int>(2 * spline_.values().size()));
+  scan_.reserve(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) scan_.push_back(Point(kTwoPi * i / n));
 }
 
 ObjectShape ObjectShape::FromRadii(std::vector<double> angles, std::vector<double> radii) {
@@ -286,18 +291,17 @@ ObjectShape::ClosestPointResult ObjectShape::Refine(const Eigen::Vector2d& p, do
 }
 
 ObjectShape::ClosestPointResult ObjectShape::ClosestPoint(const Eigen::Vector2d& p) const {
-  const int n = std::max<int>(72, static_cast<int>(2 * spline_.values().size()));
-  double best_theta = 0.0;
+  const int n = static_cast<int>(scan_.size());
+  int best_i = 0;
   double best = std::numeric_limits<double>::infinity();
   for (int i = 0; i < n; ++i) {
-    const double theta = kTwoPi * i / n;
-    const double dist2 = (Point(theta) - p).squaredNorm();
+    const double dist2 = (scan_[static_cast<std::size_t>(i)] - p).squaredNorm();
     if (dist2 < best) {
       best = dist2;
-      best_theta = theta;
+      best_i = i;
     }
   }
-  return Refine(p, best_theta);
+  return Refine(p, kTwoPi * best_i / n);
 }
 
 ObjectShape::ClosestPointResult ObjectShape::ClosestPointNear(const Eigen::Vector2d& p,

@@ -81,7 +81,8 @@ class ObjectShape {
 
   /// True if p [m] (body frame) is inside or on the boundary.
   bool Contains(const Eigen::Vector2d& p) const;
-  /// Closest boundary point to p [m] (body frame): coarse search over the knots, then Newton.
+  /// Closest boundary point to p [m] (body frame): coarse search over boundary points made with
+  /// the shape (at least 72, twice the knots), then Newton.
   ClosestPointResult ClosestPoint(const Eigen::Vector2d& p) const;
   /// As ClosestPoint(), but only a local Newton search from `theta_guess` [rad] (cheaper; exact
   /// when the guess is in the basin of the closest point, e.g. a previous answer).
@@ -101,6 +102,7 @@ class ObjectShape {
   ClosestPointResult Refine(const Eigen::Vector2d& p, double theta) const;
 
   PeriodicSpline spline_;
+  std::vector<Eigen::Vector2d> scan_;  // [m] d(2πi/n), the coarse search's points
   double max_radius_{};
   double min_radius_{};
   double area_{};
