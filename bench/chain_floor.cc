@@ -62,6 +62,7 @@
 #include <cstring>
 #include <functional>
 #include <map>
+#include <utility>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
@@ -545,6 +546,28 @@ long long ContextSwitches(pid_t pid) {
   return total;
 }
 
+/// CPU time and run-queue wait [ns] of every thread of `pid` so far, from /proc schedstat; {-1, -1}
+/// when the process is gone.
+std::pair<long long, long long> CpuAndWait(pid_t pid) {
+  const std::string dir = "/proc/" + std::to_string(pid) + "/task";
+  DIR* d = opendir(dir.c_str());
+  if (d == nullptr) return {-1, -1};
+  long long cpu = 0, wait = 0;
+  while (const dirent* e = readdir(d)) {
+    if (e->d_name[0] == '.') continue;
+    std::FILE* f = std::fopen((dir + "/" + e->d_name + "/schedstat").c_str(), "r");
+    if (f == nullptr) continue;
+    long long run = 0, queued = 0;
+    if (std::fscanf(f, "%lld %lld", &run, &queued) == 2) {
+      cpu += run;
+      wait += queued;
+    }
+    std::fclose(f);
+  }
+  closedir(d);
+  return {cpu, wait};
+}
+
 double Quantile(const std::vector<double>& sorted, double p) {
   return core::QuantileOfSorted(sorted, p);
 }
@@ -614,7 +637,18 @@ int RunWorld(const Config& c) {
     for (pid_t pid : pids) n.push_back(ContextSwitches(pid));
     return n;
   };
+  auto cpu = [&] {
+    std::pair<long long, long long> sum{0, 0};
+    for (pid_t pid : pids) {
+      const auto [run, queued] = CpuAndWait(pid);
+      if (run < 0) return std::pair<long long, long long>{-1, -1};
+      sum.first += run;
+      sum.second += queued;
+    }
+    return sum;
+  };
   std::vector<long long> switches_at_start, switches_at_end;
+  std::pair<long long, long long> cpu_at_start{-1, -1}, cpu_at_end{-1, -1};
   std::vector<double> cycles;
   std::uint64_t lost = 0, measured_steps = 0, clock_restarts = 0;
   double measured_s = 0;
@@ -633,6 +667,7 @@ int RunWorld(const Config& c) {
       if (!measuring && t0 >= warm_end) {
         measuring = true;
         switches_at_start = switches();
+        cpu_at_start = cpu();
         measure_start = t0;
         end = t0 + Seconds(c.seconds);
       }
@@ -657,7 +692,18 @@ int RunWorld(const Config& c) {
     }
     measured_s = Since(measure_start);
     switches_at_end = switches();
+    cpu_at_end = cpu();
   }
+  // The whole chain's CPU time and run-queue wait per measured cycle [s] (-1: unknown).
+  const bool cpu_known = cpu_at_start.first >= 0 && cpu_at_end.first >= 0 && measured_steps > 0;
+  const double steps_measured = static_cast<double>(std::max<std::uint64_t>(measured_steps, 1));
+  const double cpu_per_cycle =
+      cpu_known ? static_cast<double>(cpu_at_end.first - cpu_at_start.first) * 1e-9 / steps_measured
+                : -1.0;
+  const double wait_per_cycle =
+      cpu_known ? static_cast<double>(cpu_at_end.second - cpu_at_start.second) * 1e-9 /
+                      steps_measured
+                : -1.0;
   // Per measured cycle: world, planner, coordinator, and the mean of the fingers (-1: unknown).
   auto wakeups = [&](std::size_t from, std::size_t to) {
     if (switches_at_start.size() != pids.size() || switches_at_end.size() != pids.size() ||
@@ -679,14 +725,14 @@ int RunWorld(const Config& c) {
       "\"complete_cycles\":%zu,\"lost_cycles\":%llu,\"clock_restarts\":%llu,"
       "\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g,\"fan_out\":\"%s\","
       "\"wakeups_per_cycle\":{\"world\":%.2f,\"planner\":%.2f,\"coordinator\":%.2f,"
-      "\"finger\":%.2f}}}\n",
+      "\"finger\":%.2f},\"cpu_per_cycle_s\":%.6g,\"runq_wait_per_cycle_s\":%.6g}}\n",
       c.transport.c_str(), c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
       c.fingers, c.rate_hz, connected ? "true" : "false", discovery_s,
       static_cast<unsigned long long>(measured_steps), measured_s, cycles.size(),
       static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
       Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back(),
       c.per_finger ? "per-finger" : "keyed", wakeups(0, 1), wakeups(1, 2), wakeups(2, 3),
-      wakeups(first_finger, pids.size()));
+      wakeups(first_finger, pids.size()), cpu_per_cycle, wait_per_cycle);
   std::fflush(stdout);
   for (auto& child : children) child->Terminate();
   children.clear();  // each waited for by PID (SIGKILL after 3 s)

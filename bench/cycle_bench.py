@@ -327,20 +327,23 @@ def main(argv):
               "the thread that ran the cycle (the `allocations:` line each node logs; the "
               "middleware's own allocations inside a write from the cycle count too). `CPU`: CPU "
               "time of every thread of every node per cycle (/proc/PID/task/*/schedstat, same window "
-              "as the wake-ups), and what share of the machine's "
+              "as the wake-ups; the floors: every process of the chain over its measured steps), and what share of the machine's "
               f"{os.cpu_count()} CPUs over the period that is; `run-queue wait`: the time those threads "
               "stood ready to run without a CPU, summed per cycle (several threads can wait at once).", "",
               "| rate | fingers | DDS | reliability | node deliveries w/p/c/f | node wake-ups w/p/c/f "
               "| node allocations w/p/c/f | node CPU a cycle w/p/c/f [us] | CPU of all nodes [ms] "
-              "| share of the CPUs | run-queue wait [ms] | floor deliveries p/c/f | floor wake-ups w/p/c/f "
+              "| share of the CPUs | run-queue wait [ms] | UDP floor CPU [ms] | DDS floor CPU [ms] "
+              "| DDS floor run-queue wait [ms] | floor deliveries p/c/f | floor wake-ups w/p/c/f "
               "| keyed floor deliveries p/c/f | keyed floor wake-ups w/p/c/f |",
-              "| ---: | ---: | --- | --- | --- | --- | --- | --- | ---: | ---: | ---: | --- | --- | --- | --- |"]
+              "| ---: | ---: | --- | --- | --- | --- | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: "
+              "| --- | --- | --- | --- |"]
     def roles(d, key, names, digits):
         if not d or not d.get(key):
             return "–"
         v = d[key]
         return " / ".join("–" if v.get(n) is None else f"{v[n]:.{digits}f}" for n in names)
     pcf, wpcf = ("planner", "coordinator", "finger"), ROLES
+    floor_ms = lambda f, k: f"{f[k]*1e3:.3f}" if f and f.get(k) is not None and f[k] >= 0 else "–"
     for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
         us = {"cpu_per_cycle_by_role_us": {k: v * 1e6 for k, v in t["cpu_per_cycle_by_role_s"].items()
                                            if v is not None}} if t and t.get("cpu_per_cycle_by_role_s") else None
@@ -349,6 +352,8 @@ def main(argv):
         lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
                      f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(t, 'allocations_per_cycle', wpcf, 2)} | "
                      f"{roles(us, 'cpu_per_cycle_by_role_us', wpcf, 0)} | {cpu} | "
+                     f"{floor_ms(udp, 'cpu_per_cycle_s')} | {floor_ms(floor, 'cpu_per_cycle_s')} | "
+                     f"{floor_ms(floor, 'runq_wait_per_cycle_s')} | "
                      f"{roles(floor, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(floor, 'wakeups_per_cycle', wpcf, 1)} | {roles(keyed, 'received_per_cycle', pcf, 1)} | "
                      f"{roles(keyed, 'wakeups_per_cycle', wpcf, 1)} |")
