@@ -328,7 +328,7 @@ def main(argv):
               "middleware's own allocations inside a write from the cycle count too). `CPU`: CPU "
               "time of every thread of every node per cycle (/proc/PID/task/*/schedstat, same window "
               "as the wake-ups; the floors: every process of the chain over its measured steps), and what share of the machine's "
-              f"{os.cpu_count()} CPUs over the period that is; `run-queue wait`: the time those threads "
+              f"{os.cpu_count()} CPUs that is at the rate actually run; `run-queue wait`: the time those threads "
               "stood ready to run without a CPU, summed per cycle (several threads can wait at once).", "",
               "| rate | fingers | DDS | reliability | node deliveries w/p/c/f | node wake-ups w/p/c/f "
               "| node allocations w/p/c/f | node CPU a cycle w/p/c/f [us] | CPU of all nodes [ms] "
@@ -347,7 +347,8 @@ def main(argv):
     for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
         us = {"cpu_per_cycle_by_role_us": {k: v * 1e6 for k, v in t["cpu_per_cycle_by_role_s"].items()
                                            if v is not None}} if t and t.get("cpu_per_cycle_by_role_s") else None
-        cpu = (f"{t['cpu_per_cycle_s']*1e3:.3f} | {t['cpu_per_cycle_s']*hz/os.cpu_count()*100:.0f} % | "
+        run_rate = t["steps"] / max(t["seconds"], 1e-9) if t else 0.0  # the steps it ran, not asked
+        cpu = (f"{t['cpu_per_cycle_s']*1e3:.3f} | {t['cpu_per_cycle_s']*run_rate/os.cpu_count()*100:.0f} % | "
                f"{t['runq_wait_per_cycle_s']*1e3:.3f}") if t and "cpu_per_cycle_s" in t else "– | – | –"
         lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
                      f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(t, 'allocations_per_cycle', wpcf, 2)} | "

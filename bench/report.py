@@ -134,6 +134,11 @@ def kept_sections(path):
         text = Path(path).read_text()
     except OSError:
         return []
+    # Everything from the cycle section on belongs to the other scripts and to the hand-written
+    # notes between their sections (long runs, before/after tables, the recorder's and security's
+    # cost): kept whole, in its order.
+    if KEPT[0][0] in text:
+        return [text[text.index(KEPT[0][0]):].rstrip("\n")]
     out = []
     for begin, end in KEPT:
         if begin in text and end in text:
