@@ -133,6 +133,7 @@ struct WorldNode::Impl {
   void Publish(bool repeat);
   void CollectLockstep(double timeout_s, bool first);
   bool CollectRealtime(core::TimePoint until);
+  void LogRestart(core::TimePoint tick, bool all);
   void ApplyActuation();
   void Record();
   int Finish();
@@ -235,7 +236,10 @@ int WorldNode::Impl::Run() {
       // torques; the clock then catches up (RealtimeTicker).
       const auto latest = ticker_.NextTick();
       const bool all = CollectRealtime(latest);
+      const auto tick = ticker_.tick();
+      const std::uint64_t restarts = ticker_.restarts();
       std::this_thread::sleep_until(ticker_.AfterCollect(SteadyClock::now(), all));
+      if (ticker_.restarts() != restarts) LogRestart(tick, all);
     }
     ApplyActuation();
     const auto integrate_start = SteadyClock::now();
@@ -368,6 +372,26 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
         return;
     }
   }
+}
+
+// A restart of the realtime clock: which answers the step still lacked, or whether the world
+// itself came late (the first 10, then every 100th).
+void WorldNode::Impl::LogRestart(core::TimePoint tick, bool all) {
+  const std::uint64_t n = ticker_.restarts();
+  if (n > 10 && n % 100 != 0) return;
+  const std::uint64_t k = stage_.step();
+  std::string missing;
+  if (!all) {
+    std::lock_guard lock(rt_.mutex());
+    for (std::uint32_t id : book_.Missing(k, /*first=*/false)) {
+      missing += (missing.empty() ? "" : ", ") + std::to_string(id);
+    }
+  }
+  node::Log("step %llu: the clock restarts %.1f ms after its tick (restart %llu): %s%s",
+            static_cast<unsigned long long>(k), 1e3 * core::ToSeconds(SteadyClock::now() - tick),
+            static_cast<unsigned long long>(n),
+            all ? "every answer was in; the world itself came late" : "no answer yet of finger ",
+            missing.c_str());
 }
 
 bool WorldNode::Impl::CollectRealtime(core::TimePoint until) {
