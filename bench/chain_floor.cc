@@ -521,17 +521,29 @@ class DdsWorld final : public WorldLink {
   std::unique_ptr<tp::Reader<msg::FingerActuation>> actuation_;
 };
 
-/// Context switches (voluntary and not) of every thread of `pid` so far, from /proc; -1 when the
-/// process is gone. A thread that ended between two readings takes its count with it.
-long long ContextSwitches(pid_t pid) {
+/// Calls `read` with the open /proc/PID/task/TID/`file` of every thread of `pid`; false when the
+/// process is gone. A thread that ended between two readings takes its counts with it.
+template <class Read>
+bool ForEachThreadFile(pid_t pid, const char* file, Read read) {
   const std::string dir = "/proc/" + std::to_string(pid) + "/task";
   DIR* d = opendir(dir.c_str());
-  if (d == nullptr) return -1;
-  long long total = 0;
+  if (d == nullptr) return false;
   while (const dirent* e = readdir(d)) {
     if (e->d_name[0] == '.') continue;
-    std::FILE* f = std::fopen((dir + "/" + e->d_name + "/status").c_str(), "r");
+    std::FILE* f = std::fopen((dir + "/" + e->d_name + "/" + file).c_str(), "r");
     if (f == nullptr) continue;
+    read(f);
+    std::fclose(f);
+  }
+  closedir(d);
+  return true;
+}
+
+/// Context switches (voluntary and not) of every thread of `pid` so far, from /proc; -1 when the
+/// process is gone.
+long long ContextSwitches(pid_t pid) {
+  long long total = 0;
+  const bool alive = ForEachThreadFile(pid, "status", [&](std::FILE* f) {
     char line[256];
     while (std::fgets(line, sizeof line, f) != nullptr) {
       long long n = 0;
@@ -540,32 +552,22 @@ long long ContextSwitches(pid_t pid) {
         total += n;
       }
     }
-    std::fclose(f);
-  }
-  closedir(d);
-  return total;
+  });
+  return alive ? total : -1;
 }
 
 /// CPU time and run-queue wait [ns] of every thread of `pid` so far, from /proc schedstat; {-1, -1}
 /// when the process is gone.
 std::pair<long long, long long> CpuAndWait(pid_t pid) {
-  const std::string dir = "/proc/" + std::to_string(pid) + "/task";
-  DIR* d = opendir(dir.c_str());
-  if (d == nullptr) return {-1, -1};
   long long cpu = 0, wait = 0;
-  while (const dirent* e = readdir(d)) {
-    if (e->d_name[0] == '.') continue;
-    std::FILE* f = std::fopen((dir + "/" + e->d_name + "/schedstat").c_str(), "r");
-    if (f == nullptr) continue;
+  const bool alive = ForEachThreadFile(pid, "schedstat", [&](std::FILE* f) {
     long long run = 0, queued = 0;
     if (std::fscanf(f, "%lld %lld", &run, &queued) == 2) {
       cpu += run;
       wait += queued;
     }
-    std::fclose(f);
-  }
-  closedir(d);
-  return {cpu, wait};
+  });
+  return alive ? std::pair<long long, long long>{cpu, wait} : std::pair<long long, long long>{-1, -1};
 }
 
 double Quantile(const std::vector<double>& sorted, double p) {

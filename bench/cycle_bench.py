@@ -39,18 +39,20 @@ TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a
 ALLOCATIONS = re.compile(r"allocations: \d+ in the first \d+ cycles, \d+ in the \d+ after \(([0-9.]+) a cycle")
 
 
+def thread_files(pid, name):
+    """The text of /proc/PID/task/TID/`name` of every thread of `pid` (OSError when it is gone)."""
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/{name}") as f:
+            yield f.read()
+
+
 def context_switches(pid):
     """Context switches (voluntary and not) of every thread of `pid` so far, or None."""
-    total = 0
     try:
-        for task in os.listdir(f"/proc/{pid}/task"):
-            with open(f"/proc/{pid}/task/{task}/status") as f:
-                for line in f:
-                    if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")):
-                        total += int(line.split()[1])
+        return sum(int(line.split()[1]) for text in thread_files(pid, "status") for line in text.splitlines()
+                   if line.startswith(("voluntary_ctxt_switches:", "nonvoluntary_ctxt_switches:")))
     except OSError:
         return None
-    return total
 
 
 def role(name):
@@ -62,9 +64,8 @@ def schedstat(pid):
     /proc/PID/task/*/schedstat, or None."""
     cpu = wait = 0
     try:
-        for task in os.listdir(f"/proc/{pid}/task"):
-            with open(f"/proc/{pid}/task/{task}/schedstat") as f:
-                fields = f.read().split()
+        for text in thread_files(pid, "schedstat"):
+            fields = text.split()
             cpu += int(fields[0])
             wait += int(fields[1])
     except (OSError, IndexError, ValueError):
