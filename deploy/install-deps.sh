@@ -9,7 +9,7 @@ packages=(
   cyclonedds-dev cyclonedds-tools
   libeigen3-dev libnlopt-dev libnlopt-cxx-dev libtinyxml2-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libzstd-dev zlib1g-dev libwebsocketpp-dev libasio-dev
-  clang-14 libclang-rt-14-dev
+  clang-14 libclang-rt-14-dev clang-format-14 pyflakes3
   python3 python3-matplotlib python3-numpy python3-yaml python3-zstandard
   iproute2 procps
   openssl libssl-dev  # DDS-Security: deploy/security/make_pki.sh, palm's check of the files

@@ -1,6 +1,7 @@
 # Tests that span modules: the multi-process harness and the cross-vendor interop tests.
 add_subdirectory(support)
 add_subdirectory(fuzz)
+add_subdirectory(style)
 if(PALM_WITH_DDS)
   add_subdirectory(interop)
   add_subdirectory(integration)
