@@ -12,3 +12,16 @@ if(PALM_PYFLAKES)
 else()
   message(STATUS "palm style: pyflakes3 not found, style.Pyflakes not added")
 endif()
+
+# Every relative link of README.md, CONTRIBUTING.md, FAULTS.md, BENCHMARKS.md and docs/ resolves.
+if(PALM_PYTHON3)
+  add_test(NAME style.DocLinks
+    COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_links.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(style.DocLinks PROPERTIES LABELS "style;unit" TIMEOUT 30)
+  # The check itself: a fixture with one broken link among good ones, links in code, an anchor.
+  add_test(NAME style.DocLinksFindsABrokenLink
+    COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_links.py
+            ${CMAKE_CURRENT_SOURCE_DIR}/links_fixture)
+  set_tests_properties(style.DocLinksFindsABrokenLink PROPERTIES LABELS "style;unit" TIMEOUT 30
+    PASS_REGULAR_EXPRESSION "README.md:4: missing.md#part\ncheck_links: 2 documents, 1 broken links")
+endif()
