@@ -69,7 +69,8 @@ fi
 {
   echo "# FAULTS: the fault matrix, measured"
   echo
-  echo "\`bash tests/faults/run.sh\` (RUNS=${RUNS:-10} runs per fault) on $(nproc) cores, $(date -u +%Y-%m-%d)."
+  commit="$(git -C "$root" rev-parse --short HEAD 2> /dev/null || echo unknown)"
+  echo "\`bash tests/faults/run.sh\` (RUNS=${RUNS:-10} runs per fault) on $(nproc) cores, $(date -u +%Y-%m-%d), commit $commit."
   echo "Realtime node set, scenario hold_4f (4 fingers holding the object at 200 Hz), Fast DDS"
   echo "fingers, planner and world, a Cyclone coordinator. Each run holds the object 2 s, injects"
   echo "the fault, and measures: the object within 10 mm of its pose for the hold time (2 s) from"
