@@ -211,7 +211,9 @@ def main(argv):
     p.add_argument("--counts", default="", help="finger counts, comma-separated (default 3,8,16)")
     p.add_argument("--section", default="",
                    help="write a section of its own (<!-- cycle:NAME:begin -->), e.g. a long run, "
-                        "instead of the main table")
+                        "instead of the main table (bench/report.py keeps only the main table when it "
+                        "rewrites BENCHMARKS.md: give such a section a --markdown of its own, e.g. "
+                        "out/bench/long.md)")
     p.add_argument("--title", default="The distributed cycle (realtime)")
     a = p.parse_args(argv)
     STOP.install()

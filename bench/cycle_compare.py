@@ -3,8 +3,9 @@
 
 For each configuration (rate x fingers x vendor mix x reliability, as bench/cycle_bench.py) it
 runs the node set of build A, then of build B, `--repeat` times alternately (so that both see the
-same machine), and writes a table of the medians over the repeats into BENCHMARKS.md between the
-markers of `--section` (replacing the previous one): cycle p50 and p99, steps per second, and the
+same machine), and writes a table of the medians over the repeats into `--markdown` (default
+out/bench/cycle_compare.md; BENCHMARKS.md is bench/run_benchmarks.sh's alone) between the markers
+of `--section` (replacing the previous one): cycle p50 and p99, steps per second, and the
 wake-ups and deliveries per cycle by role (bench/cycle_bench.py says how each is measured).
 
     /usr/bin/python3 bench/cycle_compare.py --before OLD_BUILD --after build \\
@@ -65,7 +66,7 @@ def main(argv):
     p.add_argument("--flags-before", default="", help="flags every node of the 'before' side gets, "
                    "e.g. \"--network loopback\" (one build, two settings)")
     p.add_argument("--flags-after", default="", help="the same for the 'after' side")
-    p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
+    p.add_argument("--markdown", default=os.path.join(ROOT, "out", "bench", "cycle_compare.md"))
     a = p.parse_args(argv)
     cycle_bench.STOP.install()
     want = (a.only.split(":") + ["", "", ""])[:3]

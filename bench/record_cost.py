@@ -6,10 +6,11 @@ For each run with the recorder: the file's bytes per second of the run (the worl
 the messages per second, and palm_record's CPU share (its process's CPU time, every thread, over
 the wall time it recorded; 100 % = one core). For every run: the world's cycle (state out to every
 finger's torques in) p50, p99 and max, and the steps per second. The table goes to stdout and, with
---markdown FILE, into the section "The recorder's cost" of that file (BENCHMARKS.md).
+--markdown FILE, into the section "The recorder's cost" of that file (e.g. out/bench/record_cost.md;
+BENCHMARKS.md is bench/run_benchmarks.sh's alone).
 
   bench/record_cost.py [--build build] [--scenario deploy/scenarios/demo_rotation.yaml] [--pairs 3]
-                       [--dds fastdds|cyclone|mixed] [--markdown BENCHMARKS.md]
+                       [--dds fastdds|cyclone|mixed] [--markdown out/bench/record_cost.md]
 """
 import argparse
 import json
@@ -87,7 +88,7 @@ def main(argv):
     p.add_argument("--pairs", type=int, default=3, help="runs without and with the recorder, in turns")
     p.add_argument("--dds", default="fastdds", choices=["fastdds", "cyclone", "mixed"])
     p.add_argument("--domain", type=int, default=150 + os.getpid() % 50)
-    p.add_argument("--markdown", help="write the section into this file (BENCHMARKS.md)")
+    p.add_argument("--markdown", help="write the section into this file (e.g. out/bench/record_cost.md)")
     a = p.parse_args(argv)
     tmp = tempfile.mkdtemp(prefix="palm_record_cost_")
     rows = []
@@ -108,7 +109,8 @@ def main(argv):
     if a.markdown:
         scenario = os.path.relpath(a.scenario, ROOT)
         section = (f"{BEGIN}\n## The recorder's cost (realtime demo, {a.dds})\n\n"
-                   f"`/usr/bin/python3 bench/record_cost.py --pairs {a.pairs} --dds {a.dds} --markdown BENCHMARKS.md`: "
+                   f"`/usr/bin/python3 bench/record_cost.py --pairs {a.pairs} --dds {a.dds} "
+                   f"--markdown {os.path.relpath(a.markdown, ROOT)}`: "
                    f"`{scenario}` run by `palm_launch.py` without and with `--record FILE.mcap`, in turns "
                    "(palm_record on the same machine, zstd chunks). File bytes and messages per second of the "
                    "world's stepping time; the recorder's CPU is its process's CPU time over its wall time "

@@ -121,12 +121,13 @@ def markdown(rows, m, command, plot_name):
     return "\n".join(out)
 
 
-# Sections other scripts write between markers (cycle_bench.py, membership_bench.py): kept as they
-# are when this report is rewritten.
+# The sections bench/run_benchmarks.sh has the other scripts write after this report, between
+# markers (cycle_bench.py, membership_bench.py): kept as they are when the report is rewritten, so
+# that CYCLE=0 or MEMBERSHIP=0 keeps the previous run's section. Nothing else in the file is kept:
+# BENCHMARKS.md is generated whole (the analysis of the figures is docs/performance.md; other
+# scripts' sections, such as cycle_compare.py's, go to files of their own).
 KEPT = [("<!-- cycle:begin -->", "<!-- cycle:end -->"),
-        ("<!-- membership:begin -->", "<!-- membership:end -->"),
-        # written by hand: the targets, the paper's figure, profiles and long runs (kept as is)
-        ("<!-- analysis:begin -->", "<!-- analysis:end -->")]
+        ("<!-- membership:begin -->", "<!-- membership:end -->")]
 
 
 def kept_sections(path):
@@ -134,15 +135,11 @@ def kept_sections(path):
         text = Path(path).read_text()
     except OSError:
         return []
-    # Everything from the cycle section on belongs to the other scripts and to the hand-written
-    # notes between their sections (long runs, before/after tables, the recorder's and security's
-    # cost): kept whole, in its order.
-    if KEPT[0][0] in text:
-        return [text[text.index(KEPT[0][0]):].rstrip("\n")]
     out = []
     for begin, end in KEPT:
-        if begin in text and end in text:
-            out.append(text[text.index(begin):text.index(end) + len(end)])
+        if begin in text and end in text[text.index(begin):]:
+            start = text.index(begin)
+            out.append(text[start:text.index(end, start) + len(end)])
     return out
 
 

@@ -15,7 +15,8 @@ handshake, in both secured cases), the script
 
 The PKIs are made into a temporary directory with deploy/security/make_pki.sh and removed after.
 Every process is ended by PID; traffic on 127.0.0.1, a domain id of its own per run. Writes a
-section of BENCHMARKS.md between the markers below.
+section between the markers below into `--markdown` (default out/bench/security.md; BENCHMARKS.md
+is bench/run_benchmarks.sh's alone).
 
     /usr/bin/python3 bench/security_bench.py [--build build] [--seconds 20] [--reps 6]
 """
@@ -57,7 +58,7 @@ def main(argv):
     p.add_argument("--reps", type=int, default=6, help="joins per case (SIGTERM and SIGKILL in turn between)")
     p.add_argument("--case-seconds", type=float, default=40.0, help="bound of each join case")
     p.add_argument("--vendors", default=",".join(VENDORS))
-    p.add_argument("--markdown", default=os.path.join(ROOT, "BENCHMARKS.md"))
+    p.add_argument("--markdown", default=os.path.join(ROOT, "out", "bench", "security.md"))
     a = p.parse_args(argv)
     cycle_bench.STOP.install()
     membership_bench.STOP = cycle_bench.STOP
