@@ -75,7 +75,9 @@ def fmt(x, digits=2):
 
 def markdown(rows, m, command, plot_name):
     out = ["# palm benchmarks", "",
-           "Latest results of the benchmark suite. Rerun (bounded, a few minutes):", "",
+           "Latest results of the benchmark suite, generated whole by the command below; what they "
+           "mean against the targets: [docs/performance.md](docs/performance.md). Rerun (bounded, "
+           "about 17 minutes):", "",
            "```sh", command, "```", "",
            f"Machine: {m['nproc']} CPUs, {m['cpu']}, {m['kernel']}; load average at the end "
            f"{m['load']}; commit {m['commit']}; build type RelWithDebInfo (-O2). A load average near "
