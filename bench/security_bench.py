@@ -2,7 +2,7 @@
 """What DDS-Security costs: the distributed cycle and a finger's join, secured beside unsecured.
 
 In one run, for each vendor (all Fast DDS, all Cyclone: the two vendors' security plugins do not
-interoperate, README "Security") and each protection (unsecured; secured with topic data signed;
+interoperate, docs/interop.md) and each protection (unsecured; secured with topic data signed;
 secured with topic data encrypted; discovery and liveliness signed resp. encrypted, and the
 handshake, in both secured cases), the script
 

@@ -132,7 +132,7 @@ def parse_args(argv):
             p.error(f"--security: no directory {a.security} (make one: deploy/security/make_pki.sh {a.security})")
         a.security = os.path.abspath(a.security)
         if a.dds == "mixed":
-            # Measured with Debian's Fast DDS 2.9 and Cyclone 0.10 (README, Security): the
+            # Measured with Debian's Fast DDS 2.9 and Cyclone 0.10 (docs/interop.md): the
             # handshake between the two vendors' PKI-DH plugins fails.
             p.error("--security works with one vendor only: --dds fastdds or --dds cyclone")
         if a.hil:

@@ -217,7 +217,7 @@ int RunReader(Participant& p, const Args& a) {
       std::fprintf(stderr, "reader: %d of %d samples\n", received.load(), expected);
       return g_failed ? 1 : 2;
     }
-    // Disposal crosses vendors only in part (measured; see nodes/transport/README.md): Fast DDS 2.9
+    // Disposal crosses vendors only in part (measured; see docs/interop.md): Fast DDS 2.9
     // drops Cyclone's key-only dispose, and Cyclone cannot map Fast DDS's dispose of a key longer
     // than the 16-byte key hash (NodeDiagnostics' string key) to an instance. Check it where it works.
     bool string_key = false;

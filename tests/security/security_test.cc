@@ -229,8 +229,9 @@ TEST_P(Secured, AFingersIdentityCannotCommandNorWriteAnotherFingersStreams) {
 // A peer that holds a revoked certificate and skips palm's own check (its copy of the deployment
 // has no revocation list): Cyclone's nodes give the list to their authentication plugin and
 // refuse its handshake, so it matches nothing; Fast DDS 2.9 reads no revocation list and its
-// nodes accept it (README "Revoking an identity": there a new identity CA shuts a key out). The
-// node set's own list (Pki()/identity_crl.pem) revokes bad/revoked's finger_0 certificate.
+// nodes accept it (docs/security.md, "Revoking an identity": a new identity CA shuts a key
+// out). The node set's own list (Pki()/identity_crl.pem) revokes bad/revoked's finger_0
+// certificate.
 TEST_P(Secured, ARevokedPeerIsRefusedByCycloneNodesAndNotByFastDds) {
   const std::string copy = dir_ + "/revoked_without_list";
   std::filesystem::copy(Pki() + "/bad/revoked", copy, std::filesystem::copy_options::recursive);
@@ -260,7 +261,7 @@ TEST_P(Secured, ARevokedPeerIsRefusedByCycloneNodesAndNotByFastDds) {
     EXPECT_EQ(matched, 0);
     EXPECT_EQ(heard.load(), 0);
   } else {
-    EXPECT_GT(heard.load(), 0) << "Fast DDS refused the revoked peer: update the README";
+    EXPECT_GT(heard.load(), 0) << "Fast DDS refused the revoked peer: update docs/security.md";
   }
 }
 
@@ -422,8 +423,8 @@ INSTANTIATE_TEST_SUITE_P(Vendors, SecuredHold, ::testing::Values("fastdds", "cyc
 // matches. Which one initiates follows the two participants' GUIDs, which DDS-Security derives
 // from a hash of each certificate's subject: for the world and the monitor, a Fast world with a
 // Cyclone monitor works and a Cyclone world with a Fast monitor does not, whichever participant is
-// made first and whichever side writes. A node set of both vendors has such a failing pair (README,
-// Security).
+// made first and whichever side writes. A node set of both vendors has such a failing pair
+// (docs/interop.md, "DDS-Security across vendors").
 struct Pairing {
   const char* name;
   const char* writer;
