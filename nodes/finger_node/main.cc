@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
     flags.Add("--answer-from-listener", "yes|no",
               "answer the simulated world's joint states and the coordinator's commands from the "
               "DDS listener that delivered them, with no thread hand-off (default yes; no: the "
-              "node's loop thread answers each, one wake-up more per sample, see BENCHMARKS.md)",
+              "node's loop thread answers each, one wake-up more per sample; docs/decisions/0003)",
               [&](const std::string& v) {
                 if (v != "yes" && v != "no") {
                   throw std::invalid_argument("--answer-from-listener: expected yes or no, got '" +

@@ -452,7 +452,7 @@ void World::UpdateContactGeometry() {
     s.joints_valid = f.linkage.InverseKinematics(ToBase(f, s.position), s.joint_angles, &q);
     if (!s.joints_valid && f.reached && config_.reach_stops && s.in_contact) {
       // Carried past its reach by the object it touches (the contact constraint moves it with
-      // the object): not stopped, counted (docs/decisions/0015-*.md).
+      // the object): not stopped, counted (docs/decisions/0015).
       ++limits_.contact_overruns;
     } else if (!s.joints_valid && f.reached && config_.reach_stops) {
       // The step carried the endpoint out of the linkage's reach or joint ranges: a hard stop

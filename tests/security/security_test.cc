@@ -321,9 +321,9 @@ class SecuredHold : public Secured {
  protected:
   // Four-finger hold of hold_4f in realtime at 200 Hz for `seconds`, fingers `ids`, all secured
   // (encrypted: EncryptedPki()). Fast DDS secured is near its limit at 200 Hz on a 2-core machine
-  // (cycle p99 4.4-7.6 ms against the 5 ms period, BENCHMARKS.md "DDS-Security"); Cyclone has p99
-  // 3.3-3.6 ms. These tests run alone (RUN_SERIAL, cmake/palm_gtest.cmake): the object dropped in
-  // fresh-clone CI runs when a test ran beside them on the two cores.
+  // (cycle p99 4.4-7.6 ms against the 5 ms period, docs/performance.md "DDS-Security"); Cyclone
+  // has p99 3.3-3.6 ms. These tests run alone (RUN_SERIAL, cmake/palm_gtest.cmake): the object
+  // dropped in fresh-clone CI runs when a test ran beside them on the two cores.
   void StartHold(NodeSet& nodes, const std::vector<std::uint32_t>& ids, double seconds) {
     nodes.AddCommonFlags(Security(EncryptedPki()));
     nodes.StartPlanner(dds());

@@ -73,7 +73,7 @@ void Flags::AddNodeOptions(NodeOptions* o) {
   Add("--cpus", "LIST|auto",
       "bind the node to these CPUs (0,2 or 1-3), or auto: world on CPU 0, coordinator and planner "
       "on the last, finger N on N mod the CPU count (default: unbound, the kernel places it; "
-      "measured in BENCHMARKS.md; a host that refuses is reported)",
+      "measured in docs/decisions/0011; a host that refuses is reported)",
       [o](const std::string& v) {
         ParseCpus(v, "", 1);  // the syntax now; "auto" is resolved with the node's name
         o->cpus = v;
