@@ -7,7 +7,8 @@
      shm (one host: loopback's discovery, data by Fast DDS's shared-memory transport between Fast DDS
      participants, UDP on 127.0.0.1 to the others),
      default (multicast discovery on every interface), udp (UDPv4 only, no shared memory: network
-     namespaces that emulate hosts on one kernel).
+     namespaces that emulate hosts on one kernel), unicast (UDPv4 only, discovery by unicast to the
+     node's peer list, no multicast needed: the addresses of --peers become the initial peers).
      Every profile keeps data-sharing off, so no shared-memory segment is left behind by a killed node.
      Every profile allows 64 instances (Fast DDS's default is 10: more than 10 fingers would lose
      samples of the 11th) and at least 16 samples per instance: a per-instance limit equal to the
@@ -27,6 +28,13 @@
       <transport_descriptor>
         <transport_id>palm_udp</transport_id>
         <type>UDPv4</type>
+      </transport_descriptor>
+      <!-- unicast: each peer address expands to the discovery ports of participant ids 0..15 (a
+           host's participants; Cyclone's cyclone-unicast.xml allows the same indices) -->
+      <transport_descriptor>
+        <transport_id>palm_udp_unicast</transport_id>
+        <type>UDPv4</type>
+        <maxInitialPeersRange>16</maxInitialPeersRange>
       </transport_descriptor>
       <!-- shm: Fast DDS's shared-memory transport between participants of one host (segments under
            /dev/shm, removed by a participant that ends cleanly; palm removes a killed one's) -->
@@ -101,6 +109,23 @@
             <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
             <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
           </discovery_config>
+        </builtin>
+      </rtps>
+    </participant>
+    <participant profile_name="palm.participant.unicast">
+      <rtps>
+        <useBuiltinTransports>false</useBuiltinTransports>
+        <userTransports><transport_id>palm_udp_unicast</transport_id></userTransports>
+        <builtin>
+          <discovery_config>
+            <leaseDuration><sec>1</sec><nanosec>0</nanosec></leaseDuration>
+            <leaseAnnouncement><sec>0</sec><nanosec>100000000</nanosec></leaseAnnouncement>
+            <initialAnnouncements><count>5</count><period><sec>0</sec><nanosec>50000000</nanosec></period></initialAnnouncements>
+          </discovery_config>
+          <!-- the peers of --peers replace this list (palm's transport); alone, this host only -->
+          <initialPeersList>
+            <locator><udpv4><address>127.0.0.1</address></udpv4></locator>
+          </initialPeersList>
         </builtin>
       </rtps>
     </participant>

@@ -8,7 +8,10 @@ add_library(palm_transport STATIC
   src/inmemory_participant.cc
   src/security.cc)
 target_include_directories(palm_transport PUBLIC include PRIVATE src)
-target_compile_definitions(palm_transport PRIVATE PALM_DEFAULT_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
+# The nodes find palm's shared files in share/palm of their prefix (FindShareDir): in the build
+# tree that is build/share/palm, a link to the source's deploy/ (installed: <prefix>/share/palm).
+file(MAKE_DIRECTORY ${PROJECT_BINARY_DIR}/share)
+file(CREATE_LINK ${PROJECT_SOURCE_DIR}/deploy ${PROJECT_BINARY_DIR}/share/palm SYMBOLIC)
 target_link_libraries(palm_transport
   PRIVATE palm_idl_fastdds palm_idl_cyclone tinyxml2::tinyxml2 OpenSSL::Crypto ${CMAKE_DL_LIBS} palm_warnings
   PUBLIC palm_messages Threads::Threads)
@@ -18,7 +21,8 @@ if(BUILD_TESTING)
     tests/messages_test.cc
     tests/qos_profile_test.cc
     tests/inmemory_test.cc
-    tests/cdr_test.cc)
+    tests/cdr_test.cc
+    tests/share_dir_test.cc)
   target_include_directories(palm_transport_tests PRIVATE src)
   target_compile_definitions(palm_transport_tests PRIVATE
     PALM_TEST_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")

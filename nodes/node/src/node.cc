@@ -27,12 +27,24 @@ void Flags::AddNodeOptions(NodeOptions* o) {
       });
   Add("--domain", "ID", "DDS domain id, 0..230 (default 0)",
       [o](const std::string& v) { o->domain_id = static_cast<int>(ParseCount("--domain", v, 0, 230)); });
-  Add("--network", "loopback|shm|default|udp",
+  Add("--network", "loopback|shm|default|udp|unicast",
       "network profile: loopback (this host only, default), shm (this host only, Fast DDS "
       "nodes share memory), default (multicast on every interface), udp (UDP only, for network "
-      "namespaces)",
+      "namespaces), unicast (UDP, discovery by unicast to --peers, no multicast)",
       [o](const std::string& v) { o->network = v; });
-  Add("--qos", "FILE", "QoS profiles (default deploy/dds/palm_qos.xml)",
+  Add("--peers", "ADDR[,ADDR...]",
+      "--network unicast: the IPv4 address of every host of the node set, this one's too "
+      "(palm_peers writes the list from a deployment file; default and \"\": 127.0.0.1)",
+      [o](const std::string& v) { o->peers = transport::ParsePeers(v); });
+  Add("--share-dir", "DIR",
+      "palm's shared files: dds/ (QoS profiles, Cyclone configurations), scenarios/, security/ "
+      "(default: $PALM_SHARE_DIR when set, else <prefix>/share/palm of the executable's "
+      "<prefix>/bin; in a build tree, the build's share/palm, the source's deploy/)",
+      [o](const std::string& v) {
+        if (v.empty()) throw std::invalid_argument("--share-dir: expected a directory");
+        o->share_dir = v;
+      });
+  Add("--qos", "FILE", "QoS profiles (default <share dir>/dds/palm_qos.xml)",
       [o](const std::string& v) {
         core::CheckConfigFile(v);  // the vendor reads it: a device or a FIFO would hang it
         o->qos_file = v;
@@ -276,7 +288,9 @@ std::unique_ptr<transport::Participant> MakeParticipant(
   p.domain_id = o.domain_id;
   p.name = o.name;
   p.network = o.network;
+  p.peers = o.peers;
   p.qos_file = o.qos_file;
+  p.share_dir = o.share_dir;
   p.bus = std::move(bus);
   p.security = {o.security_dir, SecurityIdentity(o.name)};
   return transport::Participant::Create(p);

@@ -6,9 +6,11 @@
 #include <unistd.h>
 
 #include <atomic>
-#include <limits>
 #include <chrono>
+#include <cstdio>
+#include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -100,17 +102,23 @@ dds_duration_t ToDuration(double seconds) {
 constexpr auto kLearnPeersBeforeFirstParticipant = std::chrono::milliseconds(250);
 
 // A Cyclone domain may be created once per process; palm's participants on one domain share it.
+constexpr const char* kPeersMark = "<!--PALM_PEERS-->";
+
 class DomainRegistry {
  public:
   static DomainRegistry& Get() {
     static DomainRegistry registry;
     return registry;
   }
-  void Acquire(int domain_id, const std::string& config_file) {
+  // `peers`: the addresses that replace the configuration's <!--PALM_PEERS--> (unicast).
+  void Acquire(int domain_id, const std::string& config_file,
+               const std::vector<std::string>& peers) {
     std::lock_guard lock(mutex_);
     auto& d = domains_[domain_id];
+    std::string key = config_file;
+    for (const auto& p : peers) key += " " + p;
     if (d.users++ > 0) {
-      if (d.config_file != config_file) {
+      if (d.config_file != key) {
         --d.users;
         throw std::invalid_argument("domain " + std::to_string(domain_id) +
                                     " is already used in this process with " + d.config_file);
@@ -122,14 +130,22 @@ class DomainRegistry {
       --d.users;
       throw std::runtime_error("cannot read Cyclone configuration '" + config_file + "'");
     }
-    std::stringstream text;
-    text << in.rdbuf();
-    d.entity = dds_create_domain(static_cast<dds_domainid_t>(domain_id), text.str().c_str());
+    std::stringstream read;
+    read << in.rdbuf();
+    std::string text = read.str();
+    if (const std::size_t at = text.find(kPeersMark); at != std::string::npos) {
+      std::string list;
+      for (const auto& p : peers.empty() ? std::vector<std::string>{"127.0.0.1"} : peers) {
+        list += "<Peer Address=\"" + p + "\"/>";
+      }
+      text.replace(at, std::strlen(kPeersMark), list);
+    }
+    d.entity = dds_create_domain(static_cast<dds_domainid_t>(domain_id), text.c_str());
     if (d.entity < 0) {
       --d.users;
       Check(d.entity, "create domain " + std::to_string(domain_id) + " from " + config_file);
     }
-    d.config_file = config_file;
+    d.config_file = key;
     std::this_thread::sleep_for(kLearnPeersBeforeFirstParticipant);
   }
   void Release(int domain_id) {
@@ -499,8 +515,10 @@ class CycloneParticipant final : public ParticipantBase {
   explicit CycloneParticipant(const ParticipantOptions& options) : ParticipantBase(options) {
     core_ = std::make_shared<CycloneCore>();
     core_->profiles = QosProfiles::Load(this->options().qos_file);
-    DomainRegistry::Get().Acquire(this->options().domain_id,
-                                  CycloneConfigFile(this->options().network));
+    DomainRegistry::Get().Acquire(
+        this->options().domain_id,
+        CycloneConfigFile(this->options().network, this->options().share_dir),
+        this->options().peers);
     core_->domain_id = this->options().domain_id;
     dds_qos_t* qos = dds_create_qos();
     dds_qset_entity_name(qos, this->options().name.c_str());
@@ -517,6 +535,45 @@ class CycloneParticipant final : public ParticipantBase {
     }
     Check(core_->participant,
           "create participant on domain " + std::to_string(this->options().domain_id));
+  }
+
+  std::vector<PeerParticipant> DiscoveredParticipants() const override {
+    std::lock_guard lock(builtin_mutex_);
+    if (builtin_reader_ == 0) {
+      builtin_reader_ = dds_create_reader(core_->participant, DDS_BUILTIN_TOPIC_DCPSPARTICIPANT,
+                                          nullptr, nullptr);
+      if (builtin_reader_ < 0) {
+        builtin_reader_ = 0;
+        return {};
+      }
+    }
+    dds_guid_t own{};
+    dds_get_guid(core_->participant, &own);
+    constexpr std::size_t kMost = 256;
+    void* samples[kMost] = {nullptr};
+    dds_sample_info_t infos[kMost];
+    const dds_return_t n = dds_read(builtin_reader_, samples, infos, kMost, kMost);
+    std::vector<PeerParticipant> peers;
+    for (dds_return_t i = 0; i < n; ++i) {
+      const auto* p = static_cast<const dds_builtintopic_participant_t*>(samples[i]);
+      if (!infos[i].valid_data || infos[i].instance_state != DDS_IST_ALIVE) continue;
+      if (std::memcmp(p->key.v, own.v, 12) == 0) continue;  // this participant itself
+      PeerParticipant peer;
+      char* name = nullptr;
+      if (p->qos != nullptr && dds_qget_entity_name(p->qos, &name) && name != nullptr) {
+        peer.name = name;
+        dds_free(name);
+      }
+      peer.vendor = VendorName(p->key.v[0], p->key.v[1]);
+      char hex[3];
+      for (int b = 0; b < 12; ++b) {
+        std::snprintf(hex, sizeof hex, "%02x", static_cast<unsigned>(p->key.v[b]));
+        peer.guid += hex;
+      }
+      peers.push_back(std::move(peer));
+    }
+    if (n > 0) dds_return_loan(builtin_reader_, samples, n);
+    return peers;
   }
 
  protected:
@@ -536,6 +593,10 @@ class CycloneParticipant final : public ParticipantBase {
 
  private:
   std::shared_ptr<CycloneCore> core_;
+  // The reader of the builtin participant topic, made at the first DiscoveredParticipants() (a
+  // child of the participant: deleted with it).
+  mutable std::mutex builtin_mutex_;
+  mutable dds_entity_t builtin_reader_ = 0;
 };
 
 }  // namespace

@@ -1,7 +1,11 @@
 // The Fast DDS 2.9 backend of the transport seam.
 
+#include <fastdds/rtps/common/Locator.h>
+#include <fastrtps/utils/IPLocator.h>
+
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -125,14 +129,37 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
   void on_participant_discovery(
       dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
-    if (info.info.m_VendorId == eprosima::fastrtps::rtps::c_VendorId_eProsima) return;
     const auto& peer = info.info.m_guid.guidPrefix;
     std::lock_guard lock(mutex_);
+    if (info.status == Status::DISCOVERED_PARTICIPANT &&
+        (known_.size() < kMostLost || known_.count(peer) != 0)) {
+      PeerParticipant& p = known_[peer];
+      p.name = info.info.m_participantName.to_string();
+      p.vendor = VendorName(info.info.m_VendorId[0], info.info.m_VendorId[1]);
+      char hex[3];
+      p.guid.clear();
+      for (auto byte : peer.value) {
+        std::snprintf(hex, sizeof hex, "%02x", static_cast<unsigned>(byte));
+        p.guid += hex;
+      }
+    } else if (info.status == Status::REMOVED_PARTICIPANT ||
+               info.status == Status::DROPPED_PARTICIPANT) {
+      known_.erase(peer);
+    }
+    if (info.info.m_VendorId == eprosima::fastrtps::rtps::c_VendorId_eProsima) return;
     if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
       if (lost_.size() < kMostLost) lost_.insert(peer);
     } else if (info.status == Status::DISCOVERED_PARTICIPANT && lost_.erase(peer) != 0) {
       Arm();
     }
+  }
+
+  // The peers discovered and not lost (any thread).
+  std::vector<PeerParticipant> Known() const {
+    std::lock_guard lock(mutex_);
+    std::vector<PeerParticipant> peers;
+    for (const auto& [guid, p] : known_) peers.push_back(p);
+    return peers;
   }
 
   // Rounds from now on (any thread).
@@ -163,8 +190,9 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
   }
 
   static constexpr std::size_t kMostLost = 1024;  // a bound on what a flood of peers can take
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::set<eprosima::fastrtps::rtps::GuidPrefix_t> lost_;  // foreign peers lost, not yet back
+  std::map<eprosima::fastrtps::rtps::GuidPrefix_t, PeerParticipant> known_;  // every peer now
   std::atomic<std::int64_t> since_ns_{0};
   std::int64_t served_for_ = 0;  // the owner's loop's: the mark its rounds are for
   std::size_t next_round_ = 0;
@@ -518,6 +546,17 @@ class FastParticipant final : public ParticipantBase {
                                this->options().qos_file);
     }
     qos.name(this->options().name);
+    if (this->options().network == "unicast") {
+      // Each peer address on the discovery ports of participant ids 0..maxInitialPeersRange-1.
+      auto& peers = qos.wire_protocol().builtin.initialPeersList;
+      peers.clear();
+      for (const auto& p : this->options().peers.empty() ? std::vector<std::string>{"127.0.0.1"}
+                                                         : this->options().peers) {
+        eprosima::fastrtps::rtps::Locator_t locator;
+        eprosima::fastrtps::rtps::IPLocator::setIPv4(locator, p);
+        peers.push_back(locator);
+      }
+    }
     const SecurityOptions& security = this->options().security;
     if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();
@@ -549,6 +588,10 @@ class FastParticipant final : public ParticipantBase {
   void Reannounce() override {
     Announce();
     core_->peers.Arm();  // and again in rounds, as the peers take this participant in anew
+  }
+
+  std::vector<PeerParticipant> DiscoveredParticipants() const override {
+    return core_->peers.Known();
   }
 
  private:

@@ -21,8 +21,19 @@ inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
   flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
     o->domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
   });
-  flags.Add("--network", "loopback|shm|default|udp", "network profile (default loopback)",
+  flags.Add("--network", "loopback|shm|default|udp|unicast", "network profile (default loopback)",
             [o](const std::string& v) { o->network = v; });
+  flags.Add("--peers", "ADDR[,ADDR...]",
+            "--network unicast: every host's IPv4 address (default and \"\": 127.0.0.1)",
+            [o](const std::string& v) { o->peers = ParsePeers(v); });
+  flags.Add(
+      "--share-dir", "DIR",
+      "palm's shared files (dds/ profiles; default: $PALM_SHARE_DIR, else <prefix>/share/palm "
+      "of the executable's <prefix>/bin)",
+      [o](const std::string& v) {
+        if (v.empty()) throw std::invalid_argument("--share-dir: expected a directory");
+        o->share_dir = v;
+      });
   flags.Add("--security", "DIR",
             "DDS-Security on, with this tool's identity in DIR (deploy/security/make_pki.sh; "
             "default: off)",

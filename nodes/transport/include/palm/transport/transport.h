@@ -19,6 +19,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "palm/messages.h"
 #include "palm/transport/security.h"
@@ -42,17 +43,51 @@ struct ParticipantOptions {
   int domain_id = 0;                 // DDS domain id, 0..230
   std::string name = "palm";         // participant name shown by monitoring tools
   std::string qos_file;              // QoS profiles (Fast DDS XML); empty: DefaultQosFile()
-  std::string network = "loopback";  // network profile: loopback | shm | default | udp
+  std::string share_dir;             // palm's shared files; empty: FindShareDir()'s default
+  std::string network = "loopback";  // network profile: loopback | shm | default | udp | unicast
+  /// unicast: the IPv4 addresses discovery is sent to (every host of the set, this one too);
+  /// empty: 127.0.0.1. Other profiles take none. See ParsePeers.
+  std::vector<std::string> peers;
   std::shared_ptr<InMemoryBus> bus;  // kInMemory only: the bus to join (required)
   /// DDS-Security (Fast DDS and Cyclone): the identity's files are checked (CheckSecurityFiles)
   /// before the participant is made; a refusal throws SecurityError. Disabled: unauthenticated.
   SecurityOptions security;
 };
 
-/// The deploy/dds/palm_qos.xml of this build, or of $PALM_DEPLOY_DIR/dds when that is set.
-std::string DefaultQosFile();
+/// Where palm's shared files are (dds/ with the QoS and vendor XML, scenarios/, security/,
+/// deployments/: the source's deploy/ folder, installed as <prefix>/share/palm).
+struct ShareDir {
+  std::string path;
+  std::string from;  // what chose it: "--share-dir", "$PALM_SHARE_DIR" or "the executable's prefix"
+};
+/// `flag` when it is not empty (a node's --share-dir), else $PALM_SHARE_DIR, else the share/palm
+/// of the running executable's prefix: the nearest of <exe dir>/../share/palm,
+/// <exe dir>/../../share/palm and <exe dir>/../../../share/palm that holds dds/palm_qos.xml (an
+/// installed <prefix>/bin/palm_world finds <prefix>/share/palm; in a build tree, the build's
+/// share/palm, a link to the source's deploy/ made by CMake). When none holds it: the first.
+ShareDir FindShareDir(const std::string& flag = "");
+/// Where the share directory is set, for error messages.
+inline constexpr const char* kShareDirHint =
+    "palm's shared files are found in --share-dir DIR, else $PALM_SHARE_DIR, else "
+    "<prefix>/share/palm beside the executable's <prefix>/bin";
+/// <share dir>/dds/palm_qos.xml (FindShareDir(share_dir)).
+std::string DefaultQosFile(const std::string& share_dir = "");
 /// The Cyclone DDS network configuration for a network profile name (same lookup as above).
-std::string CycloneConfigFile(std::string_view network);
+std::string CycloneConfigFile(std::string_view network, const std::string& share_dir = "");
+
+/// A participant discovered in the domain (Participant::DiscoveredParticipants).
+struct PeerParticipant {
+  std::string name;    // its participant name (a palm node's: the node name); "" if it gave none
+  std::string vendor;  // "fastdds", "cyclone", else the RTPS vendor id ("0x0103")
+  std::string guid;    // its GUID prefix, 24 hex digits
+};
+/// The vendor name of an RTPS vendor id (the first two bytes of a GUID prefix, as both vendors
+/// make them): 0x010f "fastdds", 0x0110 "cyclone", else "0xHHHH".
+std::string VendorName(std::uint8_t high, std::uint8_t low);
+
+/// A peer list, "ADDR[,ADDR...]" (IPv4 addresses; "" for none). Throws std::invalid_argument
+/// naming the entry that is not an IPv4 address.
+std::vector<std::string> ParsePeers(const std::string& text);
 
 /// Why an instance of a keyed topic ended.
 enum class InstanceEnd {
@@ -255,6 +290,11 @@ class Participant {
   /// needs it to meet a peer that takes it in anew (Fast DDS: 50, 150 and 400 ms after a Cyclone
   /// peer was found again after its lease, and after a Reannounce). True when it did.
   virtual bool ReannounceIfDue() { return false; }
+
+  /// The other participants of this domain this one has discovered and not lost (DDS builtin
+  /// participant discovery; any vendor, palm's or not), for start-up reports: what a node that
+  /// waits does see. Thread-safe; not for the cycle (it allocates). The in-memory bus: none.
+  virtual std::vector<PeerParticipant> DiscoveredParticipants() const { return {}; }
 
   /// Exceptions caught on listener threads so far.
   std::uint64_t listener_errors() const;
