@@ -56,3 +56,6 @@ endif()
 if(BUILD_TESTING AND PALM_WITH_DDS)
   add_subdirectory(bench)
 endif()
+
+include(cmake/palm_install.cmake)
+include(cmake/palm_package.cmake)

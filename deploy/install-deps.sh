@@ -13,6 +13,7 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-yaml python3-zstandard
   iproute2 procps
   openssl libssl-dev  # DDS-Security: deploy/security/make_pki.sh, palm's check of the files
+  dpkg-dev systemd  # the Debian package (cpack -G DEB: dpkg-shlibdeps), systemd-analyze verify
 )
 
 missing=()

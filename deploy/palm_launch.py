@@ -28,6 +28,13 @@ starts palm_finger --id N --plant modbot --port that link. A finger's join start
 stops the finger, then its board once the finger has ended. --hil-fault N=ARGS gives board N fault
 flags (e.g. --hil-fault "2=--unplug-after 3 --replug-after 5").
 
+With --network unicast the nodes discover each other without multicast, by unicast to a peer list:
+--peers ADDR,ADDR, or, with --deployment, every host's address from the file's `addresses`
+(palm_peers); alone on one host, 127.0.0.1.
+
+Installed (palm_launch in <prefix>/bin), it starts the executables beside it; in the source tree,
+those of --build.
+
 With --planner-replicas N and --coordinator-replicas N (hot standby) it starts N planners and N
 coordinators, named planner:K and coordinator:K for K = N..1 (the strongest first), each with
 --replica K: every replica computes, the readers take the samples of the live replica of the highest
@@ -48,9 +55,23 @@ import time
 
 import yaml
 
-import palm_proc
+HERE = os.path.dirname(os.path.abspath(__file__))
+# Installed (<prefix>/bin/palm_launch): the node executables are beside it and palm_proc in
+# <prefix>/share/palm/python; in the source tree: deploy/, the executables in the build tree.
+INSTALLED = os.access(os.path.join(HERE, "palm_world"), os.X_OK)
+sys.path.insert(0, os.path.join(os.path.dirname(HERE), "share", "palm", "python") if INSTALLED else HERE)
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+import palm_proc  # noqa: E402
+import palm_peers  # noqa: E402
+
+ROOT = os.path.dirname(HERE)
+# Where each executable is in a build tree (in an installed prefix: all in bin/).
+BUILD_PATHS = {
+    "palm_world": "nodes/world", "palm_planner": "nodes/planner_node",
+    "palm_coordinator": "nodes/coordinator_node", "palm_finger": "nodes/finger_node",
+    "palm_record": "nodes/record", "palm_replay": "nodes/record", "palm_foxglove": "nodes/foxglove",
+    "palm_modbot_world_emulator": "nodes/modbot_world_emulator",
+}
 WORLD_GRACE_S = 5.0  # the world's time from SIGTERM to its summary printed and its exit
 NODE_GRACE_S = 3.0   # every other node's (together) from SIGTERM to exit, then SIGKILL
 LEAVE_GRACE_S = 3.0  # a leaving finger's from SIGTERM to exit, then SIGKILL
@@ -73,7 +94,9 @@ def parse_args(argv):
                         "number on Fast DDS, the rest on Cyclone)")
     p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"])
     p.add_argument("--domain", type=int, default=0, help="DDS domain id (default 0)")
-    p.add_argument("--network", default="loopback", choices=["loopback", "shm", "default", "udp"])
+    p.add_argument("--network", default="loopback", choices=["loopback", "shm", "default", "udp", "unicast"])
+    p.add_argument("--peers", help="--network unicast: every host's IPv4 address, ADDR[,ADDR...] "
+                                   "(default: the deployment file's addresses, else 127.0.0.1)")
     p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")
     p.add_argument("--deadline-periods", type=float, default=0.0,
                    help="DEADLINE of the per-cycle streams in periods (default: the nodes' 10)")
@@ -81,7 +104,9 @@ def parse_args(argv):
                    help="per-cycle streams best-effort, newest sample wins (realtime only)")
     p.add_argument("--deployment", help="multi-host deployment file")
     p.add_argument("--host", help="the host of the deployment file to start nodes for")
-    p.add_argument("--build", default=os.path.join(ROOT, "build"), help="build directory")
+    p.add_argument("--build", default=None if INSTALLED else os.path.join(ROOT, "build"),
+                   help="build directory (default: the source tree's build/; installed: the "
+                        "executables beside palm_launch)")
     p.add_argument("--record", action="append", default=[],
                    help="the run's recording: FILE.mcap is written by palm_record (every topic, MCAP with omgidl "
                         "schemas and cdr messages), any other name by the world (CSV); given twice, both")
@@ -109,6 +134,8 @@ def parse_args(argv):
     a = p.parse_args(argv)
     if (a.deployment is None) != (a.host is None):
         p.error("--deployment and --host go together")
+    if a.peers is not None and a.network != "unicast":
+        p.error("--peers is for --network unicast")
     a.hil_faults = {}
     for f in a.hil_fault:
         fid, sep, args = f.partition("=")
@@ -141,6 +168,18 @@ def parse_args(argv):
         if not 1 <= n <= 16:
             p.error(f"{flag}: 1..16, got {n}")
     return a
+
+
+def network_flags(a):
+    """--network, and --peers for unicast."""
+    return ["--network", a.network] + (["--peers", a.peers] if a.network == "unicast" and a.peers else [])
+
+
+def program(a, name):
+    """The path of executable `name`: in --build's tree, or beside palm_launch when installed."""
+    if a.build is None:
+        return os.path.join(HERE, name)
+    return os.path.join(a.build, BUILD_PATHS[name], name)
 
 
 def replicas(name, count):
@@ -197,24 +236,24 @@ def report_world(world):
 
 
 def start_foxglove(a, nodes, logs, dds):
-    return nodes.start("foxglove", [os.path.join(a.build, "nodes/foxglove/palm_foxglove"), "--config", a.scenario,
-                                    "--port", str(a.foxglove), "--dds", dds, "--domain", str(a.domain),
-                                    "--network", a.network],
+    return nodes.start("foxglove", [program(a, "palm_foxglove"), "--config", a.scenario,
+                                    "--port", str(a.foxglove), "--dds", dds, "--domain", str(a.domain)]
+                                   + network_flags(a),
                        os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
 
 
 def replay(a, stop, logs, dds):
     """--replay: palm_replay (and palm_foxglove with --foxglove) instead of the node set."""
-    exe = os.path.join(a.build, "nodes/record/palm_replay")
+    exe = program(a, "palm_replay")
     if not os.access(exe, os.X_OK):
-        sys.exit(f"palm_launch: {exe} is missing: build first (cmake --build --preset default)")
+        sys.exit(f"palm_launch: {exe} is missing: " + ("reinstall palm" if a.build is None else "build first (cmake --build --preset default)"))
     nodes = palm_proc.Group()
     r = None
     try:
         if a.foxglove is not None:
             start_foxglove(a, nodes, logs, dds)
         r = nodes.start("replay", [exe, "--in", a.replay, "--dds", dds, "--domain", str(a.domain),
-                                   "--network", a.network, "--speed", "1"],
+                                   "--speed", "1"] + network_flags(a),
                         os.path.join(logs, "replay.log"), out=os.path.join(logs, "replay.out"))
         print(f"palm_launch: replaying {a.replay} (logs in {logs})", flush=True)
         r.wait(a.timeout, flag=stop)
@@ -233,7 +272,13 @@ def main(argv):
     scenario = load_yaml(a.scenario, "scenario")
     wanted = None
     if a.deployment:
-        wanted = nodes_for_host(load_yaml(a.deployment, "deployment"), a.host)
+        deployment = load_yaml(a.deployment, "deployment")
+        wanted = nodes_for_host(deployment, a.host)
+        if a.network == "unicast" and a.peers is None:
+            try:
+                a.peers = ",".join(palm_peers.peers(deployment, a.deployment))
+            except ValueError as e:
+                sys.exit(f"palm_launch: {e}")
     logs = a.logs or tempfile.mkdtemp(prefix="palm_launch_")
     os.makedirs(logs, exist_ok=True)
 
@@ -247,7 +292,7 @@ def main(argv):
 
     def common(name, index=0):
         c = ["--config", a.scenario, "--dds", dds_for(name, index), "--domain", str(a.domain),
-             "--clock", a.clock, "--network", a.network]
+             "--clock", a.clock] + network_flags(a)
         if a.period > 0:
             c += ["--period", str(a.period)]
         if a.deadline_periods > 0:
@@ -259,21 +304,21 @@ def main(argv):
         return c
 
     exe = {
-        "world": os.path.join(a.build, "nodes/world/palm_world"),
-        "planner": os.path.join(a.build, "nodes/planner_node/palm_planner"),
-        "coordinator": os.path.join(a.build, "nodes/coordinator_node/palm_coordinator"),
-        "finger": os.path.join(a.build, "nodes/finger_node/palm_finger"),
+        "world": program(a, "palm_world"),
+        "planner": program(a, "palm_planner"),
+        "coordinator": program(a, "palm_coordinator"),
+        "finger": program(a, "palm_finger"),
     }
     if a.hil:
-        exe["board"] = os.path.join(a.build, "nodes/modbot_world_emulator/palm_modbot_world_emulator")
+        exe["board"] = program(a, "palm_modbot_world_emulator")
     mcap = a.mcap is not None
     if mcap:
-        exe["record"] = os.path.join(a.build, "nodes/record/palm_record")
+        exe["record"] = program(a, "palm_record")
     if a.foxglove is not None:
-        exe["foxglove"] = os.path.join(a.build, "nodes/foxglove/palm_foxglove")
+        exe["foxglove"] = program(a, "palm_foxglove")
     for path in exe.values():
         if not os.access(path, os.X_OK):
-            sys.exit(f"palm_launch: {path} is missing: build first (cmake --build --preset default)")
+            sys.exit(f"palm_launch: {path} is missing: " + ("reinstall palm" if a.build is None else "build first (cmake --build --preset default)"))
 
     schedule = finger_schedule(scenario)
     mine = lambda n: wanted is None or n in wanted
@@ -317,7 +362,7 @@ def main(argv):
             # on a loaded host it then keeps up (4 busy loops beside the demo: 92.5 % of the object
             # states recorded at the normal scheduler, 99.0 % so).
             nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
-                                   "--domain", str(a.domain), "--network", a.network]
+                                   "--domain", str(a.domain)] + network_flags(a)
                                   + (["--rt-priority", str(RECORDER_RT_PRIORITY)] if a.clock == "realtime" else [])
                                   + (["--security", a.security] if a.security else []),
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"),
@@ -406,7 +451,8 @@ def main(argv):
     if world is not None:
         report_world(world)
     if a.plot and a.csv and status == 0:
-        subprocess.run(["/usr/bin/python3", os.path.join(ROOT, "nodes/tools/palm_plot.py"), a.csv, "--out", a.plot],
+        plot = os.path.join(HERE, "palm_plot") if INSTALLED else os.path.join(ROOT, "nodes/tools/palm_plot.py")
+        subprocess.run(["/usr/bin/python3", plot, a.csv, "--out", a.plot],
                        check=False)
     return status
 

@@ -1,0 +1,12 @@
+# Installation and operation: `cmake --install` into a fresh prefix (the installed node set holds
+# outside the source tree, find_package(palm), systemd-analyze verify), the Debian package built by
+# CPack and unpacked into a scratch root (its node set holds), and the start-up report of a node
+# set that does not come up.
+add_test(NAME install.PrefixHoldsConsumerAndUnits
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install.PrefixHoldsConsumerAndUnits PROPERTIES
+  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300)
+add_test(NAME install.DebianPackageHolds
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(install.DebianPackageHolds PROPERTIES
+  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300)
