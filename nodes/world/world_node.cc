@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <thread>
@@ -130,6 +131,9 @@ struct WorldNode::Impl {
     return true;
   }
   void ApplyMembership();
+  void ReportStart(std::size_t fingers, double waited_s, bool timed_out);
+  /// How often the wait for the node set says what it still waits for [s].
+  static constexpr double kStartReportPeriod = 5.0;
   void Publish(bool repeat);
   void CollectLockstep(double timeout_s, bool first);
   bool CollectRealtime(core::TimePoint until);
@@ -213,8 +217,7 @@ int WorldNode::Impl::Run() {
       node::Log("stopped while waiting for the node set, before the first step");
       return 0;
     }
-    node::Log("error: the node set did not come up within %.0f s", o_.start_timeout_s);
-    return 1;
+    return 1;  // ReportStart said what was missing
   }
   node::Log("starting: %zu finger(s), %ld steps of %.4f s, deadline %.4f s", book_.size(), steps,
             rt_.period(), rt_.deadline());
@@ -257,17 +260,148 @@ int WorldNode::Impl::Run() {
 }
 
 bool WorldNode::Impl::WaitForStart(std::size_t fingers) {
-  const auto end = SteadyClock::now() + core::Seconds(o_.start_timeout_s);
+  const auto start = SteadyClock::now();
+  const auto end = start + core::Seconds(o_.start_timeout_s);
+  auto next_report = start + core::Seconds(kStartReportPeriod);
   while (!rt_.stopping() && SteadyClock::now() < end) {
     ApplyMembership();
     // Planner and coordinator both read the object state; each finger reads the joint state.
     if (book_.size() >= fingers && object_writer_->matched() >= 2 && EveryFingerReadsItsJoints()) {
       return true;
     }
+    if (SteadyClock::now() >= next_report) {
+      ReportStart(fingers, core::ToSeconds(SteadyClock::now() - start), /*timed_out=*/false);
+      next_report += core::Seconds(kStartReportPeriod);
+    }
     std::unique_lock lock(rt_.mutex());
     rt_.WaitFor(lock, 0.02, [] { return false; });
   }
+  if (!rt_.stopping()) {
+    ReportStart(fingers, core::ToSeconds(SteadyClock::now() - start), /*timed_out=*/true);
+  }
   return false;
+}
+
+// What the world still waits for before its first step, what it sees, and what to check: a log
+// line and one JSON line on stdout ({"palm_world_start": ...}).
+void WorldNode::Impl::ReportStart(std::size_t fingers, double waited_s, bool timed_out) {
+  // The fingers expected first: those the scenario starts with, by id (as many as it waits for).
+  std::vector<std::uint32_t> expected;
+  for (const auto& f : scenario_.fingers) {
+    if (f.join_time <= 0.0) expected.push_back(f.id);
+  }
+  std::vector<std::uint32_t> live;
+  {
+    std::lock_guard lock(rt_.mutex());
+    live = book_.ids();
+  }
+  std::vector<std::uint32_t> missing, unmatched;
+  for (std::uint32_t id : expected) {
+    if (std::find(live.begin(), live.end(), id) == live.end()) missing.push_back(id);
+  }
+  if (live.size() >= fingers) missing.clear();  // enough fingers, whichever they are
+  for (std::uint32_t id : live) {
+    if (joint_writers_->For(id).matched() < 1) unmatched.push_back(id);
+  }
+  const std::vector<transport::PeerParticipant> peers = rt_.participant().DiscoveredParticipants();
+  auto seen = [&](std::string_view role) {
+    return std::any_of(peers.begin(), peers.end(), [&](const transport::PeerParticipant& p) {
+      return p.name.rfind(role, 0) == 0;
+    });
+  };
+  const bool planner = seen("palm_planner"), coordinator = seen("palm_coordinator");
+  const int readers = object_writer_->matched();
+  std::vector<std::string> waiting;
+  for (std::uint32_t id : missing) waiting.push_back("finger " + std::to_string(id));
+  if (!missing.empty() && live.size() + missing.size() > fingers) {
+    waiting.back() += " (" + std::to_string(fingers - live.size()) + " more of these)";
+  }
+  if (!planner) waiting.push_back("the planner");
+  if (!coordinator) waiting.push_back("the coordinator");
+  if (planner && coordinator && readers < 2) {
+    waiting.push_back("the object state's readers (" + std::to_string(readers) + " of 2 matched)");
+  }
+  for (std::uint32_t id : unmatched) {
+    waiting.push_back("finger " + std::to_string(id) + "'s joint-state reader");
+  }
+  std::vector<std::string> check;
+  const std::string dds(transport::ToString(o_.node.backend));
+  check.push_back("every node on domain " + std::to_string(o_.node.domain_id) +
+                  " (--domain); a node of another domain is not seen");
+  if (o_.node.network == "loopback" || o_.node.network == "shm") {
+    check.push_back("--network " + o_.node.network +
+                    " reaches this host only: nodes on other hosts need default, unicast or udp");
+  } else if (o_.node.network == "unicast") {
+    check.push_back(
+        "--network unicast: every host's address in --peers, on every host, and UDP "
+        "ports from 7400 + 250 x domain open");
+  } else {
+    check.push_back("--network " + o_.node.network +
+                    ": multicast between the hosts (else --network unicast --peers)");
+  }
+  if (std::getenv("ROS_DISCOVERY_SERVER") != nullptr ||
+      o_.node.backend == transport::Backend::kCyclone) {
+    check.push_back(
+        "a Fast DDS Discovery Server (ROS_DISCOVERY_SERVER) hides Fast DDS nodes from "
+        "Cyclone nodes: mixed sets need multicast or unicast peers");
+  }
+  if (!o_.node.security_dir.empty()) {
+    check.push_back("--security: every node with an identity of the same CA, one vendor only");
+  } else {
+    check.push_back("--security on some nodes only: secured nodes do not talk to this one");
+  }
+  if (!missing.empty()) {
+    check.push_back("the fingers' ids (--id) are the scenario's, each started once");
+  }
+
+  std::string seen_text;
+  for (const auto& p : peers) {
+    seen_text += (seen_text.empty() ? "" : ", ") + (p.name.empty() ? p.guid : p.name) + " (" +
+                 p.vendor + ")";
+  }
+  std::string waiting_text;
+  for (const auto& w : waiting) waiting_text += (waiting_text.empty() ? "" : ", ") + w;
+  node::Log("%s after %.0f s for %s; sees %zu participant(s) on domain %d (%s, --network %s)%s%s",
+            timed_out ? "error: the node set did not come up: still waiting" : "still waiting",
+            waited_s, waiting_text.empty() ? "nothing (starting)" : waiting_text.c_str(),
+            peers.size(), o_.node.domain_id, dds.c_str(), o_.node.network.c_str(),
+            peers.empty() ? "" : ": ", seen_text.c_str());
+  std::string check_text;
+  for (const auto& c : check) check_text += "\n  - " + c;
+  node::Log("check:%s", check_text.c_str());
+
+  core::JsonWriter json;
+  json.BeginObject().Key("palm_world_start").BeginObject();
+  json.Field("timed_out", timed_out).Field("waited_s", waited_s);
+  json.Field("domain", o_.node.domain_id).Field("dds", dds).Field("network", o_.node.network);
+  json.Key("waiting_for").BeginObject();
+  json.Key("fingers").BeginArray();
+  for (std::uint32_t id : missing) json.Value(id);
+  json.EndArray();
+  json.Field("fingers_needed", fingers > live.size() ? fingers - live.size() : 0);
+  json.Field("planner", !planner).Field("coordinator", !coordinator);
+  json.Field("object_state_readers", readers < 2 ? 2 - readers : 0);
+  json.Key("joint_state_readers").BeginArray();
+  for (std::uint32_t id : unmatched) json.Value(id);
+  json.EndArray().EndObject();
+  json.Key("seen").BeginObject();
+  json.Key("fingers").BeginArray();
+  for (std::uint32_t id : live) json.Value(id);
+  json.EndArray();
+  json.Key("participants").BeginArray();
+  for (const auto& p : peers) {
+    json.BeginObject()
+        .Field("name", p.name)
+        .Field("vendor", p.vendor)
+        .Field("guid", p.guid)
+        .EndObject();
+  }
+  json.EndArray().EndObject();
+  json.Key("check").BeginArray();
+  for (const auto& c : check) json.Value(c);
+  json.EndArray().EndObject().EndObject();
+  std::printf("%s\n", json.str().c_str());
+  std::fflush(stdout);
 }
 
 // Fingers join and leave between steps only.
