@@ -1,5 +1,6 @@
 # Two emulated hosts for the netns tests (sourced): network namespaces "$ns_a" and "$ns_b" that
-# the test creates and removes, joined by a veth pair with multicast, traffic only inside them.
+# the test creates and removes, joined by a veth pair with multicast (or without:
+# two_hosts_multicast=off), traffic only inside them; addresses 10.203.$net.1 and .2.
 # Sets tag, ns_a, ns_b, domain, dir, pids; the EXIT trap ends every process in pids by PID, then
 # every process left in the namespaces, and deletes them.
 
@@ -42,7 +43,15 @@ ip -n "$ns_b" addr add "10.203.$net.2/24" dev "${tag}y"
 for ns in "$ns_a" "$ns_b"; do
   ip -n "$ns" link set lo up
 done
-ip -n "$ns_a" link set "${tag}x" up multicast on
-ip -n "$ns_b" link set "${tag}y" up multicast on
-ip -n "$ns_a" route add 224.0.0.0/4 dev "${tag}x"
-ip -n "$ns_b" route add 224.0.0.0/4 dev "${tag}y"
+# two_hosts_multicast=off (set before sourcing): a network without multicast, the links' MULTICAST
+# flag off and no multicast route (a sender to 239.255.0.1 gets ENETUNREACH).
+if [ "${two_hosts_multicast:-on}" = off ]; then
+  ip -n "$ns_a" link set "${tag}x" up multicast off
+  ip -n "$ns_b" link set "${tag}y" up multicast off
+  for ns in "$ns_a" "$ns_b"; do ip -n "$ns" link set lo multicast off; done
+else
+  ip -n "$ns_a" link set "${tag}x" up multicast on
+  ip -n "$ns_b" link set "${tag}y" up multicast on
+  ip -n "$ns_a" route add 224.0.0.0/4 dev "${tag}x"
+  ip -n "$ns_b" route add 224.0.0.0/4 dev "${tag}y"
+fi
