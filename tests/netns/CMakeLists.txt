@@ -13,7 +13,8 @@ add_test(NAME netns.FingerHostCutOffHoldsReleasesAndRejoins
 set_tests_properties(netns.FingerHostCutOffHoldsReleasesAndRejoins PROPERTIES
   LABELS "netns;integration;realtime" RUN_SERIAL TRUE TIMEOUT 180 SKIP_RETURN_CODE 77)
 # Discovery without multicast: the links' multicast off; unicast peers from the deployment file,
-# Fast DDS and Cyclone mixed on both hosts (and a control: multicast discovery does not cross).
+# Fast DDS and Cyclone mixed on both hosts (and a control: multicast discovery does not cross); a
+# Fast DDS-only set through the Discovery Server, which a Cyclone node cannot join.
 add_test(NAME netns.UnicastMixedHoldsWithoutMulticast
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/unicast_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(netns.UnicastMixedHoldsWithoutMulticast PROPERTIES

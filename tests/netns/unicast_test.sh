@@ -9,7 +9,10 @@
 #      (palm_launch --deployment, palm_peers), the same two launcher commands as the README's run
 #      hold_4f (shortened to 5 s) in lockstep with --dds mixed on each host: world, fingers 0 and 2
 #      on Fast DDS, planner, coordinator, fingers 1 and 3 on Cyclone, so every vendor pairing
-#      crosses the link: all 1000 steps run with four fingers and the object is held.
+#      crosses the link: all 1000 steps run with four fingers and the object is held;
+#   3. Fast DDS only, through a Fast DDS Discovery Server on rig-a (ROS_DISCOVERY_SERVER): held;
+#   4. the limit of 3: a Cyclone finger on rig-b never meets a Fast DDS world that discovers through
+#      the server (its start report misses finger 2 and sees no Cyclone participant).
 #   unicast_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build="$1"
@@ -82,11 +85,61 @@ assert timing[-1]["steps"] == 1000, timing[-1]
 assert measures[-1]["dropped"] is False, measures[-1]
 print("unicast_test: mixed vendors, unicast peers, multicast off: 1000 steps, held")
 PY
-kill -TERM "$launcher_b"
-for _ in $(seq 100); do
-  kill -0 "$launcher_b" 2>/dev/null || break
-  sleep 0.1
-done
-! kill -0 "$launcher_b" 2>/dev/null || fail "rig-b's launcher did not stop on SIGTERM"
+stop_launcher() {
+  kill -TERM "$1"
+  for _ in $(seq 100); do
+    kill -0 "$1" 2>/dev/null || break
+    sleep 0.1
+  done
+  ! kill -0 "$1" 2>/dev/null || fail "rig-b's launcher did not stop on SIGTERM"
+}
+stop_launcher "$launcher_b"
+
+# 3. Fast DDS only, through a Fast DDS Discovery Server on rig-a (ROS_DISCOVERY_SERVER): holds.
+ip netns exec "$ns_a" fast-discovery-server -i 0 -l "10.203.$net.1" -p 11811 > "$dir/server.log" 2>&1 &
+pids+=($!)
+server=$!
+export ROS_DISCOVERY_SERVER="10.203.$net.1:11811"
+launch=(/usr/bin/python3 "$src/deploy/palm_launch.py" --scenario "$dir/hold.yaml" --build "$build"
+        --deployment "$dir/deployment.yaml" --clock lockstep --network udp --dds fastdds
+        --domain "$domain" --timeout 120)
+ip netns exec "$ns_b" "${launch[@]}" --host rig-b --logs "$dir/server-b" > "$dir/server-launch-b.log" 2>&1 &
+pids+=($!)
+launcher_b=$!
+rc=0
+timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/server-a" \
+  > "$dir/server-launch-a.log" 2>&1 || rc=$?
+[ "$rc" -eq 0 ] || fail "Discovery Server: rig-a's launcher exited with $rc"
+/usr/bin/python3 - "$dir/server-a/world.out" <<'PY' || fail "the Fast DDS set through the Discovery Server"
+import json, sys
+lines = open(sys.argv[1]).read().splitlines()
+measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
+timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
+assert measures and timing and timing[-1]["steps"] == 1000, (measures, timing)
+assert measures[-1]["dropped"] is False, measures[-1]
+print("unicast_test: Fast DDS only, Discovery Server, multicast off: 1000 steps, held")
+PY
+stop_launcher "$launcher_b"
+
+# 4. The limit: a Cyclone finger never meets a world that discovers through the server.
+ip netns exec "$ns_b" "$build/nodes/finger_node/palm_finger" --id 2 --config "$dir/hold.yaml" \
+  --dds cyclone --domain "$domain" --clock lockstep --network udp > /dev/null 2> "$dir/server-finger.log" &
+pids+=($!)
+finger=$!
+rc=0
+timeout 60 ip netns exec "$ns_a" "$build/nodes/world/palm_world" --config "$dir/hold.yaml" --dds fastdds \
+  --domain "$domain" --clock lockstep --network udp --start-timeout 4 > "$dir/server-world.out" \
+  2> "$dir/server-world.log" || rc=$?
+kill -TERM "$finger" "$server"
+wait "$finger" "$server" || true
+[ "$rc" -eq 1 ] || fail "Discovery Server and a Cyclone finger: the world exited with $rc (expected 1)"
+/usr/bin/python3 - "$dir/server-world.out" <<'PY' || fail "Discovery Server and a Cyclone finger: start report"
+import json, sys
+r = [json.loads(l)["palm_world_start"] for l in open(sys.argv[1]) if l.startswith('{"palm_world_start"')][-1]
+assert r["timed_out"] and 2 in r["waiting_for"]["fingers"], r["waiting_for"]
+assert not any(p["vendor"] == "cyclone" for p in r["seen"]["participants"]), r["seen"]
+assert any("Discovery Server" in c for c in r["check"]), r["check"]
+print("unicast_test: a Cyclone finger and a Discovery Server world never met (as documented)")
+PY
 echo "unicast_test: PASS"
 rm -rf "$dir"
