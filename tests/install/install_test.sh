@@ -9,7 +9,9 @@
 #   4. another CMake project configured against the prefix finds palm (find_package) and links
 #      the level libraries; its program solves a contact-force QP with them;
 #   5. the installed systemd units pass `systemd-analyze verify` (their ExecStart= paths are the
-#      prefix's).
+#      prefix's), and their command lines, expanded as systemd does from the installed palm.env
+#      (tests/install/run_units.py; this run's domain, loopback, lockstep), run a set that holds
+#      and a recorder that writes its MCAP file.
 # Usage: install_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
 build=$(cd "$1" && pwd)
@@ -88,6 +90,30 @@ if command -v systemd-analyze > /dev/null; then
      > "$tmp/verify.log" 2>&1 || { cat "$tmp/verify.log"; fail "systemd-analyze verify"; }
   if [ -s "$tmp/verify.log" ]; then cat "$tmp/verify.log"; fail "systemd-analyze verify printed warnings"; fi
   echo "install_test: systemd-analyze verify: 6 units clean"
+  # ... and their command lines, expanded as systemd does from the installed palm.env (with this
+  # run's domain, 127.0.0.1 only, lockstep, the short scenario), run a set that holds and records.
+  cat > "$tmp/override.env" <<ENV
+PALM_DOMAIN=$domain
+PALM_NETWORK=loopback
+PALM_CLOCK=lockstep
+PALM_SCENARIO=$tmp/hold.yaml
+PALM_RECORD_DIR=$tmp/records
+ENV
+  mkdir "$tmp/records"
+  (cd "$tmp/run" && /usr/bin/python3 "$src/tests/install/run_units.py" "$prefix/lib/systemd/system" \
+     "$tmp/override.env" 120 palm-world.service palm-planner.service palm-coordinator@1.service \
+     palm-finger@0.service palm-finger@1.service palm-finger@2.service palm-finger@3.service \
+     palm-record.service > "$tmp/units.out") || { cat "$tmp/units.out"; fail "the units' set"; }
+  /usr/bin/python3 - "$tmp/units.out" <<'PY' || { cat "$tmp/units.out"; fail "the units' set did not hold"; }
+import json, sys
+lines = open(sys.argv[1]).read().splitlines()
+measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
+timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
+assert measures and timing and timing[-1]["steps"] == 600, (measures, timing)
+assert measures[-1]["dropped"] is False, measures[-1]
+print("install_test: the units' command lines: 600 steps, held")
+PY
+  ls "$tmp"/records/palm-*.mcap > /dev/null 2>&1 || fail "palm-record.service wrote no recording"
 else
   fail "systemd-analyze is missing (deploy/install-deps.sh installs systemd)"
 fi
