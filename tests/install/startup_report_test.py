@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""A node set that does not come up says what is missing: palm_world (Cyclone) with hold_4f.yaml
-in lockstep and only finger 0 started (Fast DDS), no planner and no coordinator, 127.0.0.1 only,
+"""A node set that does not come up says what is missing: palm_world with hold_4f.yaml in lockstep
+and only finger 0 started, of the other vendor (a Cyclone world and a Fast DDS finger, then the
+reverse), no planner and no coordinator, 127.0.0.1 only,
 a domain of this run, --start-timeout 6. The world must end with status 1 and print, on stdout,
 a {"palm_world_start": ...} JSON line at 5 s (still waiting) and one at the time-out, each naming
 fingers 1, 2 and 3, the planner and the coordinator as missing, finger 0 as seen, the finger's
@@ -27,12 +28,18 @@ WORLD_BOUND_S = 40.0  # 6 s of waiting and the world's start and end, on a loade
 
 
 class StartupReport(unittest.TestCase):
-    def test_world_names_what_it_waits_for_and_what_it_sees(self):
+    def test_cyclone_world_names_what_it_waits_for_and_sees_a_fast_dds_finger(self):
+        self.check("cyclone", "fastdds")
+
+    def test_fast_dds_world_names_what_it_waits_for_and_sees_a_cyclone_finger(self):
+        self.check("fastdds", "cyclone")
+
+    def check(self, world_dds, finger_dds):
         finger = subprocess.Popen([os.path.join(BUILD_DIR, "nodes/finger_node/palm_finger"), "--id", "0",
-                                   "--dds", "fastdds"] + COMMON,
+                                   "--dds", finger_dds] + COMMON,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
-            world = subprocess.run([os.path.join(BUILD_DIR, "nodes/world/palm_world"), "--dds", "cyclone",
+            world = subprocess.run([os.path.join(BUILD_DIR, "nodes/world/palm_world"), "--dds", world_dds,
                                     "--start-timeout", "6"] + COMMON,
                                    capture_output=True, text=True, timeout=WORLD_BOUND_S)
         finally:
@@ -49,7 +56,7 @@ class StartupReport(unittest.TestCase):
         print(json.dumps(reports[-1], indent=1))
         for r in reports:
             self.assertEqual(r["domain"], DOMAIN)
-            self.assertEqual(r["dds"], "cyclone")
+            self.assertEqual(r["dds"], world_dds)
             self.assertEqual(r["network"], "loopback")
             self.assertEqual(r["waiting_for"]["fingers"], [1, 2, 3])
             self.assertEqual(r["waiting_for"]["fingers_needed"], 3)
@@ -58,7 +65,7 @@ class StartupReport(unittest.TestCase):
             self.assertEqual(r["waiting_for"]["joint_state_readers"], [])
             self.assertEqual(r["seen"]["fingers"], [0])
             names = {p["name"]: p["vendor"] for p in r["seen"]["participants"]}
-            self.assertEqual(names, {"palm_finger_0": "fastdds"}, r["seen"])
+            self.assertEqual(names, {"palm_finger_0": finger_dds}, r["seen"])
             self.assertTrue(any("--domain" in c for c in r["check"]), r["check"])
             self.assertTrue(any("--network loopback" in c for c in r["check"]), r["check"])
         self.assertGreaterEqual(reports[0]["waited_s"], 5.0)
