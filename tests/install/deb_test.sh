@@ -58,15 +58,8 @@ mkdir "$tmp/run"
 (cd "$tmp/run" && env -u PALM_SHARE_DIR "$root/usr/bin/palm_launch" --scenario "$tmp/hold.yaml" \
    --dds cyclone --clock lockstep --domain "$domain" --network loopback --logs "$tmp/logs" \
    --timeout 120 > "$tmp/launch.out" 2>&1) || { cat "$tmp/launch.out"; tail -n 5 "$tmp"/logs/*.log; fail "palm_launch"; }
-/usr/bin/python3 - "$tmp/logs/world.out" <<'PY' || { cat "$tmp/launch.out"; fail "the unpacked set did not hold"; }
-import json, sys
-lines = open(sys.argv[1]).read().splitlines()
-measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
-timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
-assert measures and timing and timing[-1]["steps"] == 600, (measures, timing)
-assert measures[-1]["dropped"] is False, measures[-1]
-print("deb_test: unpacked set: 600 steps, held")
-PY
+/usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "deb_test: unpacked set" ||
+  { cat "$tmp/launch.out"; fail "the unpacked set did not hold"; }
 
 # 3. The package's units against the unpacked root, with this machine's own system units (the
 #    targets they order against) and shell beside them, as on a host.

@@ -46,15 +46,8 @@ mkdir "$tmp/run"
 (cd "$tmp/run" && env -u PALM_SHARE_DIR "$prefix/bin/palm_launch" --scenario "$tmp/hold.yaml" \
    --dds cyclone --clock lockstep --domain "$domain" --network loopback --logs "$tmp/logs" \
    --timeout 120 > "$tmp/launch.out" 2>&1) || { cat "$tmp/launch.out"; tail -n 5 "$tmp"/logs/*.log; fail "palm_launch"; }
-/usr/bin/python3 - "$tmp/logs/world.out" <<'PY' || { cat "$tmp/launch.out"; fail "the installed set did not hold"; }
-import json, sys
-measures = [json.loads(l) for l in open(sys.argv[1]) if l.startswith("{") and '"dropped"' in l]
-timing = [json.loads(l)["palm_world_timing"] for l in open(sys.argv[1]) if '"palm_world_timing"' in l]
-assert measures, "no summary"
-assert timing and timing[-1]["steps"] == 600, f"steps: {timing}"
-assert measures[-1]["dropped"] is False, measures[-1]
-print("install_test: installed set: 600 steps, held")
-PY
+/usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "install_test: installed set" ||
+  { cat "$tmp/launch.out"; fail "the installed set did not hold"; }
 
 # 3. A missing QoS file: the error names the path and what sets it.
 mv "$prefix/share/palm/dds/palm_qos.xml" "$tmp/palm_qos.xml"
@@ -104,15 +97,8 @@ ENV
      "$tmp/override.env" 120 palm-world.service palm-planner.service palm-coordinator@1.service \
      palm-finger@0.service palm-finger@1.service palm-finger@2.service palm-finger@3.service \
      palm-record.service > "$tmp/units.out") || { cat "$tmp/units.out"; fail "the units' set"; }
-  /usr/bin/python3 - "$tmp/units.out" <<'PY' || { cat "$tmp/units.out"; fail "the units' set did not hold"; }
-import json, sys
-lines = open(sys.argv[1]).read().splitlines()
-measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
-timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
-assert measures and timing and timing[-1]["steps"] == 600, (measures, timing)
-assert measures[-1]["dropped"] is False, measures[-1]
-print("install_test: the units' command lines: 600 steps, held")
-PY
+  /usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/units.out" 600 "install_test: the units' command lines" ||
+    { cat "$tmp/units.out"; fail "the units' set did not hold"; }
   ls "$tmp"/records/palm-*.mcap > /dev/null 2>&1 || fail "palm-record.service wrote no recording"
 else
   fail "systemd-analyze is missing (deploy/install-deps.sh installs systemd)"

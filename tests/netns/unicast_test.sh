@@ -75,16 +75,8 @@ launcher_b=$!
 rc=0
 timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/rig-a" > "$dir/launch-a.log" 2>&1 || rc=$?
 [ "$rc" -eq 0 ] || fail "rig-a's launcher exited with $rc"
-/usr/bin/python3 - "$dir/rig-a/world.out" <<'PY' || fail "the mixed set without multicast"
-import json, sys
-lines = open(sys.argv[1]).read().splitlines()
-measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
-timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
-assert measures and timing, lines
-assert timing[-1]["steps"] == 1000, timing[-1]
-assert measures[-1]["dropped"] is False, measures[-1]
-print("unicast_test: mixed vendors, unicast peers, multicast off: 1000 steps, held")
-PY
+/usr/bin/python3 "$src/tests/support/world_held.py" "$dir/rig-a/world.out" 1000 \
+  "unicast_test: mixed vendors, unicast peers, multicast off" || fail "the mixed set without multicast"
 stop_launcher() {
   kill -TERM "$1"
   for _ in $(seq 100); do
@@ -110,15 +102,8 @@ rc=0
 timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/server-a" \
   > "$dir/server-launch-a.log" 2>&1 || rc=$?
 [ "$rc" -eq 0 ] || fail "Discovery Server: rig-a's launcher exited with $rc"
-/usr/bin/python3 - "$dir/server-a/world.out" <<'PY' || fail "the Fast DDS set through the Discovery Server"
-import json, sys
-lines = open(sys.argv[1]).read().splitlines()
-measures = [json.loads(l) for l in lines if l.startswith("{") and '"dropped"' in l]
-timing = [json.loads(l)["palm_world_timing"] for l in lines if '"palm_world_timing"' in l]
-assert measures and timing and timing[-1]["steps"] == 1000, (measures, timing)
-assert measures[-1]["dropped"] is False, measures[-1]
-print("unicast_test: Fast DDS only, Discovery Server, multicast off: 1000 steps, held")
-PY
+/usr/bin/python3 "$src/tests/support/world_held.py" "$dir/server-a/world.out" 1000 \
+  "unicast_test: Fast DDS only, Discovery Server, multicast off" || fail "the Fast DDS set through the Discovery Server"
 stop_launcher "$launcher_b"
 
 # 4. The limit: a Cyclone finger never meets a world that discovers through the server.
