@@ -45,6 +45,64 @@ void CoordinatorSettings::Validate() const {
   if (!(clearance >= 0.0 && std::isfinite(clearance))) {
     throw std::invalid_argument("CoordinatorSettings: clearance must be finite and >= 0");
   }
+  auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  auto non_negative = [](double v) { return v >= 0.0 && std::isfinite(v); };
+  if (!positive(time_step)) {
+    throw std::invalid_argument("CoordinatorSettings: time_step must be finite and > 0");
+  }
+  if (!non_negative(reach_margin)) {
+    throw std::invalid_argument("CoordinatorSettings: reach_margin must be finite and >= 0");
+  }
+  if (!non_negative(break_lead_time)) {
+    throw std::invalid_argument("CoordinatorSettings: break_lead_time must be finite and >= 0");
+  }
+  if (!positive(regrasp_time)) {
+    throw std::invalid_argument("CoordinatorSettings: regrasp_time must be finite and > 0");
+  }
+  if (!positive(prediction_horizon)) {
+    throw std::invalid_argument("CoordinatorSettings: prediction_horizon must be finite and > 0");
+  }
+  if (!(closure_margin >= 0.0 && closure_margin < 1.0)) {
+    throw std::invalid_argument("CoordinatorSettings: closure_margin must be in [0, 1)");
+  }
+  if (!positive(slow_distance)) {
+    throw std::invalid_argument("CoordinatorSettings: slow_distance must be finite and > 0");
+  }
+  if (!(pause_fraction >= 0.0 && pause_fraction < 1.0)) {
+    throw std::invalid_argument("CoordinatorSettings: pause_fraction must be in [0, 1)");
+  }
+}
+
+double TimeToLimit(const Workspace& workspace, const Eigen::Vector2d& point,
+                   const Eigen::Vector3d& object_pose, const Eigen::Vector3d& object_velocity,
+                   double margin, double horizon, int samples) {
+  const Eigen::Vector2d c0 = object_pose.head<2>();
+  const Eigen::Vector2d v = object_velocity.head<2>();
+  const Eigen::Vector2d r0 = point - c0;
+  const double omega = object_velocity.z();
+  auto excess = [&](double t) {  // >= 0: within margin of the boundary (or outside)
+    const double a = omega * t;
+    const double c = std::cos(a), s = std::sin(a);
+    const Eigen::Vector2d p = c0 + t * v + Eigen::Vector2d(c * r0.x() - s * r0.y(),
+                                                           s * r0.x() + c * r0.y());
+    return workspace.SignedDistance(p) + margin;
+  };
+  if (!(excess(0.0) < 0.0)) return 0.0;
+  if (!(horizon > 0.0) || samples < 1) return std::numeric_limits<double>::infinity();
+  double lo = 0.0;
+  for (int k = 1; k <= samples; ++k) {
+    const double hi = horizon * k / samples;
+    if (excess(hi) >= 0.0) {
+      double a = lo, b = hi;
+      while (b - a > 1e-9 * horizon) {
+        const double mid = 0.5 * (a + b);
+        (excess(mid) >= 0.0 ? b : a) = mid;
+      }
+      return b;
+    }
+    lo = hi;
+  }
+  return std::numeric_limits<double>::infinity();
 }
 
 namespace {
@@ -65,12 +123,49 @@ bool FingerValid(const FingerInput& f) {
 }
 }  // namespace
 
+namespace {
+// The closure test's QP: the friction cone and force bounds shrunk by the margin (the minimum
+// normal force as it is), no warm start (each test is a different contact set).
+ContactForceQpSettings ClosureSettings(const CoordinatorSettings& s) {
+  ContactForceQpSettings q = s.qp;
+  if (std::isfinite(q.friction_coefficient)) q.friction_coefficient *= 1.0 - s.closure_margin;
+  q.warm_start = false;
+  return q;
+}
+}  // namespace
+
 Coordinator::Coordinator(const CoordinatorSettings& settings, const sim::ObjectShape* shape)
-    : settings_(Validated(settings)), shape_(shape), qp_(settings.qp), field_(settings.field) {}
+    : settings_(Validated(settings)),
+      shape_(shape),
+      qp_(settings.qp),
+      field_(settings.field),
+      closure_qp_(ClosureSettings(settings)),
+      regrasp_time_(settings.regrasp_time) {}
 
 void Coordinator::Reset() {
   memory_ = {};
   qp_.Reset();
+  closure_qp_.Reset();
+  regrasp_time_ = settings_.regrasp_time;
+  feasibility_ = {};
+}
+
+bool Coordinator::Closes(const Eigen::Vector3d& wrench, int m,
+                         const std::array<bool, kMaxFingers>& removed) {
+  int k = 0;
+  for (int s = 0; s < m; ++s) {
+    if (removed[s] || !holds_[s]) continue;
+    closure_contacts_[k] = contacts_[s];
+    closure_contacts_[k].max_force = contacts_[s].max_force * (1.0 - settings_.closure_margin);
+    ++k;
+  }
+  if (k == 0) return wrench.norm() <= settings_.qp.residual_tolerance;
+  closure_qp_.Reset();
+  const QpResult r =
+      closure_qp_.Solve(wrench, std::span<const ContactInput>(closure_contacts_.data(), k),
+                        std::span<Eigen::Vector2d>(closure_forces_.data(), k));
+  ++diagnostics_.closure_solves;
+  return r.status == QpStatus::kOk;
 }
 
 Coordinator::FingerMemory* Coordinator::Memory(int id) {
@@ -167,96 +262,172 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     candidate_[i] = f.in_contact && (mem == nullptr || mem->break_hold == 0);
   }
 
-  // QP over the contact candidates; fingers whose field wins the normal comparison break and the
-  // wrench is redistributed over the others (at most three solves).
-  bool undone = false;
-  pending_.fill(false);
-  for (int pass = 0;; ++pass) {
-    int m = 0;
+  // QP over the contact candidates, then the breaks (each allowed only if the others keep the
+  // grasp closed), then the QP again over the contacts left.
+  auto solve = [&] {  // the QP over the candidates; returns their number
+    int count = 0;
     for (std::size_t i = 0; i < n; ++i) {
       if (!candidate_[i]) continue;
       const FingerInput& f = input.fingers[i];
-      contacts_[m].id = f.id;
-      contacts_[m].offset = f.contact_point - x_o;
-      contacts_[m].normal = normals_[i];
-      contacts_[m].max_force = f.max_force;
-      contact_index_[m] = static_cast<int>(i);
-      ++m;
+      contacts_[count].id = f.id;
+      contacts_[count].offset = f.contact_point - x_o;
+      contacts_[count].normal = normals_[i];
+      contacts_[count].max_force = f.max_force;
+      contact_index_[count] = static_cast<int>(i);
+      ++count;
     }
-    diagnostics_.qp = qp_.Solve(input.wrench, std::span<const ContactInput>(contacts_.data(), m),
-                                std::span<Eigen::Vector2d>(forces_.data(), m));
+    diagnostics_.qp =
+        qp_.Solve(input.wrench, std::span<const ContactInput>(contacts_.data(), count),
+                  std::span<Eigen::Vector2d>(forces_.data(), count));
     ++diagnostics_.qp_solves;
-    // With min_holding_contacts > 0, breaks that leave a wrench the remaining contacts cannot
-    // carry are undone (the finger keeps holding; it breaks on a later step).
-    if (pass > 0 && !undone && settings_.min_holding_contacts > 0 &&
-        diagnostics_.qp.status != QpStatus::kOk) {
-      for (std::size_t i = 0; i < n; ++i) {
-        if (!pending_[i]) continue;
-        candidate_[i] = true;
-        commands[i].mode = pending_mode_[i];
-        if (FingerMemory* mem = Memory(input.fingers[i].id)) mem->break_hold = 0;
+    return count;
+  };
+  int m = solve();
+
+  // Per contact: the break limits (edge, travel), its distance and time to its reach, whether it
+  // holds (an estimated contact once it has lasted) and whether it has settled.
+  int holding = 0;
+  for (int s = 0; s < m; ++s) {
+    const int i = contact_index_[s];
+    const FingerInput& f = input.fingers[i];
+    const FingerMemory* mem = Memory(f.id);
+    removed_[s] = false;
+    refused_[s] = false;
+    holds_[s] = !f.contact_estimated || mem == nullptr ||
+                mem->contact_steps >= settings_.estimated_contact_steps;
+    holding += holds_[s] ? 1 : 0;
+    settled_[s] = mem == nullptr || mem->contact_steps >= settings_.settle_steps;
+    distance_[s] = -(f.workspace->SignedDistance(f.position) + settings_.reach_margin);
+    time_limit_[s] = TimeToLimit(*f.workspace, f.position, input.object_pose,
+                                 input.object_velocity, settings_.reach_margin,
+                                 settings_.prediction_horizon);
+    urgency_[s] = -std::numeric_limits<double>::infinity();
+    if (!settled_[s]) continue;
+    if (settings_.edge_margin >= 0.0) {
+      urgency_[s] = f.workspace->SignedDistance(f.position) + settings_.edge_margin;
+    }
+    if (settings_.travel_limit >= 0.0 && shape_ != nullptr) {
+      urgency_[s] =
+          std::max(urgency_[s], (f.contact_point - target_[i]).norm() - settings_.travel_limit);
+    }
+  }
+
+  // The regrasp schedule: contacts ranked by their time to the limit; `away` fingers can regrasp
+  // at once (those beyond the holding bound, two contacts being the least that close a grasp);
+  // when none is free now, the first waits for the finger that returns soonest.
+  const int floor_contacts = std::max(settings_.min_holding_contacts, 2);
+  int live = 0;
+  double returning = std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!FingerValid(input.fingers[i])) continue;
+    ++live;
+    const FingerMemory* mem = Memory(input.fingers[i].id);
+    if (mem != nullptr && mem->regrasp_steps >= 0 && !candidate_[i]) {
+      returning = std::min(
+          returning,
+          std::max(0.0, regrasp_time_ - mem->regrasp_steps * settings_.time_step));
+    }
+  }
+  const int away = std::max(1, live - floor_contacts);
+  const double first_wait = holding - floor_contacts > 0 || !std::isfinite(returning)
+                                ? 0.0
+                                : returning;
+  auto due = [&](int s) {
+    if (!settled_[s] || !std::isfinite(time_limit_[s])) return false;
+    int rank = 0;
+    for (int o = 0; o < m; ++o) {
+      if (o != s && settled_[o] && (time_limit_[o] < time_limit_[s] ||
+                                    (time_limit_[o] == time_limit_[s] && o < s))) {
+        ++rank;
       }
-      undone = true;
+    }
+    return time_limit_[s] <= settings_.break_lead_time + first_wait + (rank / away) * regrasp_time_;
+  };
+
+  // Breaks, most urgent first: past a break limit (farthest first), then due (soonest at its
+  // limit first), then where the field wins. Each only if the contacts left still close the grasp
+  // and the holding bound keeps.
+  bool broke = false;
+  for (;;) {
+    int pick = -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (int s = 0; s < m; ++s) {
+      if (removed_[s] || refused_[s]) continue;
+      const int i = contact_index_[s];
+      double key;
+      if (urgency_[s] > 0.0) {
+        key = -urgency_[s];
+      } else if (due(s)) {
+        key = time_limit_[s];
+      } else if (field_.FieldWins(commands[i].field_force, forces_[s], normals_[i])) {
+        key = settings_.prediction_horizon + 1.0;
+      } else {
+        continue;
+      }
+      if (pick < 0 || key < best) {
+        pick = s;
+        best = key;
+      }
+    }
+    if (pick < 0) break;
+    const int left = holds_[pick] ? holding - 1 : holding;
+    removed_[pick] = true;
+    if (left < settings_.min_holding_contacts || !Closes(input.wrench, m, removed_)) {
+      removed_[pick] = false;
+      refused_[pick] = true;
       continue;
     }
-    if (pass >= 2 || undone) break;
-    pending_.fill(false);
-    // How far each contact is past the edge or travel limit (< 0: within both).
-    for (int s = 0; s < m; ++s) {
-      const int i = contact_index_[s];
-      const FingerInput& f = input.fingers[i];
-      const FingerMemory* mem = Memory(f.id);
-      urgency_[s] = -std::numeric_limits<double>::infinity();
-      if (mem != nullptr && mem->contact_steps < settings_.settle_steps) continue;
-      if (settings_.edge_margin >= 0.0) {
-        urgency_[s] = f.workspace->SignedDistance(f.position) + settings_.edge_margin;
-      }
-      if (settings_.travel_limit >= 0.0 && shape_ != nullptr) {
-        urgency_[s] =
-            std::max(urgency_[s], (f.contact_point - target_[i]).norm() - settings_.travel_limit);
-      }
+    holding = left;
+    const int i = contact_index_[pick];
+    candidate_[i] = false;
+    commands[i].mode = FingerMode::kBreak;
+    commands[i].contact_force = forces_[pick];
+    if (FingerMemory* mem = Memory(input.fingers[i].id)) {
+      mem->break_hold = settings_.break_hold_steps;
+      mem->regrasp_steps = 0;
     }
-    bool broke = false;
-    // The contacts that hold the object up: an estimated one only once it has lasted.
-    auto holds = [&](int s) {
-      const FingerInput& f = input.fingers[contact_index_[s]];
-      const FingerMemory* mem = Memory(f.id);
-      return !f.contact_estimated || mem == nullptr ||
-             mem->contact_steps >= settings_.estimated_contact_steps;
-    };
-    int holding = 0;
-    for (int s = 0; s < m; ++s) holding += holds(s) ? 1 : 0;
-    for (;;) {
-      // The most urgent contact that wants to break (limit passed or field wins).
-      int pick = -1;
-      double best = -std::numeric_limits<double>::infinity();
-      for (int s = 0; s < m; ++s) {
-        const int i = contact_index_[s];
-        if (pending_[i]) continue;
-        const bool wins = field_.FieldWins(commands[i].field_force, forces_[s], normals_[i]);
-        if (!(urgency_[s] > 0.0) && !wins) continue;
-        const double score = urgency_[s] > 0.0 ? urgency_[s] : 0.0;
-        if (pick < 0 || score > best) {
-          pick = s;
-          best = score;
-        }
-      }
-      if (pick < 0 || (holds(pick) ? holding - 1 : holding) < settings_.min_holding_contacts) {
-        break;
-      }
-      const int i = contact_index_[pick];
-      if (holds(pick)) --holding;
-      pending_[i] = true;
-      pending_mode_[i] = commands[i].mode;
-      candidate_[i] = false;
-      commands[i].mode = FingerMode::kBreak;
-      commands[i].contact_force = forces_[pick];
-      if (FingerMemory* mem = Memory(input.fingers[i].id))
-        mem->break_hold = settings_.break_hold_steps;
-      broke = true;
-    }
-    if (!broke) break;
+    broke = true;
   }
+
+  // The grasp's feasibility over the contacts left: which may break now, how soon each reaches
+  // its limit, and how fast the reference may go.
+  feasibility_ = {};
+  feasibility_.regrasp_time = regrasp_time_;
+  double scale = 1.0;
+  for (int s = 0; s < m; ++s) {
+    if (removed_[s]) continue;
+    const int i = contact_index_[s];
+    FingerMemory* mem = Memory(input.fingers[i].id);
+    ContactFeasibility& c = feasibility_.contacts[feasibility_.contact_count++];
+    c.id = input.fingers[i].id;
+    c.distance = distance_[s];
+    c.time_to_limit = time_limit_[s];
+    const int left = holds_[s] ? holding - 1 : holding;
+    if (settled_[s] && left >= settings_.min_holding_contacts) {
+      removed_[s] = true;
+      c.may_break = Closes(input.wrench, m, removed_);
+      removed_[s] = false;
+    }
+    feasibility_.regrasp_possible = feasibility_.regrasp_possible || c.may_break;
+    double own = 1.0;
+    if (!c.may_break) {
+      if (std::isfinite(c.time_to_limit)) {
+        own = std::clamp(c.distance / settings_.slow_distance, 0.0, 1.0);
+      }
+      if (mem != nullptr) {
+        if (own < settings_.pause_fraction) mem->paused = true;
+        if (c.distance > settings_.slow_distance) mem->paused = false;
+        if (mem->paused) own = 0.0;
+      }
+    } else if (mem != nullptr) {
+      mem->paused = false;
+    }
+    scale = std::min(scale, own);
+  }
+  feasibility_.speed_scale = scale;
+  feasibility_.pause = scale <= 0.0;
+
+  if (broke) solve();
   int slot = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const FingerInput& f = input.fingers[i];
@@ -288,6 +459,16 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     if (FingerMemory* mem = Memory(f.id); mem != nullptr) {
       if (mem->break_hold > 0 && cmd.mode != FingerMode::kContact) --mem->break_hold;
       mem->contact_steps = cmd.mode == FingerMode::kContact ? mem->contact_steps + 1 : 0;
+      if (cmd.mode != FingerMode::kContact) mem->paused = false;
+      // The regrasp time, measured from the break until the finger has settled in contact again.
+      if (mem->regrasp_steps >= 0) {
+        if (cmd.mode == FingerMode::kContact && mem->contact_steps >= settings_.settle_steps) {
+          regrasp_time_ = 0.7 * regrasp_time_ + 0.3 * mem->regrasp_steps * settings_.time_step;
+          mem->regrasp_steps = -1;
+        } else {
+          ++mem->regrasp_steps;
+        }
+      }
     }
   }
   memory_ = next_memory_;

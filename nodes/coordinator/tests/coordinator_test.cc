@@ -179,7 +179,8 @@ TEST(CoordinatorRegraspTest, EdgeBreakOnlyWhenTheOthersCarryTheWrench) {
     in.fingers = fingers;
     EXPECT_EQ(coordinator.Step(in, out), CoordinatorStatus::kOk);
     EXPECT_EQ(out[2].mode, FingerMode::kContact);
-    EXPECT_EQ(coordinator.diagnostics().qp_solves, 3);  // all, without it, all again
+    EXPECT_EQ(coordinator.diagnostics().qp_solves, 1);       // no break: the QP once
+    EXPECT_GE(coordinator.diagnostics().closure_solves, 1);  // the break tested and refused
     EXPECT_EQ(coordinator.diagnostics().breaks, 0);
     EXPECT_LT((Sum(out, 3) - in.wrench.head<2>()).norm(), 1e-3);
     EXPECT_GT(out[2].contact_force.y(), 9.81 - 1.0 - 1e-3);
@@ -358,6 +359,212 @@ TEST(CoordinatorRegraspTest, ClearanceRemovesTheInwardDriveOfAReturningFinger) {
   Coordinator coordinator(settings, &disc);
   coordinator.Step(in, out);
   EXPECT_NEAR(out[0].force.x(), k_k * (-0.1 - far[0].position.x()), 1e-9);
+}
+
+// --- Breaking in time: the time to the limit and the force-closure break decision ----------------
+
+TEST(TimeToLimitTest, ATranslatingContactReachesACircularEdgeAtDistanceOverSpeed) {
+  const CircleWorkspace ws(Eigen::Vector2d::Zero(), 0.05);
+  const Eigen::Vector3d pose(0.0, 0.0, 0.0);
+  // 1 cm right of the centre, moving right at 0.1 m/s: reaches 2 mm inside the 5 cm edge after
+  // (0.05 - 0.002 - 0.01) / 0.1 = 0.38 s.
+  EXPECT_NEAR(TimeToLimit(ws, {0.01, 0.0}, pose, {0.1, 0.0, 0.0}, 0.002, 1.0), 0.38, 1e-8);
+  // Moving left: 0.058 / 0.1 = 0.58 s to the far side.
+  EXPECT_NEAR(TimeToLimit(ws, {0.01, 0.0}, pose, {-0.1, 0.0, 0.0}, 0.002, 1.0), 0.58, 1e-8);
+  // Not within a 0.3 s horizon; at rest never; within the margin already: 0.
+  EXPECT_TRUE(std::isinf(TimeToLimit(ws, {0.01, 0.0}, pose, {0.1, 0.0, 0.0}, 0.002, 0.3)));
+  EXPECT_TRUE(std::isinf(TimeToLimit(ws, {0.01, 0.0}, pose, {0.0, 0.0, 0.0}, 0.002, 1.0)));
+  EXPECT_EQ(TimeToLimit(ws, {0.049, 0.0}, pose, {0.0, 0.0, 0.0}, 0.002, 1.0), 0.0);
+}
+
+TEST(TimeToLimitTest, ARotatingContactReachesTheEdgeAtTheAngleOfTheLawOfCosines) {
+  // The object's centre 3 cm right of the workspace centre, the contact 1 cm from the object's
+  // centre on its left (angle pi), turning at 2 rad/s. Its distance from the workspace centre is
+  // sqrt(d^2 + rho^2 + 2 d rho cos(phi)); it reaches 3.5 cm (5 mm inside the 4 cm edge) where
+  // cos(phi) = (0.035^2 - 0.03^2 - 0.01^2) / (2 * 0.03 * 0.01) = 0.375, at phi = 2 pi - acos(0.375).
+  const CircleWorkspace ws(Eigen::Vector2d::Zero(), 0.04);
+  const Eigen::Vector3d pose(0.03, 0.0, 0.0);
+  const double expected = (M_PI - std::acos(0.375)) / 2.0;
+  EXPECT_NEAR(TimeToLimit(ws, {0.02, 0.0}, pose, {0.0, 0.0, 2.0}, 0.005, 2.0), expected, 1e-8);
+  // The other way round reaches it as soon, by symmetry.
+  EXPECT_NEAR(TimeToLimit(ws, {0.02, 0.0}, pose, {0.0, 0.0, -2.0}, 0.005, 2.0), expected, 1e-8);
+}
+
+// Contacts on a 3 cm disc at the top (pi/2) and lower left and right (210 and 330 degrees), and
+// optionally the bottom; friction 0.5. The wrench holds 0.5 kg up.
+struct ClosureGrasp {
+  std::vector<CircleWorkspace> ws;
+  std::vector<FingerInput> fingers;
+  ClosureGrasp(bool bottom, int at_edge) {
+    const double angles[4] = {M_PI / 2, 7 * M_PI / 6, 11 * M_PI / 6, -M_PI / 2};
+    const int n = bottom ? 4 : 3;
+    ws.reserve(4);
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector2d c(std::cos(angles[i]), std::sin(angles[i]));
+      // Finger `at_edge`: its contact 5 mm inside its workspace's edge (within edge_margin).
+      ws.emplace_back(i == at_edge ? Eigen::Vector2d((kR + 0.045) * c) : Eigen::Vector2d(kR * c),
+                      0.05);
+    }
+    for (int i = 0; i < n; ++i) fingers.push_back(Touching(i + 1, angles[i], &ws[i]));
+  }
+};
+
+CoordinatorSettings ClosureSettingsForTest() {
+  CoordinatorSettings s = GaitSettings();
+  s.qp.friction_coefficient = 0.5;
+  s.qp.min_normal_force = 0.5;
+  s.edge_margin = 0.01;
+  s.min_holding_contacts = 0;  // force closure alone decides
+  return s;
+}
+
+TEST(CoordinatorClosureTest, AFingerMayBreakOnlyIfTheOthersStillHoldTheGrasp) {
+  CoordinatorInput in;
+  in.wrench = {0.0, 0.5 * 9.81, 0.0};
+  std::vector<FingerCommand> out(kMaxFingers);
+  {
+    // Three fingers, the lower left one at its edge: without it the top finger (pushing down,
+    // at most 0.4 of its push sideways with the margin) and the lower right one cannot hold the
+    // object up (its push would have to point at least 68 degrees up, its cone allows 52): refused.
+    ClosureGrasp g(false, 1);
+    Coordinator coordinator(ClosureSettingsForTest());
+    in.fingers = g.fingers;
+    EXPECT_EQ(coordinator.Step(in, out), CoordinatorStatus::kOk);
+    EXPECT_EQ(out[1].mode, FingerMode::kContact);
+    EXPECT_EQ(coordinator.diagnostics().breaks, 0);
+    const GraspFeasibility& f = coordinator.feasibility();
+    ASSERT_EQ(f.contact_count, 3);
+    EXPECT_FALSE(f.contacts[1].may_break);
+    EXPECT_FALSE(f.contacts[2].may_break);  // the same for the lower right one
+    EXPECT_TRUE(f.contacts[0].may_break);   // the two lower ones hold it without the top one
+    EXPECT_TRUE(f.regrasp_possible);
+    EXPECT_LT((Sum(out, 3) - in.wrench.head<2>()).norm(), 1e-3);
+  }
+  {
+    // Four fingers (the bottom one too): the lower left one may go, and does.
+    ClosureGrasp g(true, 1);
+    Coordinator coordinator(ClosureSettingsForTest());
+    in.fingers = g.fingers;
+    EXPECT_EQ(coordinator.Step(in, out), CoordinatorStatus::kOk);
+    EXPECT_EQ(out[1].mode, FingerMode::kBreak);
+    EXPECT_EQ(coordinator.diagnostics().breaks, 1);
+    EXPECT_EQ(coordinator.feasibility().contact_count, 3);
+    EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3);
+  }
+  {
+    // min_holding_contacts is a lower bound on top of closure: with 4 the same break is refused.
+    ClosureGrasp g(true, 1);
+    CoordinatorSettings s = ClosureSettingsForTest();
+    s.min_holding_contacts = 4;
+    Coordinator coordinator(s);
+    in.fingers = g.fingers;
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[1].mode, FingerMode::kContact);
+    EXPECT_FALSE(coordinator.feasibility().regrasp_possible);
+  }
+}
+
+TEST(CoordinatorClosureTest, ABlockedContactNearingItsLimitSlowsThenPausesTheReference) {
+  // Three fingers, three must hold: none may break. The object turns at 1 rad/s; the contact at
+  // the right has its workspace edge ahead of it (counter-clockwise motion carries it up).
+  CoordinatorSettings s = GaitSettings();
+  s.min_holding_contacts = 3;
+  s.slow_distance = 0.01;
+  s.pause_fraction = 0.1;
+  s.reach_margin = 0.002;
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  in.object_velocity = {0.0, 0.0, 1.0};
+  std::vector<FingerCommand> out(kMaxFingers);
+  auto run = [&](double inside) {  // the right contact `inside` m from its edge
+    CircleWorkspace right(Eigen::Vector2d(kR, -(0.05 - inside)), 0.05);
+    const std::vector<FingerInput> fingers = {Touching(1, 0.0, &right), Touching(2, M_PI, &left),
+                                              Touching(3, -M_PI / 2, &bottom)};
+    in.fingers = fingers;
+    Coordinator coordinator(s);
+    coordinator.Step(in, out);
+    return coordinator.feasibility();
+  };
+  // 2 cm inside: more than slow_distance from its limit: full speed; its time to the limit is
+  // about (0.02 - 0.002) / (1 rad/s * 3 cm).
+  GraspFeasibility f = run(0.02);
+  EXPECT_FALSE(f.regrasp_possible);
+  EXPECT_EQ(f.speed_scale, 1.0);
+  EXPECT_FALSE(f.pause);
+  EXPECT_NEAR(f.contacts[0].distance, 0.018, 1e-9);
+  EXPECT_NEAR(f.contacts[0].time_to_limit, 0.6, 0.05);
+  // 7 mm inside: 5 mm from its limit, half of slow_distance: half speed.
+  f = run(0.007);
+  EXPECT_NEAR(f.speed_scale, 0.5, 1e-9);
+  EXPECT_FALSE(f.pause);
+  // 2.5 mm inside: 0.5 mm from its limit, below pause_fraction: paused.
+  f = run(0.0025);
+  EXPECT_EQ(f.speed_scale, 0.0);
+  EXPECT_TRUE(f.pause);
+}
+
+TEST(CoordinatorClosureTest, APauseHoldsUntilAFingerJoinsThenTheBlockedFingerBreaks) {
+  CoordinatorSettings s = GaitSettings();
+  s.min_holding_contacts = 3;
+  s.edge_margin = 0.01;
+  CircleWorkspace right(Eigen::Vector2d(kR, -0.0475), 0.05);  // 2.5 mm inside: at its limit
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  CircleWorkspace top(Eigen::Vector2d(0.0, kR), 0.05);
+  Coordinator coordinator(s);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  in.object_velocity = {0.0, 0.0, 1.0};
+  std::vector<FingerCommand> out(kMaxFingers);
+  std::vector<FingerInput> fingers = {Touching(1, 0.0, &right), Touching(2, M_PI, &left),
+                                      Touching(3, -M_PI / 2, &bottom)};
+  in.fingers = fingers;
+  coordinator.Step(in, out);
+  EXPECT_TRUE(coordinator.feasibility().pause);
+  // The object stops (the planner holds it): still paused, the finger still may not go.
+  in.object_velocity.setZero();
+  for (int step = 0; step < 5; ++step) {
+    coordinator.Step(in, out);
+    EXPECT_TRUE(coordinator.feasibility().pause) << step;
+    EXPECT_EQ(out[0].mode, FingerMode::kContact) << step;
+  }
+  // A fourth finger touches down: the blocked finger may go, breaks, and the pause ends.
+  fingers.push_back(Touching(4, M_PI / 2, &top));
+  in.fingers = fingers;
+  coordinator.Step(in, out);
+  EXPECT_EQ(out[0].mode, FingerMode::kBreak);
+  EXPECT_FALSE(coordinator.feasibility().pause);
+  EXPECT_EQ(coordinator.feasibility().speed_scale, 1.0);
+  EXPECT_LT((Sum(out, 4) - in.wrench.head<2>()).norm(), 1e-3);
+}
+
+TEST(CoordinatorClosureTest, AContactDueBeforeItsLimitBreaksEarly) {
+  // Four fingers, two must hold; the object turns at 1 rad/s and carries the right contact up
+  // toward its edge. It breaks once its time to the limit is within break_lead_time (the others
+  // free to regrasp: no wait), before it is within edge_margin.
+  CoordinatorSettings s = GaitSettings();
+  s.min_holding_contacts = 2;
+  s.edge_margin = 0.001;
+  s.break_lead_time = 0.2;
+  CircleWorkspace left(Eigen::Vector2d(-kR, 0.0), 0.05);
+  CircleWorkspace bottom(Eigen::Vector2d(0.0, -kR), 0.05);
+  CircleWorkspace top(Eigen::Vector2d(0.0, kR), 0.05);
+  CoordinatorInput in;
+  in.wrench = {0.0, 9.81, 0.0};
+  in.object_velocity = {0.0, 0.0, 1.0};
+  std::vector<FingerCommand> out(kMaxFingers);
+  for (const double inside : {0.02, 0.006}) {  // time to the limit about 0.6 s, then 0.13 s
+    CircleWorkspace right(Eigen::Vector2d(kR, -(0.05 - inside)), 0.05);
+    const std::vector<FingerInput> fingers = {Touching(1, 0.0, &right), Touching(2, M_PI, &left),
+                                              Touching(3, -M_PI / 2, &bottom),
+                                              Touching(4, M_PI / 2, &top)};
+    in.fingers = fingers;
+    Coordinator coordinator(s);
+    coordinator.Step(in, out);
+    EXPECT_EQ(out[0].mode, inside > 0.01 ? FingerMode::kContact : FingerMode::kBreak) << inside;
+  }
 }
 
 }  // namespace

@@ -5,6 +5,21 @@
 // breaks contact where the field's normal component wins, and springs fingers back into their
 // workspaces. State (break hold, warm start) is keyed by finger id, so the finger set may change
 // at every step. Sized once for max_fingers; Step() allocates nothing in palm's code.
+//
+// Breaking in time (the regrasp gait). For every contact the coordinator predicts, from the
+// object's motion (its velocity and angular velocity carry the contact point along), how long the
+// finger has until its endpoint comes within reach_margin of its workspace boundary (its
+// linkage's reach: TimeToLimit). A settled contact is due to break when that time is shorter than
+// break_lead_time plus the regrasps it would have to wait for (contacts ranked by their time, most
+// urgent first; as many away at once as the fingers beyond the holding bound allow; the regrasp
+// time estimated from the settings and then measured). A finger may break only if the contacts
+// left hold the grasp: the contact-force QP without it must stay feasible with a margin (the same
+// minimum normal force, friction cone and force bounds shrunk by closure_margin) for the wrench
+// asked, and at least min_holding_contacts remain (a lower bound). Every step reports the grasp's
+// feasibility (GraspFeasibility): per contact its distance and time to the limit and whether it
+// may break now. A contact approaching its limit that may not break asks the planner to slow the
+// reference (speed_scale falls linearly over the last slow_distance before the limit) and, near
+// the limit, to pause it (held until that finger may break, leaves contact or moves away).
 
 #include <Eigen/Core>
 #include <array>
@@ -59,6 +74,15 @@ struct CoordinatorSettings {
   // inward normal part of its drive removed, so a finger on its way back does not run into the
   // object (only kApproach fingers touch down).
   double clearance = 0.0;  // [m] >= 0, 0 disables
+  // Breaking in time (see the file comment).
+  double time_step = 0.005;          // [s] control period (for the regrasp-time measurement), > 0
+  double reach_margin = 0.002;       // [m] the limit: this far inside the workspace boundary, >= 0
+  double break_lead_time = 0.05;     // [s] a due contact breaks this long before its limit, >= 0
+  double regrasp_time = 0.25;        // [s] first estimate of break-to-settled-contact, > 0
+  double prediction_horizon = 1.0;   // [s] how far ahead TimeToLimit looks, > 0
+  double closure_margin = 0.2;       // [-] force and friction bounds shrink by this, [0, 1)
+  double slow_distance = 0.01;       // [m] a blocked contact slows the reference within this, > 0
+  double pause_fraction = 0.1;       // [-] speed scale below which the reference pauses, [0, 1)
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -114,10 +138,38 @@ enum class CoordinatorStatus {
   kInvalidInput,         // too many fingers, output too small, or bad object state
 };
 
+/// One contact's place in the grasp (GraspFeasibility).
+struct ContactFeasibility {
+  int id = 0;
+  double distance = 0.0;  // [m] from its endpoint to its limit (< 0: past it)
+  double time_to_limit = std::numeric_limits<double>::infinity();  // [s] at the object's motion
+  bool may_break = false;  // the others hold the grasp without it (closure and holding bound)
+};
+
+/// The grasp's feasibility after a step: what the planner needs to keep the hierarchy physical.
+struct GraspFeasibility {
+  std::array<ContactFeasibility, kMaxFingers> contacts{};  // the fingers left in contact
+  int contact_count = 0;
+  bool regrasp_possible = false;  // some contact may break now
+  double speed_scale = 1.0;       // [0, 1] the rate the reference may advance at
+  bool pause = false;             // the reference must stop (speed_scale 0)
+  double regrasp_time = 0.0;      // [s] the current estimate of one regrasp
+};
+
+/// Time [s] until `point`, carried rigidly with the object at its current velocity (pose
+/// (x, y, theta), velocity (vx, vy, omega), held constant), comes within `margin` of the
+/// workspace boundary (SignedDistance >= -margin): 0 when it is already, +inf when not within
+/// `horizon` [s]. Sampled at `samples` points of the horizon, the first crossing then bisected
+/// to 1e-9 of the horizon. Allocation-free.
+double TimeToLimit(const Workspace& workspace, const Eigen::Vector2d& point,
+                   const Eigen::Vector3d& object_pose, const Eigen::Vector3d& object_velocity,
+                   double margin, double horizon, int samples = 64);
+
 /// Diagnostics of the last step.
 struct CoordinatorDiagnostics {
   QpResult qp;              // of the final QP solve
   int qp_solves = 0;        // 1, or 2 when a break changed the contact set
+  int closure_solves = 0;   // force-closure tests (QPs without a finger)
   int contacts = 0;         // fingers in kContact
   int breaks = 0;           // fingers in kBreak
   int invalid_fingers = 0;  // fingers in kInvalid
@@ -137,6 +189,8 @@ class Coordinator {
   CoordinatorStatus Step(const CoordinatorInput& input, std::span<FingerCommand> commands);
 
   const CoordinatorDiagnostics& diagnostics() const { return diagnostics_; }
+  /// The grasp's feasibility after the last Step().
+  const GraspFeasibility& feasibility() const { return feasibility_; }
   const CoordinatorSettings& settings() const { return settings_; }
   /// Forgets per-finger memory and QP warm start.
   void Reset();
@@ -146,15 +200,22 @@ class Coordinator {
     int id = 0;
     int break_hold = 0;
     int contact_steps = 0;  // consecutive steps in contact
+    int regrasp_steps = -1;  // steps since its last break until settled again (-1: none)
+    bool paused = false;     // it holds the reference paused
     bool used = false;
   };
   FingerMemory* Memory(int id);
+  // True when the contact slots not in `removed` (and holding) carry `wrench` with the margin.
+  bool Closes(const Eigen::Vector3d& wrench, int m, const std::array<bool, kMaxFingers>& removed);
 
   CoordinatorSettings settings_;
   const sim::ObjectShape* shape_;
   ContactForceQp qp_;
   ForceField field_;
   CoordinatorDiagnostics diagnostics_;
+  GraspFeasibility feasibility_;
+  ContactForceQp closure_qp_;
+  double regrasp_time_ = 0.0;  // measured estimate [s]
   std::array<FingerMemory, kMaxFingers> memory_{};
   std::array<FingerMemory, kMaxFingers> next_memory_{};
   std::array<ContactInput, kMaxFingers> contacts_{};
@@ -163,11 +224,17 @@ class Coordinator {
   std::array<bool, kMaxFingers> candidate_{};
   std::array<Eigen::Vector2d, kMaxFingers> normals_{};      // per finger index
   std::array<Eigen::Vector2d, kMaxFingers> lift_target_{};  // break target, per finger index
-  std::array<bool, kMaxFingers> pending_{};                 // broken in the last pass
-  std::array<FingerMode, kMaxFingers> pending_mode_{};      // their mode before the break
   std::array<Eigen::Vector2d, kMaxFingers> target_{};       // contact target, per finger index
   std::array<double, kMaxFingers> gap_{};                   // distance to the surface [m]
   std::array<double, kMaxFingers> urgency_{};               // past the break limits [m], per slot
+  std::array<double, kMaxFingers> distance_{};              // to the limit [m], per slot
+  std::array<double, kMaxFingers> time_limit_{};            // to the limit [s], per slot
+  std::array<bool, kMaxFingers> holds_{};                   // counts as holding, per slot
+  std::array<bool, kMaxFingers> settled_{};                 // past settle_steps, per slot
+  std::array<bool, kMaxFingers> removed_{};                 // broken this step, per slot
+  std::array<bool, kMaxFingers> refused_{};                 // wanted to break, may not, per slot
+  std::array<ContactInput, kMaxFingers> closure_contacts_{};
+  std::array<Eigen::Vector2d, kMaxFingers> closure_forces_{};
 };
 
 }  // namespace palm::coordinator
