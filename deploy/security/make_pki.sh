@@ -16,7 +16,7 @@
 # What each role may do (every rule within the domain range given; anything else is denied):
 #   world        writes palm/object/state; palm/finger/joint_state in every finger's partition
 #   planner      writes palm/object/wrench and palm/object/reference
-#   coordinator  writes palm/finger/command in every finger's partition
+#   coordinator  writes palm/finger/command in every finger's partition, and palm/grasp/feasibility
 #   finger_<i>   writes palm/finger/{state,actuation,descriptor} in the partition palm_finger_<i>
 #                only; reads palm/finger/{command,joint_state,descriptor} in that partition only,
 #                and palm/object/state
@@ -210,7 +210,7 @@ rule() {
 
 ALL_TOPICS=(palm/object/state palm/object/reference palm/object/wrench palm/finger/descriptor
             palm/finger/command palm/finger/state palm/finger/actuation palm/finger/joint_state
-            palm/diagnostics)
+            palm/diagnostics palm/grasp/feasibility)
 read_everything() {
   rule subscribe "" "${ALL_TOPICS[@]}"
   rule subscribe "palm_finger_*" "${ALL_TOPICS[@]}"
@@ -226,7 +226,7 @@ rules_of() {  # role
       rule publish "" palm/object/wrench palm/object/reference palm/diagnostics
       read_everything ;;
     coordinator)
-      rule publish "" palm/diagnostics
+      rule publish "" palm/diagnostics palm/grasp/feasibility
       rule publish "palm_finger_*" palm/finger/command
       read_everything ;;
     finger_*)

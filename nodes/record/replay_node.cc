@@ -72,7 +72,10 @@ struct ByteWriter {
 const char* ProfileOf(const std::string& topic) {
   if (topic == topics::kFingerDescriptor) return topics::kDescriptorProfile;
   if (topic == topics::kDiagnostics) return topics::kDiagnosticsProfile;
-  if (topic == topics::kWrench || topic == topics::kFingerCommand) return topics::kCycleReliableExclusive;
+  if (topic == topics::kWrench || topic == topics::kFingerCommand ||
+      topic == topics::kGraspFeasibility) {
+    return topics::kCycleReliableExclusive;
+  }
   return topics::kCycleReliable;
 }
 

@@ -57,7 +57,8 @@ constexpr Pair kPairs[] = {
 
 const char* const kTypes[] = {"ObjectState",     "ObjectReference", "WrenchCommand",
                               "FingerDescriptor", "FingerCommand",   "FingerState",
-                              "FingerActuation", "JointState",      "NodeDiagnostics"};
+                              "FingerActuation", "JointState",      "NodeDiagnostics",
+                              "GraspFeasibility"};
 
 class Fields : public ::testing::TestWithParam<std::tuple<const char*, Pair>> {};
 

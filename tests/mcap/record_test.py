@@ -35,7 +35,7 @@ DOMAIN = 100 + os.getpid() % 101  # a domain of its own, 100..200
 CHECK = os.path.join(SRC, "tests/mcap/check_mcap.mjs")
 TYPES = {"palm::ObjectState", "palm::ObjectReference", "palm::WrenchCommand", "palm::FingerDescriptor",
          "palm::FingerCommand", "palm::FingerState", "palm::FingerActuation", "palm::JointState",
-         "palm::NodeDiagnostics"}
+         "palm::NodeDiagnostics", "palm::GraspFeasibility"}
 PER_FINGER = ["palm/finger/command", "palm/finger/state", "palm/finger/actuation", "palm/finger/joint_state",
               "palm/finger/descriptor"]
 failures = []
@@ -107,9 +107,9 @@ def main():
         if out is not None:
             names = {s["name"] for s in out["schemas"]}
             expect(names == TYPES, f"schemas {sorted(names)}")
-            expect(all(s["encoding"] == "omgidl" and s["palm_idl"] and s["parsed_types"] == 12
+            expect(all(s["encoding"] == "omgidl" and s["palm_idl"] and s["parsed_types"] == 13
                        for s in out["schemas"]),
-                   f"every schema omgidl with the text of idl/palm.idl, its 12 types parsed: {out['schemas']}")
+                   f"every schema omgidl with the text of idl/palm.idl, its 13 types parsed: {out['schemas']}")
             expect(len(out["channels"]) == 9 and all(c["message_encoding"] == "cdr" for c in out["channels"]),
                    f"channels {out['channels']}")
             topics = out["topics"]

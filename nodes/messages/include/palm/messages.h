@@ -17,6 +17,9 @@ namespace palm::msg {
 using Vec2 = std::array<double, 2>;
 using Array5 = std::array<double, 5>;
 using Polygon32 = std::array<double, 32>;
+using Array16 = std::array<double, 16>;
+using Ids16 = std::array<std::uint32_t, 16>;
+inline constexpr std::size_t kMaxContacts = 16;
 
 /// Bounded string of the IDL's string<63>; longer values are cut to 63 bytes on conversion.
 using Name = std::string;
@@ -102,10 +105,17 @@ enum class FingerMode : std::uint32_t {
                   F(double, loop_time_p50_s) F(double, loop_time_p99_s)                       \
                       F(double, loop_time_max_s) F(std::uint64_t, incompatible_qos)
 
+#define PALM_FIELDS_GraspFeasibility(F)                                                        \
+  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(std::uint32_t, contacts)                 \
+      F(::palm::msg::Ids16, finger_ids) F(::palm::msg::Array16, limit_distance)                 \
+          F(::palm::msg::Array16, time_to_limit) F(std::uint32_t, may_break)                   \
+              F(bool, regrasp_possible) F(bool, pause) F(double, speed_scale)                  \
+                  F(double, regrasp_time_s) F(std::uint32_t, replica)
+
 /// Every message type, for code that handles each one alike: M(Type).
 #define PALM_ALL_MESSAGES(M)                                                                \
   M(ObjectState) M(ObjectReference) M(WrenchCommand) M(FingerDescriptor) M(FingerCommand) \
-      M(FingerState) M(FingerActuation) M(JointState) M(NodeDiagnostics)
+      M(FingerState) M(FingerActuation) M(JointState) M(NodeDiagnostics) M(GraspFeasibility)
 
 #define PALM_DECLARE_FIELD(type, name) type name{};
 #define PALM_DECLARE_MESSAGE(T)                  \

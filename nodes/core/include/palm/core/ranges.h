@@ -36,6 +36,8 @@ inline double FieldBound(const char* name) {
       {"fx", 1e6},            {"fy", 1e6},           {"mz", 1e5},          // N, N m
       {"force", 1e3},         {"contact_force", 1e4}, {"torque", 1e3},     // N, N, N m
       {"solve_time_s", 10.0},                                               // s
+      {"limit_distance", 10.0}, {"time_to_limit", 1e3},                     // m, s
+      {"speed_scale", 1.0},     {"regrasp_time_s", 1e3},                    // -, s
   };
   for (const Bound& b : kBounds) {
     if (std::strcmp(b.name, name) == 0) return b.max;
@@ -52,7 +54,8 @@ const char* FirstOutOfRange(const M& m) {
     using V = std::decay_t<decltype(v)>;
     if constexpr (std::is_floating_point_v<V>) {
       if (std::abs(v) > FieldBound(name)) bad = name;
-    } else if constexpr (std::is_same_v<V, msg::Vec2> || std::is_same_v<V, msg::Array5>) {
+    } else if constexpr (std::is_same_v<V, msg::Vec2> || std::is_same_v<V, msg::Array5> ||
+                         std::is_same_v<V, msg::Array16>) {
       const double bound = FieldBound(name);
       for (double x : v) {
         if (std::abs(x) > bound) bad = name;

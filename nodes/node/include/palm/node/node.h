@@ -105,7 +105,7 @@ bool AllFinite(const M& m) {
     if constexpr (std::is_floating_point_v<V>) {
       ok = ok && std::isfinite(v);
     } else if constexpr (std::is_same_v<V, msg::Vec2> || std::is_same_v<V, msg::Array5> ||
-                         std::is_same_v<V, msg::Polygon32>) {
+                         std::is_same_v<V, msg::Polygon32> || std::is_same_v<V, msg::Array16>) {
       for (double x : v) ok = ok && std::isfinite(x);
     }
   });

@@ -59,6 +59,8 @@ inline constexpr Topic<msg::FingerActuation> kFingerActuation{
 inline constexpr Topic<msg::JointState> kJointState{topics::kJointState, nullptr, "a joint state",
                                                     "values", /*exclusive=*/false,
                                                     /*per_finger=*/true};
+inline constexpr Topic<msg::GraspFeasibility> kGraspFeasibility{
+    topics::kGraspFeasibility, nullptr, "a grasp feasibility", "values", /*exclusive=*/true};
 }  // namespace topic
 
 /// How a reader is made.

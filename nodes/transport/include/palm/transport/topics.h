@@ -19,6 +19,7 @@ inline constexpr char kFingerState[] = "palm/finger/state";
 inline constexpr char kFingerActuation[] = "palm/finger/actuation";
 inline constexpr char kJointState[] = "palm/finger/joint_state";
 inline constexpr char kDiagnostics[] = "palm/diagnostics";
+inline constexpr char kGraspFeasibility[] = "palm/grasp/feasibility";
 
 /// Per-cycle streams: every sample delivered (lockstep) or the newest wins (realtime).
 inline constexpr char kCycleReliable[] = "palm.cycle.reliable";
@@ -27,7 +28,7 @@ inline constexpr char kDescriptorProfile[] = "palm.descriptor";
 inline constexpr char kDiagnosticsProfile[] = "palm.diagnostics";
 /// Readers of monitoring tools: compatible with every writer profile of a shared stream.
 inline constexpr char kMonitorProfile[] = "palm.monitor";
-/// The hot-standby streams (wrench, finger commands) have EXCLUSIVE ownership: every endpoint on
+/// The hot-standby streams (wrench, finger commands, grasp feasibility) have EXCLUSIVE ownership: every endpoint on
 /// them uses the ".exclusive" variant of a profile (DDS does not match SHARED with EXCLUSIVE), and
 /// a reader gets, per instance, the samples of the strongest live writer only.
 inline constexpr char kCycleReliableExclusive[] = "palm.cycle.reliable.exclusive";
@@ -72,6 +73,7 @@ void ForEachWatchedTopic(F&& f) {
   f(msg::FingerActuation{}, kFingerActuation, kMonitorProfile);
   f(msg::JointState{}, kJointState, kMonitorProfile);
   f(msg::NodeDiagnostics{}, kDiagnostics, kDiagnosticsProfile);
+  f(msg::GraspFeasibility{}, kGraspFeasibility, kMonitorExclusiveProfile);
 }
 
 }  // namespace palm::topics
