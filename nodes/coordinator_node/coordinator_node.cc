@@ -17,6 +17,7 @@ struct CoordinatorNode::Impl {
     command_writers_ = std::make_unique<node::PerFingerWriters<msg::FingerCommand>>(
         rt_, node::topic::kFingerCommand);
     standby_.Watch(rt_, node::topic::kFingerCommand);
+    feasibility_writer_ = rt_.Writer(node::topic::kGraspFeasibility, /*deadline=*/false);
     state_reader_ = rt_.Reader(
         node::topic::kFingerState,
         {.filter = [this](const msg::FingerState& st) { return membership_.PassState(st); },
@@ -87,6 +88,8 @@ struct CoordinatorNode::Impl {
                                     }}};
   // One per finger, each in the finger's partition: a finger receives its own commands only.
   std::unique_ptr<node::PerFingerWriters<msg::FingerCommand>> command_writers_;
+  std::unique_ptr<transport::Writer<msg::GraspFeasibility>> feasibility_writer_;
+  msg::GraspFeasibility feasibility_;
   std::unique_ptr<transport::Reader<msg::FingerState>> state_reader_;
   std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
   std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
@@ -179,9 +182,14 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
       c.stamp_ns = stamp;
       c.replica = replica;
     }
+    feasibility_ = stage_.Feasibility();
+    feasibility_.stamp_ns = stamp;
+    feasibility_.replica = static_cast<std::uint32_t>(feasibility_writer_->ownership_strength());
   }
   // Every replica computes; only a warm one writes (and the strongest live one's commands act).
+  // The feasibility goes first: the planner paces the next step by it.
   if (standby_.MayWrite()) {
+    feasibility_writer_->Write(feasibility_);
     for (const auto& c : commands_) command_writers_->Write(c);
   }
   rt_.counters().stage_rejected = stage_.rejected();

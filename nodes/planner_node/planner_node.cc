@@ -16,6 +16,34 @@ struct PlannerNode::Impl {
     reference_writer_ = rt_.Writer(node::topic::kObjectReference);
     object_reader_ = rt_.Reader(node::topic::kObjectState,
                                 {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});
+    // The coordinator's grasp feasibility (the newest step kept): its step k-1 paces reference k.
+    feasibility_reader_ = rt_.Reader(
+        node::topic::kGraspFeasibility, {.on_sample = [this](const msg::GraspFeasibility& f) {
+          if (!has_feasibility_ || f.step >= feasibility_.step) {
+            feasibility_ = f;
+            has_feasibility_ = true;
+          }
+        }},
+        {.deadline = false});
+  }
+
+  // Lockstep: once the coordinator answers step by step (its last feasibility is of the step
+  // before last), the feasibility of the step before is waited for (bounded by the stall limit),
+  // so that the reference is paced exactly as in process. Call under rt_.mutex().
+  const msg::GraspFeasibility* FeasibilityFor(std::unique_lock<std::mutex>& lock,
+                                              std::uint64_t step) {
+    if (rt_.lockstep() && has_feasibility_ && step >= 2 && feasibility_.step + 2 == step) {
+      if (!rt_.WaitFor(lock, rt_.lockstep_stall(),
+                       [&] { return feasibility_.step + 1 >= step; }) &&
+          !rt_.stopping()) {
+        node::Log("step %llu: went on without the grasp feasibility of step %llu (have %llu)",
+                  static_cast<unsigned long long>(step), static_cast<unsigned long long>(step - 1),
+                  static_cast<unsigned long long>(feasibility_.step));
+      }
+    }
+    if (!has_feasibility_) return nullptr;
+    used_feasibility_ = feasibility_;
+    return &used_feasibility_;
   }
 
   int Run() {
@@ -29,6 +57,7 @@ struct PlannerNode::Impl {
     while (!rt_.stopping()) {
       standby_.OnWake();
       msg::ObjectState object;
+      const msg::GraspFeasibility* feasibility = nullptr;
       {
         std::unique_lock lock(rt_.mutex());
         rt_.WaitFor(lock, standby_.IdleWait(0.05), [&] { return object_.fresh(); });
@@ -37,12 +66,13 @@ struct PlannerNode::Impl {
           rt_.Tick(step);
           continue;
         }
+        if (!wrench_.Holds(object.step)) feasibility = FeasibilityFor(lock, object.step);
       }
       const auto start = rt_.CycleStart();
       // A repeated state (the world resending a step in lockstep) gets the same answer again.
       if (!wrench_.Holds(object.step)) {
         msg::ObjectReference reference;
-        msg::WrenchCommand w = stage_.Step(object, &reference);
+        msg::WrenchCommand w = stage_.Step(object, feasibility, &reference);
         w.stamp_ns = reference.stamp_ns = node::NowNs();
         w.replica = static_cast<std::uint32_t>(wrench_writer_->ownership_strength());
         wrench_.Put(w);
@@ -59,6 +89,9 @@ struct PlannerNode::Impl {
       rt_.Tick(step);
     }
     rt_.Report(step);
+    const hand::ReferencePauses p = stage_.pauses();
+    node::Log("reference pauses %llu (%.3f s paused, %.3f s slowed)",
+              static_cast<unsigned long long>(p.count), p.paused_s, p.slowed_s);
     node::Log("stopping after %llu cycles", static_cast<unsigned long long>(rt_.loop().count()));
     return 0;
   }
@@ -71,7 +104,11 @@ struct PlannerNode::Impl {
   msg::ObjectReference reference_;
   std::unique_ptr<transport::Writer<msg::WrenchCommand>> wrench_writer_;
   std::unique_ptr<transport::Writer<msg::ObjectReference>> reference_writer_;
+  msg::GraspFeasibility feasibility_;       // under rt_.mutex()
+  bool has_feasibility_ = false;            // under rt_.mutex()
+  msg::GraspFeasibility used_feasibility_;  // the loop's copy
   std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
+  std::unique_ptr<transport::Reader<msg::GraspFeasibility>> feasibility_reader_;
 };
 
 PlannerNode::PlannerNode(const node::NodeOptions& o, const hand::Scenario& s,

@@ -99,6 +99,11 @@ struct WorldNode::Impl {
         rt_.Reader(node::topic::kObjectReference,
                    {.on_sample = [this](const msg::ObjectReference& r) { reference_ = r; }},
                    {.deadline = false, .profile = topics::kMonitorProfile});
+    // The coordinator's grasp feasibility, for the recording's reference pauses.
+    feasibility_reader_ = rt_.Reader(
+        node::topic::kGraspFeasibility,
+        {.on_sample = [this](const msg::GraspFeasibility& f) { feasibility_ = f; }},
+        {.deadline = false});
     // Every node's health reports, printed at the end: the run's deadline misses and loop timings
     // of the whole node set in one place.
     reports_reader_ = rt_.participant().CreateReader<msg::NodeDiagnostics>(
@@ -155,6 +160,7 @@ struct WorldNode::Impl {
   core::ActuationBook book_;
   msg::WrenchCommand wrench_;
   msg::ObjectReference reference_;
+  msg::GraspFeasibility feasibility_;
   std::map<std::uint32_t, msg::FingerState> states_;
   std::map<std::uint32_t, msg::FingerCommand> commands_;
   std::map<std::uint32_t, SteadyClock::time_point> gone_;  // when each finger left
@@ -170,6 +176,7 @@ struct WorldNode::Impl {
   std::vector<msg::FingerCommand> record_commands_;
   msg::WrenchCommand record_wrench_;
   msg::ObjectReference record_reference_;
+  msg::GraspFeasibility record_feasibility_;
   node::LoopStats cycle_;  // state out -> every live finger's actuation in
   SteadyClock::time_point published_;
   std::uint64_t lockstep_misses_ = 0, resends_ = 0;
@@ -197,6 +204,7 @@ struct WorldNode::Impl {
   std::unique_ptr<transport::Reader<msg::FingerCommand>> command_reader_;
   std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrench_reader_;
   std::unique_ptr<transport::Reader<msg::ObjectReference>> reference_reader_;
+  std::unique_ptr<transport::Reader<msg::GraspFeasibility>> feasibility_reader_;
   std::unique_ptr<transport::Reader<msg::NodeDiagnostics>> reports_reader_;
 };
 
@@ -558,11 +566,13 @@ void WorldNode::Impl::Record() {
     for (const auto& [id, c] : commands_) record_commands_.push_back(c);
     record_wrench_ = wrench_;
     record_reference_ = reference_;
+    record_feasibility_ = feasibility_;
   }
   sample_ = {};
   sample_.object = &object_;
   sample_.reference = &record_reference_;
   sample_.wrench = &record_wrench_;
+  sample_.feasibility = &record_feasibility_;
   sample_.commands = record_commands_;
   sample_.fingers = record_states_;
   sample_.world = &stage_.Report();
@@ -617,7 +627,8 @@ int WorldNode::Impl::Finish() {
         static_cast<double>(stage_.step()) / std::max(1e-9, run_seconds_), 1.0 / rt_.period());
   }
   PrintNodeReports();
-  const hand::RunSummary summary = recorder_->Summarize(c.rejected_total());
+  hand::RunSummary summary = recorder_->Summarize(c.rejected_total());
+  summary.limits = stage_.limits();
   std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
               hand::SummaryJson(summary).c_str());
   std::fflush(stdout);

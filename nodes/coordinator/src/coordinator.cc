@@ -65,6 +65,9 @@ void CoordinatorSettings::Validate() const {
   if (!(closure_margin >= 0.0 && closure_margin < 1.0)) {
     throw std::invalid_argument("CoordinatorSettings: closure_margin must be in [0, 1)");
   }
+  if (!non_negative(slow_time)) {
+    throw std::invalid_argument("CoordinatorSettings: slow_time must be finite and >= 0");
+  }
   if (!positive(slow_distance)) {
     throw std::invalid_argument("CoordinatorSettings: slow_distance must be finite and > 0");
   }
@@ -411,7 +414,10 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     feasibility_.regrasp_possible = feasibility_.regrasp_possible || c.may_break;
     double own = 1.0;
     if (!c.may_break) {
-      if (std::isfinite(c.time_to_limit)) {
+      // It slows the reference unless a finger on its way back frees it in time.
+      const bool freed_in_time =
+          std::isfinite(returning) && c.time_to_limit > returning + settings_.break_lead_time;
+      if (c.time_to_limit <= settings_.slow_time && !freed_in_time) {
         own = std::clamp(c.distance / settings_.slow_distance, 0.0, 1.0);
       }
       if (mem != nullptr) {
@@ -460,9 +466,10 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
       if (mem->break_hold > 0 && cmd.mode != FingerMode::kContact) --mem->break_hold;
       mem->contact_steps = cmd.mode == FingerMode::kContact ? mem->contact_steps + 1 : 0;
       if (cmd.mode != FingerMode::kContact) mem->paused = false;
-      // The regrasp time, measured from the break until the finger has settled in contact again.
+      // The regrasp time, measured from the break until the finger holds in contact again.
       if (mem->regrasp_steps >= 0) {
-        if (cmd.mode == FingerMode::kContact && mem->contact_steps >= settings_.settle_steps) {
+        const int holds_after = f.contact_estimated ? settings_.estimated_contact_steps : 0;
+        if (cmd.mode == FingerMode::kContact && mem->contact_steps > holds_after) {
           regrasp_time_ = 0.7 * regrasp_time_ + 0.3 * mem->regrasp_steps * settings_.time_step;
           mem->regrasp_steps = -1;
         } else {

@@ -28,10 +28,20 @@ msg::FingerMode ToMessage(coordinator::FingerMode mode) {
 }
 }  // namespace
 
+namespace {
+coordinator::CoordinatorSettings WithTimeStep(const Scenario& s) {
+  coordinator::CoordinatorSettings c = s.coordinator;
+  c.time_step = s.time_step;
+  return c;
+}
+}  // namespace
+
 struct CoordinatorStage::Impl {
   explicit Impl(const Scenario& s)
       : shape(sim::ObjectShape::FromConfig(s.world.object.shape)),
-        coordinator(s.coordinator, &shape) {}
+        coordinator(WithTimeStep(s), &shape) {
+    feasibility.speed_scale = 1.0;
+  }
 
   struct Known {
     std::uint32_t id = 0;
@@ -43,6 +53,7 @@ struct CoordinatorStage::Impl {
   std::vector<Known> fingers;  // ascending id
   std::vector<coordinator::FingerInput> inputs;
   std::vector<coordinator::FingerCommand> outputs;
+  msg::GraspFeasibility feasibility;
   std::uint64_t rejected = 0;
 
   const Known* Find(std::uint32_t id) const {
@@ -150,6 +161,27 @@ void CoordinatorStage::Step(const msg::WrenchCommand& wrench, const msg::ObjectS
     out.target = {target.x(), target.y()};
     commands->push_back(out);
   }
+  const coordinator::GraspFeasibility& g = m.coordinator.feasibility();
+  msg::GraspFeasibility& f = m.feasibility;
+  f = {};
+  f.step = object.step;
+  f.stamp_ns = object.stamp_ns;
+  f.contacts = static_cast<std::uint32_t>(std::min<int>(g.contact_count, msg::kMaxContacts));
+  for (std::uint32_t k = 0; k < f.contacts; ++k) {
+    const coordinator::ContactFeasibility& c = g.contacts[k];
+    f.finger_ids[k] = static_cast<std::uint32_t>(c.id);
+    f.limit_distance[k] = c.distance;
+    f.time_to_limit[k] = std::isfinite(c.time_to_limit) ? c.time_to_limit : -1.0;
+    if (c.may_break) f.may_break |= 1u << k;
+  }
+  f.regrasp_possible = g.regrasp_possible;
+  f.pause = g.pause;
+  f.speed_scale = g.speed_scale;
+  f.regrasp_time_s = g.regrasp_time;
+}
+
+const msg::GraspFeasibility& CoordinatorStage::Feasibility() const {
+  return impl_->feasibility;
 }
 
 std::uint64_t CoordinatorStage::rejected() const {

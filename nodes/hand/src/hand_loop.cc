@@ -66,11 +66,15 @@ void HandLoop::Step() {
   // 3. planner
   t0 = Clock::now();
   msg::ObjectReference reference;
-  const msg::WrenchCommand wrench = planner_.Step(object, &reference);
+  // The coordinator's feasibility of the step before (none before its first step).
+  const msg::WrenchCommand wrench =
+      planner_.Step(object, has_feasibility_ ? &feasibility_ : nullptr, &reference);
   times.planner = Seconds(t0, Clock::now());
   // 4. coordinator
   t0 = Clock::now();
   coordinator_.Step(wrench, object, states_, &commands_);
+  feasibility_ = coordinator_.Feasibility();
+  has_feasibility_ = true;
   times.coordinator = Seconds(t0, Clock::now());
   // 5. fingers act
   t0 = Clock::now();
@@ -97,6 +101,7 @@ void HandLoop::Step() {
   sample.commands = commands_;
   sample.fingers = states_;
   sample.world = &world_.Report();
+  sample.feasibility = &feasibility_;
   sample.times = times;
   recorder_.Record(sample);
 }
@@ -108,7 +113,9 @@ void HandLoop::Run() {
 RunSummary HandLoop::Summary() const {
   std::uint64_t rejected = world_.rejected() + planner_.rejected() + coordinator_.rejected();
   for (const auto& [id, stage] : fingers_) rejected += stage->rejected();
-  return recorder_.Summarize(rejected);
+  RunSummary summary = recorder_.Summarize(rejected);
+  summary.limits = world_.limits();
+  return summary;
 }
 
 }  // namespace palm::hand

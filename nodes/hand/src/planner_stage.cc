@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <cmath>
 #include <memory>
 
@@ -30,21 +31,61 @@ struct PlannerStage::Impl {
   int window = 1;
   planner::Reference reference;
   std::uint64_t rejected = 0;
+  // The reference's phase (the time it is sampled at) is the run's time less `lag`; it advances
+  // at `rate` per second of run (1: lag stays 0 exactly, the phase is the run's time).
+  bool started = false;
+  std::uint64_t last_step = 0;
+  double lag = 0.0;
+  double rate = 1.0;
+  double last_rate = 1.0;  // the rate of the step before (for the acceleration)
+  ReferencePauses pauses;
 };
 
 PlannerStage::PlannerStage(const Scenario& scenario) : impl_(std::make_unique<Impl>(scenario)) {}
 PlannerStage::~PlannerStage() = default;
 
 msg::WrenchCommand PlannerStage::Step(const msg::ObjectState& state,
+                                      const msg::GraspFeasibility* feasibility,
                                       msg::ObjectReference* reference) {
   Impl& m = *impl_;
-  const double t = static_cast<double>(state.step) * m.params.dt;
+  const double dt = m.params.dt;
+  const double t = static_cast<double>(state.step) * dt;
+  if (!m.started) {
+    m.started = true;
+    m.last_step = state.step;
+  } else if (state.step > m.last_step) {
+    // The rate the coordinator allows (paused: 0), reached at a bounded rate of change; the
+    // phase advances by it over the steps since the last.
+    double target = 1.0;
+    if (feasibility != nullptr) {
+      const bool finite = std::isfinite(feasibility->speed_scale);
+      if (!finite) ++m.rejected;
+      target = feasibility->pause ? 0.0
+                                  : std::clamp(finite ? feasibility->speed_scale : 1.0, 0.0, 1.0);
+    }
+    const double steps = static_cast<double>(state.step - m.last_step);
+    const double ramp = m.reference_settings.pause_ramp_time;
+    const double max_change = ramp > 0.0 ? steps * dt / ramp : 1.0;
+    m.last_rate = m.rate;
+    m.rate = std::clamp(target, m.rate - max_change, m.rate + max_change);
+    if (m.rate <= 0.0) {
+      if (m.last_rate > 0.0) ++m.pauses.count;
+      m.pauses.paused_s += steps * dt;
+    } else if (m.rate < 1.0) {
+      m.pauses.slowed_s += steps * dt;
+    }
+    if (m.rate < 1.0) m.lag += steps * dt * (1.0 - m.rate);
+    m.last_step = state.step;
+  }
+  const double phase = t - m.lag;
+  // Sampled at the phase, with the velocity and acceleration of the time-warped reference.
+  const double rate_change = (m.rate - m.last_rate) / dt;
   for (int j = 0; j < m.window; ++j) {
-    const ReferenceSample r = SampleReference(m.reference_settings, t + j * m.params.dt);
+    const ReferenceSample r = SampleReference(m.reference_settings, phase + j * dt * m.rate);
     planner::ReferencePoint& p = m.reference.points[static_cast<std::size_t>(j)];
     p.pose = r.pose;
-    p.velocity = r.velocity;
-    p.acceleration = r.acceleration;
+    p.velocity = m.rate * r.velocity;
+    p.acceleration = m.rate * m.rate * r.acceleration + rate_change * r.velocity;
   }
   planner::ObjectState s;
   s.pose = {state.x, state.y, state.theta};
@@ -82,6 +123,10 @@ msg::WrenchCommand PlannerStage::Step(const msg::ObjectState& state,
 
 std::uint64_t PlannerStage::rejected() const {
   return impl_->rejected;
+}
+
+ReferencePauses PlannerStage::pauses() const {
+  return impl_->pauses;
 }
 
 }  // namespace palm::hand

@@ -140,6 +140,12 @@ void RunRecorder::Record(const StepSample& s) {
     last_theta_ = o.theta;
     last_ref_theta_ = r.theta;
   }
+  const bool paused = s.feasibility != nullptr && s.feasibility->pause;
+  if (paused) {
+    ++paused_steps_;
+    if (!paused_) ++pauses_;
+  }
+  paused_ = paused;
   t_world_.push_back(s.times.world);
   if (s.times.levels_measured) {
     t_planner_.push_back(s.times.planner);
@@ -205,6 +211,8 @@ RunSummary RunRecorder::Summarize(std::uint64_t rejected) const {
   s.time_finger = MakeStats(t_finger_);
   s.time_loop = MakeStats(t_loop_);
   s.rejected = rejected;
+  s.reference_pauses = pauses_;
+  s.paused_time = static_cast<double>(paused_steps_) * scenario_.time_step;
   return s;
 }
 
@@ -241,6 +249,9 @@ std::string FormatSummary(const RunSummary& s) {
   t("coordinator", s.time_coordinator);
   t("fingers", s.time_finger);
   t("loop", s.time_loop);
+  os << "  reference pauses " << s.reference_pauses << " (" << s.paused_time << " s paused)\n"
+     << "  world limits: torque clips " << s.limits.torque_clips << ", reach stops "
+     << s.limits.reach_stops << ", contact overruns " << s.limits.contact_overruns << "\n";
   os << "  rejected inputs " << s.rejected << "\n";
   return os.str();
 }
@@ -278,6 +289,11 @@ std::string SummaryJson(const RunSummary& s) {
       .Field("turns", s.turns)
       .Field("centre_deviation", s.centre_deviation)
       .Field("rejected", s.rejected)
+      .Field("reference_pauses", s.reference_pauses)
+      .Field("paused_time", s.paused_time)
+      .Field("torque_clips", s.limits.torque_clips)
+      .Field("reach_stops", s.limits.reach_stops)
+      .Field("contact_overruns", s.limits.contact_overruns)
       .EndObject();
   return j.str();
 }

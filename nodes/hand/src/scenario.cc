@@ -92,6 +92,14 @@ constexpr ConfigRange kRanges[] = {
     {"coordinator.estimated_contact_steps",  0,       1000000, false, "steps"},
     {"coordinator.travel_limit",             -1.0,    1.0,    false, "m (< 0: off)"},
     {"coordinator.clearance",                0.0,     0.1,    false, "m"},
+    {"coordinator.reach_margin",             0.0,     0.1,    false, "m"},
+    {"coordinator.break_lead_time",          0.0,     10.0,   false, "s"},
+    {"coordinator.regrasp_time",             1e-3,    10.0,   false, "s"},
+    {"coordinator.prediction_horizon",       1e-3,    100.0,  false, "s"},
+    {"coordinator.closure_margin",           0.0,     0.99,   false, ""},
+    {"coordinator.slow_time",                0.0,     100.0,  false, "s"},
+    {"coordinator.slow_distance",            1e-4,    0.5,    false, "m"},
+    {"coordinator.pause_fraction",           0.0,     0.99,   false, ""},
     {"coordinator.qp.regularization",        0.0,     1e3,    false, ""},
     {"coordinator.qp.wrench_weights",        0.0,     1e9,    false, ""},
     {"coordinator.qp.min_normal_force",      0.0,     1000.0, false, "N"},
@@ -109,6 +117,7 @@ constexpr ConfigRange kRanges[] = {
     {"reference.pose",                       -10.0,   10.0,   false, "m, m, rad"},
     {"reference.start_time",                 0.0,     86400,  false, "s"},
     {"reference.ramp_time",                  0.0,     3600,   false, "s"},
+    {"reference.pause_ramp_time",            0.0,     100.0,  false, "s"},
     {"reference.amplitude",                  -10.0,   10.0,   false, "m, m, rad"},
     {"reference.frequency",                  0.0,     100.0,  false, "Hz"},
     {"reference.phase",                      -100.0,  100.0,  false, "rad"},
@@ -429,6 +438,14 @@ void ReadCoordinator(Section s, coordinator::CoordinatorSettings* c) {
   s.Integer("estimated_contact_steps", &c->estimated_contact_steps);
   s.Number("travel_limit", &c->travel_limit);
   s.Number("clearance", &c->clearance);
+  s.Number("reach_margin", &c->reach_margin);
+  s.Number("break_lead_time", &c->break_lead_time);
+  s.Number("regrasp_time", &c->regrasp_time);
+  s.Number("prediction_horizon", &c->prediction_horizon);
+  s.Number("closure_margin", &c->closure_margin);
+  s.Number("slow_time", &c->slow_time);
+  s.Number("slow_distance", &c->slow_distance);
+  s.Number("pause_fraction", &c->pause_fraction);
   Section qp = s.Child("qp");
   qp.Number("regularization", &c->qp.regularization);
   qp.Vector<3>("wrench_weights", &c->qp.wrench_weights);
@@ -482,6 +499,7 @@ void ReadReference(Section s, ReferenceSettings* r) {
   s.Vector<3>("pose", &r->pose);
   s.Number("start_time", &r->start_time);
   s.Number("ramp_time", &r->ramp_time);
+  s.Number("pause_ramp_time", &r->pause_ramp_time);
   s.Vector<3>("amplitude", &r->amplitude);
   s.Vector<3>("frequency", &r->frequency);
   s.Vector<3>("phase", &r->phase);
@@ -640,6 +658,7 @@ Scenario ParseScenario(const std::string& text, const std::string& source) {
   sc.seed = static_cast<std::uint64_t>(seed);
   ReadWorld(top.Child("world"), &sc);
   sc.world.time_step = sc.time_step;
+  sc.coordinator.time_step = sc.time_step;
   Section hand = top.Child("hand");
   hand.Integer("count", &sc.layout.count);
   hand.Number("first_angle", &sc.layout.first_angle);

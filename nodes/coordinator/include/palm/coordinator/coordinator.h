@@ -12,7 +12,7 @@
 // linkage's reach: TimeToLimit). A settled contact is due to break when that time is shorter than
 // break_lead_time plus the regrasps it would have to wait for (contacts ranked by their time, most
 // urgent first; as many away at once as the fingers beyond the holding bound allow; the regrasp
-// time estimated from the settings and then measured). A finger may break only if the contacts
+// time estimated from the settings and then measured, break to holding contact). A finger may break only if the contacts
 // left hold the grasp: the contact-force QP without it must stay feasible with a margin (the same
 // minimum normal force, friction cone and force bounds shrunk by closure_margin) for the wrench
 // asked, and at least min_holding_contacts remain (a lower bound). Every step reports the grasp's
@@ -78,10 +78,15 @@ struct CoordinatorSettings {
   double time_step = 0.005;          // [s] control period (for the regrasp-time measurement), > 0
   double reach_margin = 0.002;       // [m] the limit: this far inside the workspace boundary, >= 0
   double break_lead_time = 0.05;     // [s] a due contact breaks this long before its limit, >= 0
-  double regrasp_time = 0.25;        // [s] first estimate of break-to-settled-contact, > 0
+  double regrasp_time = 0.1;         // [s] first estimate of break to holding contact, > 0
   double prediction_horizon = 1.0;   // [s] how far ahead TimeToLimit looks, > 0
   double closure_margin = 0.2;       // [-] force and friction bounds shrink by this, [0, 1)
-  double slow_distance = 0.01;       // [m] a blocked contact slows the reference within this, > 0
+  // A contact that may not break slows the reference when its limit is within slow_time at the
+  // object's motion and within slow_distance (> the planner's stopping distance, speed times
+  // reference.pause_ramp_time / 2, less what the slowing itself takes off: 0.15 m/s and 0.1 s
+  // stop within 6 mm).
+  double slow_time = 0.25;           // [s] >= 0
+  double slow_distance = 0.006;      // [m] > 0
   double pause_fraction = 0.1;       // [-] speed scale below which the reference pauses, [0, 1)
 
   /// Throws std::invalid_argument naming the first bad field.

@@ -46,6 +46,8 @@ class HandLoop {
   std::vector<msg::JointState> joints_;
   std::vector<msg::FingerState> states_;
   std::vector<msg::FingerCommand> commands_;
+  msg::GraspFeasibility feasibility_;  // the coordinator's of the last step
+  bool has_feasibility_ = false;
 };
 
 }  // namespace palm::hand

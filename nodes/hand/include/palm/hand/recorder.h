@@ -49,6 +49,8 @@ struct StepSample {
   std::span<const msg::FingerCommand> commands;  // ascending id
   std::span<const msg::FingerState> fingers;     // ascending id
   const WorldReport* world = nullptr;            // the step just integrated
+  // The coordinator's grasp feasibility of this step (null: none); its pauses are counted.
+  const msg::GraspFeasibility* feasibility = nullptr;
   StepTimes times;
 };
 
@@ -79,6 +81,12 @@ struct RunSummary {
   double centre_deviation = 0.0;                 // [m] max |(x,y) - ref| after settling
   Stats time_world, time_planner, time_coordinator, time_finger, time_loop;  // [s]
   std::uint64_t rejected = 0;  // inputs refused by any stage
+  // Reference pauses the coordinator asked for (GraspFeasibility::pause): how many began, and
+  // the time paused [s] (the planner follows within reference.pause_ramp_time).
+  std::uint64_t reference_pauses = 0;
+  double paused_time = 0.0;
+  // What the world kept physical (WorldStage::limits()), when the caller sets it.
+  WorldStage::Limits limits;
 };
 
 class RunRecorder {
@@ -110,6 +118,8 @@ class RunRecorder {
   double settle_theta_ = 0.0, settle_ref_theta_ = 0.0, settle_t_ = -1.0;
   double last_theta_ = 0.0, last_ref_theta_ = 0.0, last_t_ = 0.0;
   double centre_dev_ = 0.0;
+  bool paused_ = false;
+  std::uint64_t pauses_ = 0, paused_steps_ = 0;
 };
 
 /// Human-readable summary (several lines).

@@ -25,11 +25,13 @@
 //             weights: {pose, velocity, control, terminal_factor}}}
 //   coordinator: {free_damping, break_hold_steps, edge_margin, min_holding_contacts, break_lift,
 //                 lift_off_force, settle_steps, estimated_contact_steps, travel_limit, clearance,
+//                 reach_margin, break_lead_time, regrasp_time, prediction_horizon,
+//                 closure_margin, slow_time, slow_distance, pause_fraction (time_step: the scenario's),
 //                 qp: {regularization, wrench_weights, min_normal_force, friction_coefficient, max_evaluations}, field:
 //                 {k_e, length_scale, k_s, a, k_k, break_weight}, contact_point: {lookahead_time,
 //                 blend}}
 //   reference: {kind: hold|sinusoid|circle|rotation, pose, start_time, ramp_time, amplitude,
-//               frequency, phase, radius, circle_frequency, angular_velocity}
+//               frequency, phase, radius, circle_frequency, angular_velocity, pause_ramp_time}
 //   measures: {settle_time, drop_distance}
 
 #include <Eigen/Core>
@@ -101,6 +103,10 @@ struct ReferenceSettings {
   double radius = 0.0;                       // circle radius [m], >= 0 (theta held at pose.z)
   double circle_frequency = 0.0;             // circle revolutions per second [Hz]
   double angular_velocity = 0.0;             // rotation: constant omega [rad/s] (x, y held)
+  // The planner slows and pauses the reference's phase when the coordinator's grasp feasibility
+  // asks (a finger that may not break nearing its reach); its rate changes by at most 1 per this
+  // time [s], >= 0 (0: at once).
+  double pause_ramp_time = 0.1;
 };
 
 /// Settings of the measures computed over a run (RunRecorder).

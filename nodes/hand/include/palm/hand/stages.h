@@ -8,9 +8,10 @@
 // Data flow of control step k (the order the runner follows, and the order lockstep enforces):
 //   1. world      : Object() -> ObjectState_k, Joints(i) -> JointState_k(i)
 //   2. finger i   : Sense(JointState_k(i)) -> FingerState_k(i)
-//   3. planner    : Step(ObjectState_k) -> WrenchCommand_k (and the ObjectReference_k it tracked)
+//   3. planner    : Step(ObjectState_k, GraspFeasibility_k-1) -> WrenchCommand_k (and the
+//                   ObjectReference_k it tracked)
 //   4. coordinator: Step(WrenchCommand_k, ObjectState_k, FingerState_k(all, ascending id))
-//                   -> FingerCommand_k(i)
+//                   -> FingerCommand_k(i), GraspFeasibility_k
 //   5. finger i   : Act(FingerCommand_k(i), JointState_k(i)) -> FingerActuation_k(i)
 //   6. world      : Apply(FingerActuation_k(i)) for each live finger, then Step() -> k+1
 // Every output carries step k. Inside a step nothing throws: invalid input is refused (a false
@@ -41,14 +42,30 @@ struct WorldReport {
   std::vector<WorldFingerReport> fingers;  // ascending id
 };
 
+/// How often and how long the planner held its reference (its phase stopped advancing).
+struct ReferencePauses {
+  std::uint64_t count = 0;  // pauses begun
+  double paused_s = 0.0;    // [s] time with the phase stopped
+  double slowed_s = 0.0;    // [s] time with the phase advancing slower than real time
+};
+
 class PlannerStage {
  public:
   /// Throws std::invalid_argument for a scenario whose planner section is invalid.
   explicit PlannerStage(const Scenario& scenario);
   ~PlannerStage();
   /// The wrench for step `state.step`; `reference` (optional) receives the reference tracked.
-  msg::WrenchCommand Step(const msg::ObjectState& state, msg::ObjectReference* reference);
+  /// `feasibility` (optional: null is a grasp that allows any motion) is the coordinator's of the
+  /// step before: the reference's phase advances at its speed_scale (changing at most
+  /// 1 / reference.pause_ramp_time per second) and stops while it asks for a pause, the pose held.
+  /// A repeated step (the same state.step again) gets the same reference.
+  msg::WrenchCommand Step(const msg::ObjectState& state, const msg::GraspFeasibility* feasibility,
+                          msg::ObjectReference* reference);
+  msg::WrenchCommand Step(const msg::ObjectState& state, msg::ObjectReference* reference) {
+    return Step(state, nullptr, reference);
+  }
   std::uint64_t rejected() const;
+  ReferencePauses pauses() const;
 
  private:
   struct Impl;
@@ -68,6 +85,8 @@ class CoordinatorStage {
   /// or with non-finite values is refused and counted.
   void Step(const msg::WrenchCommand& wrench, const msg::ObjectState& object,
             std::span<const msg::FingerState> fingers, std::vector<msg::FingerCommand>* commands);
+  /// The grasp's feasibility after the last Step() (step and stamp of its object state).
+  const msg::GraspFeasibility& Feasibility() const;
   std::uint64_t rejected() const;
 
  private:
