@@ -187,10 +187,11 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     feasibility_.replica = static_cast<std::uint32_t>(feasibility_writer_->ownership_strength());
   }
   // Every replica computes; only a warm one writes (and the strongest live one's commands act).
-  // The feasibility goes first: the planner paces the next step by it.
+  // The feasibility after the commands (the world waits for those): the planner waits for it
+  // before its next step in lockstep.
   if (standby_.MayWrite()) {
-    feasibility_writer_->Write(feasibility_);
     for (const auto& c : commands_) command_writers_->Write(c);
+    feasibility_writer_->Write(feasibility_);
   }
   rt_.counters().stage_rejected = stage_.rejected();
   sequencer_.Done(wrench.step);

@@ -27,15 +27,19 @@ struct PlannerNode::Impl {
         {.deadline = false});
   }
 
-  // Lockstep: once the coordinator answers step by step (its last feasibility is of the step
-  // before last), the feasibility of the step before is waited for (bounded by the stall limit),
-  // so that the reference is paced exactly as in process. Call under rt_.mutex().
+  // Lockstep: once the coordinator has answered, the feasibility of the step before is waited
+  // for (bounded by the stall limit), so that the reference is paced exactly as in process. A wait
+  // that runs out (a coordinator gone or behind) is not repeated until its answers come in time
+  // again. Call under rt_.mutex().
   const msg::GraspFeasibility* FeasibilityFor(std::unique_lock<std::mutex>& lock,
                                               std::uint64_t step) {
-    if (rt_.lockstep() && has_feasibility_ && step >= 2 && feasibility_.step + 2 == step) {
-      if (!rt_.WaitFor(lock, rt_.lockstep_stall(),
-                       [&] { return feasibility_.step + 1 >= step; }) &&
-          !rt_.stopping()) {
+    const auto arrived = [&] { return feasibility_.step + 1 >= step; };
+    if (rt_.lockstep() && has_feasibility_ && step >= 1) {
+      if (arrived()) {
+        feasibility_behind_ = false;
+      } else if (!feasibility_behind_ &&
+                 !rt_.WaitFor(lock, rt_.lockstep_stall(), arrived) && !rt_.stopping()) {
+        feasibility_behind_ = true;
         node::Log("step %llu: went on without the grasp feasibility of step %llu (have %llu)",
                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(step - 1),
                   static_cast<unsigned long long>(feasibility_.step));
@@ -106,6 +110,7 @@ struct PlannerNode::Impl {
   std::unique_ptr<transport::Writer<msg::ObjectReference>> reference_writer_;
   msg::GraspFeasibility feasibility_;       // under rt_.mutex()
   bool has_feasibility_ = false;            // under rt_.mutex()
+  bool feasibility_behind_ = false;         // a wait for it ran out (the loop's)
   msg::GraspFeasibility used_feasibility_;  // the loop's copy
   std::unique_ptr<transport::Reader<msg::ObjectState>> object_reader_;
   std::unique_ptr<transport::Reader<msg::GraspFeasibility>> feasibility_reader_;
