@@ -40,7 +40,9 @@ coordinator:
   free_damping: 3.0
   break_hold_steps: 8
   edge_margin: 0.015
-  min_holding_contacts: 4
+  # a lower bound; force closure decides: three contacts hold the object while two regrasp
+  # (with four, one finger at a time cannot keep up with 3 rad/s and the reference slows)
+  min_holding_contacts: 3
   break_lift: 0.005
   lift_off_force: 2.0
   settle_steps: 5

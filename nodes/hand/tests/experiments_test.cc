@@ -4,9 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <filesystem>
 #include <numbers>
+#include <sstream>
 #include <string>
+#include <vector>
 
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
@@ -93,6 +97,126 @@ TEST(ExperimentsTest, Exp4RotationWithFiveFingers) {
 }
 TEST(ExperimentsTest, Exp4RotationWhenAFingerIsRemoved) {
   ExpectContinuousRotation(RunScenario("exp4_rotation_remove_finger.yaml"));
+}
+
+// --- No finger is carried past its reach -------------------------------------------------------
+
+std::vector<std::string> ShippedScenarios() {
+  std::vector<std::string> files;
+  for (const auto& e : std::filesystem::directory_iterator(PALM_SCENARIO_DIR)) {
+    if (e.path().extension() == ".yaml") files.push_back(e.path().filename().string());
+  }
+  std::sort(files.begin(), files.end());
+  return files;
+}
+
+class EveryScenario : public ::testing::TestWithParam<std::string> {};
+
+// Every shipped scenario, the demo and HIL ones too: the coordinator breaks contact before a
+// finger reaches its reach, or the planner holds the reference: the world never stops a finger at
+// its reach and never carries one in contact past it.
+TEST_P(EveryScenario, NoFingerReachesItsReach) {
+  const RunSummary s = RunScenario(GetParam());
+  EXPECT_EQ(s.limits.contact_overruns, 0u);
+  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_FALSE(s.dropped);
+  EXPECT_EQ(s.rejected, 0u);
+}
+
+INSTANTIATE_TEST_SUITE_P(Shipped, EveryScenario, ::testing::ValuesIn(ShippedScenarios()),
+                         [](const ::testing::TestParamInfo<std::string>& info) {
+                           std::string name = info.param.substr(0, info.param.size() - 5);
+                           std::replace(name.begin(), name.end(), '.', '_');
+                           return name;
+                         });
+
+// The CSV's reference angle per step (columns t and ref_theta, palm/hand/recorder.h).
+struct ReferenceTrace {
+  std::vector<double> t, theta;
+  double ThetaAt(double time) const {
+    for (std::size_t i = 0; i < t.size(); ++i) {
+      if (t[i] >= time - 1e-9) return theta[i];
+    }
+    return theta.back();
+  }
+};
+ReferenceTrace ParseReference(const std::string& csv) {
+  std::istringstream in(csv);
+  std::string line;
+  std::getline(in, line);
+  std::vector<std::string> header;
+  {
+    std::istringstream h(line);
+    std::string cell;
+    while (std::getline(h, cell, ',')) header.push_back(cell);
+  }
+  const auto column = [&](const char* name) {
+    return static_cast<std::size_t>(std::find(header.begin(), header.end(), name) - header.begin());
+  };
+  const std::size_t ct = column("t"), cth = column("ref_theta");
+  ReferenceTrace r;
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::istringstream row(line);
+    std::string cell;
+    while (std::getline(row, cell, ',')) cells.push_back(cell);
+    if (cells.size() <= std::max(ct, cth)) continue;
+    r.t.push_back(std::stod(cells[ct]));
+    r.theta.push_back(std::stod(cells[cth]));
+  }
+  return r;
+}
+
+RunSummary RunRecorded(const Scenario& s, ReferenceTrace* trace) {
+  std::ostringstream csv;
+  HandLoop loop(s, &csv);
+  loop.Run();
+  const RunSummary summary = loop.Summary();
+  std::cout << FormatSummary(summary);
+  *trace = ParseReference(csv.str());
+  return summary;
+}
+
+// The README demo: after finger 1 leaves at 4.5 s three fingers remain, and three must hold
+// (min_holding_contacts): none may break, so when the first of them nears its reach the planner
+// pauses the reference and holds the object there, to the end of the run, with no finger carried
+// past its reach.
+TEST(ReachTest, DemoWithAFingerLeavingAndNoneJoiningHoldsThePausedReference) {
+  ReferenceTrace trace;
+  const Scenario sc = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/demo_rotation.yaml");
+  const RunSummary s = RunRecorded(sc, &trace);
+  EXPECT_FALSE(s.dropped);
+  EXPECT_EQ(s.limits.contact_overruns, 0u);
+  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_GE(s.reference_pauses, 1u);
+  EXPECT_GT(s.paused_time, 0.5);
+  EXPECT_LT(s.centre_deviation, 0.01);
+  // It turns while finger 3 is in with the others (a finger may break), and stands still over
+  // the last second.
+  EXPECT_GT(trace.ThetaAt(4.5) - trace.ThetaAt(3.5), 1.0);
+  EXPECT_EQ(trace.ThetaAt(sc.duration - 1.0), trace.theta.back());
+}
+
+// The demo's finger set on five finger places, with a finger joining at 5.5 s: the pause that
+// began once finger 1 left ends when the new finger has touched down (a finger may break again),
+// and the reference turns on.
+TEST(ReachTest, AFingerJoiningResumesThePausedReference) {
+  Scenario sc = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/demo_rotation.yaml");
+  sc.duration = 8.0;
+  sc.layout.count = 5;
+  // Fingers 0, 2 and 3 grab (top, lower left, lower right); finger 1 is in from 2.5 to 4.5 s.
+  sc.overrides = {{.id = 1, .join_time = 2.5, .leave_time = 4.5}, {.id = 4, .join_time = 5.5}};
+  ResolveFingers(&sc);
+  ReferenceTrace trace;
+  const RunSummary s = RunRecorded(sc, &trace);
+  EXPECT_FALSE(s.dropped);
+  EXPECT_EQ(s.limits.contact_overruns, 0u);
+  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_GE(s.reference_pauses, 1u);
+  // Paused before the join (the reference stood still for a while), turning after it.
+  EXPECT_LT(trace.ThetaAt(5.5) - trace.ThetaAt(5.0), 1e-9);
+  EXPECT_GT(trace.ThetaAt(8.0) - trace.ThetaAt(6.5), 1.0);
+  EXPECT_LT(s.centre_deviation, 0.01);
 }
 
 }  // namespace
