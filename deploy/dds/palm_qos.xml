@@ -159,7 +159,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
-    <!-- Hot standby: the liveliness of a writer of the wrench and finger-command streams is MANUAL_BY_TOPIC
+    <!-- Hot standby: the liveliness of a writer of the wrench, finger-command and grasp-feasibility streams is MANUAL_BY_TOPIC
          with a lease of 50 ms (the realtime per-cycle DEADLINE): only writing asserts it, so a replica whose
          loop stops writing (killed, frozen, stuck) loses ownership at the readers of both vendors within the
          lease. Measured: a Cyclone 0.10 reader passes ownership on at the owner's liveliness lease only,
@@ -167,7 +167,7 @@
          SIGKILL, never while a live owner stops writing); a Fast DDS 2.9 reader passes it on at its deadline.
          A replica writes every period, so the lease costs no traffic of its own (AUTOMATIC liveliness would
          need announcements more often than the lease). -->
-    <!-- hot standby (the wrench and finger-command streams): as palm.cycle.reliable, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
+    <!-- hot standby (the wrench, finger-command and grasp-feasibility streams): as palm.cycle.reliable, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
     <data_writer profile_name="palm.cycle.reliable.exclusive">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>4</depth></historyQos>
         <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
@@ -187,7 +187,7 @@
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
     </data_writer>
-    <!-- hot standby (the wrench and finger-command streams): as palm.cycle.best_effort, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
+    <!-- hot standby (the wrench, finger-command and grasp-feasibility streams): as palm.cycle.best_effort, EXCLUSIVE ownership; strength 1 for a node started without a replica number, which each replica overrides with its own (palm_planner, palm_coordinator: replica N, strength N) -->
     <data_writer profile_name="palm.cycle.best_effort.exclusive">
       <topic><historyQos><kind>KEEP_LAST</kind><depth>1</depth></historyQos>
         <resourceLimitsQos><max_samples>1024</max_samples><max_instances>64</max_instances><max_samples_per_instance>16</max_samples_per_instance></resourceLimitsQos></topic>
