@@ -15,8 +15,10 @@
 #include <cstdio>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <thread>
+#include <type_traits>
 
 #include "palm/core/flags.h"
 #include "palm/messages.h"
@@ -57,6 +59,7 @@ class Monitor {
                                                                                   : " sim");
       }
       if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) diagnostics_[m.node] = m;
+      if constexpr (std::is_same_v<M, msg::ObjectState>) object_ = m;
       if constexpr (std::is_same_v<M, msg::WrenchCommand>) Own("wrench", m.replica);
       if constexpr (std::is_same_v<M, msg::FingerCommand>) {
         Own("command " + std::to_string(m.finger_id), m.replica);
@@ -93,6 +96,16 @@ class Monitor {
         std::printf("  %s: %u", stream.c_str(), o.replica);
         if (o.changes > 0) std::printf(" (%llu changes)", static_cast<unsigned long long>(o.changes));
       }
+      std::printf("\n");
+    }
+    if (object_) {
+      // The world's counters of the run (ObjectState's unsigned long fields, idl/palm.idl).
+      std::printf("  world counters at step %llu:", static_cast<unsigned long long>(object_->step));
+      msg::ForEachField(*object_, [](const char* name, const auto& v) {
+        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::uint32_t>) {
+          std::printf(" %s %u", name, static_cast<unsigned>(v));
+        }
+      });
       std::printf("\n");
     }
     std::printf("  fingers: %zu\n", fingers_.size());
@@ -136,6 +149,7 @@ class Monitor {
   std::map<std::string, TopicStats> stats_;
   std::map<std::uint32_t, std::string> fingers_;
   std::map<std::string, msg::NodeDiagnostics> diagnostics_;
+  std::optional<msg::ObjectState> object_;  // the last one
   std::vector<std::shared_ptr<void>> readers_;
 };
 

@@ -610,12 +610,10 @@ int WorldNode::Impl::Finish() {
       .Field("complete_cycles", cycle_.count())
       .Field("deadline_missed", c.deadline_missed.load())
       .Field("past_deadline_steps", ticker_.late_steps() + lockstep_misses_)
-      .Field("clock_restarts", ticker_.restarts())
-      .Field("torque_clips", stage_.limits().torque_clips)
-      .Field("reach_stops", stage_.limits().reach_stops)
-      .Field("contact_overruns", stage_.limits().contact_overruns)
-      .EndObject()
-      .EndObject();
+      .Field("clock_restarts", ticker_.restarts());
+  hand::ForEachCounter(stage_.limits(),
+                       [&](const char* name, std::uint64_t v) { timing.Field(name, v); });
+  timing.EndObject().EndObject();
   std::printf("%s\n", timing.str().c_str());
   if (!rt_.lockstep()) {
     node::Log(
@@ -628,7 +626,7 @@ int WorldNode::Impl::Finish() {
   }
   PrintNodeReports();
   hand::RunSummary summary = recorder_->Summarize(c.rejected_total());
-  summary.limits = stage_.limits();
+  summary.counters = stage_.limits();
   std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
               hand::SummaryJson(summary).c_str());
   std::fflush(stdout);

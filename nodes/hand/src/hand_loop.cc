@@ -114,7 +114,7 @@ RunSummary HandLoop::Summary() const {
   std::uint64_t rejected = world_.rejected() + planner_.rejected() + coordinator_.rejected();
   for (const auto& [id, stage] : fingers_) rejected += stage->rejected();
   RunSummary summary = recorder_.Summarize(rejected);
-  summary.limits = world_.limits();
+  summary.counters = world_.limits();
   return summary;
 }
 

@@ -57,10 +57,11 @@ RunRecorder::RunRecorder(const Scenario& scenario, std::ostream* csv)
   *csv_ << "t,step,x,y,theta,vx,vy,omega,ref_x,ref_y,ref_theta,ref_vx,ref_vy,ref_omega,fx,fy,mz,"
            "sum_fx,sum_fy,contact_fx,contact_fy,contact_mz,force_err,contact_force_err,contacts,"
            "supported,t_world,t_planner,t_coordinator,t_finger";
+  ForEachCounter(RunCounters{}, [&](const char* name, std::uint64_t) { *csv_ << ',' << name; });
   for (const FingerInfo& f : info_) {
     const std::string p = "f" + std::to_string(f.id) + "_";
     *csv_ << ',' << p << "mode," << p << "x," << p << "y," << p << "contact," << p << "bx," << p
-          << "by," << p << "cx," << p << "cy";
+          << "by," << p << "cx," << p << "cy," << p << "limit";
   }
   *csv_ << '\n';
 }
@@ -108,20 +109,7 @@ void RunRecorder::Record(const StepSample& s) {
   if (touching > 0 && first_contact_ < 0.0) first_contact_ = t;
   if (grasp_ < 0.0 && !world.object_supported && touching >= 2) grasp_ = t;
 
-  // Contact breaks and regrasps (after the grasp).
-  for (const WorldFingerReport& f : world.fingers) {
-    FingerInfo* info = Info(f.id);
-    if (info == nullptr) continue;
-    if (grasp_ >= 0.0) {
-      if (info->was_in_contact && !f.in_contact) {
-        ++breaks_;
-        info->has_broken = true;
-      } else if (!info->was_in_contact && f.in_contact && info->has_broken) {
-        ++regrasps_;
-      }
-    }
-    info->was_in_contact = f.in_contact;
-  }
+  counters_ = world.counters;  // contact breaks and regrasps after the grasp among them
 
   // Tracking after settling; drop detection after the grasp.
   const double err[3] = {r.x - o.x, r.y - o.y, WrapAngle(r.theta - o.theta)};
@@ -166,6 +154,7 @@ void RunRecorder::Record(const StepSample& s) {
                 c_m, force_err, contact_err, touching, world.object_supported ? 1 : 0,
                 s.times.world, s.times.planner, s.times.coordinator, s.times.finger);
   *csv_ << buf;
+  ForEachCounter(counters_, [&](const char*, std::uint64_t v) { *csv_ << ',' << v; });
   for (const FingerInfo& f : info_) {
     const msg::FingerState* st = FindId(s.fingers, f.id);
     const msg::FingerCommand* cmd = FindId(s.commands, f.id);
@@ -174,13 +163,13 @@ void RunRecorder::Record(const StepSample& s) {
       if (c.id == f.id) wr = &c;
     }
     if (st == nullptr || wr == nullptr) {
-      *csv_ << ",nan,nan,nan,nan,nan,nan,nan,nan";
+      *csv_ << ",nan,nan,nan,nan,nan,nan,nan,nan,nan";
       continue;
     }
-    std::snprintf(buf, sizeof(buf), ",%s,%.7g,%.7g,%d,%.6g,%.6g,%.6g,%.6g",
+    std::snprintf(buf, sizeof(buf), ",%s,%.7g,%.7g,%d,%.6g,%.6g,%.6g,%.6g,%d",
                   cmd != nullptr ? ModeName(cmd->mode) : "0", st->position[0], st->position[1],
                   wr->in_contact ? 1 : 0, wr->actuator_force[0], wr->actuator_force[1],
-                  wr->contact_force[0], wr->contact_force[1]);
+                  wr->contact_force[0], wr->contact_force[1], wr->at_limit ? 1 : 0);
     *csv_ << buf;
   }
   *csv_ << '\n';
@@ -193,8 +182,9 @@ RunSummary RunRecorder::Summarize(std::uint64_t rejected) const {
   s.force_sum_error = MakeStats(force_err_);
   s.contact_force_error = MakeStats(contact_err_);
   for (int i = 0; i < 3; ++i) s.tracking_error[i] = MakeStats(track_[i]);
-  s.contact_breaks = breaks_;
-  s.regrasps = regrasps_;
+  s.counters = counters_;
+  s.contact_breaks = static_cast<int>(counters_.contact_breaks);
+  s.regrasps = static_cast<int>(counters_.regrasps);
   s.first_contact_time = first_contact_;
   s.grasp_time = grasp_;
   s.dropped = dropped_ || grasp_ < 0.0;
@@ -233,6 +223,9 @@ std::string FormatSummary(const RunSummary& s) {
   os << "  first contact " << s.first_contact_time << " s, grasp " << s.grasp_time << " s, breaks "
      << s.contact_breaks << ", regrasps " << s.regrasps << ", dropped "
      << (s.dropped ? "YES" : "no") << "\n"
+     << "  counters:";
+  ForEachCounter(s.counters, [&](const char* name, std::uint64_t v) { os << ' ' << name << ' ' << v; });
+  os << "\n"
      << "  mean angular velocity " << s.mean_angular_velocity << " rad/s (reference "
      << s.mean_reference_angular_velocity << "), turns " << s.turns << ", centre deviation "
      << 1e3 * s.centre_deviation << " mm\n";
@@ -249,9 +242,7 @@ std::string FormatSummary(const RunSummary& s) {
   t("coordinator", s.time_coordinator);
   t("fingers", s.time_finger);
   t("loop", s.time_loop);
-  os << "  reference pauses " << s.reference_pauses << " (" << s.paused_time << " s paused)\n"
-     << "  world limits: torque clips " << s.limits.torque_clips << ", reach stops "
-     << s.limits.reach_stops << ", contact overruns " << s.limits.contact_overruns << "\n";
+  os << "  reference pauses " << s.reference_pauses << " (" << s.paused_time << " s paused)\n";
   os << "  rejected inputs " << s.rejected << "\n";
   return os.str();
 }
@@ -291,10 +282,10 @@ std::string SummaryJson(const RunSummary& s) {
       .Field("rejected", s.rejected)
       .Field("reference_pauses", s.reference_pauses)
       .Field("paused_time", s.paused_time)
-      .Field("torque_clips", s.limits.torque_clips)
-      .Field("reach_stops", s.limits.reach_stops)
-      .Field("contact_overruns", s.limits.contact_overruns)
-      .EndObject();
+      .Key("counters")
+      .BeginObject();
+  ForEachCounter(s.counters, [&](const char* name, std::uint64_t v) { j.Field(name, v); });
+  j.EndObject().EndObject();
   return j.str();
 }
 

@@ -1,7 +1,9 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdint>
 
 #include "palm/hand/descriptor.h"
 #include "palm/hand/scenario.h"
@@ -28,6 +30,15 @@ struct WorldStage::Impl {
   std::array<bool, sim::kMaxFingers> applied{};  // by index into world.fingers()
   WorldReport report;
   std::uint64_t rejected = 0;
+  // Contact breaks and regrasps after the grasp.
+  struct Track {
+    std::uint32_t id;
+    bool was_in_contact;
+    bool has_broken;
+  };
+  std::vector<Track> tracks;
+  bool grasped = false;
+  std::uint64_t breaks = 0, regrasps = 0;
 };
 
 WorldStage::WorldStage(const Scenario& scenario) : impl_(std::make_unique<Impl>(scenario)) {}
@@ -86,8 +97,25 @@ void WorldStage::Step() {
     r.actuator_force = {states[i].applied_force.x(), states[i].applied_force.y()};
     r.contact_force = {states[i].contact_force.x(), states[i].contact_force.y()};
     r.in_contact = states[i].in_contact;
+    r.at_limit = states[i].at_limit;
     contacts += states[i].in_contact ? 1 : 0;
   }
+  if (!m.grasped && !m.supported && contacts >= 2) m.grasped = true;
+  for (const WorldFingerReport& r : m.report.fingers) {
+    auto it = std::find_if(m.tracks.begin(), m.tracks.end(),
+                           [&](const Impl::Track& t) { return t.id == r.id; });
+    if (it == m.tracks.end()) it = m.tracks.insert(m.tracks.end(), {r.id, false, false});
+    if (m.grasped) {
+      if (it->was_in_contact && !r.in_contact) {
+        ++m.breaks;
+        it->has_broken = true;
+      } else if (!it->was_in_contact && r.in_contact && it->has_broken) {
+        ++m.regrasps;
+      }
+    }
+    it->was_in_contact = r.in_contact;
+  }
+  m.report.counters = limits();
   if (m.supported &&
       (contacts >= m.support.until_contacts || m.world.time() >= m.support.max_time)) {
     m.supported = false;
@@ -110,6 +138,12 @@ msg::ObjectState WorldStage::Object() const {
   s.vx = o.velocity.x();
   s.vy = o.velocity.y();
   s.omega = o.velocity.z();
+  // Every counter has its field (a counter without one does not compile); saturated, not wrapped.
+  const Limits c = limits();
+#define PALM_COPY_COUNTER(name) \
+  s.name = static_cast<std::uint32_t>(std::min<std::uint64_t>(c.name, UINT32_MAX));
+  PALM_RUN_COUNTERS(PALM_COPY_COUNTER)
+#undef PALM_COPY_COUNTER
   return s;
 }
 
@@ -151,7 +185,17 @@ std::uint64_t WorldStage::rejected() const {
 
 WorldStage::Limits WorldStage::limits() const {
   const sim::World::Limits& l = impl_->world.limits();
-  return {l.torque_clips, l.reach_stops, l.contact_overruns};
+  Limits c;
+  c.contact_breaks = impl_->breaks;
+  c.regrasps = impl_->regrasps;
+  c.torque_clips = l.torque_clips;
+  c.reach_stops = l.reach_stops;
+  c.contact_overruns = l.contact_overruns;
+  c.limit_contacts = l.limit_contacts;
+  c.limit_slips = l.limit_slips;
+  c.limit_breaks = l.limit_breaks;
+  c.speed_clips = l.speed_clips;
+  return c;
 }
 
 }  // namespace palm::hand

@@ -117,8 +117,8 @@ class EveryScenario : public ::testing::TestWithParam<std::string> {};
 // its reach and never carries one in contact past it.
 TEST_P(EveryScenario, NoFingerReachesItsReach) {
   const RunSummary s = RunScenario(GetParam());
-  EXPECT_EQ(s.limits.contact_overruns, 0u);
-  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_EQ(s.counters.contact_overruns, 0u);
+  EXPECT_EQ(s.counters.reach_stops, 0u);
   EXPECT_FALSE(s.dropped);
   EXPECT_EQ(s.rejected, 0u);
 }
@@ -186,8 +186,8 @@ TEST(ReachTest, DemoWithAFingerLeavingAndNoneJoiningHoldsThePausedReference) {
   const Scenario sc = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/demo_rotation.yaml");
   const RunSummary s = RunRecorded(sc, &trace);
   EXPECT_FALSE(s.dropped);
-  EXPECT_EQ(s.limits.contact_overruns, 0u);
-  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_EQ(s.counters.contact_overruns, 0u);
+  EXPECT_EQ(s.counters.reach_stops, 0u);
   EXPECT_GE(s.reference_pauses, 1u);
   EXPECT_GT(s.paused_time, 0.5);
   EXPECT_LT(s.centre_deviation, 0.01);
@@ -210,8 +210,8 @@ TEST(ReachTest, AFingerJoiningResumesThePausedReference) {
   ReferenceTrace trace;
   const RunSummary s = RunRecorded(sc, &trace);
   EXPECT_FALSE(s.dropped);
-  EXPECT_EQ(s.limits.contact_overruns, 0u);
-  EXPECT_EQ(s.limits.reach_stops, 0u);
+  EXPECT_EQ(s.counters.contact_overruns, 0u);
+  EXPECT_EQ(s.counters.reach_stops, 0u);
   EXPECT_GE(s.reference_pauses, 1u);
   // Paused before the join (the reference stood still for a while), turning after it.
   EXPECT_LT(trace.ThetaAt(5.5) - trace.ThetaAt(5.0), 1e-9);

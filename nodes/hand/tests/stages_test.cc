@@ -2,8 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "palm/hand/descriptor.h"
 #include "palm/hand/hand_loop.h"
@@ -131,6 +135,70 @@ TEST(StagesTest, InProcessRunIsDeterministic) {
   };
   EXPECT_EQ(strip(a.str()), strip(b.str()));
   EXPECT_GT(a.str().size(), 1000u);
+}
+
+// The run's counters reach every report with the same values: the summary, its JSON object
+// "counters", the last CSV row's counter columns and the world's ObjectState.
+TEST(StagesTest, CountersReachTheSummaryTheJsonTheCsvAndTheObjectState) {
+  const Scenario s = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/exp4_rotation.yaml");
+  std::ostringstream csv;
+  HandLoop loop(s, &csv);
+  loop.Run();
+  const RunSummary summary = loop.Summary();
+  EXPECT_GT(summary.counters.regrasps, 4u);  // a rotation regrasps
+  EXPECT_EQ(summary.counters.regrasps, static_cast<std::uint64_t>(summary.regrasps));
+  EXPECT_EQ(summary.counters.contact_breaks, static_cast<std::uint64_t>(summary.contact_breaks));
+  // The CSV: header names and the last row.
+  std::istringstream in(csv.str());
+  std::string header, line, last;
+  std::getline(in, header);
+  while (std::getline(in, line)) last = line;
+  auto split = [](const std::string& text) {
+    std::vector<std::string> out;
+    std::istringstream cells(text);
+    for (std::string cell; std::getline(cells, cell, ',');) out.push_back(cell);
+    return out;
+  };
+  const std::vector<std::string> names = split(header), values = split(last);
+  ASSERT_EQ(names.size(), values.size());
+  // The JSON: the "counters" object's members.
+  const std::string json = SummaryJson(summary);
+  const std::size_t at = json.find("\"counters\":{");
+  ASSERT_NE(at, std::string::npos) << json;
+  const std::string object = json.substr(at, json.find('}', at) - at);
+  int seen = 0;
+  ForEachCounter(summary.counters, [&](const char* name, std::uint64_t value) {
+    ++seen;
+    const auto column = std::find(names.begin(), names.end(), name);
+    ASSERT_NE(column, names.end()) << name;
+    EXPECT_EQ(std::stoull(values[column - names.begin()]), value) << name;
+    const std::string key = std::string("\"") + name + "\":";
+    const std::size_t k = object.find(key);
+    ASSERT_NE(k, std::string::npos) << name << " not in " << object;
+    EXPECT_EQ(std::stoull(object.substr(k + key.size())), value) << name;
+  });
+  EXPECT_EQ(seen, 9);
+}
+
+TEST(StagesTest, TheWorldsObjectStateCarriesItsCounters) {
+  Scenario s = Small();
+  WorldStage world(s);
+  std::uint32_t id = s.fingers.front().id;
+  FingerStage finger(s, id);
+  ASSERT_TRUE(world.AddFinger(finger.Descriptor()));
+  msg::FingerActuation absurd;
+  absurd.finger_id = id;
+  absurd.torque = {50.0, -50.0};  // beyond the 1 N m limits: clipped every step
+  for (int k = 0; k < 20; ++k) {
+    ASSERT_TRUE(world.Apply(absurd));
+    world.Step();
+  }
+  const msg::ObjectState o = world.Object();
+  EXPECT_EQ(o.torque_clips, 20u);
+  EXPECT_EQ(o.torque_clips, world.limits().torque_clips);
+  EXPECT_EQ(o.reach_stops, world.limits().reach_stops);
+  EXPECT_EQ(o.speed_clips, world.limits().speed_clips);
+  EXPECT_EQ(world.Report().counters, world.limits());
 }
 
 }  // namespace

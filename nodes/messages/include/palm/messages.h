@@ -43,7 +43,11 @@ enum class FingerMode : std::uint32_t {
 // Field lists: F(type, name). Key fields come first and are listed again in the PALM_KEYS_* lists.
 #define PALM_FIELDS_ObjectState(F)                                                              \
   F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \
-      F(double, vx) F(double, vy) F(double, omega)
+      F(double, vx) F(double, vy) F(double, omega) F(std::uint32_t, torque_clips)              \
+          F(std::uint32_t, reach_stops) F(std::uint32_t, contact_overruns)                     \
+              F(std::uint32_t, limit_contacts) F(std::uint32_t, limit_slips)                   \
+                  F(std::uint32_t, limit_breaks) F(std::uint32_t, speed_clips)                 \
+                      F(std::uint32_t, contact_breaks) F(std::uint32_t, regrasps)
 
 #define PALM_FIELDS_ObjectReference(F)                                                          \
   F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \

@@ -137,6 +137,7 @@ struct FingerState {
   Eigen::Vector2d applied_torques{0, 0};  ///< [N·m] clipped torques (zero in force mode).
   bool in_contact = false;     ///< Touching the object with a compressive (or zero) force.
   bool slipping = false;       ///< In contact and sliding (finite friction only).
+  bool at_limit = false;       ///< In contact and held at its linkage's limit in the last step.
   double contact_angle = 0.0;  ///< [rad] θ_i: contact location angle on the object (body).
   Eigen::Vector2d contact_point{0, 0};   ///< [m] contact point on the boundary, world frame.
   Eigen::Vector2d contact_normal{0, 0};  ///< Outward unit normal at the contact, world frame.
@@ -205,6 +206,10 @@ class World {
     std::uint64_t torque_clips = 0;  ///< torque commands beyond a joint's limit (clipped to it)
     std::uint64_t reach_stops = 0;   ///< steps an endpoint was stopped at its linkage's reach
     std::uint64_t contact_overruns = 0;  ///< steps a finger in contact was carried past its reach
+    std::uint64_t limit_contacts = 0;  ///< steps a finger in contact was held at its limit
+    std::uint64_t limit_slips = 0;     ///< steps such a contact slid along the object's surface
+    std::uint64_t limit_breaks = 0;    ///< contacts that broke while their finger was at its limit
+    std::uint64_t speed_clips = 0;     ///< steps an endpoint was held to its joints' speed limit
   };
   /// With WorldConfig::reach_stops, the endpoint of a free finger cannot leave its linkage's reach
   /// or joint ranges: a step that would carry it out stops it at the last reachable point on its

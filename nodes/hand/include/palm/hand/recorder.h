@@ -15,8 +15,10 @@
 //   force_err, contact_force_err,   |(fx,fy) - sum|, |(fx,fy) - contact sum| [N]
 //   contacts, supported,
 //   t_world, t_planner, t_coordinator, t_finger [s]  (finger: summed over fingers)
+//   one column per counter of PALM_RUN_COUNTERS (stages.h), named as the counter, counted from
+//   the start of the run up to and including this step (torque_clips, ..., regrasps),
 //   and per finger id i: f<i>_mode, f<i>_x, f<i>_y, f<i>_contact, f<i>_bx, f<i>_by (actuator
-//   force), f<i>_cx, f<i>_cy (contact force on the object).
+//   force), f<i>_cx, f<i>_cy (contact force on the object), f<i>_limit (1: a limit contact).
 
 #include <cstdint>
 #include <iosfwd>
@@ -72,6 +74,7 @@ struct RunSummary {
   Stats tracking_error[3];             // [m, m, rad] |ref - actual| per axis after settling
   int contact_breaks = 0;              // contact -> no contact transitions after the grasp
   int regrasps = 0;                    // contact onsets of fingers that had broken contact
+  RunCounters counters;                // over the run (stages.h; breaks and regrasps as above)
   double first_contact_time = -1.0;    // [s]
   double grasp_time = -1.0;            // [s] support released / object held by fingers
   bool dropped = false;                // position error beyond drop_distance after the grasp
@@ -85,8 +88,6 @@ struct RunSummary {
   // the time paused [s] (the planner follows within reference.pause_ramp_time).
   std::uint64_t reference_pauses = 0;
   double paused_time = 0.0;
-  // What the world kept physical (WorldStage::limits()), when the caller sets it.
-  WorldStage::Limits limits;
 };
 
 class RunRecorder {
@@ -102,8 +103,6 @@ class RunRecorder {
   struct FingerInfo {
     std::uint32_t id;
     double weight;  // m_i g [N]
-    bool was_in_contact = false;
-    bool has_broken = false;
   };
   FingerInfo* Info(std::uint32_t id);
 
@@ -112,7 +111,7 @@ class RunRecorder {
   std::vector<FingerInfo> info_;
   std::vector<double> force_err_, contact_err_, track_[3];
   std::vector<double> t_world_, t_planner_, t_coordinator_, t_finger_, t_loop_;
-  int breaks_ = 0, regrasps_ = 0;
+  RunCounters counters_;
   double first_contact_ = -1.0, grasp_ = -1.0;
   bool dropped_ = false;
   double settle_theta_ = 0.0, settle_ref_theta_ = 0.0, settle_t_ = -1.0;

@@ -30,15 +30,50 @@ struct Scenario;  // palm/hand/scenario.h
 
 /// What the world integrated in its last Step(), for recorders and measures only (never an input
 /// of another stage): per live finger, the actuator force and the contact force it really applied.
+/// The counters of a run, one list for every report of it: palm_run's and palm_world's JSON
+/// summary (object "counters"), their text summary, the CSV recording (one column each, counted
+/// since the start of the run), the world's ObjectState samples (so the MCAP recording and
+/// palm_monitor carry them) and palm_plot.py. A counter added here appears in all of them.
+///   torque_clips      torque commands beyond a joint's limit, clipped to it
+///   reach_stops       steps a free endpoint was stopped at its linkage's reach or joint ranges
+///   contact_overruns  steps a finger in contact ended past its reach (0: such a finger is held)
+///   limit_contacts    steps a finger in contact was held at its limit (its force bounded)
+///   limit_slips       steps such a contact slid along the object's surface
+///   limit_breaks      contacts that broke while their finger was at its limit
+///   speed_clips       steps an endpoint was held to its joints' speed limit
+///   contact_breaks    contact -> no contact transitions after the grasp
+///   regrasps          contact onsets of fingers that had broken contact after the grasp
+/// (sim::World::Limits documents the world's counters.)
+#define PALM_RUN_COUNTERS(F)                                                                   \
+  F(torque_clips) F(reach_stops) F(contact_overruns) F(limit_contacts) F(limit_slips)          \
+      F(limit_breaks) F(speed_clips) F(contact_breaks) F(regrasps)
+
+struct RunCounters {
+#define PALM_DECLARE_COUNTER(name) std::uint64_t name = 0;
+  PALM_RUN_COUNTERS(PALM_DECLARE_COUNTER)
+#undef PALM_DECLARE_COUNTER
+  bool operator==(const RunCounters&) const = default;
+};
+
+/// Calls f(name, value) for every counter, in the order of PALM_RUN_COUNTERS.
+template <class F>
+void ForEachCounter(const RunCounters& c, F&& f) {
+#define PALM_VISIT_COUNTER(name) f(#name, c.name);
+  PALM_RUN_COUNTERS(PALM_VISIT_COUNTER)
+#undef PALM_VISIT_COUNTER
+}
+
 struct WorldFingerReport {
   std::uint32_t id = 0;
   msg::Vec2 actuator_force{};  // [N] b_i, world frame (from the clipped joint torques)
   msg::Vec2 contact_force{};   // [N] f_i on the object, world frame
   bool in_contact = false;
+  bool at_limit = false;  // in contact and held at its linkage's limit (a limit contact)
 };
 struct WorldReport {
   std::uint64_t step = 0;                  // the step just integrated
   bool object_supported = false;           // the object was still held by its support
+  RunCounters counters;                    // since the world's start, up to this step
   std::vector<WorldFingerReport> fingers;  // ascending id
 };
 
@@ -142,14 +177,10 @@ class WorldStage {
   /// at its max_time).
   bool object_supported() const;
   std::uint64_t rejected() const;
-  /// What the world kept physical (sim::World::limits()): torque commands clipped to the joints'
-  /// limits, steps a free endpoint was stopped at its linkage's reach, and steps a finger in
-  /// contact was carried past it by the object.
-  struct Limits {
-    std::uint64_t torque_clips = 0;
-    std::uint64_t reach_stops = 0;
-    std::uint64_t contact_overruns = 0;
-  };
+  /// What the world kept physical (sim::World::limits()), and the contact breaks and regrasps
+  /// after the grasp (the grasp: the object free of its support and touched by two fingers),
+  /// since its start.
+  using Limits = RunCounters;
   Limits limits() const;
 
  private:
