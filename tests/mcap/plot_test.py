@@ -5,8 +5,13 @@ A lockstep run (hold_4f, 4 fingers, 1 s = 200 steps) recorded both ways (`palm_l
 run.mcap --record run.csv`). palm_plot's two loaders give, for every step of the CSV, the same
 series: the object pose to the last bit, the reference and the wrench, each finger's endpoint and
 commanded mode to the CSV's printed precision (7 digits); the contact flags agree on nearly every
-step (the CSV's are the world's after its integration, the MCAP's the fingers' before). The three
-figures are drawn from each file.
+step (the CSV's are the world's after its integration, the MCAP's the fingers' before); the forces
+figure's series are the same quantities from both: the world's contact-force sums and the world's
+counters to the CSV's precision, the actuator sums less the fingers' weight within 0.1 mN on half
+and 1 mN on 90 % of the steps and 20 mN on all (the MCAP's b_i are the fingers' own, from the same
+torques at the next step's joint angles: they differ where the joints move fast, at a
+touch-down). Paths are drawn per finger and broken where a finger has no sample of the next step.
+The three figures are drawn from each file.
 
   plot_test.py BUILD_DIR SOURCE_DIR
 Exit 77 (skipped) without python3-zstandard (deploy/install-deps.sh).
@@ -68,6 +73,33 @@ def main():
             a, b = c[k][ci], m[k][mi]
             ok = np.isclose(a, b, rtol=1e-6, atol=1e-9) | (np.isnan(a) & np.isnan(b))
             expect(ok.all(), f"{k}: {int((~ok).sum())} of {len(ok)} steps differ beyond the CSV's 7 digits")
+        # The forces figure's series: the same quantities from both (the last step has no next
+        # step in the MCAP).
+        last = ci[:-1], mi[:-1]
+        for k in ("contact_fx", "contact_fy", "contact_force_err"):  # the world's, printed to 6-7 digits
+            a, b = c[k][last[0]], m[k][last[1]]
+            ok = np.isclose(a, b, rtol=1e-5, atol=1e-5)
+            expect(ok.all(), f"{k}: {int((~ok).sum())} of {len(ok)} steps differ beyond the CSV's digits")
+        for k in ("sum_fx", "sum_fy", "force_err"):  # b_i at the next step's joint angles
+            d = np.abs(c[k][last[0]] - m[k][last[1]])
+            print(f"plot_test: {k}: |CSV - MCAP| median {np.median(d):.2g} N, p90 {np.quantile(d, 0.9):.2g} N, "
+                  f"max {d.max():.2g} N", flush=True)
+            expect(np.median(d) < 1e-4 and np.quantile(d, 0.9) < 1e-3 and d.max() < 0.02,
+                   f"{k}: |CSV - MCAP| p90 {np.quantile(d, 0.9):.3g} N, max {d.max():.3g} N")
+        expect(abs(float(np.mean(c["sum_fy"][last[0]] - m["sum_fy"][last[1]]))) < 1e-3,
+               "sum_fy: the MCAP's carries an offset (the fingers' weight?)")
+        for k in palm_plot.COUNTERS:
+            expect(np.array_equal(c[k][last[0]], m[k][last[1]]), f"counter {k}: differs")
+        # Paths: one line per finger, broken where a step has no sample.
+        steps = np.arange(10, dtype=float)
+        x = np.array([np.nan, 1, 2, 3, np.nan, np.nan, 6, 7, 8, np.nan])
+        runs = palm_plot.segments(steps, x, x)
+        expect([list(r[0]) for r in runs] == [[1, 2, 3], [6, 7, 8]], f"segments: {runs}")
+        gap = np.array([0, 1, 2, 5, 6], dtype=float)
+        runs = palm_plot.segments(gap, gap, gap)
+        expect([list(r[0]) for r in runs] == [[0, 1, 2], [5, 6]], f"segments across a step gap: {runs}")
+        ev = palm_plot.events({"t": steps * 0.005, "f3_x": x}, ["3"])
+        expect([e[1] for e in ev] == ["3 joins", "3 leaves", "3 joins", "3 leaves"], f"events: {ev}")
         for i in fingers_c:
             a, b = c[f"f{i}_contact"][ci], m[f"f{i}_contact"][mi]
             expect((a == b).mean() >= 0.95, f"finger {i}: contact flags agree on {(a == b).mean():.0%} of steps")
@@ -79,8 +111,8 @@ def main():
             for fig in ("forces", "tracking", "paths"):
                 png = f"{prefix}_{fig}.png"
                 expect(os.path.exists(png) and os.path.getsize(png) > 10000, f"{png} missing or empty")
-        print(f"plot_test: {len(pairs)} steps: pose, reference, wrench, endpoints and modes from the MCAP equal the "
-              f"CSV's; figures drawn from both", flush=True)
+        print(f"plot_test: {len(pairs)} steps: pose, reference, wrench, endpoints, modes, forces and counters from "
+              f"the MCAP equal the CSV's; figures drawn from both", flush=True)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     return int(bool(failures))
