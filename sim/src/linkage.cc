@@ -91,6 +91,7 @@ void LinkageParams::Validate() const {
   RequireRange(q4_min, q4_max, "q4_min", "q4_max");
   RequirePositive(tau1_max, "tau1_max", kMaxTorque);
   RequirePositive(tau4_max, "tau4_max", kMaxTorque);
+  RequirePositive(joint_speed_max, "joint_speed_max", kMaxJointSpeed);
   if (!(singularity_tolerance > 0.0 && singularity_tolerance < 1.0)) {
     throw std::invalid_argument("LinkageParams.singularity_tolerance must be in (0, 1), got " +
                                 std::to_string(singularity_tolerance));

@@ -280,7 +280,7 @@ bool World::SolveContacts(Solve kind) {
   for (int pass = 0; pass <= 3 * kMaxFingers; ++pass) {
     int n = 0;
     for (std::size_t i = 0; i < fingers_.size(); ++i) {
-      if (states_[i].in_contact) contact[n++] = static_cast<int>(i);
+      if (states_[i].in_contact && !at_limit_[i]) contact[n++] = static_cast<int>(i);
     }
     if (n == 0) return any;
     any = true;
@@ -299,8 +299,11 @@ bool World::SolveContacts(Solve kind) {
         target[k] = rel;
       } else {
         const Eigen::Vector2d error = s.position - (x_o + rot * f.attachment_body);
+        // The object's free acceleration includes the limit contacts' bounded forces.
         const Eigen::Vector2d free_accel =
-            s.applied_force / f.config.mass + g_finger - g_object + omega * omega * lever[k];
+            s.applied_force / f.config.mass + g_finger - g_object -
+            inv_mo * limit_wrench_.head<2>() - inv_j * limit_wrench_.z() * Perp(lever[k]) +
+            omega * omega * lever[k];
         target[k] = free_accel + (rel + config_.stabilization * error / dt) / dt;
       }
       row[k] = rows;
@@ -432,12 +435,145 @@ void World::Integrate() {
   object_.pose += dt * object_.velocity;
 }
 
+bool World::FlagLimitContacts() {
+  const double dt = config_.time_step;
+  const Eigen::Vector2d g_finger(0.0, config_.gravity_on_fingers ? -config_.gravity : 0.0);
+  const Eigen::Matrix2d rot = Rotation(object_.pose.z());
+  const Eigen::Vector2d x_o = object_.pose.head<2>();
+  bool changed = false;
+  for (std::size_t i = 0; i < fingers_.size(); ++i) {
+    FingerState& s = states_[i];
+    Finger& f = fingers_[i];
+    if (!s.in_contact || at_limit_[i] || !f.reached) continue;
+    // Where this step's no-slip motion takes the endpoint (the arithmetic of Integrate()).
+    const Eigen::Vector2d accel =
+        s.applied_force / f.config.mass + g_finger - solved_[i] / f.config.mass;
+    const Eigen::Vector2d velocity = s.velocity + dt * accel;
+    const Eigen::Vector2d position = s.position + dt * velocity;
+    Eigen::Vector2d q;
+    bool limited = !f.linkage.InverseKinematics(ToBase(f, position), s.joint_angles, &q);
+    if (!limited) {
+      const double step_max = f.config.linkage.joint_speed_max * dt;
+      limited = (q - s.joint_angles).cwiseAbs().maxCoeff() > step_max;
+    }
+    if (!limited) continue;
+    changed = true;
+    // At its limit the finger gives the object only what its actuator force b_i gives through
+    // the contact: the part into the surface, and along it within the friction cone.
+    const Eigen::Vector2d n = rot * shape_.Normal(s.contact_angle);
+    const Eigen::Vector2d t = Perp(n);
+    const double press = -n.dot(s.applied_force);
+    if (!(press > 0.0)) {
+      s.in_contact = false;
+      s.slipping = false;
+      solved_[i].setZero();
+      ++limits_.limit_breaks;
+      continue;
+    }
+    const double mu = f.config.friction;
+    double along = t.dot(s.applied_force);
+    if (std::isfinite(mu)) along = std::clamp(along, -mu * press, mu * press);
+    solved_[i] = -press * n + along * t;
+    at_limit_[i] = true;
+  }
+  limit_wrench_.setZero();
+  for (std::size_t i = 0; i < fingers_.size(); ++i) {
+    if (!at_limit_[i] || !states_[i].in_contact) continue;
+    limit_wrench_.head<2>() += solved_[i];
+    limit_wrench_.z() += Perp(states_[i].position - x_o).dot(solved_[i]);
+  }
+  return changed;
+}
+
+void World::StopAtReach(Finger& f, FingerState& s) {
+  // The step carried the endpoint out of the linkage's reach or joint ranges: a hard stop at the
+  // last reachable point of its path (bisection, a fixed number of halvings).
+  Eigen::Vector2d inside = f.last_reachable;
+  Eigen::Vector2d outside = s.position;
+  Eigen::Vector2d q_inside = s.joint_angles;
+  Eigen::Vector2d q;
+  for (int k = 0; k < 12; ++k) {
+    const Eigen::Vector2d mid = 0.5 * (inside + outside);
+    if (f.linkage.InverseKinematics(ToBase(f, mid), q_inside, &q)) {
+      inside = mid;
+      q_inside = q;
+    } else {
+      outside = mid;
+    }
+  }
+  const Eigen::Vector2d out = s.position - inside;
+  s.position = inside;
+  if (out.norm() > 0.0) {
+    const Eigen::Vector2d n = out.normalized();
+    const double vn = s.velocity.dot(n);
+    if (vn > 0.0) s.velocity -= vn * n;
+  }
+  s.joint_angles = q_inside;
+  s.joints_valid = true;
+}
+
+void World::ClipToJointSpeed(Finger& f, FingerState& s, const Eigen::Vector2d& q_start) {
+  // Joint angles are wrapped from the range's lower bound, so a plain difference is the turn.
+  const Eigen::Vector2d dq = s.joint_angles - q_start;
+  const double step_max = f.config.linkage.joint_speed_max * config_.time_step;
+  const double ratio = dq.cwiseAbs().maxCoeff() / step_max;
+  if (!(ratio > 1.0)) return;
+  // Along the joint-space path, as far as the faster joint can turn in the step.
+  Eigen::Vector2d q = q_start + dq / ratio;
+  LinkagePose pose;
+  if (!f.linkage.ForwardKinematics(q, &pose)) {
+    q = q_start;  // The loop cannot close on the path (not seen with ModBot linkages): stay.
+    if (!f.linkage.ForwardKinematics(q, &pose)) return;
+  }
+  const Eigen::Vector2d position = f.config.base_position + f.base_rotation * pose.endpoint;
+  s.velocity = (position - f.last_reachable) / config_.time_step;
+  s.position = position;
+  s.joint_angles = q;
+  ++limits_.speed_clips;
+}
+
 void World::UpdateContactGeometry() {
   const Eigen::Matrix2d rot = Rotation(object_.pose.z());
   for (std::size_t i = 0; i < fingers_.size(); ++i) {
     FingerState& s = states_[i];
     Finger& f = fingers_[i];
-    if (s.in_contact) {
+    const Eigen::Vector2d q_start = s.joint_angles;
+    // Reach, joint ranges and joint speed.
+    Eigen::Vector2d q;
+    s.joints_valid = f.linkage.InverseKinematics(ToBase(f, s.position), s.joint_angles, &q);
+    if (s.joints_valid) s.joint_angles = q;
+    if (f.reached && config_.reach_stops) {
+      if (!s.joints_valid) {
+        if (!s.in_contact) {
+          ++limits_.reach_stops;
+        } else if (!at_limit_[i]) {
+          ++limits_.contact_overruns;  // FlagLimitContacts() predicted otherwise; stopped all the same
+        }
+        StopAtReach(f, s);
+      }
+      ClipToJointSpeed(f, s, q_start);
+    }
+    // Contact geometry.
+    s.at_limit = s.in_contact && at_limit_[i];
+    if (s.at_limit) {
+      // Held at its limit: the contact slides to the point nearest the stopped endpoint, or
+      // breaks if the object has moved away from it.
+      ++limits_.limit_contacts;
+      const ObjectShape::ClosestPointResult cp =
+          shape_.ClosestPointNear(WorldToBody(s.position), s.contact_angle);
+      if (cp.signed_distance - f.config.radius > config_.contact_tolerance) {
+        s.in_contact = false;
+        s.slipping = false;
+        ++limits_.limit_breaks;
+      } else {
+        if ((shape_.Point(cp.theta) - shape_.Point(s.contact_angle)).norm() > 1e-9) {
+          ++limits_.limit_slips;
+        }
+        s.contact_angle = cp.theta;
+        f.attachment_body = WorldToBody(s.position);
+        s.slipping = true;
+      }
+    } else if (s.in_contact) {
       if (mode_[i] == Mode::kSlip) {
         const ObjectShape::ClosestPointResult cp =
             shape_.ClosestPointNear(WorldToBody(s.position), s.contact_angle);
@@ -445,42 +581,10 @@ void World::UpdateContactGeometry() {
         f.attachment_body = cp.point + f.config.radius * cp.normal;
       }
       s.slipping = mode_[i] == Mode::kSlip;
+    }
+    if (s.in_contact) {
       s.contact_point = BodyToWorld(shape_.Point(s.contact_angle));
       s.contact_normal = rot * shape_.Normal(s.contact_angle);
-    }
-    Eigen::Vector2d q;
-    s.joints_valid = f.linkage.InverseKinematics(ToBase(f, s.position), s.joint_angles, &q);
-    if (!s.joints_valid && f.reached && config_.reach_stops && s.in_contact) {
-      // Carried past its reach by the object it touches (the contact constraint moves it with
-      // the object): not stopped, counted (docs/decisions/0015).
-      ++limits_.contact_overruns;
-    } else if (!s.joints_valid && f.reached && config_.reach_stops) {
-      // The step carried the endpoint out of the linkage's reach or joint ranges: a hard stop
-      // at the last reachable point of its path (bisection, a fixed number of halvings).
-      Eigen::Vector2d inside = f.last_reachable;
-      Eigen::Vector2d outside = s.position;
-      Eigen::Vector2d q_inside = s.joint_angles;
-      for (int k = 0; k < 12; ++k) {
-        const Eigen::Vector2d mid = 0.5 * (inside + outside);
-        if (f.linkage.InverseKinematics(ToBase(f, mid), q_inside, &q)) {
-          inside = mid;
-          q_inside = q;
-        } else {
-          outside = mid;
-        }
-      }
-      const Eigen::Vector2d out = s.position - inside;
-      s.position = inside;
-      if (out.norm() > 0.0) {
-        const Eigen::Vector2d n = out.normalized();
-        const double vn = s.velocity.dot(n);
-        if (vn > 0.0) s.velocity -= vn * n;
-      }
-      s.joint_angles = q_inside;
-      s.joints_valid = true;
-      ++limits_.reach_stops;
-    } else if (s.joints_valid) {
-      s.joint_angles = q;
     }
     if (s.joints_valid) {
       f.reached = true;
@@ -513,7 +617,15 @@ void World::Step() {
   }
   // Onset impulse (over all contacts, so the impact is shared consistently), then forces.
   if (DetectContacts()) SolveContacts(Solve::kImpulse);
+  at_limit_.fill(false);
+  limit_wrench_.setZero();
   SolveContacts(Solve::kForce);
+  // Contacts whose no-slip motion would pass their finger's limit leave the constraint with a
+  // bounded force (each round removes at least one; the others are solved again without it).
+  for (int round = 0; config_.reach_stops && round < kMaxFingers; ++round) {
+    if (!FlagLimitContacts()) break;
+    SolveContacts(Solve::kForce);
+  }
   Integrate();
   UpdateContactGeometry();
   ++step_count_;

@@ -18,15 +18,20 @@ TEST(WorldAllocationTest, StepWithEightFingersInContactAllocatesNothing) {
   world.AddFinger(20, free_finger);
   ASSERT_TRUE(world.SetEndpointForce(20, {0.0, -1.0}));
   for (int i = 0; i < 5; ++i) world.Step();
+  // With friction 1 the contacts slide, and after about 90 steps reach their linkages' limits
+  // (limit contacts, some of which break): that path allocates nothing either.
   const long before = palm::bench::Allocations();
+  int in_contact = 0;
   for (int i = 0; i < 200; ++i) {
     testing::ApplyGraspForces(world, 3.0, /*via_torques=*/true);
     world.Step();
+    if (i == 80) {
+      for (const FingerState& f : world.fingers()) in_contact += f.in_contact ? 1 : 0;
+    }
   }
   EXPECT_EQ(palm::bench::Allocations() - before, 0);
-  int in_contact = 0;
-  for (const FingerState& f : world.fingers()) in_contact += f.in_contact ? 1 : 0;
   EXPECT_EQ(in_contact, 8);
+  EXPECT_GT(world.limits().limit_contacts, 0u);
 }
 
 TEST(WorldAllocationTest, CounterWorks) {

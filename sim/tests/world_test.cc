@@ -4,7 +4,9 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <cstring>
 #include <numbers>
 #include <stdexcept>
@@ -392,6 +394,171 @@ TEST(WorldTest, RejectsBadConfigurationsWithTheFieldName) {
             std::string::npos);
 }
 
+
+// A finger in contact with an object that a drive turns at 3 rad/s (the object's state is set
+// before every step): the no-slip contact carries the endpoint to its linkage's limit, where it
+// stops; the contact then yields and the object feels only the finger's actuator force.
+struct DrivenContact {
+  World::Limits limits;
+  int limit_steps = 0, slips = 0, breaks = 0, max_force_excess_steps = 0;
+  int unreachable_steps = 0, too_fast_steps = 0, object_mismatch_steps = 0;
+  Eigen::Vector2d first_limit_position{0, 0};
+  double farthest_after_limit = 0.0;  // [m] from first_limit_position
+};
+
+DrivenContact RunDrivenContact(double friction, const Eigen::Vector2d& press) {
+  World world(ZeroGravity());
+  // The contact point on the disc's left side is the workspace centre; the object turns
+  // counter-clockwise, so it carries the endpoint downwards until the linkage's limit.
+  FingerConfig f = PlaceFingerBase(FingerConfig{}, {-0.055, 0.0}, 0.0);
+  f.friction = friction;
+  world.AddFinger(1, f);
+  const Linkage& linkage = world.linkage(1);
+  const double dt = world.config().time_step;
+  const double step_max = f.linkage.joint_speed_max * dt;
+  const double omega = 3.0;
+  DrivenContact out;
+  bool seen_limit = false;
+  double theta = 0.0;
+  for (int k = 0; k < 400; ++k) {
+    world.SetObjectState({{0.0, 0.0, theta}, {0.0, 0.0, omega}});
+    EXPECT_TRUE(world.SetEndpointForce(1, press));
+    const FingerState before = world.finger(1);
+    world.Step();
+    theta += omega * dt;
+    const FingerState& s = world.finger(1);
+    // Always reachable, never faster than the joints turn.
+    Eigen::Vector2d q;
+    const Eigen::Vector2d local = s.position - f.base_position;
+    const Eigen::Vector2d in_base = Eigen::Rotation2Dd(-f.base_angle) * local;
+    if (!linkage.InverseKinematics(in_base, s.joint_angles, &q)) ++out.unreachable_steps;
+    if ((s.joint_angles - before.joint_angles).cwiseAbs().maxCoeff() > step_max * (1 + 1e-12)) {
+      ++out.too_fast_steps;
+    }
+    // The object felt exactly the contact force (nothing else acts on it: zero gravity).
+    const Eigen::Vector3d dv = world.object().velocity - Eigen::Vector3d(0.0, 0.0, omega);
+    const double arm =
+        Eigen::Vector2d(-before.position.y(), before.position.x()).dot(s.contact_force);
+    const Eigen::Vector3d expect(dt * s.contact_force.x() / 0.5, dt * s.contact_force.y() / 0.5,
+                                 dt * arm / 6.25e-4);
+    // (Not at an onset, whose impulse matches the velocities first.)
+    if (before.in_contact && (dv - expect).norm() > 1e-12) ++out.object_mismatch_steps;
+    if (!s.at_limit) continue;
+    ++out.limit_steps;
+    if (!seen_limit) {
+      seen_limit = true;
+      out.first_limit_position = s.position;
+    }
+    out.farthest_after_limit =
+        std::max(out.farthest_after_limit, (s.position - out.first_limit_position).norm());
+    // At most what the actuator gives: |f| <= |b|, and within the friction cone.
+    if (s.contact_force.norm() > s.applied_force.norm() * (1 + 1e-12)) {
+      ++out.max_force_excess_steps;
+    }
+    if (!s.in_contact) {
+      ++out.breaks;
+    } else if ((world.object_shape().Point(s.contact_angle) -
+                world.object_shape().Point(before.contact_angle))
+                   .norm() > 1e-9) {
+      ++out.slips;
+    }
+  }
+  out.limits = world.limits();
+  return out;
+}
+
+TEST(WorldTest, AFingerCarriedToItsLimitStopsThereAndGivesOnlyItsActuatorForce) {
+  // Pressing into the surface with 0.5 N: infinite friction passes all of it on, no more.
+  const DrivenContact r = RunDrivenContact(std::numeric_limits<double>::infinity(), {0.5, 0.0});
+  EXPECT_EQ(r.unreachable_steps, 0);
+  EXPECT_EQ(r.too_fast_steps, 0);
+  EXPECT_EQ(r.object_mismatch_steps, 0);
+  EXPECT_EQ(r.max_force_excess_steps, 0);
+  EXPECT_GT(r.limit_steps, 50);
+  // Held at the limit: the endpoint stays where it stopped (within the stop's bisection).
+  EXPECT_LT(r.farthest_after_limit, 0.002);
+  // The counters are exactly what the steps show.
+  EXPECT_EQ(r.limits.limit_contacts, static_cast<std::uint64_t>(r.limit_steps));
+  EXPECT_EQ(r.limits.limit_slips, static_cast<std::uint64_t>(r.slips));
+  EXPECT_EQ(r.limits.limit_breaks, static_cast<std::uint64_t>(r.breaks));
+  EXPECT_GT(r.slips, 0);
+  EXPECT_EQ(r.limits.contact_overruns, 0u);
+}
+
+TEST(WorldTest, AtItsLimitAFrictionContactGivesAtMostMuTimesItsPress) {
+  // Pressing 0.5 N into the surface and 0.3 N along it with mu = 0.2: the object feels the press
+  // and at most 0.1 N along the surface.
+  const DrivenContact r = RunDrivenContact(0.2, {0.5, 0.3});
+  EXPECT_EQ(r.unreachable_steps, 0);
+  EXPECT_EQ(r.too_fast_steps, 0);
+  EXPECT_EQ(r.object_mismatch_steps, 0);
+  EXPECT_EQ(r.max_force_excess_steps, 0);
+  EXPECT_EQ(r.limits.limit_contacts, static_cast<std::uint64_t>(r.limit_steps));
+  EXPECT_EQ(r.limits.limit_breaks, static_cast<std::uint64_t>(r.breaks));
+  EXPECT_EQ(r.limits.contact_overruns, 0u);
+}
+
+TEST(WorldTest, AtItsLimitTheContactForceIsTheActuatorsPartIntoTheSurface) {
+  // One step with known numbers: the finger at its limit pushes (0.5, -0.3) N at the disc's left
+  // side; with mu = 0.2 the object feels the push's part into the surface and at most 0.2 times
+  // that along it, exactly.
+  World world(ZeroGravity());
+  FingerConfig f = PlaceFingerBase(FingerConfig{}, {-0.055, 0.0}, 0.0);
+  f.friction = 0.2;
+  world.AddFinger(1, f);
+  // Turn until the contact (pressed straight in: inside the cone, it sticks) is at its limit,
+  // then check the step's force with the tangential push.
+  double theta = 0.0;
+  for (int k = 0; k < 400 && !world.finger(1).at_limit; ++k) {
+    world.SetObjectState({{0.0, 0.0, theta}, {0.0, 0.0, 3.0}});
+    const Eigen::Vector2d n =
+        Eigen::Rotation2Dd(theta) * world.object_shape().Normal(world.finger(1).contact_angle);
+    EXPECT_TRUE(world.SetEndpointForce(1, -0.5 * n));
+    world.Step();
+    theta += 3.0 * world.config().time_step;
+  }
+  ASSERT_TRUE(world.finger(1).at_limit);
+  ASSERT_TRUE(world.finger(1).in_contact);
+  world.SetObjectState({{0.0, 0.0, theta}, {0.0, 0.0, 3.0}});
+  EXPECT_TRUE(world.SetEndpointForce(1, {0.5, -0.3}));
+  const FingerState before = world.finger(1);
+  world.Step();
+  const FingerState& s = world.finger(1);
+  ASSERT_TRUE(s.at_limit);
+  const Eigen::Vector2d n = Eigen::Rotation2Dd(theta) *
+                            world.object_shape().Normal(before.contact_angle);
+  const Eigen::Vector2d t(-n.y(), n.x());
+  const double press = -n.dot(Eigen::Vector2d(0.5, -0.3));
+  const double along = std::clamp(t.dot(Eigen::Vector2d(0.5, -0.3)), -0.2 * press, 0.2 * press);
+  EXPECT_NEAR((s.contact_force - (-press * n + along * t)).norm(), 0.0, 1e-15);
+  EXPECT_LE(std::abs(s.contact_force.dot(t)), 0.2 * press + 1e-15);
+}
+
+TEST(WorldTest, NoEndpointMovesFasterThanItsJointsTurn) {
+  // A free finger pushed with 50 N (a slow joint: 2 rad/s): every step turns each joint by at
+  // most 2 rad/s x 5 ms, and each step held to that is counted.
+  World world(ZeroGravity());
+  FingerConfig f = PlaceFingerBase(FingerConfig{}, {0.3, 0.0}, 0.0);
+  f.linkage.joint_speed_max = 2.0;
+  world.AddFinger(1, f);
+  const double step_max = 2.0 * world.config().time_step;
+  std::uint64_t at_the_limit = 0;
+  double fastest = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Vector2d push = (k / 50) % 2 == 0 ? Eigen::Vector2d(50.0, 20.0)
+                                                   : Eigen::Vector2d(-50.0, -20.0);
+    EXPECT_TRUE(world.SetEndpointForce(1, push));
+    const Eigen::Vector2d q0 = world.finger(1).joint_angles;
+    world.Step();
+    ASSERT_TRUE(world.finger(1).joints_valid);
+    const double turn = (world.finger(1).joint_angles - q0).cwiseAbs().maxCoeff();
+    fastest = std::max(fastest, turn);
+    if (std::abs(turn - step_max) < 1e-12) ++at_the_limit;
+  }
+  EXPECT_LE(fastest, step_max * (1 + 1e-12));
+  EXPECT_GT(at_the_limit, 10u);
+  EXPECT_EQ(world.limits().speed_clips, at_the_limit);
+}
 }  // namespace
 // An outside writer commanding absurd torques: they are clipped and counted, and the endpoint is
 // stopped at its linkage's reach instead of being flung away with frozen joints.

@@ -34,6 +34,8 @@ void ExpectHeldWithAccurateForces(const RunSummary& s) {
   EXPECT_GT(s.force_sum_error.count, 100u);
   EXPECT_LT(s.force_sum_error.p99, kForceSumP99);
   EXPECT_EQ(s.rejected, 0u);
+  // The world never lets a finger in contact past its reach (sim::World::limits()).
+  EXPECT_EQ(s.counters.contact_overruns, 0u);
 }
 
 TEST(ExperimentsTest, Exp1GrabsFromRandomStartsAndTracksASinusoidalAngle) {

@@ -19,10 +19,11 @@ namespace palm::sim {
 ///     directed line E1→E4 chosen by `assembly_branch` (+1: left, -1: right);
 ///   - the end effector extends link 2 beyond P by `extension`: X = E1 + (l2+extension)/l2·(P-E1).
 /// The defaults form a parallelogram (l1 = l3, l2 = l4), so X = l1·u(q1) + (l2+extension)·u(q4).
-/// Physical bounds of LinkageParams (Validate()): link lengths [m], joint torques [N m], and the
-/// workspace sampling (its cost grows as grid^2 and rays).
+/// Physical bounds of LinkageParams (Validate()): link lengths [m], joint torques [N m], joint
+/// speeds [rad/s], and the workspace sampling (its cost grows as grid^2 and rays).
 inline constexpr double kMaxLength = 1.0;
 inline constexpr double kMaxTorque = 100.0;
+inline constexpr double kMaxJointSpeed = 1000.0;  ///< [rad/s]
 inline constexpr int kMaxWorkspaceGrid = 201;
 inline constexpr int kMaxWorkspaceRays = 720;
 
@@ -40,6 +41,11 @@ struct LinkageParams {
   double q4_max = 5.0 * std::numbers::pi / 18.0;  ///< [rad] joint 4 range upper bound (50°).
   double tau1_max = 1.0;                          ///< [N·m] joint 1 torque limit (symmetric), > 0.
   double tau4_max = 1.0;                          ///< [N·m] joint 4 torque limit (symmetric), > 0.
+  /// [rad/s] speed limit of each actuated joint (symmetric), > 0. The default is a geared DC
+  /// motor's no-load speed at the joint (about 290 rev/min); it bounds how far the endpoint moves
+  /// in one step (at 5 ms and l1 = 5 cm, about 8 mm per joint). Not carried by FingerDescriptor:
+  /// a world built from a descriptor uses the default.
+  double joint_speed_max = 30.0;
   double singularity_tolerance = 0.05;  ///< Configurations with SingularityMeasure() below this
                                         ///< are singular (excluded from the workspace), in (0,1).
   int workspace_grid = 41;              ///< Samples per joint for the reachable-set cloud, 5..201.

@@ -136,8 +136,9 @@ struct FingerState {
   Eigen::Vector2d applied_force{0, 0};    ///< [N] actuator force b_i used in the last step, world.
   Eigen::Vector2d applied_torques{0, 0};  ///< [N·m] clipped torques (zero in force mode).
   bool in_contact = false;     ///< Touching the object with a compressive (or zero) force.
-  bool slipping = false;       ///< In contact and sliding (finite friction only).
-  bool at_limit = false;       ///< In contact and held at its linkage's limit in the last step.
+  bool slipping = false;       ///< In contact and sliding (finite friction, or at its limit).
+  bool at_limit = false;       ///< In contact and held at its linkage's limit in the last step
+                               ///< (a limit contact, see World::limits()).
   double contact_angle = 0.0;  ///< [rad] θ_i: contact location angle on the object (body).
   Eigen::Vector2d contact_point{0, 0};   ///< [m] contact point on the boundary, world frame.
   Eigen::Vector2d contact_normal{0, 0};  ///< Outward unit normal at the contact, world frame.
@@ -201,21 +202,32 @@ class World {
   /// The configuration (with the current pinned flag).
   const WorldConfig& config() const { return config_; }
 
-  /// What the world kept physical, counted since construction.
+  /// What the world kept physical, counted since construction. Every report of a run (palm_run's
+  /// and palm_world's summaries, the CSV and MCAP recordings, palm_monitor) carries these fields.
   struct Limits {
     std::uint64_t torque_clips = 0;  ///< torque commands beyond a joint's limit (clipped to it)
-    std::uint64_t reach_stops = 0;   ///< steps an endpoint was stopped at its linkage's reach
-    std::uint64_t contact_overruns = 0;  ///< steps a finger in contact was carried past its reach
+    std::uint64_t reach_stops = 0;   ///< steps a free endpoint was stopped at its linkage's reach
+    std::uint64_t contact_overruns = 0;  ///< steps a finger in contact ended past its reach
+                                         ///< (0 by construction: such a finger is a limit contact)
     std::uint64_t limit_contacts = 0;  ///< steps a finger in contact was held at its limit
     std::uint64_t limit_slips = 0;     ///< steps such a contact slid along the object's surface
     std::uint64_t limit_breaks = 0;    ///< contacts that broke while their finger was at its limit
     std::uint64_t speed_clips = 0;     ///< steps an endpoint was held to its joints' speed limit
   };
-  /// With WorldConfig::reach_stops, the endpoint of a free finger cannot leave its linkage's reach
-  /// or joint ranges: a step that would carry it out stops it at the last reachable point on its
-  /// path (its outward velocity removed), as a hard stop would. A finger in contact moves with the
-  /// object (the no-slip constraint) and is not stopped there: a step it spends past its reach is
-  /// counted as a contact overrun. Torques beyond the limits are clipped. All three are counted.
+  /// With WorldConfig::reach_stops, no endpoint leaves its linkage's reach or joint ranges, and none
+  /// moves farther in a step than LinkageParams::joint_speed_max allows:
+  ///   - a free finger that a step would carry out stops at the last reachable point on its path
+  ///     (its outward velocity removed), as a hard stop would (a reach stop);
+  ///   - a finger in contact whose no-slip motion with the object would carry it out of reach or
+  ///     faster than its joints turn is a limit contact for that step: it leaves the contact
+  ///     constraint, presses on the object with no more than its actuator force b_i can give
+  ///     through the contact (the part of b_i into the surface, and along it within μ times
+  ///     that), is itself stopped at its limit, and its contact then slides along the surface to
+  ///     the point nearest the stopped endpoint, or breaks if the object has left it (or if b_i
+  ///     does not press into the surface). The next step it tries to stick again from where it is;
+  ///   - an endpoint whose joints would turn faster than joint_speed_max in the step is moved only
+  ///     as far as the limit allows along its joint-space path (a speed clip).
+  /// Torques beyond the limits are clipped. Each is counted.
   const Limits& limits() const { return limits_; }
 
   /// Total linear momentum [kg·m/s] of object and fingers (for tests).
@@ -248,6 +260,9 @@ class World {
   void CollideFingers();
   bool DetectContacts();  // True if a contact began.
   bool SolveContacts(Solve kind);
+  bool FlagLimitContacts();  // True if a contact became a limit contact or was released.
+  void StopAtReach(Finger& f, FingerState& s);
+  void ClipToJointSpeed(Finger& f, FingerState& s, const Eigen::Vector2d& q_start);
   void Integrate();
   void UpdateContactGeometry();
   Eigen::Vector2d ToBase(const Finger& f, const Eigen::Vector2d& world) const;
@@ -273,6 +288,8 @@ class World {
   std::array<Mode, kMaxFingers> mode_{};
   std::array<Eigen::Vector2d, kMaxFingers> solved_{};  // Contact force/impulse on the object.
   std::array<bool, kMaxFingers> onset_{};  // Contact began in this step's DetectContacts().
+  std::array<bool, kMaxFingers> at_limit_{};  // In contact and held at its limit this step.
+  Eigen::Vector3d limit_wrench_{0, 0, 0};    // Force and moment of the limit contacts [N, N m].
   std::array<Eigen::Vector2d, kMaxFingers> finger_accel_{};
   Eigen::Vector3d object_accel_{0, 0, 0};
 };
