@@ -514,21 +514,35 @@ void World::StopAtReach(Finger& f, FingerState& s) {
 
 void World::ClipToJointSpeed(Finger& f, FingerState& s, const Eigen::Vector2d& q_start) {
   // Joint angles are wrapped from the range's lower bound, so a plain difference is the turn.
-  const Eigen::Vector2d dq = s.joint_angles - q_start;
   const double step_max = f.config.linkage.joint_speed_max * config_.time_step;
-  const double ratio = dq.cwiseAbs().maxCoeff() / step_max;
+  double ratio = (s.joint_angles - q_start).cwiseAbs().maxCoeff() / step_max;
   if (!(ratio > 1.0)) return;
-  // Along the joint-space path, as far as the faster joint can turn in the step.
-  Eigen::Vector2d q = q_start + dq / ratio;
-  LinkagePose pose;
-  if (!f.linkage.ForwardKinematics(q, &pose)) {
-    q = q_start;  // The loop cannot close on the path (not seen with ModBot linkages): stay.
-    if (!f.linkage.ForwardKinematics(q, &pose)) return;
+  // Along the endpoint's path, as far as the joints can turn in the step: the endpoint is moved
+  // back until inverse kinematics from the step's start (the nearest solution, so no jump to
+  // another assembly) turns no joint by more than the limit; if that fails, it stays.
+  const Eigen::Vector2d start = f.last_reachable;
+  const Eigen::Vector2d path = s.position - start;
+  Eigen::Vector2d position = start;
+  Eigen::Vector2d q_end = q_start;
+  double fraction = 1.0;
+  for (int k = 0; k < 16; ++k) {
+    fraction /= std::max(ratio, 1.0 + 1e-9);
+    const Eigen::Vector2d candidate = start + fraction * path;
+    Eigen::Vector2d q;
+    if (!f.linkage.InverseKinematics(ToBase(f, candidate), q_start, &q)) {
+      ratio = 2.0;
+      continue;
+    }
+    ratio = (q - q_start).cwiseAbs().maxCoeff() / step_max;
+    if (ratio <= 1.0) {
+      position = candidate;
+      q_end = q;
+      break;
+    }
   }
-  const Eigen::Vector2d position = f.config.base_position + f.base_rotation * pose.endpoint;
-  s.velocity = (position - f.last_reachable) / config_.time_step;
+  s.velocity = (position - start) / config_.time_step;
   s.position = position;
-  s.joint_angles = q;
+  s.joint_angles = q_end;
   ++limits_.speed_clips;
 }
 

@@ -536,13 +536,14 @@ TEST(WorldTest, AtItsLimitTheContactForceIsTheActuatorsPartIntoTheSurface) {
 
 TEST(WorldTest, NoEndpointMovesFasterThanItsJointsTurn) {
   // A free finger pushed with 50 N (a slow joint: 2 rad/s): every step turns each joint by at
-  // most 2 rad/s x 5 ms, and each step held to that is counted.
+  // most 2 rad/s x 5 ms (the endpoint moved back along its path until it does), and each step
+  // held to that is counted.
   World world(ZeroGravity());
   FingerConfig f = PlaceFingerBase(FingerConfig{}, {0.3, 0.0}, 0.0);
   f.linkage.joint_speed_max = 2.0;
   world.AddFinger(1, f);
   const double step_max = 2.0 * world.config().time_step;
-  std::uint64_t at_the_limit = 0;
+  std::uint64_t near_the_limit = 0;
   double fastest = 0.0;
   for (int k = 0; k < 200; ++k) {
     const Eigen::Vector2d push = (k / 50) % 2 == 0 ? Eigen::Vector2d(50.0, 20.0)
@@ -553,11 +554,14 @@ TEST(WorldTest, NoEndpointMovesFasterThanItsJointsTurn) {
     ASSERT_TRUE(world.finger(1).joints_valid);
     const double turn = (world.finger(1).joint_angles - q0).cwiseAbs().maxCoeff();
     fastest = std::max(fastest, turn);
-    if (std::abs(turn - step_max) < 1e-12) ++at_the_limit;
+    if (turn > 0.5 * step_max) ++near_the_limit;
   }
   EXPECT_LE(fastest, step_max * (1 + 1e-12));
-  EXPECT_GT(at_the_limit, 10u);
-  EXPECT_EQ(world.limits().speed_clips, at_the_limit);
+  EXPECT_GT(fastest, 0.9 * step_max);
+  // Pushed with 50 N the endpoint would turn its joints far faster: every step that turns them
+  // by more than half the limit was held to it (and the first steps from rest are not).
+  EXPECT_GT(near_the_limit, 100u);
+  EXPECT_EQ(world.limits().speed_clips, near_the_limit);
 }
 }  // namespace
 // An outside writer commanding absurd torques: they are clipped and counted, and the endpoint is

@@ -225,8 +225,8 @@ class World {
   ///     that), is itself stopped at its limit, and its contact then slides along the surface to
   ///     the point nearest the stopped endpoint, or breaks if the object has left it (or if b_i
   ///     does not press into the surface). The next step it tries to stick again from where it is;
-  ///   - an endpoint whose joints would turn faster than joint_speed_max in the step is moved only
-  ///     as far as the limit allows along its joint-space path (a speed clip).
+  ///   - an endpoint whose joints would turn faster than joint_speed_max in the step is moved back
+  ///     along its path until they do not (a speed clip).
   /// Torques beyond the limits are clipped. Each is counted.
   const Limits& limits() const { return limits_; }
 
