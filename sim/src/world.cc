@@ -630,9 +630,12 @@ void World::Step() {
     }
   }
   // Onset impulse (over all contacts, so the impact is shared consistently), then forces.
-  if (DetectContacts()) SolveContacts(Solve::kImpulse);
+  // Every contact takes part in the onset impulse and first tries to stick (a limit contact of
+  // the last step too: its flag must not leave a stale force in solved_ to be applied as an
+  // impulse).
   at_limit_.fill(false);
   limit_wrench_.setZero();
+  if (DetectContacts()) SolveContacts(Solve::kImpulse);
   SolveContacts(Solve::kForce);
   // Contacts whose no-slip motion would pass their finger's limit leave the constraint with a
   // bounded force (each round removes at least one; the others are solved again without it).
