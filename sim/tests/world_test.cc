@@ -534,6 +534,31 @@ TEST(WorldTest, AtItsLimitTheContactForceIsTheActuatorsPartIntoTheSurface) {
   EXPECT_LE(std::abs(s.contact_force.dot(t)), 0.2 * press + 1e-15);
 }
 
+TEST(WorldTest, AnOnsetAfterALimitStepAppliesNoStaleForceAsAnImpulse) {
+  // Finger 1 presses 0.5 N on the turning object until it is held at its limit; then finger 2
+  // touches down on the other side, so the step begins with an onset impulse over every contact.
+  // Finger 1's limit force of the last step must not be applied as an impulse (0.5 N as 0.5 N s:
+  // about 1 m/s and 25 rad/s on the object); this step's forces change the object's velocity by
+  // about 0.01 m/s and 0.4 rad/s.
+  World world(ZeroGravity());
+  world.AddFinger(1, PlaceFingerBase(FingerConfig{}, {-0.055, 0.0}, 0.0));
+  double theta = 0.0;
+  for (int k = 0; k < 400 && !world.finger(1).at_limit; ++k) {
+    world.SetObjectState({{0.0, 0.0, theta}, {0.0, 0.0, 3.0}});
+    EXPECT_TRUE(world.SetEndpointForce(1, {0.5, 0.0}));
+    world.Step();
+    theta += 3.0 * world.config().time_step;
+  }
+  ASSERT_TRUE(world.finger(1).at_limit);
+  world.AddFinger(2, PlaceFingerBase(FingerConfig{}, {0.055, 0.0}, kPi));
+  EXPECT_TRUE(world.SetEndpointForce(2, {-0.5, 0.0}));
+  world.SetObjectState({{0.0, 0.0, theta}, {0.0, 0.0, 3.0}});
+  world.Step();
+  const Eigen::Vector3d dv = world.object().velocity - Eigen::Vector3d(0.0, 0.0, 3.0);
+  EXPECT_LT(dv.head<2>().norm(), 0.1) << dv.transpose();
+  EXPECT_LT(std::abs(dv.z()), 3.0) << dv.transpose();
+}
+
 TEST(WorldTest, NoEndpointMovesFasterThanItsJointsTurn) {
   // A free finger pushed with 50 N (a slow joint: 2 rad/s): every step turns each joint by at
   // most 2 rad/s x 5 ms (the endpoint moved back along its path until it does), and each step
