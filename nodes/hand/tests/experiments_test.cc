@@ -121,6 +121,9 @@ TEST_P(EveryScenario, NoFingerReachesItsReach) {
   const RunSummary s = RunScenario(GetParam());
   EXPECT_EQ(s.counters.contact_overruns, 0u);
   EXPECT_EQ(s.counters.reach_stops, 0u);
+  // Nor does the world have to hold a finger in contact at its limit (the hierarchy broke first).
+  EXPECT_EQ(s.counters.limit_contacts, 0u);
+  EXPECT_EQ(s.counters.speed_clips, 0u);
   EXPECT_FALSE(s.dropped);
   EXPECT_EQ(s.rejected, 0u);
 }
