@@ -1,19 +1,26 @@
 // palm_monitor: watches a running palm system over DDS (either vendor) and prints, once a second,
-// the rate and last step of every topic, the fingers announced, which replica owns each
-// hot-standby stream (the wrench, each finger's commands: the `replica` field of the samples it
-// receives, whose ownership strength that is), and each node's diagnostics.
+// per finger and per stream the rate, the latency (the writer's publish stamp to receipt on the
+// monitor's clock), the age of the newest sample, deadline misses on the monitor's readers and the
+// owner of the hot-standby streams (the wrench, each finger's commands: the `replica` field of the
+// samples it receives, whose ownership strength that is); the fingers announced and each node's
+// diagnostics; fingers and nodes that left marked gone, then dropped; a sender whose stamps run
+// ahead of receipt flagged (its host's clock is ahead). The bookkeeping is palm::monitor::Book.
 //
 //   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
-//                [--duration SECONDS] [--count N]
+//                [--duration SECONDS] [--count N] [--json] [--gone-after S] [--drop-after S]
+//                [--deadline S] [--clock-tolerance S]
 //
 // --count N exits 0 as soon as every per-cycle topic has carried N samples (a scripted check),
-// or 1 when --duration passes first.
+// or 1 when --duration passes first. --json prints one JSON object a line, once a second (the
+// schema: docs/recording.md); otherwise a terminal gets the view redrawn in place, a pipe plain
+// lines.
+
+#include <unistd.h>
 
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
-#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -22,8 +29,9 @@
 
 #include "palm/core/flags.h"
 #include "palm/messages.h"
-#include "palm/transport/topics.h"
+#include "palm/monitor/book.h"
 #include "palm/transport/participant_flags.h"
+#include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
 namespace palm {
@@ -34,88 +42,125 @@ void OnSignal(int) {
   g_stop = true;
 }
 
-struct TopicStats {
-  std::uint64_t total = 0;
-  std::uint64_t window = 0;
-  std::uint64_t last_step = 0;
-};
+std::int64_t WallNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+const char* KindName(msg::FingerKind k) {
+  return k == msg::FingerKind::kModBot      ? "modbot"
+         : k == msg::FingerKind::kDynamixel ? "dynamixel"
+                                            : "sim";
+}
 
 class Monitor {
  public:
-  explicit Monitor(transport::Participant& p) : p_(p) {}
+  Monitor(transport::Participant& p, monitor::BookOptions options, double deadline_s)
+      : p_(p), book_(options, WallNs), deadline_s_(deadline_s) {}
 
   template <class M>
   void Watch(const char* topic, const char* profile) {
+    constexpr bool kPerFinger = requires(const M& m) {
+      m.finger_id;
+    };
     transport::ReaderCallbacks<M> cb;
-    cb.on_data = [this, topic](const M& m, const transport::SampleInfo&) {
+    cb.on_data = [this, topic](const M& m, const transport::SampleInfo& info) {
+      // The publish stamp: the writer's source timestamp, or the sample's own stamp.
+      const std::int64_t published = info.source_stamp_ns > 0 ? info.source_stamp_ns : m.stamp_ns;
       std::lock_guard lock(mutex_);
-      auto& s = stats_[topic];
-      ++s.total;
-      ++s.window;
-      s.last_step = m.step;
       if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
-        fingers_[m.finger_id] = m.host + (m.kind == msg::FingerKind::kModBot      ? " modbot"
-                                          : m.kind == msg::FingerKind::kDynamixel ? " dynamixel"
-                                                                                  : " sim");
-      }
-      if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) diagnostics_[m.node] = m;
-      if constexpr (std::is_same_v<M, msg::ObjectState>) object_ = m;
-      if constexpr (std::is_same_v<M, msg::WrenchCommand>) Own("wrench", m.replica);
-      if constexpr (std::is_same_v<M, msg::FingerCommand>) {
-        Own("command " + std::to_string(m.finger_id), m.replica);
+        book_.OnDescriptor(topic, m.finger_id, m.host, KindName(m.kind), m.step, published);
+      } else if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) {
+        book_.OnNode(m.node,
+                     {.cycles = m.cycles,
+                      .deadline_missed = m.deadline_missed,
+                      .offered_deadline_missed = m.offered_deadline_missed,
+                      .rejected_samples = m.rejected_samples,
+                      .listener_errors = m.listener_errors,
+                      .incompatible_qos = m.incompatible_qos,
+                      .live_fingers = m.live_fingers,
+                      .loop_p50_s = m.loop_time_p50_s,
+                      .loop_p99_s = m.loop_time_p99_s,
+                      .loop_max_s = m.loop_time_max_s},
+                     published);
+      } else {
+        std::optional<std::uint32_t> finger, replica;
+        if constexpr (kPerFinger) finger = m.finger_id;
+        if constexpr (requires { m.replica; }) replica = m.replica;
+        book_.OnSample(topic, finger, m.step, published, replica);
+        if constexpr (std::is_same_v<M, msg::ObjectState>) object_ = m;
       }
     };
-    cb.on_instance_end = [this](const M& key, transport::InstanceEnd) {
-      if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
-        std::lock_guard lock(mutex_);
-        fingers_.erase(key.finger_id);
+    cb.on_instance_end = [this, topic](const M& key, transport::InstanceEnd e) {
+      const auto end = e == transport::InstanceEnd::kDisposed ? monitor::End::kDisposed
+                                                              : monitor::End::kLeaseLost;
+      std::lock_guard lock(mutex_);
+      if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) {
+        book_.OnNodeEnd(key.node, end);
+      } else if constexpr (kPerFinger) {
+        book_.OnFingerEnd(topic, key.finger_id, end, std::is_same_v<M, msg::FingerDescriptor>);
       }
     };
-    // A hot-standby stream's reader (EXCLUSIVE, no DEADLINE asked, so it matches any node's
-    // offer) sees a frozen owner replaced at the owner's liveliness lease.
+    cb.on_deadline_missed = [this, topic](const M* key, const transport::StatusCount& c) {
+      std::optional<std::uint32_t> finger;
+      if constexpr (kPerFinger) {
+        if (key != nullptr) finger = key->finger_id;
+      }
+      std::lock_guard lock(mutex_);
+      book_.OnDeadlineMissed(topic, finger, static_cast<std::uint32_t>(std::max(c.change, 1)));
+    };
+    cb.on_incompatible_qos = [topic](const transport::IncompatibleQos& q) {
+      std::fprintf(stderr,
+                   "palm_monitor: a writer of %s does not match this reader: %s (%d so far)\n",
+                   topic, q.last_policy.c_str(), q.total);
+    };
+    // The per-cycle streams' readers ask for a deadline of `deadline_s_` (longer than any node
+    // offers, so that they match every writer) and count the misses; a hot-standby stream's reader
+    // (EXCLUSIVE) sees a frozen owner replaced at the owner's liveliness lease.
+    transport::EndpointOptions eo{.partition = topics::WatchPartition(topic)};  // every finger's
+    const bool per_cycle = std::string_view(profile) == topics::kMonitorProfile ||
+                           std::string_view(profile) == topics::kMonitorExclusiveProfile;
+    eo.deadline_s = per_cycle && deadline_s_ > 0 ? deadline_s_ : -1.0;
     readers_.push_back(std::make_shared<std::unique_ptr<transport::Reader<M>>>(
-        p_.CreateReader<M>(topic, profile, std::move(cb),
-                           {.partition = topics::WatchPartition(topic)})));  // every finger's
+        p_.CreateReader<M>(topic, profile, std::move(cb), eo)));
   }
 
-  void Print(double seconds) {
-    std::lock_guard lock(mutex_);
-    std::printf("--- palm_monitor (%s, domain %d), rates over the last %.2f s\n",
-                std::string(transport::ToString(p_.backend())).c_str(), p_.options().domain_id,
-                seconds);
-    for (auto& [topic, s] : stats_) {
-      std::printf("  %-26s %8.1f Hz  step %-10llu total %llu\n", topic.c_str(),
-                  static_cast<double>(s.window) / seconds,
-                  static_cast<unsigned long long>(s.last_step),
-                  static_cast<unsigned long long>(s.total));
-      s.window = 0;
-    }
-    if (!owners_.empty()) {
-      std::printf("  owners (replica = ownership strength):");
-      for (const auto& [stream, o] : owners_) {
-        std::printf("  %s: %u", stream.c_str(), o.replica);
-        if (o.changes > 0) std::printf(" (%llu changes)", static_cast<unsigned long long>(o.changes));
-      }
-      std::printf("\n");
-    }
-    if (object_) {
-      // The world's counters of the run (ObjectState's unsigned long fields, idl/palm.idl).
-      std::printf("  world counters at step %llu:", static_cast<unsigned long long>(object_->step));
-      msg::ForEachField(*object_, [](const char* name, const auto& v) {
-        if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::uint32_t>) {
-          std::printf(" %s %u", name, static_cast<unsigned>(v));
+  // The world's counters of the run (ObjectState's unsigned long fields, idl/palm.idl): a line of
+  // the text view, or a "world_counters" member of the JSON object.
+  static void AppendWorldCounters(const msg::ObjectState& o, bool json, std::string* out) {
+    std::string fields;
+    msg::ForEachField(o, [&](const char* name, const auto& v) {
+      if constexpr (std::is_same_v<std::decay_t<decltype(v)>, std::uint32_t>) {
+        if (json) {
+          fields += (fields.empty() ? "\"" : ",\"") + std::string(name) + "\":" + std::to_string(v);
+        } else {
+          fields += " " + std::string(name) + " " + std::to_string(v);
         }
-      });
-      std::printf("\n");
+      }
+    });
+    if (json && !out->empty() && out->back() == '}') {
+      out->pop_back();
+      *out += ",\"world_counters\":{\"step\":" + std::to_string(o.step) +
+              (fields.empty() ? "" : ",") + fields + "}}";
+    } else if (!json) {
+      *out += "  world counters at step " + std::to_string(o.step) + ":" + fields + "\n";
     }
-    std::printf("  fingers: %zu\n", fingers_.size());
-    for (const auto& [id, what] : fingers_) std::printf("    finger %u on %s\n", id, what.c_str());
-    for (const auto& [node, d] : diagnostics_) {
-      std::printf("  %-18s cycles %llu  deadline misses %llu  rejected %llu  loop p99 %.3f ms\n",
-                  node.c_str(), static_cast<unsigned long long>(d.cycles),
-                  static_cast<unsigned long long>(d.deadline_missed),
-                  static_cast<unsigned long long>(d.rejected_samples), d.loop_time_p99_s * 1e3);
+  }
+
+  void Print(bool json, bool redraw) {
+    std::string out;
+    {
+      std::lock_guard lock(mutex_);
+      const monitor::View v = book_.Snapshot();
+      const std::string vendor(transport::ToString(p_.backend()));
+      out = json ? monitor::ToJson(v, vendor, p_.options().domain_id)
+                 : monitor::ToText(v, vendor, p_.options().domain_id);
+      if (object_) AppendWorldCounters(*object_, json, &out);
+      if (json) out += "\n";
     }
+    if (redraw) std::fputs("\x1b[H\x1b[2J", stdout);  // home, clear: the view redraws in place
+    std::fputs(out.c_str(), stdout);
     std::fflush(stdout);
   }
 
@@ -123,40 +168,26 @@ class Monitor {
   bool Reached(std::uint64_t n, std::initializer_list<const char*> topics) {
     std::lock_guard lock(mutex_);
     for (const char* t : topics) {
-      auto it = stats_.find(t);
-      if (it == stats_.end() || it->second.total < n) return false;
+      if (book_.Total(t) < n) return false;
     }
     return true;
   }
 
  private:
-  struct Owner {
-    std::uint32_t replica = 0;
-    std::uint64_t changes = 0;
-  };
-  // Under mutex_.
-  void Own(const std::string& stream, std::uint32_t replica) {
-    auto [it, first] = owners_.try_emplace(stream, Owner{replica, 0});
-    if (!first && it->second.replica != replica) {
-      it->second.replica = replica;
-      ++it->second.changes;
-    }
-  }
-
   transport::Participant& p_;
   std::mutex mutex_;
-  std::map<std::string, Owner> owners_;
-  std::map<std::string, TopicStats> stats_;
-  std::map<std::uint32_t, std::string> fingers_;
-  std::map<std::string, msg::NodeDiagnostics> diagnostics_;
-  std::optional<msg::ObjectState> object_;  // the last one
+  monitor::Book book_;
+  double deadline_s_;
+  std::optional<msg::ObjectState> object_;  // the newest, for the world's counters
   std::vector<std::shared_ptr<void>> readers_;
 };
 
 constexpr const char* kSummary =
-    "Prints the rate and last step of every palm topic, the fingers announced and each node's "
-    "diagnostics, once a second. --count N exits 0 once the object state, wrench, finger command, "
-    "state, actuation and joint state topics have each carried N samples.";
+    "Prints, once a second, per finger and stream the rate, latency (publish stamp to receipt), "
+    "age of the newest sample, deadline misses and owner; the fingers announced, each node's "
+    "diagnostics, what left (gone) and senders whose clock runs ahead. --json: one JSON object a "
+    "line. --count N exits 0 once the object state, wrench, finger command, state, actuation and "
+    "joint state topics have each carried N samples.";
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
@@ -165,17 +196,43 @@ int Main(int argc, char** argv) {
   o.security.identity = "monitor";
   double duration = 0.0;
   long count = 0;
+  bool json = false;
+  double deadline = 0.25;
+  monitor::BookOptions book;
   core::Flags flags("palm_monitor", kSummary);
   transport::AddParticipantFlags(flags, &o);
   flags.Add("--duration", "SECONDS", "exit after this long (default: until SIGINT)",
             [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e6); });
   flags.Add("--count", "N", "exit 0 once every per-cycle topic carried N samples",
             [&](const std::string& v) { count = core::ParseCount("--count", v, 1, 1L << 40); });
+  flags.AddSwitch("--json", "print one JSON object a line, once a second (docs/recording.md)",
+                  [&] { json = true; });
+  flags.Add("--gone-after", "SECONDS",
+            "mark a finger, node or stream gone after this long without a sample (default 3)",
+            [&](const std::string& v) {
+              book.gone_after_s = core::ParseDoubleIn("--gone-after", v, 0.01, 1e6);
+            });
+  flags.Add("--drop-after", "SECONDS",
+            "drop what is gone from the view this long later (default 30)",
+            [&](const std::string& v) {
+              book.drop_after_s = core::ParseDoubleIn("--drop-after", v, 0, 1e6);
+            });
+  flags.Add(
+      "--deadline", "SECONDS",
+      "the deadline the per-cycle streams' readers ask for, whose misses are counted; 0: none "
+      "(default 0.25; a writer offering a longer one would not match)",
+      [&](const std::string& v) { deadline = core::ParseDoubleIn("--deadline", v, 0, 1e6); });
+  flags.Add("--clock-tolerance", "SECONDS",
+            "flag a sender whose stamps are further ahead of receipt (default 0.002)",
+            [&](const std::string& v) {
+              book.clock_tolerance_s = core::ParseDoubleIn("--clock-tolerance", v, 0, 1e6);
+            });
   if (!flags.Parse(argc, argv)) return 0;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
+  const bool redraw = !json && isatty(STDOUT_FILENO) == 1;
   auto p = transport::Participant::Create(o);
-  Monitor m(*p);
+  Monitor m(*p, book, deadline);
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
     m.Watch<decltype(type)>(topic, profile);
   });
@@ -188,11 +245,11 @@ int Main(int argc, char** argv) {
         m.Reached(static_cast<std::uint64_t>(count),
                   {topics::kObjectState, topics::kWrench, topics::kFingerCommand,
                    topics::kFingerState, topics::kFingerActuation, topics::kJointState})) {
-      m.Print(std::chrono::duration<double>(now - last).count());
+      m.Print(json, redraw);
       return 0;
     }
     if (now - last >= std::chrono::seconds(1)) {
-      m.Print(std::chrono::duration<double>(now - last).count());
+      m.Print(json, redraw);
       last = now;
     }
     if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;

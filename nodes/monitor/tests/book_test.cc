@@ -1,0 +1,208 @@
+#include "palm/monitor/book.h"
+
+#include <gtest/gtest.h>
+
+namespace palm::monitor {
+namespace {
+
+constexpr char kCommand[] = "palm/finger/command";
+constexpr char kState[] = "palm/finger/state";
+constexpr char kDescriptor[] = "palm/finger/descriptor";
+constexpr std::int64_t kMs = 1000000;
+
+class BookTest : public ::testing::Test {
+ protected:
+  std::int64_t now_ = 1'700'000'000'000'000'000;
+  Book book_{BookOptions{.gone_after_s = 1.0, .drop_after_s = 5.0, .clock_tolerance_s = 0.002},
+             [this] { return now_; }};
+
+  // `n` samples of `topic` for `finger` over one second, each received `latency_ms` after its
+  // publish stamp.
+  void Second(const char* topic, std::uint32_t finger, int n, double latency_ms,
+              std::optional<std::uint32_t> replica = std::nullopt) {
+    for (int k = 0; k < n; ++k) {
+      now_ += 1000 * kMs / n;
+      book_.OnSample(topic, finger, static_cast<std::uint64_t>(k), now_ - static_cast<std::int64_t>(latency_ms * kMs),
+                     replica);
+    }
+  }
+  static const StreamView* Find(const View& v, const std::string& topic, std::uint32_t finger) {
+    for (const auto& s : v.streams) {
+      if (s.topic == topic && s.finger == finger) return &s;
+    }
+    return nullptr;
+  }
+  static const FingerView* FindFinger(const View& v, std::uint32_t id) {
+    for (const auto& f : v.fingers) {
+      if (f.id == id) return &f;
+    }
+    return nullptr;
+  }
+};
+
+TEST_F(BookTest, RateLatencyAndAgePerFingerAndStream) {
+  book_.Snapshot();  // the window starts here
+  book_.OnDescriptor(kDescriptor, 0, "hostA", "sim", 0, now_ - 1 * kMs);
+  Second(kState, 0, 200, 1.5);
+  now_ -= 1000 * kMs;  // finger 1's second is the same second, and late
+  Second(kState, 1, 100, 12.0);
+  now_ += 250 * kMs;
+  const View v = book_.Snapshot();
+  EXPECT_NEAR(v.window_s, 1.25, 1e-9);
+  const StreamView* s0 = Find(v, kState, 0);
+  const StreamView* s1 = Find(v, kState, 1);
+  ASSERT_NE(s0, nullptr);
+  ASSERT_NE(s1, nullptr);
+  EXPECT_NEAR(s0->rate_hz, 200 / 1.25, 1e-9);
+  EXPECT_NEAR(s1->rate_hz, 100 / 1.25, 1e-9);
+  EXPECT_NEAR(s0->latency.p50_s, 0.0015, 1e-9);
+  EXPECT_NEAR(s1->latency.p99_s, 0.012, 1e-9);
+  EXPECT_EQ(s1->latency.samples, 100u);
+  ASSERT_TRUE(s0->age_s.has_value());
+  EXPECT_NEAR(*s0->age_s, 0.25, 1e-9);
+  EXPECT_EQ(s0->sender, "palm_finger_0");
+  EXPECT_FALSE(s0->gone);
+  EXPECT_FALSE(s0->clock_ahead);
+  EXPECT_EQ(book_.Total(kState), 300u);
+  const FingerView* f0 = FindFinger(v, 0);
+  ASSERT_NE(f0, nullptr);
+  EXPECT_EQ(f0->host, "hostA");
+  EXPECT_EQ(f0->streams.size(), 2u);  // descriptor and state
+  // The next window counts afresh.
+  now_ += 1000 * kMs;
+  const View next = book_.Snapshot();
+  EXPECT_EQ(Find(next, kState, 0)->rate_hz, 0.0);
+  EXPECT_EQ(Find(next, kState, 0)->latency.samples, 0u);
+  EXPECT_EQ(Find(next, kState, 0)->samples, 200u);
+}
+
+TEST_F(BookTest, AFingerSilentIsGoneLosesItsOwnerAndIsDropped) {
+  Second(kCommand, 2, 50, 1.0, 7u);
+  Second(kState, 2, 50, 1.0);
+  View v = book_.Snapshot();
+  ASSERT_NE(FindFinger(v, 2), nullptr);
+  EXPECT_FALSE(FindFinger(v, 2)->gone);
+  ASSERT_TRUE(FindFinger(v, 2)->owner.has_value());
+  EXPECT_EQ(*FindFinger(v, 2)->owner, 7u);
+  now_ += 900 * kMs;  // within gone_after
+  EXPECT_FALSE(FindFinger(book_.Snapshot(), 2)->gone);
+  now_ += 200 * kMs;
+  v = book_.Snapshot();
+  ASSERT_NE(FindFinger(v, 2), nullptr);
+  EXPECT_TRUE(FindFinger(v, 2)->gone);
+  EXPECT_EQ(FindFinger(v, 2)->gone_reason, "silent");
+  EXPECT_FALSE(FindFinger(v, 2)->owner.has_value());
+  EXPECT_TRUE(Find(v, kCommand, 2)->gone);
+  EXPECT_FALSE(Find(v, kCommand, 2)->owner.has_value());
+  now_ += 5100 * kMs;  // beyond drop_after
+  v = book_.Snapshot();
+  EXPECT_EQ(FindFinger(v, 2), nullptr);
+  EXPECT_EQ(Find(v, kCommand, 2), nullptr);
+  // It comes back when it speaks again.
+  Second(kState, 2, 10, 1.0);
+  v = book_.Snapshot();
+  ASSERT_NE(FindFinger(v, 2), nullptr);
+  EXPECT_FALSE(FindFinger(v, 2)->gone);
+}
+
+TEST_F(BookTest, ADisposedDescriptorMarksTheFingerGoneAtOnceUntilItsNextDescriptor) {
+  book_.OnDescriptor(kDescriptor, 1, "hostB", "sim", 0, now_);
+  Second(kCommand, 1, 20, 1.0, 3u);
+  book_.OnFingerEnd(kDescriptor, 1, End::kDisposed, /*descriptor=*/true);
+  Second(kCommand, 1, 2, 1.0, 3u);  // in flight after the leave
+  View v = book_.Snapshot();
+  ASSERT_NE(FindFinger(v, 1), nullptr);
+  EXPECT_TRUE(FindFinger(v, 1)->gone);
+  EXPECT_EQ(FindFinger(v, 1)->gone_reason, "disposed");
+  EXPECT_FALSE(FindFinger(v, 1)->owner.has_value());
+  book_.OnDescriptor(kDescriptor, 1, "hostB", "sim", 0, now_);
+  v = book_.Snapshot();
+  EXPECT_FALSE(FindFinger(v, 1)->gone);
+  book_.OnFingerEnd(kDescriptor, 1, End::kLeaseLost, true);
+  EXPECT_EQ(FindFinger(book_.Snapshot(), 1)->gone_reason, "lease lost");
+}
+
+TEST_F(BookTest, StampsAheadOfReceiptFlagTheSendersClock) {
+  book_.OnDescriptor(kDescriptor, 3, "hostC", "sim", 0, now_);
+  Second(kState, 3, 10, 1.0);
+  View v = book_.Snapshot();
+  EXPECT_FALSE(Find(v, kState, 3)->clock_ahead);
+  EXPECT_FALSE(FindFinger(v, 3)->clock_ahead);
+  Second(kState, 3, 10, 1.0);
+  Second(kState, 3, 1, -5.0);  // stamped 5 ms after its receipt
+  v = book_.Snapshot();
+  EXPECT_TRUE(Find(v, kState, 3)->clock_ahead);
+  EXPECT_NEAR(Find(v, kState, 3)->ahead_s, 0.005, 1e-9);
+  EXPECT_TRUE(FindFinger(v, 3)->clock_ahead);
+  // Within the tolerance: not flagged. The coordinator's stream does not flag the finger's host.
+  Second(kState, 3, 10, -1.0);
+  Second(kCommand, 3, 10, -9.0);
+  v = book_.Snapshot();
+  EXPECT_FALSE(Find(v, kState, 3)->clock_ahead);
+  EXPECT_TRUE(Find(v, kCommand, 3)->clock_ahead);
+  EXPECT_EQ(Find(v, kCommand, 3)->sender, "palm_coordinator");
+  EXPECT_FALSE(FindFinger(v, 3)->clock_ahead);
+  // A node's diagnostics stamped ahead flag it.
+  book_.OnNode("palm_planner", {}, now_ + 4 * kMs);
+  v = book_.Snapshot();
+  ASSERT_EQ(v.nodes.size(), 1u);
+  EXPECT_TRUE(v.nodes[0].clock_ahead);
+  EXPECT_NEAR(v.nodes[0].latency_s, -0.004, 1e-9);
+}
+
+TEST_F(BookTest, DeadlineMissesPerFingerAndOwnerChanges) {
+  Second(kCommand, 0, 5, 1.0, 1u);
+  Second(kCommand, 0, 5, 1.0, 2u);
+  book_.OnDeadlineMissed(kCommand, 0u, 3);
+  book_.OnDeadlineMissed(kCommand, 0u, 1);
+  book_.OnDeadlineMissed(kState, std::nullopt, 2);  // the vendor did not name the instance
+  const View v = book_.Snapshot();
+  EXPECT_EQ(Find(v, kCommand, 0)->deadline_missed, 4u);
+  EXPECT_EQ(*Find(v, kCommand, 0)->owner, 2u);
+  EXPECT_EQ(Find(v, kCommand, 0)->owner_changes, 1u);
+  bool unnamed = false;
+  for (const auto& s : v.streams) unnamed |= s.topic == kState && !s.finger && s.deadline_missed == 2;
+  EXPECT_TRUE(unnamed);
+}
+
+TEST_F(BookTest, NodesGoneByLeaseOrSilenceAndDropped) {
+  NodeHealth h;
+  h.cycles = 10;
+  h.loop_p99_s = 0.005;
+  book_.OnNode("palm_world", h, now_ - kMs);
+  book_.OnNode("palm_finger_0", h, now_ - kMs);
+  book_.OnNodeEnd("palm_finger_0", End::kLeaseLost);
+  View v = book_.Snapshot();
+  ASSERT_EQ(v.nodes.size(), 2u);
+  EXPECT_STREQ(v.nodes[1].loop_measures, "period");  // palm_world's loop waits for its tick
+  EXPECT_STREQ(v.nodes[0].loop_measures, "compute");
+  EXPECT_TRUE(v.nodes[0].gone);
+  EXPECT_EQ(v.nodes[0].gone_reason, "lease lost");
+  EXPECT_FALSE(v.nodes[1].gone);
+  now_ += 1500 * kMs;
+  v = book_.Snapshot();
+  EXPECT_TRUE(v.nodes[1].gone);
+  EXPECT_EQ(v.nodes[1].gone_reason, "silent");
+  now_ += 6000 * kMs;
+  EXPECT_TRUE(book_.Snapshot().nodes.empty());
+}
+
+TEST_F(BookTest, JsonAndTextCarryTheView) {
+  book_.OnDescriptor(kDescriptor, 0, "host\"q", "sim", 0, now_);
+  Second(kCommand, 0, 10, 2.0, 4u);
+  const View v = book_.Snapshot();
+  const std::string json = ToJson(v, "cyclone", 7);
+  EXPECT_EQ(json.front(), '{');
+  EXPECT_EQ(json.back(), '}');
+  EXPECT_NE(json.find("\"host\":\"host\\\"q\""), std::string::npos) << json;
+  EXPECT_NE(json.find("\"fingers\":[{\"id\":0"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"owner\":4"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"p50_ms\":2"), std::string::npos) << json;
+  EXPECT_EQ(json.find('\n'), std::string::npos);
+  const std::string text = ToText(v, "cyclone", 7);
+  EXPECT_NE(text.find("owners (replica = ownership strength):  command 0: 4"), std::string::npos) << text;
+  EXPECT_NE(text.find("finger 0 on host\"q sim"), std::string::npos) << text;
+}
+
+}  // namespace
+}  // namespace palm::monitor
