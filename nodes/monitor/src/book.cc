@@ -55,7 +55,9 @@ void Book::Receive(Entry& e, std::uint64_t step, std::int64_t publish_ns, std::i
   e.ended.reset();
   if (publish_ns > 0) {
     const double latency = static_cast<double>(now - publish_ns) * kNs;
-    if (e.latencies.size() < 100000) e.latencies.push_back(latency);
+    // A latched sample may have been written long before this reader matched: no latency, but a
+    // stamp ahead of its receipt still is.
+    if (!e.latched && e.latencies.size() < 100000) e.latencies.push_back(latency);
     e.most_ahead_s = std::max(e.most_ahead_s, -latency);
   }
 }
@@ -82,7 +84,9 @@ void Book::OnSample(const std::string& topic, std::optional<std::uint32_t> finge
 void Book::OnDescriptor(const std::string& topic, std::uint32_t finger, const std::string& host,
                         const std::string& kind, std::uint64_t step, std::int64_t publish_ns) {
   const std::int64_t now = clock_();
-  Receive(At(topic, finger), step, publish_ns, now);
+  Entry& e = At(topic, finger);
+  e.latched = true;
+  Receive(e, step, publish_ns, now);
   ++totals_[topic];
   Finger& f = fingers_[finger];
   f.host = host;
@@ -170,7 +174,7 @@ StreamView Book::ViewOf(const Key& key, Entry& e, std::int64_t now, double windo
   s.ahead_s = e.most_ahead_s;
   s.clock_ahead = e.most_ahead_s > options_.clock_tolerance_s;
   std::string reason;
-  if (WentAt(e.last_receipt_ns, e.ended, e.ended_ns, now, &reason)) {
+  if (WentAt(e.latched ? 0 : e.last_receipt_ns, e.ended, e.ended_ns, now, &reason)) {
     s.gone = true;
     s.gone_reason = reason;
   } else {
@@ -216,7 +220,7 @@ View Book::Snapshot() {
     Entry& e = it->second;
     StreamView s = ViewOf(it->first, e, now, v.window_s);
     std::string reason;
-    const auto went = WentAt(e.last_receipt_ns, e.ended, e.ended_ns, now, &reason);
+    const auto went = WentAt(e.latched ? 0 : e.last_receipt_ns, e.ended, e.ended_ns, now, &reason);
     if (went && now - *went > drop_ns && !s.finger) {
       it = entries_.erase(it);
       continue;

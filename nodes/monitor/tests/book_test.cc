@@ -68,12 +68,29 @@ TEST_F(BookTest, RateLatencyAndAgePerFingerAndStream) {
   ASSERT_NE(f0, nullptr);
   EXPECT_EQ(f0->host, "hostA");
   EXPECT_EQ(f0->streams.size(), 2u);  // descriptor and state
+  EXPECT_EQ(Find(v, kDescriptor, 0)->latency.samples, 0u);  // latched: no latency
   // The next window counts afresh.
   now_ += 1000 * kMs;
   const View next = book_.Snapshot();
   EXPECT_EQ(Find(next, kState, 0)->rate_hz, 0.0);
   EXPECT_EQ(Find(next, kState, 0)->latency.samples, 0u);
   EXPECT_EQ(Find(next, kState, 0)->samples, 200u);
+}
+
+TEST_F(BookTest, ADescriptorIsLatchedNoLatencyNeverSilent) {
+  book_.OnDescriptor(kDescriptor, 4, "hostD", "sim", 0, now_ - 60'000 * kMs);  // written long ago
+  Second(kState, 4, 10, 1.0);
+  View v = book_.Snapshot();
+  EXPECT_EQ(Find(v, kDescriptor, 4)->latency.samples, 0u);
+  EXPECT_FALSE(Find(v, kDescriptor, 4)->clock_ahead);
+  now_ += 500 * kMs;
+  Second(kState, 4, 10, 1.0);
+  Second(kState, 4, 10, 1.0);  // 2.5 s after the descriptor: its stream is not silent
+  v = book_.Snapshot();
+  EXPECT_FALSE(Find(v, kDescriptor, 4)->gone);
+  EXPECT_FALSE(FindFinger(v, 4)->gone);
+  book_.OnDescriptor(kDescriptor, 4, "hostD", "sim", 1, now_ + 10 * kMs);  // stamped ahead
+  EXPECT_TRUE(FindFinger(book_.Snapshot(), 4)->clock_ahead);
 }
 
 TEST_F(BookTest, AFingerSilentIsGoneLosesItsOwnerAndIsDropped) {

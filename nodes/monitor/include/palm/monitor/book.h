@@ -112,7 +112,8 @@ class Book {
   void OnSample(const std::string& topic, std::optional<std::uint32_t> finger,
                 std::uint64_t step, std::int64_t publish_ns,
                 std::optional<std::uint32_t> replica = std::nullopt);
-  /// A finger's descriptor (also counted as a sample of `topic`).
+  /// A finger's descriptor (also counted as a sample of `topic`): latched (TRANSIENT_LOCAL, written
+  /// once), so it has no latency and does not go silent; only its stamp ahead of receipt counts.
   void OnDescriptor(const std::string& topic, std::uint32_t finger, const std::string& host,
                     const std::string& kind, std::uint64_t step, std::int64_t publish_ns);
   /// An instance of a per-finger topic ended; the descriptor's end is the finger's.
@@ -141,6 +142,7 @@ class Book {
     std::uint64_t owner_changes = 0;
     std::optional<End> ended;
     std::int64_t ended_ns = 0;
+    bool latched = false;  // a descriptor: written once, never silent, no latency
   };
   struct Finger {
     std::string host = "?", kind = "?";
