@@ -23,6 +23,14 @@ set_tests_properties(launcher.HilRotation PROPERTIES
 # palm_monitor (Cyclone) on a realtime node set (Fast DDS): every stream, every finger's partition,
 # the owners of the hot-standby streams, the fingers and the nodes' health.
 add_test(NAME launcher.MonitorReportsStreamsFingersAndOwners
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          Monitor)
 set_tests_properties(launcher.MonitorReportsStreamsFingersAndOwners PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 180)
+# palm_monitor --json on the same node set: each finger's latency and rate per stream, and a finger
+# stopped mid-run marked gone with no owner of its commands listed.
+add_test(NAME launcher.MonitorJsonLatencyAndGone
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          MonitorJson)
+set_tests_properties(launcher.MonitorJsonLatencyAndGone PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 240)

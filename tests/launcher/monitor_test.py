@@ -7,15 +7,25 @@ pattern palm_finger_*: four fingers' samples a step), the owner of each finger's
 replica's ownership strength), the four fingers with their host and kind, and each node's health.
 The launcher is then stopped (SIGINT) and no process of the run is left.
 
+MonitorJson: `palm_monitor --json` on the same node set. Its objects (one a line, read with a JSON
+parser) must show, for each of the four fingers, the rate and the latency of its command, state,
+actuation and joint state streams, and the owner of its commands; finger 1 is then stopped
+(SIGTERM, by its PID) mid-run and must be marked gone, with no owner of its commands listed, while
+the other three stay, and its node palm_finger_1 gone while the others stay; palm_world's loop figure is named as its period.
+
     /usr/bin/python3 tests/launcher/monitor_test.py BUILD_DIR SOURCE_DIR
 """
 
+import json
 import os
+import queue
 import re
 import signal
 import subprocess
 import sys
 import tempfile
+import threading
+import time
 import unittest
 
 BUILD_DIR, SOURCE_DIR = (sys.argv.pop(1), sys.argv.pop(1)) if len(sys.argv) > 2 else (None, None)
@@ -88,6 +98,120 @@ class Monitor(unittest.TestCase):
                 self.assertRegex(report, rf"finger {fid} on \S+ sim")
             for node in ("palm_world", "palm_planner", "palm_coordinator", "palm_finger_0"):
                 self.assertRegex(report, rf"{node}\s+cycles \d+\s+deadline misses \d+")
+
+
+def finger_pid(domain, fid):
+    """The PID of the palm_finger started with --domain DOMAIN --id FID."""
+    for pid in palm_proc.domain_pids(domain):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        if os.path.basename(argv[0]) == b"palm_finger" and b"--id" in argv and \
+                argv[argv.index(b"--id") + 1] == str(fid).encode():
+            return pid
+    return None
+
+
+class MonitorJson(unittest.TestCase):
+    STREAMS = ("command", "state", "actuation", "joint_state")
+
+    def start(self, logs):
+        self.launcher = subprocess.Popen(
+            ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+             SCENARIO, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
+             "--logs", logs, "--timeout", "120"],
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        self.monitor = subprocess.Popen(
+            [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN), "--json",
+             "--gone-after", "1.5", "--drop-after", "60", "--duration", "110"],
+            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.lines = queue.Queue()
+        threading.Thread(target=lambda: [self.lines.put(l) for l in self.monitor.stdout], daemon=True).start()
+
+    def stop(self):
+        for child in (self.monitor, self.launcher):  # by PID; the launcher stops its nodes
+            if child.poll() is None:
+                child.send_signal(signal.SIGINT)
+            try:
+                child.communicate(timeout=STOP_BOUND_S)
+            except subprocess.TimeoutExpired:
+                child.kill()
+                child.communicate()
+
+    def wait_for(self, what, condition, bound):
+        """The first JSON object of the monitor for which condition(obj) holds, within `bound` s."""
+        end = time.monotonic() + bound
+        last = None
+        while time.monotonic() < end:
+            try:
+                line = self.lines.get(timeout=max(0.05, end - time.monotonic()))
+            except queue.Empty:
+                break
+            last = json.loads(line)  # every line is one JSON object
+            if condition(last):
+                return last
+        self.fail(f"{what} not seen within {bound} s; the last object: {json.dumps(last)[:4000]}")
+
+    def test_latency_and_rate_per_finger_and_a_stopped_finger_gone(self):
+        with tempfile.TemporaryDirectory(prefix="palm_monitor_json_") as logs:
+            self.start(logs)
+            try:
+                def every_finger_measured(obj):
+                    fingers = {f["id"]: f for f in obj["fingers"]}
+                    return all(i in fingers and not fingers[i]["gone"] and
+                               all(s in fingers[i]["streams"] and
+                                   fingers[i]["streams"][s]["latency"]["samples"] > 0 and
+                                   fingers[i]["streams"][s]["rate_hz"] > 0 for s in self.STREAMS)
+                               and fingers[i]["owner"] is not None for i in range(4))
+                obj = self.wait_for("four fingers' latency and rate", every_finger_measured, MONITOR_BOUND_S)
+                for f in obj["fingers"]:
+                    for name in self.STREAMS:
+                        s = f["streams"][name]
+                        self.assertEqual(s["finger"], f["id"])
+                        self.assertGreater(s["latency"]["p50_ms"], -2.0, s)  # one host, one clock
+                        self.assertLess(s["latency"]["p50_ms"], 1000.0, s)
+                        self.assertLessEqual(s["latency"]["p50_ms"], s["latency"]["p99_ms"], s)
+                        self.assertIsNotNone(s["age_ms"], s)
+                        self.assertGreaterEqual(s["deadline_missed"], 0, s)
+                    print(f"monitor_test: finger {f['id']}: " + ", ".join(
+                        f"{n} {f['streams'][n]['rate_hz']:.0f} Hz p99 {f['streams'][n]['latency']['p99_ms']:.2f} ms"
+                        for n in self.STREAMS))
+                commands = {s["finger"]: s for s in obj["streams"] if s["topic"] == "palm/finger/command"}
+                self.assertEqual(sorted(commands), [0, 1, 2, 3])
+                self.assertTrue(all(c["owner"] is not None for c in commands.values()), commands)
+                nodes = {n["node"]: n for n in obj["nodes"]}
+                world = next(n for name, n in nodes.items() if name.startswith("palm_world"))
+                self.assertEqual(world["loop_measures"], "period")
+                pid = finger_pid(DOMAIN, 1)
+                self.assertIsNotNone(pid, "finger 1's process")
+                os.kill(pid, signal.SIGTERM)
+
+                def finger_1_gone(obj):
+                    fingers = {f["id"]: f for f in obj["fingers"]}
+                    return 1 in fingers and fingers[1]["gone"]
+                obj = self.wait_for("finger 1 gone", finger_1_gone, 20.0)
+                fingers = {f["id"]: f for f in obj["fingers"]}
+                print(f"monitor_test: finger 1 gone: {fingers[1]['gone_reason']}")
+                self.assertIsNone(fingers[1]["owner"])
+                self.assertTrue(all(s["gone"] and s["owner"] is None for s in obj["streams"]
+                                    if s["finger"] == 1), [s for s in obj["streams"] if s["finger"] == 1])
+                for fid in (0, 2, 3):
+                    self.assertFalse(fingers[fid]["gone"], fingers[fid])
+                    self.assertIsNotNone(fingers[fid]["owner"], fingers[fid])
+                # Its node, from its diagnostics (once a second): gone too, the others not.
+                def node_gone(obj):
+                    return any(n["node"] == "palm_finger_1" and n["gone"] for n in obj["nodes"])
+                obj = self.wait_for("node palm_finger_1 gone", node_gone, 10.0)
+                nodes = {n["node"]: n for n in obj["nodes"]}
+                print(f"monitor_test: node palm_finger_1 gone: {nodes['palm_finger_1']['gone_reason']}")
+                for name in ("palm_world", "palm_coordinator", "palm_finger_0"):
+                    self.assertFalse(nodes[name]["gone"], nodes[name])
+                self.assertEqual(self.monitor.poll(), None, "the monitor ended early")
+            finally:
+                self.stop()
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "processes of the run left behind")
 
 
 if __name__ == "__main__":
