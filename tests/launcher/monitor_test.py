@@ -11,7 +11,8 @@ MonitorJson: `palm_monitor --json` on the same node set. Its objects (one a line
 parser) must show, for each of the four fingers, the rate and the latency of its command, state,
 actuation and joint state streams, and the owner of its commands; finger 1 is then stopped
 (SIGTERM, by its PID) mid-run and must be marked gone, with no owner of its commands listed, while
-the other three stay, and its node palm_finger_1 gone while the others stay; palm_world's loop figure is named as its period.
+the other three stay, and its node palm_finger_1 gone while the others stay; before that, finger 2
+frozen for a second (SIGSTOP, SIGCONT) must show deadline misses on its own state stream; palm_world's loop figure is named as its period.
 
     /usr/bin/python3 tests/launcher/monitor_test.py BUILD_DIR SOURCE_DIR
 """
@@ -164,7 +165,8 @@ class MonitorJson(unittest.TestCase):
                                all(s in fingers[i]["streams"] and
                                    fingers[i]["streams"][s]["latency"]["samples"] > 0 and
                                    fingers[i]["streams"][s]["rate_hz"] > 0 for s in self.STREAMS)
-                               and fingers[i]["owner"] is not None for i in range(4))
+                               and fingers[i]["owner"] is not None for i in range(4)) and \
+                        any(n["node"] == "palm_world" for n in obj["nodes"])  # its diagnostics: 1 Hz
                 obj = self.wait_for("four fingers' latency and rate", every_finger_measured, MONITOR_BOUND_S)
                 for f in obj["fingers"]:
                     for name in self.STREAMS:
@@ -182,8 +184,23 @@ class MonitorJson(unittest.TestCase):
                 self.assertEqual(sorted(commands), [0, 1, 2, 3])
                 self.assertTrue(all(c["owner"] is not None for c in commands.values()), commands)
                 nodes = {n["node"]: n for n in obj["nodes"]}
-                world = next(n for name, n in nodes.items() if name.startswith("palm_world"))
-                self.assertEqual(world["loop_measures"], "period")
+                self.assertEqual(nodes["palm_world"]["loop_measures"], "period")
+                # Finger 2 frozen (SIGSTOP) for 1 s, four of the monitor's 0.25 s deadlines: its state
+                # stream's reader counts misses for finger 2's instance.
+                frozen = finger_pid(DOMAIN, 2)
+                self.assertIsNotNone(frozen, "finger 2's process")
+                os.kill(frozen, signal.SIGSTOP)
+                try:
+                    time.sleep(1.0)  # the stimulus: the length of the freeze
+                finally:
+                    os.kill(frozen, signal.SIGCONT)
+
+                def finger_2_missed(obj):
+                    fingers = {f["id"]: f for f in obj["fingers"]}
+                    return 2 in fingers and fingers[2]["streams"]["state"]["deadline_missed"] >= 1
+                obj = self.wait_for("finger 2's deadline misses", finger_2_missed, 10.0)
+                print("monitor_test: state deadline misses per finger after finger 2 froze: " + ", ".join(
+                    f"{f['id']}: {f['streams']['state']['deadline_missed']}" for f in obj["fingers"]))
                 pid = finger_pid(DOMAIN, 1)
                 self.assertIsNotNone(pid, "finger 1's process")
                 os.kill(pid, signal.SIGTERM)
