@@ -12,7 +12,8 @@ parser) must show, for each of the four fingers, the rate and the latency of its
 actuation and joint state streams, and the owner of its commands; finger 1 is then stopped
 (SIGTERM, by its PID) mid-run and must be marked gone, with no owner of its commands listed, while
 the other three stay, and its node palm_finger_1 gone while the others stay; before that, finger 2
-frozen for a second (SIGSTOP, SIGCONT) must show deadline misses on its own state stream; palm_world's loop figure is named as its period.
+frozen for a second (SIGSTOP, SIGCONT) must show deadline misses on its own state stream; finger 1,
+its streams and its node are then dropped from the view (--drop-after 4); palm_world's loop figure is named as its period.
 
     /usr/bin/python3 tests/launcher/monitor_test.py BUILD_DIR SOURCE_DIR
 """
@@ -126,7 +127,7 @@ class MonitorJson(unittest.TestCase):
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.monitor = subprocess.Popen(
             [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN), "--json",
-             "--gone-after", "1.5", "--drop-after", "60", "--duration", "110"],
+             "--gone-after", "1.5", "--drop-after", "4", "--duration", "110"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines = queue.Queue()
         threading.Thread(target=lambda: [self.lines.put(l) for l in self.monitor.stdout], daemon=True).start()
@@ -225,6 +226,13 @@ class MonitorJson(unittest.TestCase):
                 print(f"monitor_test: node palm_finger_1 gone: {nodes['palm_finger_1']['gone_reason']}")
                 for name in ("palm_world", "palm_coordinator", "palm_finger_0"):
                     self.assertFalse(nodes[name]["gone"], nodes[name])
+                # Dropped from the view --drop-after (4 s) after it went: the finger, its streams, its node.
+                def dropped(obj):
+                    return all(f["id"] != 1 for f in obj["fingers"]) and \
+                        all(s["finger"] != 1 for s in obj["streams"]) and \
+                        all(n["node"] != "palm_finger_1" for n in obj["nodes"])
+                obj = self.wait_for("finger 1 dropped", dropped, 15.0)
+                self.assertEqual(sorted(f["id"] for f in obj["fingers"]), [0, 2, 3])
                 self.assertEqual(self.monitor.poll(), None, "the monitor ended early")
             finally:
                 self.stop()
