@@ -21,6 +21,8 @@
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <functional>
+#include <map>
 #include <mutex>
 #include <optional>
 #include <string>
@@ -110,20 +112,59 @@ class Monitor {
       std::lock_guard lock(mutex_);
       book_.OnDeadlineMissed(topic, finger, static_cast<std::uint32_t>(std::max(c.change, 1)));
     };
-    cb.on_incompatible_qos = [topic](const transport::IncompatibleQos& q) {
-      std::fprintf(stderr,
-                   "palm_monitor: a writer of %s does not match this reader: %s (%d so far)\n",
-                   topic, q.last_policy.c_str(), q.total);
-    };
-    // The per-cycle streams' readers ask for a deadline of `deadline_s_` (longer than any node
-    // offers, so that they match every writer) and count the misses; a hot-standby stream's reader
-    // (EXCLUSIVE) sees a frozen owner replaced at the owner's liveliness lease.
-    transport::EndpointOptions eo{.partition = topics::WatchPartition(topic)};  // every finger's
+    // The per-cycle streams' readers ask for a deadline of `deadline_s_` (longer than palm's nodes
+    // offer by default, so that they match every writer) and count the misses. A writer that
+    // offers a longer one (a long period, --deadline-periods) does not match: that topic's reader
+    // is then made again without a deadline (FallBack), so that the topic is still watched.
     const bool per_cycle = std::string_view(profile) == topics::kMonitorProfile ||
                            std::string_view(profile) == topics::kMonitorExclusiveProfile;
-    eo.deadline_s = per_cycle && deadline_s_ > 0 ? deadline_s_ : -1.0;
-    readers_.push_back(std::make_shared<std::unique_ptr<transport::Reader<M>>>(
-        p_.CreateReader<M>(topic, profile, std::move(cb), eo)));
+    const bool deadline = per_cycle && deadline_s_ > 0;
+    cb.on_incompatible_qos = [this, topic, deadline](const transport::IncompatibleQos& q) {
+      if (deadline && q.last_policy == "DEADLINE") {
+        std::lock_guard lock(fallback_mutex_);
+        fallback_due_.push_back(topic);  // FallBack says so, once
+        return;
+      }
+      std::fprintf(stderr, "palm_monitor: a writer of %s does not match this reader: %s (%d so far)\n",
+                   topic, q.last_policy.c_str(), q.total);
+    };
+    // A hot-standby stream's reader (EXCLUSIVE) sees a frozen owner replaced at the owner's
+    // liveliness lease.
+    auto slot = std::make_shared<std::unique_ptr<transport::Reader<M>>>();
+    auto create = [this, topic, profile, cb, slot](double deadline_s) {
+      *slot = p_.CreateReader<M>(topic, profile, cb,
+                                 {.deadline_s = deadline_s,
+                                  .partition = topics::WatchPartition(topic)});  // every finger's
+    };
+    {
+      std::lock_guard lock(mutex_);
+      book_.SetDeadlineWatched(topic, deadline);
+    }
+    create(deadline ? deadline_s_ : -1.0);
+    if (deadline) fallbacks_[topic] = [create] { create(-1.0); };
+    readers_.push_back(slot);
+  }
+
+  /// Makes again, without a deadline, the readers whose deadline a writer did not match.
+  void FallBack() {
+    std::vector<std::string> due;
+    {
+      std::lock_guard lock(fallback_mutex_);
+      due.swap(fallback_due_);
+    }
+    for (const auto& topic : due) {
+      auto it = fallbacks_.find(topic);
+      if (it == fallbacks_.end()) continue;  // made again already
+      std::fprintf(stderr, "palm_monitor: %s read without a deadline from now on (a writer offers a "
+                   "longer one than --deadline)\n", topic.c_str());
+      {
+        std::lock_guard lock(mutex_);
+        book_.SetDeadlineWatched(topic, false);
+      }
+      auto again = std::move(it->second);
+      fallbacks_.erase(it);
+      again();  // not under mutex_: the old reader's listeners may be waiting for it
+    }
   }
 
   // The world's counters of the run (ObjectState's unsigned long fields, idl/palm.idl): a line of
@@ -180,6 +221,9 @@ class Monitor {
   double deadline_s_;
   std::optional<msg::ObjectState> object_;  // the newest, for the world's counters
   std::vector<std::shared_ptr<void>> readers_;
+  std::map<std::string, std::function<void()>> fallbacks_;  // topic -> make its reader again
+  std::mutex fallback_mutex_;
+  std::vector<std::string> fallback_due_;  // under fallback_mutex_
 };
 
 constexpr const char* kSummary =
@@ -253,6 +297,7 @@ int Main(int argc, char** argv) {
       last = now;
     }
     if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;
+    m.FallBack();
     p->RethrowListenerError();
   }
   return count > 0 ? 1 : 0;

@@ -13,7 +13,9 @@ actuation and joint state streams, and the owner of its commands; finger 1 is th
 (SIGTERM, by its PID) mid-run and must be marked gone, with no owner of its commands listed, while
 the other three stay, and its node palm_finger_1 gone while the others stay; before that, finger 2
 frozen for a second (SIGSTOP, SIGCONT) must show deadline misses on its own state stream; finger 1,
-its streams and its node are then dropped from the view (--drop-after 4); palm_world's loop figure is named as its period.
+its streams and its node are then dropped from the view (--drop-after 4); and on nodes offering a
+longer DEADLINE than the monitor asks for, its readers are made again without one and still read
+every finger; palm_world's loop figure is named as its period.
 
     /usr/bin/python3 tests/launcher/monitor_test.py BUILD_DIR SOURCE_DIR
 """
@@ -237,6 +239,35 @@ class MonitorJson(unittest.TestCase):
             finally:
                 self.stop()
             self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "processes of the run left behind")
+
+    def test_a_longer_offered_deadline_still_matches(self):
+        # Nodes offering a DEADLINE of 100 periods (0.5 s), longer than the monitor's 0.25 s: its
+        # per-cycle readers are made again without a deadline and every finger is still read.
+        with tempfile.TemporaryDirectory(prefix="palm_monitor_deadline_") as logs:
+            launcher = subprocess.Popen(
+                ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+                 SCENARIO, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
+                 "--logs", logs, "--timeout", str(MONITOR_BOUND_S + 30), "--deadline-periods", "100"],
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            try:
+                mon = subprocess.run(
+                    [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN),
+                     "--json", "--count", "400"], capture_output=True, text=True, timeout=MONITOR_BOUND_S)
+            finally:
+                launcher.send_signal(signal.SIGINT)  # by its PID; it stops its nodes
+                try:
+                    launcher.communicate(timeout=STOP_BOUND_S)
+                except subprocess.TimeoutExpired:
+                    launcher.kill()
+                    launcher.communicate()
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "processes of the run left behind")
+            self.assertEqual(mon.returncode, 0, mon.stdout[-4000:] + mon.stderr)
+            last = json.loads(mon.stdout.strip().splitlines()[-1])
+            per_cycle = [s for s in last["streams"] if s["topic"] in (
+                "palm/finger/command", "palm/finger/state", "palm/finger/actuation", "palm/finger/joint_state")]
+            self.assertEqual(sorted({s["finger"] for s in per_cycle}), [0, 1, 2, 3])
+            self.assertTrue(all(not s["deadline_watched"] and s["samples"] > 0 for s in per_cycle), per_cycle)
+            self.assertIn("without a deadline", mon.stderr)
 
 
 if __name__ == "__main__":

@@ -112,6 +112,10 @@ void Book::OnDeadlineMissed(const std::string& topic, std::optional<std::uint32_
   At(topic, finger).deadline_missed += change;
 }
 
+void Book::SetDeadlineWatched(const std::string& topic, bool watched) {
+  deadline_watched_[topic] = watched;
+}
+
 void Book::OnNode(const std::string& node, const NodeHealth& health, std::int64_t publish_ns) {
   const std::int64_t now = clock_();
   Node& n = nodes_[node];
@@ -170,6 +174,8 @@ StreamView Book::ViewOf(const Key& key, Entry& e, std::int64_t now, double windo
   s.samples = e.samples;
   s.last_step = e.last_step;
   s.deadline_missed = e.deadline_missed;
+  const auto watched = deadline_watched_.find(s.topic);
+  s.deadline_watched = watched != deadline_watched_.end() && watched->second;
   s.owner_changes = e.owner_changes;
   s.ahead_s = e.most_ahead_s;
   s.clock_ahead = e.most_ahead_s > options_.clock_tolerance_s;
@@ -305,6 +311,7 @@ void StreamJson(core::JsonWriter& j, const StreamView& s) {
       .EndObject();
   Optional(j, "age_ms", s.age_s ? std::optional<double>(*s.age_s * 1e3) : std::nullopt);
   j.Field("samples", s.samples).Field("step", s.last_step).Field("deadline_missed", s.deadline_missed);
+  j.Field("deadline_watched", s.deadline_watched);
   Optional(j, "owner", s.owner ? std::optional<double>(*s.owner) : std::nullopt);
   j.Field("owner_changes", s.owner_changes)
       .Field("clock_ahead", s.clock_ahead)

@@ -173,7 +173,12 @@ TEST_F(BookTest, DeadlineMissesPerFingerAndOwnerChanges) {
   book_.OnDeadlineMissed(kCommand, 0u, 3);
   book_.OnDeadlineMissed(kCommand, 0u, 1);
   book_.OnDeadlineMissed(kState, std::nullopt, 2);  // the vendor did not name the instance
-  const View v = book_.Snapshot();
+  book_.SetDeadlineWatched(kCommand, true);
+  View v = book_.Snapshot();
+  EXPECT_TRUE(Find(v, kCommand, 0)->deadline_watched);
+  book_.SetDeadlineWatched(kCommand, false);  // its reader made again without one
+  v = book_.Snapshot();
+  EXPECT_FALSE(Find(v, kCommand, 0)->deadline_watched);
   EXPECT_EQ(Find(v, kCommand, 0)->deadline_missed, 4u);
   EXPECT_EQ(*Find(v, kCommand, 0)->owner, 2u);
   EXPECT_EQ(Find(v, kCommand, 0)->owner_changes, 1u);

@@ -61,6 +61,7 @@ struct StreamView {
   std::uint64_t samples = 0;             // since the monitor started
   std::uint64_t last_step = 0;
   std::uint64_t deadline_missed = 0;     // requested deadline missed on the monitor's reader
+  bool deadline_watched = false;         // the monitor's reader asks for a deadline
   std::optional<std::uint32_t> owner;    // the writer's replica (EXCLUSIVE streams)
   std::uint64_t owner_changes = 0;
   bool clock_ahead = false;              // a stamp ahead of receipt beyond the tolerance
@@ -122,6 +123,8 @@ class Book {
   /// the instance).
   void OnDeadlineMissed(const std::string& topic, std::optional<std::uint32_t> finger,
                         std::uint32_t change);
+  /// Whether the monitor's reader of `topic` asks for a deadline (whose misses it counts).
+  void SetDeadlineWatched(const std::string& topic, bool watched);
   void OnNode(const std::string& node, const NodeHealth& health, std::int64_t publish_ns);
   void OnNodeEnd(const std::string& node, End end);
 
@@ -174,6 +177,7 @@ class Book {
   std::map<std::uint32_t, Finger> fingers_;
   std::map<std::string, Node> nodes_;
   std::map<std::string, std::uint64_t> totals_;
+  std::map<std::string, bool> deadline_watched_;
 };
 
 /// The view as one line of JSON (the schema is in docs/recording.md, "palm_monitor").
