@@ -116,8 +116,10 @@ class Monitor {
     // offer by default, so that they match every writer) and count the misses. A writer that
     // offers a longer one (a long period, --deadline-periods) does not match: that topic's reader
     // is then made again without a deadline (FallBack), so that the topic is still watched.
-    const bool per_cycle = std::string_view(profile) == topics::kMonitorProfile ||
-                           std::string_view(profile) == topics::kMonitorExclusiveProfile;
+    // The grasp's feasibility is written without a deadline (its writer offers none).
+    const bool per_cycle = (std::string_view(profile) == topics::kMonitorProfile ||
+                            std::string_view(profile) == topics::kMonitorExclusiveProfile) &&
+                           std::string_view(topic) != topics::kGraspFeasibility;
     const bool deadline = per_cycle && deadline_s_ > 0;
     cb.on_incompatible_qos = [this, topic, deadline](const transport::IncompatibleQos& q) {
       if (deadline && q.last_policy == "DEADLINE") {

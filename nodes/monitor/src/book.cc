@@ -33,9 +33,10 @@ const char* LoopMeasures(const std::string& node) {
 }
 
 std::string SenderOf(const std::string& topic, std::optional<std::uint32_t> finger) {
-  if (topic == "palm/finger/command") return "palm_coordinator";
+  if (topic == "palm/finger/command" || topic == "palm/grasp/feasibility") return "palm_coordinator";
   if (topic == "palm/finger/joint_state" || topic == "palm/object/state") return "palm_world";
   if (topic == "palm/object/wrench" || topic == "palm/object/reference") return "palm_planner";
+  if (topic == "palm/diagnostics") return "every node";
   if (finger) return "palm_finger_" + std::to_string(*finger);
   return "?";
 }
