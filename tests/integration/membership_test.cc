@@ -108,7 +108,7 @@ TEST_P(DuplicateMidRun, IsRefusedWithAMessageAndItsLeaveDoesNotEvictTheLiveFinge
   ASSERT_TRUE(code.has_value()) << "the duplicate still runs\n" << nodes.Logs();
   EXPECT_EQ(*code, 1) << duplicate.Log();
   EXPECT_TRUE(Has(duplicate.Log(), "error: finger 1 is already live (incarnation " + Hex(live)) ||
-              Has(duplicate.Log(), "error: finger 1 is claimed by an earlier process too"))
+              Has(duplicate.Log(), "error: finger 1 is held by incarnation " + Hex(live)))
       << duplicate.Log();
   std::printf("[ measure  ] duplicate (%s) ended %s\n", GetParam(),
               Has(duplicate.Log(), "already live") ? "before announcing" : "after announcing");
@@ -148,7 +148,7 @@ TEST_F(Membership, TwoProcessesWithOneIdStartedTogetherOneGoesTheOtherIsTheFinge
   Process* winner = loser == a ? b : a;
   EXPECT_EQ(loser->WaitFor(1s), 1) << loser->Log();
   EXPECT_TRUE(Has(loser->Log(), "error: finger 1 is already live") ||
-              Has(loser->Log(), "error: finger 1 is claimed by an earlier process too"))
+              Has(loser->Log(), "error: finger 1 is held by incarnation"))
       << loser->Log();
   EXPECT_TRUE(winner->Running()) << winner->Log();
 
@@ -272,6 +272,273 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   // The coordinator reads states reliably: the phantom's n and finger 42's n (its log of "no such
   // finger" may be used up by the states that came before their descriptors at the start).
   EXPECT_GE(Rejected(world, "palm_coordinator"), 2 * n) << world;
+}
+
+// ---- a finger id speaks for its partition; authority in membership, not start times --------
+
+// Whether finger `id` is commanded more than `after_s` after `since`, waited for up to `timeout`.
+bool CommandedAfter(const Observer& o, std::uint32_t id, Clock::time_point since, double after_s,
+                    std::chrono::milliseconds timeout) {
+  return WaitUntil(
+      [&] {
+        const auto c = o.Finger(id).last_command;
+        return c.has_value() && Seconds(*c - since) > after_s;
+      },
+      timeout);
+}
+
+// A test participant of `dds` with writers in finger partitions (as any participant of the
+// domain can make them unsecured).
+struct Injector {
+  Injector(int domain, const std::string& dds) {
+    transport::ParticipantOptions o;
+    o.backend = transport::ParseBackend(dds);
+    o.domain_id = domain;
+    o.name = "palm_test_injector";
+    participant = transport::Participant::Create(o);
+  }
+  template <class M>
+  std::unique_ptr<transport::Writer<M>> In(std::uint32_t partition_of, const char* topic,
+                                           const char* profile) {
+    return participant->CreateWriter<M>(topic, profile, {},
+                                        {.partition = topics::FingerPartition(partition_of)});
+  }
+  std::unique_ptr<transport::Participant> participant;
+};
+
+msg::FingerDescriptor DescriptorLike(std::uint32_t spec, std::uint32_t id, std::uint64_t incarnation) {
+  const hand::Scenario scenario = hand::LoadScenario(kHold);
+  msg::FingerDescriptor d = hand::MakeDescriptor(*scenario.Finger(spec));
+  d.finger_id = id;
+  d.incarnation = incarnation;
+  d.host = "phantom";
+  return d;
+}
+
+class ForeignPartition : public Membership, public ::testing::WithParamInterface<const char*> {};
+
+// From finger 1's partition: a phantom finger 7's descriptor, finger 2's LEAVING state (with
+// finger 2's real incarnation) and its actuations. Each is refused by the world and the coordinator
+// (its finger id is not its partition's): finger 7 is never commanded, finger 2 stays.
+TEST_P(ForeignPartition, SamplesForAnotherFingerAreRefusedAndCounted) {
+  Injector injector(domain_, GetParam());
+  auto descriptors = injector.In<msg::FingerDescriptor>(1, topics::kFingerDescriptor,
+                                                        topics::kDescriptorProfile);
+  auto states =
+      injector.In<msg::FingerState>(1, topics::kFingerState, topics::kCycleReliable);
+  auto actuations =
+      injector.In<msg::FingerActuation>(1, topics::kFingerActuation, topics::kCycleReliable);
+  NodeSet nodes(kHold, domain_, "realtime", dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 16.0, 4);
+  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return states->matched() >= 2 && actuations->matched() >= 1; }, 5s));
+  const std::uint64_t two = observer.Finger(2).state.incarnation;
+  ASSERT_NE(two, 0u);
+  const auto start = Clock::now();
+  int n = 0;
+  for (int i = 0; i < 200 && Clock::now() - start < 3s; ++i, ++n) {
+    const std::uint64_t k = observer.Object().step;
+    if (i % 20 == 0) descriptors->Write(DescriptorLike(1, 7, 77));
+    states->Write({.finger_id = 2, .step = k, .mode = msg::FingerMode::kLeaving, .incarnation = two});
+    actuations->Write({.finger_id = 2, .step = k, .torque = {0.5, -0.5}, .incarnation = two});
+    std::this_thread::sleep_for(5ms);
+  }
+  const auto end = Clock::now();
+  ASSERT_TRUE(CommandedAfter(observer, 2, end, 1.0, 5s))
+      << nodes.Logs();
+  EXPECT_FALSE(observer.Finger(7).first_command.has_value()) << "finger 7 was commanded";
+  EXPECT_EQ(observer.Finger(2).state.incarnation, two);
+  ExpectNotDropped(nodes);
+  const std::string world = nodes.Get("world").Log();
+  std::printf("[ measure  ] injector %s: %d rounds; refused: world %lld, coordinator %lld\n",
+              GetParam(), n, Rejected(world, "palm_world"), Rejected(world, "palm_coordinator"));
+  EXPECT_GE(Rejected(world, "palm_world"), n) << world;
+  EXPECT_GE(Rejected(world, "palm_coordinator"), n) << world;
+}
+
+INSTANTIATE_TEST_SUITE_P(Vendors, ForeignPartition, ::testing::Values("fastdds", "cyclone"),
+                         [](const auto& p) { return std::string(p.param); });
+
+// A claim of finger 1 with the earliest start there is (incarnation 1), made while finger 1 is in
+// its first second: the running finger keeps its id and runs on.
+TEST_F(Membership, AnEarlierClaimDoesNotEvictARunningFinger) {
+  Injector injector(domain_, "cyclone");
+  auto descriptors = injector.In<msg::FingerDescriptor>(1, topics::kFingerDescriptor,
+                                                        topics::kDescriptorProfile);
+  auto states = injector.In<msg::FingerState>(1, topics::kFingerState, topics::kCycleReliable);
+  NodeSet nodes(kHold, domain_, "realtime", dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 12.0, 4);
+  // As soon as finger 1 is in the hand's set (commanded): within the 3 s in which an earlier
+  // start used to win.
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const auto f = observer.Finger(1);
+        return f.state.incarnation != 0 && f.first_command.has_value();
+      },
+      20s))
+      << nodes.Logs();
+  const auto in_set = Clock::now();
+  const std::uint64_t real = observer.Finger(1).state.incarnation;
+  for (int i = 0; i < 100; ++i) {  // 0.5 s
+    if (i % 20 == 0) descriptors->Write(DescriptorLike(1, 1, 1));
+    states->Write({.finger_id = 1, .step = observer.Object().step, .incarnation = 1});
+    std::this_thread::sleep_for(5ms);
+  }
+  const auto end = Clock::now();
+  std::printf("[ measure  ] the earlier claim came %.3f s after finger 1 was first commanded\n",
+              Seconds(in_set - *observer.Finger(1).first_command));
+  ASSERT_TRUE(CommandedAfter(observer, 1, end, 3.0, 10s))
+      << nodes.Logs();
+  EXPECT_TRUE(nodes.Get("finger1").Running()) << nodes.Get("finger1").Log();
+  EXPECT_EQ(observer.Finger(1).state.incarnation, real);
+  ExpectNotDropped(nodes);
+}
+
+// Finger 1 frozen (SIGSTOP) past its lease; a replacement --id 1 started and admitted; then the
+// original resumed: the replacement keeps the id (the hand's commands name it) and the original
+// gives the id up and exits with status 1.
+TEST_F(Membership, AReplacementKeepsItsIdAgainstTheStaleOriginal) {
+  NodeSet nodes(kHold, domain_, "realtime", dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 24.0, 4);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  const std::uint64_t original = observer.Finger(1).state.incarnation;
+  Process& first = nodes.Get("finger1");
+  first.Signal(SIGSTOP);
+  // Out of the set at its lease: no command of finger 1 for 0.5 s.
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const auto c = observer.Finger(1).last_command;
+        return c.has_value() && Seconds(Clock::now() - *c) > 0.5;
+      },
+      10s))
+      << nodes.Logs();
+  const auto started = Clock::now();
+  Process& replacement = nodes.StartFinger(1, "fastdds", {}, "finger1_replacement");
+  std::uint64_t replaced = 0;
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const auto f = observer.Finger(1);
+        replaced = f.state.incarnation;
+        return replaced != original && replaced != 0 && f.last_command &&
+               *f.last_command > started + 300ms;
+      },
+      10s))
+      << nodes.Logs();
+  first.Signal(SIGCONT);
+  const auto code = first.WaitFor(10s);
+  ASSERT_TRUE(code.has_value()) << "the stale original still runs\n" << first.Log();
+  EXPECT_EQ(*code, 1) << first.Log();
+  EXPECT_TRUE(Has(first.Log(), "error: finger 1 is held by incarnation " + Hex(replaced)))
+      << first.Log();
+  const auto gone = Clock::now();
+  ASSERT_TRUE(CommandedAfter(observer, 1, gone, 1.0, 5s))
+      << nodes.Logs();
+  EXPECT_TRUE(replacement.Running()) << replacement.Log();
+  EXPECT_EQ(observer.Finger(1).state.incarnation, replaced);
+  ExpectNotDropped(nodes);
+}
+
+// A phantom finger 5 admitted from its own partition answers steps 500 behind the world's: after a
+// few steps the world no longer waits for it (it leaves the wait set, counted in the world's
+// summary), and the world keeps its rate.
+TEST_F(Membership, APhantomAnsweringOtherStepsLeavesTheWaitSet) {
+  Injector injector(domain_, "cyclone");
+  auto descriptors = injector.In<msg::FingerDescriptor>(5, topics::kFingerDescriptor,
+                                                        topics::kDescriptorProfile);
+  auto actuations =
+      injector.In<msg::FingerActuation>(5, topics::kFingerActuation, topics::kCycleReliable);
+  auto states = injector.In<msg::FingerState>(5, topics::kFingerState, topics::kCycleReliable);
+  NodeSet nodes(kHold, domain_, "realtime", dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 14.0, 4);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil([&] { return actuations->matched() >= 1; }, 5s));
+  // A finger of its own place, clear of the object and the other fingers: it changes the world
+  // by its answers only.
+  msg::FingerDescriptor far = DescriptorLike(1, 5, 55);
+  far.base_y += 0.4;
+  far.workspace_centre[1] += 0.4;
+  far.initial_endpoint[1] += 0.4;
+  for (std::size_t i = 0; i < far.workspace_points && i < far.workspace_y.size(); ++i) {
+    far.workspace_y[i] += 0.4;
+  }
+  const std::uint64_t before = observer.Object().step;
+  const auto start = Clock::now();
+  for (int i = 0; Clock::now() - start < 4s; ++i) {
+    const std::uint64_t k = observer.Object().step;
+    if (i % 100 == 0) descriptors->Write(far);
+    const std::uint64_t wrong = k > 500 ? k - 500 : 0;
+    actuations->Write({.finger_id = 5, .step = wrong, .torque = {0.0, 0.0}, .incarnation = 55});
+    states->Write({.finger_id = 5, .step = wrong, .incarnation = 55});
+    std::this_thread::sleep_for(5ms);
+  }
+  const double rate = static_cast<double>(observer.Object().step - before) /
+                      Seconds(Clock::now() - start) / 200.0;
+  ExpectNotDropped(nodes);
+  const std::string summary = LastJsonLine(nodes.Get("world").Log());
+  const std::regex exits_re("\"wait_set_exits\":([0-9]+)");
+  const std::regex restarts_re("\"clock_restarts\":([0-9]+)");
+  std::smatch m;
+  const std::string world = nodes.Get("world").Log();
+  ASSERT_TRUE(std::regex_search(world, m, exits_re)) << world;
+  const long long exits = std::stoll(m[1]);
+  long long restarts = -1;
+  if (std::regex_search(world, m, restarts_re)) restarts = std::stoll(m[1]);
+  std::printf("[ measure  ] phantom answering old steps: %.3f of the rate, %lld wait-set exits, "
+              "%lld clock restarts in the run\n", rate, exits, restarts);
+  EXPECT_GE(exits, 1) << world;
+  EXPECT_LE(exits, 20) << "the phantom rejoined the wait set again and again\n" << world;
+  EXPECT_GT(rate, 0.6) << "the world stalled";
+}
+
+// Sixteen phantom fingers announce themselves (descriptors only, never an answer) while four real
+// fingers run: the set fills. Finger 3 is killed and restarted: it is admitted again, a phantom
+// making room, and commanded.
+TEST_F(Membership, AFloodOfDescriptorsDoesNotLockOutARealFinger) {
+  Injector injector(domain_, "cyclone");
+  std::vector<std::unique_ptr<transport::Writer<msg::FingerDescriptor>>> flood;
+  for (std::uint32_t id = 20; id < 36; ++id) {
+    flood.push_back(injector.In<msg::FingerDescriptor>(id, topics::kFingerDescriptor,
+                                                       topics::kDescriptorProfile));
+  }
+  NodeSet nodes(kHold, domain_, "realtime", dir_);
+  Observer observer(domain_);
+  StartHold(nodes, {0, 1, 2, 3}, 30.0, 4);
+  ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
+  auto announce = [&] {
+    for (std::uint32_t i = 0; i < flood.size(); ++i) {
+      flood[i]->Write(DescriptorLike(1, 20 + i, 1000 + i));
+    }
+  };
+  announce();
+  std::this_thread::sleep_for(2s);  // the phantoms admitted more than the fencing time ago
+  announce();
+  nodes.Get("finger3").Signal(SIGKILL);
+  ASSERT_TRUE(nodes.Get("finger3").WaitFor(5s).has_value());
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        const auto c = observer.Finger(3).last_command;
+        return c.has_value() && Seconds(Clock::now() - *c) > 0.5;
+      },
+      10s))
+      << nodes.Logs();
+  announce();  // the freed place is taken by a phantom
+  std::this_thread::sleep_for(500ms);
+  const auto restarted = Clock::now();
+  nodes.StartFinger(3, "fastdds", {}, "finger3_again");
+  const bool back = WaitUntil(
+      [&] {
+        const auto c = observer.Finger(3).last_command;
+        return c.has_value() && *c > restarted + 200ms;
+      },
+      10s);
+  EXPECT_TRUE(back) << nodes.Logs();
+  std::printf("[ measure  ] flood: finger 3 commanded again %.3f s after its restart\n",
+              Seconds(observer.Finger(3).last_command.value_or(restarted) - restarted));
+  ExpectNotDropped(nodes);
 }
 
 }  // namespace

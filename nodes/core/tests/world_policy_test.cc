@@ -195,5 +195,60 @@ TEST(WorldPolicy, TheRealtimeClockCatchesUpAndRestartsWhenADeadlineBehind) {
   EXPECT_EQ(ticker.late_steps(), 1u);
 }
 
+// A member that answers other steps than the world's (a phantom) is waited for to the limit of
+// wait_misses steps, then not at all; a real finger that was out answers a current step and is
+// waited for again. Both clocks.
+TEST(WorldPolicy, AMemberAnsweringOtherStepsLeavesTheWaitSetAndComesBackWhenItAnswers) {
+  for (bool lockstep : {false, true}) {
+    FakeClock clock;
+    WorldPolicySettings s = Realtime();
+    s.lockstep = lockstep;
+    ActuationBook book(s);
+    book.Join(1);
+    book.Join(5);
+    std::vector<std::uint32_t> left;
+    std::uint64_t k = 10;
+    for (; k < 13; ++k) {
+      book.OnActuation(Actuation(1, k), clock.Now());
+      book.OnActuation(Actuation(5, k - 500 + 10), clock.Now());  // answers long-gone steps
+      EXPECT_FALSE(book.Complete(k, clock.Now(), false)) << "step " << k;
+      book.Collected(k, /*complete=*/false, &left);
+      EXPECT_EQ(left.empty(), k < 12) << "step " << k;
+    }
+    EXPECT_EQ(left, std::vector<std::uint32_t>{5});
+    EXPECT_TRUE(book.OutOfWaitSet(5));
+    EXPECT_EQ(book.wait_set_exits(), 1u);
+    for (; k < 20; ++k) {  // not waited for: each step completes with finger 1's answer
+      book.OnActuation(Actuation(5, k - 400), clock.Now());
+      book.OnActuation(Actuation(1, k), clock.Now());
+      EXPECT_TRUE(book.Complete(k, clock.Now(), false)) << "step " << k;
+      book.Collected(k, true);
+    }
+    EXPECT_TRUE(book.OutOfWaitSet(5));
+    // It answers the step being collected: waited for again.
+    EXPECT_EQ(book.OnActuation(Actuation(5, k), clock.Now()),
+              ActuationBook::Accepted::kBackInWaitSet);
+    EXPECT_FALSE(book.OutOfWaitSet(5));
+    book.OnActuation(Actuation(1, k + 1), clock.Now());
+    EXPECT_FALSE(book.Complete(k + 1, clock.Now(), false)) << "finger 5 is waited for again";
+    // A finger that lags a step or two (a loaded machine) is not a phantom: it stays in.
+    for (std::uint64_t j = k + 1; j < k + 10; ++j) {
+      book.OnActuation(Actuation(5, j - 2), clock.Now());
+      book.OnActuation(Actuation(1, j), clock.Now());
+      book.Collected(j, /*complete=*/false);
+    }
+    EXPECT_FALSE(book.OutOfWaitSet(5));
+    // Every member answering old steps at once is this machine's stall: nobody leaves.
+    for (std::uint64_t j = k + 10; j < k + 20; ++j) {
+      book.OnActuation(Actuation(5, j - 100), clock.Now());
+      book.OnActuation(Actuation(1, j - 100), clock.Now());
+      book.Collected(j, /*complete=*/false);
+    }
+    EXPECT_FALSE(book.OutOfWaitSet(1));
+    EXPECT_FALSE(book.OutOfWaitSet(5));
+    EXPECT_EQ(book.wait_set_exits(), 1u);
+  }
+}
+
 }  // namespace
 }  // namespace palm::core

@@ -1,5 +1,7 @@
 #include "palm/node/node.h"
 
+#include "palm/core/origin_policy.h"
+
 #include "palm/core/config_file.h"
 #include "palm/core/quantile.h"
 #include "palm/node/realtime.h"
@@ -101,14 +103,7 @@ void Flags::AddNodeOptions(NodeOptions* o) {
 }
 
 std::string SecurityIdentity(const std::string& node_name) {
-  std::string id = node_name;
-  if (id.rfind("palm_", 0) == 0) id.erase(0, 5);
-  const std::size_t r = id.rfind("_r");
-  if (r != std::string::npos && r + 2 < id.size() &&
-      id.find_first_not_of("0123456789", r + 2) == std::string::npos) {
-    id.erase(r);
-  }
-  return id;
+  return core::RoleOfNodeName(node_name);
 }
 
 void Flags::AddReplicaOption(NodeOptions* o) {

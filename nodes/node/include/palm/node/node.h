@@ -133,6 +133,7 @@ struct Counters {
   std::atomic<std::uint64_t> deadline_missed{0};
   std::atomic<std::uint64_t> offered_deadline_missed{0};
   std::atomic<std::uint64_t> rejected{0};        // samples the node's listeners refused
+  std::atomic<std::uint64_t> refused_origin{0};  // of those: not from a writer that may write them
   std::atomic<std::uint64_t> stage_rejected{0};  // inputs the node's stage refused (its own count)
   std::atomic<std::uint64_t> incompatible_qos{0};
   std::atomic<std::uint64_t> received{0};  // samples delivered to the node's readers (Runtime::Reader)
