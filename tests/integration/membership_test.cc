@@ -315,6 +315,19 @@ msg::FingerDescriptor DescriptorLike(std::uint32_t spec, std::uint32_t id, std::
   return d;
 }
 
+// The same finger moved 0.4 m away, clear of the object and the other fingers: a phantom that the
+// world simulates changes it by its answers only, not by a linkage in another finger's place.
+msg::FingerDescriptor DescriptorAway(std::uint32_t id, std::uint64_t incarnation) {
+  msg::FingerDescriptor d = DescriptorLike(1, id, incarnation);
+  d.base_y += 0.4;
+  d.workspace_centre[1] += 0.4;
+  d.initial_endpoint[1] += 0.4;
+  for (std::size_t i = 0; i < d.workspace_points && i < d.workspace_y.size(); ++i) {
+    d.workspace_y[i] += 0.4;
+  }
+  return d;
+}
+
 class ForeignPartition : public Membership, public ::testing::WithParamInterface<const char*> {};
 
 // From finger 1's partition: a phantom finger 7's descriptor, finger 2's LEAVING state (with
@@ -456,15 +469,7 @@ TEST_F(Membership, APhantomAnsweringOtherStepsLeavesTheWaitSet) {
   StartHold(nodes, {0, 1, 2, 3}, 14.0, 4);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return actuations->matched() >= 1; }, 5s));
-  // A finger of its own place, clear of the object and the other fingers: it changes the world
-  // by its answers only.
-  msg::FingerDescriptor far = DescriptorLike(1, 5, 55);
-  far.base_y += 0.4;
-  far.workspace_centre[1] += 0.4;
-  far.initial_endpoint[1] += 0.4;
-  for (std::size_t i = 0; i < far.workspace_points && i < far.workspace_y.size(); ++i) {
-    far.workspace_y[i] += 0.4;
-  }
+  const msg::FingerDescriptor far = DescriptorAway(5, 55);
   const std::uint64_t before = observer.Object().step;
   const auto start = Clock::now();
   for (int i = 0; Clock::now() - start < 4s; ++i) {
@@ -511,7 +516,7 @@ TEST_F(Membership, AFloodOfDescriptorsDoesNotLockOutARealFinger) {
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   auto announce = [&] {
     for (std::uint32_t i = 0; i < flood.size(); ++i) {
-      flood[i]->Write(DescriptorLike(1, 20 + i, 1000 + i));
+      flood[i]->Write(DescriptorAway(20 + i, 1000 + i));
     }
   };
   announce();

@@ -43,7 +43,6 @@ bool PerFinger(Stream stream) {
 const char* Describe(OriginVerdict v) {
   switch (v) {
     case OriginVerdict::kPass: return "accepted";
-    case OriginVerdict::kUnknownWriter: return "its writer is not known from discovery";
     case OriginVerdict::kWrongPartition: return "its finger id is not its partition's";
     case OriginVerdict::kWrongIdentity: return "its writer's identity may not write it";
   }
@@ -94,7 +93,16 @@ bool IdentityMayWrite(Stream stream, std::uint32_t finger, std::string_view node
 
 OriginVerdict CheckOrigin(Stream stream, std::uint32_t finger, std::string_view node_role,
                           const Origin& origin, bool secured) {
-  if (!origin.known) return OriginVerdict::kUnknownWriter;
+  if (!origin.known) {
+    // The writer's discovery data is not here yet (Fast DDS reports a remote writer's discovery on
+    // another thread than its first samples). Its identity needs none (it is its GUID's): secured,
+    // it is checked, and the permissions bind that identity to its partitions; unsecured there is
+    // nothing to check it against.
+    if (secured && !IdentityMayWrite(stream, finger, node_role, origin.identity)) {
+      return OriginVerdict::kWrongIdentity;
+    }
+    return OriginVerdict::kPass;
+  }
   if (PerFinger(stream) && !IsFingerPartition(origin.partition, finger)) {
     return OriginVerdict::kWrongPartition;
   }

@@ -31,9 +31,12 @@ TEST(OriginPolicy, APerFingerSampleMustBeInItsFingersPartition) {
             OriginVerdict::kWrongPartition);
 }
 
-TEST(OriginPolicy, AWriterNotKnownFromDiscoveryIsRefused) {
-  EXPECT_EQ(CheckOrigin(Stream::kObjectState, 0, "", Origin{}, false),
-            OriginVerdict::kUnknownWriter);
+TEST(OriginPolicy, AWriterWhosePartitionIsNotKnownYetIsCheckedByItsIdentity) {
+  EXPECT_EQ(CheckOrigin(Stream::kFingerState, 2, "", Origin{}, false), OriginVerdict::kPass);
+  Origin finger1{.known = false, .partition = "", .identity = "finger_1"};
+  EXPECT_EQ(CheckOrigin(Stream::kFingerState, 1, "", finger1, true), OriginVerdict::kPass);
+  EXPECT_EQ(CheckOrigin(Stream::kFingerState, 2, "", finger1, true), OriginVerdict::kWrongIdentity);
+  EXPECT_EQ(CheckOrigin(Stream::kFingerState, 2, "", Origin{}, true), OriginVerdict::kWrongIdentity);
 }
 
 TEST(OriginPolicy, SecuredAFingersIdentityWritesItsOwnFingerOnly) {

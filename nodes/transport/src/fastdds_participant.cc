@@ -513,7 +513,14 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     auto it = writers_.find(guid);
     if (it == writers_.end()) {
       KnownWriter w;
-      if (!core_->peers.Writer(guid, w)) return {};
+      if (!core_->peers.Writer(guid, w)) {
+        // Its discovery is not reported yet: the identity is its GUID's all the same.
+        WriterOrigin o;
+        std::memcpy(o.guid.data(), guid.guidPrefix.value, 12);
+        std::memcpy(o.guid.data() + 12, guid.entityId.value, 4);
+        if (core_->peers.secured) o.identity = IdentityOfParticipant(o.guid);
+        return o;
+      }
       if (writers_.size() >= kMostKnownWriters) writers_.clear();
       it = writers_.emplace(guid, std::move(w)).first;
     }

@@ -33,14 +33,13 @@ bool PerFinger(Stream stream);
 
 /// A sample's writer as the reader learned it from discovery.
 struct Origin {
-  bool known = false;           // false: the discovery data of the writer is not known
+  bool known = false;           // false: its discovery data is not known (yet): no partition
   std::string_view partition;   // its partition ("" default; several joined by ',')
   std::string_view identity;    // secured: the palm identity it authenticated as, "" none of them
 };
 
 enum class OriginVerdict {
   kPass,
-  kUnknownWriter,    // the writer's discovery data is not known: nothing can be checked
   kWrongPartition,   // a per-finger sample written outside its finger's partition
   kWrongIdentity,    // secured: the writer's identity may not speak for this finger or node
 };
@@ -57,7 +56,8 @@ bool IdentityMayWrite(Stream stream, std::uint32_t finger, std::string_view node
 
 /// The check of one sample: `finger` its finger id (per-finger streams), `node_role` the role its
 /// node name says (diagnostics: core::RoleOfNodeName), `secured` whether the reader's participant
-/// runs DDS-Security (only then is an identity authenticated).
+/// runs DDS-Security (only then is an identity authenticated). A writer whose partition is not
+/// known yet is checked by its identity alone (secured) or passes (unsecured).
 OriginVerdict CheckOrigin(Stream stream, std::uint32_t finger, std::string_view node_role,
                           const Origin& origin, bool secured);
 

@@ -100,7 +100,9 @@ enum class InstanceEnd {
 /// participant's GUID), so that a node can check a sample against the partition it came from and,
 /// secured, against the writer's authenticated identity. The views stay valid for the callback.
 struct WriterOrigin {
-  /// False when the writer's discovery data is not known (yet) at the reader: nothing below holds.
+  /// False when the writer's discovery data is not known (yet) at the reader: `partition` is
+  /// empty then; `identity` and `guid` are filled when the backend has the writer's GUID (Fast DDS:
+  /// always, from the sample; Cyclone: from the same discovery data).
   bool known = false;
   /// The writer's partition: "" the default one; several names are joined by ','.
   std::string_view partition;
