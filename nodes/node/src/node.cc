@@ -288,7 +288,19 @@ std::unique_ptr<transport::Participant> MakeParticipant(
   p.share_dir = o.share_dir;
   p.bus = std::move(bus);
   p.security = {o.security_dir, SecurityIdentity(o.name)};
+  if (const std::string warning = TrustWarning(o); !warning.empty()) Log("%s", warning.c_str());
   return transport::Participant::Create(p);
+}
+
+std::string TrustWarning(const NodeOptions& o) {
+  if (!o.security_dir.empty() || o.backend == transport::Backend::kInMemory ||
+      o.network == "loopback" || o.network == "shm") {
+    return "";
+  }
+  return "warning: DDS-Security is off on the network profile '" + o.network +
+         "': every participant that reaches this network is trusted (any of them can write any "
+         "finger's streams and own its commands); to run across hosts, run every node with "
+         "--security DIR (deploy/security/make_pki.sh)";
 }
 
 int RunMain(const std::string& name, const std::function<int()>& body) {

@@ -207,6 +207,10 @@ inline const char* CycleProfile(const NodeOptions& o) {
 }
 
 /// Creates the node's participant from its options (`bus`: the in-memory bus for kInMemory).
+/// The warning a node logs at start when it talks unsecured beyond this host (network profile
+/// other than loopback or shm, no --security): its network is trusted. "" when there is none.
+std::string TrustWarning(const NodeOptions& o);
+
 std::unique_ptr<transport::Participant> MakeParticipant(
     const NodeOptions& o, std::shared_ptr<transport::InMemoryBus> bus = nullptr);
 
