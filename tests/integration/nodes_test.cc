@@ -308,8 +308,9 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   ExpectNotDropped(nodes);
 }
 
-// Readmission: a finger paused past its lease is removed by the hand; once it runs again it is
-// no longer commanded, announces itself again and is taken back and commanded within a second.
+// Readmission: a finger paused past its lease is removed by the hand; once it runs again its
+// states, of an incarnation the coordinator admitted before, take it back into the set (or its
+// announcement does, when no state gets through), and it is commanded within a second.
 TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
@@ -332,7 +333,6 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   const double back = Seconds(*observer.Finger(3).last_command - resume);
   std::printf("[ measure  ] paused past its lease: commanded again %.3f s after SIGCONT\n", back);
   EXPECT_LT(back, 1.0);
-  EXPECT_NE(finger.Log().find("announcing finger 3 again"), std::string::npos) << finger.Log();
   ExpectNotDropped(nodes);
 }
 
