@@ -123,7 +123,7 @@ def main():
         expect(client.get("server", {}).get("name") == "palm_foxglove", f"serverInfo {client.get('server')}")
         channels = {c["topic"]: c for c in client.get("channels", [])}
         palm = [c for t, c in channels.items() if t.startswith("palm/") and t != "palm/scene"]
-        expect(len(palm) == 9 and all(c["encoding"] == "cdr" and c["schemaEncoding"] == "omgidl" and
+        expect(len(palm) == 10 and all(c["encoding"] == "cdr" and c["schemaEncoding"] == "omgidl" and
                                       c["schemaName"].startswith("palm::") for c in palm),
                f"the palm topics advertised: {channels}")
         scene_ch = channels.get("palm/scene", {})

@@ -110,7 +110,7 @@ def main():
             expect(all(s["encoding"] == "omgidl" and s["palm_idl"] and s["parsed_types"] == 13
                        for s in out["schemas"]),
                    f"every schema omgidl with the text of idl/palm.idl, its 13 types parsed: {out['schemas']}")
-            expect(len(out["channels"]) == 9 and all(c["message_encoding"] == "cdr" for c in out["channels"]),
+            expect(len(out["channels"]) == 10 and all(c["message_encoding"] == "cdr" for c in out["channels"]),
                    f"channels {out['channels']}")
             topics = out["topics"]
             states = topics.get("palm/object/state", {}).get("messages", 0)
