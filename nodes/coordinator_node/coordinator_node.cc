@@ -181,9 +181,6 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     for (auto& c : commands_) {
       c.stamp_ns = stamp;
       c.replica = replica;
-      // Whom the command is for: a second process of the id learns from it that it is not the
-      // finger the hand holds (core::OwnClaim).
-      c.incarnation = membership_.Holder(c.finger_id);
     }
     feasibility_ = stage_.Feasibility();
     feasibility_.stamp_ns = stamp;

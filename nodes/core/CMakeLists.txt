@@ -9,7 +9,6 @@ add_library(palm_node_core STATIC
   src/finger_policy.cc
   src/membership_policy.cc
   src/standby_policy.cc
-  src/origin_policy.cc
 )
 target_include_directories(palm_node_core PUBLIC include)
 target_link_libraries(palm_node_core PUBLIC palm_messages PRIVATE palm_warnings)
@@ -22,7 +21,6 @@ if(BUILD_TESTING)
     tests/membership_policy_test.cc
     tests/config_file_test.cc
     tests/standby_policy_test.cc
-    tests/origin_policy_test.cc
     tests/flags_test.cc
     tests/json_test.cc
     tests/ranges_test.cc

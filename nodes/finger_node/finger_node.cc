@@ -79,7 +79,6 @@ class SimulatedPlant final : public plant::Plant {
   node::Runtime& rt_;
   const std::uint32_t id_;
   const std::uint64_t incarnation_;
-  core::OwnClaim own_{incarnation_};  // under rt_.mutex(): whom the commands name
   std::unique_ptr<transport::Writer<msg::FingerActuation>> writer_;
   std::unique_ptr<transport::Reader<msg::JointState>> reader_;
 };
@@ -117,8 +116,8 @@ struct FingerNode::Impl {
     }
     // Fencing: this process's claim on the id. Before announcing, the finger looks for another
     // live incarnation of its id on the descriptor topic (TRANSIENT_LOCAL: every live finger's is
-    // delivered on match) and refuses to start if it finds one (ClaimId); after that who holds the
-    // id is the hand's decision, which the commands name (core::OwnClaim).
+    // delivered on match) and refuses to start if it finds one (ClaimId); while it is joining,
+    // the later of two processes started together yields (core::OnOwnIdClaimed).
     claims_reader_ = rt_.Reader(
         node::topic::kFingerDescriptor,
         {.filter = [this](const msg::FingerDescriptor& d) {
@@ -143,21 +142,7 @@ struct FingerNode::Impl {
              },
          .on_sample =
              [this](const msg::FingerCommand& c) {
-               const auto now = std::chrono::steady_clock::now();
-               // Commands for another incarnation of this id are not this process's: the hand
-               // holds the id for another process; past a second of them this one leaves.
-               if (own_.OnCommand(c.incarnation, now) == core::OwnClaim::Command::kOthers) {
-                 if (own_.MustYield(now) && !yield_) {
-                   node::Log("error: finger %u is held by incarnation %llx (the hand took it in "
-                             "while this process was out of the set): this process "
-                             "(incarnation %llx) gives the id up and leaves",
-                             o_.id, static_cast<unsigned long long>(own_.other()),
-                             static_cast<unsigned long long>(incarnation_));
-                   yield_ = true;
-                 }
-                 return;
-               }
-               supervisor_.OnCommand(c, now);
+               supervisor_.OnCommand(c, std::chrono::steady_clock::now());
              },
          .after_sample = [this](const msg::FingerCommand&) { AnswerOrWake(); },
          .on_deadline_missed =
@@ -199,7 +184,6 @@ struct FingerNode::Impl {
   core::StepCache<msg::FingerState> state_;
   core::StepCache<msg::FingerActuation> actuation_;
   const std::uint64_t incarnation_;
-  core::OwnClaim own_{incarnation_};  // under rt_.mutex(): whom the commands name
   // Under rt_.mutex(): another live incarnation of this id, as last seen.
   std::uint64_t other_incarnation_ = 0, other_logged_ = 0;
   std::string other_host_;
@@ -366,8 +350,7 @@ void FingerNode::Impl::AnswerOrWake() {
 // this id; false (with the reason on the log) when one holds it or the node must stop.
 bool FingerNode::Impl::ClaimId() {
   // [s] discovery on one network takes 5-20 ms, mostly; a finger that joins must be used within a
-  // second, so the window is short: a duplicate it misses leaves when the commands name the other
-  // (core::OwnClaim)
+  // second, so the window is short: a duplicate it misses yields after announcing (OnOwnIdClaimed)
   constexpr double kClaimWindow = 0.1;
   std::unique_lock lock(rt_.mutex());
   rt_.WaitUntil(lock, claims_since_ + core::Seconds(kClaimWindow),
@@ -385,6 +368,7 @@ bool FingerNode::Impl::ClaimId() {
 
 // On the listener thread: a descriptor of this id with another incarnation.
 void FingerNode::Impl::OnOwnIdClaimed(const msg::FingerDescriptor& d) {
+  constexpr double kJoining = 3.0;  // [s] two processes started together see each other by then
   {
     std::lock_guard lock(rt_.mutex());
     const auto now = std::chrono::steady_clock::now();
@@ -393,12 +377,18 @@ void FingerNode::Impl::OnOwnIdClaimed(const msg::FingerDescriptor& d) {
                                                                  : core::ToSeconds(now - announced_at_);
     other_incarnation_ = d.incarnation;
     other_host_ = d.host;
-    const auto verdict = core::OnOwnIdClaimed(incarnation_, d.incarnation, since);
-    if (verdict == core::SelfClaim::kKeep && other_logged_ != d.incarnation) {
+    const auto verdict = core::OnOwnIdClaimed(incarnation_, d.incarnation, since, kJoining);
+    if (verdict == core::SelfClaim::kYield && !yield_) {
+      node::Log("error: finger %u is claimed by an earlier process too (incarnation %llx on %s); "
+                "this one (incarnation %llx) gives the id up and leaves",
+                o_.id, static_cast<unsigned long long>(d.incarnation), d.host.c_str(),
+                static_cast<unsigned long long>(incarnation_));
+      yield_ = true;
+    } else if (verdict == core::SelfClaim::kKeep && other_logged_ != d.incarnation) {
       other_logged_ = d.incarnation;
       ++rt_.counters().rejected;
-      node::Log("incarnation %llx on %s claims finger %u too: this process (incarnation %llx) "
-                "keeps running while the hand's commands name it; the hand fences the other",
+      node::Log("incarnation %llx on %s claims finger %u too: this finger (incarnation %llx) is "
+                "in use and keeps running; the hand fences the other",
                 static_cast<unsigned long long>(d.incarnation), d.host.c_str(), o_.id,
                 static_cast<unsigned long long>(incarnation_));
     }

@@ -13,7 +13,7 @@ target_link_libraries(palm_alloc_count PRIVATE palm_node_core palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_node_tests tests/finger_inbox_test.cc tests/realtime_test.cc
-                                 tests/runtime_wake_test.cc tests/origin_test.cc)
+                                 tests/runtime_wake_test.cc)
   target_link_libraries(palm_node_tests PRIVATE palm_node GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_node_tests PROPERTIES LABELS unit)
 endif()

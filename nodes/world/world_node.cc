@@ -11,13 +11,10 @@
 #include "palm/core/json.h"
 #include "palm/core/world_policy.h"
 #include "palm/hand/recorder.h"
-#include "palm/sim/world.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
 
 namespace palm::nodes {
-
-static_assert(node::Membership::kHandFingerLimit == static_cast<std::size_t>(sim::kMaxFingers));
 
 using SteadyClock = std::chrono::steady_clock;
 
@@ -51,10 +48,6 @@ struct WorldNode::Impl {
                    break;
                  case core::ActuationBook::Accepted::kAnswersAgain:
                    node::Log("finger %u answers again", a.finger_id);
-                   break;
-                 case core::ActuationBook::Accepted::kBackInWaitSet:
-                   node::Log("finger %u answers step %llu: waited for again", a.finger_id,
-                             static_cast<unsigned long long>(a.step));
                    break;
                  case core::ActuationBook::Accepted::kAccepted: break;
                }
@@ -115,9 +108,7 @@ struct WorldNode::Impl {
     // of the whole node set in one place.
     reports_reader_ = rt_.participant().CreateReader<msg::NodeDiagnostics>(
         topics::kDiagnostics, topics::kDiagnosticsProfile,
-        {.on_data = [this](const msg::NodeDiagnostics& d, const transport::SampleInfo& info) {
-          // A report under a node's name only from that node's role (secured).
-          if (!rt_.FromItsWriter(node::topic::kDiagnostics, d, info.writer)) return;
+        {.on_data = [this](const msg::NodeDiagnostics& d, const transport::SampleInfo&) {
           std::lock_guard lock(rt_.mutex());
           reports_[d.node] = d;
         }});
@@ -151,7 +142,6 @@ struct WorldNode::Impl {
   void Publish(bool repeat);
   void CollectLockstep(double timeout_s, bool first);
   bool CollectRealtime(core::TimePoint until);
-  void LeaveWaitSet(std::uint64_t k, bool complete);
   void LogRestart(core::TimePoint tick, bool all);
   void ApplyActuation();
   void Record();
@@ -163,7 +153,6 @@ struct WorldNode::Impl {
   hand::WorldStage stage_;
   node::Runtime rt_;
   core::WorldPolicySettings policy_;
-  std::vector<std::uint32_t> left_wait_set_;  // under rt_.mutex(): LeaveWaitSet's scratch
   std::ofstream csv_;
   std::unique_ptr<hand::RunRecorder> recorder_;
 
@@ -440,11 +429,10 @@ void WorldNode::Impl::ApplyMembership() {
   for (const auto& [id, d] : add) {
     std::lock_guard lock(rt_.mutex());
     if (book_.IsLive(id)) continue;  // a re-announcement
-    std::string why;
-    if (!stage_.AddFinger(d, &why)) {
+    if (!stage_.AddFinger(d)) {
       membership_.Forget(id);
       ++rt_.counters().rejected;
-      node::Log("refused finger %u: %s", id, why.c_str());
+      node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
       continue;
     }
     book_.Join(id);
@@ -502,7 +490,6 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
     switch (collect.Next(SteadyClock::now(), done)) {
       case core::LockstepCollector::Action::kIntegrate:
         cycle_.Add(core::ToSeconds(SteadyClock::now() - published_));
-        if (!first) book_.Collected(k, /*complete=*/true);
         return;
       case core::LockstepCollector::Action::kWait: continue;
       case core::LockstepCollector::Action::kResend:
@@ -524,7 +511,6 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
                       core::ToSeconds(SteadyClock::now() - start));
           }
         }
-        if (!first) LeaveWaitSet(k, /*complete=*/false);
         return;
     }
   }
@@ -557,23 +543,7 @@ bool WorldNode::Impl::CollectRealtime(core::TimePoint until) {
     return book_.Complete(k, SteadyClock::now(), /*first=*/false);
   });
   if (all) cycle_.Add(core::ToSeconds(SteadyClock::now() - published_));
-  LeaveWaitSet(k, all);
   return all;
-}
-
-// Under rt_.mutex(), at the end of step k's wait: members whose answers missed wait_misses steps
-// in a row are not waited for until they answer a current step (ActuationBook::Collected).
-void WorldNode::Impl::LeaveWaitSet(std::uint64_t k, bool complete) {
-  left_wait_set_.clear();
-  book_.Collected(k, complete, &left_wait_set_);
-  for (std::uint32_t id : left_wait_set_) {
-    const std::uint64_t n = book_.wait_set_exits();
-    if (n > 10 && n % 100 != 0) continue;
-    node::Log("finger %u out of the wait set: no answer of the last %u steps (step %llu): not "
-              "waited for until it answers a current step (%llu so far)",
-              id, policy_.wait_misses, static_cast<unsigned long long>(k),
-              static_cast<unsigned long long>(n));
-  }
 }
 
 void WorldNode::Impl::ApplyActuation() {
@@ -640,8 +610,7 @@ int WorldNode::Impl::Finish() {
       .Field("complete_cycles", cycle_.count())
       .Field("deadline_missed", c.deadline_missed.load())
       .Field("past_deadline_steps", ticker_.late_steps() + lockstep_misses_)
-      .Field("clock_restarts", ticker_.restarts())
-      .Field("wait_set_exits", book_.wait_set_exits());
+      .Field("clock_restarts", ticker_.restarts());
   hand::ForEachCounter(stage_.limits(),
                        [&](const char* name, std::uint64_t v) { timing.Field(name, v); });
   timing.EndObject().EndObject();
@@ -701,7 +670,6 @@ void WorldNode::Impl::PrintNodeReports() {
         .Field("deadline_missed", r.deadline_missed)
         .Field("offered_deadline_missed", r.offered_deadline_missed)
         .Field("rejected_samples", r.rejected_samples)
-        .Field("live_fingers", r.live_fingers)
         .Field("listener_errors", r.listener_errors)
         .Field("incompatible_qos", r.incompatible_qos)
         .Field("loop_p50_s", r.loop_time_p50_s)

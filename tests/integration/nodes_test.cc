@@ -10,7 +10,6 @@
 #include <filesystem>
 #include <limits>
 #include <optional>
-#include <regex>
 #include <thread>
 
 #include "integration/node_set.h"
@@ -308,9 +307,8 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   ExpectNotDropped(nodes);
 }
 
-// Readmission: a finger paused past its lease is removed by the hand; once it runs again its
-// states, of an incarnation the coordinator admitted before, take it back into the set (or its
-// announcement does, when no state gets through), and it is commanded within a second.
+// Readmission: a finger paused past its lease is removed by the hand; once it runs again it is
+// no longer commanded, announces itself again and is taken back and commanded within a second.
 TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   NodeSet nodes(scenario_, domain_, clock(), dir_);
   Observer observer(domain_);
@@ -333,6 +331,7 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   const double back = Seconds(*observer.Finger(3).last_command - resume);
   std::printf("[ measure  ] paused past its lease: commanded again %.3f s after SIGCONT\n", back);
   EXPECT_LT(back, 1.0);
+  EXPECT_NE(finger.Log().find("announcing finger 3 again"), std::string::npos) << finger.Log();
   ExpectNotDropped(nodes);
 }
 
@@ -559,35 +558,6 @@ TEST_P(Standby, AFrozenOwnerCoordinatorIsReplacedAndTakesItsRankBackOnceWarm) {
   // The returning replica computes from the same inputs as the one it replaces.
   ExpectNoJump(observer, 1, 2, resume, 0.25);
   ExpectNotDropped(nodes);
-}
-
-// The owner coordinator frozen past its lease (1.5 s) while its standby commands: the peers drop
-// it and it drops them, and every finger's instance ends at it. Resumed, it rebuilds its finger set
-// from the fingers' live states (they are commanded by the standby, so they announce nothing), owns
-// the commands again, and ends with the four fingers in its set.
-TEST_P(Standby, AnOwnerCoordinatorResumedPastItsLeaseRebuildsItsFingerSet) {
-  NodeSet nodes(scenario_, domain_, clock(), dir_);
-  Observer observer(domain_, kFingersDeadline);
-  StartReplicas(nodes, {"fastdds"}, {"cyclone", "fastdds"}, 12.0);
-  ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
-  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 2s)) << nodes.Logs();
-  Process& owner = nodes.Get("coordinator_r2");
-  owner.Signal(SIGSTOP);
-  const bool replaced = WaitUntil([&] { return CommandsFrom(observer, 1); }, 3s);
-  std::this_thread::sleep_for(1500ms);  // the freeze itself: past the 1 s lease
-  const auto resume = Clock::now();
-  owner.Signal(SIGCONT);
-  ASSERT_TRUE(replaced) << nodes.Logs();
-  ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 8s))
-      << "the resumed owner commands not every finger\n" << nodes.Logs();
-  std::printf("[ measure  ] resumed owner past its lease: commands every finger again %.3f s "
-              "after SIGCONT\n", Seconds(Clock::now() - resume));
-  ExpectNotDropped(nodes);
-  const std::string world = nodes.Get("world").Log();
-  const std::regex re("\"node\":\"palm_coordinator_r2\"[^}]*\"live_fingers\":([0-9]+)");
-  std::smatch m;
-  ASSERT_TRUE(std::regex_search(world, m, re)) << world;
-  EXPECT_EQ(std::stoll(m[1]), 4) << world;
 }
 
 auto ClockName = [](const auto& info) { return std::string(info.param); };

@@ -123,21 +123,6 @@ TEST_F(Startup, NumericFlagsOutsideTheirRangeAreRefusedWithoutWrapping) {
   }
 }
 
-// palm_run's --fingers range is the simulator's (what --help says is what runs), and a recording
-// that cannot be written ends the run with status 1 and the reason, not 0.
-TEST_F(Startup, PalmRunsFingerRangeAndFailedRecordingsAreWhatTheySay) {
-  const Exe& run = Executables()[4];
-  std::string log;
-  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--fingers", "17"}, &log, 30000ms), 2) << log;
-  EXPECT_NE(log.find("--fingers: 17 is outside [1, 16]"), std::string::npos) << log;
-  EXPECT_EQ(RunBounded(run, {"--help"}, &log, 30000ms), 0) << log;
-  EXPECT_NE(log.find("fingers, 1..16"), std::string::npos) << log;
-  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--fingers", "16"}, &log, 120000ms), 0) << log;
-  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--record", "/dev/full"}, &log, 120000ms), 1)
-      << log;
-  EXPECT_NE(log.find("/dev/full: writing the recording failed"), std::string::npos) << log;
-}
-
 // Each node alone (its peers never come): SIGTERM once it is up ends it with status 0; SIGTERM
 // at any moment of its start-up ends it within the stop bound (0, or 143 before its handler).
 TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {

@@ -10,14 +10,9 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
-#include <mutex>
-#include <regex>
 #include <thread>
-#include <tuple>
 
 #include "integration/node_set.h"
-#include "palm/hand/descriptor.h"
-#include "palm/hand/scenario.h"
 #include "palm/transport/topics.h"
 
 namespace palm::testing {
@@ -29,20 +24,6 @@ const std::string kSource = PALM_SOURCE_DIR;
 const std::string kScenarios = kSource + "/deploy/scenarios/";
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
-
-// The rejected_samples of `node` in the world's {"palm_nodes":[...]} line, or -1.
-long long Rejected(const std::string& world_log, const std::string& node) {
-  const std::regex re("\"node\":\"" + node + "\"[^}]*\"rejected_samples\":([0-9]+)");
-  std::smatch m;
-  return std::regex_search(world_log, m, re) ? std::stoll(m[1]) : -1;
-}
-
-// The live_fingers of `node` in that line, or -1.
-long long LiveFingers(const std::string& world_log, const std::string& node) {
-  const std::regex re("\"node\":\"" + node + "\"[^}]*\"live_fingers\":([0-9]+)");
-  std::smatch m;
-  return std::regex_search(world_log, m, re) ? std::stoll(m[1]) : -1;
-}
 
 // A PKI of make_pki.sh for 4 fingers with `flags`.
 std::string MakePki(std::vector<std::string> flags) {
@@ -243,65 +224,6 @@ TEST_P(Secured, AFingersIdentityCannotCommandNorWriteAnotherFingersStreams) {
                std::runtime_error);
 }
 
-// ---- who wrote a sample ----------------------------------------------------------------------
-
-// What a reader learns of a sample's writer: its partition from the publication's discovery data,
-// and the identity it authenticated with, from its participant's GUID (DDS-Security's adjusted
-// participant key is derived from the certificate's subject: transport::IdentityOfParticipant).
-TEST_P(Secured, ASamplesWriterIsKnownByItsPartitionAndAuthenticatedIdentity) {
-  // The reader in this process as the coordinator; the writer palm_finger --id 1 in its own (a
-  // Cyclone domain takes one identity's access control per process).
-  auto coordinator = Participant("coordinator");
-  std::mutex mutex;
-  std::vector<std::tuple<bool, std::string, std::string>> origins;
-  auto reader = coordinator->CreateReader<msg::FingerDescriptor>(
-      topics::kFingerDescriptor, topics::kDescriptorProfile,
-      {.on_data =
-           [&](const msg::FingerDescriptor&, const transport::SampleInfo& info) {
-             std::lock_guard lock(mutex);
-             origins.emplace_back(info.writer.known, std::string(info.writer.partition),
-                                  std::string(info.writer.identity));
-           }},
-      {.partition = topics::kEveryFingerPartition});
-  NodeSet nodes(kScenarios + "hold_4f.yaml", domain_, "realtime", dir_);
-  nodes.AddCommonFlags(Security());
-  nodes.StartFinger(1, dds());
-  ASSERT_TRUE(WaitUntil([&] {
-    std::lock_guard lock(mutex);
-    return origins.size() >= 2;  // its announcements, every 0.5 s while not commanded
-  }, 30s)) << nodes.Logs();
-  std::lock_guard lock(mutex);
-  for (const auto& [known, partition, identity] : origins) {
-    EXPECT_TRUE(known);
-    EXPECT_EQ(partition, topics::FingerPartition(1));
-    EXPECT_EQ(identity, "finger_1");
-  }
-  std::printf("[ measure  ] %s: %zu descriptors, writer identity '%s' from its GUID\n",
-              dds().c_str(), origins.size(), std::get<2>(origins.front()).c_str());
-}
-
-// The GUID prefix a certificate's subject gives (the first 6 bytes of the adjusted participant
-// key) matches the subject of every identity make_pki.sh issued, as written in its certificate.
-TEST(SecurityIdentity, TheSubjectsOfTheDeploymentsCertificatesAreTheOnesExpected) {
-  for (const char* identity : {"world", "planner", "coordinator", "finger_0", "finger_3",
-                               "monitor", "recorder", "replay"}) {
-    const std::string cert = Pki() + "/" + identity + "/cert.pem";
-    Process p = Process::Start("/usr/bin/openssl",
-                               {"x509", "-in", cert, "-noout", "-subject", "-nameopt", "sep_comma_plus_space"},
-                               MakeTempDir("palm_subject_") + "/subject.log");
-    ASSERT_EQ(p.WaitFor(20s), 0) << p.Log();
-    EXPECT_NE(p.Log().find("subject=" + transport::SubjectOf(identity)), std::string::npos)
-        << p.Log() << " against " << transport::SubjectOf(identity);
-  }
-  std::array<std::uint8_t, 16> guid{};
-  const auto prefix = transport::GuidPrefixOfSubject(transport::SubjectOf("finger_2"));
-  std::copy(prefix.begin(), prefix.end(), guid.begin());
-  EXPECT_EQ(transport::IdentityOfParticipant(guid), "finger_2");
-  EXPECT_EQ(prefix[0] & 0x80, 0x80) << "the adjusted key's first bit";
-  guid[5] ^= 1;
-  EXPECT_EQ(transport::IdentityOfParticipant(guid), "");
-}
-
 // ---- a revoked peer ------------------------------------------------------------------------
 
 // A peer that holds a revoked certificate and skips palm's own check (its copy of the deployment
@@ -483,91 +405,6 @@ TEST_P(SecuredHold, AFingerStoppedBySigtermLeavesTheSet) {
               dds().c_str(), Seconds(ended - stop), out, exclusion);
   EXPECT_LT(Seconds(*last - ended), 0.1) << "commands kept coming after the finger ended";
   ExpectWorldNotDropped(nodes);
-}
-
-// A valid identity of finger 1 (its certificate and permissions, as a stolen finger's would be)
-// writes in its own partition, palm_finger_1, what its permissions allow there: a phantom finger 7's
-// descriptor, finger 2's LEAVING state and actuations, and a health report named
-// palm_coordinator. The world and the coordinator check each sample's finger id against its
-// partition and the writer's identity: finger 7 is never commanded, finger 2 stays commanded,
-// the spoofed report never reaches the world's table, and the refusals are counted.
-TEST_P(SecuredHold, AFingersIdentitySpeaksOnlyForItsOwnFinger) {
-  NodeSet nodes(scenario_, domain_, "realtime", dir_);
-  // Cyclone applies the access control of one identity per process and domain: there the test
-  // process is finger 1's identity only (no observer), and the facts are read from the world's
-  // table at the end.
-  const bool observe = dds() == "fastdds";
-  auto observer = observe ? Watch() : nullptr;
-  transport::ParticipantOptions o;
-  o.backend = BackendOf(dds());
-  o.domain_id = domain_;
-  o.name = "palm_test_stolen_finger_1";
-  o.security = {EncryptedPki(), "finger_1"};
-  auto stolen = transport::Participant::Create(o);
-  const transport::EndpointOptions in1{.partition = topics::FingerPartition(1)};
-  auto descriptors = stolen->CreateWriter<msg::FingerDescriptor>(
-      topics::kFingerDescriptor, topics::kDescriptorProfile, {}, in1);
-  auto states = stolen->CreateWriter<msg::FingerState>(topics::kFingerState,
-                                                       topics::kCycleReliable, {}, in1);
-  auto actuations = stolen->CreateWriter<msg::FingerActuation>(
-      topics::kFingerActuation, topics::kCycleReliable, {}, in1);
-  auto reports = stolen->CreateWriter<msg::NodeDiagnostics>(topics::kDiagnostics,
-                                                            topics::kDiagnosticsProfile);
-  StartHold(nodes, {0, 1, 2, 3}, 14.0);
-  std::uint64_t two = 0x2;  // finger 2's incarnation, when the observer can read it
-  if (observe) {
-    ASSERT_TRUE(HeldFor(*observer, 2.5)) << nodes.Logs();
-    two = observer->Finger(2).state.incarnation;
-    ASSERT_NE(two, 0u);
-  }
-  ASSERT_TRUE(WaitUntil([&] { return actuations->matched() >= 1 && states->matched() >= 2; }, 30s))
-      << nodes.Logs();
-  const hand::Scenario scenario = hand::LoadScenario(scenario_);
-  msg::FingerDescriptor phantom = hand::MakeDescriptor(*scenario.Finger(1));
-  phantom.finger_id = 7;
-  phantom.incarnation = 77;
-  phantom.host = "phantom";
-  const auto start = Clock::now();
-  int n = 0;
-  for (std::uint64_t k = 0; k < 400 && Clock::now() - start < 4s; ++k, ++n) {
-    if (k % 20 == 0) descriptors->Write(phantom);
-    states->Write({.finger_id = 2, .step = k, .mode = msg::FingerMode::kLeaving,
-                   .incarnation = two});
-    actuations->Write({.finger_id = 2, .step = k, .torque = {0.5, -0.5}, .incarnation = two});
-    msg::NodeDiagnostics spoof;
-    spoof.node = "palm_coordinator";
-    spoof.rejected_samples = 987654321;
-    spoof.live_fingers = 99;
-    reports->Write(spoof);
-    std::this_thread::sleep_for(5ms);
-  }
-  if (observe) {
-    const auto end = Clock::now();
-    ASSERT_TRUE(WaitUntil(
-        [&] {
-          const auto c = observer->Finger(2).last_command;
-          return c.has_value() && Seconds(*c - end) > 1.0;
-        },
-        8s))
-        << nodes.Logs();
-    EXPECT_FALSE(observer->Finger(7).first_command.has_value()) << "finger 7 was commanded";
-    EXPECT_EQ(observer->Finger(2).state.incarnation, two);
-  }
-  ExpectWorldNotDropped(nodes);
-  const std::string world = nodes.Get("world").Log();
-  const long long world_rejected = Rejected(world, "palm_world");
-  const long long coordinator_rejected = Rejected(world, "palm_coordinator");
-  std::printf("[ measure  ] %s: %d rounds; refused: world %lld, coordinator %lld\n", dds().c_str(),
-              n, world_rejected, coordinator_rejected);
-  EXPECT_NE(coordinator_rejected, 987654321) << "the spoofed report reached the world's table";
-  EXPECT_GE(world_rejected, n) << world;        // the actuations at least (reliable)
-  EXPECT_GE(coordinator_rejected, n) << world;  // the LEAVING states (reliable)
-  // Finger 2 stayed in and finger 7 never came: four fingers at the world and the coordinator.
-  EXPECT_EQ(LiveFingers(world, "palm_coordinator"), 4) << world;
-  EXPECT_EQ(LiveFingers(world, "palm_world"), 4) << world;
-  for (const char* name : {"finger0", "finger1", "finger2", "finger3", "coordinator", "planner"}) {
-    EXPECT_TRUE(nodes.Get(name).Running()) << name << "\n" << nodes.Get(name).Log();
-  }
 }
 
 auto VendorName = [](const auto& p) { return std::string(p.param); };

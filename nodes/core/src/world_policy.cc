@@ -45,46 +45,7 @@ ActuationBook::Accepted ActuationBook::OnActuation(const msg::FingerActuation& a
   f.actuation = a;
   f.has_actuation = true;
   f.stale = false;
-  if (f.out_of_wait_set && (a.step == collected_ || a.step == collected_ + 1)) {
-    f.out_of_wait_set = false;
-    f.misses_in_row = 0;
-    return Accepted::kBackInWaitSet;
-  }
   return was_stale ? Accepted::kAnswersAgain : Accepted::kAccepted;
-}
-
-void ActuationBook::Collected(std::uint64_t k, bool complete, std::vector<std::uint32_t>* left) {
-  collected_ = k;
-  // A miss is an answer of no step the world would still apply (FreshSteps): a finger that lags a
-  // step or two, as every finger does on a loaded machine, is waited for as before. And when
-  // every member missed, the cause is this machine, not a member: nobody's count moves.
-  const std::uint64_t fresh = s_.FreshSteps();
-  auto wrong = [&](const Finger& f) {
-    return f.has_actuation && (f.actuation.step > k || f.actuation.step + fresh < k);
-  };
-  std::size_t waited = 0, wrong_now = 0;
-  for (const auto& [id, f] : fingers_) {
-    if (f.departed || f.out_of_wait_set || !f.has_actuation) continue;
-    ++waited;
-    if (wrong(f)) ++wrong_now;
-  }
-  const bool count = !complete && wrong_now > 0 && wrong_now < waited;
-  for (auto& [id, f] : fingers_) {
-    if (f.departed || f.out_of_wait_set) continue;
-    if (!count || !wrong(f)) {
-      if (!wrong(f)) f.misses_in_row = 0;
-      continue;
-    }
-    if (++f.misses_in_row < s_.wait_misses) continue;
-    f.out_of_wait_set = true;
-    ++wait_set_exits_;
-    if (left != nullptr) left->push_back(id);
-  }
-}
-
-bool ActuationBook::OutOfWaitSet(std::uint32_t id) const {
-  auto it = fingers_.find(id);
-  return it != fingers_.end() && it->second.out_of_wait_set;
 }
 
 bool ActuationBook::OnDeadlineMissed(std::uint32_t id, TimePoint now) {
@@ -103,7 +64,7 @@ void ActuationBook::OnCommanded(std::uint32_t id) {
 bool ActuationBook::Complete(std::uint64_t k, TimePoint now, bool first) const {
   const Duration grace = Seconds(s_.StaleGrace());
   for (const auto& [id, f] : fingers_) {
-    if (f.departed || f.out_of_wait_set) continue;
+    if (f.departed) continue;
     if (first && (!f.has_actuation || !f.commanded)) return false;
     const bool waited_for = s_.lockstep || !f.stale || now - f.stale_at < grace;
     if (f.has_actuation && waited_for && f.actuation.step != k) return false;
@@ -114,8 +75,7 @@ bool ActuationBook::Complete(std::uint64_t k, TimePoint now, bool first) const {
 std::vector<std::uint32_t> ActuationBook::Missing(std::uint64_t k, bool first) const {
   std::vector<std::uint32_t> out;
   for (const auto& [id, f] : fingers_) {
-    if (!f.departed && !f.out_of_wait_set && (f.has_actuation || first) &&
-        (!f.has_actuation || f.actuation.step != k)) {
+    if (!f.departed && (f.has_actuation || first) && (!f.has_actuation || f.actuation.step != k)) {
       out.push_back(id);
     }
   }

@@ -181,15 +181,6 @@ class Section {
   Section(const YAML::Node& node, std::string path, std::string source)
       : node_(node), path_(std::move(path)), source_(std::move(source)) {
     if (node_ && !node_.IsNull() && !node_.IsMap()) Fail(Where(""), "must be a mapping");
-    // yaml-cpp keeps both entries of a repeated key and reads the first: a second value would be
-    // ignored without a word.
-    if (node_ && node_.IsMap()) {
-      std::set<std::string> seen;
-      for (const auto& kv : node_) {
-        const std::string key = kv.first.as<std::string>();
-        if (!seen.insert(key).second) Fail(Where(key), "duplicate key (given more than once)");
-      }
-    }
   }
 
   bool Has(const std::string& key) const { return node_ && node_.IsMap() && node_[key]; }

@@ -44,14 +44,13 @@ struct WorldStage::Impl {
 WorldStage::WorldStage(const Scenario& scenario) : impl_(std::make_unique<Impl>(scenario)) {}
 WorldStage::~WorldStage() = default;
 
-bool WorldStage::AddFinger(const msg::FingerDescriptor& descriptor, std::string* why) {
+bool WorldStage::AddFinger(const msg::FingerDescriptor& descriptor) {
   try {
     ValidateDescriptor(descriptor);
     const sim::FingerConfig config = ToFingerConfig(descriptor);
     impl_->world.AddFinger(static_cast<int>(descriptor.finger_id), config);
-  } catch (const std::invalid_argument& e) {
+  } catch (const std::invalid_argument&) {
     ++impl_->rejected;
-    if (why != nullptr) *why = e.what();
     return false;
   }
   impl_->applied.fill(false);

@@ -1,7 +1,5 @@
 #include "palm/node/node.h"
 
-#include "palm/core/origin_policy.h"
-
 #include "palm/core/config_file.h"
 #include "palm/core/quantile.h"
 #include "palm/node/realtime.h"
@@ -103,7 +101,14 @@ void Flags::AddNodeOptions(NodeOptions* o) {
 }
 
 std::string SecurityIdentity(const std::string& node_name) {
-  return core::RoleOfNodeName(node_name);
+  std::string id = node_name;
+  if (id.rfind("palm_", 0) == 0) id.erase(0, 5);
+  const std::size_t r = id.rfind("_r");
+  if (r != std::string::npos && r + 2 < id.size() &&
+      id.find_first_not_of("0123456789", r + 2) == std::string::npos) {
+    id.erase(r);
+  }
+  return id;
 }
 
 void Flags::AddReplicaOption(NodeOptions* o) {
@@ -288,19 +293,7 @@ std::unique_ptr<transport::Participant> MakeParticipant(
   p.share_dir = o.share_dir;
   p.bus = std::move(bus);
   p.security = {o.security_dir, SecurityIdentity(o.name)};
-  if (const std::string warning = TrustWarning(o); !warning.empty()) Log("%s", warning.c_str());
   return transport::Participant::Create(p);
-}
-
-std::string TrustWarning(const NodeOptions& o) {
-  if (!o.security_dir.empty() || o.backend == transport::Backend::kInMemory ||
-      o.network == "loopback" || o.network == "shm") {
-    return "";
-  }
-  return "warning: DDS-Security is off on the network profile '" + o.network +
-         "': every participant that reaches this network is trusted (any of them can write any "
-         "finger's streams and own its commands); to run across hosts, run every node with "
-         "--security DIR (deploy/security/make_pki.sh)";
 }
 
 int RunMain(const std::string& name, const std::function<int()>& body) {

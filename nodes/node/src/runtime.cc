@@ -191,7 +191,6 @@ Membership::Membership(Runtime& rt, Hooks hooks, core::MembershipSettings settin
 
 void Membership::Announce(const msg::FingerDescriptor& d) {
   const auto inc = static_cast<unsigned long long>(d.incarnation);
-  std::int64_t evicted = -1;
   {
     std::lock_guard lock(mutex_);
     const auto r = claims_.OnDescriptor(d.finger_id, d.incarnation,
@@ -203,49 +202,24 @@ void Membership::Announce(const msg::FingerDescriptor& d) {
                d.finger_id, d.host.c_str());
         return;
       case core::FingerClaims::Announce::kRefuse:
-        contenders_[d.finger_id] = d;  // taken in if the holder goes while it is still heard
         Refuse(rt_.counters(),
                "refused finger %u's descriptor of incarnation %llx (host %s): finger %u is live "
                "as incarnation %llx (heard %.3f s ago)",
                d.finger_id, inc, d.host.c_str(), d.finger_id, holder, r.holder_silent_s);
         return;
-      case core::FingerClaims::Announce::kSetFull:
-        Refuse(rt_.counters(),
-               "refused finger %u's descriptor of incarnation %llx (host %s): the finger set is "
-               "full (%zu fingers, every one answering)",
-               d.finger_id, inc, d.host.c_str(), claims_.size());
-        return;
       case core::FingerClaims::Announce::kAdmit:
-        if (r.evicted >= 0) {
-          const auto out = static_cast<std::uint32_t>(r.evicted);
-          Log("finger %u out: the finger set is full and it never answered (room for finger %u)",
-              out, d.finger_id);
-          contenders_.erase(out);
-          evicted = out;
-          inbox_.Remove(out, "never answered; its place taken in a full set");
-        }
         Log("finger %u claimed by incarnation %llx on %s: admitted (nobody held it)", d.finger_id,
             inc, d.host.c_str());
         break;
       case core::FingerClaims::Announce::kTakeOver:
-        if (r.holder_silent_s < 0) {
-          Log("finger %u claimed by incarnation %llx on %s: admitted, its holder %llx never "
-              "answered",
-              d.finger_id, inc, d.host.c_str(), holder);
-        } else {
-          Log("finger %u claimed by incarnation %llx on %s: admitted, its holder %llx silent for "
-              "%.3f s",
-              d.finger_id, inc, d.host.c_str(), holder, r.holder_silent_s);
-        }
+        Log("finger %u claimed by incarnation %llx on %s: admitted, its holder %llx silent for "
+            "%.3f s",
+            d.finger_id, inc, d.host.c_str(), holder, r.holder_silent_s);
         break;
       case core::FingerClaims::Announce::kRefresh: break;
     }
-    if (admitted_.size() < kMostRemembered || admitted_.count(d.finger_id) != 0) {
-      admitted_[d.finger_id] = d;
-    }
     inbox_.Announce(d);
   }
-  if (evicted >= 0 && hooks_.on_remove) hooks_.on_remove(static_cast<std::uint32_t>(evicted));
   if (hooks_.on_announce) hooks_.on_announce(d);
   rt_.Notify();
 }
@@ -255,30 +229,13 @@ FingerInbox::Changes Membership::Take() {
     std::lock_guard lock(mutex_);
     for (std::uint32_t id : claims_.Expire(std::chrono::steady_clock::now())) {
       inbox_.Remove(id, "disposed, and its incarnation silent since");
-      AdmitContender(id);
     }
   }
   return inbox_.Take();
 }
 
-void Membership::AdmitContender(std::uint32_t id) {
-  const std::uint64_t inc = claims_.TakeContender(id, std::chrono::steady_clock::now());
-  auto it = contenders_.find(id);
-  if (inc == 0 || it == contenders_.end() || it->second.incarnation != inc) {
-    if (inc != 0) claims_.Forget(id);  // its descriptor is not known here: it announces again
-    if (it != contenders_.end()) contenders_.erase(it);
-    return;
-  }
-  Log("finger %u claimed by incarnation %llx on %s: admitted (refused while the holder was "
-      "live, heard since)",
-      id, static_cast<unsigned long long>(inc), it->second.host.c_str());
-  inbox_.Announce(it->second);
-  contenders_.erase(it);
-}
-
 void Membership::Forget(std::uint32_t id) {
   std::lock_guard lock(mutex_);
-  admitted_.erase(id);
   claims_.Forget(id);
   inbox_.Forget(id);
 }
@@ -290,7 +247,6 @@ void Membership::OnInstanceEnd(std::uint32_t id, transport::InstanceEnd end, con
     if (end == transport::InstanceEnd::kNoWriters) {
       if (!claims_.OnNoWriters(id)) return;
       removed = inbox_.Remove(id, (std::string(what) + " gone (no writer left)").c_str());
-      AdmitContender(id);
     } else {
       // Disposal carries no incarnation: a refused duplicate that leaves disposes the same
       // instance as the holder. The holder keeps the id while it is heard.
@@ -331,18 +287,8 @@ bool Membership::PassState(const msg::FingerState& s) {
   }
   switch (r) {
     case core::FingerClaims::Sample::kPass: return true;
-    case core::FingerClaims::Sample::kNotMember:
-      if (!leaving) Readmit(s.finger_id, s.incarnation, "state");
-      return !leaving;
-    case core::FingerClaims::Sample::kLeave:
-      Remove(s.finger_id, "finger leaving");
-      {
-        std::lock_guard lock(mutex_);
-        admitted_.erase(s.finger_id);  // gone for good: a late state of it admits nothing
-        AdmitContender(s.finger_id);
-      }
-      rt_.Notify();
-      return false;
+    case core::FingerClaims::Sample::kNotMember: return !leaving;
+    case core::FingerClaims::Sample::kLeave: Remove(s.finger_id, "finger leaving"); return false;
     case core::FingerClaims::Sample::kOtherIncarnation:
       if (leaving) {
         Refuse(rt_.counters(),
@@ -370,7 +316,6 @@ bool Membership::PassActuation(const msg::FingerActuation& a) {
     r = claims_.OnSample(a.finger_id, a.incarnation, false, std::chrono::steady_clock::now());
     holder = claims_.Holder(a.finger_id);
   }
-  if (r == core::FingerClaims::Sample::kNotMember) Readmit(a.finger_id, a.incarnation, "actuation");
   if (r != core::FingerClaims::Sample::kOtherIncarnation) return true;
   Refuse(rt_.counters(),
          "refused an actuation of finger %u from incarnation %llx: finger %u is held by "
@@ -378,24 +323,6 @@ bool Membership::PassActuation(const msg::FingerActuation& a) {
          a.finger_id, static_cast<unsigned long long>(a.incarnation), a.finger_id,
          static_cast<unsigned long long>(holder));
   return false;
-}
-
-// A sample of a finger nobody holds, from the incarnation this node admitted last for its id: the
-// finger is live and was removed here only (its lease seen to end while this process was frozen,
-// its writers matched anew since). It is commanded by another replica, so it does not announce
-// itself again: it is admitted again from its descriptor as this node last admitted it.
-void Membership::Readmit(std::uint32_t id, std::uint64_t incarnation, const char* what) {
-  msg::FingerDescriptor d;
-  {
-    std::lock_guard lock(mutex_);
-    auto it = admitted_.find(id);
-    if (it == admitted_.end() || it->second.incarnation != incarnation || incarnation == 0) return;
-    d = it->second;
-  }
-  Log("finger %u: a %s of incarnation %llx, which this node admitted before, is heard again: "
-      "taking it in again",
-      id, what, static_cast<unsigned long long>(incarnation));
-  Announce(d);
 }
 
 std::uint64_t Membership::Holder(std::uint32_t id) const {

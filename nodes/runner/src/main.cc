@@ -10,7 +10,6 @@
 #include "palm/core/flags.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
-#include "palm/sim/world.h"
 
 namespace {
 
@@ -38,12 +37,9 @@ int main(int argc, char** argv) {
     flags.Require("--scenario");
     flags.Add("--record", "FILE", "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
               [&](const std::string& v) { options.record = v; });
-    flags.Add("--fingers", "N",
-              "re-lay out the hand with N evenly spaced fingers, 1.." +
-                  std::to_string(palm::sim::kMaxFingers) + " (the simulator's most)",
+    flags.Add("--fingers", "N", "re-lay out the hand with N evenly spaced fingers, 1..64",
               [&](const std::string& v) {
-                options.fingers = static_cast<int>(
-                    palm::core::ParseCount("--fingers", v, 1, palm::sim::kMaxFingers));
+                options.fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 64));
               });
     flags.AddSwitch("--quiet", "print only the final JSON summary line",
                     [&] { options.quiet = true; });
@@ -61,10 +57,6 @@ int main(int argc, char** argv) {
   try {
     palm::hand::HandLoop loop(scenario, csv.is_open() ? &csv : nullptr);
     loop.Run();
-    if (csv.is_open()) {
-      csv.flush();
-      if (!csv) throw std::runtime_error(options.record + ": writing the recording failed");
-    }
     const palm::hand::RunSummary summary = loop.Summary();
     if (!options.quiet) std::cout << palm::hand::FormatSummary(summary);
     std::cout << palm::hand::SummaryJson(summary) << std::endl;

@@ -169,7 +169,6 @@ class DomainRegistry {
 struct CycloneCore {
   int domain_id = -1;  // set once the domain is acquired
   dds_entity_t participant = 0;
-  bool secured = false;  // DDS-Security on: writers' identities are read from their GUIDs
   std::mutex mutex;
   std::map<std::string, dds_entity_t> topics;
   QosProfiles profiles;
@@ -440,10 +439,7 @@ class CycloneReader final : public RawReader {
   void Deliver(const void* sample, const dds_sample_info_t& info) {
     if (info.valid_data) {
       type_.from_vendor(sample, message_);
-      if (callbacks_.on_data) {
-        const KnownWriter* w = Writer(info.publication_handle);
-        callbacks_.on_data(message_, {info.source_timestamp, w ? w->Origin() : WriterOrigin{}});
-      }
+      if (callbacks_.on_data) callbacks_.on_data(message_, {info.source_timestamp});
       return;
     }
     if (info.instance_state == DDS_IST_ALIVE || !ops_.keyed) return;
@@ -459,38 +455,8 @@ class CycloneReader final : public RawReader {
     }
   }
 
-  // Under mutex_: the writer of publication `handle` from its discovery data (asked once, then
-  // kept until the writer unmatches); null when Cyclone does not know it.
-  const KnownWriter* Writer(dds_instance_handle_t handle) {
-    if (auto it = writers_.find(handle); it != writers_.end()) return &it->second;
-    dds_builtintopic_endpoint_t* e = dds_get_matched_publication_data(reader_, handle);
-    if (e == nullptr) return nullptr;
-    KnownWriter w;
-    std::uint32_t n = 0;
-    char** names = nullptr;
-    if (e->qos != nullptr && dds_qget_partition(e->qos, &n, &names)) {
-      for (std::uint32_t i = 0; i < n; ++i) {
-        if (i > 0) w.partition += ',';
-        w.partition += names[i];
-        dds_free(names[i]);
-      }
-      dds_free(names);
-    }
-    static_assert(sizeof(e->participant_key.v) == 16);
-    for (int i = 0; i < 12; ++i) w.guid[i] = e->participant_key.v[i];
-    for (int i = 12; i < 16; ++i) w.guid[i] = e->key.v[i];
-    dds_builtintopic_free_endpoint(e);
-    if (core_->secured) w.identity = IdentityOfParticipant(w.guid);
-    if (writers_.size() >= kMostKnownWriters) writers_.clear();
-    return &writers_.emplace(handle, std::move(w)).first->second;
-  }
-
   static void OnMatched(dds_entity_t, const dds_subscription_matched_status_t s, void* arg) {
     auto* self = static_cast<CycloneReader*>(arg);
-    if (s.current_count_change < 0 && s.last_publication_handle != 0) {
-      std::lock_guard lock(self->mutex_);
-      self->writers_.erase(s.last_publication_handle);
-    }
     self->matched_ = static_cast<int>(s.current_count);
     if (self->callbacks_.on_matched) {
       self->callbacks_.on_matched(
@@ -541,7 +507,6 @@ class CycloneReader final : public RawReader {
   std::vector<std::max_align_t> key_sample_;  // vendor sample for dds_instance_get_key
   dds_entity_t reader_ = 0;
   std::mutex mutex_;
-  std::map<dds_instance_handle_t, KnownWriter> writers_;  // under mutex_
   std::atomic<int> matched_{0};
 };
 
@@ -559,7 +524,6 @@ class CycloneParticipant final : public ParticipantBase {
     dds_qset_entity_name(qos, this->options().name.c_str());
     const SecurityOptions& security = this->options().security;
     if (security.enabled()) AddSecurity(security, qos);
-    core_->secured = security.enabled();
     core_->participant = dds_create_participant(
         static_cast<dds_domainid_t>(this->options().domain_id), qos, nullptr);
     dds_delete_qos(qos);

@@ -6,7 +6,6 @@
 #include <atomic>
 #include <chrono>
 #include <cstdio>
-#include <cstring>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -131,12 +130,6 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
       dds::DomainParticipant*, eprosima::fastrtps::rtps::ParticipantDiscoveryInfo&& info) override {
     using Status = eprosima::fastrtps::rtps::ParticipantDiscoveryInfo::DISCOVERY_STATUS;
     const auto& peer = info.info.m_guid.guidPrefix;
-    if (info.status == Status::REMOVED_PARTICIPANT || info.status == Status::DROPPED_PARTICIPANT) {
-      std::lock_guard lock(writers_mutex_);
-      for (auto it = writers_.begin(); it != writers_.end();) {
-        it = it->first.guidPrefix == peer ? writers_.erase(it) : std::next(it);
-      }
-    }
     std::lock_guard lock(mutex_);
     if (info.status == Status::DISCOVERED_PARTICIPANT &&
         (known_.size() < kMostLost || known_.count(peer) != 0)) {
@@ -167,55 +160,6 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
     std::vector<PeerParticipant> peers;
     for (const auto& [guid, p] : known_) peers.push_back(p);
     return peers;
-  }
-
-  // Every remote writer's partition, for the readers' samples (WriterOrigin): Fast DDS 2.9 does
-  // not implement DataReader::get_matched_publication_data, its discovery callback has the data.
-  void on_publisher_discovery(dds::DomainParticipant*,
-                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
-    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
-    const auto& guid = info.info.guid();
-    std::lock_guard lock(writers_mutex_);
-    if (info.status == Status::REMOVED_WRITER) {
-      writers_.erase(guid);
-      return;
-    }
-    KnownWriter w;
-    for (const std::string& name : info.info.m_qos.m_partition.names()) {
-      if (!w.partition.empty()) w.partition += ',';
-      w.partition += name;
-    }
-    std::memcpy(w.guid.data(), guid.guidPrefix.value, 12);
-    std::memcpy(w.guid.data() + 12, guid.entityId.value, 4);
-    if (secured) w.identity = IdentityOfParticipant(w.guid);
-    if (writers_.size() >= kMostKnownWriters && writers_.find(guid) == writers_.end()) return;
-    writers_[guid] = std::move(w);
-  }
-
-  // A copy of what discovery said of writer `guid` into `out`; false when it is not known.
-  bool Writer(const eprosima::fastrtps::rtps::GUID_t& guid, KnownWriter& out) {
-    std::lock_guard lock(writers_mutex_);
-    auto it = writers_.find(guid);
-    if (it == writers_.end()) return false;
-    out = it->second;
-    return true;
-  }
-  bool secured = false;  // set before the participant exists
-
-  // A writer of this participant (its identity its own, when secured).
-  void AddLocal(const eprosima::fastrtps::rtps::GUID_t& guid, const std::string& partition,
-                const std::string& identity) {
-    KnownWriter w;
-    w.partition = partition;
-    w.identity = identity;
-    std::memcpy(w.guid.data(), guid.guidPrefix.value, 12);
-    std::memcpy(w.guid.data() + 12, guid.entityId.value, 4);
-    std::lock_guard lock(writers_mutex_);
-    writers_[guid] = std::move(w);
-  }
-  void RemoveLocal(const eprosima::fastrtps::rtps::GUID_t& guid) {
-    std::lock_guard lock(writers_mutex_);
-    writers_.erase(guid);
   }
 
   // Rounds from now on (any thread).
@@ -252,8 +196,6 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
   std::atomic<std::int64_t> since_ns_{0};
   std::int64_t served_for_ = 0;  // the owner's loop's: the mark its rounds are for
   std::size_t next_round_ = 0;
-  std::mutex writers_mutex_;
-  std::map<eprosima::fastrtps::rtps::GUID_t, KnownWriter> writers_;  // under writers_mutex_
 };
 
 // The DDS entities of one participant, shared by every endpoint made from it so that the
@@ -378,13 +320,9 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
       support_.delete_data(sample_);
       core_->Refused("create a writer on '" + topic + "' in partition '" + options.partition + "'");
     }
-    // This participant's own readers take its writers' samples too; discovery tells them of
-    // remote writers only.
-    core_->peers.AddLocal(writer_->guid(), options.partition, core_->security_identity);
   }
 
   ~FastWriter() override {
-    core_->peers.RemoveLocal(writer_->guid());
     writer_->set_listener(nullptr);
     publisher_->delete_datawriter(writer_);
     support_.delete_data(sample_);
@@ -496,42 +434,14 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
           RememberKey(info.instance_handle);
           written_by_[info.publication_handle].insert(info.instance_handle);
         }
-        if (callbacks_.on_data) {
-          callbacks_.on_data(message_,
-                             {info.source_timestamp.to_ns(), Origin(info.publication_handle)});
-        }
+        if (callbacks_.on_data) callbacks_.on_data(message_, {info.source_timestamp.to_ns()});
       } else if (info.instance_state != dds::ALIVE_INSTANCE_STATE) {
         EndInstance(info);
       }
     }
   }
 
-  // Under mutex_: the writer of `handle` (its GUID), from this reader's copy of the participant's
-  // book (a copy per writer once, so a sample costs one lookup here, no lock of the participant).
-  WriterOrigin Origin(const dds::InstanceHandle_t& handle) {
-    const auto guid = eprosima::fastrtps::rtps::iHandle2GUID(handle);
-    auto it = writers_.find(guid);
-    if (it == writers_.end()) {
-      KnownWriter w;
-      if (!core_->peers.Writer(guid, w)) {
-        // Its discovery is not reported yet: the identity is its GUID's all the same.
-        WriterOrigin o;
-        std::memcpy(o.guid.data(), guid.guidPrefix.value, 12);
-        std::memcpy(o.guid.data() + 12, guid.entityId.value, 4);
-        if (core_->peers.secured) o.identity = IdentityOfParticipant(o.guid);
-        return o;
-      }
-      if (writers_.size() >= kMostKnownWriters) writers_.clear();
-      it = writers_.emplace(guid, std::move(w)).first;
-    }
-    return it->second.Origin();
-  }
-
   void on_subscription_matched(dds::DataReader*, const dds::SubscriptionMatchedStatus& s) override {
-    if (s.current_count_change < 0) {
-      std::lock_guard lock(mutex_);
-      writers_.erase(eprosima::fastrtps::rtps::iHandle2GUID(s.last_publication_handle));
-    }
     matched_ = s.current_count;
     // With EXCLUSIVE ownership only the owner's samples arrive, so this reader cannot know which
     // other writers write an instance: while any writer is left, DDS's own instance state says
@@ -621,7 +531,6 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   std::map<dds::InstanceHandle_t, void*> keys_;
   std::map<dds::InstanceHandle_t, std::set<dds::InstanceHandle_t>>
       written_by_;  // writer -> instances
-  std::map<eprosima::fastrtps::rtps::GUID_t, KnownWriter> writers_;  // under mutex_
   std::atomic<int> matched_{0};
 };
 
@@ -652,7 +561,6 @@ class FastParticipant final : public ParticipantBase {
     if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();
     if (security.enabled()) core_->security_identity = security.identity;
-    core_->peers.secured = security.enabled();
     core_->participant = factory->create_participant(this->options().domain_id, qos, &core_->peers,
                                                      dds::StatusMask::none());
     if (core_->participant == nullptr && security.enabled()) {

@@ -46,8 +46,6 @@ class InMemoryBus {
   struct WriterEnd {
     const MessageOps* ops;
     detail::EndpointQos qos;
-    std::string identity;  // its participant's security identity ("" without security)
-    std::array<std::uint8_t, 16> guid{};
     WriterCallbacks callbacks;
     std::vector<void*> instances;  // last sample of each instance written
     int matched = 0;
@@ -128,9 +126,7 @@ InMemoryBus::Topic& TopicFor(InMemoryBus& bus, const MessageOps& ops, const std:
 void Deliver(ReaderEnd& r, const WriterEnd& w, const void* msg) {
   std::lock_guard lock(r.mutex);
   if (r.qos.exclusive && !TakesOwnership(r, w, msg)) return;
-  if (r.callbacks.on_data) {
-    r.callbacks.on_data(msg, {0, {true, w.qos.partition, w.identity, w.guid}});
-  }
+  if (r.callbacks.on_data) r.callbacks.on_data(msg, {});
 }
 
 // The instance of `key` ends at `r` because `w` disposed it or went. With EXCLUSIVE ownership only

@@ -13,18 +13,6 @@
 
 namespace palm::transport {
 
-std::string GuidText(const std::array<std::uint8_t, 16>& guid) {
-  static constexpr char kHex[] = "0123456789abcdef";
-  std::string out;
-  out.reserve(33);
-  for (std::size_t i = 0; i < guid.size(); ++i) {
-    if (i == 12) out.push_back('.');
-    out.push_back(kHex[guid[i] >> 4]);
-    out.push_back(kHex[guid[i] & 0xF]);
-  }
-  return out;
-}
-
 bool PartitionsMatch(const std::string& writer, const std::string& reader) {
   if (writer == reader) return true;
   return fnmatch(reader.c_str(), writer.c_str(), 0) == 0 ||

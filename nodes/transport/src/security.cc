@@ -10,7 +10,6 @@
 #include <openssl/x509_vfy.h>
 
 #include <filesystem>
-#include <map>
 #include <memory>
 #include <set>
 
@@ -234,62 +233,6 @@ void CheckSecurityFiles(const SecurityFiles& f) {
   const std::string permissions =
       VerifySigned(f.permissions, "permissions", permissions_ca.get(), f.permissions_ca);
   CheckGrantFor(cert.get(), permissions, f.permissions, f.certificate);
-}
-
-std::string SubjectOf(const std::string& identity) { return "O=palm, CN=palm_" + identity; }
-
-std::array<std::uint8_t, 6> GuidPrefixOfSubject(const std::string& subject) {
-  // "O=palm, CN=palm_x" as make_pki.sh's `openssl req -subj "/O=palm/CN=..."` encodes it: the
-  // attributes in that order, UTF8String values.
-  std::array<std::uint8_t, 6> prefix{};
-  Owned<X509_NAME, X509_NAME_free> name(X509_NAME_new());
-  std::size_t start = 0;
-  while (name && start < subject.size()) {
-    std::size_t end = subject.find(", ", start);
-    if (end == std::string::npos) end = subject.size();
-    const std::string attribute = subject.substr(start, end - start);
-    const std::size_t eq = attribute.find('=');
-    if (eq == std::string::npos) return prefix;
-    const std::string field = attribute.substr(0, eq), value = attribute.substr(eq + 1);
-    if (X509_NAME_add_entry_by_txt(name.get(), field.c_str(), MBSTRING_UTF8,
-                                   reinterpret_cast<const unsigned char*>(value.c_str()), -1, -1,
-                                   0) != 1) {
-      ERR_clear_error();
-      return prefix;
-    }
-    start = end + 2;
-  }
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  if (!name || X509_NAME_digest(name.get(), EVP_sha256(), md, &length) != 1 || length < 6) {
-    ERR_clear_error();
-    return prefix;
-  }
-  // A 1 bit, then the digest's first 47 bits.
-  prefix[0] = static_cast<std::uint8_t>(0x80 | (md[0] >> 1));
-  for (int i = 1; i < 6; ++i) {
-    prefix[i] = static_cast<std::uint8_t>((md[i - 1] << 7) | (md[i] >> 1));
-  }
-  return prefix;
-}
-
-const std::string& IdentityOfParticipant(const std::array<std::uint8_t, 16>& guid) {
-  static const std::map<std::array<std::uint8_t, 6>, std::string> kIdentities = [] {
-    std::map<std::array<std::uint8_t, 6>, std::string> m;
-    auto add = [&m](const std::string& identity) {
-      m.emplace(GuidPrefixOfSubject(SubjectOf(identity)), identity);
-    };
-    for (const char* role : {"world", "planner", "coordinator", "monitor", "recorder", "replay"}) {
-      add(role);
-    }
-    for (std::uint32_t i = 0; i < kMaxIdentityFinger; ++i) add("finger_" + std::to_string(i));
-    return m;
-  }();
-  static const std::string kNone;
-  std::array<std::uint8_t, 6> prefix{};
-  for (int i = 0; i < 6; ++i) prefix[i] = guid[i];
-  auto it = kIdentities.find(prefix);
-  return it == kIdentities.end() ? kNone : it->second;
 }
 
 }  // namespace palm::transport

@@ -82,7 +82,7 @@ enum class FingerMode : std::uint32_t {
 #define PALM_FIELDS_FingerCommand(F)                                                            \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
       F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, force) F(::palm::msg::Vec2, target) \
-          F(std::uint32_t, replica) F(std::uint64_t, incarnation)
+          F(std::uint32_t, replica)
 
 #define PALM_FIELDS_FingerState(F)                                                              \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \

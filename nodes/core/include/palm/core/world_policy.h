@@ -18,11 +18,6 @@ struct WorldPolicySettings {
   bool lockstep = true;   // lockstep: wait for every live finger's answer of the step
   double period_s = 0.005;  // control period [s]
   double deadline_s = 0.05;  // DEADLINE of the per-cycle streams [s]
-  /// A finger whose answers are of steps the world would not apply when this many steps in a row
-  /// end without every answer leaves the wait set: a member that answers other steps (a phantom)
-  /// slows a few steps, not every one (a silent one is skipped after StaleGrace()). It is waited
-  /// for again from its first answer of a current step.
-  std::uint32_t wait_misses = 3;
 
   /// A finger just marked stale is still waited for during this time (StaleGraceSeconds): after a
   /// stall of the whole machine every finger misses its deadline at once and answers within a
@@ -50,26 +45,13 @@ class ActuationBook {
   /// world's cycle).
   void Ids(std::vector<std::uint32_t>* out) const;
 
-  /// kAnswersAgain: a stale finger is current again; kBackInWaitSet: a finger out of the wait set
-  /// answered a current step (the one collected last, or the next).
-  enum class Accepted { kNoSuchFinger, kAccepted, kAnswersAgain, kBackInWaitSet };
+  enum class Accepted { kNoSuchFinger, kAccepted, kAnswersAgain };
   /// An actuation arrived at `now`. kAnswersAgain: the finger was stale and is current again.
   Accepted OnActuation(const msg::FingerActuation& a, TimePoint now);
   /// The finger's actuation deadline passed at `now`; true when it just became stale.
   bool OnDeadlineMissed(std::uint32_t id, TimePoint now);
   /// The coordinator commanded finger `id` (the first step waits until every finger was).
   void OnCommanded(std::uint32_t id);
-
-  /// Step `k` ended (`complete`: with every answer). When it ended without them, each finger waited
-  /// for whose newest answer is of no step the world would still apply (older than FreshSteps()
-  /// steps, or later than k) misses once more, unless every finger missed (a stall of this
-  /// machine); those that reach wait_misses in a row leave the wait set and are added to `left`
-  /// (when given). A finger whose answer is fresh starts its count again.
-  void Collected(std::uint64_t k, bool complete, std::vector<std::uint32_t>* left = nullptr);
-  /// Whether finger `id` is out of the wait set (see Collected).
-  bool OutOfWaitSet(std::uint32_t id) const;
-  /// Fingers that left the wait set so far (each time counted).
-  std::uint64_t wait_set_exits() const { return wait_set_exits_; }
 
   /// True when step `k` may integrate at `now`: every finger waited for has answered step k. In
   /// lockstep a finger is waited for once it has answered a first time; the first step (`first`)
@@ -95,13 +77,9 @@ class ActuationBook {
     bool stale = false;
     bool departed = false;
     TimePoint stale_at;
-    std::uint32_t misses_in_row = 0;  // steps ended without its answer
-    bool out_of_wait_set = false;
   };
   WorldPolicySettings s_;
   std::map<std::uint32_t, Finger> fingers_;
-  std::uint64_t collected_ = 0;  // the last step Collected
-  std::uint64_t wait_set_exits_ = 0;
 };
 
 /// Lockstep collection of one step: wait for the answers, send the step's inputs again every

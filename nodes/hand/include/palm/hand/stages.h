@@ -160,9 +160,8 @@ class WorldStage {
  public:
   explicit WorldStage(const Scenario& scenario);
   ~WorldStage();
-  /// Builds a simulated finger from its descriptor; false for an invalid or duplicate one, or
-  /// when the world holds its most fingers (`why`, when given, says which).
-  bool AddFinger(const msg::FingerDescriptor& descriptor, std::string* why = nullptr);
+  /// Builds a simulated finger from its descriptor; false for an invalid or duplicate one.
+  bool AddFinger(const msg::FingerDescriptor& descriptor);
   void RemoveFinger(std::uint32_t id);
   /// Torques for the coming Step(); false for an unknown finger or non-finite torques.
   bool Apply(const msg::FingerActuation& actuation);

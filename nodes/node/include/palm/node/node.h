@@ -133,7 +133,6 @@ struct Counters {
   std::atomic<std::uint64_t> deadline_missed{0};
   std::atomic<std::uint64_t> offered_deadline_missed{0};
   std::atomic<std::uint64_t> rejected{0};        // samples the node's listeners refused
-  std::atomic<std::uint64_t> refused_origin{0};  // of those: not from a writer that may write them
   std::atomic<std::uint64_t> stage_rejected{0};  // inputs the node's stage refused (its own count)
   std::atomic<std::uint64_t> incompatible_qos{0};
   std::atomic<std::uint64_t> received{0};  // samples delivered to the node's readers (Runtime::Reader)
@@ -207,10 +206,6 @@ inline const char* CycleProfile(const NodeOptions& o) {
 }
 
 /// Creates the node's participant from its options (`bus`: the in-memory bus for kInMemory).
-/// The warning a node logs at start when it talks unsecured beyond this host (network profile
-/// other than loopback or shm, no --security): its network is trusted. "" when there is none.
-std::string TrustWarning(const NodeOptions& o);
-
 std::unique_ptr<transport::Participant> MakeParticipant(
     const NodeOptions& o, std::shared_ptr<transport::InMemoryBus> bus = nullptr);
 

@@ -12,7 +12,6 @@
 #include <mutex>
 
 #include "palm/core/membership_policy.h"
-#include "palm/core/origin_policy.h"
 #include "palm/core/ranges.h"
 #include "palm/core/time.h"
 #include "palm/node/node.h"
@@ -62,8 +61,6 @@ inline constexpr Topic<msg::JointState> kJointState{topics::kJointState, nullptr
                                                     /*per_finger=*/true};
 inline constexpr Topic<msg::GraspFeasibility> kGraspFeasibility{
     topics::kGraspFeasibility, nullptr, "a grasp feasibility", "values", /*exclusive=*/true};
-inline constexpr Topic<msg::NodeDiagnostics> kDiagnostics{
-    topics::kDiagnostics, topics::kDiagnosticsProfile, "a health report", "values"};
 }  // namespace topic
 
 /// How a reader is made.
@@ -171,9 +168,8 @@ class Runtime {
   template <class M>
   std::unique_ptr<transport::Reader<M>> Reader(const Topic<M>& t, Handlers<M> h, ReadAs as = {}) {
     transport::ReaderCallbacks<M> cb;
-    cb.on_data = [this, h, t](const M& m, const transport::SampleInfo& info) {
+    cb.on_data = [this, h, t](const M& m, const transport::SampleInfo&) {
       counters_.received.fetch_add(1, std::memory_order_relaxed);
-      if (!FromItsWriter(t, m, info.writer)) return;
       if (h.filter && !h.filter(m)) return;
       if (!AllFinite(m)) {
         if constexpr (requires { m.finger_id; }) {
@@ -225,37 +221,6 @@ class Runtime {
         t.name, Profile(as.profile ? as.profile : t.profile, t.exclusive), std::move(cb),
         ReaderEndpoint(as.deadline, t.per_finger, as.finger));
   }
-
-  /// Whether a sample may speak for what it says it is about (core::CheckOrigin): a per-finger
-  /// sample only from its finger's partition and, secured, a finger's from its finger's identity
-  /// (the coordinator's commands, the world's joint states); a health report only under its
-  /// writer's own role. Refused, counted (rejected, refused_origin) and logged with the writer.
-  template <class M>
-  bool FromItsWriter(const Topic<M>& t, const M& m, const transport::WriterOrigin& w) {
-    core::Stream stream{};
-    if (!core::StreamOfTopic(t.name, &stream)) return true;
-    std::uint32_t finger = 0;
-    std::string role;
-    if constexpr (requires { m.finger_id; }) finger = m.finger_id;
-    if constexpr (requires { m.node; }) role = core::RoleOfNodeName(m.node);
-    const core::OriginVerdict v =
-        core::CheckOrigin(stream, finger, role, {w.known, w.partition, w.identity}, secured());
-    if (v == core::OriginVerdict::kPass) return true;
-    counters_.refused_origin.fetch_add(1, std::memory_order_relaxed);
-    const std::string guid = transport::GuidText(w.guid);
-    const std::string partition(w.partition), identity(w.identity);
-    if constexpr (requires { m.finger_id; }) {
-      Refuse(counters_, "refused %s of finger %u from writer %s (partition '%s', identity '%s'): %s",
-             t.what, m.finger_id, guid.c_str(), partition.c_str(), identity.c_str(),
-             core::Describe(v));
-    } else {
-      Refuse(counters_, "refused %s from writer %s (partition '%s', identity '%s'): %s", t.what,
-             guid.c_str(), partition.c_str(), identity.c_str(), core::Describe(v));
-    }
-    return false;
-  }
-  /// Whether this node's participant runs DDS-Security.
-  bool secured() const { return !o_.security_dir.empty(); }
 
   /// A cycle's start: its time and the calling thread's heap allocations so far.
   struct CycleMark {
@@ -391,10 +356,7 @@ class Membership {
     /// the node stops waiting for it at once; the removal itself is applied between cycles.
     std::function<void(std::uint32_t id)> on_remove;
   };
-  /// The most fingers a hand holds (the simulator's and the coordinator's limit, sim::kMaxFingers).
-  static constexpr std::size_t kHandFingerLimit = 16;
-  explicit Membership(Runtime& rt, Hooks hooks = {},
-                      core::MembershipSettings settings = {.max_members = kHandFingerLimit});
+  explicit Membership(Runtime& rt, Hooks hooks = {}, core::MembershipSettings settings = {});
   FingerInbox& inbox() { return inbox_; }
   /// The changes since the last call (the fingers disposed and silent since are removed first).
   FingerInbox::Changes Take();
@@ -414,19 +376,12 @@ class Membership {
   void Announce(const msg::FingerDescriptor& d);
   void Remove(std::uint32_t id, const char* why);
   void Removed(std::uint32_t id);
-  // Under mutex_, after the holder of `id` was removed: its live contender takes the id.
-  void AdmitContender(std::uint32_t id);
-  // Not under mutex_: a sample of a free id from the incarnation admitted last admits it again.
-  void Readmit(std::uint32_t id, std::uint64_t incarnation, const char* what);
-  static constexpr std::size_t kMostRemembered = 1024;  // ids of admitted_
 
   Runtime& rt_;
   const Hooks hooks_;
   FingerInbox inbox_;
   mutable std::mutex mutex_;  // claims_ (taken before the inbox's)
   core::FingerClaims claims_;
-  std::map<std::uint32_t, msg::FingerDescriptor> contenders_;  // under mutex_: refused claims
-  std::map<std::uint32_t, msg::FingerDescriptor> admitted_;    // under mutex_: last admitted
   std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptors_;
 };
 

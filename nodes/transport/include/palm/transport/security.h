@@ -4,8 +4,6 @@
 // by deploy/security/make_pki.sh, and palm's own check of them before a vendor sees them (so that
 // an expired, wrongly signed or tampered file is refused with one clear line on either vendor).
 
-#include <array>
-#include <cstdint>
 #include <stdexcept>
 #include <string>
 
@@ -49,21 +47,5 @@ SecurityFiles ResolveSecurityFiles(const SecurityOptions& options);
 /// a grant of the permissions names the certificate's subject.
 /// Throws SecurityError naming the file and what is wrong with it.
 void CheckSecurityFiles(const SecurityFiles& files);
-
-/// The subject of palm identity `identity`'s certificate as deploy/security/make_pki.sh issues it:
-/// "O=palm, CN=palm_<identity>".
-std::string SubjectOf(const std::string& identity);
-
-/// The palm identity a secured participant authenticated with, from its GUID: DDS-Security 1.1
-/// (9.3.3, the "adjusted participant key") makes the first 48 bits of a secured participant's GUID
-/// a 1 followed by the first 47 bits of the SHA-256 of its certificate's subject name (DER), and
-/// both vendors' authentication plugins refuse a peer whose GUID was not derived from the
-/// certificate it authenticated with. So a sample's writer GUID says which certificate wrote it.
-/// Returns "world", "planner", "coordinator", "monitor", "recorder", "replay" or "finger_<N>"
-/// (N < kMaxIdentityFinger), or "" for any other participant (unsecured, or another subject).
-const std::string& IdentityOfParticipant(const std::array<std::uint8_t, 16>& guid);
-inline constexpr std::uint32_t kMaxIdentityFinger = 256;
-/// The first 6 bytes of the GUID a participant authenticated with `subject` has (as above).
-std::array<std::uint8_t, 6> GuidPrefixOfSubject(const std::string& subject);
 
 }  // namespace palm::transport

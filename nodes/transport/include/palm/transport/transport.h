@@ -14,7 +14,6 @@
 // count it). Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that
 // could not be created) throw std::runtime_error or std::invalid_argument with a precise message.
 
-#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -96,30 +95,9 @@ enum class InstanceEnd {
   kNoWriters,  // no live writer is left for it (the writer's participant died or unregistered)
 };
 
-/// Who wrote a sample, from the discovery data of its writer (the publication's QoS and its
-/// participant's GUID), so that a node can check a sample against the partition it came from and,
-/// secured, against the writer's authenticated identity. The views stay valid for the callback.
-struct WriterOrigin {
-  /// False when the writer's discovery data is not known (yet) at the reader: `partition` is
-  /// empty then; `identity` and `guid` are filled when the backend has the writer's GUID (Fast DDS:
-  /// always, from the sample; Cyclone: from the same discovery data).
-  bool known = false;
-  /// The writer's partition: "" the default one; several names are joined by ','.
-  std::string_view partition;
-  /// DDS-Security on: the palm identity ("finger_2", "world", ...) whose certificate the writer's
-  /// participant authenticated with (IdentityOfParticipant), "" when it is none of palm's. Off: "".
-  std::string_view identity;
-  /// The writer's GUID (its participant's prefix in the first 12 bytes), for log lines.
-  std::array<std::uint8_t, 16> guid{};
-};
-
 struct SampleInfo {
   std::int64_t source_stamp_ns = 0;  // the writer's source timestamp
-  WriterOrigin writer;
 };
-
-/// A writer GUID as 32 hex digits, prefix and entity id separated by a '.'.
-std::string GuidText(const std::array<std::uint8_t, 16>& guid);
 
 /// A cumulative count and its change since the previous event of the same kind.
 struct StatusCount {
