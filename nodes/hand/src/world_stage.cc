@@ -188,13 +188,9 @@ WorldStage::Limits WorldStage::limits() const {
   Limits c;
   c.contact_breaks = impl_->breaks;
   c.regrasps = impl_->regrasps;
-  c.torque_clips = l.torque_clips;
-  c.reach_stops = l.reach_stops;
-  c.contact_overruns = l.contact_overruns;
-  c.limit_contacts = l.limit_contacts;
-  c.limit_slips = l.limit_slips;
-  c.limit_breaks = l.limit_breaks;
-  c.speed_clips = l.speed_clips;
+#define PALM_COPY_LIMIT(name) c.name = l.name;
+  PALM_WORLD_LIMITS(PALM_COPY_LIMIT)
+#undef PALM_COPY_LIMIT
   return c;
 }
 

@@ -43,10 +43,12 @@ struct Scenario;  // palm/hand/scenario.h
 ///   speed_clips       steps an endpoint was held to its joints' speed limit
 ///   contact_breaks    contact -> no contact transitions after the grasp
 ///   regrasps          contact onsets of fingers that had broken contact after the grasp
-/// (sim::World::Limits documents the world's counters.)
-#define PALM_RUN_COUNTERS(F)                                                                   \
+/// The first seven are sim::World::Limits' (documented there), PALM_WORLD_LIMITS; the last two
+/// the world stage's own.
+#define PALM_WORLD_LIMITS(F)                                                                   \
   F(torque_clips) F(reach_stops) F(contact_overruns) F(limit_contacts) F(limit_slips)          \
-      F(limit_breaks) F(speed_clips) F(contact_breaks) F(regrasps)
+      F(limit_breaks) F(speed_clips)
+#define PALM_RUN_COUNTERS(F) PALM_WORLD_LIMITS(F) F(contact_breaks) F(regrasps)
 
 struct RunCounters {
 #define PALM_DECLARE_COUNTER(name) std::uint64_t name = 0;
