@@ -44,9 +44,8 @@ target_compile_options(palm_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow
                                                -Wno-missing-field-initializers
                                                -Werror=return-type -Werror=unused-result)
 
-if(PALM_WITH_DDS)
-  add_subdirectory(idl)
-endif()
+add_subdirectory(common)
+add_subdirectory(idl)
 add_subdirectory(sim)
 add_subdirectory(bridge)
 add_subdirectory(nodes)

@@ -3,7 +3,7 @@
 # (sim/bench, nodes/*/tests/*_bench.cc) and share include/palm/bench/measure.h.
 add_executable(palm_floor_bench floor_bench.cc)
 target_include_directories(palm_floor_bench PRIVATE include)
-target_link_libraries(palm_floor_bench PRIVATE palm_transport palm_node_core benchmark::benchmark palm_warnings)
+target_link_libraries(palm_floor_bench PRIVATE palm_transport palm_common benchmark::benchmark palm_warnings)
 # Smoke: plain UDP only, 200 round trips (well under 2 s).
 add_test(NAME palm_floor_bench_smoke
          COMMAND palm_floor_bench --benchmark_filter=BM_FloorUdp --round_trips=200 --max_seconds=2)
@@ -14,7 +14,7 @@ set_tests_properties(palm_floor_bench_smoke PROPERTIES LABELS bench TIMEOUT 10)
 # node-set configuration.
 add_executable(palm_chain_floor chain_floor.cc)
 target_include_directories(palm_chain_floor PRIVATE include)
-target_link_libraries(palm_chain_floor PRIVATE palm_transport palm_node_core palm_warnings)
+target_link_libraries(palm_chain_floor PRIVATE palm_transport palm_common palm_warnings)
 add_test(NAME palm_chain_floor_smoke
          COMMAND palm_chain_floor --transport udp --fingers 3 --rate 200 --seconds 0.5)
 set_tests_properties(palm_chain_floor_smoke PROPERTIES LABELS bench TIMEOUT 30)
@@ -22,4 +22,4 @@ set_tests_properties(palm_chain_floor_smoke PROPERTIES LABELS bench TIMEOUT 30)
 # The membership probe: bench/membership_bench.py's observer of the coordinator's commands.
 add_executable(palm_membership_probe membership_probe.cc)
 target_include_directories(palm_membership_probe PRIVATE include)
-target_link_libraries(palm_membership_probe PRIVATE palm_transport palm_node_core palm_warnings)
+target_link_libraries(palm_membership_probe PRIVATE palm_transport palm_common palm_warnings)

@@ -70,7 +70,7 @@
 #include <thread>
 #include <vector>
 
-#include "palm/core/quantile.h"
+#include "palm/common/quantile.h"
 #include "palm/bench/child.h"
 #include "palm/bench/loopback.h"
 #include "palm/transport/topics.h"

@@ -1,6 +1,12 @@
-# palm's topic types, compiled at build time for both DDS vendors into the build tree only.
+# palm's topic types: palm_messages, their plain C++ mirror (messages/, no DDS), and the IDL compiled
+# at build time for both DDS vendors into the build tree only.
 #   palm_idl_fastdds : fastddsgen -typeobject (C++ classes, PubSubTypes, TypeObject for monitoring tools)
 #   palm_idl_cyclone : idlc (C structs and topic descriptors)
+add_subdirectory(messages)
+if(NOT PALM_WITH_DDS)
+  return()
+endif()
+
 set(PALM_IDL_FILES ${CMAKE_CURRENT_SOURCE_DIR}/palm.idl)
 
 set(_fast_dir ${CMAKE_CURRENT_BINARY_DIR}/fastdds)

@@ -1,11 +1,10 @@
-# Message types and level libraries (no DDS) first, then the DDS seam and the executables.
-add_subdirectory(messages)
+# The level libraries and policies (no DDS) first, then the DDS seam and the executables.
 add_subdirectory(planner)
 add_subdirectory(coordinator)
 add_subdirectory(finger)
 add_subdirectory(hand)
 add_subdirectory(plant)
-add_subdirectory(core)
+add_subdirectory(policy)
 add_subdirectory(runner)
 add_subdirectory(record)
 add_subdirectory(foxglove)

@@ -2,8 +2,8 @@
 
 #include <vector>
 
-#include "palm/core/coordinator_policy.h"
-#include "palm/core/latest.h"
+#include "palm/policy/coordinator_policy.h"
+#include "palm/common/latest.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
 #include "palm/node/standby.h"

@@ -20,7 +20,7 @@
 #include "palm/bridge/serial_link.h"
 #include "palm/hand/scenario.h"
 #include "palm/node/runtime.h"
-#include "palm/core/config_file.h"
+#include "palm/common/config_file.h"
 #include "palm/nodes/servo_joint_map.h"
 
 namespace {

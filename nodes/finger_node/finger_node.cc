@@ -6,9 +6,9 @@
 #include <optional>
 #include <random>
 
-#include "palm/core/finger_policy.h"
-#include "palm/core/latest.h"
-#include "palm/core/membership_policy.h"
+#include "palm/policy/finger_policy.h"
+#include "palm/common/latest.h"
+#include "palm/policy/membership_policy.h"
 #include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "palm/core/config_file.h"
+#include "palm/common/config_file.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/plant/dynamixel_plant.h"
 #include "palm/plant/modbot_plant.h"

@@ -15,13 +15,13 @@ target_link_libraries(palm_foxglove_ws PRIVATE Threads::Threads)
 
 add_library(palm_foxglove STATIC src/protocol.cc src/scene.cc)
 target_include_directories(palm_foxglove PUBLIC include)
-target_link_libraries(palm_foxglove PUBLIC palm_messages palm_sim PRIVATE palm_hand palm_node_core palm_warnings)
+target_link_libraries(palm_foxglove PUBLIC palm_messages palm_sim PRIVATE palm_hand palm_common palm_warnings)
 
 if(PALM_WITH_DDS)
   add_executable(palm_foxglove_node foxglove_node.cc)
   set_target_properties(palm_foxglove_node PROPERTIES OUTPUT_NAME palm_foxglove)
   target_link_libraries(palm_foxglove_node PRIVATE palm_foxglove palm_foxglove_ws palm_mcap palm_hand
-                        palm_transport palm_node_core palm_warnings)
+                        palm_transport palm_common palm_warnings)
 endif()
 
 if(BUILD_TESTING)

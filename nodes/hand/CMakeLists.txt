@@ -15,7 +15,7 @@ add_library(palm::hand ALIAS palm_hand)
 target_include_directories(palm_hand PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(palm_hand
   PUBLIC palm_messages palm_sim palm_planner palm_coordinator palm_finger_control Eigen3::Eigen
-  PRIVATE yaml-cpp palm_node_core palm_warnings)
+  PRIVATE yaml-cpp palm_common palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_hand_test

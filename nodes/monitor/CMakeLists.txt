@@ -3,14 +3,14 @@
 #                       no DDS, the clock injected
 add_library(palm_monitor_book STATIC src/book.cc)
 target_include_directories(palm_monitor_book PUBLIC include)
-target_link_libraries(palm_monitor_book PRIVATE palm_node_core palm_warnings)
+target_link_libraries(palm_monitor_book PRIVATE palm_common palm_warnings)
 
 add_executable(palm_monitor monitor.cc)
-target_link_libraries(palm_monitor PRIVATE palm_monitor_book palm_transport palm_node_core palm_warnings)
+target_link_libraries(palm_monitor PRIVATE palm_monitor_book palm_transport palm_common palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_monitor_book_tests tests/book_test.cc)
-  target_link_libraries(palm_monitor_book_tests PRIVATE palm_monitor_book palm_node_core GTest::gtest_main
+  target_link_libraries(palm_monitor_book_tests PRIVATE palm_monitor_book palm_common GTest::gtest_main
                         palm_warnings)
   gtest_discover_tests(palm_monitor_book_tests PROPERTIES LABELS unit)
 endif()

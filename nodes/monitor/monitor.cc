@@ -29,7 +29,7 @@
 #include <thread>
 #include <type_traits>
 
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 #include "palm/messages.h"
 #include "palm/monitor/book.h"
 #include "palm/transport/participant_flags.h"

@@ -1,15 +1,15 @@
 # What every node executable shares: command line, logging, stop signals, timing, diagnostics.
 add_library(palm_node STATIC src/node.cc src/realtime.cc src/runtime.cc)
 target_include_directories(palm_node PUBLIC include)
-target_link_libraries(palm_node PUBLIC palm_transport palm_messages palm_node_core
+target_link_libraries(palm_node PUBLIC palm_transport palm_messages palm_policy
   PRIVATE palm_hand palm_warnings)
 
-# The node executables' counting allocator (palm/core/counting_allocator.h): linked into each node
+# The node executables' counting allocator (palm/common/counting_allocator.h): linked into each node
 # executable only (an object library, so that its allocation functions are always in), it lets
 # node::Runtime count the allocations of every cycle. Test binaries that link palm_node alone
 # report no count.
 add_library(palm_alloc_count OBJECT src/alloc_count.cc)
-target_link_libraries(palm_alloc_count PRIVATE palm_node_core palm_warnings)
+target_link_libraries(palm_alloc_count PRIVATE palm_common palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_node_tests tests/finger_inbox_test.cc tests/realtime_test.cc

@@ -1,6 +1,6 @@
 #include "palm/nodes/planner_node.h"
 
-#include "palm/core/latest.h"
+#include "palm/common/latest.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"
 #include "palm/node/standby.h"

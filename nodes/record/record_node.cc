@@ -26,8 +26,8 @@
 #include <thread>
 
 #include "palm/cdr.h"
-#include "palm/core/flags.h"
-#include "palm/core/json.h"
+#include "palm/common/flags.h"
+#include "palm/common/json.h"
 #include "palm/messages.h"
 #include "palm/node/realtime.h"
 #include "palm/record/idl_text.h"

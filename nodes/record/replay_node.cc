@@ -40,8 +40,8 @@
 #include <vector>
 
 #include "palm/cdr.h"
-#include "palm/core/flags.h"
-#include "palm/core/json.h"
+#include "palm/common/flags.h"
+#include "palm/common/json.h"
 #include "palm/messages.h"
 #include "palm/record/mcap_reader.h"
 #include "palm/record/summary.h"

@@ -8,8 +8,8 @@
 #include <map>
 #include <thread>
 
-#include "palm/core/json.h"
-#include "palm/core/world_policy.h"
+#include "palm/common/json.h"
+#include "palm/policy/world_policy.h"
 #include "palm/hand/recorder.h"
 #include "palm/hand/stages.h"
 #include "palm/node/runtime.h"

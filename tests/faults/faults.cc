@@ -26,7 +26,7 @@
 #include <vector>
 
 #include "integration/node_set.h"
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 
 namespace palm::testing {
 namespace {

@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <variant>
 
-#include "palm/core/json.h"
+#include "palm/common/json.h"
 
 namespace palm::foxglove {
 namespace {

@@ -5,7 +5,7 @@
 #include <numbers>
 #include <stdexcept>
 
-#include "palm/core/json.h"
+#include "palm/common/json.h"
 #include "palm/hand/descriptor.h"
 #include "palm/sim/linkage.h"
 

@@ -1,5 +1,5 @@
-#include "palm/core/json.h"
-#include "palm/core/quantile.h"
+#include "palm/common/json.h"
+#include "palm/common/quantile.h"
 #include "palm/hand/recorder.h"
 
 #include <algorithm>

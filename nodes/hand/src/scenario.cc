@@ -1,6 +1,6 @@
 #include "palm/hand/scenario.h"
 
-#include "palm/core/config_file.h"
+#include "palm/common/config_file.h"
 
 #include <yaml-cpp/yaml.h>
 

@@ -5,7 +5,7 @@
 #include <limits>
 #include <utility>
 
-#include "palm/core/json.h"
+#include "palm/common/json.h"
 
 namespace palm::monitor {
 namespace {

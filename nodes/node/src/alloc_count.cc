@@ -2,6 +2,6 @@
 // hook node::Runtime reads it through (a weak reference there: a binary without this object
 // counts nothing).
 
-#include "palm/core/counting_allocator.h"
+#include "palm/common/counting_allocator.h"
 
 extern "C" std::uint64_t palm_alloc_thread_count() { return palm::core::alloc::Thread(); }

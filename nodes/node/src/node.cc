@@ -1,7 +1,7 @@
 #include "palm/node/node.h"
 
-#include "palm/core/config_file.h"
-#include "palm/core/quantile.h"
+#include "palm/common/config_file.h"
+#include "palm/common/quantile.h"
 #include "palm/node/realtime.h"
 
 #include <algorithm>

@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
 

@@ -26,12 +26,12 @@
 #include <new>
 #include <vector>
 
-#include "palm/core/counting_allocator.h"  // defines the allocation functions of this binary
-#include "palm/core/quantile.h"
+#include "palm/common/counting_allocator.h"  // defines the allocation functions of this binary
+#include "palm/common/quantile.h"
 
 namespace palm::bench {
 
-/// Heap allocations of the whole process so far (palm/core/counting_allocator.h).
+/// Heap allocations of the whole process so far (palm/common/counting_allocator.h).
 inline std::uint64_t Allocations() { return core::alloc::Process(); }
 
 inline std::int64_t NowNs() {

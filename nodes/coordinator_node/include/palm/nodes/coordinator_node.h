@@ -4,7 +4,7 @@
 // descriptor topic announces (TRANSIENT_LOCAL, so a restarted coordinator picks every live finger
 // up again) minus the fingers that leave, die (their instances end at the lease) or go stale (a
 // missed deadline on their state: out of the force distribution until they speak again). Each
-// wrench of the planner triggers one cycle; the policies are palm_node_core's.
+// wrench of the planner triggers one cycle; the policies are palm_policy's.
 
 #include <functional>
 #include <memory>

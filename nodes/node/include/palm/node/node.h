@@ -17,7 +17,7 @@
 #include <string>
 #include <vector>
 
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 #include "palm/messages.h"
 #include "palm/transport/transport.h"
 
@@ -51,7 +51,7 @@ struct NodeOptions {
 /// "coordinator"): every replica of a role shares the role's identity.
 std::string SecurityIdentity(const std::string& node_name);
 
-/// palm's command-line parser (palm/core/flags.h) with the options every node takes.
+/// palm's command-line parser (palm/common/flags.h) with the options every node takes.
 class Flags : public core::Flags {
  public:
   using core::Flags::Flags;

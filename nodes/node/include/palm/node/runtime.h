@@ -3,7 +3,7 @@
 // The node runtime every palm executable uses: its participant, its topics as typed constants, the
 // listener skeleton ("check, refuse and count, lock, store, notify"), counters, loop statistics,
 // diagnostics and the stop request, written once. A node is then flags, wiring and a loop over the
-// policies of palm_node_core.
+// policies of palm_policy.
 
 #include <condition_variable>
 #include <functional>
@@ -11,9 +11,9 @@
 #include <memory>
 #include <mutex>
 
-#include "palm/core/membership_policy.h"
-#include "palm/core/ranges.h"
-#include "palm/core/time.h"
+#include "palm/policy/membership_policy.h"
+#include "palm/policy/ranges.h"
+#include "palm/common/time.h"
 #include "palm/node/node.h"
 #include "palm/node/realtime.h"
 #include "palm/transport/topics.h"

@@ -1,6 +1,6 @@
 #pragma once
 
-// A node's hot-standby role (--replica N): the StandbyGate of palm_node_core with the node's
+// A node's hot-standby role (--replica N): the StandbyGate of palm_policy with the node's
 // clock, bounds and log lines. Without --replica the node is the only writer of its streams and
 // writes every cycle, as before.
 
@@ -9,7 +9,7 @@
 #include <chrono>
 #include <memory>
 
-#include "palm/core/standby_policy.h"
+#include "palm/policy/standby_policy.h"
 #include "palm/node/runtime.h"
 
 namespace palm::node {

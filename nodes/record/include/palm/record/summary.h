@@ -7,7 +7,7 @@
 #include <map>
 #include <string>
 
-#include "palm/core/json.h"
+#include "palm/common/json.h"
 
 namespace palm::record {
 

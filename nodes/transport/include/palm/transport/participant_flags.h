@@ -2,14 +2,14 @@
 
 // The participant flags every DDS tool shares (palm_monitor, palm_record, palm_replay): --dds,
 // --domain, --network and --security (each tool sets its own identity), with one text and one
-// range. Header-only: for programs that parse their flags with core::Flags (palm_node_core) and
+// range. Header-only: for programs that parse their flags with core::Flags (palm_common) and
 // make a participant (palm_transport).
 
 #include <cstdio>
 #include <functional>
 #include <string>
 
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 #include "palm/transport/security.h"
 #include "palm/transport/transport.h"
 

@@ -3,7 +3,7 @@
 // palm_world as a library: the simulated world as a DDS node. It learns its fingers from the
 // descriptor topic, publishes the object state and every finger's joint state each step, and
 // integrates with the torques the finger nodes send back. Its policies (what a step waits for,
-// resends, the realtime clock) are palm_node_core's; this class wires them to the topics.
+// resends, the realtime clock) are palm_policy's; this class wires them to the topics.
 //
 // lockstep: step k is integrated once the actuation of step k of every live finger is in, or when
 //           the deadline passes (the finger is then stepped with zero torque and the miss counted).

@@ -13,7 +13,7 @@
 
 #include <cstdint>
 
-#include "palm/core/time.h"
+#include "palm/common/time.h"
 
 namespace palm::core {
 

@@ -8,8 +8,8 @@
 #include <span>
 #include <string>
 
-#include "palm/core/latest.h"
-#include "palm/core/time.h"
+#include "palm/common/latest.h"
+#include "palm/common/time.h"
 #include "palm/messages.h"
 
 namespace palm::core {

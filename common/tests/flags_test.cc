@@ -1,5 +1,5 @@
 // The one command-line parser: whole values only, ranges before narrowing, clear errors.
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
 // The coordinator's policies: which states a cycle uses and what a repeated wrench gets.
-#include "palm/core/coordinator_policy.h"
+#include "palm/policy/coordinator_policy.h"
 
 #include <gtest/gtest.h>
 

@@ -22,7 +22,7 @@
 #include <map>
 #include <vector>
 
-#include "palm/core/time.h"
+#include "palm/common/time.h"
 
 namespace palm::core {
 

@@ -1,5 +1,5 @@
 // Physical ranges of the per-cycle topics: in-range samples pass, absurd ones name their field.
-#include "palm/core/ranges.h"
+#include "palm/policy/ranges.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "palm/core/world_policy.h"
+#include "palm/policy/world_policy.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,5 +1,5 @@
 // The world's policies under a fake clock: each test runs in microseconds.
-#include "palm/core/world_policy.h"
+#include "palm/policy/world_policy.h"
 
 #include <gtest/gtest.h>
 

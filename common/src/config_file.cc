@@ -1,4 +1,4 @@
-#include "palm/core/config_file.h"
+#include "palm/common/config_file.h"
 
 #include <fcntl.h>
 #include <sys/stat.h>

@@ -1,4 +1,4 @@
-#include "palm/core/coordinator_policy.h"
+#include "palm/policy/coordinator_policy.h"
 
 #include <algorithm>
 

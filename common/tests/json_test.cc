@@ -1,5 +1,5 @@
 // The one JSON writer: nesting, separators, escaping, and valid JSON for non-finite values.
-#include "palm/core/json.h"
+#include "palm/common/json.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "palm/core/membership_policy.h"
+#include "palm/policy/membership_policy.h"
 
 namespace palm::core {
 

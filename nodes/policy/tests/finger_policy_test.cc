@@ -1,7 +1,7 @@
 // The finger's supervision: hold, then release, when its commands are lost, back when they return,
 // safe on a fault of its own plant, the repeated step answered from cache, the leave sequence.
-#include "palm/core/finger_policy.h"
-#include "palm/core/time.h"
+#include "palm/policy/finger_policy.h"
+#include "palm/common/time.h"
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // Who holds a finger id (FingerClaims) and what a finger does when it sees its id claimed by
 // another process (OnOwnIdClaimed), under a fake clock.
-#include "palm/core/membership_policy.h"
+#include "palm/policy/membership_policy.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "palm/core/standby_policy.h"
+#include "palm/policy/standby_policy.h"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "palm/core/finger_policy.h"
+#include "palm/policy/finger_policy.h"
 
 #include <algorithm>
 #include <array>

@@ -1,4 +1,4 @@
-#include "palm/core/flags.h"
+#include "palm/common/flags.h"
 
 #include <algorithm>
 #include <cmath>

@@ -1,6 +1,6 @@
 // Config files: what is not a regular file, or is too large, is refused at once with the path and
 // the reason; nothing blocks (a FIFO without a writer, /dev/zero).
-#include "palm/core/config_file.h"
+#include "palm/common/config_file.h"
 
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -9,7 +9,7 @@
 #include <map>
 #include <vector>
 
-#include "palm/core/time.h"
+#include "palm/common/time.h"
 #include "palm/messages.h"
 
 namespace palm::core {
