@@ -43,12 +43,12 @@ function(palm_export_library target export_name include_dir)
   install(DIRECTORY ${include_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
 endfunction()
 palm_export_library(palm_sim sim ${PROJECT_SOURCE_DIR}/sim/include)
-palm_export_library(palm_planner planner ${PROJECT_SOURCE_DIR}/nodes/planner/include)
-palm_export_library(palm_coordinator coordinator ${PROJECT_SOURCE_DIR}/nodes/coordinator/include)
-palm_export_library(palm_finger_control finger_control ${PROJECT_SOURCE_DIR}/nodes/finger/include)
+palm_export_library(palm_control_planner planner ${PROJECT_SOURCE_DIR}/nodes/control/planner/include)
+palm_export_library(palm_control_coordinator coordinator ${PROJECT_SOURCE_DIR}/nodes/control/coordinator/include)
+palm_export_library(palm_control_finger finger_control ${PROJECT_SOURCE_DIR}/nodes/control/finger/include)
 # The libraries link palm_warnings privately (compile options only): exported for the link line.
 set_target_properties(palm_warnings PROPERTIES EXPORT_NAME warnings)
-install(TARGETS palm_sim palm_planner palm_coordinator palm_finger_control palm_warnings
+install(TARGETS palm_sim palm_control_planner palm_control_coordinator palm_control_finger palm_warnings
         EXPORT palmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev)
 set(_palm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/palm)
 install(EXPORT palmTargets NAMESPACE palm:: DESTINATION ${_palm_cmake_dir} COMPONENT dev)

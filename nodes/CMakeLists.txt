@@ -1,8 +1,5 @@
 # The level libraries and policies (no DDS) first, then the DDS seam and the executables.
-add_subdirectory(planner)
-add_subdirectory(coordinator)
-add_subdirectory(finger)
-add_subdirectory(hand)
+add_subdirectory(control)
 add_subdirectory(plant)
 add_subdirectory(policy)
 add_subdirectory(runner)

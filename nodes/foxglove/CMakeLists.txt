@@ -15,17 +15,17 @@ target_link_libraries(palm_foxglove_ws PRIVATE Threads::Threads)
 
 add_library(palm_foxglove STATIC src/protocol.cc src/scene.cc)
 target_include_directories(palm_foxglove PUBLIC include)
-target_link_libraries(palm_foxglove PUBLIC palm_messages palm_sim PRIVATE palm_hand palm_common palm_warnings)
+target_link_libraries(palm_foxglove PUBLIC palm_messages palm_sim PRIVATE palm_control_hand palm_common palm_warnings)
 
 if(PALM_WITH_DDS)
   add_executable(palm_foxglove_node foxglove_node.cc)
   set_target_properties(palm_foxglove_node PROPERTIES OUTPUT_NAME palm_foxglove)
-  target_link_libraries(palm_foxglove_node PRIVATE palm_foxglove palm_foxglove_ws palm_mcap palm_hand
+  target_link_libraries(palm_foxglove_node PRIVATE palm_foxglove palm_foxglove_ws palm_mcap palm_control_hand
                         palm_transport palm_common palm_warnings)
 endif()
 
 if(BUILD_TESTING)
   add_executable(palm_foxglove_tests tests/protocol_test.cc tests/scene_test.cc)
-  target_link_libraries(palm_foxglove_tests PRIVATE palm_foxglove palm_hand GTest::gtest_main palm_warnings)
+  target_link_libraries(palm_foxglove_tests PRIVATE palm_foxglove palm_control_hand GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_foxglove_tests PROPERTIES LABELS unit)
 endif()

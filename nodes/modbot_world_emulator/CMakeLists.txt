@@ -2,4 +2,4 @@
 # simulated finger N (the device side of bridge/modbot/emulator with an external motor).
 add_executable(palm_modbot_world_emulator main.cc)
 target_link_libraries(palm_modbot_world_emulator PRIVATE palm_alloc_count palm_modbot_board_emulator palm_node
-                                                         palm_hand palm_warnings)
+                                                         palm_control_hand palm_warnings)

@@ -2,7 +2,7 @@
 add_library(palm_node STATIC src/node.cc src/realtime.cc src/runtime.cc)
 target_include_directories(palm_node PUBLIC include)
 target_link_libraries(palm_node PUBLIC palm_transport palm_messages palm_policy
-  PRIVATE palm_hand palm_warnings)
+  PRIVATE palm_control_hand palm_warnings)
 
 # The node executables' counting allocator (palm/common/counting_allocator.h): linked into each node
 # executable only (an object library, so that its allocation functions are always in), it lets

@@ -8,7 +8,7 @@ usage: palm_plot.py RECORDING.csv|RECORDING.mcap [--out PREFIX] [--figure all|fo
 Writes PREFIX_forces.png, PREFIX_tracking.png, PREFIX_paths.png (PREFIX defaults to the recording's
 name without its extension).
 
-RECORDING.csv: the world's CSV (columns in nodes/hand/include/palm/hand/recorder.h).
+RECORDING.csv: the world's CSV (columns in nodes/control/hand/include/palm/hand/recorder.h).
 RECORDING.mcap: palm_record's file; the same series are rebuilt from its messages, per step of the
 object state: the pose and the world's counters (palm/object/state), the reference
 (palm/object/reference) and the wrench (palm/object/wrench) of that step, each finger's state

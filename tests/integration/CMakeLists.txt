@@ -36,7 +36,7 @@ gtest_discover_tests(palm_inprocess_tests PROPERTIES LABELS integration TIMEOUT 
 # flags, SIGTERM at start-up), multi-process: label integration.
 add_executable(palm_membership_tests membership_test.cc)
 target_compile_definitions(palm_membership_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(palm_membership_tests PRIVATE palm_node_set palm_hand GTest::gtest_main
+target_link_libraries(palm_membership_tests PRIVATE palm_node_set palm_control_hand GTest::gtest_main
   palm_warnings)
 gtest_discover_tests(palm_membership_tests PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)
 

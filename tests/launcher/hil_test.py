@@ -8,7 +8,7 @@
   fingers on boards report contact (estimated from the object's pose) and regrasp (at least four
   regrasps: a finger without contact never breaks one); every process the launcher started is
   gone by the end; and the rotation is held within the bounds of the scenario tests
-  (nodes/hand/tests/experiments_test.cc, ExpectContinuousRotation: at least two turns, the mean
+  (nodes/control/hand/tests/experiments_test.cc, ExpectContinuousRotation: at least two turns, the mean
   angular velocity within 10 % of the reference's, the centre within 1 cm), its measures printed
   beside the simulated run of the same scenario. The drops of earlier sessions under a stall of
   the host (the world at 163-193 steps/s) came from the coordinator sharing the wrench among the

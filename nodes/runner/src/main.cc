@@ -1,5 +1,5 @@
 // palm_run: runs one scenario in one process (world, planner, coordinator, fingers), records it
-// and prints its measures. Flags, wiring and the loop only; everything else is palm_hand.
+// and prints its measures. Flags, wiring and the loop only; everything else is palm_control_hand.
 
 #include <fstream>
 #include <iostream>

@@ -1,13 +1,13 @@
-# palm_planner: the high level (PD, eq. 12, and iLQG MPC on the planar object model).
-add_library(palm_planner
+# palm_control_planner: the high level (PD, eq. 12, and iLQG MPC on the planar object model).
+add_library(palm_control_planner
   src/ilqg_planner.cc
   src/object_model.cc
   src/pd_planner.cc
   src/types.cc
 )
-add_library(palm::planner ALIAS palm_planner)
-target_include_directories(palm_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palm_planner PUBLIC Eigen3::Eigen PRIVATE palm_warnings)
+add_library(palm::planner ALIAS palm_control_planner)
+target_include_directories(palm_control_planner PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(palm_control_planner PUBLIC Eigen3::Eigen PRIVATE palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_planner_test
@@ -18,13 +18,13 @@ if(BUILD_TESTING)
   )
   # palm/bench/measure.h replaces the allocation functions of this binary to count them.
   target_include_directories(palm_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
-  target_link_libraries(palm_planner_test PRIVATE palm_planner GTest::gtest_main benchmark::benchmark
+  target_link_libraries(palm_planner_test PRIVATE palm_control_planner GTest::gtest_main benchmark::benchmark
     palm_common palm_warnings)
   gtest_discover_tests(palm_planner_test PROPERTIES LABELS unit)
 
   add_executable(palm_planner_bench tests/planner_bench.cc)
   target_include_directories(palm_planner_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
-  target_link_libraries(palm_planner_bench PRIVATE palm_planner benchmark::benchmark palm_common palm_warnings)
+  target_link_libraries(palm_planner_bench PRIVATE palm_control_planner benchmark::benchmark palm_common palm_warnings)
   add_test(NAME palm_planner_bench_smoke COMMAND palm_planner_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_planner_bench_smoke PROPERTIES LABELS bench)
 endif()
