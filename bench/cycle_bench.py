@@ -34,7 +34,7 @@ import palm_proc  # noqa: E402 (deploy/, where the launcher has it)
 STOP = palm_proc.StopFlag()
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
 ROLES = ("world", "planner", "coordinator", "finger")
-# The totals line every node logs as it ends (nodes/node/src/runtime.cc).
+# The totals line every node logs as it ends (nodes/runtime/src/runtime.cc).
 TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a cycle\)")
 ALLOCATIONS = re.compile(r"allocations: \d+ in the first \d+ cycles, \d+ in the \d+ after \(([0-9.]+) a cycle")
 

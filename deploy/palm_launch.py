@@ -76,7 +76,7 @@ WORLD_GRACE_S = 5.0  # the world's time from SIGTERM to its summary printed and 
 NODE_GRACE_S = 3.0   # every other node's (together) from SIGTERM to exit, then SIGKILL
 LEAVE_GRACE_S = 3.0  # a leaving finger's from SIGTERM to exit, then SIGKILL
 # With --hil in realtime the nodes start at SCHED_FIFO NODE_RT_PRIORITY (kNodeRealtimePriority,
-# nodes/node/include/palm/node/realtime.h), their own. The 13 SCHED_FIFO processes of a HIL run
+# nodes/runtime/include/palm/runtime/realtime.h), their own. The 13 SCHED_FIFO processes of a HIL run
 # keep both CPUs busy, and a finger (and its board) joining on the normal scheduler got the
 # kernel's 5 % for normal tasks and took 2-3 s to load: it came in after the finger it replaces had
 # left (HIL rotation: 5 of 12 runs dropped; started at 40: 10 of 10 held). Without --hil the CPUs

@@ -4,9 +4,10 @@
 
 #include "palm/policy/coordinator_policy.h"
 #include "palm/common/latest.h"
+#include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
-#include "palm/node/runtime.h"
-#include "palm/node/standby.h"
+#include "palm/runtime/runtime.h"
+#include "palm/runtime/standby.h"
 
 namespace palm::nodes {
 
@@ -75,7 +76,7 @@ struct CoordinatorNode::Impl {
   std::vector<msg::FingerCommand> commands_;
   // DDS entities last: destroyed first, so no listener runs on members already gone. The states
   // of an announced finger are kept from its announcement on.
-  node::Membership membership_{rt_,
+  node::Membership membership_{rt_, &hand::ValidateDescriptor,
                                {.on_announce =
                                     [this](const msg::FingerDescriptor& d) {
                                       std::lock_guard lock(rt_.mutex());

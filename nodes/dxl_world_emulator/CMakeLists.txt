@@ -5,7 +5,7 @@ target_include_directories(palm_dxl_world_map PUBLIC include)
 target_link_libraries(palm_dxl_world_map PUBLIC palm_bridge_dynamixel PRIVATE palm_warnings)
 
 add_executable(palm_dxl_world_emulator main.cc)
-target_link_libraries(palm_dxl_world_emulator PRIVATE palm_alloc_count palm_dxl_world_map palm_node palm_control_hand
+target_link_libraries(palm_dxl_world_emulator PRIVATE palm_runtime_alloc_count palm_dxl_world_map palm_runtime palm_control_hand
                                                       palm_warnings)
 
 if(BUILD_TESTING)

@@ -19,7 +19,7 @@
 #include "palm/bridge/dynamixel/emulator.h"
 #include "palm/bridge/serial_link.h"
 #include "palm/hand/scenario.h"
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 #include "palm/common/config_file.h"
 #include "palm/nodes/servo_joint_map.h"
 

@@ -11,7 +11,7 @@
 #include "palm/policy/membership_policy.h"
 #include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 #include "palm/plant/plant.h"
 
 namespace palm::nodes {

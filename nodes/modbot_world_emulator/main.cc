@@ -26,7 +26,7 @@
 
 #include "board_emulator.h"
 #include "palm/hand/scenario.h"
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 
 namespace {
 

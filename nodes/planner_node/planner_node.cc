@@ -2,8 +2,8 @@
 
 #include "palm/common/latest.h"
 #include "palm/hand/stages.h"
-#include "palm/node/runtime.h"
-#include "palm/node/standby.h"
+#include "palm/runtime/runtime.h"
+#include "palm/runtime/standby.h"
 
 namespace palm::nodes {
 

@@ -23,7 +23,7 @@ add_dependencies(palm_mcap palm_idl_text)
 
 if(PALM_WITH_DDS)
   add_executable(palm_record record_node.cc)
-  target_link_libraries(palm_record PRIVATE palm_mcap palm_transport palm_common palm_node palm_warnings)
+  target_link_libraries(palm_record PRIVATE palm_mcap palm_transport palm_common palm_runtime palm_warnings)
   add_executable(palm_replay replay_node.cc)
   target_link_libraries(palm_replay PRIVATE palm_mcap palm_transport palm_common palm_warnings)
 endif()

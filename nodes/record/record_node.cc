@@ -29,7 +29,7 @@
 #include "palm/common/flags.h"
 #include "palm/common/json.h"
 #include "palm/messages.h"
-#include "palm/node/realtime.h"
+#include "palm/runtime/realtime.h"
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
 #include "palm/record/summary.h"

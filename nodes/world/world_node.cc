@@ -10,9 +10,10 @@
 
 #include "palm/common/json.h"
 #include "palm/policy/world_policy.h"
+#include "palm/hand/descriptor.h"
 #include "palm/hand/recorder.h"
 #include "palm/hand/stages.h"
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 
 namespace palm::nodes {
 
@@ -185,7 +186,7 @@ struct WorldNode::Impl {
   // DDS entities last: destroyed first, so no listener runs on members already gone.
   // A finger that leaves is not waited for from the event on (its removal is applied between
   // steps); one announced again before that is waited for again.
-  node::Membership membership_{rt_,
+  node::Membership membership_{rt_, &hand::ValidateDescriptor,
                                {.on_announce =
                                     [this](const msg::FingerDescriptor& d) {
                                       std::lock_guard lock(rt_.mutex());

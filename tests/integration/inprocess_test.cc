@@ -16,7 +16,7 @@
 
 #include "integration/node_set.h"
 #include "palm/hand/hand_loop.h"
-#include "palm/node/standby.h"
+#include "palm/runtime/standby.h"
 #include "palm/nodes/coordinator_node.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/nodes/planner_node.h"

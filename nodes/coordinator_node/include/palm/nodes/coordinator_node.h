@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "palm/hand/scenario.h"
-#include "palm/node/node.h"
+#include "palm/runtime/node.h"
 
 namespace palm::transport {
 class InMemoryBus;

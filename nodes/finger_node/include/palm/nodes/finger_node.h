@@ -23,7 +23,7 @@
 
 #include "palm/hand/contact_estimator.h"
 #include "palm/hand/scenario.h"
-#include "palm/node/node.h"
+#include "palm/runtime/node.h"
 #include "palm/plant/plant.h"
 
 namespace palm::transport {

@@ -15,7 +15,7 @@
 #include <string>
 
 #include "palm/hand/scenario.h"
-#include "palm/node/node.h"
+#include "palm/runtime/node.h"
 
 namespace palm::transport {
 class InMemoryBus;

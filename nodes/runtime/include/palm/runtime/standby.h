@@ -10,7 +10,7 @@
 #include <memory>
 
 #include "palm/policy/standby_policy.h"
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 
 namespace palm::node {
 

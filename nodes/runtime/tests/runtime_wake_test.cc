@@ -8,7 +8,7 @@
 #include <chrono>
 #include <thread>
 
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 
 namespace palm::node {
 namespace {

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <thread>
 
-#include "palm/node/node.h"
+#include "palm/runtime/node.h"
 
 namespace palm::node {
 namespace {

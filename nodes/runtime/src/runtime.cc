@@ -1,4 +1,4 @@
-#include "palm/node/runtime.h"
+#include "palm/runtime/runtime.h"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -8,9 +8,8 @@
 #include <cstdlib>
 #include <stdexcept>
 
-#include "palm/hand/descriptor.h"
 
-// Defined by the counting allocator of the node executables (nodes/node/src/alloc_count.cc); weak:
+// Defined by the counting allocator of the node executables (nodes/runtime/src/alloc_count.cc); weak:
 // a binary without it (a test linking palm_node) counts nothing.
 extern "C" std::uint64_t palm_alloc_thread_count() __attribute__((weak));
 
@@ -165,8 +164,9 @@ msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
   return d;
 }
 
-Membership::Membership(Runtime& rt, Hooks hooks, core::MembershipSettings settings)
-    : rt_(rt), hooks_(std::move(hooks)), claims_(settings) {
+Membership::Membership(Runtime& rt, DescriptorCheck check, Hooks hooks,
+                       core::MembershipSettings settings)
+    : rt_(rt), check_(check), hooks_(std::move(hooks)), claims_(settings) {
   descriptors_ = rt_.Reader(
       topic::kFingerDescriptor,
       {.filter =
@@ -174,7 +174,7 @@ Membership::Membership(Runtime& rt, Hooks hooks, core::MembershipSettings settin
              // One validation for every node that keeps a finger set: a descriptor out of range
              // is refused here, counted, and never reaches the set.
              try {
-               hand::ValidateDescriptor(d);
+               check_(d);
              } catch (const std::invalid_argument& e) {
                Refuse(rt_.counters(), "refused a descriptor: %s", e.what());
                return false;

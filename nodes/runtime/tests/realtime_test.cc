@@ -1,7 +1,7 @@
 // --cpus: the CPU lists a node accepts, the "auto" placement along the cycle, and the binding
 // itself (this test process bound to one CPU it is allowed, then given back its mask).
 
-#include "palm/node/realtime.h"
+#include "palm/runtime/realtime.h"
 
 #include <gtest/gtest.h>
 #include <sched.h>

@@ -1,4 +1,4 @@
-#include "palm/node/realtime.h"
+#include "palm/runtime/realtime.h"
 
 #include <sched.h>
 #include <sys/mman.h>

@@ -1,8 +1,8 @@
-#include "palm/node/node.h"
+#include "palm/runtime/node.h"
 
 #include "palm/common/config_file.h"
 #include "palm/common/quantile.h"
-#include "palm/node/realtime.h"
+#include "palm/runtime/realtime.h"
 
 #include <algorithm>
 #include <unistd.h>

@@ -14,8 +14,8 @@
 #include "palm/policy/membership_policy.h"
 #include "palm/policy/ranges.h"
 #include "palm/common/time.h"
-#include "palm/node/node.h"
-#include "palm/node/realtime.h"
+#include "palm/runtime/node.h"
+#include "palm/runtime/realtime.h"
 #include "palm/transport/topics.h"
 
 namespace palm::node {
@@ -341,7 +341,7 @@ class PerFingerWriters {
 
 /// The finger set's changes as the hand's nodes learn them, with one membership decision
 /// (core::FingerClaims) that the world and the coordinator both take from the same events:
-/// announcements on the descriptor topic (validated by hand::ValidateDescriptor, then claimed by
+/// announcements on the descriptor topic (validated by the node's DescriptorCheck, then claimed by
 /// their incarnation), finger states (a LEAVING state of the holder removes its finger; another
 /// incarnation's states and LEAVING are refused and counted), actuations (the world: another
 /// incarnation's refused and counted) and instance ends (every writer gone removes the finger; a
@@ -356,7 +356,12 @@ class Membership {
     /// the node stops waiting for it at once; the removal itself is applied between cycles.
     std::function<void(std::uint32_t id)> on_remove;
   };
-  explicit Membership(Runtime& rt, Hooks hooks = {}, core::MembershipSettings settings = {});
+  /// The one validation of a finger descriptor (hand::ValidateDescriptor for the world and the
+  /// coordinator): throws std::invalid_argument naming the bad field; such a descriptor is refused,
+  /// counted, and never reaches the set.
+  using DescriptorCheck = void (*)(const msg::FingerDescriptor&);
+  Membership(Runtime& rt, DescriptorCheck check, Hooks hooks = {},
+             core::MembershipSettings settings = {});
   FingerInbox& inbox() { return inbox_; }
   /// The changes since the last call (the fingers disposed and silent since are removed first).
   FingerInbox::Changes Take();
@@ -378,6 +383,7 @@ class Membership {
   void Removed(std::uint32_t id);
 
   Runtime& rt_;
+  const DescriptorCheck check_;
   const Hooks hooks_;
   FingerInbox inbox_;
   mutable std::mutex mutex_;  // claims_ (taken before the inbox's)
