@@ -10,8 +10,8 @@ include(CMakePackageConfigHelpers)
 # --- What a host runs -------------------------------------------------------------------------
 set(_palm_programs palm_run palm_modbot_emulator palm_dxl_emulator palm_dxl_probe)
 if(PALM_WITH_DDS)
-  list(APPEND _palm_programs palm_world palm_planner_node palm_coordinator_node palm_finger
-       palm_record palm_replay palm_monitor palm_foxglove_node palm_modbot_world_emulator
+  list(APPEND _palm_programs palm_world palm_planner palm_coordinator palm_finger
+       palm_record palm_replay palm_monitor palm_foxglove palm_modbot_world_emulator
        palm_dxl_world_emulator)
 endif()
 install(TARGETS ${_palm_programs} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR} COMPONENT runtime)
@@ -19,7 +19,7 @@ install(PROGRAMS deploy/palm_launch.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAM
         COMPONENT runtime)
 install(PROGRAMS deploy/palm_peers.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME palm_peers
         COMPONENT runtime)
-install(PROGRAMS nodes/tools/palm_plot.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME palm_plot
+install(PROGRAMS nodes/tools/plot/palm_plot.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME palm_plot
         COMPONENT runtime)
 install(FILES deploy/palm_proc.py deploy/palm_peers.py DESTINATION ${CMAKE_INSTALL_DATADIR}/palm/python COMPONENT runtime)
 install(DIRECTORY deploy/dds deploy/scenarios deploy/deployments deploy/dynamixel

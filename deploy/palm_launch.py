@@ -451,7 +451,7 @@ def main(argv):
     if world is not None:
         report_world(world)
     if a.plot and a.csv and status == 0:
-        plot = os.path.join(HERE, "palm_plot") if INSTALLED else os.path.join(ROOT, "nodes/tools/palm_plot.py")
+        plot = os.path.join(HERE, "palm_plot") if INSTALLED else os.path.join(ROOT, "nodes/tools/plot/palm_plot.py")
         subprocess.run(["/usr/bin/python3", plot, a.csv, "--out", a.plot],
                        check=False)
     return status

@@ -1,18 +1,11 @@
-# The level libraries and policies (no DDS) first, then the DDS seam and the executables.
+# The level libraries and the policies (no DDS) first, then the DDS seam, the runtime, the
+# executables and the tools.
 add_subdirectory(control)
 add_subdirectory(plant)
 add_subdirectory(policy)
-add_subdirectory(runner)
-add_subdirectory(record)
-add_subdirectory(foxglove)
+add_subdirectory(tools)
 if(PALM_WITH_DDS)
   add_subdirectory(transport)
   add_subdirectory(runtime)
-  add_subdirectory(monitor)
-  add_subdirectory(world)
-  add_subdirectory(planner_node)
-  add_subdirectory(coordinator_node)
-  add_subdirectory(finger_node)
-  add_subdirectory(modbot_world_emulator)
-  add_subdirectory(dxl_world_emulator)
 endif()
+add_subdirectory(apps)

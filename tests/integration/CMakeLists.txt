@@ -7,11 +7,11 @@ target_link_libraries(palm_node_set PUBLIC palm_test_support palm_transport GTes
 target_compile_definitions(palm_node_set PRIVATE
   PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PALM_WORLD_EXE="$<TARGET_FILE:palm_world>"
-  PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner_node>"
-  PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator_node>"
+  PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner>"
+  PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator>"
   PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>")
-add_dependencies(palm_node_set palm_world palm_planner_node palm_coordinator_node palm_finger palm_run)
+add_dependencies(palm_node_set palm_world palm_planner palm_coordinator palm_finger palm_run)
 
 add_executable(palm_nodes_tests nodes_test.cc)
 target_compile_definitions(palm_nodes_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
@@ -28,8 +28,8 @@ palm_discover_tests(palm_realtime_hold_tests LABELS integration realtime TIMEOUT
 # The node set in one process on the in-memory transport (no DDS traffic): label integration.
 add_executable(palm_inprocess_tests inprocess_test.cc)
 target_compile_definitions(palm_inprocess_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-target_link_libraries(palm_inprocess_tests PRIVATE palm_node_set palm_world_node palm_planner_node_lib
-  palm_coordinator_node_lib palm_finger_node GTest::gtest_main palm_warnings)
+target_link_libraries(palm_inprocess_tests PRIVATE palm_node_set palm_apps_world palm_apps_planner
+  palm_apps_coordinator palm_apps_finger GTest::gtest_main palm_warnings)
 gtest_discover_tests(palm_inprocess_tests PROPERTIES LABELS integration TIMEOUT 120)
 
 # Membership (fencing of finger ids: duplicates, phantoms) and start-up (bounded config files and
@@ -44,11 +44,11 @@ add_executable(palm_startup_tests startup_test.cc)
 target_compile_definitions(palm_startup_tests PRIVATE
   PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PALM_WORLD_EXE="$<TARGET_FILE:palm_world>"
-  PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner_node>"
-  PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator_node>"
+  PALM_PLANNER_EXE="$<TARGET_FILE:palm_planner>"
+  PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator>"
   PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>")
 target_link_libraries(palm_startup_tests PRIVATE palm_test_support GTest::gtest_main palm_warnings)
-add_dependencies(palm_startup_tests palm_world palm_planner_node palm_coordinator_node palm_finger
+add_dependencies(palm_startup_tests palm_world palm_planner palm_coordinator palm_finger
   palm_run)
 gtest_discover_tests(palm_startup_tests PROPERTIES LABELS integration TIMEOUT 120)

@@ -105,7 +105,7 @@ def main():
             expect((a == b).mean() >= 0.95, f"finger {i}: contact flags agree on {(a == b).mean():.0%} of steps")
         for path, name in ((csv_path, "csv"), (mcap, "mcap")):
             prefix = os.path.join(tmp, name)
-            p = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "nodes/tools/palm_plot.py"), path, "--out", prefix],
+            p = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "nodes/tools/plot/palm_plot.py"), path, "--out", prefix],
                                capture_output=True, text=True, timeout=120)
             expect(p.returncode == 0, f"palm_plot.py {name}: {p.stderr[-1000:]}")
             for fig in ("forces", "tracking", "paths"):

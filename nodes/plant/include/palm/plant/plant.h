@@ -2,7 +2,7 @@
 
 // The finger's plant seam: where a finger's joint states come from and its joint torques go to.
 // palm_finger drives every plant through this one interface and cannot tell them apart:
-// - the simulated world over DDS (nodes/finger_node),
+// - the simulated world over DDS (nodes/apps/finger),
 // - a ModBot board over palm's serial protocol (bridge/modbot, bridge/PROTOCOL.md),
 // - two DYNAMIXEL X-series servos in current mode (bridge/dynamixel),
 // - MockPlant below, for unit tests of the finger's supervision.

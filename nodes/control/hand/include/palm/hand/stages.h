@@ -1,7 +1,7 @@
 #pragma once
 
 // The four stages of palm's hierarchy as message-in, message-out steps. The in-process runner
-// (nodes/runner) calls them in one process; the DDS nodes (palm_world, palm_planner,
+// (nodes/apps/run) calls them in one process; the DDS nodes (palm_world, palm_planner,
 // palm_coordinator, palm_finger) each wrap one of them and move the same palm::msg structs over
 // DDS, so that a lockstep distributed run reproduces the in-process run bit for bit.
 //

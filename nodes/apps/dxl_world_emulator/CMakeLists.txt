@@ -1,16 +1,17 @@
 # palm_dxl_world_emulator: the two DYNAMIXEL servos of a finger on a pty, their motors being
-# palm_world's simulated finger (main.cc); the joint <-> servo mapping (servo_joint_map.h).
-add_library(palm_dxl_world_map STATIC servo_joint_map.cc)
-target_include_directories(palm_dxl_world_map PUBLIC include)
-target_link_libraries(palm_dxl_world_map PUBLIC palm_bridge_dynamixel PRIVATE palm_warnings)
+# palm_world's simulated finger (main.cc); the joint <-> servo mapping (servo_joint_map.h,
+# library palm_apps_dxl_world_emulator).
+add_library(palm_apps_dxl_world_emulator STATIC servo_joint_map.cc)
+target_include_directories(palm_apps_dxl_world_emulator PUBLIC include)
+target_link_libraries(palm_apps_dxl_world_emulator PUBLIC palm_bridge_dynamixel PRIVATE palm_warnings)
 
 add_executable(palm_dxl_world_emulator main.cc)
-target_link_libraries(palm_dxl_world_emulator PRIVATE palm_runtime_alloc_count palm_dxl_world_map palm_runtime palm_control_hand
-                                                      palm_warnings)
+target_link_libraries(palm_dxl_world_emulator PRIVATE palm_runtime_alloc_count palm_apps_dxl_world_emulator
+                                                      palm_runtime palm_control_hand palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_dxl_world_map_tests tests/servo_joint_map_test.cc)
-  target_link_libraries(palm_dxl_world_map_tests PRIVATE palm_dxl_world_map GTest::gtest
+  target_link_libraries(palm_dxl_world_map_tests PRIVATE palm_apps_dxl_world_emulator GTest::gtest
                                                          GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_dxl_world_map_tests PROPERTIES LABELS unit)
 

@@ -1,6 +1,6 @@
 # palm_run: the in-process runner (flags, wiring, the loop): one process runs world, planner,
 # coordinator and fingers of a scenario file, records the run and prints its measures.
-add_executable(palm_run src/main.cc)
+add_executable(palm_run main.cc)
 target_link_libraries(palm_run PRIVATE palm_control_hand palm_common palm_warnings)
 
 if(BUILD_TESTING)

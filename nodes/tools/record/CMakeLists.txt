@@ -1,4 +1,4 @@
-# palm_mcap: an MCAP writer (no DDS); palm_record: the node that records every palm topic of a
+# palm_tools_record: an MCAP writer (no DDS); palm_record: the node that records every palm topic of a
 # domain into MCAP (omgidl schemas from idl/palm.idl, cdr messages); palm_replay: a recording
 # published into a domain again.
 find_package(ZLIB REQUIRED)
@@ -15,22 +15,22 @@ add_custom_command(
   COMMENT "Embedding idl/palm.idl for the MCAP schemas")
 add_custom_target(palm_idl_text DEPENDS ${PALM_IDL_TEXT_HEADER})
 
-add_library(palm_mcap STATIC src/mcap_writer.cc src/mcap_reader.cc)
-target_include_directories(palm_mcap PUBLIC include ${CMAKE_CURRENT_BINARY_DIR}/generated
+add_library(palm_tools_record STATIC src/mcap_writer.cc src/mcap_reader.cc)
+target_include_directories(palm_tools_record PUBLIC include ${CMAKE_CURRENT_BINARY_DIR}/generated
                            PRIVATE ${PALM_ZSTD_INCLUDE})
-target_link_libraries(palm_mcap PRIVATE ZLIB::ZLIB ${PALM_ZSTD_LIBRARY} palm_warnings)
-add_dependencies(palm_mcap palm_idl_text)
+target_link_libraries(palm_tools_record PRIVATE ZLIB::ZLIB ${PALM_ZSTD_LIBRARY} palm_warnings)
+add_dependencies(palm_tools_record palm_idl_text)
 
 if(PALM_WITH_DDS)
   add_executable(palm_record record_node.cc)
-  target_link_libraries(palm_record PRIVATE palm_mcap palm_transport palm_common palm_runtime palm_warnings)
+  target_link_libraries(palm_record PRIVATE palm_tools_record palm_transport palm_common palm_runtime palm_warnings)
   add_executable(palm_replay replay_node.cc)
-  target_link_libraries(palm_replay PRIVATE palm_mcap palm_transport palm_common palm_warnings)
+  target_link_libraries(palm_replay PRIVATE palm_tools_record palm_transport palm_common palm_warnings)
 endif()
 
 if(BUILD_TESTING)
   add_executable(palm_mcap_tests tests/mcap_writer_test.cc tests/mcap_reader_test.cc)
-  target_link_libraries(palm_mcap_tests PRIVATE palm_mcap palm_messages ZLIB::ZLIB
+  target_link_libraries(palm_mcap_tests PRIVATE palm_tools_record palm_messages ZLIB::ZLIB
                         ${PALM_ZSTD_LIBRARY} GTest::gtest_main palm_warnings)
   target_include_directories(palm_mcap_tests PRIVATE ${PALM_ZSTD_INCLUDE})
   gtest_discover_tests(palm_mcap_tests PROPERTIES LABELS unit)
