@@ -16,11 +16,11 @@
 
 #include "integration/node_set.h"
 #include "palm/hand/hand_loop.h"
-#include "palm/runtime/standby.h"
 #include "palm/nodes/coordinator_node.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/nodes/planner_node.h"
 #include "palm/nodes/world_node.h"
+#include "palm/runtime/standby.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 #include "support/process.h"

@@ -2,10 +2,10 @@
 
 #include <vector>
 
-#include "palm/policy/coordinator_policy.h"
 #include "palm/common/latest.h"
 #include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
+#include "palm/policy/coordinator_policy.h"
 #include "palm/runtime/runtime.h"
 #include "palm/runtime/standby.h"
 

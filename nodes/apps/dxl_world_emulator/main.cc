@@ -18,10 +18,10 @@
 
 #include "palm/bridge/dynamixel/emulator.h"
 #include "palm/bridge/serial_link.h"
-#include "palm/hand/scenario.h"
-#include "palm/runtime/runtime.h"
 #include "palm/common/config_file.h"
+#include "palm/hand/scenario.h"
 #include "palm/nodes/servo_joint_map.h"
+#include "palm/runtime/runtime.h"
 
 namespace {
 

@@ -6,13 +6,13 @@
 #include <optional>
 #include <random>
 
-#include "palm/policy/finger_policy.h"
 #include "palm/common/latest.h"
-#include "palm/policy/membership_policy.h"
 #include "palm/hand/descriptor.h"
 #include "palm/hand/stages.h"
-#include "palm/runtime/runtime.h"
 #include "palm/plant/plant.h"
+#include "palm/policy/finger_policy.h"
+#include "palm/policy/membership_policy.h"
+#include "palm/runtime/runtime.h"
 
 namespace palm::nodes {
 namespace {

@@ -9,10 +9,10 @@
 #include <thread>
 
 #include "palm/common/json.h"
-#include "palm/policy/world_policy.h"
 #include "palm/hand/descriptor.h"
 #include "palm/hand/recorder.h"
 #include "palm/hand/stages.h"
+#include "palm/policy/world_policy.h"
 #include "palm/runtime/runtime.h"
 
 namespace palm::nodes {

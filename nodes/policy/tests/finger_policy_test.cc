@@ -1,11 +1,12 @@
 // The finger's supervision: hold, then release, when its commands are lost, back when they return,
 // safe on a fault of its own plant, the repeated step answered from cache, the leave sequence.
 #include "palm/policy/finger_policy.h"
-#include "palm/common/time.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+
+#include "palm/common/time.h"
 
 namespace palm::core {
 namespace {

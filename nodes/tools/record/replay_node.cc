@@ -45,8 +45,8 @@
 #include "palm/messages.h"
 #include "palm/record/mcap_reader.h"
 #include "palm/record/summary.h"
-#include "palm/transport/topics.h"
 #include "palm/transport/participant_flags.h"
+#include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
 namespace palm {

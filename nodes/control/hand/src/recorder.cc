@@ -1,5 +1,3 @@
-#include "palm/common/json.h"
-#include "palm/common/quantile.h"
 #include "palm/hand/recorder.h"
 
 #include <algorithm>
@@ -8,6 +6,9 @@
 #include <numbers>
 #include <ostream>
 #include <sstream>
+
+#include "palm/common/json.h"
+#include "palm/common/quantile.h"
 
 namespace palm::hand {
 

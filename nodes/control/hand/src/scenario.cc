@@ -1,7 +1,5 @@
 #include "palm/hand/scenario.h"
 
-#include "palm/common/config_file.h"
-
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Geometry>
@@ -13,6 +11,8 @@
 #include <set>
 #include <sstream>
 #include <stdexcept>
+
+#include "palm/common/config_file.h"
 
 namespace palm::hand {
 namespace {

@@ -1,6 +1,8 @@
 // palm's MCAP reader on files of palm's writer: every message back in order with its channel and
 // schema; a file cut short yields its complete chunks and says it is incomplete; a corrupted chunk
 // is an error, not a crash. And palm's CDR decoder inverts its encoder for every message type.
+#include "palm/record/mcap_reader.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -13,9 +15,8 @@
 #include <vector>
 
 #include "palm/cdr.h"
-#include "palm/testing/distinct_message.h"
-#include "palm/record/mcap_reader.h"
 #include "palm/record/mcap_writer.h"
+#include "palm/testing/distinct_message.h"
 
 namespace palm::record {
 namespace {

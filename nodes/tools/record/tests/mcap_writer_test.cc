@@ -3,6 +3,8 @@
 // message indexes match their messages, the summary (statistics, chunk indexes) found through the
 // summary offsets and the footer, the footer's CRC, and a file cut short that still yields every
 // message of its complete chunks.
+#include "palm/record/mcap_writer.h"
+
 #include <gtest/gtest.h>
 #include <zlib.h>
 #include <zstd.h>
@@ -18,7 +20,6 @@
 #include <vector>
 
 #include "palm/cdr.h"
-#include "palm/record/mcap_writer.h"
 
 namespace palm::record {
 namespace {

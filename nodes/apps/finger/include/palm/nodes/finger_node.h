@@ -23,8 +23,8 @@
 
 #include "palm/hand/contact_estimator.h"
 #include "palm/hand/scenario.h"
-#include "palm/runtime/node.h"
 #include "palm/plant/plant.h"
+#include "palm/runtime/node.h"
 
 namespace palm::transport {
 class InMemoryBus;
