@@ -44,8 +44,10 @@ function(palm_export_library target export_name include_dir)
 endfunction()
 palm_export_library(palm_sim sim ${PROJECT_SOURCE_DIR}/sim/include)
 palm_export_library(palm_control_planner planner ${PROJECT_SOURCE_DIR}/nodes/control/planner/include)
-palm_export_library(palm_control_coordinator coordinator ${PROJECT_SOURCE_DIR}/nodes/control/coordinator/include)
-palm_export_library(palm_control_finger finger_control ${PROJECT_SOURCE_DIR}/nodes/control/finger/include)
+palm_export_library(palm_control_coordinator coordinator
+                    ${PROJECT_SOURCE_DIR}/nodes/control/coordinator/include)
+palm_export_library(palm_control_finger finger_control
+                    ${PROJECT_SOURCE_DIR}/nodes/control/finger/include)
 # The libraries link palm_warnings privately (compile options only): exported for the link line.
 set_target_properties(palm_warnings PROPERTIES EXPORT_NAME warnings)
 install(TARGETS palm_sim palm_control_planner palm_control_coordinator palm_control_finger palm_warnings

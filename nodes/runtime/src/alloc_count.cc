@@ -1,5 +1,5 @@
-// The counting allocator of a node executable (see CMakeLists.txt: palm_alloc_count), and the
-// hook node::Runtime reads it through (a weak reference there: a binary without this object
+// The counting allocator of a node executable (see CMakeLists.txt: palm_runtime_alloc_count), and
+// the hook node::Runtime reads it through (a weak reference there: a binary without this object
 // counts nothing).
 
 #include "palm/common/counting_allocator.h"

@@ -8,9 +8,8 @@
 #include <cstdlib>
 #include <stdexcept>
 
-
-// Defined by the counting allocator of the node executables (nodes/runtime/src/alloc_count.cc); weak:
-// a binary without it (a test linking palm_node) counts nothing.
+// Defined by the counting allocator of the node executables (nodes/runtime/src/alloc_count.cc);
+// weak: a binary without it (a test linking palm_runtime) counts nothing.
 extern "C" std::uint64_t palm_alloc_thread_count() __attribute__((weak));
 
 namespace palm::node {

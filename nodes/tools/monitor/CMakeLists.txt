@@ -9,8 +9,8 @@ add_executable(palm_monitor monitor.cc)
 target_link_libraries(palm_monitor PRIVATE palm_tools_monitor palm_transport palm_common palm_warnings)
 
 if(BUILD_TESTING)
-  add_executable(palm_monitor_book_tests tests/book_test.cc)
-  target_link_libraries(palm_monitor_book_tests PRIVATE palm_tools_monitor palm_common GTest::gtest_main
+  add_executable(palm_tools_monitor_tests tests/book_test.cc)
+  target_link_libraries(palm_tools_monitor_tests PRIVATE palm_tools_monitor palm_common GTest::gtest_main
                         palm_warnings)
-  gtest_discover_tests(palm_monitor_book_tests PROPERTIES LABELS unit)
+  gtest_discover_tests(palm_tools_monitor_tests PROPERTIES LABELS unit)
 endif()

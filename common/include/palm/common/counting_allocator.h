@@ -4,8 +4,8 @@
 // global operator new/delete), counted per process and per thread with a relaxed atomic increment
 // and a thread-local one. Include this header in exactly ONE translation unit of an executable:
 // it defines the allocation functions. The benchmarks (palm/bench/measure.h) count the
-// allocations of each measured call with it; the node executables (palm_alloc_count) count those
-// of each cycle (node::Runtime reads them through palm_alloc_thread_count()).
+// allocations of each measured call with it; the node executables (palm_runtime_alloc_count) count
+// those of each cycle (node::Runtime reads them through palm_alloc_thread_count()).
 
 #include <atomic>
 #include <cstddef>

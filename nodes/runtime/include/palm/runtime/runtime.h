@@ -11,9 +11,9 @@
 #include <memory>
 #include <mutex>
 
+#include "palm/common/time.h"
 #include "palm/policy/membership_policy.h"
 #include "palm/policy/ranges.h"
-#include "palm/common/time.h"
 #include "palm/runtime/node.h"
 #include "palm/runtime/realtime.h"
 #include "palm/transport/topics.h"
@@ -230,8 +230,8 @@ class Runtime {
   /// Marks the start of a cycle (on the thread that runs it).
   CycleMark CycleStart() const;
   /// Adds a cycle's duration to the loop statistics and, in a node executable (one with the
-  /// counting allocator, palm_alloc_count), its heap allocations on the cycle's thread to the
-  /// totals logged at the end: the first kWarmCycles apart (first samples, a finger taken in),
+  /// counting allocator, palm_runtime_alloc_count), its heap allocations on the cycle's thread to
+  /// the totals logged at the end: the first kWarmCycles apart (first samples, a finger taken in),
   /// then the steady state's total and its most in one cycle.
   void CycleDone(const CycleMark& start);
   static constexpr std::uint64_t kWarmCycles = 100;
