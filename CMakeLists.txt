@@ -36,6 +36,10 @@ if(BUILD_TESTING)
   include(cmake/palm_gtest.cmake)
 endif()
 
+# Every executable of the build (nodes, tools, emulators, tests, benchmarks) in one folder, build/bin,
+# as the installed ones are in <prefix>/bin. Scripts find them there (deploy/palm_proc.py executable()).
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
 find_program(PALM_PYTHON3 NAMES python3 PATHS /usr/bin NO_DEFAULT_PATH)
 
 # Warnings for palm's own code (never for generated code).

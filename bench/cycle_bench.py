@@ -96,7 +96,7 @@ def scenario(count, time_step, tmp):
 
 def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, extra=()):
     """One node-set run; `extra`: flags every node gets too (e.g. --security DIR)."""
-    exe = lambda d, n: os.path.join(build, "nodes", d, n)
+    exe = lambda n: palm_proc.executable(n, build)
     vendor = lambda i: mix if mix != "mixed" else ("fastdds" if i % 2 == 0 else "cyclone")
     common = ["--config", config, "--domain", str(domain), "--clock", "realtime",
               "--best-effort", "yes" if best_effort else "no"] + list(extra)
@@ -104,17 +104,17 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
     nodes = palm_proc.Group()
     w = None
     try:
-        nodes.start("planner", [exe("planner_node", "palm_planner"), "--dds", vendor(1)] + common, log("planner"))
-        nodes.start("coordinator", [exe("coordinator_node", "palm_coordinator"), "--dds", vendor(0)] + common,
+        nodes.start("planner", [exe("palm_planner"), "--dds", vendor(1)] + common, log("planner"))
+        nodes.start("coordinator", [exe("palm_coordinator"), "--dds", vendor(0)] + common,
                     log("coordinator"))
         for i in range(count):
-            nodes.start(f"finger{i}", [exe("finger_node", "palm_finger"), "--id", str(i), "--dds", vendor(i)] + common,
+            nodes.start(f"finger{i}", [exe("palm_finger"), "--id", str(i), "--dds", vendor(i)] + common,
                         log(f"finger{i}"))
         steps = int(round(seconds / period))
         # Bounded in wall time too: a node set slower than its rate (16 fingers on 2 cores) is
         # stopped by SIGTERM 1.5 x `seconds` after the world's first step (its "starting:" log
         # line); the world then prints the timing of the steps it ran.
-        w = nodes.start("world", [exe("world", "palm_world"), "--dds", vendor(0), "--steps", str(steps),
+        w = nodes.start("world", [exe("palm_world"), "--dds", vendor(0), "--steps", str(steps),
                                   "--wait-fingers", str(count), "--start-timeout", "30"] + common,
                         log("world"), out=os.path.join(tmp, "world.out"))
         # the world's own start timeout is 30 s
@@ -167,7 +167,7 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
 def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp, fan_out="per-finger"):
     """palm_chain_floor beside a node-set run; its JSON result (with the deliveries per cycle of
     its children by role, `received_per_cycle`), or None."""
-    argv = [os.path.join(build, "bench", "palm_chain_floor"), "--transport", transport,
+    argv = [palm_proc.executable("palm_chain_floor", build), "--transport", transport,
             "--fingers", str(count), "--rate", str(hz), "--seconds", str(seconds),
             "--reliability", "best-effort" if best_effort else "reliable",
             "--domain", str(domain), "--start-timeout", "20", "--fan-out", fan_out]

@@ -106,7 +106,7 @@ class Probe:
 def run_case(build, name, v, reps, case_seconds, tmp, security=None):
     """One vendor case; `security`: a deploy/security/make_pki.sh directory every node and the
     probe (as "monitor") authenticate with."""
-    exe = lambda d, n: os.path.join(build, "nodes", d, n)
+    exe = lambda n: palm_proc.executable(n, build)
     domain = random.randint(100, 200)
     secured = ["--security", security] if security else []
     common = ["--config", SCENARIO, "--domain", str(domain), "--clock", "realtime", "--network", "loopback"] + secured
@@ -117,22 +117,22 @@ def run_case(build, name, v, reps, case_seconds, tmp, security=None):
                failures=[])
     t_case = time.monotonic()
     try:
-        probe = Probe(procs.start("probe", [os.path.join(build, "bench", "palm_membership_probe"),
+        probe = Probe(procs.start("probe", [palm_proc.executable("palm_membership_probe", build),
                                             "--dds", v["coordinator"], "--domain", str(domain),
                                             "--max-seconds", str(case_seconds + 60)] + secured,
                                   log("probe"), out=palm_proc.PIPE, append=True).proc)
         if not probe.wait(lambda e: e["ev"] == "ready", 10):
             res["failures"].append("probe did not start")
             return res
-        procs.start("planner", [exe("planner_node", "palm_planner"), "--dds", v["planner"]] + common,
+        procs.start("planner", [exe("palm_planner"), "--dds", v["planner"]] + common,
                     log("planner"), append=True)
-        procs.start("coordinator", [exe("coordinator_node", "palm_coordinator"), "--dds", v["coordinator"]] + common,
+        procs.start("coordinator", [exe("palm_coordinator"), "--dds", v["coordinator"]] + common,
                     log("coordinator"), append=True)
         for i in range(CHURN):
-            procs.start(f"finger{i}", [exe("finger_node", "palm_finger"), "--id", str(i), "--dds", v["finger"]] + common,
+            procs.start(f"finger{i}", [exe("palm_finger"), "--id", str(i), "--dds", v["finger"]] + common,
                         log(f"finger{i}"), append=True)
         steps = int((case_seconds + 30) * 200)
-        procs.start("world", [exe("world", "palm_world"), "--dds", v["world"], "--steps", str(steps),
+        procs.start("world", [exe("palm_world"), "--dds", v["world"], "--steps", str(steps),
                               "--wait-fingers", str(CHURN), "--start-timeout", "30"] + common,
                     log("world"), append=True)
         # Held: every starting finger commanded.
@@ -146,7 +146,7 @@ def run_case(build, name, v, reps, case_seconds, tmp, security=None):
             sig = signal.SIGTERM if k % 2 == 0 else signal.SIGKILL
             k += 1
             probe.drain()
-            churn = procs.start("churn", [exe("finger_node", "palm_finger"), "--id", str(CHURN),
+            churn = procs.start("churn", [exe("palm_finger"), "--id", str(CHURN),
                                           "--dds", v["finger"]] + common, log("churn"), append=True)
             ev = probe.wait(lambda e: e["ev"] == "first_command" and e["id"] == CHURN, 10)
             if not ev:

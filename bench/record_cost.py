@@ -34,7 +34,7 @@ END = "<!-- record_cost: end -->"
 def run(a, tmp, n, record):
     logs = os.path.join(tmp, f"logs{n}")
     mcap = os.path.join(tmp, f"run{n}.mcap")
-    cmd = ["/usr/bin/python3", os.path.join(ROOT, "deploy/palm_launch.py"), "--scenario", a.scenario,
+    cmd = [sys.executable, os.path.join(ROOT, "deploy/palm_launch.py"), "--scenario", a.scenario,
            "--build", a.build, "--clock", "realtime", "--dds", a.dds, "--domain", str(a.domain),
            "--logs", logs, "--timeout", "120"] + (["--record", mcap] if record else [])
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=200)

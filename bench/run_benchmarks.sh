@@ -25,11 +25,11 @@ run() {  # name binary [args...]
   timeout 300 "$bin" --benchmark_format=json --benchmark_out_format=json \
     --benchmark_out="$out/$name.json" "$@" >/dev/null
 }
-run sim "$build/sim/palm_sim_bench" --benchmark_min_time="$min_time"
-run planner "$build/nodes/planner/palm_planner_bench" --benchmark_min_time="$min_time"
-run coordinator "$build/nodes/coordinator/palm_coordinator_bench" --benchmark_min_time="$min_time"
-run finger "$build/nodes/finger/palm_finger_bench" --benchmark_min_time="$min_time"
-run floor "$build/bench/palm_floor_bench" --round_trips=5000 --max_seconds=30
+run sim "$build/bin/palm_sim_bench" --benchmark_min_time="$min_time"
+run planner "$build/bin/palm_planner_bench" --benchmark_min_time="$min_time"
+run coordinator "$build/bin/palm_coordinator_bench" --benchmark_min_time="$min_time"
+run finger "$build/bin/palm_finger_bench" --benchmark_min_time="$min_time"
+run floor "$build/bin/palm_floor_bench" --round_trips=5000 --max_seconds=30
 
 python="/usr/bin/python3"
 [ -x "$python" ] || python=python3
@@ -37,7 +37,7 @@ python="/usr/bin/python3"
   --plot "$root/docs/benchmarks.png" --command "bash bench/run_benchmarks.sh"
 
 if [ "${CYCLE:-1}" != "0" ] || [ "${MEMBERSHIP:-1}" != "0" ]; then
-  cmake --build "$build" -j2 --target palm_world palm_planner_node palm_coordinator_node palm_finger \
+  cmake --build "$build" -j2 --target palm_world palm_planner palm_coordinator palm_finger \
     palm_chain_floor palm_membership_probe
 fi
 # The distributed cycle (the node set in realtime, 36 configurations, each beside its chain floors;

@@ -8,7 +8,7 @@
 #                   CORPUS <dir>            # seed corpus (committed, read-only)
 #                   [DEPENDS <files...>])   # headers to rebuild on (optional)
 #
-# Builds ${CMAKE_CURRENT_BINARY_DIR}/<name> with -fsanitize=fuzzer,address,undefined (one clang++
+# Builds build/bin/<name> with -fsanitize=fuzzer,address,undefined (one clang++
 # command via add_custom_command, in the ALL target) and adds a ctest <name> (label `fuzz`) that
 # copies the corpus to a scratch directory and runs the fuzzer for PALM_FUZZ_SECONDS (default 20).
 # With no clang++ (or no libFuzzer runtime) it prints a message once and adds nothing.
@@ -63,7 +63,7 @@ function(palm_add_fuzzer)
     list(APPEND includes -I${abs})
   endforeach()
   get_filename_component(corpus ${FZ_CORPUS} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
-  set(out ${CMAKE_CURRENT_BINARY_DIR}/${FZ_NAME})
+  set(out ${CMAKE_RUNTIME_OUTPUT_DIRECTORY}/${FZ_NAME})  # build/bin, with every other executable
   add_custom_command(
     OUTPUT ${out}
     COMMAND ${PALM_FUZZ_CLANGXX} -std=c++20 -O1 -g -fno-omit-frame-pointer

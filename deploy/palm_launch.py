@@ -65,13 +65,6 @@ import palm_proc  # noqa: E402
 import palm_peers  # noqa: E402
 
 ROOT = os.path.dirname(HERE)
-# Where each executable is in a build tree (in an installed prefix: all in bin/).
-BUILD_PATHS = {
-    "palm_world": "nodes/world", "palm_planner": "nodes/planner_node",
-    "palm_coordinator": "nodes/coordinator_node", "palm_finger": "nodes/finger_node",
-    "palm_record": "nodes/record", "palm_replay": "nodes/record", "palm_foxglove": "nodes/foxglove",
-    "palm_modbot_world_emulator": "nodes/modbot_world_emulator",
-}
 WORLD_GRACE_S = 5.0  # the world's time from SIGTERM to its summary printed and its exit
 NODE_GRACE_S = 3.0   # every other node's (together) from SIGTERM to exit, then SIGKILL
 LEAVE_GRACE_S = 3.0  # a leaving finger's from SIGTERM to exit, then SIGKILL
@@ -176,10 +169,12 @@ def network_flags(a):
 
 
 def program(a, name):
-    """The path of executable `name`: in --build's tree, or beside palm_launch when installed."""
-    if a.build is None:
-        return os.path.join(HERE, name)
-    return os.path.join(a.build, BUILD_PATHS[name], name)
+    """The path of executable `name` (palm_proc.executable): in --build's bin/, or beside palm_launch
+    when installed. Exits naming the missing file when it is not there."""
+    try:
+        return palm_proc.executable(name, a.build)
+    except FileNotFoundError as e:
+        sys.exit(f"palm_launch: {e}")
 
 
 def replicas(name, count):
@@ -245,8 +240,6 @@ def start_foxglove(a, nodes, logs, dds):
 def replay(a, stop, logs, dds):
     """--replay: palm_replay (and palm_foxglove with --foxglove) instead of the node set."""
     exe = program(a, "palm_replay")
-    if not os.access(exe, os.X_OK):
-        sys.exit(f"palm_launch: {exe} is missing: " + ("reinstall palm" if a.build is None else "build first (cmake --build --preset default)"))
     nodes = palm_proc.Group()
     r = None
     try:
@@ -316,9 +309,6 @@ def main(argv):
         exe["record"] = program(a, "palm_record")
     if a.foxglove is not None:
         exe["foxglove"] = program(a, "palm_foxglove")
-    for path in exe.values():
-        if not os.access(path, os.X_OK):
-            sys.exit(f"palm_launch: {path} is missing: " + ("reinstall palm" if a.build is None else "build first (cmake --build --preset default)"))
 
     schedule = finger_schedule(scenario)
     mine = lambda n: wanted is None or n in wanted
@@ -452,7 +442,7 @@ def main(argv):
         report_world(world)
     if a.plot and a.csv and status == 0:
         plot = os.path.join(HERE, "palm_plot") if INSTALLED else os.path.join(ROOT, "nodes/tools/plot/palm_plot.py")
-        subprocess.run(["/usr/bin/python3", plot, a.csv, "--out", a.plot],
+        subprocess.run([sys.executable, plot, a.csv, "--out", a.plot],
                        check=False)
     return status
 

@@ -15,6 +15,7 @@ the benchmark scripts import it from deploy/):
   the run it saw) and then all the others at once.
 - wait_line() and json_lines(): read a child's output files (a log line that says it started, the
   JSON lines of its summary, found by their key).
+- executable(): where a palm executable is, in a build tree (build/bin/) or an installed prefix.
 
 Times are in seconds (time.monotonic()); a bound is never exceeded by more than one poll (10 ms).
 """
@@ -25,10 +26,26 @@ import os
 import re
 import signal
 import subprocess
+import sys
 import time
 
 PIPE = subprocess.PIPE
 POLL_S = 0.01  # poll period of every wait here [s]
+
+
+def executable(name, build=None):
+    """The path of palm's executable `name`: <build>/bin/<name> in a build tree (CMake puts every
+    executable there), or <prefix>/bin/<name> beside the running program when build is None (an
+    installed prefix). Raises FileNotFoundError naming the path and what to do when it is missing."""
+    if build is None:
+        path = os.path.join(os.path.dirname(os.path.abspath(sys.argv[0])), name)
+        hint = "reinstall palm"
+    else:
+        path = os.path.join(build, "bin", name)
+        hint = "build it first (cmake --build --preset default)"
+    if not os.access(path, os.X_OK):
+        raise FileNotFoundError(f"{path} is missing: {hint}")
+    return path
 
 
 class StopFlag:

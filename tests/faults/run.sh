@@ -9,7 +9,7 @@ cd "$root"
 table="$(mktemp)"
 trap 'rm -f "$table"' EXIT
 status=0
-build/tests/faults/palm_faults --runs "${RUNS:-10}" --out "$table" "$@" || status=$?
+build/bin/palm_faults --runs "${RUNS:-10}" --out "$table" "$@" || status=$?
 
 # A finger host's link down (tests/netns/link_down_test.sh: two network namespaces, finger 3 on
 # rig-b on Cyclone, the rest on rig-a on Fast DDS), RUNS runs per duration; needs root. "Held to

@@ -11,7 +11,7 @@ add_test(NAME install.DebianPackageHolds
 set_tests_properties(install.DebianPackageHolds PROPERTIES
   LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300)
 add_test(NAME install.StartupReportNamesWhatIsMissing
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/startup_report_test.py ${PROJECT_BINARY_DIR}
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/startup_report_test.py ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.StartupReportNamesWhatIsMissing PROPERTIES
   LABELS "install;integration" TIMEOUT 120)

@@ -20,6 +20,8 @@ import unittest
 BUILD_DIR, SOURCE_DIR = (sys.argv.pop(1), sys.argv.pop(1)) if len(sys.argv) > 2 else (None, None)
 if SOURCE_DIR is None:
     sys.exit("usage: startup_report_test.py BUILD_DIR SOURCE_DIR")
+sys.path.insert(0, os.path.join(SOURCE_DIR, "deploy"))
+import palm_proc  # noqa: E402 (executable(): where the build's executables are)
 
 DOMAIN = 20 + (os.getpid() + 17) % 80  # a domain of its own, 20..99
 SCENARIO = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
@@ -35,11 +37,11 @@ class StartupReport(unittest.TestCase):
         self.check("fastdds", "cyclone")
 
     def check(self, world_dds, finger_dds):
-        finger = subprocess.Popen([os.path.join(BUILD_DIR, "nodes/finger_node/palm_finger"), "--id", "0",
+        finger = subprocess.Popen([palm_proc.executable("palm_finger", BUILD_DIR), "--id", "0",
                                    "--dds", finger_dds] + COMMON,
                                   stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
         try:
-            world = subprocess.run([os.path.join(BUILD_DIR, "nodes/world/palm_world"), "--dds", world_dds,
+            world = subprocess.run([palm_proc.executable("palm_world", BUILD_DIR), "--dds", world_dds,
                                     "--start-timeout", "6"] + COMMON,
                                    capture_output=True, text=True, timeout=WORLD_BOUND_S)
         finally:

@@ -41,7 +41,7 @@ RUN_BOUND_S = 120.0  # the 7 s scenario, the launch and the stop, on a loaded ma
 
 def launch(extra, logs, scenario=ROTATION):
     """Runs the launcher to the end (bounded); returns (returncode, its stdout, the summary)."""
-    argv = ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario", scenario,
+    argv = [sys.executable, os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario", scenario,
             "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR, "--logs", logs,
             "--timeout", str(RUN_BOUND_S - 30)] + extra
     p = subprocess.Popen(argv, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

@@ -105,14 +105,13 @@ class LauncherCase(unittest.TestCase):
 
 class LauncherTest(LauncherCase):
     def test_sigint_stops_the_world_first_and_prints_its_summary(self):
-        for exe in ("world/palm_world", "planner_node/palm_planner", "coordinator_node/palm_coordinator",
-                    "finger_node/palm_finger"):
-            self.assertTrue(os.access(os.path.join(BUILD_DIR, "nodes", exe), os.X_OK), f"{exe} is not built")
+        for exe in ("palm_world", "palm_planner", "palm_coordinator", "palm_finger"):
+            palm_proc.executable(exe, BUILD_DIR)  # raises FileNotFoundError when it is not built
         logs = os.path.join(self.tmp.name, "logs")
         record = os.path.join(self.tmp.name, "record.csv")
         out = os.path.join(self.tmp.name, "launcher.out")
         self.launcher = palm_proc.Child(
-            "launcher", ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy", "palm_launch.py"),
+            "launcher", [sys.executable, os.path.join(SOURCE_DIR, "deploy", "palm_launch.py"),
                          "--scenario", os.path.join(SOURCE_DIR, "deploy", "scenarios", "hold_4f.yaml"),
                          "--clock", "realtime", "--network", "loopback", "--domain", str(DOMAIN),
                          "--build", BUILD_DIR, "--logs", logs, "--record", record, "--timeout", "120"],
@@ -193,7 +192,7 @@ class SharedMemoryTest(LauncherCase):
         for run in (1, 2):
             logs = os.path.join(self.tmp.name, f"logs{run}")
             self.launcher = palm_proc.Child(
-                "launcher", ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy", "palm_launch.py"),
+                "launcher", [sys.executable, os.path.join(SOURCE_DIR, "deploy", "palm_launch.py"),
                              "--scenario", os.path.join(SOURCE_DIR, "deploy", "scenarios", "exp1_grab_sine_angle.yaml"),
                              "--clock", "realtime", "--network", "shm", "--dds", "fastdds",
                              "--domain", str(DOMAIN), "--build", BUILD_DIR, "--logs", logs, "--timeout", "60"],

@@ -48,13 +48,13 @@ class Monitor(unittest.TestCase):
     def test_reports_every_stream_every_finger_and_the_owners(self):
         with tempfile.TemporaryDirectory(prefix="palm_monitor_") as logs:
             launcher = subprocess.Popen(
-                ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+                [sys.executable, os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
                  SCENARIO, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
                  "--logs", logs, "--timeout", str(MONITOR_BOUND_S + 30)],
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             try:
                 mon = subprocess.run(
-                    [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN),
+                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN),
                      "--count", "600"],
                     capture_output=True, text=True, timeout=MONITOR_BOUND_S)
             finally:
@@ -123,12 +123,12 @@ class MonitorJson(unittest.TestCase):
 
     def start(self, logs):
         self.launcher = subprocess.Popen(
-            ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+            [sys.executable, os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
              SCENARIO, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
              "--logs", logs, "--timeout", "120"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.monitor = subprocess.Popen(
-            [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN), "--json",
+            [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN), "--json",
              "--gone-after", "1.5", "--drop-after", "4", "--duration", "110"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines = queue.Queue()
@@ -245,13 +245,13 @@ class MonitorJson(unittest.TestCase):
         # per-cycle readers are made again without a deadline and every finger is still read.
         with tempfile.TemporaryDirectory(prefix="palm_monitor_deadline_") as logs:
             launcher = subprocess.Popen(
-                ["/usr/bin/python3", os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+                [sys.executable, os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
                  SCENARIO, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
                  "--logs", logs, "--timeout", str(MONITOR_BOUND_S + 30), "--deadline-periods", "100"],
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             try:
                 mon = subprocess.run(
-                    [os.path.join(BUILD_DIR, "nodes/monitor/palm_monitor"), "--domain", str(DOMAIN),
+                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN),
                      "--json", "--count", "400"], capture_output=True, text=True, timeout=MONITOR_BOUND_S)
             finally:
                 launcher.send_signal(signal.SIGINT)  # by its PID; it stops its nodes

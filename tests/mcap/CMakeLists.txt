@@ -2,7 +2,7 @@
 # deploy/install-deps.sh with npm ci in this folder): a recorded realtime run, and a recorder killed
 # mid-run.
 add_test(NAME mcap.RecordedRunReadsWithTheOfficialReader
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/record_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/record_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.RecordedRunReadsWithTheOfficialReader PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 
@@ -10,7 +10,7 @@ set_tests_properties(mcap.RecordedRunReadsWithTheOfficialReader PROPERTIES
 # commands equal the recorded ones bit for bit (stamp aside), checked by palm_replay and by the
 # official reader; a coordinator with other gains differs.
 add_test(NAME mcap.LockstepReplayReproducesCommands
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_replay_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/lockstep_replay_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.LockstepReplayReproducesCommands PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 400 SKIP_RETURN_CODE 77)
 
@@ -18,13 +18,13 @@ set_tests_properties(mcap.LockstepReplayReproducesCommands PROPERTIES
 # client: the channels and schemas, status errors for bad requests, object states and scenes equal
 # to the world's CSV, unsubscribe, bad handshakes and frames refused.
 add_test(NAME mcap.FoxgloveLiveViewMatchesTheRun
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.FoxgloveLiveViewMatchesTheRun PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # palm_plot.py from an MCAP recording and from the world's CSV of the same lockstep run: the same
 # series, the figures drawn from both.
 add_test(NAME mcap.PlotFromMcapEqualsCsv
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.PlotFromMcapEqualsCsv PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -94,7 +94,7 @@ def main():
             f.write(text)
         logs = os.path.join(tmp, "logs")
         csv_path = os.path.join(tmp, "run.csv")
-        runner = subprocess.Popen(["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario",
+        runner = subprocess.Popen([sys.executable, os.path.join(SRC, "deploy/palm_launch.py"), "--scenario",
                                    scenario, "--build", BUILD, "--clock", "realtime", "--domain", str(DOMAIN),
                                    "--logs", logs, "--foxglove", "0", "--record", csv_path, "--timeout", "90"],
                                   stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)

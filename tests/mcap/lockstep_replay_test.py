@@ -30,6 +30,8 @@ import sys
 import tempfile
 
 BUILD, SRC = sys.argv[1], sys.argv[2]
+sys.path.insert(0, os.path.join(SRC, "deploy"))
+import palm_proc  # noqa: E402 (executable(): where the build's executables are)
 DOMAIN = 100 + os.getpid() % 101  # a domain of its own, 100..200, and DOMAIN + 20 (or - 20)
 OTHER = DOMAIN + 20 if DOMAIN + 20 <= 230 else DOMAIN - 20
 CHECK = os.path.join(SRC, "tests/mcap/check_mcap.mjs")
@@ -72,15 +74,15 @@ def replay_into_coordinator(tmp, scenario, mcap, record_to=None):
     started = []
     try:
         started.append(subprocess.Popen(
-            [os.path.join(BUILD, "nodes/coordinator_node/palm_coordinator"), "--config", scenario,
+            [palm_proc.executable("palm_coordinator", BUILD), "--config", scenario,
              "--clock", "lockstep", "--dds", "cyclone", "--domain", str(OTHER)],
             stdout=subprocess.DEVNULL, stderr=open(os.path.join(tmp, "coordinator.log"), "a")))
         if record_to:
             started.append(subprocess.Popen(
-                [os.path.join(BUILD, "nodes/record/palm_record"), "--out", record_to, "--dds", "fastdds",
+                [palm_proc.executable("palm_record", BUILD), "--out", record_to, "--dds", "fastdds",
                  "--domain", str(OTHER)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         # Every input topic matched by the coordinator (and the recorder) before the first step.
-        r = subprocess.run([os.path.join(BUILD, "nodes/record/palm_replay"), "--in", mcap, "--dds", "fastdds",
+        r = subprocess.run([palm_proc.executable("palm_replay", BUILD), "--in", mcap, "--dds", "fastdds",
                             "--domain", str(OTHER), "--topics", ",".join(INPUTS),
                             "--lockstep", "palm/finger/command", "--wait-readers", "2" if record_to else "1",
                             "--wait-timeout", "30"], capture_output=True, text=True, timeout=240)
@@ -106,7 +108,7 @@ def main():
         scenario = scenario_with(tmp, "hold.yaml", "1.0", "3.0")
         # 1. The lockstep run, recorded.
         mcap = os.path.join(tmp, "run.mcap")
-        r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
+        r = subprocess.run([sys.executable, os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
                             "--build", BUILD, "--clock", "lockstep", "--dds", "fastdds", "--domain", str(DOMAIN),
                             "--logs", os.path.join(tmp, "logs"), "--record", mcap, "--timeout", "120"],
                            capture_output=True, text=True, timeout=180)

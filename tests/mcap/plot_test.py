@@ -41,7 +41,7 @@ def main():
     if importlib.util.find_spec("zstandard") is None:
         print("plot_test: skipped: needs python3-zstandard")
         return 77
-    sys.path.insert(0, os.path.join(SRC, "nodes/tools"))
+    sys.path.insert(0, os.path.join(SRC, "nodes/tools/plot"))
     import numpy as np
     import palm_plot
     tmp = tempfile.mkdtemp(prefix="palm_plot_")
@@ -52,7 +52,7 @@ def main():
         with open(scenario, "w") as f:
             f.write(text)
         mcap, csv_path = os.path.join(tmp, "run.mcap"), os.path.join(tmp, "run.csv")
-        r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
+        r = subprocess.run([sys.executable, os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
                             "--build", BUILD, "--clock", "lockstep", "--domain", str(DOMAIN), "--logs",
                             os.path.join(tmp, "logs"), "--record", mcap, "--record", csv_path, "--timeout", "120"],
                            capture_output=True, text=True, timeout=180)
@@ -105,7 +105,7 @@ def main():
             expect((a == b).mean() >= 0.95, f"finger {i}: contact flags agree on {(a == b).mean():.0%} of steps")
         for path, name in ((csv_path, "csv"), (mcap, "mcap")):
             prefix = os.path.join(tmp, name)
-            p = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "nodes/tools/plot/palm_plot.py"), path, "--out", prefix],
+            p = subprocess.run([sys.executable, os.path.join(SRC, "nodes/tools/plot/palm_plot.py"), path, "--out", prefix],
                                capture_output=True, text=True, timeout=120)
             expect(p.returncode == 0, f"palm_plot.py {name}: {p.stderr[-1000:]}")
             for fig in ("forces", "tracking", "paths"):

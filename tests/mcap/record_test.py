@@ -31,6 +31,8 @@ import tempfile
 import time
 
 BUILD, SRC = sys.argv[1], sys.argv[2]
+sys.path.insert(0, os.path.join(SRC, "deploy"))
+import palm_proc  # noqa: E402 (executable(): where the build's executables are)
 DOMAIN = 100 + os.getpid() % 101  # a domain of its own, 100..200
 CHECK = os.path.join(SRC, "tests/mcap/check_mcap.mjs")
 TYPES = {"palm::ObjectState", "palm::ObjectReference", "palm::WrenchCommand", "palm::FingerDescriptor",
@@ -76,7 +78,7 @@ def compare_poses(mcap, csv_path, steps):
 
 
 def launch(tmp, scenario, extra):
-    cmd = ["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
+    cmd = [sys.executable, os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
            "--build", BUILD, "--clock", "realtime", "--dds", "mixed", "--domain", str(DOMAIN),
            "--logs", os.path.join(tmp, "logs"), "--timeout", "60"] + extra
     r = subprocess.run(cmd, capture_output=True, text=True, timeout=150)
@@ -136,11 +138,11 @@ def main():
         # 2. The world's streams replayed at 4x into another domain and recorded again.
         replayed = os.path.join(tmp, "replayed.mcap")
         other = DOMAIN + 20 if DOMAIN + 20 <= 230 else DOMAIN - 20
-        recorder = subprocess.Popen([os.path.join(BUILD, "nodes/record/palm_record"), "--out", replayed,
+        recorder = subprocess.Popen([palm_proc.executable("palm_record", BUILD), "--out", replayed,
                                      "--dds", "fastdds", "--domain", str(other)],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         world_topics = ["palm/object/state", "palm/finger/joint_state"]
-        r = subprocess.run([os.path.join(BUILD, "nodes/record/palm_replay"), "--in", mcap, "--dds", "cyclone",
+        r = subprocess.run([palm_proc.executable("palm_replay", BUILD), "--in", mcap, "--dds", "cyclone",
                             "--domain", str(other), "--topics", ",".join(world_topics), "--speed", "4",
                             "--wait-readers", "1"], capture_output=True, text=True, timeout=120)
         recorder.send_signal(signal.SIGTERM)
@@ -158,10 +160,10 @@ def main():
 
         # 3. A recorder SIGKILLed while the run goes on.
         killed = os.path.join(tmp, "killed.mcap")
-        recorder = subprocess.Popen([os.path.join(BUILD, "nodes/record/palm_record"), "--out", killed,
+        recorder = subprocess.Popen([palm_proc.executable("palm_record", BUILD), "--out", killed,
                                      "--dds", "cyclone", "--domain", str(DOMAIN)],
                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        runner = subprocess.Popen(["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"),
+        runner = subprocess.Popen([sys.executable, os.path.join(SRC, "deploy/palm_launch.py"),
                                    "--scenario", scenario, "--build", BUILD, "--clock", "realtime",
                                    "--domain", str(DOMAIN), "--logs", os.path.join(tmp, "logs2"),
                                    "--timeout", "60"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

@@ -11,19 +11,19 @@ src="$2"
 scenario="$src/deploy/scenarios/exp1_grab_sine_angle.yaml"
 source "$(dirname "${BASH_SOURCE[0]}")/two_hosts.sh"
 
-"$build/nodes/runner/palm_run" --scenario "$scenario" --record "$dir/inprocess.csv" --quiet > /dev/null
+"$build/bin/palm_run" --scenario "$scenario" --record "$dir/inprocess.csv" --quiet > /dev/null
 
 common=(--config "$scenario" --domain "$domain" --clock lockstep --network udp)
-ip netns exec "$ns_a" "$build/nodes/planner_node/palm_planner" "${common[@]}" --dds fastdds \
+ip netns exec "$ns_a" "$build/bin/palm_planner" "${common[@]}" --dds fastdds \
   > "$dir/planner.log" 2>&1 & pids+=($!)
-ip netns exec "$ns_a" "$build/nodes/coordinator_node/palm_coordinator" "${common[@]}" --dds fastdds \
+ip netns exec "$ns_a" "$build/bin/palm_coordinator" "${common[@]}" --dds fastdds \
   > "$dir/coordinator.log" 2>&1 & pids+=($!)
 for i in 0 1 2; do
-  ip netns exec "$ns_b" "$build/nodes/finger_node/palm_finger" --id "$i" "${common[@]}" --dds cyclone \
+  ip netns exec "$ns_b" "$build/bin/palm_finger" --id "$i" "${common[@]}" --dds cyclone \
     > "$dir/finger$i.log" 2>&1 & pids+=($!)
 done
 rc=0
-timeout 120 ip netns exec "$ns_a" "$build/nodes/world/palm_world" "${common[@]}" --dds fastdds \
+timeout 120 ip netns exec "$ns_a" "$build/bin/palm_world" "${common[@]}" --dds fastdds \
   --start-timeout 30 --record "$dir/world.csv" > "$dir/world.log" 2>&1 || rc=$?
 if [ "$rc" -ne 0 ]; then
   echo "two_hosts_test: palm_world exited with $rc"

@@ -44,12 +44,12 @@ peers=$(/usr/bin/python3 "$src/deploy/palm_peers.py" --deployment "$dir/deployme
 [ "$peers" = "10.203.$net.1,10.203.$net.2" ] || fail "palm_peers: $peers"
 
 # 1. Control: multicast discovery cannot cross these links.
-ip netns exec "$ns_b" "$build/nodes/finger_node/palm_finger" --id 2 --config "$dir/hold.yaml" \
+ip netns exec "$ns_b" "$build/bin/palm_finger" --id 2 --config "$dir/hold.yaml" \
   --dds cyclone --domain "$domain" --clock lockstep --network udp > /dev/null 2> "$dir/control-finger.log" &
 pids+=($!)
 finger=$!
 rc=0
-timeout 60 ip netns exec "$ns_a" "$build/nodes/world/palm_world" --config "$dir/hold.yaml" --dds fastdds \
+timeout 60 ip netns exec "$ns_a" "$build/bin/palm_world" --config "$dir/hold.yaml" --dds fastdds \
   --domain "$domain" --clock lockstep --network udp --start-timeout 4 > "$dir/control-world.out" \
   2> "$dir/control-world.log" || rc=$?
 kill -TERM "$finger"
@@ -107,12 +107,12 @@ timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/serve
 stop_launcher "$launcher_b"
 
 # 4. The limit: a Cyclone finger never meets a world that discovers through the server.
-ip netns exec "$ns_b" "$build/nodes/finger_node/palm_finger" --id 2 --config "$dir/hold.yaml" \
+ip netns exec "$ns_b" "$build/bin/palm_finger" --id 2 --config "$dir/hold.yaml" \
   --dds cyclone --domain "$domain" --clock lockstep --network udp > /dev/null 2> "$dir/server-finger.log" &
 pids+=($!)
 finger=$!
 rc=0
-timeout 60 ip netns exec "$ns_a" "$build/nodes/world/palm_world" --config "$dir/hold.yaml" --dds fastdds \
+timeout 60 ip netns exec "$ns_a" "$build/bin/palm_world" --config "$dir/hold.yaml" --dds fastdds \
   --domain "$domain" --clock lockstep --network udp --start-timeout 4 > "$dir/server-world.out" \
   2> "$dir/server-world.log" || rc=$?
 kill -TERM "$finger" "$server"

@@ -6,8 +6,8 @@
 set -euo pipefail
 build=${1:-build}
 n=${2:-3000}
-emu=$build/bridge/dynamixel/palm_dxl_emulator
-probe=$build/bridge/dynamixel/palm_dxl_probe
+emu=$build/bin/palm_dxl_emulator
+probe=$build/bin/palm_dxl_probe
 work=$(mktemp -d)
 for baud in 1000000 2000000 4000000; do
   "$emu" --ids 1,2 --baud "$baud" > "$work/emu.out" 2> "$work/emu.err" &

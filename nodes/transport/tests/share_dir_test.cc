@@ -37,7 +37,7 @@ TEST_F(ShareDirTest, FlagThenEnvironmentThenTheExecutablesPrefix) {
   EXPECT_EQ(FindShareDir().from, "$PALM_SHARE_DIR");
   EXPECT_EQ(FindShareDir("/opt/x").path, "/opt/x");  // the flag wins
   ::unsetenv("PALM_SHARE_DIR");
-  // This test runs from the build tree (build/nodes/transport/): the build's share/palm.
+  // This test runs from the build tree (build/bin/): the build's share/palm.
   const ShareDir found = FindShareDir();
   EXPECT_EQ(found.from, "the executable's prefix");
   EXPECT_EQ(std::filesystem::path(found.path).filename(), "palm");
