@@ -79,23 +79,6 @@ const char* ProfileOf(const std::string& topic) {
   return topics::kCycleReliable;
 }
 
-
-// The instance of a message as text: its key field (finger id, node name), empty for an unkeyed
-// type.
-template <class M>
-std::string KeyOf(const M& m) {
-  if constexpr (msg::KeyTraits<M>::kKeyed) {
-    const auto& k = msg::KeyTraits<M>::Key(m);
-    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, std::string>) {
-      return k;
-    } else {
-      return std::to_string(k);
-    }
-  } else {
-    return {};
-  }
-}
-
 // What lockstep needs of a topic's bytes without knowing its type.
 struct TopicOps {
   /// The message's instance and step; false when the bytes do not decode.
@@ -109,7 +92,7 @@ TopicOps OpsFor() {
   return {[](const std::vector<std::uint8_t>& b, std::string* key, std::uint64_t* step) {
             M m;
             if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
-            *key = KeyOf(m);
+            *key = msg::KeyText(m);
             *step = m.step;
             return true;
           },
@@ -157,7 +140,7 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
       u.stamp_ns = 0;
       auto bytes = msg::EncodeCdr(u);
       std::lock_guard lock(answers.mutex);
-      answers.got[{KeyOf(m), m.step}] = std::move(bytes);
+      answers.got[{msg::KeyText(m), m.step}] = std::move(bytes);
       answers.arrived.notify_all();
     };
     reader = std::shared_ptr<void>(p.CreateReader<M>(

@@ -11,6 +11,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <type_traits>
 
 namespace palm::msg {
 
@@ -175,5 +176,20 @@ PALM_DECLARE_KEY(FingerActuation, finger_id)
 PALM_DECLARE_KEY(JointState, finger_id)
 PALM_DECLARE_KEY(NodeDiagnostics, node)
 #undef PALM_DECLARE_KEY
+
+/// A message's instance as text: its key field ("2", "palm_world"), "" for a type without a key.
+template <class M>
+std::string KeyText(const M& m) {
+  if constexpr (KeyTraits<M>::kKeyed) {
+    const auto& k = KeyTraits<M>::Key(m);
+    if constexpr (std::is_same_v<std::decay_t<decltype(k)>, std::string>) {
+      return k;
+    } else {
+      return std::to_string(k);
+    }
+  } else {
+    return {};
+  }
+}
 
 }  // namespace palm::msg
