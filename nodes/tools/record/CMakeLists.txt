@@ -15,6 +15,17 @@ add_custom_command(
   COMMENT "Embedding idl/palm.idl for the MCAP schemas")
 add_custom_target(palm_idl_text DEPENDS ${PALM_IDL_TEXT_HEADER})
 
+# palm's version and commit, regenerated at every build (the file changes when the commit does).
+set(PALM_VERSION_SOURCE ${CMAKE_CURRENT_BINARY_DIR}/generated/palm_version.cc)
+add_custom_target(palm_version_source
+  BYPRODUCTS ${PALM_VERSION_SOURCE}
+  COMMAND ${CMAKE_COMMAND} -DVERSION=${PROJECT_VERSION} -DSRC=${PROJECT_SOURCE_DIR} -DOUT=${PALM_VERSION_SOURCE}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version.cmake
+  COMMENT "palm's version and commit")
+add_library(palm_version STATIC ${PALM_VERSION_SOURCE})
+target_include_directories(palm_version PUBLIC include)
+add_dependencies(palm_version palm_version_source)
+
 add_library(palm_tools_record STATIC src/mcap_writer.cc src/mcap_reader.cc)
 target_include_directories(palm_tools_record PUBLIC include ${CMAKE_CURRENT_BINARY_DIR}/generated
                            PRIVATE ${PALM_ZSTD_INCLUDE})
@@ -23,7 +34,8 @@ add_dependencies(palm_tools_record palm_idl_text)
 
 if(PALM_WITH_DDS)
   add_executable(palm_record record_node.cc)
-  target_link_libraries(palm_record PRIVATE palm_tools_record palm_transport palm_common palm_runtime palm_warnings)
+  target_link_libraries(palm_record PRIVATE palm_tools_record palm_version palm_control_hand palm_transport
+                        palm_common palm_runtime palm_warnings)
   add_executable(palm_replay replay_node.cc)
   target_link_libraries(palm_replay PRIVATE palm_tools_record palm_transport palm_common palm_warnings)
 endif()
