@@ -233,7 +233,7 @@ def report_world(world):
 def start_foxglove(a, nodes, logs, dds):
     return nodes.start("foxglove", [program(a, "palm_foxglove"), "--config", a.scenario,
                                     "--port", str(a.foxglove), "--dds", dds, "--domain", str(a.domain)]
-                                   + network_flags(a),
+                                   + (["--period", str(a.period)] if a.period > 0 else []) + network_flags(a),
                        os.path.join(logs, "foxglove.log"), out=os.path.join(logs, "foxglove.out"))
 
 

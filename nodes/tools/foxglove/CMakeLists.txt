@@ -21,7 +21,7 @@ target_link_libraries(palm_tools_foxglove PUBLIC palm_messages palm_sim PRIVATE 
 
 if(PALM_WITH_DDS)
   add_executable(palm_foxglove foxglove_node.cc)
-  target_link_libraries(palm_foxglove PRIVATE palm_tools_foxglove palm_tools_foxglove_ws palm_tools_record
+  target_link_libraries(palm_foxglove PRIVATE palm_tools_foxglove palm_tools_foxglove_ws palm_tools_record palm_version
                         palm_control_hand palm_transport palm_common palm_warnings)
 endif()
 

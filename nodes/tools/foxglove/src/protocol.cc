@@ -150,12 +150,18 @@ const Json::Array& ArrayField(const Json::Object& o, const char* key) {
 
 }  // namespace
 
-std::string ServerInfoJson(const std::string& name, const std::string& session_id) {
+std::string ServerInfoJson(const std::string& name, const std::string& session_id,
+                           const std::vector<std::string>& capabilities,
+                           const std::map<std::string, std::string>& metadata) {
   core::JsonWriter j;
   j.BeginObject().Field("op", "serverInfo").Field("name", name);
-  j.Key("capabilities").BeginArray().EndArray();
+  j.Key("capabilities").BeginArray();
+  for (const auto& c : capabilities) j.Value(c);
+  j.EndArray();
   j.Key("supportedEncodings").BeginArray().EndArray();
-  j.Key("metadata").BeginObject().EndObject();
+  j.Key("metadata").BeginObject();
+  for (const auto& [k, v] : metadata) j.Field(k, v);
+  j.EndObject();
   j.Field("sessionId", session_id).EndObject();
   return j.str();
 }
@@ -186,6 +192,13 @@ std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription, std::uint
   for (int i = 0; i < 4; ++i) f[1 + i] = static_cast<std::uint8_t>(subscription >> (8 * i));
   for (int i = 0; i < 8; ++i) f[5 + i] = static_cast<std::uint8_t>(receive_time_ns >> (8 * i));
   if (size > 0) std::memcpy(f.data() + 13, payload, size);
+  return f;
+}
+
+std::vector<std::uint8_t> TimeFrame(std::uint64_t time_ns) {
+  std::vector<std::uint8_t> f(1 + 8);
+  f[0] = 0x02;
+  for (int i = 0; i < 8; ++i) f[1 + i] = static_cast<std::uint8_t>(time_ns >> (8 * i));
   return f;
 }
 
@@ -236,6 +249,33 @@ std::vector<std::uint32_t> Subscriptions::Of(std::uint32_t channel) const {
     if (ch == channel) out.push_back(sub);
   }
   return out;
+}
+
+void Latched::Put(std::uint32_t channel, const std::string& key, std::uint64_t time_ns,
+                  const std::uint8_t* data, std::size_t size) {
+  Sample& s = by_channel_[channel][key];
+  s.time_ns = time_ns;
+  s.data.assign(data, data + size);
+}
+
+void Latched::Erase(std::uint32_t channel, const std::string& key) {
+  auto it = by_channel_.find(channel);
+  if (it != by_channel_.end()) it->second.erase(key);
+}
+
+std::vector<const Latched::Sample*> Latched::Of(std::uint32_t channel) const {
+  std::vector<const Sample*> out;
+  auto it = by_channel_.find(channel);
+  if (it != by_channel_.end()) {
+    for (const auto& [key, s] : it->second) out.push_back(&s);
+  }
+  return out;
+}
+
+std::size_t Latched::size() const {
+  std::size_t n = 0;
+  for (const auto& [ch, m] : by_channel_) n += m.size();
+  return n;
 }
 
 }  // namespace palm::foxglove

@@ -85,5 +85,35 @@ TEST(FoxgloveProtocol, ServerMessagesNameTheirFields) {
   EXPECT_NE(ServerInfoJson("n", "s").find(R"("op":"serverInfo","name":"n","capabilities":[])"), std::string::npos);
 }
 
+TEST(FoxgloveProtocol, TimeFrameAndCapabilities) {
+  const std::vector<std::uint8_t> want{0x02, 0x88, 0x77, 0x66, 0x55, 0x44, 0x33, 0x22, 0x11};
+  EXPECT_EQ(TimeFrame(0x1122334455667788ull), want);
+  EXPECT_NE(ServerInfoJson("n", "s", {"time"}, {{"period_s", "0.005"}})
+                .find(R"("capabilities":["time"],"supportedEncodings":[],"metadata":{"period_s":"0.005"})"),
+            std::string::npos);
+}
+
+TEST(FoxgloveProtocol, LatchedKeepsTheNewestOfEachInstanceUntilItEnds) {
+  Latched l;
+  const std::uint8_t a[] = {1}, b[] = {2, 2}, c[] = {3};
+  l.Put(4, "1", 10, a, 1);
+  l.Put(4, "2", 20, c, 1);
+  l.Put(4, "1", 30, b, 2);  // finger 1 again: replaces its first
+  l.Put(5, "palm_world", 40, a, 1);
+  ASSERT_EQ(l.size(), 3u);
+  auto of4 = l.Of(4);
+  ASSERT_EQ(of4.size(), 2u);
+  EXPECT_EQ(of4[0]->time_ns, 30u);
+  EXPECT_EQ(of4[0]->data, (std::vector<std::uint8_t>{2, 2}));
+  EXPECT_EQ(of4[1]->time_ns, 20u);
+  l.Erase(4, "1");
+  l.Erase(4, "9");  // an instance never seen: nothing
+  of4 = l.Of(4);
+  ASSERT_EQ(of4.size(), 1u);
+  EXPECT_EQ(of4[0]->data, (std::vector<std::uint8_t>{3}));
+  EXPECT_TRUE(l.Of(7).empty());
+  EXPECT_EQ(l.Of(5).size(), 1u);
+}
+
 }  // namespace
 }  // namespace palm::foxglove

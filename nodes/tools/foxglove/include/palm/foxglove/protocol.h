@@ -3,10 +3,11 @@
 // The Foxglove WebSocket protocol, subprotocol "foxglove.websocket.v1", as palm_foxglove serves
 // it (a server's part only: no client publishing, parameters or services): the JSON messages it
 // sends (serverInfo, advertise, status), the binary message-data frame, and the client requests
-// it accepts (subscribe, unsubscribe), parsed with bounds. No DDS, no sockets.
+// it accepts (subscribe, unsubscribe), parsed with bounds; the newest samples of latched channels
+// (Latched). No DDS, no sockets.
 //
-//   serverInfo   {"op":"serverInfo","name":..,"capabilities":[],"supportedEncodings":[],
-//                 "metadata":{},"sessionId":..}
+//   serverInfo   {"op":"serverInfo","name":..,"capabilities":["time"],"supportedEncodings":[],
+//                 "metadata":{..},"sessionId":..}
 //   advertise    {"op":"advertise","channels":[{"id","topic","encoding","schemaName","schema",
 //                 "schemaEncoding"}]}
 //   status       {"op":"status","level":0|1|2,"message":..}   (info, warning, error)
@@ -14,6 +15,8 @@
 //   unsubscribe  {"op":"unsubscribe","subscriptionIds":[SUB,...]}
 //   message data (binary) opcode 0x01, uint32 subscription id, uint64 receive time [ns], payload
 //                (little endian)
+//   time (binary) opcode 0x02, uint64 the server's time [ns] (capability "time": the client's
+//                timeline follows it, and the message-data times are on the same clock)
 
 #include <cstdint>
 #include <map>
@@ -34,13 +37,19 @@ struct Channel {
   std::string schema_encoding;  // "omgidl", "jsonschema"
 };
 
-std::string ServerInfoJson(const std::string& name, const std::string& session_id);
+/// `capabilities`: e.g. {"time"}; `metadata`: string pairs the client shows (palm's version, ...).
+std::string ServerInfoJson(const std::string& name, const std::string& session_id,
+                           const std::vector<std::string>& capabilities = {},
+                           const std::map<std::string, std::string>& metadata = {});
 std::string AdvertiseJson(const std::vector<Channel>& channels);
 enum class StatusLevel { kInfo = 0, kWarning = 1, kError = 2 };
 std::string StatusJson(StatusLevel level, const std::string& message);
 /// The binary message-data frame of one message for one subscription.
 std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription, std::uint64_t receive_time_ns,
                                            const std::uint8_t* payload, std::size_t size);
+
+/// The binary time frame (capability "time").
+std::vector<std::uint8_t> TimeFrame(std::uint64_t time_ns);
 
 /// A client's request, parsed.
 struct ClientRequest {
@@ -66,6 +75,26 @@ class Subscriptions {
 
  private:
   std::map<std::uint32_t, std::uint32_t> by_id_;
+};
+
+/// The newest sample of each instance of the latched channels (those of TRANSIENT_LOCAL topics:
+/// what DDS hands a reader that joins late, the server hands a subscription that comes late).
+/// An instance that ends (disposed, its writer gone) is forgotten.
+class Latched {
+ public:
+  struct Sample {
+    std::uint64_t time_ns = 0;
+    std::vector<std::uint8_t> data;
+  };
+  void Put(std::uint32_t channel, const std::string& key, std::uint64_t time_ns,
+           const std::uint8_t* data, std::size_t size);
+  void Erase(std::uint32_t channel, const std::string& key);
+  /// The samples of `channel`, in key order.
+  std::vector<const Sample*> Of(std::uint32_t channel) const;
+  std::size_t size() const;
+
+ private:
+  std::map<std::uint32_t, std::map<std::string, Sample>> by_channel_;
 };
 
 }  // namespace palm::foxglove
