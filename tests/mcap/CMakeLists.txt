@@ -28,3 +28,11 @@ add_test(NAME mcap.PlotFromMcapEqualsCsv
   COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/plot_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.PlotFromMcapEqualsCsv PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# A Foxglove client that subscribes late (@foxglove/ws-protocol): the latched descriptors and
+# diagnostics come first (a departed finger's forgotten), the "time" capability follows the world's
+# clock in a live run and the recording's in a replay (palm_launch.py --replay --foxglove).
+add_test(NAME mcap.FoxgloveLateClientGetsLatchedAndTime
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_late_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.FoxgloveLateClientGetsLatchedAndTime PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -31,28 +31,13 @@ import sys
 import tempfile
 import time
 
+from live_view import Checks, wait_port
+
 BUILD, SRC = sys.argv[1], sys.argv[2]
 DOMAIN = 100 + os.getpid() % 101
 CLIENT = os.path.join(SRC, "tests/mcap/foxglove_client.mjs")
-failures = []
-
-
-def expect(ok, what):
-    if not ok:
-        failures.append(what)
-        print(f"foxglove_test: FAILED: {what}", flush=True)
-
-
-def wait_port(log, runner, bound_s):
-    end = time.monotonic() + bound_s
-    while time.monotonic() < end and runner.poll() is None:
-        if os.path.exists(log):
-            with open(log, errors="replace") as f:
-                m = re.search(r"serving ws://127\.0\.0\.1:(\d+)", f.read())
-            if m:
-                return int(m.group(1))
-        time.sleep(0.05)
-    return None
+checks = Checks("foxglove_test")
+expect = checks.expect
 
 
 def bad_frames(port):
@@ -169,7 +154,7 @@ def main():
     finally:
         stop(runner)
         shutil.rmtree(tmp, ignore_errors=True)
-    return int(bool(failures))
+    return int(checks.failed())
 
 
 def stop(launcher):
