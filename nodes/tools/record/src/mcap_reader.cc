@@ -132,8 +132,34 @@ class Reader {
       if (!Records(records.data(), records.size(), /*in_chunk=*/true, r)) {
         throw Malformed("a chunk's last record is cut short");
       }
+    } else if (op == 0x0C) {
+      McapMetadata m;
+      m.name = f.Str();
+      const auto len = f.Get<std::uint32_t>();
+      if (len > f.left()) throw Malformed("a metadata map runs past its record");
+      Fields map(f.here(), len);
+      while (map.left() > 0) {
+        std::string k = map.Str();
+        m.entries[k] = map.Str();
+      }
+      r.metadata.push_back(std::move(m));
+    } else if (op == 0x09) {
+      const std::uint8_t* start = f.here();
+      McapAttachment a;
+      a.log_time = f.Get<std::uint64_t>();
+      a.create_time = f.Get<std::uint64_t>();
+      a.name = f.Str();
+      a.media_type = f.Str();
+      const auto size = f.Get<std::uint64_t>();
+      if (size > f.left()) throw Malformed("an attachment's data runs past its record");
+      a.data.assign(reinterpret_cast<const char*>(f.here()), static_cast<std::size_t>(size));
+      f.Skip(static_cast<std::size_t>(size));
+      const auto covered = static_cast<uInt>(f.here() - start);
+      const auto crc = f.Get<std::uint32_t>();
+      if (crc != 0 && crc32(0, start, covered) != crc) throw Malformed("an attachment's CRC does not match");
+      r.attachments.push_back(std::move(a));
     }
-    // Message indexes, chunk indexes, statistics, attachments, metadata: not needed to replay.
+    // Message indexes, chunk indexes, statistics, the summary's indexes: not needed to replay.
   }
 
   const OnMessage& on_;

@@ -23,7 +23,11 @@ enum Op : std::uint8_t {
   kChunk = 0x06,
   kMessageIndex = 0x07,
   kChunkIndex = 0x08,
+  kAttachment = 0x09,
+  kAttachmentIndex = 0x0A,
   kStatistics = 0x0B,
+  kMetadata = 0x0C,
+  kMetadataIndex = 0x0D,
   kSummaryOffset = 0x0E,
   kDataEnd = 0x0F,
 };
@@ -152,6 +156,30 @@ std::uint16_t McapWriter::AddChannel(std::uint16_t schema_id, const std::string&
   return id;
 }
 
+void McapWriter::AddMetadata(const std::string& name, const std::map<std::string, std::string>& entries) {
+  if (closed_) throw std::logic_error("MCAP metadata after Close()");
+  Bytes b;
+  b.Str(name).Prefixed32([&](Bytes& m) {
+    for (const auto& [k, v] : entries) m.Str(k).Str(v);
+  });
+  const std::uint64_t at = offset_;
+  WriteRecord(kMetadata, b.data(), true);
+  metadata_indexes_.push_back({at, offset_ - at, name});
+}
+
+void McapWriter::AddAttachment(const std::string& name, const std::string& media_type,
+                               const std::string& data, std::uint64_t log_time_ns,
+                               std::uint64_t create_time_ns) {
+  if (closed_) throw std::logic_error("MCAP attachment after Close()");
+  Bytes b;
+  b.U64(log_time_ns).U64(create_time_ns).Str(name).Str(media_type).U64(data.size());
+  b.Raw(reinterpret_cast<const std::uint8_t*>(data.data()), data.size());
+  b.U32(Crc32(0, b.data().data(), b.data().size()));  // the CRC of every field before it
+  const std::uint64_t at = offset_;
+  WriteRecord(kAttachment, b.data(), true);
+  attachment_indexes_.push_back({at, offset_ - at, log_time_ns, create_time_ns, data.size(), name, media_type});
+}
+
 void McapWriter::Write(std::uint16_t channel_id, std::uint64_t log_time_ns,
                        std::uint64_t publish_time_ns, std::span<const std::uint8_t> data) {
   if (channel_id >= channels_.size()) {
@@ -270,7 +298,9 @@ void McapWriter::Close() {
   group(kStatistics, [&] {
     Bytes s;
     s.U64(message_count_).U16(static_cast<std::uint16_t>(schemas_.size()));
-    s.U32(static_cast<std::uint32_t>(channels_.size())).U32(0).U32(0);  // attachments, metadata
+    s.U32(static_cast<std::uint32_t>(channels_.size()));
+    s.U32(static_cast<std::uint32_t>(attachment_indexes_.size()));
+    s.U32(static_cast<std::uint32_t>(metadata_indexes_.size()));
     s.U32(static_cast<std::uint32_t>(chunk_indexes_.size())).U64(first_time_).U64(last_time_);
     s.Prefixed32([&](Bytes& m) {
       for (const auto& [channel, n] : channel_counts_) m.U16(channel).U64(n);
@@ -287,6 +317,21 @@ void McapWriter::Close() {
       b.U64(ix.index_length).Str(o_.compression == Compression::kZstd ? "zstd" : "");
       b.U64(ix.compressed_size).U64(ix.uncompressed_size);
       put(kChunkIndex, b.data());
+    }
+  });
+  group(kMetadataIndex, [&] {
+    for (const auto& ix : metadata_indexes_) {
+      Bytes b;
+      b.U64(ix.offset).U64(ix.length).Str(ix.name);
+      put(kMetadataIndex, b.data());
+    }
+  });
+  group(kAttachmentIndex, [&] {
+    for (const auto& ix : attachment_indexes_) {
+      Bytes b;
+      b.U64(ix.offset).U64(ix.length).U64(ix.log_time).U64(ix.create_time).U64(ix.data_size);
+      b.Str(ix.name).Str(ix.media_type);
+      put(kAttachmentIndex, b.data());
     }
   });
   const std::uint64_t summary_offset_start = offset_;

@@ -50,6 +50,52 @@ class McapReaderTest : public ::testing::Test {
   }
 };
 
+TEST_F(McapReaderTest, MetadataAndAttachmentsComeBack) {
+  {
+    McapOptions o;
+    o.chunk_size = 512;
+    McapWriter w(path, o);
+    const auto s = w.AddSchema("palm::FingerState", "omgidl", "module palm {};");
+    const auto c = w.AddChannel(s, "palm/finger/state", "cdr");
+    w.AddMetadata("palm", {{"palm_version", "0.1.0"}, {"scenario", "hold_4f"}});
+    w.AddAttachment("hold_4f.yaml", "application/yaml", "name: hold_4f\n", 5, 6);
+    for (int i = 0; i < 50; ++i) w.Write(c, static_cast<std::uint64_t>(i), 0, msg::EncodeCdr(State(i)));
+    w.AddMetadata("palm.seen", {{"fingers", "0,1,2"}, {"nodes", ""}});
+    w.Close();
+  }
+  const auto r = ReadMcap(path, [](const McapMessage&, const McapChannel&, const McapSchema&) {});
+  EXPECT_TRUE(r.complete);
+  EXPECT_EQ(r.error, "");
+  EXPECT_EQ(r.messages, 50u);
+  ASSERT_EQ(r.metadata.size(), 2u);
+  EXPECT_EQ(r.metadata[0].name, "palm");
+  EXPECT_EQ(r.metadata[0].entries.at("scenario"), "hold_4f");
+  EXPECT_EQ(r.metadata[1].name, "palm.seen");
+  EXPECT_EQ(r.metadata[1].entries.at("fingers"), "0,1,2");
+  EXPECT_EQ(r.metadata[1].entries.at("nodes"), "");
+  ASSERT_EQ(r.attachments.size(), 1u);
+  EXPECT_EQ(r.attachments[0].name, "hold_4f.yaml");
+  EXPECT_EQ(r.attachments[0].media_type, "application/yaml");
+  EXPECT_EQ(r.attachments[0].data, "name: hold_4f\n");
+  EXPECT_EQ(r.attachments[0].log_time, 5u);
+  EXPECT_EQ(r.attachments[0].create_time, 6u);
+  // A byte of the attachment's data changed: its CRC no longer matches, an error, not a crash.
+  std::string bytes;
+  {
+    std::ifstream in(path, std::ios::binary);
+    bytes.assign(std::istreambuf_iterator<char>(in), {});
+  }
+  const auto at = bytes.find("name: hold_4f");
+  ASSERT_NE(at, std::string::npos);
+  bytes[at] = 'N';
+  {
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out << bytes;
+  }
+  const auto bad = ReadMcap(path, [](const McapMessage&, const McapChannel&, const McapSchema&) {});
+  EXPECT_NE(bad.error.find("attachment's CRC"), std::string::npos) << bad.error;
+}
+
 TEST_F(McapReaderTest, EveryMessageComesBackWithItsChannelAndSchema) {
   WriteStates(300);
   int i = 0;

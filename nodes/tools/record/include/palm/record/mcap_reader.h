@@ -28,10 +28,22 @@ struct McapMessage {
   std::vector<std::uint8_t> data;
 };
 
+struct McapMetadata {
+  std::string name;
+  std::map<std::string, std::string> entries;
+};
+struct McapAttachment {
+  std::string name, media_type;
+  std::uint64_t log_time = 0, create_time = 0;
+  std::string data;
+};
+
 struct McapReadResult {
   bool complete = false;  // the file ended with its footer and magic
   std::string error;      // empty unless a record was malformed (a CRC, a field past its record)
   std::uint64_t messages = 0;
+  std::vector<McapMetadata> metadata;      // in file order
+  std::vector<McapAttachment> attachments;  // in file order, their CRC checked
 };
 
 /// Calls `on_message` for every message of `path` in file order, with the schemas and channels

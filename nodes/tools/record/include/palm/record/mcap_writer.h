@@ -7,9 +7,11 @@
 // streaming reader, up to its last complete chunk.
 //
 // Layout written: magic, Header, then the data section (Schema and Channel records as they are
-// added, Chunk records each followed by its Message Index records), DataEnd (with the CRC-32 of
+// added, Chunk records each followed by its Message Index records, Metadata and Attachment
+// records between chunks as they are added), DataEnd (with the CRC-32 of
 // the data section), the summary section, the summary offset section, Footer (with the CRC-32 of
-// the summary sections), magic. All integers little endian.
+// the summary sections), magic. The summary holds a Metadata Index and an Attachment Index record
+// for each, so that a reader finds them from the footer. All integers little endian.
 
 #include <cstdint>
 #include <cstdio>
@@ -51,6 +53,14 @@ class McapWriter {
   /// One message of a channel added before (std::invalid_argument otherwise). Times in ns.
   void Write(std::uint16_t channel_id, std::uint64_t log_time_ns, std::uint64_t publish_time_ns,
              std::span<const std::uint8_t> data);
+  /// A metadata record `name` with string pairs (the recording's origin: version, flags, hosts),
+  /// written at once (between chunks) and listed in the summary's metadata index.
+  void AddMetadata(const std::string& name, const std::map<std::string, std::string>& entries);
+  /// An attachment (a file stored whole: the scenario's text), written at once and listed in the
+  /// summary's attachment index. Times in ns.
+  void AddAttachment(const std::string& name, const std::string& media_type, const std::string& data,
+                     std::uint64_t log_time_ns, std::uint64_t create_time_ns);
+
   /// Closes the open chunk (if any message is in it), writes it with its message indexes, and
   /// hands the bytes to the kernel (fflush); `sync` also asks for them on disk (fdatasync).
   void Flush(bool sync = false);
@@ -72,6 +82,14 @@ class McapWriter {
     std::uint16_t id, schema_id;
     std::string topic, message_encoding;
     std::map<std::string, std::string> metadata;
+  };
+  struct MetadataIndex {
+    std::uint64_t offset, length;
+    std::string name;
+  };
+  struct AttachmentIndex {
+    std::uint64_t offset, length, log_time, create_time, data_size;
+    std::string name, media_type;
   };
   struct ChunkIndex {
     std::uint64_t start_time, end_time, offset, length;
@@ -95,6 +113,8 @@ class McapWriter {
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_index_;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
   std::vector<ChunkIndex> chunk_indexes_;
+  std::vector<MetadataIndex> metadata_indexes_;
+  std::vector<AttachmentIndex> attachment_indexes_;
   std::uint64_t message_count_ = 0, first_time_ = 0, last_time_ = 0;
   std::map<std::uint16_t, std::uint64_t> channel_counts_;
   std::map<std::uint16_t, std::uint32_t> sequences_;
