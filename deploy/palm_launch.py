@@ -48,6 +48,8 @@ world's summary (its stdout) in world.out there; the launcher prints that summar
 
 import argparse
 import os
+import shlex
+import socket
 import subprocess
 import sys
 import tempfile
@@ -320,13 +322,45 @@ def main(argv):
     # recorder at its own (palm_proc.Child, rt_priority).
     node_rt = NODE_RT_PRIORITY if a.clock == "realtime" and a.hil else None
 
+    def finger_argv(fid):
+        return [exe["finger"], "--id", str(fid)] + common("finger", fid)
+
+    def world_argv():
+        w = [exe["world"]] + common("world")
+        w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
+        return w + (["--record", a.csv] if a.csv else [])
+
+    def origin_flags():
+        """palm_record's --scenario and --metadata: each node this launcher starts, with its flags,
+        host and vendor (palm.node.<process>), and the launch (palm.launch)."""
+        host = socket.gethostname()
+        planned = []
+        for name, count in (("planner", a.planner_replicas), ("coordinator", a.coordinator_replicas)):
+            for process, flags in replicas(name, count):
+                index = int(flags[1]) if flags else 1
+                planned.append((process, [exe[name]] + common(name, index) + flags, dds_for(name, index)))
+        planned += [(f"finger:{fid}", finger_argv(fid), dds_for("finger", fid)) for fid, _, _ in schedule]
+        planned.append(("world", world_argv(), dds_for("world", 0)))
+        out = ["--scenario", a.scenario,
+               "--metadata", "palm.launch:command=" + " ".join(shlex.quote(x) for x in sys.argv),
+               "--metadata", f"palm.launch:host={host}", "--metadata", f"palm.launch:clock={a.clock}",
+               "--metadata", f"palm.launch:network={a.network}", "--metadata", f"palm.launch:dds={a.dds}"]
+        for process, argv, vendor in planned:
+            if not mine(process):
+                continue
+            record = "palm.node." + process.replace(":", "_")
+            out += ["--metadata", f"{record}:program={os.path.basename(argv[0])}",
+                    "--metadata", f"{record}:flags=" + " ".join(shlex.quote(x) for x in argv[1:]),
+                    "--metadata", f"{record}:host={host}", "--metadata", f"{record}:vendor={vendor}"]
+        return out
+
     def start_finger(fid):
         plant = []
         if a.hil:
             plant = start_board(fid)
             if plant is None:
                 return None
-        return nodes.start(f"finger:{fid}", [exe["finger"], "--id", str(fid)] + common("finger", fid) + plant,
+        return nodes.start(f"finger:{fid}", finger_argv(fid) + plant,
                            os.path.join(logs, f"finger{fid}.log"), rt_priority=node_rt)
 
     def start_board(fid):
@@ -354,7 +388,7 @@ def main(argv):
             nodes.start("record", [exe["record"], "--out", a.mcap, "--dds", dds_for("record", 0),
                                    "--domain", str(a.domain)] + network_flags(a)
                                   + (["--rt-priority", str(RECORDER_RT_PRIORITY)] if a.clock == "realtime" else [])
-                                  + (["--security", a.security] if a.security else []),
+                                  + (["--security", a.security] if a.security else []) + origin_flags(),
                         os.path.join(logs, "record.log"), out=os.path.join(logs, "record.out"),
                         rt_priority=RECORDER_RT_PRIORITY if node_rt else None)
         if a.foxglove is not None and (wanted is None or "world" in wanted) and not stop:
@@ -371,10 +405,7 @@ def main(argv):
             if join <= 0.0 and mine(f"finger:{fid}") and not stop:
                 start_finger(fid)
         if mine("world") and not stop:
-            w = [exe["world"]] + common("world")
-            w += ["--wait-fingers", str(sum(1 for _, j, _ in schedule if j <= 0.0))]
-            if a.csv:
-                w += ["--record", a.csv]
+            w = world_argv()
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
             world = nodes.start("world", w, os.path.join(logs, "world.log"),
                                 out=os.path.join(logs, "world.out"), rt_priority=node_rt)

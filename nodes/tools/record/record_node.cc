@@ -7,6 +7,15 @@
 //
 //   palm_record --out FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
 //               [--duration SECONDS] [--flush-seconds S] [--chunk-kib N] [--no-compression]
+//               [--scenario FILE] [--metadata NAME:KEY=VALUE ...]
+//
+// The file states its origin in MCAP metadata records (docs/recording.md, "What a recording
+// says of its origin"): "palm" at the start (palm's version and commit, the recorder's host,
+// vendor, domain and command line, the time it started; with --scenario the scenario's name and
+// file, whose text is attached whole as an attachment named by its file name, media type
+// application/yaml), one record per --metadata NAME (the launcher gives each node's flags, host
+// and vendor as "palm.node.<name>"), and "palm.seen" at the end (the fingers seen with their hosts
+// and kinds, from their descriptors, and the nodes seen on palm/diagnostics).
 //
 // Chunks (zstd) are written when full and every --flush-seconds (default 0.5), so a recorder
 // killed (SIGKILL, power loss) leaves a file readable up to its last complete chunk; SIGINT or
@@ -14,25 +23,34 @@
 // {"palm_record":{"out":..., "messages":N, "chunks":N, "seconds":S, "cpu_seconds":S,
 // "per_topic":{...}}} (seconds: wall time recording; cpu_seconds: the process's CPU time).
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
 #include <csignal>
 #include <cstdio>
+#include <ctime>
+#include <fstream>
+#include <iterator>
 #include <map>
 #include <mutex>
-#include <sys/resource.h>
+#include <set>
 #include <string>
 #include <string_view>
 #include <thread>
+#include <tuple>
 
 #include "palm/cdr.h"
 #include "palm/common/flags.h"
 #include "palm/common/json.h"
+#include "palm/hand/scenario.h"
 #include "palm/messages.h"
 #include "palm/runtime/realtime.h"
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
 #include "palm/record/summary.h"
+#include "palm/record/version.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/participant_flags.h"
 #include "palm/transport/transport.h"
@@ -69,6 +87,11 @@ class Recorder {
       const auto published = m.stamp_ns > 0 ? static_cast<std::uint64_t>(m.stamp_ns) : now;
       std::lock_guard lock(mutex_);
       if (closed_) return;
+      if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
+        fingers_[m.finger_id] = {m.host, m.kind};
+      } else if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) {
+        nodes_.insert(m.node);
+      }
       try {
         out_.Write(channel, now, published, bytes);
         ++counts_[topic];
@@ -90,9 +113,27 @@ class Recorder {
     }
     out_.Sync();
   }
-  /// Closes the file (summary, index, footer); no sample is written after.
+  /// Writes "palm.seen" (the fingers and nodes seen), then closes the file (summary, index,
+  /// footer); no sample is written after.
   void Close() {
     std::lock_guard lock(mutex_);
+    std::map<std::string, std::string> seen;
+    std::string ids, nodes;
+    for (const auto& [id, f] : fingers_) {
+      ids += (ids.empty() ? "" : ",") + std::to_string(id);
+      seen["finger." + std::to_string(id) + ".host"] = f.first;
+      seen["finger." + std::to_string(id) + ".kind"] = f.second == msg::FingerKind::kModBot     ? "modbot"
+                                                       : f.second == msg::FingerKind::kDynamixel ? "dynamixel"
+                                                                                                 : "simulated";
+    }
+    for (const auto& n : nodes_) nodes += (nodes.empty() ? "" : ",") + n;
+    seen["fingers"] = ids;
+    seen["nodes"] = nodes;
+    try {
+      out_.AddMetadata("palm.seen", seen);
+    } catch (const std::exception& e) {
+      if (error_.empty()) error_ = e.what();
+    }
     closed_ = true;
     out_.Close();
   }
@@ -112,8 +153,41 @@ class Recorder {
   bool closed_ = false;
   std::string error_;
   std::map<std::string, std::uint64_t> counts_;
+  std::map<std::uint32_t, std::pair<std::string, msg::FingerKind>> fingers_;  // host, kind
+  std::set<std::string> nodes_;
   std::vector<std::shared_ptr<void>> readers_;
 };
+
+std::string HostName() {
+  char name[256] = {};
+  if (gethostname(name, sizeof name - 1) != 0) return "unknown";
+  return name;
+}
+
+std::string UtcNow() {
+  const std::time_t t = std::time(nullptr);
+  std::tm tm{};
+  gmtime_r(&t, &tm);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return buf;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::invalid_argument("--scenario: cannot read '" + path + "'");
+  return {std::istreambuf_iterator<char>(in), {}};
+}
+
+/// "NAME:KEY=VALUE" -> (NAME, KEY, VALUE); throws std::invalid_argument naming the flag.
+std::tuple<std::string, std::string, std::string> ParseMetadataFlag(const std::string& v) {
+  const auto colon = v.find(':');
+  const auto eq = colon == std::string::npos ? std::string::npos : v.find('=', colon + 1);
+  if (colon == 0 || colon == std::string::npos || eq == std::string::npos || eq == colon + 1) {
+    throw std::invalid_argument("--metadata: expected NAME:KEY=VALUE, got '" + v + "'");
+  }
+  return {v.substr(0, colon), v.substr(colon + 1, eq - colon - 1), v.substr(eq + 1)};
+}
 
 constexpr const char* kSummary =
     "Records every palm topic of a domain into an MCAP file (omgidl schemas, cdr messages, zstd "
@@ -141,6 +215,21 @@ int Main(int argc, char** argv) {
             });
   flags.AddSwitch("--no-compression", "chunks uncompressed (default zstd)",
                   [&] { mcap.compression = record::Compression::kNone; });
+  std::string scenario_path;
+  std::map<std::string, std::map<std::string, std::string>> extra;
+  flags.Add("--scenario", "FILE",
+            "the run's scenario: its name in the metadata, its text attached (default: none)",
+            [&](const std::string& v) { scenario_path = v; });
+  flags.Add("--metadata", "NAME:KEY=VALUE",
+            "an entry of metadata record NAME (repeatable; palm_launch.py gives each node's as "
+            "palm.node.<name>:flags=..., host=..., vendor=...)",
+            [&](const std::string& v) {
+              auto [name, key, value] = ParseMetadataFlag(v);
+              if (name == "palm" || name == "palm.seen") {
+                throw std::invalid_argument("--metadata: record '" + name + "' is palm_record's own");
+              }
+              extra[name][key] = value;
+            });
   int rt_priority = 0;
   flags.Add("--rt-priority", "N",
             "SCHED_FIFO priority, 0..98 (default 0: the normal scheduler; palm_launch.py gives a "
@@ -156,8 +245,41 @@ int Main(int argc, char** argv) {
   std::fprintf(stderr, "palm_record: %s\n", rt.message.c_str());
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
-  mcap.library = "palm_record";
+  mcap.library = std::string("palm_record ") + record::PalmVersion();
+  std::string scenario_text, scenario_name;
+  if (!scenario_path.empty()) {
+    scenario_text = ReadText(scenario_path);
+    scenario_name = hand::LoadScenario(scenario_path).name;  // a scenario palm reads, or an error
+  }
   record::McapWriter writer(out, mcap);
+  {
+    std::string command;
+    for (int i = 0; i < argc; ++i) {
+      if (std::string_view(argv[i]) == "--metadata") {  // in records of their own
+        ++i;
+        continue;
+      }
+      command += (command.empty() ? "" : " ") + std::string(argv[i]);
+    }
+    std::map<std::string, std::string> origin{
+        {"palm_version", record::PalmVersion()},
+        {"palm_commit", record::PalmCommit()},
+        {"recorder_host", HostName()},
+        {"recorder_vendor", std::string(transport::ToString(o.backend))},
+        {"domain", std::to_string(o.domain_id)},
+        {"recorder_command", command},
+        {"started_utc", UtcNow()}};
+    if (!scenario_path.empty()) {
+      const auto slash = scenario_path.find_last_of('/');
+      const std::string file = slash == std::string::npos ? scenario_path : scenario_path.substr(slash + 1);
+      origin["scenario"] = scenario_name;
+      origin["scenario_file"] = file;
+      const std::uint64_t now = NowNs();
+      writer.AddAttachment(file, "application/yaml", scenario_text, now, now);
+    }
+    writer.AddMetadata("palm", origin);
+    for (const auto& [name, entries] : extra) writer.AddMetadata(name, entries);
+  }
   auto p = transport::Participant::Create(o);
   Recorder r(*p, writer);
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
