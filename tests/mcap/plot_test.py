@@ -58,7 +58,7 @@ def main():
                            capture_output=True, text=True, timeout=180)
         expect(r.returncode == 0, f"the run ended with {r.returncode}:\n{(r.stdout + r.stderr)[-2000:]}")
         c, fingers_c = palm_plot.load(csv_path)
-        m, fingers_m = palm_plot.load_mcap(mcap, 0.005)
+        m, fingers_m = palm_plot.load_mcap(palm_plot.palm_mcap.Recording(mcap), 0.005)
         expect(fingers_c == fingers_m == ["0", "1", "2", "3"], f"fingers {fingers_c} (CSV), {fingers_m} (MCAP)")
         at = {int(s): i for i, s in enumerate(m["step"])}
         pairs = [(i, at[int(s)]) for i, s in enumerate(c["step"]) if int(s) in at]

@@ -13,15 +13,17 @@ RECORDING.mcap: palm_record's file; the same series are rebuilt from its message
 object state: the pose and the world's counters (palm/object/state), the reference
 (palm/object/reference) and the wrench (palm/object/wrench) of that step, each finger's state
 (palm/finger/state: endpoint, in_contact) and command (palm/finger/command: its mode) of that step,
-t = step x --time-step (default 0.005 s, palm's scenarios). The forces are the CSV's quantities:
+t = step x --time-step (default: the time_step of the scenario attached to the recording, else
+0.005 s). It prints where the recording comes from (its metadata: palm's version and commit, the
+scenario, the nodes with their vendors and hosts). The forces are the CSV's quantities:
 the world integrates step k with the torques of step k and publishes the result with step k+1, so
 step k's forces are read from the samples of step k+1: the sum over the fingers commanded in
 contact mode of their actuator force b_i (palm/finger/state's force, from the torques the world
 applied) less their weight m_i g (m_i from palm/finger/descriptor, g from --gravity, default
 9.81 m/s^2; 0 for a scenario without gravity on the fingers), and the sum of the world's contact
 forces on the object (palm/finger/joint_state's contact_force). The support phase is not on any
-topic (0). The MCAP is read record by record (zstd chunks, python3-zstandard), so a file cut short
-plots up to its last complete chunk.
+topic (0). The MCAP is read with palm_mcap (nodes/tools/palm_mcap.py: through the file's index; a file cut
+short record by record, up to its last complete chunk).
 
 Every finger is drawn as its own path, broken wherever it has no sample of the next step (a finger
 that joins or leaves starts or ends its line there); the time axes mark each finger's join and
@@ -33,7 +35,7 @@ reference_pauses: each increment marks one).
 import argparse
 import csv
 import math
-import struct
+import os
 import sys
 
 import matplotlib
@@ -42,121 +44,71 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+# palm_mcap beside this file (the source tree), or in <prefix>/share/palm/python (installed).
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE if os.path.exists(os.path.join(HERE, "palm_mcap.py"))
+                else os.path.join(os.path.dirname(HERE), "share", "palm", "python"))
+import palm_mcap  # noqa: E402
 
-# palm's CDR (XCDR1, little endian, 4-byte header; every primitive aligned to its size from the
-# first byte after the header) for the fields the figures use, in idl/palm.idl order.
+
 COUNTERS = ("torque_clips reach_stops contact_overruns limit_contacts limit_slips limit_breaks "
             "speed_clips contact_breaks regrasps").split()  # PALM_RUN_COUNTERS, ObjectState's order
-CDR_FIELDS = {
-    "palm::ObjectState": "step:Q stamp_ns:q x:d y:d theta:d vx:d vy:d omega:d " +
-                         " ".join(f"{k}:I" for k in COUNTERS),
-    "palm::ObjectReference": "step:Q stamp_ns:q x:d y:d theta:d vx:d vy:d omega:d ax:d ay:d alpha:d",
-    "palm::WrenchCommand": "step:Q stamp_ns:q fx:d fy:d mz:d",
-    "palm::FingerState": "finger_id:I step:Q stamp_ns:q mode:I px:d py:d vx:d vy:d fx:d fy:d in_contact:?",
-    "palm::FingerCommand": "finger_id:I step:Q stamp_ns:q mode:I",
-    "palm::JointState": "finger_id:I in_contact:? step:Q stamp_ns:q q1:d q4:d dq1:d dq4:d tau1:d tau4:d "
-                        "ex:d ey:d evx:d evy:d contact_angle:d cfx:d cfy:d",
-    "palm::FingerDescriptor": "finger_id:I step:Q stamp_ns:q kind:I host:s base_x:d base_y:d base_angle:d "
-                              "l1:d l2:d l3:d l4:d l5:d eo_x:d eo_y:d jmin1:d jmin4:d jmax1:d jmax4:d "
-                              "tmax1:d tmax4:d endpoint_mass:d",
-}
 CONTACT_MODE = 1  # palm::FingerMode FINGER_MODE_CONTACT
+TOPICS = {"palm/object/state", "palm/object/reference", "palm/object/wrench", "palm/finger/state",
+          "palm/finger/command", "palm/finger/joint_state", "palm/finger/descriptor"}
 
 
-def decode_cdr(schema, data):
-    """The fields of CDR_FIELDS[schema] from a message's bytes; None when they do not decode."""
-    if len(data) < 4 or data[0] != 0x00 or data[1] != 0x01:
-        return None
-    out, at = {}, 4
-    for field in CDR_FIELDS[schema].split():
-        name, code = field.split(":")
-        if code == "s":  # string: its length (with the NUL) as a uint32, then its bytes
-            at += (4 - (at - 4) % 4) % 4
-            if at + 4 > len(data):
+def flat(topic, m):
+    """A decoded message (palm_mcap: the IDL's field names) with the arrays the figures use as
+    scalars: a finger state's position and force (px, py, fx, fy), a joint state's contact force
+    (cfx, cfy)."""
+    if topic == "palm/finger/state":
+        m = dict(m, px=m["position"][0], py=m["position"][1], fx=m["force"][0], fy=m["force"][1])
+    elif topic == "palm/finger/joint_state":
+        m = dict(m, cfx=m["contact_force"][0], cfy=m["contact_force"][1])
+    return m
+
+
+def origin_line(rec):
+    """Where a recording comes from, in one line (its "palm" metadata)."""
+    o = rec.metadata.get("palm")
+    if o is None:
+        return "the recording states no origin (no \"palm\" metadata)"
+    line = (f"recorded by palm {o.get('palm_version', '?')} (commit {o.get('palm_commit', '?')}) on "
+            f"{o.get('recorder_host', '?')} at {o.get('started_utc', '?')}")
+    if "scenario" in o:
+        line += f", scenario {o['scenario']}"
+    nodes = sorted(k[len("palm.node."):] for k in rec.metadata if k.startswith("palm.node."))
+    if nodes:
+        line += ", nodes " + " ".join(f"{n} ({rec.metadata['palm.node.' + n].get('vendor', '?')} on "
+                                      f"{rec.metadata['palm.node.' + n].get('host', '?')})" for n in nodes)
+    return line
+
+
+def scenario_time_step(rec):
+    """The time_step of the scenario attached to a recording, None without one."""
+    for att in rec.attachments:
+        if att.media_type == "application/yaml":
+            import yaml
+            try:
+                s = yaml.safe_load(att.data.decode("utf-8"))
+            except (yaml.YAMLError, UnicodeDecodeError):
                 return None
-            n = struct.unpack_from("<I", data, at)[0]
-            if at + 4 + n > len(data):
-                return None
-            out[name] = data[at + 4:at + 4 + n].rstrip(b"\0").decode("utf-8", "replace")
-            at += 4 + n
-            continue
-        size = struct.calcsize(code)
-        at += (size - (at - 4) % size) % size
-        if at + size > len(data):
-            return None
-        out[name] = struct.unpack_from("<" + code, data, at)[0]
-        at += size
-    return out
+            if isinstance(s, dict) and isinstance(s.get("time_step", 0.005), (int, float)):
+                return float(s.get("time_step", 0.005))
+    return None
 
 
-def read_mcap(path):
-    """(topic, schema name, message bytes) of every message of an MCAP file, in file order, up to
-    its last complete record; chunks decompressed (zstd or none) and their CRC checked."""
-    import zlib
-    data = open(path, "rb").read()
-    if not data.startswith(b"\x89MCAP0\r\n"):
-        raise SystemExit(f"{path}: not an MCAP file")
-    schemas, channels, out = {}, {}, []
-
-    def string(b, at):
-        n = struct.unpack_from("<I", b, at)[0]
-        return b[at + 4:at + 4 + n].decode("utf-8", "replace"), at + 4 + n
-
-    def records(b, at, end):
-        while at + 9 <= end:
-            op, n = struct.unpack_from("<BQ", b, at)
-            if at + 9 + n > end:
-                return  # cut short: up to the last complete record
-            yield op, b[at + 9:at + 9 + n]
-            at += 9 + n
-
-    def handle(op, body):
-        if op == 0x03:  # Schema: id, name, encoding, data
-            sid = struct.unpack_from("<H", body, 0)[0]
-            name, _ = string(body, 2)
-            schemas[sid] = name
-        elif op == 0x04:  # Channel: id, schema id, topic, ...
-            cid, sid = struct.unpack_from("<HH", body, 0)
-            topic, _ = string(body, 4)
-            channels[cid] = (topic, sid)
-        elif op == 0x05:  # Message: channel, sequence, log time, publish time, data
-            cid = struct.unpack_from("<H", body, 0)[0]
-            topic, sid = channels.get(cid, (None, None))
-            if topic is not None:
-                out.append((topic, schemas.get(sid), body[22:]))
-        elif op == 0x06:  # Chunk: start, end, size, crc, compression, records
-            size, crc = struct.unpack_from("<QI", body, 16)
-            compression, at = string(body, 28)
-            n = struct.unpack_from("<Q", body, at)[0]
-            packed = body[at + 8:at + 8 + n]
-            if compression == "zstd":
-                import zstandard
-                plain = zstandard.ZstdDecompressor().decompress(packed, max_output_size=size)
-            elif compression == "":
-                plain = packed
-            else:
-                raise SystemExit(f"{path}: chunk compression '{compression}' not supported")
-            if crc != 0 and zlib.crc32(plain) & 0xffffffff != crc:
-                raise SystemExit(f"{path}: a chunk's CRC does not match")
-            for op2, body2 in records(plain, 0, len(plain)):
-                handle(op2, body2)
-
-    for op, body in records(data, 8, len(data)):
-        if op == 0x02:  # Footer: the end
-            break
-        handle(op, body)
-    return out
-
-
-def load_mcap(path, time_step, gravity=9.81):
-    """The CSV's columns the figures use, rebuilt per object-state step from an MCAP recording."""
+def load_mcap(rec, time_step, gravity=9.81):
+    """The CSV's columns the figures use, rebuilt per object-state step from an MCAP recording (a
+    palm_mcap.Recording)."""
+    path = rec.path
     by_step, mass = {}, {}
-    for topic, schema, data in read_mcap(path):
-        if schema not in CDR_FIELDS:
+    for msg in rec.messages(topics=TOPICS):
+        topic = msg.topic
+        if msg.value is None:
             continue
-        m = decode_cdr(schema, data)
-        if m is None:
-            continue
+        m = flat(topic, msg.value)
         if topic == "palm/finger/descriptor":
             mass[m["finger_id"]] = m["endpoint_mass"]
             continue
@@ -374,15 +326,24 @@ def main(argv):
     p.add_argument("recording")
     p.add_argument("--out", default=None, help="output prefix (default: recording without .csv)")
     p.add_argument("--figure", default="all", choices=["all", "forces", "tracking", "paths"])
-    p.add_argument("--time-step", type=float, default=0.005, help="an MCAP recording's step [s] (default 0.005)")
+    p.add_argument("--time-step", type=float, default=None,
+                   help="an MCAP recording's step [s] (default: its attached scenario's, else 0.005)")
     p.add_argument("--gravity", type=float, default=9.81,
                    help="an MCAP recording's gravity on the fingers [m/s^2] (default 9.81)")
     a = p.parse_args(argv)
     base, ext = (a.recording[:-4], a.recording[-4:]) if a.recording.endswith(".csv") else (
         (a.recording[:-5], ".mcap") if a.recording.endswith(".mcap") else (a.recording, ""))
     prefix = a.out or base
-    c, fingers = (load_mcap(a.recording, a.time_step, a.gravity) if ext == ".mcap"
-                  else load(a.recording))
+    if ext == ".mcap":
+        try:
+            rec = palm_mcap.Recording(a.recording)
+        except (OSError, palm_mcap.McapError) as e:
+            raise SystemExit(f"palm_plot: {e}")
+        print(f"palm_plot: {a.recording}: {origin_line(rec)}", flush=True)
+        step = a.time_step or scenario_time_step(rec) or 0.005
+        c, fingers = load_mcap(rec, step, a.gravity)
+    else:
+        c, fingers = load(a.recording)
     if a.figure in ("all", "forces"):
         forces(c, fingers, prefix + "_forces.png")
     if a.figure in ("all", "tracking"):

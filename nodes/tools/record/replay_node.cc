@@ -7,6 +7,7 @@
 //               [--topics palm/object/state,palm/finger/joint_state,...] [--speed X]
 //               [--lockstep ANSWER_TOPIC [--resend-after S] [--step-timeout S]]
 //               [--deadline S] [--strength N] [--wait-readers N] [--wait-timeout S]
+//   palm_replay --in FILE --info
 //
 // --speed 1 (default) keeps the recorded pace, 2 twice as fast, 0 as fast as possible.
 // --lockstep T steps the replay against a live node, as palm_world steps the node set: the
@@ -21,8 +22,11 @@
 // reader's, which DDS requires to match). --strength N is the ownership strength on the hot-standby
 // topics (wrench, finger commands; default 1). --wait-readers N waits (up to --wait-timeout,
 // default 10 s) until every replayed topic has N matched readers. A message whose bytes do not
-// decode is refused and counted. Prints one JSON line at the end:
-// {"palm_replay":{"messages":N,"refused":N,"seconds":S,"per_topic":{...}}}.
+// decode is refused and counted. It says on stderr where the recording comes from (its "palm"
+// metadata: palm's version and commit, host, scenario). Prints one JSON line at the end:
+// {"palm_replay":{"messages":N,"refused":N,"seconds":S,"per_topic":{...},"metadata":{NAME:{..}},
+// "attachments":[{"name","media_type","bytes"}]}}. --info prints the file's origin alone, as
+// {"palm_replay":{"in","complete","messages","error","metadata","attachments"}}, without DDS.
 
 #include <algorithm>
 #include <chrono>
@@ -239,6 +243,40 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
   return r;
 }
 
+/// "metadata":{NAME:{KEY:VALUE}},"attachments":[{"name","media_type","bytes"}] of a recording.
+void Origin(core::JsonWriter& j, const record::McapReadResult& r) {
+  j.Key("metadata").BeginObject();
+  for (const auto& m : r.metadata) {
+    j.Key(m.name).BeginObject();
+    for (const auto& [k, v] : m.entries) j.Field(k, v);
+    j.EndObject();
+  }
+  j.EndObject().Key("attachments").BeginArray();
+  for (const auto& a : r.attachments) {
+    j.BeginObject().Field("name", a.name).Field("media_type", a.media_type);
+    j.Field("bytes", static_cast<std::uint64_t>(a.data.size())).EndObject();
+  }
+  j.EndArray();
+}
+
+/// One line of where a recording comes from: "recorded by palm 0.1.0 (commit ...) on HOST,
+/// scenario NAME" (or that it says nothing of it).
+std::string OriginLine(const record::McapReadResult& r) {
+  for (const auto& m : r.metadata) {
+    if (m.name != "palm") continue;
+    auto get = [&](const char* k) {
+      auto it = m.entries.find(k);
+      return it == m.entries.end() ? std::string("?") : it->second;
+    };
+    std::string line = "recorded by palm " + get("palm_version") + " (commit " + get("palm_commit") + ") on " +
+                       get("recorder_host") + " at " + get("started_utc");
+    if (m.entries.count("scenario") != 0) line += ", scenario " + get("scenario");
+    return line + ", " + std::to_string(r.metadata.size()) + " metadata records, " +
+           std::to_string(r.attachments.size()) + " attachments";
+  }
+  return "the recording states no origin (no \"palm\" metadata)";
+}
+
 constexpr const char* kSummary =
     "Publishes a palm_record MCAP recording into a domain at its recorded pace, faster, as fast "
     "as possible, or stepped in lockstep against a live node, with topic selection.";
@@ -286,8 +324,23 @@ int Main(int argc, char** argv) {
   flags.Add("--wait-timeout", "S", "bound of that wait, 0..600 s (default 10)", [&](const std::string& v) {
     wait_timeout = core::ParseDoubleIn("--wait-timeout", v, 0, 600);
   });
+  bool info = false;
+  flags.AddSwitch("--info", "print the recording's origin (its metadata and attachments) as one JSON "
+                            "line and exit, without DDS",
+                  [&] { info = true; });
   if (!flags.Parse(argc, argv)) return 0;
   if (in.empty()) throw std::invalid_argument("--in FILE is required");
+  if (info) {
+    const record::McapReadResult r =
+        record::ReadMcap(in, [](const record::McapMessage&, const record::McapChannel&, const record::McapSchema&) {});
+    core::JsonWriter j;
+    j.BeginObject().Key("palm_replay").BeginObject().Field("in", in).Field("complete", r.complete);
+    j.Field("messages", r.messages).Field("error", r.error);
+    Origin(j, r);
+    j.EndObject().EndObject();
+    std::printf("%s\n", j.str().c_str());
+    return r.error.empty() ? 0 : 1;
+  }
   bool palm_topic = lockstep.empty();
   topics::ForEachWatchedTopic([&](auto, const char* topic, const char*) { palm_topic |= lockstep == topic; });
   if (!palm_topic) throw std::invalid_argument("--lockstep " + lockstep + ": not a palm topic");
@@ -314,6 +367,7 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "palm_replay: %s was cut short (a killed recorder): replaying its %zu "
                  "complete messages\n", in.c_str(), items.size());
   }
+  std::fprintf(stderr, "palm_replay: %s: %s\n", in.c_str(), OriginLine(read).c_str());
 
   auto p = transport::Participant::Create(o);
   std::map<std::string, ByteWriter> writers;
@@ -425,6 +479,7 @@ int Main(int argc, char** argv) {
   j.BeginObject().Key("palm_replay").BeginObject();
   j.Field("messages", sent).Field("refused", refused).Field("seconds", seconds);
   record::PerTopicCounts(j, counts);
+  Origin(j, read);
   if (!lockstep.empty()) {
     j.Key("lockstep").BeginObject();
     j.Field("answers_topic", lockstep).Field("steps", ls.steps).Field("answers_equal", ls.equal);
