@@ -36,3 +36,11 @@ add_test(NAME mcap.FoxgloveLateClientGetsLatchedAndTime
   COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_late_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.FoxgloveLateClientGetsLatchedAndTime PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# A recording's origin (MCAP metadata: version, commit, scenario attached, each node's flags, host
+# and vendor, the fingers seen), read by nodes/tools/palm_mcap.py with every message decoded, by
+# palm_replay --info and palm_plot.py; a copy cut short keeps its metadata.
+add_test(NAME mcap.RecordingStatesItsOrigin
+  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/origin_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(mcap.RecordingStatesItsOrigin PROPERTIES
+  LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)

@@ -23,13 +23,12 @@ Exit 77 (skipped) when Node.js or the npm packages (npm ci in tests/mcap) are mi
 import csv
 import json
 import os
-import re
 import shutil
 import subprocess
 import sys
 import tempfile
 
-from live_view import Checks, wait_port
+from live_view import Checks, short_scenario, wait_port
 
 BUILD, SRC = sys.argv[1], sys.argv[2]
 DOMAIN = 110 + os.getpid() % 90
@@ -86,11 +85,7 @@ def main():
         return 77
     tmp = tempfile.mkdtemp(prefix="palm_foxglove_late_")
     try:
-        scenario = os.path.join(tmp, "hold.yaml")
-        with open(os.path.join(SRC, "deploy/scenarios/hold_4f.yaml")) as f:
-            text = re.sub(r"(?m)^duration: .*$", "duration: 7", f.read())
-        with open(scenario, "w") as f:
-            f.write(text + "\nfingers:\n  - {id: 1, leave_time: 2.0}\n")
+        scenario = short_scenario(SRC, tmp, 7, "\nfingers:\n  - {id: 1, leave_time: 2.0}\n")
         mcap, csv_path = os.path.join(tmp, "run.mcap"), os.path.join(tmp, "run.csv")
 
         live = run_with_client(["--scenario", scenario, "--clock", "realtime", "--domain", str(DOMAIN),

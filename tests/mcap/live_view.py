@@ -32,3 +32,14 @@ def wait_port(log, runner, bound_s):
                 return int(m.group(1))
         time.sleep(0.05)
     return None
+
+
+def short_scenario(src, tmp, duration, extra=""):
+    """deploy/scenarios/hold_4f.yaml with `duration` seconds (and `extra` YAML appended), written
+    into `tmp`; returns its path."""
+    with open(os.path.join(src, "deploy/scenarios/hold_4f.yaml")) as f:
+        text = re.sub(r"(?m)^duration: .*$", f"duration: {duration}", f.read())
+    path = os.path.join(tmp, "hold.yaml")
+    with open(path, "w") as f:
+        f.write(text + extra)
+    return path
