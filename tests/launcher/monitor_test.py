@@ -54,7 +54,7 @@ class Monitor(unittest.TestCase):
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             try:
                 mon = subprocess.run(
-                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN),
+                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--dds", "cyclone", "--domain", str(DOMAIN),
                      "--count", "600"],
                     capture_output=True, text=True, timeout=MONITOR_BOUND_S)
             finally:
@@ -128,7 +128,7 @@ class MonitorJson(unittest.TestCase):
              "--logs", logs, "--timeout", "120"],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
         self.monitor = subprocess.Popen(
-            [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN), "--json",
+            [palm_proc.executable("palm_monitor", BUILD_DIR), "--dds", "cyclone", "--domain", str(DOMAIN), "--json",
              "--gone-after", "1.5", "--drop-after", "4", "--duration", "110"],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         self.lines = queue.Queue()
@@ -251,7 +251,7 @@ class MonitorJson(unittest.TestCase):
                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             try:
                 mon = subprocess.run(
-                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--domain", str(DOMAIN),
+                    [palm_proc.executable("palm_monitor", BUILD_DIR), "--dds", "cyclone", "--domain", str(DOMAIN),
                      "--json", "--count", "400"], capture_output=True, text=True, timeout=MONITOR_BOUND_S)
             finally:
                 launcher.send_signal(signal.SIGINT)  # by its PID; it stops its nodes

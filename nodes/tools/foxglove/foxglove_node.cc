@@ -252,7 +252,6 @@ constexpr const char* kSummary =
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
-  o.backend = transport::Backend::kCyclone;
   o.name = "palm_foxglove";
   std::string config, address = "127.0.0.1";
   long port = 8765;

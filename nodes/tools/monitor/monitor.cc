@@ -237,7 +237,6 @@ constexpr const char* kSummary =
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
-  o.backend = transport::Backend::kCyclone;
   o.name = "palm_monitor";
   o.security.identity = "monitor";
   double duration = 0.0;

@@ -195,7 +195,6 @@ constexpr const char* kSummary =
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
-  o.backend = transport::Backend::kCyclone;
   o.name = "palm_record";
   o.security.identity = "recorder";
   std::string out;

@@ -283,7 +283,6 @@ constexpr const char* kSummary =
 
 int Main(int argc, char** argv) {
   transport::ParticipantOptions o;
-  o.backend = transport::Backend::kCyclone;
   o.name = "palm_replay";
   o.security.identity = "replay";
   std::string in;

@@ -16,7 +16,7 @@
 namespace palm::transport {
 
 inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
-  flags.Add("--dds", "fastdds|cyclone", "DDS implementation (default cyclone)",
+  flags.Add("--dds", "fastdds|cyclone", "DDS implementation (default fastdds, as the nodes)",
             [o](const std::string& v) { o->backend = ParseBackend(v); });
   flags.Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
     o->domain_id = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
