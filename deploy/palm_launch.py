@@ -87,9 +87,14 @@ def parse_args(argv):
     p.add_argument("--dds", default="fastdds",
                    help="fastdds, cyclone, or mixed (world, fingers of even id and replicas of even "
                         "number on Fast DDS, the rest on Cyclone)")
-    p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"])
+    p.add_argument("--clock", default="realtime", choices=["realtime", "lockstep"],
+                   help="realtime: every node on its own timer at the control period (default); lockstep: "
+                        "the world steps the set and waits for every node's answers each step (reproducible)")
     p.add_argument("--domain", type=int, default=0, help="DDS domain id (default 0)")
-    p.add_argument("--network", default="loopback", choices=["loopback", "shm", "default", "udp", "unicast"])
+    p.add_argument("--network", default="loopback", choices=["loopback", "shm", "default", "udp", "unicast"],
+                   help="DDS transport: loopback (UDP on 127.0.0.1, default), shm (shared memory, one host), "
+                        "default (the vendor's own choice), udp (every interface, multicast discovery), "
+                        "unicast (UDP to the --peers addresses, no multicast)")
     p.add_argument("--peers", help="--network unicast: every host's IPv4 address, ADDR[,ADDR...] "
                                    "(default: the deployment file's addresses, else 127.0.0.1)")
     p.add_argument("--period", type=float, default=0.0, help="control period [s] (default: the scenario's)")

@@ -27,6 +27,25 @@ void OnSignal(int) {
   g_stop = 1;
 }
 
+constexpr const char* kUsage = R"(usage: palm_dxl_probe [options]
+Sets up a finger of two DYNAMIXEL servos and cycles it, with no DDS (tests, loop-time measurements).
+  --port P          the serial port of the bus (required unless the config names it)
+  --config FILE     the finger's YAML config (deploy/dynamixel/*.yaml; default: built-in values)
+  --baud B          the bus's baud rate (default: the config's)
+  --ids A,B         the two servo ids (default: the config's, 1,2)
+  --model M         the servo model (default: the config's)
+  --watchdog-ms W   the servos' bus watchdog [ms] (default: the config's)
+  --margin-us U     the reply timeout's margin over the modelled wire time [us] (default: the config's)
+  --torque T1,T2    the joint torques to command [N m] (default 0,0)
+  --run             print READY once set up, cycle at --rate until SIGTERM (or --seconds), then shut
+                    the finger down (goal current 0, torque off) and print its counts
+  --rate HZ         --run: cycles per second, 0..10000 (default 1000)
+  --seconds S       --run: stop after S seconds (default: until SIGTERM)
+  --bench N         run N cycles back to back; print the modelled wire time and the loop time
+                    (median, p99) in microseconds
+  --help            this text
+)";
+
 std::vector<double> ParseList(const std::string& s) {
   std::vector<double> v;
   std::stringstream ss(s);
@@ -56,6 +75,10 @@ int main(int argc, char** argv) {
         if (i + 1 >= argc) throw std::invalid_argument(a + ": needs a value");
         return argv[++i];
       };
+      if (a == "--help" || a == "-h") {
+        std::cout << kUsage;
+        return 0;
+      }
       if (a == "--config")
         config_file = value();
       else if (a == "--port")

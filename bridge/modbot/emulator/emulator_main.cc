@@ -35,7 +35,9 @@ A ModBot board (palm's protocol 1.0, bridge/PROTOCOL.md) on a pseudo-terminal.
                        0.07, 0, 0.03)
   --q1-min --q1-max --q4-min --q4-max RAD, --torque-max NM
                        identify: joint ranges and torque limit (defaults: the scenarios')
-  --rotor-inertia KGM2 (2e-4), --damping NMS (5e-3), --torque-constant NM_PER_A (0.5)
+  --rotor-inertia KGM2, --damping NMS, --torque-constant NM_PER_A
+                       the motors: rotor inertia (default 2e-4), viscous damping (5e-3), torque
+                       per ampere (0.5)
   --spin-us US         busy-poll within US of a due frame instead of sleeping (default 0; a
                        punctual board for latency measurements, at a CPU cost)
 Fault injection (times in seconds from start):
@@ -45,7 +47,7 @@ Fault injection (times in seconds from start):
   --stall-after S --stall-for S      stop reading and answering for a while
   --unplug-after S --unplug-for S    close the pty; back after unplug-for (0: never)
   --fault-after S --fault-for S      raise --fault-flags (default 2: over-temperature)
-  --seed N
+  --seed N             the faults' random numbers (default 1: the same faults every run)
 )";
 
 double ToDouble(const std::string& flag, const std::string& v) {

@@ -325,7 +325,8 @@ def main(argv):
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
     p.add_argument("recording")
     p.add_argument("--out", default=None, help="output prefix (default: recording without .csv)")
-    p.add_argument("--figure", default="all", choices=["all", "forces", "tracking", "paths"])
+    p.add_argument("--figure", default="all", choices=["all", "forces", "tracking", "paths"],
+                   help="the figures to draw (default all)")
     p.add_argument("--time-step", type=float, default=None,
                    help="an MCAP recording's step [s] (default: its attached scenario's, else 0.005)")
     p.add_argument("--gravity", type=float, default=9.81,
