@@ -10,6 +10,7 @@
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
 #include <fastdds/dds/domain/DomainParticipantListener.hpp>
+#include <fastdds/dds/log/Log.hpp>
 #include <fastdds/dds/publisher/DataWriter.hpp>
 #include <fastdds/dds/publisher/DataWriterListener.hpp>
 #include <fastdds/dds/publisher/Publisher.hpp>
@@ -21,6 +22,7 @@
 #include <fastdds/dds/topic/TypeSupport.hpp>
 #include <map>
 #include <mutex>
+#include <regex>
 #include <set>
 #include <stdexcept>
 
@@ -534,9 +536,23 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   std::atomic<int> matched_{0};
 };
 
+// Fast DDS logs "DATA_WRITER Error: Could not set the next deadline in the history" when the
+// offered-deadline timer of a writer fires for an instance palm has unregistered (Dispose: a node
+// leaving gracefully, a finger leaving the coordinator's set): the timer's instance is gone, so
+// there is no next deadline to set. Nothing failed, and the line was a successful demo's only
+// error; every other Fast DDS message is still printed.
+void FilterUnregisteredDeadlineMessage() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    eprosima::fastdds::dds::Log::SetErrorStringFilter(
+        std::regex("^(?!Could not set the next deadline in the history)"));
+  });
+}
+
 class FastParticipant final : public ParticipantBase {
  public:
   explicit FastParticipant(const ParticipantOptions& options) : ParticipantBase(options) {
+    FilterUnregisteredDeadlineMessage();
     auto* factory = dds::DomainParticipantFactory::get_instance();
     LoadProfilesOnce(this->options().qos_file);
     const std::string profile = "palm.participant." + this->options().network;

@@ -230,19 +230,22 @@ std::string FormatSummary(const RunSummary& s) {
      << "  mean angular velocity " << s.mean_angular_velocity << " rad/s (reference "
      << s.mean_reference_angular_velocity << "), turns " << s.turns << ", centre deviation "
      << 1e3 * s.centre_deviation << " mm\n";
+  // Compute times measured in this process; the others (the nodes of a distributed run) are in
+  // each node's own report, named once.
+  std::string elsewhere;
   auto t = [&](const char* name, const Stats& st) {
-    os << "  " << name << " [us]: ";
     if (st.count == 0) {
-      os << "not measured in this process (see each node's report)\n";
-    } else {
-      os << "median " << 1e6 * st.median << ", p99 " << 1e6 * st.p99 << "\n";
+      elsewhere += std::string(elsewhere.empty() ? "" : ", ") + name;
+      return;
     }
+    os << "  " << name << " [us]: median " << 1e6 * st.median << ", p99 " << 1e6 * st.p99 << "\n";
   };
   t("world step", s.time_world);
   t("planner", s.time_planner);
   t("coordinator", s.time_coordinator);
   t("fingers", s.time_finger);
   t("loop", s.time_loop);
+  if (!elsewhere.empty()) os << "  compute times of " << elsewhere << ": in each node's own report\n";
   os << "  reference pauses " << s.reference_pauses << " (" << s.paused_time << " s paused)\n";
   os << "  rejected inputs " << s.rejected << "\n";
   return os.str();
