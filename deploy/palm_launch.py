@@ -452,7 +452,6 @@ def main(argv):
         status = 0
         if stop:
             print(f"palm_launch: {stop.name}: stopping every node", flush=True)
-            status = 0 if world is None else 1
         elif world is not None:
             if world.running():
                 print("palm_launch: the run did not finish within --timeout", file=sys.stderr)
@@ -465,6 +464,11 @@ def main(argv):
         # launcher itself. A second signal only sets the flag again.
         t0 = time.monotonic()
         stuck = nodes.stop(first=[world], first_grace=WORLD_GRACE_S, grace=NODE_GRACE_S)
+        if stop:
+            # Stopped by SIGINT or SIGTERM (Ctrl-C): a success when every node stopped within its
+            # grace and the world, told to stop, ended with its report (exit 0); the figures of what
+            # it recorded are then drawn as after a full run.
+            status = 0 if not stuck and (world is None or world.returncode == 0) else 1
         print(f"palm_launch: stopped every node in {time.monotonic() - t0:.1f} s"
               + (f"; still alive after SIGKILL: {', '.join(f'{c.name} (pid {c.pid})' for c in stuck)}"
                  if stuck else ""), flush=True)
