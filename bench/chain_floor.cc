@@ -757,9 +757,23 @@ std::vector<std::uint16_t> ParsePorts(const std::string& s) {
 
 void Usage() {
   std::fprintf(stderr,
-               "usage: palm_chain_floor --transport udp|fastdds|cyclone|mixed [--reliability "
-               "reliable|best-effort] [--fingers N] [--rate HZ] [--seconds S] [--warmup S] "
-               "[--start-timeout S] [--domain ID] [--fan-out per-finger|keyed] [--qos-deadline yes|no]\n");
+               "usage: palm_chain_floor [options]\n"
+               "The distributed cycle's chain of hops with no computation: the floor the node set's "
+               "cycle is compared with (bench/cycle_bench.py).\n"
+               "  --transport udp|fastdds|cyclone|mixed   plain UDP on 127.0.0.1, or bare DDS through "
+               "palm's transport seam (default udp)\n"
+               "  --reliability reliable|best-effort      the DDS profile (default reliable; udp: ignored)\n"
+               "  --fingers N          finger-like processes (default 3)\n"
+               "  --rate HZ            steps per second of the world-like process (default 200)\n"
+               "  --seconds S          measured time (default 3)\n"
+               "  --warmup S           time before measuring (default 0.3)\n"
+               "  --start-timeout S    bound of the processes' start (default 30)\n"
+               "  --domain ID          DDS domain id (default 150)\n"
+               "  --fan-out per-finger|keyed   one topic per finger, or one keyed topic (default per-finger)\n"
+               "  --qos-deadline yes|no        the nodes' DEADLINE QoS on every endpoint (default yes)\n"
+               "  --max-life S         a child process ends itself after S (default 120)\n"
+               "  --child K, --fd N, --ports P  internal: how the executable re-runs itself as a relay\n"
+               "  --help               this text\n");
 }
 
 int Main(int argc, char** argv) {

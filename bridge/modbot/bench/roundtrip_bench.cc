@@ -184,6 +184,21 @@ int main(int argc, char** argv) {
   int count = 3000;
   std::vector<int> bauds = {1000000, 3000000};
   std::vector<int> spins = {0, 200};  // the emulator sleeping to its deadlines / punctual
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
+      std::printf(
+          "usage: palm_modbot_roundtrip_bench [options]\n"
+          "The round trip of a torque command and its joint-state answer through the ModBot bridge "
+          "and palm_modbot_emulator over a pty at 1 kHz, per baud rate, beside this machine's pty "
+          "floor. Prints, does not assert.\n"
+          "  --count N          round trips per configuration (default 3000)\n"
+          "  --bauds B1,B2      the modelled baud rates (default 1000000,3000000)\n"
+          "  --spin-us S1,S2    the emulator's busy-poll window before a due frame [us] (default "
+          "0,200: sleeping, punctual)\n"
+          "  --help             this text\n");
+      return 0;
+    }
+  }
   for (int i = 1; i + 1 < argc; i += 2) {
     if (std::strcmp(argv[i], "--count") == 0) {
       count = std::atoi(argv[i + 1]);
@@ -196,7 +211,7 @@ int main(int argc, char** argv) {
       std::stringstream ss(argv[i + 1]);
       for (std::string b; std::getline(ss, b, ',');) spins.push_back(std::stoi(b));
     } else {
-      std::fprintf(stderr, "usage: %s [--count N] [--bauds B1,B2] [--spin-us S1,S2]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--count N] [--bauds B1,B2] [--spin-us S1,S2] [--help]\n", argv[0]);
       return 2;
     }
   }
