@@ -127,6 +127,9 @@ def parse_args(argv):
                    help="hot standby: planner replicas (default 1: a single planner, no --replica)")
     p.add_argument("--coordinator-replicas", type=int, default=1,
                    help="hot standby: coordinator replicas (default 1)")
+    p.add_argument("--statistics", action="store_true",
+                   help="every node's Fast DDS statistics writers on (for Fast DDS Monitor; "
+                        "docs/running.md); Cyclone nodes have none")
     p.add_argument("--timeout", type=float, default=600.0, help="bound of the whole run [s]")
     p.add_argument("--security", metavar="DIR",
                    help="DDS-Security: every node authenticates with its identity in DIR (made by "
@@ -301,6 +304,8 @@ def main(argv):
             c += ["--best-effort", "yes"]
         if a.security:
             c += ["--security", a.security]
+        if a.statistics:
+            c += ["--statistics"]
         return c
 
     exe = {

@@ -28,4 +28,9 @@ if(BUILD_TESTING)
     PALM_TEST_DEPLOY_DIR="${PROJECT_SOURCE_DIR}/deploy")
   target_link_libraries(palm_transport_tests PRIVATE palm_transport GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_transport_tests PROPERTIES LABELS unit)
+  # Fast DDS statistics writers announced on 127.0.0.1 (a domain of the test's own).
+  add_executable(palm_transport_statistics_tests tests/statistics_test.cc)
+  target_link_libraries(palm_transport_statistics_tests PRIVATE palm_transport fastrtps
+                        GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_transport_statistics_tests PROPERTIES LABELS integration TIMEOUT 60)
 endif()

@@ -90,6 +90,10 @@ void Flags::AddNodeOptions(NodeOptions* o) {
         ParseCpus(v, "", 1);  // the syntax now; "auto" is resolved with the node's name
         o->cpus = v;
       });
+  AddSwitch("--statistics",
+            "Fast DDS: the node's statistics writers on (the _fastdds_statistics_* topics Fast DDS "
+            "Monitor shows: latencies, throughput, RTPS traffic; default off); a Cyclone node has none",
+            [o] { o->statistics = true; });
   Add("--security", "DIR",
       "DDS-Security on: authenticate with this node's identity in DIR (made by "
       "deploy/security/make_pki.sh; DIR/<role>/cert.pem, key.pem, permissions.p7s) and talk only "
@@ -293,6 +297,7 @@ std::unique_ptr<transport::Participant> MakeParticipant(
   p.share_dir = o.share_dir;
   p.bus = std::move(bus);
   p.security = {o.security_dir, SecurityIdentity(o.name)};
+  p.statistics = o.statistics;
   return transport::Participant::Create(p);
 }
 

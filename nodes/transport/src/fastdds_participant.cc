@@ -573,6 +573,11 @@ class FastParticipant final : public ParticipantBase {
         peers.push_back(locator);
       }
     }
+    if (this->options().statistics) {
+      // Fast DDS (Debian's 2.9 is built with FASTDDS_STATISTICS) creates these DataWriters when the
+      // participant is enabled, as the environment variable FASTDDS_STATISTICS would.
+      qos.properties().properties().emplace_back("fastdds.statistics", kFastDdsStatisticsTopics);
+    }
     const SecurityOptions& security = this->options().security;
     if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();

@@ -44,6 +44,7 @@ struct NodeOptions {
   std::string cpus;          // --cpus: CPU list or "auto" (realtime.h ParseCpus); "": unbound
   int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
   std::string security_dir;  // DDS-Security: a directory of deploy/security/make_pki.sh; "": off
+  bool statistics = false;   // Fast DDS: the statistics writers on (Fast DDS Monitor)
 };
 
 /// The node's DDS-Security identity in its --security directory: its name without "palm_" and

@@ -52,7 +52,18 @@ struct ParticipantOptions {
   /// DDS-Security (Fast DDS and Cyclone): the identity's files are checked (CheckSecurityFiles)
   /// before the participant is made; a refusal throws SecurityError. Disabled: unauthenticated.
   SecurityOptions security;
+  /// Fast DDS: its statistics writers on (the _fastdds_statistics_* topics Fast DDS Monitor reads:
+  /// latencies, throughput, RTPS traffic, discovery, physical data; kFastDdsStatisticsTopics).
+  /// Cyclone and in-memory participants have none.
+  bool statistics = false;
 };
+
+/// The Fast DDS statistics topics a participant with ParticipantOptions::statistics writes.
+inline constexpr char kFastDdsStatisticsTopics[] =
+    "HISTORY_LATENCY_TOPIC;NETWORK_LATENCY_TOPIC;PUBLICATION_THROUGHPUT_TOPIC;"
+    "SUBSCRIPTION_THROUGHPUT_TOPIC;RTPS_SENT_TOPIC;RTPS_LOST_TOPIC;HEARTBEAT_COUNT_TOPIC;"
+    "ACKNACK_COUNT_TOPIC;NACKFRAG_COUNT_TOPIC;GAP_COUNT_TOPIC;DATA_COUNT_TOPIC;RESENT_DATAS_TOPIC;"
+    "SAMPLE_DATAS_TOPIC;PDP_PACKETS_TOPIC;EDP_PACKETS_TOPIC;DISCOVERY_TOPIC;PHYSICAL_DATA_TOPIC";
 
 /// Where palm's shared files are (dds/ with the QoS and vendor XML, scenarios/, security/,
 /// deployments/: the source's deploy/ folder, installed as <prefix>/share/palm).
