@@ -4,8 +4,8 @@
 A lockstep run (hold_4f, 1 s, --dds mixed: nodes on both vendors) recorded by `palm_launch.py
 --record run.mcap --record run.csv`. Read with nodes/tools/palm_mcap.py (the index and the CDR, no
 dependency beyond python3-zstandard):
-- metadata "palm": palm's version (CMakeLists.txt's) and commit (git rev-parse --short=12 HEAD,
-  "-dirty" allowed; "unknown" outside a git checkout), the recorder's host and vendor, the
+- metadata "palm": palm's version (CMakeLists.txt's) and commit (12 hex digits of HEAD or an
+  ancestor, the build's, "-dirty" allowed; "unknown" outside a git checkout), the recorder's host and vendor, the
   scenario's name; the scenario's text attached whole (application/yaml);
 - "palm.node.<process>" for the world, planner, coordinator and fingers 0..3: the program, its
   flags (naming its vendor: --dds), this host, and the vendor --dds mixed gives it (world and even
@@ -41,11 +41,16 @@ checks = Checks("origin_test")
 expect = checks.expect
 
 
-def git_commit():
+def in_history(commit):
+    """Whether `commit` (12 hex digits, "-dirty" allowed) is HEAD or an ancestor of it (the build may
+    be older than the newest commit); None outside a git checkout."""
     if not os.path.exists(os.path.join(SRC, ".git")) or shutil.which("git") is None:
         return None
-    r = subprocess.run(["git", "-C", SRC, "rev-parse", "--short=12", "HEAD"], capture_output=True, text=True)
-    return r.stdout.strip() if r.returncode == 0 else None
+    c = (commit or "").removesuffix("-dirty")
+    if not re.fullmatch(r"[0-9a-f]{12}", c):
+        return False
+    return subprocess.run(["git", "-C", SRC, "merge-base", "--is-ancestor", c, "HEAD"],
+                          capture_output=True).returncode == 0
 
 
 def main():
@@ -71,10 +76,10 @@ def main():
         expect(rec.complete and rec.statistics["metadata"] == len(rec.metadata) and
                rec.statistics["attachments"] == 1, f"complete {rec.complete}, statistics {rec.statistics}")
         palm = rec.metadata.get("palm", {})
-        commit = git_commit()
         expect(palm.get("palm_version") == version, f"palm_version {palm.get('palm_version')}, want {version}")
-        expect(palm.get("palm_commit") in ((commit, commit + "-dirty") if commit else ("unknown",)),
-               f"palm_commit {palm.get('palm_commit')}, HEAD {commit}")
+        known = in_history(palm.get("palm_commit"))
+        expect(known or (known is None and palm.get("palm_commit") == "unknown"),
+               f"palm_commit {palm.get('palm_commit')}: not HEAD or an ancestor of it")
         host = socket.gethostname()
         expect(palm.get("recorder_host") == host and palm.get("recorder_vendor") == "fastdds" and
                palm.get("scenario") == "hold_4f" and palm.get("scenario_file") == "hold.yaml",
