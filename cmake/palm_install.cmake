@@ -21,7 +21,7 @@ install(PROGRAMS deploy/palm_peers.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME
         COMPONENT runtime)
 install(PROGRAMS nodes/tools/plot/palm_plot.py DESTINATION ${CMAKE_INSTALL_BINDIR} RENAME palm_plot
         COMPONENT runtime)
-install(FILES deploy/palm_proc.py deploy/palm_peers.py nodes/tools/palm_mcap.py DESTINATION ${CMAKE_INSTALL_DATADIR}/palm/python COMPONENT runtime)
+install(FILES deploy/palm_proc.py deploy/palm_peers.py nodes/tools/plot/palm_mcap.py DESTINATION ${CMAKE_INSTALL_DATADIR}/palm/python COMPONENT runtime)
 install(DIRECTORY deploy/dds deploy/scenarios deploy/deployments deploy/dynamixel
         DESTINATION ${CMAKE_INSTALL_DATADIR}/palm COMPONENT runtime)
 install(DIRECTORY deploy/security DESTINATION ${CMAKE_INSTALL_DATADIR}/palm USE_SOURCE_PERMISSIONS

@@ -18,5 +18,5 @@ set_tests_properties(install.StartupReportNamesWhatIsMissing PROPERTIES
 # --help of every installed executable (cmake --install --component runtime into a fresh prefix):
 # exit 0 within a bound, a usage line naming the program, every flag listed with a description.
 add_test(NAME install.EveryExecutableAnswersHelp
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/help_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/help_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.EveryExecutableAnswersHelp PROPERTIES LABELS "install;integration" TIMEOUT 300)

@@ -38,6 +38,6 @@ set_tests_properties(launcher.MonitorJsonLatencyAndGone PROPERTIES
 # The demo's scenario through the launcher: a run that went well prints no error line and draws its
 # figures; a Ctrl-C (SIGINT to the launcher's group) exits 0 after a clean stop and still draws them.
 add_test(NAME launcher.CleanRunAndCtrlC
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/clean_run_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/clean_run_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(launcher.CleanRunAndCtrlC PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300)

@@ -46,7 +46,7 @@ def error_lines(text):
 def launch(tmp, name, domain):
     prefix = os.path.join(tmp, name)
     return prefix, subprocess.Popen(
-        ["/usr/bin/python3", LAUNCH, "--scenario", os.path.join(SRC, "deploy/scenarios/demo_rotation.yaml"),
+        [sys.executable, LAUNCH, "--scenario", os.path.join(SRC, "deploy/scenarios/demo_rotation.yaml"),
          "--build", BUILD, "--clock", "realtime", "--domain", str(domain), "--logs", prefix + "_logs",
          "--record", prefix + ".csv", "--plot", prefix, "--timeout", "90"],
         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True)

@@ -33,14 +33,14 @@ set_tests_properties(mcap.PlotFromMcapEqualsCsv PROPERTIES
 # diagnostics come first (a departed finger's forgotten), the "time" capability follows the world's
 # clock in a live run and the recording's in a replay (palm_launch.py --replay --foxglove).
 add_test(NAME mcap.FoxgloveLateClientGetsLatchedAndTime
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_late_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/foxglove_late_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.FoxgloveLateClientGetsLatchedAndTime PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # A recording's origin (MCAP metadata: version, commit, scenario attached, each node's flags, host
-# and vendor, the fingers seen), read by nodes/tools/palm_mcap.py with every message decoded, by
+# and vendor, the fingers seen), read by nodes/tools/plot/palm_mcap.py with every message decoded, by
 # palm_replay --info and palm_plot.py; a copy cut short keeps its metadata.
 add_test(NAME mcap.RecordingStatesItsOrigin
-  COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/origin_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/origin_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.RecordingStatesItsOrigin PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)

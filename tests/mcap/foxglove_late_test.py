@@ -42,7 +42,7 @@ expect = checks.expect
 def run_with_client(args, logs, after_s, layout=None):
     """Starts the launcher with `args`, runs the late client against its palm_foxglove, waits for
     both; returns the client's JSON (None when it printed none)."""
-    runner = subprocess.Popen(["/usr/bin/python3", LAUNCH, "--build", BUILD, "--logs", logs, "--foxglove", "0",
+    runner = subprocess.Popen([sys.executable, LAUNCH, "--build", BUILD, "--logs", logs, "--foxglove", "0",
                                "--timeout", "90"] + args,
                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     client = None

@@ -2,7 +2,7 @@
 """A recording states its origin, and palm_mcap.py reads it and every message.
 
 A lockstep run (hold_4f, 1 s, --dds mixed: nodes on both vendors) recorded by `palm_launch.py
---record run.mcap --record run.csv`. Read with nodes/tools/palm_mcap.py (the index and the CDR, no
+--record run.mcap --record run.csv`. Read with nodes/tools/plot/palm_mcap.py (the index and the CDR, no
 dependency beyond python3-zstandard):
 - metadata "palm": palm's version (CMakeLists.txt's) and commit (12 hex digits of HEAD or an
   ancestor, the build's, "-dirty" allowed; "unknown" outside a git checkout), the recorder's host and vendor, the
@@ -34,8 +34,10 @@ import tempfile
 BUILD, SRC = sys.argv[1], sys.argv[2]
 DOMAIN = 200 + os.getpid() % 30
 sys.path.insert(0, os.path.join(SRC, "tests/mcap"))
-sys.path.insert(0, os.path.join(SRC, "nodes/tools"))
+sys.path.insert(0, os.path.join(SRC, "nodes/tools/plot"))
+sys.path.insert(0, os.path.join(SRC, "deploy"))
 from live_view import Checks, short_scenario  # noqa: E402
+import palm_proc  # noqa: E402
 
 checks = Checks("origin_test")
 expect = checks.expect
@@ -64,7 +66,7 @@ def main():
     try:
         scenario = short_scenario(SRC, tmp, 1)
         mcap, csv_path, logs = (os.path.join(tmp, n) for n in ("run.mcap", "run.csv", "logs"))
-        r = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
+        r = subprocess.run([sys.executable, os.path.join(SRC, "deploy/palm_launch.py"), "--scenario", scenario,
                             "--build", BUILD, "--clock", "lockstep", "--dds", "mixed", "--domain", str(DOMAIN),
                             "--logs", logs, "--record", mcap, "--record", csv_path, "--timeout", "120"],
                            capture_output=True, text=True, timeout=180)
@@ -121,7 +123,7 @@ def main():
         differ = [s for s in shared if (s["x"], s["y"], s["theta"]) != rows[s["step"]]]
         expect(len(shared) >= 150 and not differ, f"{len(shared)} object states beside the CSV, {len(differ)} differ")
 
-        info = subprocess.run([os.path.join(BUILD, "nodes/record/palm_replay"), "--in", mcap, "--info"],
+        info = subprocess.run([palm_proc.executable("palm_replay", BUILD), "--in", mcap, "--info"],
                               capture_output=True, text=True, timeout=30)
         got = json.loads(info.stdout)["palm_replay"] if info.returncode == 0 else {}
         expect(got.get("metadata") == rec.metadata and got.get("complete") is True and
@@ -129,7 +131,7 @@ def main():
                                             "bytes": len(want_text)}],
                f"palm_replay --info: {info.returncode} {info.stderr[-500:]} {str(got)[:500]}")
 
-        plot = subprocess.run(["/usr/bin/python3", os.path.join(SRC, "nodes/tools/palm_plot.py"), mcap, "--figure",
+        plot = subprocess.run([sys.executable, os.path.join(SRC, "nodes/tools/plot/palm_plot.py"), mcap, "--figure",
                                "tracking", "--out", os.path.join(tmp, "fig")], capture_output=True, text=True, timeout=120)
         expect(plot.returncode == 0 and os.path.getsize(os.path.join(tmp, "fig_tracking.png")) > 10000 and
                f"commit {palm.get('palm_commit')}" in plot.stdout and "scenario hold_4f" in plot.stdout,

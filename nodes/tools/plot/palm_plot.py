@@ -22,7 +22,7 @@ contact mode of their actuator force b_i (palm/finger/state's force, from the to
 applied) less their weight m_i g (m_i from palm/finger/descriptor, g from --gravity, default
 9.81 m/s^2; 0 for a scenario without gravity on the fingers), and the sum of the world's contact
 forces on the object (palm/finger/joint_state's contact_force). The support phase is not on any
-topic (0). The MCAP is read with palm_mcap (nodes/tools/palm_mcap.py: through the file's index; a file cut
+topic (0). The MCAP is read with palm_mcap (nodes/tools/plot/palm_mcap.py: through the file's index; a file cut
 short record by record, up to its last complete chunk).
 
 Every finger is drawn as its own path, broken wherever it has no sample of the next step (a finger
