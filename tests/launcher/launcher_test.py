@@ -150,7 +150,8 @@ class LauncherTest(LauncherCase):
                 if pid not in ended and state(pid) in (None, "Z"):
                     ended[pid] = sweep
             time.sleep(0.002)
-        self.assertEqual(self.launcher.wait(STOP_BOUND_S), 1, "the launcher's status after a SIGINT")
+        # Every node stopped within its grace and the world reported: a clean stop, exit 0.
+        self.assertEqual(self.launcher.wait(STOP_BOUND_S), 0, "the launcher's status after a clean SIGINT stop")
         took = time.monotonic() - t0
         self.assertEqual(sorted(ended), sorted(self.nodes), f"nodes still running {STOP_BOUND_S} s after SIGINT")
         for pid, name in self.nodes.items():
