@@ -494,12 +494,12 @@ class DdsWorld final : public WorldLink {
     }
     msg::ObjectState o;
     o.step = step;
-    object_->Write(o);
+    (void)object_->Write(o);
     msg::JointState js;
     js.step = step;
     for (int i = 0; i < fingers_; ++i) {
       js.finger_id = static_cast<std::uint32_t>(i);
-      joints_[joints_.size() == 1 ? 0 : static_cast<std::size_t>(i)]->Write(js);
+      (void)joints_[joints_.size() == 1 ? 0 : static_cast<std::size_t>(i)]->Write(js);
     }
   }
   bool Wait(std::uint64_t step, Clock::time_point until) override {

@@ -20,6 +20,7 @@ import json
 import os
 import random
 import re
+import subprocess
 import sys
 import tempfile
 import time
@@ -34,9 +35,37 @@ import palm_proc  # noqa: E402 (deploy/, where the launcher has it)
 STOP = palm_proc.StopFlag()
 BEGIN, END = "<!-- cycle:begin -->", "<!-- cycle:end -->"
 ROLES = ("world", "planner", "coordinator", "finger")
-# The totals line every node logs as it ends (nodes/runtime/src/runtime.cc).
-TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a cycle\)")
-ALLOCATIONS = re.compile(r"allocations: \d+ in the first \d+ cycles, \d+ in the \d+ after \(([0-9.]+) a cycle")
+# A build from before the nodes' --report (its nodes log their totals instead): only for
+# before/after comparisons with such a build (bench/cycle_compare.py).
+OLD_TOTALS = re.compile(r"totals: (\d+) cycles, (\d+) samples received \(([0-9.]+) a cycle\)")
+OLD_ALLOCATIONS = re.compile(r"allocations: \d+ in the first \d+ cycles, \d+ in the \d+ after \(([0-9.]+) a cycle")
+_REPORTS = {}
+
+
+def writes_reports(exe):
+    """Whether the node executable takes --report FILE (its end-of-run report as JSON)."""
+    if exe not in _REPORTS:
+        try:
+            text = subprocess.run([exe, "--help"], capture_output=True, text=True, timeout=10)
+            _REPORTS[exe] = "--report" in text.stdout + text.stderr
+        except (OSError, subprocess.TimeoutExpired):
+            _REPORTS[exe] = False
+    return _REPORTS[exe]
+
+
+def end_report(path, log_path):
+    """(samples received, steady allocations per cycle or None) of one node: from its --report
+    JSON, or from the totals line of a node that writes none (an older build); None when neither."""
+    if path:
+        try:
+            with open(path) as f:
+                r = json.load(f)
+        except (OSError, ValueError):
+            return None
+        return r["received"], (r.get("allocations") or {}).get("steady_per_cycle")
+    text = palm_proc.read_text(log_path)
+    m, a = OLD_TOTALS.search(text), OLD_ALLOCATIONS.search(text)
+    return (int(m.group(2)), float(a.group(1)) if a else None) if m else None
 
 
 def thread_files(pid, name):
@@ -101,20 +130,28 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
     common = ["--config", config, "--domain", str(domain), "--clock", "realtime",
               "--best-effort", "yes" if best_effort else "no"] + list(extra)
     log = lambda name: os.path.join(tmp, name + ".log")
+    reports = {}
+
+    def report(name, path):  # --report FILE for a build whose nodes write one
+        reports[name] = os.path.join(tmp, name + ".report.json") if writes_reports(path) else None
+        if reports[name] and os.path.exists(reports[name]):
+            os.remove(reports[name])
+        return [path] + (["--report", reports[name]] if reports[name] else [])
     nodes = palm_proc.Group()
     w = None
     try:
-        nodes.start("planner", [exe("palm_planner"), "--dds", vendor(1)] + common, log("planner"))
-        nodes.start("coordinator", [exe("palm_coordinator"), "--dds", vendor(0)] + common,
-                    log("coordinator"))
+        nodes.start("planner", report("planner", exe("palm_planner")) + ["--dds", vendor(1)] + common,
+                    log("planner"))
+        nodes.start("coordinator", report("coordinator", exe("palm_coordinator"))
+                    + ["--dds", vendor(0)] + common, log("coordinator"))
         for i in range(count):
-            nodes.start(f"finger{i}", [exe("palm_finger"), "--id", str(i), "--dds", vendor(i)] + common,
-                        log(f"finger{i}"))
+            nodes.start(f"finger{i}", report(f"finger{i}", exe("palm_finger"))
+                        + ["--id", str(i), "--dds", vendor(i)] + common, log(f"finger{i}"))
         steps = int(round(seconds / period))
         # Bounded in wall time too: a node set slower than its rate (16 fingers on 2 cores) is
         # stopped by SIGTERM 1.5 x `seconds` after the world's first step (its "starting:" log
         # line); the world then prints the timing of the steps it ran.
-        w = nodes.start("world", [exe("palm_world"), "--dds", vendor(0), "--steps", str(steps),
+        w = nodes.start("world", report("world", exe("palm_world")) + ["--dds", vendor(0), "--steps", str(steps),
                                   "--wait-fingers", str(count), "--start-timeout", "30"] + common,
                         log("world"), out=os.path.join(tmp, "world.out"))
         # the world's own start timeout is 30 s
@@ -153,12 +190,10 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
                                                  for n in sched_before})
     received, allocations = {}, {}
     for c in nodes.children:
-        text = palm_proc.read_text(c.log_path)
-        m = TOTALS.search(text)
+        r = end_report(reports.get(c.name), c.log_path)
         # per step the world ran (a finger's own loop runs once per sample it answers)
-        received[c.name] = int(m.group(2)) / t["steps"] if m and t["steps"] > 0 else None
-        a = ALLOCATIONS.search(text)  # per cycle of the node's own, after its first 100
-        allocations[c.name] = float(a.group(1)) if a else None
+        received[c.name] = r[0] / t["steps"] if r and t["steps"] > 0 else None
+        allocations[c.name] = r[1] if r else None  # per cycle of the node's own, after its first 100
     t["received_per_cycle"] = per_role(received)
     t["allocations_per_cycle"] = per_role(allocations)
     return t
@@ -319,15 +354,15 @@ def main(argv):
                   f"{sum(1 for r in with_udp if r[0] == 1000 and r[1] == 8)} rows."]
     lines += ["", ("### " if not a.section else "#### ") + "What a cycle costs: deliveries and wake-ups", "",
               "Per cycle, by role (fingers: the mean over the finger processes). `deliveries`: samples "
-              "delivered to a process's readers per cycle (nodes: the `totals:` line each node logs as "
-              "it ends, samples received over the steps the world ran; floors: each child's count over the steps it "
+              "delivered to a process's readers per cycle (nodes: `received` of the JSON report each node "
+              "writes as it ends, `--report FILE`, over the steps the world ran; floors: each child's count over the steps it "
               "answered). `wake-ups`: context switches of every thread of the process (the "
               "middleware's too, from /proc/PID/task/*/status) per step actually run (nodes: from 20% "
               "to 80% of the run; floors: over the measured steps). World, planner, coordinator, "
               "finger, in that order (the floors' world-like process reads no delivery count; palm_world "
               "also reads every finger's state and command, for its membership book and recording). "
               "`allocations`: heap allocations per cycle of each node after its first 100 cycles, on "
-              "the thread that ran the cycle (the `allocations:` line each node logs; the "
+              "the thread that ran the cycle (`allocations.steady_per_cycle` of each node's report; the "
               "middleware's own allocations inside a write from the cycle count too). `CPU`: CPU "
               "time of every thread of every node per cycle (/proc/PID/task/*/schedstat, same window "
               "as the wake-ups; the floors: every process of the chain over its measured steps), and what share of the machine's "

@@ -106,7 +106,7 @@ int DdsEcho(const std::string& backend, int domain, const std::string& profile) 
   auto pong = participant->CreateWriter<msg::FingerState>("palm_floor_pong", profile);
   tp::Writer<msg::FingerState>* writer = pong.get();
   tp::ReaderCallbacks<msg::FingerState> cb;
-  cb.on_data = [writer](const msg::FingerState& m, const tp::SampleInfo&) { writer->Write(m); };
+  cb.on_data = [writer](const msg::FingerState& m, const tp::SampleInfo&) { (void)writer->Write(m); };
   auto ping = participant->CreateReader<msg::FingerState>("palm_floor_ping", profile, cb);
   while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ping.reset();
@@ -215,7 +215,7 @@ void BM_FloorDds(benchmark::State& state, std::string backend, std::string profi
   std::uint64_t step = 0;
   auto round_trip = [&]() -> bool {
     m.step = ++step;
-    ping->Write(m);
+    (void)ping->Write(m);
     std::unique_lock<std::mutex> lock(mu);
     return cv.wait_for(lock, kReplyTimeout, [&] { return received == step; });
   };

@@ -12,9 +12,11 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include "integration/node_set.h"
+#include "palm/hand/descriptor.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/nodes/coordinator_node.h"
 #include "palm/nodes/finger_node.h"
@@ -23,6 +25,7 @@
 #include "palm/runtime/standby.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
+#include "support/json.h"
 #include "support/process.h"
 
 namespace palm {
@@ -90,7 +93,7 @@ void RunNodeSetAndCompare(bool hostile) {
     }
     auto writer =
         injector->CreateWriter<decltype(sample)>(topic, topics::kCycleReliableExclusive, {}, eo);
-    writer->Write(sample);
+    EXPECT_TRUE(writer->Write(sample));
   };
   std::mutex reports_mutex;
   std::map<std::string, std::uint64_t> rejected;
@@ -107,7 +110,7 @@ void RunNodeSetAndCompare(bool hostile) {
         if (!hostile || o.step < 20 || o.step > 40 || o.step % 4 != 0) return;
         inject(msg::FingerCommand{.finger_id = 0, .step = o.step, .force = {1e300, 0.0}},
                topics::kFingerCommand);
-        actuation->Write({.finger_id = 1, .step = o.step, .torque = {0.1, -1e300}});
+        EXPECT_TRUE(actuation->Write({.finger_id = 1, .step = o.step, .torque = {0.1, -1e300}}));
         inject(msg::WrenchCommand{.step = o.step, .mz = 1e300}, topics::kWrench);
         ++injected;
       }});
@@ -138,6 +141,11 @@ void RunNodeSetAndCompare(bool hostile) {
   ASSERT_EQ(world_rc, 0);
   EXPECT_EQ(failures.load(), 0);
 
+  if (!hostile) {
+    std::lock_guard lock(reports_mutex);
+    for (const auto& [name, count] : rejected) EXPECT_EQ(count, 0u) << name;
+    EXPECT_EQ(rejected.size(), 6u) << "every node's last report";
+  }
   const auto expected = ::palm::testing::ReadObjectTrajectory(dir + "/inprocess.csv");
   const auto actual = ::palm::testing::ReadObjectTrajectory(dir + "/world.csv");
   ASSERT_EQ(actual.size(), expected.size());
@@ -150,10 +158,16 @@ void RunNodeSetAndCompare(bool hostile) {
   std::printf("[ measure  ] %zu steps, %zu differing\n", actual.size(), differing);
   if (hostile) {
     std::lock_guard lock(reports_mutex);
-    EXPECT_GT(injected.load(), 0);
-    EXPECT_GE(rejected["palm_finger_0"], 1u) << "the 1e300 N command";
-    EXPECT_GE(rejected["palm_world"], 1u) << "the 1e300 N m actuation and wrench";
-    EXPECT_GE(rejected["palm_coordinator"], 1u) << "the 1e300 N m wrench";
+    const auto n = static_cast<std::uint64_t>(injected.load());
+    EXPECT_EQ(n, 6u) << "steps 20, 24, .., 40";
+    // Each injection is refused once by each node that reads its stream (the nodes' last
+    // reports, published as they end): the finger its 1e300 N command; the world the command,
+    // the actuation and the wrench (it records all three); the coordinator the wrench; nothing else.
+    EXPECT_EQ(rejected["palm_finger_0"], n) << "the 1e300 N command";
+    EXPECT_EQ(rejected["palm_finger_1"], 0u);
+    EXPECT_EQ(rejected["palm_world"], 3 * n) << "the command, the actuation and the wrench";
+    EXPECT_EQ(rejected["palm_coordinator"], n) << "the 1e300 N m wrench";
+    EXPECT_EQ(rejected["palm_planner"], 0u);
     std::printf("[ measure  ] %d injections; refused: finger 0 %llu, world %llu, coordinator %llu\n",
                 injected.load(), static_cast<unsigned long long>(rejected["palm_finger_0"]),
                 static_cast<unsigned long long>(rejected["palm_world"]),
@@ -167,6 +181,84 @@ TEST(InProcessNodeSet, LockstepOnTheInMemoryTransportEqualsTheInProcessRunBitFor
 
 TEST(InProcessNodeSet, AbsurdButFiniteSamplesAreRefusedCountedAndChangeNothing) {
   RunNodeSetAndCompare(/*hostile=*/true);
+}
+
+// A participant on the bus for the tests below: readers of the diagnostics (every node's last
+// report kept) and writers as a test needs them.
+struct Peer {
+  explicit Peer(std::shared_ptr<transport::InMemoryBus> bus) {
+    transport::ParticipantOptions po;
+    po.backend = transport::Backend::kInMemory;
+    po.bus = std::move(bus);
+    po.name = "peer";
+    participant = transport::Participant::Create(po);
+    reports = participant->CreateReader<msg::NodeDiagnostics>(
+        topics::kDiagnostics, topics::kDiagnosticsProfile,
+        {.on_data = [this](const msg::NodeDiagnostics& d, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex);
+          last[d.node] = d;
+        }});
+  }
+  std::optional<msg::NodeDiagnostics> Last(const std::string& node) {
+    std::lock_guard lock(mutex);
+    auto it = last.find(node);
+    if (it == last.end()) return std::nullopt;
+    return it->second;
+  }
+  std::unique_ptr<transport::Participant> participant;
+  std::mutex mutex;
+  std::map<std::string, msg::NodeDiagnostics> last;
+  std::unique_ptr<transport::Reader<msg::NodeDiagnostics>> reports;
+};
+
+// Defect: a refusal of the coordinator's stage was counted twice, by the stage (stage_rejected)
+// and by the node (rejected), and rejected_samples sums both. Seventeen valid descriptors: the
+// stage takes sixteen fingers and refuses the seventeenth. Failed before the fix: 2 refusals.
+TEST(InProcessNodeSet, ARefusalOfTheCoordinatorsStageIsCountedOnce) {
+  const std::string config = kScenarios + "hold_4f.yaml";
+  const hand::Scenario scenario = hand::LoadScenario(config);
+  auto bus = transport::MakeInMemoryBus();
+  std::atomic<bool> stop{false};
+  node::NodeOptions o = InMemory("palm_coordinator", config);
+  o.clock = node::Clock::kRealtime;  // a cycle waits half a period for missing states
+  auto coordinator = std::make_unique<nodes::CoordinatorNode>(o, scenario, [&] { return stop.load(); }, bus);
+  std::thread thread([&] { coordinator->Run(); });
+  Peer peer(bus);
+  std::vector<std::unique_ptr<transport::Writer<msg::FingerDescriptor>>> descriptors;
+  for (std::uint32_t id = 0; id < 17; ++id) {
+    hand::FingerSpec spec = scenario.fingers[id % scenario.fingers.size()];
+    spec.id = id;
+    msg::FingerDescriptor d = hand::MakeDescriptor(spec);
+    d.incarnation = 100 + id;
+    descriptors.push_back(peer.participant->CreateWriter<msg::FingerDescriptor>(
+        topics::kFingerDescriptor, topics::kDescriptorProfile, {},
+        {.partition = topics::FingerPartition(id)}));
+    ASSERT_TRUE(descriptors.back()->Write(d));
+  }
+  // A wrench and an object state of step 1: the coordinator runs a cycle over its fingers.
+  auto wrench = peer.participant->CreateWriter<msg::WrenchCommand>(
+      topics::kWrench, topics::kCycleReliableExclusive, {}, {.ownership_strength = 1});
+  auto object = peer.participant->CreateWriter<msg::ObjectState>(topics::kObjectState,
+                                                                 topics::kCycleReliable);
+  msg::ObjectState state;
+  state.step = 1;
+  state.y = 0.1;
+  ASSERT_TRUE(object->Write(state));
+  ASSERT_TRUE(wrench->Write({.step = 1}));
+  EXPECT_TRUE(::palm::testing::WaitUntil(
+      [&] {
+        const auto d = peer.Last("palm_coordinator");
+        return d && d->cycles >= 1;
+      },
+      std::chrono::seconds(20)))
+      << "the coordinator's cycle";
+  stop = true;
+  thread.join();
+  coordinator.reset();
+  const auto d = peer.Last("palm_coordinator");  // its last report, as it stopped
+  ASSERT_TRUE(d);
+  EXPECT_EQ(d->rejected_samples, 1u) << "the seventeenth finger";
+  EXPECT_EQ(d->write_failures, 0u);
 }
 
 // ---- hot standby in one process ---------------------------------------------------------------

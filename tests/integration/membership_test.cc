@@ -210,29 +210,29 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   phantom.host = "phantom";
   const std::uint64_t step_before = observer.Object().step;
   const auto start = Clock::now();
-  descriptors->Write(phantom);
+  EXPECT_TRUE(descriptors->Write(phantom));
   // A second at a finger's own rate, 3 s at most when the nodes (SCHED_FIFO) starve this process.
   int n = 0;
   for (int i = 0; i < 200 && Clock::now() - start < 3s; ++i, ++n) {
     const std::uint64_t k = observer.Object().step;
-    states->Write({.finger_id = 1, .step = k, .mode = msg::FingerMode::kContact,
-                   .incarnation = 1});
-    actuations->Write({.finger_id = 1, .step = k, .torque = {0.05, -0.05}, .incarnation = 1});
+    EXPECT_TRUE(states->Write({.finger_id = 1, .step = k, .mode = msg::FingerMode::kContact,
+                   .incarnation = 1}));
+    EXPECT_TRUE(actuations->Write({.finger_id = 1, .step = k, .torque = {0.05, -0.05}, .incarnation = 1}));
     // An id the hand does not have.
-    states42->Write({.finger_id = 42, .step = k, .incarnation = 5});
-    actuations42->Write({.finger_id = 42, .step = k, .incarnation = 5});
-    commands->Write({.finger_id = 42, .step = k});
-    if (i % 50 == 0) descriptors->Write(phantom);
+    EXPECT_TRUE(states42->Write({.finger_id = 42, .step = k, .incarnation = 5}));
+    EXPECT_TRUE(actuations42->Write({.finger_id = 42, .step = k, .incarnation = 5}));
+    EXPECT_TRUE(commands->Write({.finger_id = 42, .step = k}));
+    if (i % 50 == 0) EXPECT_TRUE(descriptors->Write(phantom));
     std::this_thread::sleep_for(5ms);
   }
-  states->Write({.finger_id = 1, .step = observer.Object().step,
-                 .mode = msg::FingerMode::kLeaving, .incarnation = 1});
+  EXPECT_TRUE(states->Write({.finger_id = 1, .step = observer.Object().step,
+                 .mode = msg::FingerMode::kLeaving, .incarnation = 1}));
   msg::FingerState state_key;
   state_key.finger_id = 1;
-  states->Dispose(state_key);
+  EXPECT_TRUE(states->Dispose(state_key));
   msg::FingerDescriptor descriptor_key;
   descriptor_key.finger_id = 1;
-  descriptors->Dispose(descriptor_key);
+  EXPECT_TRUE(descriptors->Dispose(descriptor_key));
   const double injected_s = Seconds(Clock::now() - start);
   const std::uint64_t steps = observer.Object().step - step_before;
   std::printf("[ measure  ] %llu steps in the %.2f s of injection (%d rounds)\n",

@@ -126,11 +126,11 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < 100 && world.Running(); ++i) {
     const std::uint64_t k = observer.Object().step;
-    actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}});
-    actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}});  // no such finger
-    state->Write({.finger_id = 1, .step = k, .position = {nan, 0.0}});
-    wrench->Write({.step = k, .fx = nan});
-    object->Write({.step = k, .x = nan});
+    EXPECT_TRUE(actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}}));
+    EXPECT_TRUE(actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}}));  // no such finger
+    EXPECT_TRUE(state->Write({.finger_id = 1, .step = k, .position = {nan, 0.0}}));
+    EXPECT_TRUE(wrench->Write({.step = k, .fx = nan}));
+    EXPECT_TRUE(object->Write({.step = k, .x = nan}));
     std::this_thread::sleep_for(2ms);
   }
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();

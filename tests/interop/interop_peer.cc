@@ -90,10 +90,10 @@ bool Handshake(Participant& p, const Args& a) {
   auto writer = p.CreateWriter<msg::NodeDiagnostics>("palm/test/handshake", "palm.diagnostics");
   msg::NodeDiagnostics done;
   done.node = a.role;
-  if (is_reader) writer->Write(done);
+  if (is_reader) (void)writer->Write(done);
   if (!WaitFor([&] { return heard.load(); }, a.timeout_ms)) return false;
   if (!is_reader) {
-    writer->Write(done);
+    (void)writer->Write(done);
     // Our own handshake writer stays matched; the reader side is gone when only it remains.
     WaitFor([&] { return reader->matched() <= 1; }, 3000);
   }
@@ -132,10 +132,10 @@ int RunWriter(Participant& p, const Args& a) {
         if (!writer->Write(MakeSample<M>(i, k))) Fail("write failed");
       }
     }
-    if constexpr (keyed) writer->Dispose(MakeSample<M>(0, 2));
+    if constexpr (keyed) (void)writer->Dispose(MakeSample<M>(0, 2));
   } else {  // deadline
     for (int i = 0; i < 60; ++i) {
-      writer->Write(MakeSample<M>(i, 1));
+      (void)writer->Write(MakeSample<M>(i, 1));
       std::this_thread::sleep_for(5ms);
     }
     if (!WaitFor([&] { return offered_missed > 0; }, a.timeout_ms)) return 2;
@@ -293,7 +293,7 @@ int RunOwnershipWriter(Participant& p, const Args& a) {
     if (writer && !g_stop_writing) {
       ++w.step;
       w.stamp_ns = SteadyNs();
-      writer->Write(w);
+      (void)writer->Write(w);
     }
     next += 5ms;
     std::this_thread::sleep_until(next);

@@ -149,10 +149,10 @@ TEST_P(Secured, AnUnauthenticatedParticipantDiscoversNothingAndReachesNobody) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   int matched = 0, rounds = 0;
   for (std::uint64_t k = 0; world.Running() && rounds < 20000; ++k, ++rounds) {
-    actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}});
-    actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}});
-    command->Write({.finger_id = 0, .step = k, .force = {nan, 0.0}});
-    object->Write({.step = k, .x = nan});
+    EXPECT_TRUE(actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}}));
+    EXPECT_TRUE(actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}}));
+    EXPECT_TRUE(command->Write({.finger_id = 0, .step = k, .force = {nan, 0.0}}));
+    EXPECT_TRUE(object->Write({.step = k, .x = nan}));
     matched = std::max({matched, actuation->matched(), actuation99->matched(), command->matched(),
                         object->matched(), joints->matched(), wrenches->matched(),
                         states->matched()});
@@ -456,7 +456,7 @@ TEST_P(CrossVendor, SecuredPairing) {
   auto writer = world->CreateWriter<msg::ObjectState>(topics::kObjectState, topics::kCycleReliable);
   const bool matched = WaitUntil(
       [&] {
-        writer->Write({.step = 1});
+        EXPECT_TRUE(writer->Write({.step = 1}));
         return received.load() > 0;
       },
       10s, 50ms);

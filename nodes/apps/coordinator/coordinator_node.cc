@@ -191,8 +191,9 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
   // The feasibility after the commands (the world waits for those): the planner waits for it
   // before its next step in lockstep.
   if (standby_.MayWrite()) {
-    for (const auto& c : commands_) command_writers_->Write(c);
-    feasibility_writer_->Write(feasibility_);
+    // A failed write is counted (NodeDiagnostics.write_failures); the next cycle writes anew.
+    for (const auto& c : commands_) (void)command_writers_->Write(c);
+    (void)feasibility_writer_->Write(feasibility_);
   }
   rt_.counters().stage_rejected = stage_.rejected();
   sequencer_.Done(wrench.step);
@@ -211,13 +212,12 @@ void CoordinatorNode::Impl::ApplyMembership() {
     stage_.RemoveFinger(id);
     msg::FingerCommand key;
     key.finger_id = id;
-    command_writers_->Dispose(key);
+    (void)command_writers_->Dispose(key);  // counted on failure; the finger is gone anyway
   }
   for (const auto& [id, d] : upsert) {
     const bool valid = stage_.UpsertFinger(d);  // validates the descriptor
     std::lock_guard lock(rt_.mutex());
-    if (!valid) {
-      ++rt_.counters().rejected;
+    if (!valid) {  // the stage counts its refusal (stage_rejected)
       node::Log("refused descriptor of finger %u", id);
       if (!book_.IsKnown(id)) {
         book_.ForgetUnknown(id);
@@ -231,6 +231,7 @@ void CoordinatorNode::Impl::ApplyMembership() {
     }
     book_.MarkKnown(id);
   }
+  rt_.counters().stage_rejected = stage_.rejected();  // in the next report, before any cycle
 }
 
 CoordinatorNode::CoordinatorNode(const node::NodeOptions& o, const hand::Scenario& s,

@@ -103,14 +103,8 @@ int Run(int argc, char** argv) {
   std::uint64_t incarnation = 0;  // under rt.mutex()
   auto claim_reader = rt.Reader(
       palm::node::topic::kFingerDescriptor,
-      {.filter =
-           [&](const palm::msg::FingerDescriptor& d) {
-             if (d.finger_id == id) {
-               std::lock_guard lock(rt.mutex());
-               incarnation = d.incarnation;
-             }
-             return false;
-           }},
+      {.filter = [id](const palm::msg::FingerDescriptor& d) { return d.finger_id == id; },
+       .on_sample = [&](const palm::msg::FingerDescriptor& d) { incarnation = d.incarnation; }},
       {.deadline = false, .finger = id});
   auto joint_reader =
       rt.Reader(palm::node::topic::kJointState,
@@ -177,7 +171,7 @@ int Run(int argc, char** argv) {
     answers.clear();
     if (publish) {
       a.stamp_ns = palm::node::NowNs();
-      actuation_writer->Write(a);
+      (void)actuation_writer->Write(a);  // a failure is counted (write_failures)
       published_torque = {a.torque[0], a.torque[1]};
       any_published = true;
       ++published;

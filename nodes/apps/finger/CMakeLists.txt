@@ -5,3 +5,13 @@ target_link_libraries(palm_apps_finger PUBLIC palm_runtime palm_control_hand pal
 add_executable(palm_finger main.cc)
 target_link_libraries(palm_finger PRIVATE palm_runtime_alloc_count palm_apps_finger palm_plant_modbot
                                           palm_plant_dynamixel palm_warnings)
+
+if(BUILD_TESTING)
+  # The node class on the in-memory transport with a MockPlant or the simulated plant: no DDS,
+  # milliseconds (label unit).
+  add_executable(palm_finger_node_tests tests/finger_node_test.cc)
+  target_compile_definitions(palm_finger_node_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(palm_finger_node_tests PRIVATE palm_apps_finger palm_test_support
+                                                       GTest::gtest_main palm_warnings)
+  gtest_discover_tests(palm_finger_node_tests PROPERTIES LABELS unit TIMEOUT 60)
+endif()

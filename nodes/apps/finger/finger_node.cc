@@ -29,46 +29,39 @@ class SimulatedPlant final : public plant::Plant {
   }
   plant::Status Activate(plant::Callbacks callbacks) override {
     if (!writer_) return plant::Status::kNotActive;
-    reader_ = rt_.Reader(node::topic::kJointState,
-                         {.filter = [this, on_joints = std::move(callbacks.on_joints)](
-                                        const msg::JointState& js) {
-                           if (js.finger_id != id_) {  // in its partition only its own belong
-                             node::Refuse(rt_.counters(),
-                                          "refused a joint state of finger %u in finger %u's "
-                                          "partition",
-                                          js.finger_id, id_);
-                             return false;
-                           }
-                           if (!node::AllFinite(js)) {
-                             node::Refuse(rt_.counters(),
-                                          "refused a joint state of step %llu: non-finite values",
-                                          static_cast<unsigned long long>(js.step));
-                             return false;
-                           }
-                           on_joints(js);
-                           return false;
-                         },
-                          // Only this finger's own instance: another finger's joint states
-                          // stopping (it left) are not this finger's misses.
-                          .on_deadline_missed =
-                              [this](const msg::JointState* key) {
-                                return key == nullptr || key->finger_id == id_;
-                              }},
-                         {.finger = id_});  // its own partition: its own joint states only
+    reader_ = rt_.Reader(
+        node::topic::kJointState,
+        {.filter =
+             [this](const msg::JointState& js) {
+               if (js.finger_id == id_) return true;  // in its partition only its own belong
+               node::Refuse(rt_.counters(),
+                            "refused a joint state of finger %u in finger %u's partition",
+                            js.finger_id, id_);
+               return false;
+             },
+         // Finite and in range (checked by the runtime): the finger's (it locks itself).
+         .on_valid = std::move(callbacks.on_joints),
+         // Only this finger's own instance: another finger's joint states stopping (it left) are
+         // not this finger's misses.
+         .on_deadline_missed =
+             [this](const msg::JointState* key) { return key == nullptr || key->finger_id == id_; }},
+        {.finger = id_});  // its own partition: its own joint states only
     return plant::Status::kOk;
   }
   plant::Status Write(const msg::FingerActuation& a) override {
     if (!writer_) return plant::Status::kNotActive;
     msg::FingerActuation out = a;
     out.incarnation = incarnation_;  // the world takes only the holder's actuations
+    // A failed write is counted by the runtime (NodeDiagnostics.write_failures).
     return writer_->Write(out) ? plant::Status::kOk : plant::Status::kTimeout;
   }
   plant::Status Deactivate() override {
     if (!writer_) return plant::Status::kNotActive;
     msg::FingerActuation key;
     key.finger_id = id_;
-    writer_->Dispose(key);
+    const bool disposed = writer_->Dispose(key);  // a failure is counted by the runtime
     reader_.reset();
+    if (!disposed) return plant::Status::kTimeout;
     return plant::Status::kOk;
   }
   plant::Health health() const override { return {}; }
@@ -120,12 +113,11 @@ struct FingerNode::Impl {
     // the later of two processes started together yields (core::OnOwnIdClaimed).
     claims_reader_ = rt_.Reader(
         node::topic::kFingerDescriptor,
-        {.filter = [this](const msg::FingerDescriptor& d) {
-          if (d.finger_id == o_.id && d.incarnation != 0 && d.incarnation != incarnation_) {
-            OnOwnIdClaimed(d);
-          }
-          return false;
-        }},
+        {.filter =
+             [this](const msg::FingerDescriptor& d) {
+               return d.finger_id == o_.id && d.incarnation != 0 && d.incarnation != incarnation_;
+             },
+         .on_valid = [this](const msg::FingerDescriptor& d) { OnOwnIdClaimed(d); }},
         {.deadline = false, .finger = o_.id});  // its own partition: its id's claims
     claims_since_ = std::chrono::steady_clock::now();
     descriptor_writer_ = rt_.Writer(node::topic::kFingerDescriptor, /*deadline=*/false, o_.id);
@@ -225,7 +217,10 @@ int FingerNode::Impl::Run() {
   descriptor.stamp_ns = node::NowNs();
   descriptor.incarnation = incarnation_;
   if (!ClaimId()) return refused_ ? 1 : 0;  // refused: another process holds the id
-  descriptor_writer_->Write(descriptor);
+  if (!descriptor_writer_->Write(descriptor)) {
+    node::Log("error: the descriptor of finger %u could not be written", o_.id);
+    return 1;
+  }
   {
     std::lock_guard lock(rt_.mutex());
     supervisor_.OnAnnounced(std::chrono::steady_clock::now());
@@ -295,7 +290,7 @@ int FingerNode::Impl::Run() {
       // Removed at its lease (paused, cut off) or not yet taken in: ask back in. Outside
       // cycle_mutex_ (the descriptor reaches this node's own claims reader too).
       descriptor.stamp_ns = node::NowNs();
-      descriptor_writer_->Write(descriptor);
+      (void)descriptor_writer_->Write(descriptor);  // a failure is counted; the next round retries
       if (++reannouncements_ <= 3 || reannouncements_ % 100 == 0) {
         node::Log("no command for a while: announcing finger %u again (%llu times)", o_.id,
                   static_cast<unsigned long long>(reannouncements_));
@@ -430,9 +425,9 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, bool fro
     if (contact_) {
       msg::FingerState out = state_.value();
       out.step = object_step_.load();
-      state_writer_->Write(out);
+      (void)state_writer_->Write(out);  // a failure is counted (write_failures)
     } else {
-      state_writer_->Write(state_.value());
+      (void)state_writer_->Write(state_.value());
     }
   }
   if (d.act) {
@@ -444,7 +439,9 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, bool fro
       a.stamp_ns = node::NowNs();
       actuation_.Put(a);
     }
-    if (plant_->Write(actuation_.value()) != plant::Status::kOk) ++rt_.counters().rejected;
+    // A failed write is no refused input: the simulated plant's is counted in write_failures, a
+    // hardware plant's shows in its health.
+    (void)plant_->Write(actuation_.value());
   }
   rt_.counters().stage_rejected = stage_.rejected();
   if (d.sense || d.act) rt_.CycleDone(start);
@@ -469,7 +466,7 @@ void FingerNode::Impl::Leave() {
         leaving.incarnation = incarnation_;
         leaving.mode = msg::FingerMode::kLeaving;
         leaving.stamp_ns = node::NowNs();
-        state_writer_->Write(leaving);
+        (void)state_writer_->Write(leaving);  // counted on failure; the disposal follows
         break;
       }
       case core::FingerSupervisor::LeaveAction::kFinalDiagnostics: rt_.Report(step); break;
@@ -477,13 +474,13 @@ void FingerNode::Impl::Leave() {
       case core::FingerSupervisor::LeaveAction::kDisposeState: {
         msg::FingerState key;
         key.finger_id = o_.id;
-        state_writer_->Dispose(key);
+        (void)state_writer_->Dispose(key);  // counted on failure; the lease ends it then
         break;
       }
       case core::FingerSupervisor::LeaveAction::kDisposeDescriptor: {
         msg::FingerDescriptor key;
         key.finger_id = o_.id;
-        descriptor_writer_->Dispose(key);
+        (void)descriptor_writer_->Dispose(key);  // counted on failure; the lease ends it then
         break;
       }
     }

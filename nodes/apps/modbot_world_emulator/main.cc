@@ -132,14 +132,8 @@ int Run(int argc, char** argv) {
   std::uint64_t incarnation = 0;  // under rt.mutex()
   auto claim_reader = rt.Reader(
       palm::node::topic::kFingerDescriptor,
-      {.filter =
-           [&](const palm::msg::FingerDescriptor& d) {
-             if (d.finger_id == id) {
-               std::lock_guard lock(rt.mutex());
-               incarnation = d.incarnation;
-             }
-             return false;
-           }},
+      {.filter = [id](const palm::msg::FingerDescriptor& d) { return d.finger_id == id; },
+       .on_sample = [&](const palm::msg::FingerDescriptor& d) { incarnation = d.incarnation; }},
       {.deadline = false, .finger = id});
   auto joint_reader = rt.Reader(
       palm::node::topic::kJointState,
@@ -193,7 +187,7 @@ int Run(int argc, char** argv) {
     if (publish) {
       a.torque = {tau[0], tau[1]};
       a.stamp_ns = palm::node::NowNs();
-      actuation_writer->Write(a);
+      (void)actuation_writer->Write(a);  // a failure is counted (write_failures)
       published_torque = tau;
       any_published = true;
       ++published;

@@ -84,8 +84,9 @@ struct PlannerNode::Impl {
       }
       // Every replica computes; only a warm one writes (and the strongest live one's wrench acts).
       if (standby_.MayWrite()) {
-        wrench_writer_->Write(wrench_.value());
-        reference_writer_->Write(reference_);
+        // A failed write is counted (NodeDiagnostics.write_failures); the next step writes anew.
+        (void)wrench_writer_->Write(wrench_.value());
+        (void)reference_writer_->Write(reference_);
       }
       step = object.step;
       rt_.counters().stage_rejected = stage_.rejected();

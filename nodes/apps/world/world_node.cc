@@ -420,7 +420,7 @@ void WorldNode::Impl::ApplyMembership() {
     stage_.RemoveFinger(id);
     msg::JointState key;  // its joint states end: no deadline of a gone finger's instance
     key.finger_id = id;
-    joint_writers_->Dispose(key);
+    (void)joint_writers_->Dispose(key);  // counted on failure (write_failures)
     std::lock_guard lock(rt_.mutex());
     book_.Leave(id);
     gone_[id] = SteadyClock::now();
@@ -430,9 +430,8 @@ void WorldNode::Impl::ApplyMembership() {
   for (const auto& [id, d] : add) {
     std::lock_guard lock(rt_.mutex());
     if (book_.IsLive(id)) continue;  // a re-announcement
-    if (!stage_.AddFinger(d)) {
+    if (!stage_.AddFinger(d)) {  // the stage counts its refusal (stage_rejected)
       membership_.Forget(id);
-      ++rt_.counters().rejected;
       node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
       continue;
     }
@@ -441,6 +440,7 @@ void WorldNode::Impl::ApplyMembership() {
               d.kind == msg::FingerKind::kSimulated ? "simulated" : "hardware", d.host.c_str(),
               static_cast<unsigned long long>(d.incarnation));
   }
+  rt_.counters().stage_rejected = stage_.rejected();  // in the next report, before any step
 }
 
 // Publishes the object state and every live finger's joint state of the current step. The first
@@ -460,8 +460,9 @@ void WorldNode::Impl::Publish(bool repeat) {
       joints_.back().stamp_ns = object_.stamp_ns;
     }
   }
-  object_writer_->Write(object_);
-  for (const auto& js : joints_) joint_writers_->Write(js);
+  // A failed write is counted (NodeDiagnostics.write_failures); a lockstep step is resent.
+  (void)object_writer_->Write(object_);
+  for (const auto& js : joints_) (void)joint_writers_->Write(js);
 }
 
 void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
@@ -552,9 +553,7 @@ void WorldNode::Impl::ApplyActuation() {
     std::lock_guard lock(rt_.mutex());
     book_.ToApply(stage_.step(), &current_actuations_, &late_actuations_, &apply_);
   }
-  for (const auto& a : apply_) {
-    if (!stage_.Apply(a)) ++rt_.counters().rejected;
-  }
+  for (const auto& a : apply_) (void)stage_.Apply(a);  // the stage counts a refusal
 }
 
 // The recording is written outside the lock the listeners need.

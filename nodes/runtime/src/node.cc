@@ -94,6 +94,14 @@ void Flags::AddNodeOptions(NodeOptions* o) {
             "Fast DDS: the node's statistics writers on (the _fastdds_statistics_* topics Fast DDS "
             "Monitor shows: latencies, throughput, RTPS traffic; default off); a Cyclone node has none",
             [o] { o->statistics = true; });
+  Add("--report", "FILE",
+      "at the end of the run, write the node's report to FILE as one JSON object: cycles, "
+      "samples received, refusals, failed writes, deadline misses, loop times, context switches "
+      "and allocations (the machine interface of benchmarks and tests; default: none)",
+      [o](const std::string& v) {
+        if (v.empty()) throw std::invalid_argument("--report: expected a file name");
+        o->report = v;
+      });
   Add("--security", "DIR",
       "DDS-Security on: authenticate with this node's identity in DIR (made by "
       "deploy/security/make_pki.sh; DIR/<role>/cert.pem, key.pem, permissions.p7s) and talk only "
@@ -249,12 +257,15 @@ void LoopStats::Percentiles(double* p50, double* p99, double* max) const {
   *max = *std::max_element(begin, end);
 }
 
-Diagnostics::Diagnostics(transport::Participant& participant, std::string node)
+Diagnostics::Diagnostics(transport::Participant& participant, std::string node,
+                         std::atomic<std::uint64_t>* write_failures)
     : participant_(participant),
       node_(std::move(node)),
       writer_(
           participant.CreateWriter<msg::NodeDiagnostics>("palm/diagnostics", "palm.diagnostics")),
-      last_(std::chrono::steady_clock::now()) {}
+      last_(std::chrono::steady_clock::now()) {
+  writer_->CountFailuresIn(write_failures);
+}
 
 void Diagnostics::Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters) {
   const auto now = std::chrono::steady_clock::now();
@@ -275,8 +286,9 @@ void Diagnostics::Publish(std::uint64_t step, const LoopStats& loop, const Count
   d.incompatible_qos = counters.incompatible_qos;
   d.listener_errors = participant_.listener_errors();
   d.live_fingers = counters.live_fingers;
+  d.write_failures = counters.write_failures;
   loop.Percentiles(&d.loop_time_p50_s, &d.loop_time_p99_s, &d.loop_time_max_s);
-  writer_->Write(d);
+  (void)writer_->Write(d);  // a failure is counted in the node's write_failures
 }
 
 std::int64_t NowNs() {

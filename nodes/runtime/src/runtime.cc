@@ -8,6 +8,8 @@
 #include <cstdlib>
 #include <stdexcept>
 
+#include "palm/common/json.h"
+
 // Defined by the counting allocator of the node executables (nodes/runtime/src/alloc_count.cc);
 // weak: a binary without it (a test linking palm_runtime) counts nothing.
 extern "C" std::uint64_t palm_alloc_thread_count() __attribute__((weak));
@@ -53,38 +55,79 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
     if (!bound.empty()) Log("%s", bound.c_str());
   }
   participant_ = MakeParticipant(o_, std::move(bus));
-  diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name);
+  diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name, &counters_.write_failures);
 }
 
 Runtime::~Runtime() {
-  // The node's totals over its life, for the benchmarks (bench/cycle_bench.py reads this line) and
-  // for whoever reads the log: deliveries and wake-ups per cycle are what the transport costs. An
-  // in-memory node shares its process, so its context switches are not its own.
+  // The node's totals over its life: deliveries and wake-ups per cycle are what the transport
+  // costs. For people a log line; for machines (benchmarks, tests) the report, as JSON to
+  // --report's file. An in-memory node shares its process, so its context switches are not its own.
+  const std::string report = EndReport();
   const std::uint64_t cycles = loop_.count();
   const std::uint64_t received = counters_.received.load();
-  const auto per_cycle = [cycles](double n) { return cycles > 0 ? n / static_cast<double>(cycles) : 0.0; };
-  char switches[96] = "";
-  const bool own_process = o_.backend != transport::Backend::kInMemory;
-  if (own_process) {
+  Log("totals: %llu cycles, %llu samples received, %llu refused, %llu failed writes",
+      static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
+      static_cast<unsigned long long>(counters_.rejected_total()),
+      static_cast<unsigned long long>(counters_.write_failures.load()));
+  if (o_.report.empty()) return;
+  // Written whole under another name, then renamed: a reader never sees half a report.
+  const std::string partial = o_.report + ".partial";
+  std::FILE* f = std::fopen(partial.c_str(), "w");
+  const bool written = f != nullptr && std::fputs(report.c_str(), f) >= 0 && std::fputc('\n', f) != EOF;
+  const bool closed = f != nullptr && std::fclose(f) == 0;
+  if (!written || !closed || std::rename(partial.c_str(), o_.report.c_str()) != 0) {
+    Log("error: cannot write the report to %s", o_.report.c_str());
+  }
+}
+
+std::string Runtime::EndReport() const {
+  const std::uint64_t cycles = loop_.count();
+  const auto per_cycle = [cycles](double n) {
+    return cycles > 0 ? n / static_cast<double>(cycles) : 0.0;
+  };
+  double p50 = 0, p99 = 0, max = 0;
+  loop_.Percentiles(&p50, &p99, &max);
+  core::JsonWriter j;
+  j.BeginObject()
+      .Field("node", o_.name)
+      .Field("backend", transport::ToString(o_.backend))
+      .Field("cycles", cycles)
+      .Field("received", counters_.received.load())
+      .Field("received_per_cycle", per_cycle(static_cast<double>(counters_.received.load())))
+      .Field("rejected", counters_.rejected.load())
+      .Field("stage_rejected", counters_.stage_rejected.load())
+      .Field("rejected_total", counters_.rejected_total())
+      .Field("write_failures", counters_.write_failures.load())
+      .Field("deadline_missed", counters_.deadline_missed.load())
+      .Field("offered_deadline_missed", counters_.offered_deadline_missed.load())
+      .Field("incompatible_qos", counters_.incompatible_qos.load())
+      .Field("listener_errors", participant_->listener_errors())
+      .Field("loop_p50_s", p50)
+      .Field("loop_p99_s", p99)
+      .Field("loop_max_s", max);
+  if (o_.backend != transport::Backend::kInMemory) {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);  // every thread of the process, the middleware's too
     const long n = u.ru_nvcsw + u.ru_nivcsw;
-    std::snprintf(switches, sizeof(switches), ", %ld context switches (%.1f a cycle)", n,
-                  per_cycle(static_cast<double>(n)));
+    j.Field("context_switches", n)
+        .Field("context_switches_per_cycle", per_cycle(static_cast<double>(n)));
+    if (AllocationsCounted()) {
+      j.Key("allocations")
+          .BeginObject()
+          .Field("warm_cycles", std::min(cycles, kWarmCycles))
+          .Field("warm", warm_allocations_)
+          .Field("steady_cycles", steady_cycles_)
+          .Field("steady", steady_allocations_)
+          .Field("steady_per_cycle",
+                 steady_cycles_ > 0 ? static_cast<double>(steady_allocations_) /
+                                          static_cast<double>(steady_cycles_)
+                                    : 0.0)
+          .Field("most_in_one_cycle", most_allocations_)
+          .EndObject();
+    }
   }
-  Log("totals: %llu cycles, %llu samples received (%.2f a cycle)%s",
-      static_cast<unsigned long long>(cycles), static_cast<unsigned long long>(received),
-      per_cycle(static_cast<double>(received)), switches);
-  if (!own_process || !AllocationsCounted()) return;
-  Log("allocations: %llu in the first %llu cycles, %llu in the %llu after (%.3f a cycle, at most "
-      "%llu in one)",
-      static_cast<unsigned long long>(warm_allocations_),
-      static_cast<unsigned long long>(std::min(cycles, kWarmCycles)),
-      static_cast<unsigned long long>(steady_allocations_),
-      static_cast<unsigned long long>(steady_cycles_),
-      steady_cycles_ > 0 ? static_cast<double>(steady_allocations_) / static_cast<double>(steady_cycles_)
-                         : 0.0,
-      static_cast<unsigned long long>(most_allocations_));
+  j.EndObject();
+  return j.str();
 }
 
 void Runtime::Incompatible(const char* side, const char* topic,
@@ -159,6 +202,7 @@ msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
   d.incompatible_qos = counters_.incompatible_qos;
   d.listener_errors = participant_->listener_errors();
   d.live_fingers = counters_.live_fingers;
+  d.write_failures = counters_.write_failures;
   loop_.Percentiles(&d.loop_time_p50_s, &d.loop_time_p99_s, &d.loop_time_max_s);
   return d;
 }
@@ -178,9 +222,9 @@ Membership::Membership(Runtime& rt, DescriptorCheck check, Hooks hooks,
                Refuse(rt_.counters(), "refused a descriptor: %s", e.what());
                return false;
              }
-             Announce(d);
-             return false;
+             return true;
            },
+       .on_valid = [this](const msg::FingerDescriptor& d) { Announce(d); },
        .on_instance_end =
            [this](const msg::FingerDescriptor& key, transport::InstanceEnd end) {
              OnInstanceEnd(key.finger_id, end, "descriptor");

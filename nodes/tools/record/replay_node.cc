@@ -399,7 +399,7 @@ int Main(int argc, char** argv) {
                                       M m;
                                       if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
                                       auto w = per_finger->find(m.finger_id);
-                                      if (w != per_finger->end()) w->second->Write(m);
+                                      if (w != per_finger->end()) (void)w->second->Write(m);
                                       return true;
                                     },
                                     [per_finger] {  // the fewest readers of any finger's writer
@@ -415,7 +415,7 @@ int Main(int argc, char** argv) {
     writers[topic] = ByteWriter{[w](const std::vector<std::uint8_t>& b) {
                                   M m;
                                   if (!msg::DecodeCdr(b.data(), b.size(), &m)) return false;
-                                  w->Write(m);
+                                  (void)w->Write(m);  // counted on failure
                                   return true;
                                 },
                                 [w] { return w->matched(); }, w};

@@ -58,10 +58,16 @@ class InMemoryBus {
 
   std::mutex mutex;
   std::map<std::string, Topic> topics;
+  std::map<std::string, int> failing_writes;  // under mutex: FailInMemoryWrites
 };
 
 std::shared_ptr<InMemoryBus> MakeInMemoryBus() {
   return std::make_shared<InMemoryBus>();
+}
+
+void FailInMemoryWrites(InMemoryBus& bus, const std::string& topic, int count) {
+  std::lock_guard lock(bus.mutex);
+  bus.failing_writes[topic] = count;
 }
 
 namespace detail {
@@ -213,6 +219,10 @@ class InMemoryWriter final : public RawWriter {
     std::vector<std::shared_ptr<ReaderEnd>> readers;
     {
       std::lock_guard lock(bus_->mutex);
+      if (auto f = bus_->failing_writes.find(topic_); f != bus_->failing_writes.end() && f->second > 0) {
+        --f->second;
+        return false;
+      }
       Remember(msg);
       readers = Matched(bus_->topics[topic_]);
     }

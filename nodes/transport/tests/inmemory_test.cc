@@ -49,7 +49,7 @@ TEST(InMemory, TransientLocalReplaysEachInstanceToLateReaders) {
     d.finger_id = id;
     d.base_x = id * 0.1;
     d.host = "h" + std::to_string(id);
-    writer->Write(d);
+    EXPECT_TRUE(writer->Write(d));
   }
   std::vector<std::uint32_t> ids;
   auto reader = p->CreateReader<msg::FingerDescriptor>(
@@ -72,12 +72,12 @@ TEST(InMemory, DisposeAndWriterLossEndInstances) {
   auto writer = p->CreateWriter<msg::FingerState>("palm/finger/state", "palm.cycle.reliable");
   msg::FingerState s;
   s.finger_id = 4;
-  writer->Write(s);
+  EXPECT_TRUE(writer->Write(s));
   s.finger_id = 5;
-  writer->Write(s);
+  EXPECT_TRUE(writer->Write(s));
   msg::FingerState key;
   key.finger_id = 4;
-  writer->Dispose(key);
+  EXPECT_TRUE(writer->Dispose(key));
   EXPECT_EQ(ended, (std::vector<std::uint32_t>{4}));
   writer.reset();
   EXPECT_EQ(ended, (std::vector<std::uint32_t>{4, 5}));
@@ -96,7 +96,7 @@ TEST(InMemory, IncompatibleDeadlineIsReportedAndNothingFlows) {
   auto writer = p->CreateWriter<msg::JointState>(
       "palm/finger/joint_state", "palm.test.no_deadline",
       {.on_incompatible_qos = [&](const IncompatibleQos& q) { writer_policy = q.last_policy; }});
-  writer->Write(msg::JointState{});
+  EXPECT_TRUE(writer->Write(msg::JointState{}));
   EXPECT_EQ(reader_policy, "DEADLINE");
   EXPECT_EQ(writer_policy, "DEADLINE");
   EXPECT_EQ(samples, 0);
@@ -111,8 +111,8 @@ TEST(InMemory, ListenerExceptionsAreKeptNotPropagated) {
         throw std::runtime_error("bad sample");
       }});
   auto writer = p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable");
-  EXPECT_NO_THROW(writer->Write(msg::WrenchCommand{}));
-  EXPECT_NO_THROW(writer->Write(msg::WrenchCommand{}));
+  EXPECT_TRUE(writer->Write(msg::WrenchCommand{}));
+  EXPECT_TRUE(writer->Write(msg::WrenchCommand{}));
   EXPECT_EQ(p->listener_errors(), 2u);
   EXPECT_THROW(p->RethrowListenerError(), std::runtime_error);
   EXPECT_NO_THROW(p->RethrowListenerError());  // kept once
@@ -141,7 +141,7 @@ TEST(InMemory, ExclusiveOwnershipDeliversTheStrongestLiveWritersSamples) {
   EXPECT_EQ(weak->ownership_strength(), 10);
   EXPECT_EQ(strong->ownership_strength(), 20);
   auto write = [](auto& w, std::uint32_t finger) {
-    w->Write({.finger_id = finger, .replica = static_cast<std::uint32_t>(w->ownership_strength())});
+    EXPECT_TRUE(w->Write({.finger_id = finger, .replica = static_cast<std::uint32_t>(w->ownership_strength())}));
   };
   write(weak, 0);    // no owner yet: 10 owns finger 0
   write(strong, 0);  // stronger: 20 takes finger 0
@@ -174,11 +174,11 @@ TEST(InMemory, AStrongerWriterThatMissedTheDeadlineLosesOwnership) {
   auto strong = p->CreateWriter<msg::WrenchCommand>(
       "palm/object/wrench", "palm.cycle.reliable.exclusive", {},
       {.deadline_s = 0.02, .ownership_strength = 20});
-  strong->Write({.replica = 20});
-  weak->Write({.replica = 10});  // dropped: 20 owns and is on time
+  EXPECT_TRUE(strong->Write({.replica = 20}));
+  EXPECT_TRUE(weak->Write({.replica = 10}));  // dropped: 20 owns and is on time
   std::this_thread::sleep_for(std::chrono::milliseconds(40));  // 20 misses the 20 ms deadline
-  weak->Write({.replica = 10});
-  strong->Write({.replica = 20});  // back, and stronger: takes the instance again
+  EXPECT_TRUE(weak->Write({.replica = 10}));
+  EXPECT_TRUE(strong->Write({.replica = 20}));  // back, and stronger: takes the instance again
   EXPECT_EQ(got, (std::vector<std::uint32_t>{20, 10, 20}));
 }
 
@@ -192,7 +192,7 @@ TEST(InMemory, SharedAndExclusiveOwnershipDoNotMatch) {
       {.on_data = [&](const msg::WrenchCommand&, const SampleInfo&) { ++samples; },
        .on_incompatible_qos = [&](const IncompatibleQos& q) { policy = q.last_policy; }});
   auto writer = p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable");
-  writer->Write(msg::WrenchCommand{});
+  EXPECT_TRUE(writer->Write(msg::WrenchCommand{}));
   EXPECT_EQ(policy, "OWNERSHIP");
   EXPECT_EQ(samples, 0);
   EXPECT_EQ(writer->matched(), 0);

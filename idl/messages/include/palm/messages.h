@@ -108,7 +108,8 @@ enum class FingerMode : std::uint32_t {
           F(std::uint64_t, offered_deadline_missed) F(std::uint64_t, rejected_samples)        \
               F(std::uint64_t, listener_errors) F(std::uint32_t, live_fingers)               \
                   F(double, loop_time_p50_s) F(double, loop_time_p99_s)                       \
-                      F(double, loop_time_max_s) F(std::uint64_t, incompatible_qos)
+                      F(double, loop_time_max_s) F(std::uint64_t, incompatible_qos)        \
+                          F(std::uint64_t, write_failures)
 
 #define PALM_FIELDS_GraspFeasibility(F)                                                        \
   F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(std::uint32_t, contacts)                 \

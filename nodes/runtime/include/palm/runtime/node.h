@@ -45,6 +45,7 @@ struct NodeOptions {
   int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
   std::string security_dir;  // DDS-Security: a directory of deploy/security/make_pki.sh; "": off
   bool statistics = false;   // Fast DDS: the statistics writers on (Fast DDS Monitor)
+  std::string report;  // --report: the end-of-run report (JSON) goes to this file; "": none
 };
 
 /// The node's DDS-Security identity in its --security directory: its name without "palm_" and
@@ -137,6 +138,7 @@ struct Counters {
   std::atomic<std::uint64_t> stage_rejected{0};  // inputs the node's stage refused (its own count)
   std::atomic<std::uint64_t> incompatible_qos{0};
   std::atomic<std::uint64_t> received{0};  // samples delivered to the node's readers (Runtime::Reader)
+  std::atomic<std::uint64_t> write_failures{0};  // writes and disposals the middleware failed
   std::atomic<std::uint32_t> live_fingers{0};
 
   /// Every refusal, the listeners' and the stage's: they refuse different samples, so the sum.
@@ -185,7 +187,9 @@ class FingerInbox {
 /// Publishes the node's NodeDiagnostics once a second (call Tick() from the node's loop).
 class Diagnostics {
  public:
-  Diagnostics(transport::Participant& participant, std::string node);
+  /// `write_failures`: where its own writer's failures are counted (the node's counters).
+  Diagnostics(transport::Participant& participant, std::string node,
+              std::atomic<std::uint64_t>* write_failures = nullptr);
   void Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters);
   /// Publishes now, whatever the time since the last report.
   void Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters);

@@ -35,6 +35,10 @@ struct Topic {
   bool exclusive = false;
   // A per-finger stream (topics::IsPerFingerTopic): each finger's samples in its own partition.
   bool per_finger = false;
+  // The type's own validation replaces the runtime's finite and range checks, in the filter of a
+  // reader that uses the values (a finger descriptor: hand::ValidateDescriptor in Membership, NaN
+  // saying "not set"; a reader of its id and incarnation only needs none).
+  bool validated_by_filter = false;
 };
 
 namespace topic {
@@ -46,7 +50,7 @@ inline constexpr Topic<msg::WrenchCommand> kWrench{topics::kWrench, nullptr, "a 
                                                    /*exclusive=*/true};
 inline constexpr Topic<msg::FingerDescriptor> kFingerDescriptor{
     topics::kFingerDescriptor, topics::kDescriptorProfile, "a descriptor", "values",
-    /*exclusive=*/false, /*per_finger=*/true};
+    /*exclusive=*/false, /*per_finger=*/true, /*validated_by_filter=*/true};
 inline constexpr Topic<msg::FingerCommand> kFingerCommand{topics::kFingerCommand, nullptr,
                                                           "a command", "values", /*exclusive=*/true,
                                                           /*per_finger=*/true};
@@ -74,12 +78,17 @@ struct ReadAs {
 /// What a node does with a stream's samples and events.
 template <class M>
 struct Handlers {
-  /// Runs first, on the listener thread without the node's lock: false drops the sample silently
-  /// (e.g. another finger's instance) or after handling it itself.
+  /// Runs first, on the listener thread without the node's lock, and only decides: false drops the
+  /// sample (another finger's instance; a sample refused and counted with Refuse). A sample it
+  /// passes is checked next (every value finite, every field in its physical range) and only then
+  /// handled, by on_sample or on_valid: a filter never handles a sample itself.
   std::function<bool(const M&)> filter;
-  /// A valid sample (every value finite), under the node's lock; the node's loop is woken after
-  /// (unless `after_sample` is set).
+  /// A valid sample (passed by the filter, every value finite and in range), under the node's
+  /// lock; the node's loop is woken after (unless `after_sample` is set).
   std::function<void(const M&)> on_sample;
+  /// A valid sample, as on_sample but without the node's lock (after on_sample when both are
+  /// set): for a handler that takes locks of its own (the membership's claims) or none.
+  std::function<void(const M&)> on_valid;
   /// When set: runs after on_sample on the listener thread, without the node's lock, in place of
   /// waking the node's loop. A node whose answer is short gives it here, from the receive path,
   /// with no thread hand-off (it wakes its loop itself when it does not answer).
@@ -153,7 +162,7 @@ class Runtime {
     }
     transport::EndpointOptions endpoint = Endpoint(deadline, t.exclusive ? o_.replica : -1);
     if (t.per_finger) endpoint.partition = topics::FingerPartition(static_cast<std::uint32_t>(finger));
-    return participant_->CreateWriter<M>(
+    auto writer = participant_->CreateWriter<M>(
         t.name, Profile(t.profile, t.exclusive),
         {.on_deadline_missed = [this](const transport::StatusCount& c) {
            counters_.AddOfferedMissed(c);
@@ -161,6 +170,8 @@ class Runtime {
          .on_incompatible_qos = [this, name = t.name](
                                     const transport::IncompatibleQos& q) { Incompatible("writer", name, q); }},
         endpoint);
+    writer->CountFailuresIn(&counters_.write_failures);
+    return writer;
   }
 
   /// A reader on `t` with the listener skeleton: filter, refuse non-finite samples (counted and
@@ -171,7 +182,9 @@ class Runtime {
     cb.on_data = [this, h, t](const M& m, const transport::SampleInfo&) {
       counters_.received.fetch_add(1, std::memory_order_relaxed);
       if (h.filter && !h.filter(m)) return;
-      if (!AllFinite(m)) {
+      if (t.validated_by_filter) {
+        // checked by the filter
+      } else if (!AllFinite(m)) {
         if constexpr (requires { m.finger_id; }) {
           Refuse(counters_, "refused %s of finger %u: non-finite %s", t.what, m.finger_id,
                  t.values);
@@ -180,8 +193,7 @@ class Runtime {
                  static_cast<unsigned long long>(m.step), t.values);
         }
         return;
-      }
-      if (const char* field = core::FirstOutOfRange(m); field != nullptr) {
+      } else if (const char* field = core::FirstOutOfRange(m); field != nullptr) {
         if constexpr (requires { m.finger_id; }) {
           Refuse(counters_, "refused %s of finger %u: %s out of its physical range", t.what,
                  m.finger_id, field);
@@ -191,6 +203,10 @@ class Runtime {
         }
         return;
       }
+      if (h.on_valid && !h.on_sample) {
+        h.on_valid(m);
+        return;
+      }
       if (!h.on_sample) return;
       bool wake = false;
       {
@@ -198,6 +214,7 @@ class Runtime {
         h.on_sample(m);
         wake = WaiterReady();
       }
+      if (h.on_valid) h.on_valid(m);
       if (h.after_sample) {
         h.after_sample(m);
       } else if (wake) {
@@ -249,6 +266,10 @@ class Runtime {
   void Report(std::uint64_t step);
   /// The node's health as last reported (the world prints its own in its table).
   msg::NodeDiagnostics Health(std::uint64_t step) const;
+  /// The end-of-run report as one JSON object (written to NodeOptions::report, if set, when the
+  /// runtime ends): its counters, loop times and, in a process of its own, its context switches
+  /// and the cycles' heap allocations.
+  std::string EndReport() const;
 
  private:
   std::string Profile(const char* p, bool exclusive) const {
@@ -315,10 +336,10 @@ class PerFingerWriters {
  public:
   PerFingerWriters(Runtime& rt, const Topic<M>& t, bool deadline = true)
       : rt_(rt), topic_(t), deadline_(deadline) {}
-  /// Writes `m` in its finger's partition.
-  bool Write(const M& m) { return For(m.finger_id).Write(m); }
+  /// Writes `m` in its finger's partition; false (counted in the node's write_failures) on error.
+  [[nodiscard]] bool Write(const M& m) { return For(m.finger_id).Write(m); }
   /// Disposes (and unregisters) the instance of `key`'s finger, if a writer of it was made.
-  bool Dispose(const M& key) {
+  [[nodiscard]] bool Dispose(const M& key) {
     std::lock_guard lock(mutex_);
     auto it = writers_.find(key.finger_id);
     return it != writers_.end() && it->second->Dispose(key);

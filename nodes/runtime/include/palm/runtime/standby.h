@@ -35,12 +35,10 @@ class Standby {
     if (!enabled()) return;
     watch_ = std::shared_ptr<void>(rt.Reader(
         t,
-        {.filter =
-             [this](const M& m) {
-               if (m.replica != static_cast<std::uint32_t>(replica_)) {
-                 other_ns_ = std::chrono::steady_clock::now().time_since_epoch().count();
-               }
-               return false;
+        {.filter = [this](const M& m) { return m.replica != static_cast<std::uint32_t>(replica_); },
+         .on_valid =
+             [this](const M&) {
+               other_ns_ = std::chrono::steady_clock::now().time_since_epoch().count();
              }},
         {.deadline = false, .profile = topics::kMonitorProfile}));  // every finger's partition
   }

@@ -10,10 +10,12 @@
 // counted, and the first one is kept so the owner can rethrow it on its own thread with
 // Participant::RethrowListenerError().
 //
-// Inside the control cycle nothing here throws: Write() and Dispose() return false on failure (and
-// count it). Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that
-// could not be created) throw std::runtime_error or std::invalid_argument with a precise message.
+// Inside the control cycle nothing here throws: Write() and Dispose() return false on failure
+// ([[nodiscard]]: the caller decides what a failure means) and count it (Writer::failures()).
+// Construction errors (a bad profile name, an unreadable QoS file, a DDS entity that could not be
+// created) throw std::runtime_error or std::invalid_argument with a precise message.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -37,6 +39,9 @@ class InMemoryBus;
 
 /// Creates a bus for the in-memory backend: participants that share one bus see each other.
 std::shared_ptr<InMemoryBus> MakeInMemoryBus();
+/// Tests of a node's failure paths: the next `count` writes on `topic` (any writer of the bus)
+/// fail (Write returns false, nothing is delivered), as a middleware error would.
+void FailInMemoryWrites(InMemoryBus& bus, const std::string& topic, int count);
 
 struct ParticipantOptions {
   Backend backend = Backend::kFastDds;
@@ -229,19 +234,33 @@ template <class M>
 class Writer {
  public:
   explicit Writer(std::unique_ptr<RawWriter> raw) : raw_(std::move(raw)) {}
-  /// Publishes one sample; false on a middleware error (never throws).
-  bool Write(const M& msg) { return raw_->Write(&msg); }
+  /// Publishes one sample; false on a middleware error (never throws). A failure is counted in
+  /// failures() and in the sink of CountFailuresIn.
+  [[nodiscard]] bool Write(const M& msg) { return Counted(raw_->Write(&msg)); }
   /// Disposes the instance whose key fields `key` carries and unregisters it (the writer is done
   /// with it: no offered deadline for it any more; a later Write registers it again); false on
-  /// error.
-  bool Dispose(const M& key) { return raw_->Dispose(&key); }
+  /// error (counted as Write's).
+  [[nodiscard]] bool Dispose(const M& key) { return Counted(raw_->Dispose(&key)); }
+  /// Failed writes and disposals so far.
+  std::uint64_t failures() const { return failures_.load(std::memory_order_relaxed); }
+  /// Counts every later failure in `sink` too (a node's counters: NodeDiagnostics.write_failures).
+  void CountFailuresIn(std::atomic<std::uint64_t>* sink) { sink_ = sink; }
   /// Readers matched now.
   int matched() const { return raw_->matched(); }
   /// The OWNERSHIP_STRENGTH this writer offers (its profile's, or EndpointOptions' override).
   int ownership_strength() const { return raw_->ownership_strength(); }
 
  private:
+  bool Counted(bool ok) {
+    if (!ok) {
+      failures_.fetch_add(1, std::memory_order_relaxed);
+      if (sink_ != nullptr) sink_->fetch_add(1, std::memory_order_relaxed);
+    }
+    return ok;
+  }
   std::unique_ptr<RawWriter> raw_;
+  std::atomic<std::uint64_t> failures_{0};
+  std::atomic<std::uint64_t>* sink_ = nullptr;
 };
 
 /// A typed reader; data and events arrive through the callbacks given at creation.

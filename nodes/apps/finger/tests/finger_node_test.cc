@@ -1,0 +1,195 @@
+// palm_finger's node class on the in-memory transport, in one process (no DDS): what it counts
+// and what it answers, read from its end-of-run report (JSON) and from the streams it writes.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <cstdio>
+#include <map>
+#include <mutex>
+#include <thread>
+
+#include "palm/hand/scenario.h"
+#include "palm/nodes/finger_node.h"
+#include "palm/plant/plant.h"
+#include "palm/transport/topics.h"
+#include "palm/transport/transport.h"
+#include "support/json.h"
+#include "support/process.h"
+
+namespace palm {
+namespace {
+
+using namespace std::chrono_literals;
+using ::palm::testing::Json;
+using ::palm::testing::WaitUntil;
+
+const std::string kConfig = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp1_grab_sine_angle.yaml";
+
+// One finger node (finger 0) on its own thread, on a bus the test shares; its report goes to a
+// file of the test's own, read once the node has ended.
+class FingerUnderTest {
+ public:
+  explicit FingerUnderTest(std::unique_ptr<plant::Plant> plant = nullptr)
+      : scenario_(hand::LoadScenario(kConfig)),
+        bus_(transport::MakeInMemoryBus()),
+        report_(::palm::testing::MakeTempDir("palm_finger_node") + "/finger.json") {
+    nodes::FingerOptions f;
+    f.node.name = "palm_finger_0";
+    f.node.config = kConfig;
+    f.node.backend = transport::Backend::kInMemory;
+    f.node.clock = node::Clock::kLockstep;
+    f.node.report = report_;
+    f.id = 0;
+    node_ = std::make_unique<nodes::FingerNode>(f, scenario_, std::move(plant),
+                                                [this] { return stop_.load(); }, bus_);
+    transport::ParticipantOptions po;
+    po.backend = transport::Backend::kInMemory;
+    po.bus = bus_;
+    po.name = "test";
+    peer_ = transport::Participant::Create(po);
+    states_ = peer_->CreateReader<msg::FingerState>(
+        topics::kFingerState, topics::kMonitorProfile,
+        {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          ++states_by_step_[s.step];
+        }},
+        {.partition = topics::kEveryFingerPartition});
+    actuations_ = peer_->CreateReader<msg::FingerActuation>(
+        topics::kFingerActuation, topics::kMonitorProfile,
+        {.on_data = [this](const msg::FingerActuation& a, const transport::SampleInfo&) {
+          std::lock_guard lock(mutex_);
+          ++actuations_by_step_[a.step];
+        }},
+        {.partition = topics::kEveryFingerPartition});
+    descriptors_ = peer_->CreateReader<msg::FingerDescriptor>(
+        topics::kFingerDescriptor, topics::kDescriptorProfile,
+        {.on_data = [this](const msg::FingerDescriptor&, const transport::SampleInfo&) {
+          announced_ = true;
+        }},
+        {.partition = topics::kEveryFingerPartition});
+    thread_ = std::thread([this] { rc_ = node_->Run(); });
+  }
+  ~FingerUnderTest() { End(); }
+
+  transport::Participant& peer() { return *peer_; }
+  transport::InMemoryBus& bus() { return *bus_; }
+  /// True once the finger announced itself (its id claimed, its plant active next).
+  bool announced() const { return announced_; }
+  int states_of(std::uint64_t step) {
+    std::lock_guard lock(mutex_);
+    auto it = states_by_step_.find(step);
+    return it == states_by_step_.end() ? 0 : it->second;
+  }
+  int actuations_of(std::uint64_t step) {
+    std::lock_guard lock(mutex_);
+    auto it = actuations_by_step_.find(step);
+    return it == actuations_by_step_.end() ? 0 : it->second;
+  }
+  /// Stops the node, waits for it and reads its report.
+  Json End() {
+    if (node_) {
+      stop_ = true;
+      thread_.join();
+      node_.reset();  // the runtime writes the report as it ends
+    }
+    return Json::ReadFile(report_);
+  }
+  int rc() const { return rc_; }
+
+ private:
+  hand::Scenario scenario_;
+  std::shared_ptr<transport::InMemoryBus> bus_;
+  std::string report_;
+  std::atomic<bool> stop_{false};
+  std::unique_ptr<nodes::FingerNode> node_;
+  std::unique_ptr<transport::Participant> peer_;
+  std::mutex mutex_;
+  std::map<std::uint64_t, int> states_by_step_, actuations_by_step_;
+  std::atomic<bool> announced_{false};
+  std::unique_ptr<transport::Reader<msg::FingerState>> states_;
+  std::unique_ptr<transport::Reader<msg::FingerActuation>> actuations_;
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptors_;
+  std::thread thread_;
+  int rc_ = -1;
+};
+
+msg::JointState Joints(std::uint64_t step) {
+  msg::JointState js;
+  js.finger_id = 0;
+  js.step = step;
+  js.position = {0.6, 2.4};
+  js.endpoint = {0.05, 0.1};
+  return js;
+}
+
+// Defect: the simulated plant's joint-state filter handled the sample itself and dropped it, so
+// the runtime's range check never ran on joint states. Failed before the fix: 0 refused, and the
+// finger answered the joint state of 1e300 rad.
+TEST(FingerNode, AJointStateOutOfItsPhysicalRangeIsRefusedCountedAndNotAnswered) {
+  FingerUnderTest f;
+  auto joints = f.peer().CreateWriter<msg::JointState>(
+      topics::kJointState, topics::kCycleReliable, {}, {.partition = topics::FingerPartition(0)});
+  ASSERT_TRUE(WaitUntil([&] { return joints->matched() >= 1; }, 10s)) << "the finger's reader";
+  msg::JointState absurd = Joints(1);
+  absurd.position = {1e300, 0.0};  // finite, 1e297 times the bound
+  ASSERT_TRUE(joints->Write(absurd));
+  ASSERT_TRUE(joints->Write(Joints(2)));
+  ASSERT_TRUE(WaitUntil([&] { return f.states_of(2) >= 1; }, 10s)) << "the answer to step 2";
+  const Json report = f.End();
+  EXPECT_EQ(f.rc(), 0);
+  EXPECT_EQ(f.states_of(1), 0) << "step 1 was answered";
+  EXPECT_EQ(report["rejected"].AsCount(), 1u);
+  EXPECT_EQ(report["rejected_total"].AsCount(), 1u);
+  EXPECT_EQ(report["write_failures"].AsCount(), 0u);
+}
+
+// Defect: failed DDS writes vanished (Write's result unread). Now each is counted in the node's
+// write_failures (NodeDiagnostics and the report); before the fix no count existed.
+TEST(FingerNode, FailedStateWritesAreCountedAsWriteFailuresNotAsRefusals) {
+  FingerUnderTest f;
+  auto joints = f.peer().CreateWriter<msg::JointState>(
+      topics::kJointState, topics::kCycleReliable, {}, {.partition = topics::FingerPartition(0)});
+  auto commands = f.peer().CreateWriter<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kCycleReliableExclusive, {},
+      {.ownership_strength = 1, .partition = topics::FingerPartition(0)});
+  ASSERT_TRUE(WaitUntil([&] { return joints->matched() >= 1 && commands->matched() >= 1; }, 10s));
+  ASSERT_TRUE(joints->Write(Joints(1)));
+  ASSERT_TRUE(WaitUntil([&] { return f.states_of(1) >= 1; }, 10s));
+  transport::FailInMemoryWrites(f.bus(), topics::kFingerState, 3);
+  // Each step's joint state is answered by a state (the first three fail), its command (after
+  // it, as the coordinator's follows the state) by an actuation; the next step is written once the
+  // previous one is answered.
+  for (std::uint64_t step = 2; step <= 5; ++step) {
+    ASSERT_TRUE(joints->Write(Joints(step)));
+    ASSERT_TRUE(commands->Write({.finger_id = 0, .step = step, .force = {0.0, -0.1}}));
+    ASSERT_TRUE(WaitUntil([&] { return f.actuations_of(step) >= 1; }, 10s)) << "step " << step;
+  }
+  ASSERT_TRUE(WaitUntil([&] { return f.states_of(5) >= 1; }, 10s));
+  for (std::uint64_t step = 2; step <= 4; ++step) EXPECT_EQ(f.states_of(step), 0) << step;
+  const Json report = f.End();
+  EXPECT_EQ(report["write_failures"].AsCount(), 3u);
+  EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
+}
+
+// Defect: the finger counted a plant's failed Write() as a refused sample (rejected). A plant in
+// fault refuses every write: no input was refused. Failed before the fix: 1 refusal per cycle.
+TEST(FingerNode, APlantThatRefusesWritesCountsNoRefusedSample) {
+  auto owned = std::make_unique<plant::MockPlant>(0);
+  plant::MockPlant* mock = owned.get();
+  FingerUnderTest f(std::move(owned));
+  ASSERT_TRUE(WaitUntil([&] { return mock->active(); }, 10s)) << "the plant activated";
+  mock->SetFault("servo 1: overheating");
+  for (std::uint64_t step = 1; step <= 5; ++step) {
+    mock->Deliver(step);
+    ASSERT_TRUE(WaitUntil([&] { return f.states_of(step) >= 1; }, 10s)) << "step " << step;
+  }
+  EXPECT_EQ(mock->writes(), 0) << "a plant in fault took a write";
+  const Json report = f.End();  // the node and its plant end here
+  EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
+  EXPECT_EQ(report["write_failures"].AsCount(), 0u);
+}
+
+}  // namespace
+}  // namespace palm
