@@ -261,6 +261,37 @@ TEST(InProcessNodeSet, ARefusalOfTheCoordinatorsStageIsCountedOnce) {
   EXPECT_EQ(d->write_failures, 0u);
 }
 
+// Defect: the world's start gate counted matched readers of the object state ("planner and
+// coordinator"), so two other readers (a recorder and a viewer, started first by the launcher)
+// opened it. Now it waits for the roles. Failed before the fix: the world started (exit status 0,
+// object states published) with neither planner nor coordinator.
+TEST(InProcessNodeSet, TheWorldDoesNotStartOnReadersThatAreNeitherPlannerNorCoordinator) {
+  const std::string config = kScenarios + "exp1_grab_sine_angle.yaml";
+  const hand::Scenario scenario = hand::LoadScenario(config);
+  auto bus = transport::MakeInMemoryBus();
+  Peer peer(bus);
+  std::atomic<int> objects{0};
+  std::vector<std::unique_ptr<transport::Reader<msg::ObjectState>>> readers;
+  for (int i = 0; i < 2; ++i) {  // as palm_record and palm_foxglove read it
+    readers.push_back(peer.participant->CreateReader<msg::ObjectState>(
+        topics::kObjectState, topics::kMonitorProfile,
+        {.on_data = [&](const msg::ObjectState&, const transport::SampleInfo&) { ++objects; }}));
+  }
+  nodes::WorldOptions w;
+  w.node = InMemory("palm_world", config);
+  w.steps = 5;
+  w.wait_fingers = 0;
+  w.start_timeout_s = 1.0;
+  nodes::WorldNode world(w, scenario, [] { return false; }, bus);
+  ::testing::internal::CaptureStdout();
+  const int rc = world.Run();
+  const std::string out = ::testing::internal::GetCapturedStdout();
+  EXPECT_EQ(rc, 1) << "the world started";
+  EXPECT_EQ(objects.load(), 0) << "object states published";
+  const auto start = ::palm::testing::Json::LastObjectWith(out, "palm_world_start")["palm_world_start"];
+  EXPECT_TRUE(start["timed_out"].AsBool());
+}
+
 // ---- hot standby in one process ---------------------------------------------------------------
 
 double Norm(const msg::Vec2& a, const msg::Vec2& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }

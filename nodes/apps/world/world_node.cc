@@ -124,6 +124,13 @@ struct WorldNode::Impl {
     return it == gone_.end() || SteadyClock::now() - it->second > std::chrono::seconds(1);
   }
   bool WaitForStart(std::size_t fingers);
+  // The planner and the coordinator are up, by the streams only they write (the planner's wrench,
+  // the coordinator's grasp feasibility), and the object state has readers enough for both: a
+  // recorder or a viewer reading the object state (started first by the launcher) is neither.
+  bool RolesUp() const {
+    return wrench_reader_->matched() > 0 && feasibility_reader_->matched() > 0 &&
+           object_writer_->matched() >= 2;
+  }
   // Every live finger's joint-state writer has matched its finger's reader.
   bool EveryFingerReadsItsJoints() {
     std::vector<std::uint32_t> ids;
@@ -274,8 +281,8 @@ bool WorldNode::Impl::WaitForStart(std::size_t fingers) {
   auto next_report = start + core::Seconds(kStartReportPeriod);
   while (!rt_.stopping() && SteadyClock::now() < end) {
     ApplyMembership();
-    // Planner and coordinator both read the object state; each finger reads the joint state.
-    if (book_.size() >= fingers && object_writer_->matched() >= 2 && EveryFingerReadsItsJoints()) {
+    // Planner and coordinator up and reading the object state; each finger reads the joint state.
+    if (book_.size() >= fingers && RolesUp() && EveryFingerReadsItsJoints()) {
       return true;
     }
     if (SteadyClock::now() >= next_report) {
@@ -327,6 +334,12 @@ void WorldNode::Impl::ReportStart(std::size_t fingers, double waited_s, bool tim
   }
   if (!planner) waiting.push_back("the planner");
   if (!coordinator) waiting.push_back("the coordinator");
+  if (planner && wrench_reader_->matched() == 0) {
+    waiting.push_back("the planner's wrench (its writer not matched yet)");
+  }
+  if (coordinator && feasibility_reader_->matched() == 0) {
+    waiting.push_back("the coordinator's grasp feasibility (its writer not matched yet)");
+  }
   if (planner && coordinator && readers < 2) {
     waiting.push_back("the object state's readers (" + std::to_string(readers) + " of 2 matched)");
   }
