@@ -2,12 +2,13 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/file.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <array>
 #include <exception>
 #include <mutex>
@@ -74,17 +75,50 @@ Process Process::Start(const std::string& exe, const std::vector<std::string>& a
   // observer for seconds on a loaded machine. Nodes a test starts run on the normal scheduler
   // unless the environment says otherwise (palm_faults measures with the nodes' default, -1).
   setenv("PALM_RT_PRIORITY", "0", /*overwrite=*/0);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log_file.c_str(),
-                                   O_WRONLY | O_CREAT | O_APPEND, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  pid_t pid = -1;
-  const int rc = posix_spawn(&pid, exe.c_str(), &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) {
-    throw std::runtime_error("cannot start " + exe + ": " + std::strerror(rc));
+  // The child reports a failed exec through this pipe (closed by a successful one).
+  int report[2];
+  if (::pipe2(report, O_CLOEXEC) != 0) {
+    throw std::runtime_error("cannot start " + exe + ": pipe: " + std::strerror(errno));
+  }
+  const pid_t parent = ::getpid();
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    const int e = errno;
+    ::close(report[0]);
+    ::close(report[1]);
+    throw std::runtime_error("cannot start " + exe + ": fork: " + std::strerror(e));
+  }
+  if (pid == 0) {
+    // The child of a multithreaded process: async-signal-safe calls only, no allocation. It dies
+    // with its parent, whatever ends the parent (a heap corruption's abort, SIGKILL): a crashed
+    // harness never leaves a node set running.
+    int error = 0;
+    if (::prctl(PR_SET_PDEATHSIG, SIGKILL) != 0 || ::getppid() != parent) {
+      error = errno != 0 ? errno : ESRCH;
+    } else {
+      const int out = ::open(log_file.c_str(), O_WRONLY | O_CREAT | O_APPEND | O_CLOEXEC, 0644);
+      const int in = ::open("/dev/null", O_RDONLY | O_CLOEXEC);
+      if (out < 0 || in < 0 || ::dup2(out, STDOUT_FILENO) < 0 || ::dup2(out, STDERR_FILENO) < 0 ||
+          ::dup2(in, STDIN_FILENO) < 0) {
+        error = errno;
+      } else {
+        ::execve(exe.c_str(), argv.data(), environ);
+        error = errno;
+      }
+    }
+    [[maybe_unused]] const ssize_t n = ::write(report[1], &error, sizeof error);
+    ::_exit(127);
+  }
+  ::close(report[1]);
+  int error = 0;
+  ssize_t got = -1;
+  do {
+    got = ::read(report[0], &error, sizeof error);
+  } while (got < 0 && errno == EINTR);
+  ::close(report[0]);
+  if (got == static_cast<ssize_t>(sizeof error)) {
+    ::waitpid(pid, nullptr, 0);
+    throw std::runtime_error("cannot start " + exe + ": " + std::strerror(error));
   }
   InstallTerminateHandler();
   Register(pid);

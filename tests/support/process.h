@@ -17,7 +17,9 @@ namespace palm::testing {
 class Process {
  public:
   /// Starts `exe` with `args`, its stdout and stderr appended to `log_file`. Throws
-  /// std::runtime_error when the process cannot be started.
+  /// std::runtime_error when the process cannot be started. The process dies (SIGKILL) when the
+  /// thread that started it ends (PR_SET_PDEATHSIG): a test process that crashes, of anything,
+  /// takes its children with it. Start processes from the test's main thread.
   static Process Start(const std::string& exe, const std::vector<std::string>& args,
                        const std::string& log_file);
 

@@ -50,5 +50,40 @@ TEST(ProcessDeathTest, AnUncaughtExceptionStillEndsTheChildren) {
   std::filesystem::remove_all(dir);
 }
 
+// A harness that dies of a signal (palm_faults died once of a heap corruption: glibc's abort,
+// which no terminate handler sees) ends its children too. Failed before the parent-death signal:
+// the sleep outlived its parent (the death test then waited the sleep's 60 s for its pipe).
+TEST(ProcessDeathTest, AChildDiesWithAParentThatAborts) {
+  const std::string dir = MakeTempDir("palm_process_test");
+  const std::string pid_file = dir + "/pid";
+  const auto start = std::chrono::steady_clock::now();
+  EXPECT_DEATH(
+      {
+        Process sleeper = Process::Start("/bin/sleep", {"60"}, dir + "/sleep.log");
+        std::ofstream(pid_file) << sleeper.pid() << std::endl;
+        std::abort();  // what glibc does on a corrupted heap
+      },
+      "");
+  const auto died_after = std::chrono::steady_clock::now() - start;
+  pid_t pid = 0;
+  std::ifstream(pid_file) >> pid;
+  ASSERT_GT(pid, 0);
+  EXPECT_LT(died_after, 30s) << "the child outlived the test process that died";
+  const bool ended = WaitUntil([&] { return Ended(pid); }, 5000ms);
+  if (!ended) ::kill(pid, SIGKILL);  // ends it either way
+  EXPECT_TRUE(ended) << "the child outlived the test process that died";
+  std::filesystem::remove_all(dir);
+}
+
+TEST(Process, AnExecutableThatCannotRunIsAClearError) {
+  const std::string dir = MakeTempDir("palm_process_test");
+  try {
+    Process::Start(dir + "/no_such_program", {}, dir + "/log");
+    FAIL() << "started";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("No such file"), std::string::npos) << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace palm::testing
