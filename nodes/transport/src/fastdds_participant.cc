@@ -109,7 +109,8 @@ eprosima::fastrtps::Duration_t ToDuration(double seconds) {
 // Fast DDS 2.9 meets a Cyclone peer it rediscovers a second late in about two runs of three: it
 // answers the peer's announcement (SPDP) at once with a HEARTBEAT of its endpoint-discovery
 // writers, which Cyclone drops when it has not yet handled the announcement, and it repeats that
-// HEARTBEAT only once a second (see FACTS.md and cyclone_participant.cc). So the Cyclone peer
+// HEARTBEAT only once a second (docs/decisions/0004-reannouncement-rounds-for-cyclone-peers.md,
+// cyclone_participant.cc). So the Cyclone peer
 // learns this participant's endpoints only then: measured with a Cyclone finger whose host's link
 // was down 3 s, it was commanded again 1.03-1.10 s after the link's return in 5 runs of 6. New
 // endpoint-discovery data, sent a little after the discovery, carries a HEARTBEAT Cyclone answers.

@@ -5,8 +5,10 @@
 // integrates with the torques the finger nodes send back. Its policies (what a step waits for,
 // resends, the realtime clock) are palm_policy's; this class wires them to the topics.
 //
-// lockstep: step k is integrated once the actuation of step k of every live finger is in, or when
-//           the deadline passes (the finger is then stepped with zero torque and the miss counted).
+// lockstep: step k is integrated once the actuation of step k of every live finger is in; while
+//           the planner and the coordinator are there it waits up to node::kLockstepStallLimit for
+//           them (resending the step), with either gone up to the deadline; a finger still missing
+//           then is stepped with zero torque and the miss counted.
 // realtime: steps on the wall clock; each finger's newest actuation is used while it is fresher
 //           than the deadline.
 
