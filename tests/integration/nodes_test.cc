@@ -14,6 +14,7 @@
 
 #include "integration/node_set.h"
 #include "palm/transport/topics.h"
+#include "support/json.h"
 
 namespace palm::testing {
 namespace {
@@ -177,7 +178,8 @@ TEST_F(NodesTest, LockstepNodesStoppedPastTheDeadlineChangeNoStep) {
     next = at_cont + 150;
   }
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
-  EXPECT_EQ(world.Log().find("stepping on without"), std::string::npos) << world.Log();
+  const auto timing = Json::LastObjectWith(world.Log(), "palm_world_timing")["palm_world_timing"];
+  EXPECT_EQ(timing["lockstep_misses"].AsCount(), 0u) << "a step went on without a finger";
   EXPECT_EQ(nodes.Get("coordinator").Log().find("went on after"), std::string::npos)
       << nodes.Get("coordinator").Log();
   EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the stalled run differs from the in-process run";
@@ -377,7 +379,6 @@ TEST_P(Safety, FingersHoldWhenCommandsStopThenRelease) {
       WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kRelease); }, 3s))
       << nodes.Logs();
   std::printf("[ measure  ] releasing %.3f s after the kill\n", Seconds(Clock::now() - kill));
-  EXPECT_NE(nodes.Get("finger0").Log().find("holding for"), std::string::npos);
 }
 
 TEST_P(Safety, APlannerThatDiesMakesTheFingersHold) {

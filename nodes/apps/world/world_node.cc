@@ -623,6 +623,7 @@ int WorldNode::Impl::Finish() {
       .Field("complete_cycles", cycle_.count())
       .Field("deadline_missed", c.deadline_missed.load())
       .Field("past_deadline_steps", ticker_.late_steps() + lockstep_misses_)
+      .Field("lockstep_misses", lockstep_misses_)
       .Field("clock_restarts", ticker_.restarts());
   hand::ForEachCounter(stage_.limits(),
                        [&](const char* name, std::uint64_t v) { timing.Field(name, v); });
