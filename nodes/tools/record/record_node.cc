@@ -104,12 +104,27 @@ class Recorder {
         topic, profile, std::move(cb), {.partition = topics::WatchPartition(topic)})));
   }
 
-  /// Writes the open chunk, then asks for it on disk outside the lock (the listeners go on).
+  /// Writes the open chunk, then asks for it on disk. Only taking the chunk and appending it run
+  /// under the listeners' lock: its compression (tens of ms of a loaded host's CPU) does not, so
+  /// the listeners go on draining the middleware's sockets meanwhile (a listener held up for the
+  /// compression lost the best-effort samples that overflowed them).
   void Flush() {
+    record::McapWriter::SealedChunk sealed;
     {
       std::lock_guard lock(mutex_);
       if (closed_) return;
-      out_.Flush();
+      sealed = out_.Seal();
+    }
+    try {
+      auto chunk = out_.Compress(std::move(sealed));
+      std::lock_guard lock(mutex_);
+      if (closed_) return;
+      out_.Append(std::move(chunk));
+    } catch (const std::exception& e) {
+      std::lock_guard lock(mutex_);
+      error_ = e.what();
+      g_stop = true;
+      return;
     }
     out_.Sync();
   }

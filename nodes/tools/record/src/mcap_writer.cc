@@ -201,39 +201,77 @@ void McapWriter::Write(std::uint16_t channel_id, std::uint64_t log_time_ns,
   last_time_ = std::max(last_time_, log_time_ns);
   ++message_count_;
   ++channel_counts_[channel_id];
-  if (chunk_.size() >= o_.chunk_size) CloseChunk();
+  if (chunk_.size() >= o_.chunk_size && !sealed_out_) CloseChunk();
 }
 
-void McapWriter::CloseChunk() {
-  if (chunk_index_.empty()) return;
+McapWriter::SealedChunk McapWriter::TakeOpenChunk() {
+  SealedChunk s;
+  s.records = std::move(chunk_);
+  s.index = std::move(chunk_index_);
+  s.start_time = chunk_start_;
+  s.end_time = chunk_end_;
+  chunk_.clear();
+  chunk_index_.clear();
+  return s;
+}
+
+McapWriter::SealedChunk McapWriter::Seal() {
+  if (closed_ || chunk_index_.empty()) return {};
+  sealed_out_ = true;
+  return TakeOpenChunk();
+}
+
+McapWriter::CompressedChunk McapWriter::Compress(SealedChunk&& sealed) const {
+  CompressedChunk out;
+  out.index = std::move(sealed.index);
+  out.start_time = sealed.start_time;
+  out.end_time = sealed.end_time;
+  out.uncompressed_size = sealed.records.size();
+  if (out.index.empty()) return out;
   std::vector<std::uint8_t> compressed;
   std::string compression;
   if (o_.compression == Compression::kZstd) {
-    compressed.resize(ZSTD_compressBound(chunk_.size()));
-    const std::size_t n =
-        ZSTD_compress(compressed.data(), compressed.size(), chunk_.data(), chunk_.size(), o_.zstd_level);
+    compressed.resize(ZSTD_compressBound(sealed.records.size()));
+    const std::size_t n = ZSTD_compress(compressed.data(), compressed.size(), sealed.records.data(),
+                                        sealed.records.size(), o_.zstd_level);
     if (ZSTD_isError(n)) {
       throw std::runtime_error(std::string("zstd compression failed: ") + ZSTD_getErrorName(n));
     }
     compressed.resize(n);
     compression = "zstd";
   } else {
-    compressed = chunk_;
+    compressed = sealed.records;
   }
+  out.compressed_size = compressed.size();
   Bytes c;
-  c.U64(chunk_start_).U64(chunk_end_).U64(chunk_.size());
-  c.U32(Crc32(0, chunk_.data(), chunk_.size())).Str(compression).U64(compressed.size());
-  c.Raw(compressed.data(), compressed.size());
+  c.U64(out.start_time).U64(out.end_time).U64(sealed.records.size());
+  c.U32(Crc32(0, sealed.records.data(), sealed.records.size())).Str(compression);
+  c.U64(compressed.size()).Raw(compressed.data(), compressed.size());
+  out.content = std::move(c.data());
+  return out;
+}
+
+void McapWriter::Append(CompressedChunk&& chunk) {
+  sealed_out_ = false;
+  if (closed_) return;
+  WriteChunk(std::move(chunk));
+  if (std::fflush(file_) != 0) {
+    throw std::runtime_error(std::string("MCAP flush failed: ") + std::strerror(errno));
+  }
+}
+
+void McapWriter::WriteChunk(CompressedChunk&& chunk) {
+  if (chunk.index.empty()) return;
   ChunkIndex ix{};
-  ix.start_time = chunk_start_;
-  ix.end_time = chunk_end_;
+  ix.start_time = chunk.start_time;
+  ix.end_time = chunk.end_time;
   ix.offset = offset_;
-  WriteRecord(kChunk, c.data(), true);
+  WriteRecord(kChunk, chunk.content, true);
   ix.length = offset_ - ix.offset;
-  ix.compressed_size = compressed.size();
-  ix.uncompressed_size = chunk_.size();
+  ix.compressed_size = chunk.compressed_size;
+  ix.uncompressed_size = chunk.uncompressed_size;
   const std::uint64_t index_start = offset_;
-  for (const auto& [channel, entries] : chunk_index_) {
+  for (const auto& [channel, entries] : chunk.index) {
     Bytes mi;
     mi.U16(channel).Prefixed32([&](Bytes& e) {
       for (const auto& [time, at] : entries) e.U64(time).U64(at);
@@ -243,8 +281,11 @@ void McapWriter::CloseChunk() {
   }
   ix.index_length = offset_ - index_start;
   chunk_indexes_.push_back(std::move(ix));
-  chunk_.clear();
-  chunk_index_.clear();
+}
+
+void McapWriter::CloseChunk() {
+  if (chunk_index_.empty()) return;
+  WriteChunk(Compress(TakeOpenChunk()));
 }
 
 void McapWriter::Flush(bool sync) {

@@ -279,6 +279,47 @@ TEST_F(McapWriterTest, AFileCutShortKeepsEveryMessageOfItsCompleteChunks) {
   }
 }
 
+// A recorder's flush: the open chunk sealed under its lock, compressed outside it while messages
+// keep coming (into the next chunk, which does not close by size meanwhile), then appended. The
+// file holds every message once, its chunks in log-time order, each chunk's index right.
+TEST_F(McapWriterTest, AChunkSealedAndCompressedOutsideTheLockKeepsEveryMessageInOrder) {
+  McapOptions o;
+  o.chunk_size = 2000;  // about 20 messages: Write() would close a chunk by size meanwhile
+  {
+    McapWriter w(path, o);
+    const auto s = w.AddSchema("palm::FingerCommand", "omgidl", "module palm { };");
+    const auto c = w.AddChannel(s, "palm/finger/command", "cdr");
+    for (int i = 0; i < 5; ++i) w.Write(c, static_cast<std::uint64_t>(i), 0, Payload(i));
+    auto sealed = w.Seal();
+    ASSERT_FALSE(sealed.empty());
+    // While the sealed chunk is out, the messages fill the open chunk past chunk_size.
+    for (int i = 5; i < 40; ++i) w.Write(c, static_cast<std::uint64_t>(i), 0, Payload(i));
+    EXPECT_EQ(w.chunks(), 0u) << "a chunk closed before the sealed one was appended";
+    w.Append(w.Compress(std::move(sealed)));
+    EXPECT_EQ(w.chunks(), 1u);
+    EXPECT_TRUE(w.Compress(McapWriter::SealedChunk{}).content.empty());  // nothing to write
+    w.Flush();  // the 35 messages since: the second chunk
+    EXPECT_EQ(w.chunks(), 2u);
+    w.Close();
+  }
+  const Buf f = ReadAll(path);
+  std::vector<Message> got;
+  std::vector<std::uint64_t> chunk_starts;
+  for (const auto& r : Records(f, 8, f.size())) {
+    if (r.op != 0x06) continue;
+    Cursor c{r.content.data(), r.content.size()};
+    chunk_starts.push_back(c.Get<std::uint64_t>());
+    const auto m = ChunkMessages(r.content);
+    got.insert(got.end(), m.begin(), m.end());
+  }
+  ASSERT_EQ(got.size(), 40u);
+  for (std::size_t i = 0; i < got.size(); ++i) {
+    EXPECT_EQ(got[i].log_time, i);
+    EXPECT_EQ(got[i].data, Payload(static_cast<int>(i)));
+  }
+  EXPECT_EQ(chunk_starts, (std::vector<std::uint64_t>{0, 5}));
+}
+
 TEST_F(McapWriterTest, UnknownSchemaOrChannelIsRefused) {
   McapWriter w(path, McapOptions{});
   EXPECT_THROW(w.AddChannel(1, "t", "cdr"), std::invalid_argument);

@@ -64,6 +64,29 @@ class McapWriter {
   /// Closes the open chunk (if any message is in it), writes it with its message indexes, and
   /// hands the bytes to the kernel (fflush); `sync` also asks for them on disk (fdatasync).
   void Flush(bool sync = false);
+
+  /// The open chunk taken out of the writer, to be compressed outside the caller's lock (a
+  /// recorder's listeners keep writing messages meanwhile, into a new chunk).
+  struct SealedChunk {
+    std::vector<std::uint8_t> records;  // uncompressed Message records
+    std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> index;
+    std::uint64_t start_time = 0, end_time = 0;
+    bool empty() const { return index.empty(); }
+  };
+  /// A sealed chunk compressed: the Chunk record's content, ready to append.
+  struct CompressedChunk {
+    std::vector<std::uint8_t> content;
+    std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> index;
+    std::uint64_t start_time = 0, end_time = 0, compressed_size = 0, uncompressed_size = 0;
+  };
+  /// Flush in three parts, so that only the cheap ones run under the caller's lock: Seal() takes
+  /// the open chunk (empty when no message is in it); Compress() needs no writer and no lock;
+  /// Append() writes it (its message indexes after it) and fflushes. Until the sealed chunk is
+  /// appended, a chunk that reaches chunk_size is not closed by Write(): chunks stay in log-time
+  /// order in the file. Throws std::runtime_error on a compression or write error.
+  SealedChunk Seal();
+  CompressedChunk Compress(SealedChunk&& sealed) const;
+  void Append(CompressedChunk&& chunk);
   /// Asks the kernel to put what Flush() handed it on disk (fdatasync). Safe to call from another
   /// thread than the one writing, without the writer's lock: it touches the descriptor only.
   void Sync() const;
@@ -100,6 +123,8 @@ class McapWriter {
   void WriteRecord(std::uint8_t opcode, const std::vector<std::uint8_t>& content, bool data_section);
   void WriteBytes(const std::uint8_t* p, std::size_t n, bool data_section);
   void CloseChunk();
+  SealedChunk TakeOpenChunk();
+  void WriteChunk(CompressedChunk&& chunk);
 
   McapOptions o_;
   std::FILE* file_ = nullptr;
@@ -112,6 +137,7 @@ class McapWriter {
   std::vector<std::uint8_t> chunk_;
   std::map<std::uint16_t, std::vector<std::pair<std::uint64_t, std::uint64_t>>> chunk_index_;
   std::uint64_t chunk_start_ = 0, chunk_end_ = 0;
+  bool sealed_out_ = false;  // a Seal()ed chunk is not Append()ed yet
   std::vector<ChunkIndex> chunk_indexes_;
   std::vector<MetadataIndex> metadata_indexes_;
   std::vector<AttachmentIndex> attachment_indexes_;
