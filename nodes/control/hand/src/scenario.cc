@@ -4,6 +4,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <iomanip>
 #include <iterator>
 #include <limits>
 #include <numbers>
@@ -680,10 +681,52 @@ Scenario ParseScenario(const std::string& text, const std::string& source) {
   try {
     ResolveFingers(&sc);
     sc.Validate();
+    CheckCanCarry(sc);
   } catch (const std::invalid_argument& e) {
     Fail(source, e.what());
   }
   return sc;
+}
+
+void CheckCanCarry(const Scenario& sc) {
+  const double weight = sc.world.object.mass * sc.world.gravity;
+  if (!(weight > 0.0)) return;
+  auto fail = [](const std::string& why) {
+    throw std::invalid_argument("Scenario: the hand cannot carry the object: " + why);
+  };
+  auto n = [](double v) {
+    std::ostringstream o;
+    o << std::setprecision(4) << v;
+    return o.str();
+  };
+  const std::string w = n(weight) + " N (mass " + n(sc.world.object.mass) + " kg, gravity " +
+                        n(sc.world.gravity) + " m/s^2)";
+  if (sc.fingers.size() < 2) {
+    fail("one finger cannot hold it against its weight of " + w + "; hand.count must be >= 2");
+  }
+  double total = 0.0, upward = 0.0;
+  const Eigen::Vector2d centre = sc.world.initial_object_pose.head<2>();
+  for (const FingerSpec& f : sc.fingers) {
+    total += f.max_force;
+    // The inward normal at the finger's place, and the friction cone's half-angle about it.
+    const Eigen::Vector2d d = f.initial_position - centre;
+    const double normal = std::atan2(-d.y(), -d.x());
+    const double half = std::isinf(f.friction) ? std::numbers::pi / 2 : std::atan(f.friction);
+    // The most upward direction within the cone: straight up when the cone holds it.
+    const double up = std::numbers::pi / 2;
+    const double off = std::remainder(up - normal, 2 * std::numbers::pi);
+    const double best = std::abs(off) <= half ? 1.0
+                                              : std::max(std::sin(normal - half), std::sin(normal + half));
+    upward += f.max_force * std::max(0.0, best);
+  }
+  if (total < weight) {
+    fail("its " + std::to_string(sc.fingers.size()) + " fingers' max_force sum to " + n(total) +
+         " N, less than its weight of " + w);
+  }
+  if (upward < weight) {
+    fail("at their places in the layout and with their friction, its fingers can push it up by " +
+         n(upward) + " N at most, less than its weight of " + w);
+  }
 }
 
 Scenario LoadScenario(const std::string& path) {

@@ -155,6 +155,28 @@ TEST(ScenarioTest, AbsurdFiniteValuesOfEveryKeyAreRefusedWithTheKeyAndTheRange) 
   EXPECT_NE(LoadError("duration: .inf\n").find("duration: out of range: inf"), std::string::npos);
 }
 
+// A hand that cannot hold its object at all is refused at load time with the reason: a 100 kg
+// object, fingers of 1e-300 N, one finger, frictionless fingers near the object's equator (their
+// pushes nearly horizontal). Without gravity nothing is refused.
+TEST(ScenarioTest, AHandThatCannotCarryItsObjectIsRefusedAtLoad) {
+  const std::string base = "name: t\nduration: 0.5\n";
+  std::string e = LoadError(base + "world: {gravity: 9.81, object: {mass: 100.0}}\n");
+  EXPECT_NE(e.find("the hand cannot carry the object"), std::string::npos) << e;
+  EXPECT_NE(e.find("max_force sum to 60 N, less than its weight of 981 N"), std::string::npos) << e;
+  e = LoadError(base + "world: {gravity: 9.81}\nhand: {finger: {max_force: 1.0e-300}}\n");
+  EXPECT_NE(e.find("max_force sum to"), std::string::npos) << e;
+  e = LoadError(base + "world: {gravity: 9.81}\nhand: {count: 1}\n");
+  EXPECT_NE(e.find("one finger cannot hold it"), std::string::npos) << e;
+  e = LoadError(base +
+                "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 0.0}}\n");
+  // (the fingers start off the equator by their random start offsets: a little upward push)
+  EXPECT_NE(e.find("with their friction, its fingers can push it up by"), std::string::npos) << e;
+  EXPECT_NE(e.find("less than its weight of 4.905 N"), std::string::npos) << e;
+  // The same two fingers with friction, and the 100 kg object without gravity, are taken.
+  EXPECT_EQ(LoadError(base + "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 1.0}}\n"), "");
+  EXPECT_EQ(LoadError(base + "world: {gravity: 0.0, object: {mass: 100.0}}\n"), "");
+}
+
 TEST(ScenarioTest, EveryShippedScenarioIsWithinTheRanges) {
   for (const auto& f : std::filesystem::directory_iterator(PALM_SCENARIO_DIR)) {
     EXPECT_NO_THROW(LoadScenario(f.path().string())) << f.path();

@@ -159,6 +159,15 @@ struct ConfigRange {
 /// Every numeric key's range, as the loader checks them (the one table, in scenario.cc).
 std::vector<ConfigRange> ConfigRanges();
 
+/// Refuses (std::invalid_argument, "Scenario: the hand cannot carry the object: ...") a scenario
+/// whose hand cannot hold its object against gravity at all: fewer than two fingers, fingers whose
+/// max_force sum to less than the weight, or, at the fingers' places in the layout (the direction
+/// of each finger's start from the object's centre) and with their friction, less upward force in
+/// all than the weight (each finger's force within its friction cone about the inward normal and
+/// within its max_force). Necessary conditions only: a scenario that passes may still drop.
+/// ParseScenario applies it; gravity 0 or a massless object passes.
+void CheckCanCarry(const Scenario& sc);
+
 /// Loads a scenario from a YAML file and validates it.
 /// The file is read with a size limit (core::kMaxConfigBytes) and without blocking: a device, a
 /// FIFO or a directory is refused before reading.
