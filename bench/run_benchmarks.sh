@@ -31,7 +31,7 @@ run coordinator "$build/bin/palm_coordinator_bench" --benchmark_min_time="$min_t
 run finger "$build/bin/palm_finger_bench" --benchmark_min_time="$min_time"
 run floor "$build/bin/palm_floor_bench" --round_trips=5000 --max_seconds=30
 
-python="/usr/bin/python3"
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 [ -x "$python" ] || python=python3
 "$python" "$root/bench/report.py" --json-dir "$out" --markdown "$root/BENCHMARKS.md" \
   --plot "$root/docs/benchmarks.png" --command "bash bench/run_benchmarks.sh"

@@ -10,6 +10,7 @@
 # and every node authenticates with its own identity (one vendor: Fast DDS by default, or
 # --dds cyclone).
 set -euo pipefail
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 bash deploy/install-deps.sh
@@ -27,7 +28,7 @@ for a in "$@"; do
     *) launcher_args+=("$a") ;;
   esac
 done
-/usr/bin/python3 deploy/palm_launch.py --scenario "deploy/scenarios/$scenario.yaml" \
+"$python" deploy/palm_launch.py --scenario "deploy/scenarios/$scenario.yaml" \
   --clock realtime --domain "${PALM_DEMO_DOMAIN:-42}" --record "out/demo/$scenario.csv" \
   --plot "out/demo/$scenario" --logs out/demo/logs "${launcher_args[@]}"
 echo "figures: $(ls out/demo/*.png 2>/dev/null | tr '\n' ' ')"

@@ -4,6 +4,7 @@
 # (bash deploy/test.sh or cmake --build --preset default). Extra arguments go to palm_faults
 # (e.g. --only coordinator).
 set -euo pipefail
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)"
 cd "$root"
 table="$(mktemp)"
@@ -55,7 +56,7 @@ if [ "$demo_runs" -gt 0 ]; then
       sh -c 'while :; do :; done' & hogs+=($!)
     done
     log="$(mktemp)"
-    /usr/bin/python3 deploy/palm_launch.py --scenario deploy/scenarios/demo_rotation.yaml \
+    "$python" deploy/palm_launch.py --scenario deploy/scenarios/demo_rotation.yaml \
       --clock realtime --domain $((150 + i % 50)) --timeout 120 > "$log" 2>&1 || true
     kill -KILL "${hogs[@]}" 2> /dev/null || true
     wait "${hogs[@]}" 2> /dev/null || true

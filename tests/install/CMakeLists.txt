@@ -5,11 +5,13 @@
 add_test(NAME install.PrefixHoldsConsumerAndUnits
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.PrefixHoldsConsumerAndUnits PROPERTIES
-  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300)
+  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300
+  ENVIRONMENT "PALM_PYTHON3=${PALM_PYTHON3}")
 add_test(NAME install.DebianPackageHolds
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deb_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.DebianPackageHolds PROPERTIES
-  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300)
+  LABELS "install;integration" RUN_SERIAL TRUE TIMEOUT 300
+  ENVIRONMENT "PALM_PYTHON3=${PALM_PYTHON3}")
 add_test(NAME install.StartupReportNamesWhatIsMissing
   COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/startup_report_test.py ${PROJECT_BINARY_DIR}
           ${PROJECT_SOURCE_DIR})

@@ -9,6 +9,7 @@
 #   3. the package's systemd units pass `systemd-analyze verify --root` on the unpacked root.
 # Usage: deb_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 build=$(cd "$1" && pwd)
 src=$(cd "$2" && pwd)
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/palm_deb_XXXXXX")
@@ -58,7 +59,7 @@ mkdir "$tmp/run"
 (cd "$tmp/run" && env -u PALM_SHARE_DIR "$root/usr/bin/palm_launch" --scenario "$tmp/hold.yaml" \
    --dds cyclone --clock lockstep --domain "$domain" --network loopback --logs "$tmp/logs" \
    --timeout 120 > "$tmp/launch.out" 2>&1) || { cat "$tmp/launch.out"; tail -n 5 "$tmp"/logs/*.log; fail "palm_launch"; }
-/usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "deb_test: unpacked set" ||
+"$python" "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "deb_test: unpacked set" ||
   { cat "$tmp/launch.out"; fail "the unpacked set did not hold"; }
 
 # 3. The package's units against the unpacked root, with this machine's own system units (the

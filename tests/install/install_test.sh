@@ -14,6 +14,7 @@
 #      and a recorder that writes its MCAP file.
 # Usage: install_test.sh BUILD_DIR SOURCE_DIR
 set -euo pipefail
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 build=$(cd "$1" && pwd)
 src=$(cd "$2" && pwd)
 tmp=$(mktemp -d "${TMPDIR:-/tmp}/palm_install_XXXXXX")
@@ -46,7 +47,7 @@ mkdir "$tmp/run"
 (cd "$tmp/run" && env -u PALM_SHARE_DIR "$prefix/bin/palm_launch" --scenario "$tmp/hold.yaml" \
    --dds cyclone --clock lockstep --domain "$domain" --network loopback --logs "$tmp/logs" \
    --timeout 120 > "$tmp/launch.out" 2>&1) || { cat "$tmp/launch.out"; tail -n 5 "$tmp"/logs/*.log; fail "palm_launch"; }
-/usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "install_test: installed set" ||
+"$python" "$src/tests/support/world_held.py" "$tmp/logs/world.out" 600 "install_test: installed set" ||
   { cat "$tmp/launch.out"; fail "the installed set did not hold"; }
 
 # 3. A missing QoS file: the error names the path and what sets it.
@@ -72,7 +73,7 @@ cmake -S "$src/tests/install/consumer" -B "$tmp/consumer" -G Ninja -DCMAKE_PREFI
   -DCMAKE_BUILD_TYPE=Release > "$tmp/consumer.log" 2>&1 || { cat "$tmp/consumer.log"; fail "consumer configure"; }
 cmake --build "$tmp/consumer" > "$tmp/consumer.log" 2>&1 || { cat "$tmp/consumer.log"; fail "consumer build"; }
 "$tmp/consumer/palm_consumer" > "$tmp/consumer.out" || { cat "$tmp/consumer.out"; fail "consumer run"; }
-/usr/bin/python3 -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["ok"] and abs(sum(r["fy"])-1)<2e-4, r' \
+"$python" -c 'import json,sys; r=json.load(open(sys.argv[1])); assert r["ok"] and abs(sum(r["fy"])-1)<2e-4, r' \
   "$tmp/consumer.out" || fail "consumer result $(cat "$tmp/consumer.out")"
 echo "install_test: find_package(palm) consumer: $(cat "$tmp/consumer.out")"
 
@@ -93,11 +94,11 @@ PALM_SCENARIO=$tmp/hold.yaml
 PALM_RECORD_DIR=$tmp/records
 ENV
   mkdir "$tmp/records"
-  (cd "$tmp/run" && /usr/bin/python3 "$src/tests/install/run_units.py" "$prefix/lib/systemd/system" \
+  (cd "$tmp/run" && "$python" "$src/tests/install/run_units.py" "$prefix/lib/systemd/system" \
      "$tmp/override.env" 120 palm-world.service palm-planner.service palm-coordinator@1.service \
      palm-finger@0.service palm-finger@1.service palm-finger@2.service palm-finger@3.service \
      palm-record.service > "$tmp/units.out") || { cat "$tmp/units.out"; fail "the units' set"; }
-  /usr/bin/python3 "$src/tests/support/world_held.py" "$tmp/units.out" 600 "install_test: the units' command lines" ||
+  "$python" "$src/tests/support/world_held.py" "$tmp/units.out" 600 "install_test: the units' command lines" ||
     { cat "$tmp/units.out"; fail "the units' set did not hold"; }
   ls "$tmp"/records/palm-*.mcap > /dev/null 2>&1 || fail "palm-record.service wrote no recording"
 else

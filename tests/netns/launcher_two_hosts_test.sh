@@ -13,7 +13,7 @@ scenario="$src/deploy/scenarios/demo_rotation.yaml"
 deployment="$src/deploy/deployments/two_hosts.yaml"
 source "$(dirname "${BASH_SOURCE[0]}")/two_hosts.sh"
 
-launch=(/usr/bin/python3 "$src/deploy/palm_launch.py" --scenario "$scenario" --build "$build"
+launch=("$python" "$src/deploy/palm_launch.py" --scenario "$scenario" --build "$build"
         --deployment "$deployment" --clock realtime --network udp --domain "$domain" --timeout 90)
 ip netns exec "$ns_b" "${launch[@]}" --host rig-b --dds cyclone --logs "$dir/rig-b" \
   > "$dir/launch-b.log" 2>&1 & pids+=($!)

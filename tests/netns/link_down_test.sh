@@ -18,7 +18,7 @@ printf 'hosts:\n  rig-a: [world, planner, coordinator, "finger:0", "finger:1", "
 scenario="$dir/hold.yaml"
 sed 's/^duration: .*/duration: 14/' "$src/deploy/scenarios/hold_4f.yaml" > "$scenario"
 
-launch=(/usr/bin/python3 "$src/deploy/palm_launch.py" --scenario "$scenario" --build "$build"
+launch=("$python" "$src/deploy/palm_launch.py" --scenario "$scenario" --build "$build"
         --deployment "$deployment" --clock realtime --network udp --domain "$domain" --timeout 90)
 ip netns exec "$ns_b" "${launch[@]}" --host rig-b --dds cyclone --logs "$dir/rig-b" \
   > "$dir/launch-b.log" 2>&1 & pids+=($!)

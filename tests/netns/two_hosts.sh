@@ -11,6 +11,7 @@ net=$(( $$ % 250 ))
 domain=$(( 1 + $$ % 200 ))
 dir=$(mktemp -d "${TMPDIR:-/tmp}/palm_netns_XXXXXX")
 pids=()
+python="${PALM_PYTHON3:-/usr/bin/python3}"  # Debian's interpreter, as the tests' (CMake's PALM_PYTHON3)
 
 two_hosts_cleanup() {
   for p in "${pids[@]}"; do kill -TERM "$p" 2>/dev/null || true; done

@@ -40,7 +40,7 @@ addresses:
   rig-a: 10.203.$net.1
   rig-b: 10.203.$net.2
 YAML
-peers=$(/usr/bin/python3 "$src/deploy/palm_peers.py" --deployment "$dir/deployment.yaml")
+peers=$("$python" "$src/deploy/palm_peers.py" --deployment "$dir/deployment.yaml")
 [ "$peers" = "10.203.$net.1,10.203.$net.2" ] || fail "palm_peers: $peers"
 
 # 1. Control: multicast discovery cannot cross these links.
@@ -55,7 +55,7 @@ timeout 60 ip netns exec "$ns_a" "$build/bin/palm_world" --config "$dir/hold.yam
 kill -TERM "$finger"
 wait "$finger" || true
 [ "$rc" -eq 1 ] || fail "control: the world exited with $rc (expected 1: the set did not come up)"
-/usr/bin/python3 - "$dir/control-world.out" <<'PY' || fail "control: start report"
+"$python" - "$dir/control-world.out" <<'PY' || fail "control: start report"
 import json, sys
 r = [json.loads(l)["palm_world_start"] for l in open(sys.argv[1]) if l.startswith('{"palm_world_start"')][-1]
 assert r["timed_out"] and r["network"] == "udp", r
@@ -66,7 +66,7 @@ print("unicast_test: control: multicast discovery did not cross; the world waite
 PY
 
 # 2. Unicast peers from the deployment file, both vendors on both hosts.
-launch=(/usr/bin/python3 "$src/deploy/palm_launch.py" --scenario "$dir/hold.yaml" --build "$build"
+launch=("$python" "$src/deploy/palm_launch.py" --scenario "$dir/hold.yaml" --build "$build"
         --deployment "$dir/deployment.yaml" --clock lockstep --network unicast --dds mixed
         --domain "$domain" --timeout 120)
 ip netns exec "$ns_b" "${launch[@]}" --host rig-b --logs "$dir/rig-b" > "$dir/launch-b.log" 2>&1 &
@@ -75,7 +75,7 @@ launcher_b=$!
 rc=0
 timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/rig-a" > "$dir/launch-a.log" 2>&1 || rc=$?
 [ "$rc" -eq 0 ] || fail "rig-a's launcher exited with $rc"
-/usr/bin/python3 "$src/tests/support/world_held.py" "$dir/rig-a/world.out" 1000 \
+"$python" "$src/tests/support/world_held.py" "$dir/rig-a/world.out" 1000 \
   "unicast_test: mixed vendors, unicast peers, multicast off" || fail "the mixed set without multicast"
 stop_launcher() {
   kill -TERM "$1"
@@ -92,7 +92,7 @@ ip netns exec "$ns_a" fast-discovery-server -i 0 -l "10.203.$net.1" -p 11811 > "
 pids+=($!)
 server=$!
 export ROS_DISCOVERY_SERVER="10.203.$net.1:11811"
-launch=(/usr/bin/python3 "$src/deploy/palm_launch.py" --scenario "$dir/hold.yaml" --build "$build"
+launch=("$python" "$src/deploy/palm_launch.py" --scenario "$dir/hold.yaml" --build "$build"
         --deployment "$dir/deployment.yaml" --clock lockstep --network udp --dds fastdds
         --domain "$domain" --timeout 120)
 ip netns exec "$ns_b" "${launch[@]}" --host rig-b --logs "$dir/server-b" > "$dir/server-launch-b.log" 2>&1 &
@@ -102,7 +102,7 @@ rc=0
 timeout 150 ip netns exec "$ns_a" "${launch[@]}" --host rig-a --logs "$dir/server-a" \
   > "$dir/server-launch-a.log" 2>&1 || rc=$?
 [ "$rc" -eq 0 ] || fail "Discovery Server: rig-a's launcher exited with $rc"
-/usr/bin/python3 "$src/tests/support/world_held.py" "$dir/server-a/world.out" 1000 \
+"$python" "$src/tests/support/world_held.py" "$dir/server-a/world.out" 1000 \
   "unicast_test: Fast DDS only, Discovery Server, multicast off" || fail "the Fast DDS set through the Discovery Server"
 stop_launcher "$launcher_b"
 
@@ -118,7 +118,7 @@ timeout 60 ip netns exec "$ns_a" "$build/bin/palm_world" --config "$dir/hold.yam
 kill -TERM "$finger" "$server"
 wait "$finger" "$server" || true
 [ "$rc" -eq 1 ] || fail "Discovery Server and a Cyclone finger: the world exited with $rc (expected 1)"
-/usr/bin/python3 - "$dir/server-world.out" <<'PY' || fail "Discovery Server and a Cyclone finger: start report"
+"$python" - "$dir/server-world.out" <<'PY' || fail "Discovery Server and a Cyclone finger: start report"
 import json, sys
 r = [json.loads(l)["palm_world_start"] for l in open(sys.argv[1]) if l.startswith('{"palm_world_start"')][-1]
 assert r["timed_out"] and 2 in r["waiting_for"]["fingers"], r["waiting_for"]
