@@ -12,7 +12,7 @@ add_library(palm_bridge_dynamixel STATIC
   src/finger.cc
   src/finger_config.cc)
 target_include_directories(palm_bridge_dynamixel PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palm_bridge_dynamixel PUBLIC palm_bridge_serial PRIVATE yaml-cpp palm_warnings)
+target_link_libraries(palm_bridge_dynamixel PUBLIC palm_bridge_serial PRIVATE palm_common palm_warnings)
 
 add_executable(palm_dxl_emulator tools/emulator_main.cc)
 target_link_libraries(palm_dxl_emulator PRIVATE palm_bridge_dynamixel palm_warnings)

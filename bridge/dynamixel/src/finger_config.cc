@@ -1,57 +1,31 @@
 #include <yaml-cpp/yaml.h>
 
-#include <set>
 #include <stdexcept>
 #include <string>
 
 #include "palm/bridge/dynamixel/finger.h"
+#include "palm/common/yaml_map.h"
 
 namespace palm::bridge::dxl {
 namespace {
 
-class Reader {
+// The finger's file: a flat mapping (core::YamlMap) of scalars and joint pairs.
+class Reader : public core::YamlMap {
  public:
-  Reader(const YAML::Node& root, std::string file) : root_(root), file_(std::move(file)) {}
+  Reader(const YAML::Node& root, const std::string& file) : core::YamlMap(root, "", file) {}
 
-  [[noreturn]] void Fail(const std::string& key, const std::string& reason) const {
-    throw std::invalid_argument(file_ + ": " + key + ": " + reason);
-  }
   template <typename T>
   void Scalar(const char* key, T* out) {
-    used_.insert(key);
-    if (!root_[key]) return;
-    try {
-      *out = root_[key].as<T>();
-    } catch (const YAML::Exception&) {
-      Fail(key, "wrong type");
-    }
+    Get(key, out, "wrong type");
   }
   template <typename T, typename U>
   void Pair(const char* key, std::array<U, 2>* out) {
-    used_.insert(key);
-    if (!root_[key]) return;
-    const YAML::Node n = root_[key];
+    YAML::Node n;
+    if (!Find(key, &n)) return;
     if (!n.IsSequence() || n.size() != 2)
       Fail(key, "must be a list of 2 values (joint 1, joint 2)");
-    for (int j = 0; j < 2; ++j) {
-      try {
-        (*out)[j] = static_cast<U>(n[j].as<T>());
-      } catch (const YAML::Exception&) {
-        Fail(key, "wrong type");
-      }
-    }
+    for (std::size_t j = 0; j < 2; ++j) (*out)[j] = static_cast<U>(As<T>(key, n[j], "wrong type"));
   }
-  void Finish() const {
-    for (const auto& kv : root_) {
-      const std::string k = kv.first.as<std::string>();
-      if (!used_.count(k)) Fail(k, "unknown key");
-    }
-  }
-
- private:
-  YAML::Node root_;
-  std::string file_;
-  std::set<std::string> used_;
 };
 
 }  // namespace

@@ -14,6 +14,7 @@
 #include <stdexcept>
 
 #include "palm/common/config_file.h"
+#include "palm/common/yaml_map.h"
 
 namespace palm::hand {
 namespace {
@@ -176,94 +177,53 @@ std::string Describe(const ConfigRange& r) {
   return d;
 }
 
-// A YAML mapping being read: every key read is marked, Finish() rejects the rest.
-class Section {
+// A YAML mapping of a scenario (core::YamlMap), its numbers checked against their ranges (kRanges).
+class Section : public core::YamlMap {
  public:
-  Section(const YAML::Node& node, std::string path, std::string source)
-      : node_(node), path_(std::move(path)), source_(std::move(source)) {
-    if (node_ && !node_.IsNull() && !node_.IsMap()) Fail(Where(""), "must be a mapping");
-  }
+  using core::YamlMap::YamlMap;
 
-  bool Has(const std::string& key) const { return node_ && node_.IsMap() && node_[key]; }
-
-  Section Child(const std::string& key) {
-    used_.insert(key);
-    return Section(Has(key) ? node_[key] : YAML::Node(), Key(key), source_);
-  }
-  YAML::Node Raw(const std::string& key) {
-    used_.insert(key);
-    return Has(key) ? node_[key] : YAML::Node();
-  }
+  Section Child(const std::string& key) { return Section(Take(key), Path(key), source()); }
+  YAML::Node Raw(const std::string& key) { return Take(key); }
 
   /// A number within the key's range (kRanges).
   void Number(const std::string& key, double* out) {
-    used_.insert(key);
-    if (!Has(key)) return;
-    const ConfigRange& r = RangeOf(Key(key));
-    double v = 0.0;
-    try {
-      v = node_[key].as<double>();
-    } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be a number (" + Describe(r) + ")");
-    }
-    if (std::isnan(v)) Fail(Where(key), "must not be NaN (" + Describe(r) + ")");
-    if (!InRange(r, v)) Fail(Where(key), "out of range: " + Format(v) + " (" + Describe(r) + ")");
+    YAML::Node n;
+    if (!Find(key, &n)) return;
+    const ConfigRange& r = RangeOf(Path(key));
+    const double v = As<double>(key, n, "must be a number (" + Describe(r) + ")");
+    if (std::isnan(v)) Fail(key, "must not be NaN (" + Describe(r) + ")");
+    if (!InRange(r, v)) Fail(key, "out of range: " + Format(v) + " (" + Describe(r) + ")");
     *out = v;
   }
 
   /// An integer within the key's range (kRanges).
   void Integer(const std::string& key, int* out) {
-    used_.insert(key);
-    if (!Has(key)) return;
-    const ConfigRange& r = RangeOf(Key(key));
-    double v = 0.0;
-    try {
-      v = node_[key].as<double>();  // then checked whole: 3.5 and 1e300 are refused, not cut
-    } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be an integer (" + Describe(r) + ")");
-    }
-    if (!InRange(r, v)) Fail(Where(key), "out of range: " + Format(v) + " (" + Describe(r) + ")");
-    if (v != std::floor(v)) Fail(Where(key), "must be an integer, not " + Format(v));
+    YAML::Node n;
+    if (!Find(key, &n)) return;
+    const ConfigRange& r = RangeOf(Path(key));
+    // Read as a number, then checked whole: 3.5 and 1e300 are refused, not cut.
+    const double v = As<double>(key, n, "must be an integer (" + Describe(r) + ")");
+    if (!InRange(r, v)) Fail(key, "out of range: " + Format(v) + " (" + Describe(r) + ")");
+    if (v != std::floor(v)) Fail(key, "must be an integer, not " + Format(v));
     *out = static_cast<int>(v);
   }
-  void Bool(const std::string& key, bool* out) {
-    used_.insert(key);
-    if (!Has(key)) return;
-    try {
-      *out = node_[key].as<bool>();
-    } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be true or false");
-    }
-  }
-  void Text(const std::string& key, std::string* out) {
-    used_.insert(key);
-    if (!Has(key)) return;
-    try {
-      *out = node_[key].as<std::string>();
-    } catch (const YAML::Exception&) {
-      Fail(Where(key), "must be a string");
-    }
-  }
+  void Bool(const std::string& key, bool* out) { Get(key, out, "must be true or false"); }
+  void Text(const std::string& key, std::string* out) { Get(key, out, "must be a string"); }
   /// N numbers, each within the key's range (kRanges).
   template <int N>
   void Vector(const std::string& key, Eigen::Matrix<double, N, 1>* out) {
-    used_.insert(key);
-    if (!Has(key)) return;
-    const ConfigRange& r = RangeOf(Key(key));
-    const YAML::Node v = node_[key];
+    YAML::Node v;
+    if (!Find(key, &v)) return;
+    const ConfigRange& r = RangeOf(Path(key));
     if (!v.IsSequence() || v.size() != static_cast<std::size_t>(N)) {
-      Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
+      Fail(key, "must be a list of " + std::to_string(N) + " numbers");
     }
     for (int i = 0; i < N; ++i) {
-      double x = 0.0;
-      try {
-        x = v[static_cast<std::size_t>(i)].as<double>();
-      } catch (const YAML::Exception&) {
-        Fail(Where(key), "must be a list of " + std::to_string(N) + " numbers");
-      }
+      const double x = As<double>(key, v[static_cast<std::size_t>(i)],
+                                  "must be a list of " + std::to_string(N) + " numbers");
       if (std::isnan(x) || !InRange(r, x)) {
-        Fail(Where(key), "out of range: entry " + std::to_string(i) + " is " + Format(x) + " (" +
-                             Describe(r) + ")");
+        Fail(key, "out of range: entry " + std::to_string(i) + " is " + Format(x) + " (" +
+                      Describe(r) + ")");
       }
       (*out)[i] = x;
     }
@@ -271,40 +231,14 @@ class Section {
   /// One of `names`; returns its index, or -1 when the key is absent.
   int Choice(const std::string& key, const std::vector<std::string>& names) {
     std::string value;
-    if (!Has(key)) {
-      used_.insert(key);
-      return -1;
-    }
-    Text(key, &value);
+    if (!Get(key, &value, "must be a string")) return -1;
     for (std::size_t i = 0; i < names.size(); ++i) {
       if (names[i] == value) return static_cast<int>(i);
     }
     std::string all;
     for (const auto& n : names) all += (all.empty() ? "" : ", ") + n;
-    Fail(Where(key), "unknown value '" + value + "' (one of: " + all + ")");
+    Fail(key, "unknown value '" + value + "' (one of: " + all + ")");
   }
-
-  void Finish() const {
-    if (!node_ || !node_.IsMap()) return;
-    for (const auto& kv : node_) {
-      const std::string key = kv.first.as<std::string>();
-      if (!used_.count(key)) Fail(Where(key), "unknown key");
-    }
-  }
-
-  std::string Where(const std::string& key) const { return source_ + ": " + Key(key); }
-  const std::string& source() const { return source_; }
-
- private:
-  std::string Key(const std::string& key) const {
-    if (key.empty()) return path_.empty() ? "(top level)" : path_;
-    return path_.empty() ? key : path_ + "." + key;
-  }
-
-  YAML::Node node_;
-  std::string path_;
-  std::string source_;
-  std::set<std::string> used_;
 };
 
 void ReadShape(Section s, sim::ShapeConfig* shape) {
