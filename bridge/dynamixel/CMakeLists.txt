@@ -15,10 +15,10 @@ target_include_directories(palm_bridge_dynamixel PUBLIC ${CMAKE_CURRENT_SOURCE_D
 target_link_libraries(palm_bridge_dynamixel PUBLIC palm_bridge_serial PRIVATE palm_common palm_warnings)
 
 add_executable(palm_dxl_emulator tools/emulator_main.cc)
-target_link_libraries(palm_dxl_emulator PRIVATE palm_bridge_dynamixel palm_warnings)
+target_link_libraries(palm_dxl_emulator PRIVATE palm_bridge_dynamixel palm_common palm_warnings)
 
 add_executable(palm_dxl_probe tools/probe_main.cc)
-target_link_libraries(palm_dxl_probe PRIVATE palm_bridge_dynamixel palm_warnings)
+target_link_libraries(palm_dxl_probe PRIVATE palm_bridge_dynamixel palm_common palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_bridge_dynamixel_tests

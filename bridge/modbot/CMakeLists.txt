@@ -15,7 +15,7 @@ add_library(palm_modbot_board_emulator STATIC emulator/board_emulator.cc)
 target_include_directories(palm_modbot_board_emulator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/emulator)
 target_link_libraries(palm_modbot_board_emulator PUBLIC palm_bridge_modbot PRIVATE palm_warnings)
 add_executable(palm_modbot_emulator emulator/emulator_main.cc)
-target_link_libraries(palm_modbot_emulator PRIVATE palm_modbot_board_emulator palm_warnings)
+target_link_libraries(palm_modbot_emulator PRIVATE palm_modbot_board_emulator palm_common palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_bridge_modbot_tests
@@ -41,7 +41,7 @@ if(BUILD_TESTING)
   target_compile_definitions(palm_modbot_roundtrip_bench
                              PRIVATE PALM_MODBOT_EMULATOR="$<TARGET_FILE:palm_modbot_emulator>")
   target_link_libraries(palm_modbot_roundtrip_bench PRIVATE palm_bridge_modbot palm_test_support
-                                                            palm_warnings)
+                                                            palm_common palm_warnings)
   add_dependencies(palm_modbot_roundtrip_bench palm_modbot_emulator)
   add_test(NAME palm_modbot_roundtrip_bench_smoke COMMAND palm_modbot_roundtrip_bench --count 200)
   set_tests_properties(palm_modbot_roundtrip_bench_smoke PROPERTIES LABELS bench RUN_SERIAL TRUE)

@@ -14,6 +14,7 @@
 
 #include "palm/bridge/dynamixel/emulator.h"
 #include "palm/bridge/serial_link.h"
+#include "palm/common/flags.h"
 
 namespace {
 
@@ -22,31 +23,12 @@ void OnSignal(int) {
   g_stop = 1;
 }
 
-const char* kUsage =
-    "usage: palm_dxl_emulator [options]\n"
-    "  --ids 1,2             servo ids on the bus (default 1,2)\n"
-    "  --model NAME          XM430-W350 (default), XM430-W210, XH430-W350\n"
-    "  --baud B              modelled line rate [bit/s] (default 1000000)\n"
-    "  --link PATH           also make PATH a symlink to the pty\n"
-    "  --silent-id N         servo N never answers (unplugged); may repeat\n"
-    "  --silent-after S      ... only from S seconds on (it answers before)\n"
-    "  --overheat-after S    an overheating error appears after S seconds\n"
-    "  --overload-after S    an overload error appears after S seconds\n"
-    "  --voltage-after S     an input voltage error appears after S seconds (no shutdown)\n"
-    "  --fault-id N          only servo N gets the error (default all); may repeat\n"
-    "  --inertia J           output-shaft inertia [kg m^2] (default 0.012)\n"
-    "  --damping B           output-shaft damping [N m s/rad] (default 0.05)\n"
-    "  --deaf-after S        the bus is cut at S seconds: every packet is lost...\n"
-    "  --deaf-for S          ... for S seconds (the servos' bus watchdogs run on)\n";
-
-std::vector<std::uint8_t> ParseIds(const std::string& s) {
+std::vector<std::uint8_t> ParseIds(const std::string& flag, const std::string& s) {
   std::vector<std::uint8_t> ids;
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
-    const int v = std::stoi(item);
-    if (v < 0 || v > 252) throw std::invalid_argument("--ids: " + item + " is not 0..252");
-    ids.push_back(static_cast<std::uint8_t>(v));
+    ids.push_back(static_cast<std::uint8_t>(palm::core::ParseCount(flag, item, 0, 252)));
   }
   return ids;
 }
@@ -55,51 +37,57 @@ std::vector<std::uint8_t> ParseIds(const std::string& s) {
 
 int main(int argc, char** argv) {
   using namespace palm::bridge;
+  using palm::core::ParseDouble;
   dxl::EmulatorOptions opt;
   std::string link;
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + ": needs a value");
-        return argv[++i];
+    palm::core::Flags flags("palm_dxl_emulator",
+                            "DYNAMIXEL X-series servos on a pseudo-terminal: prints \"PTY <path>\" "
+                            "on its first line, then answers until SIGINT/SIGTERM.");
+    flags.Add("--ids", "1,2", "servo ids on the bus (default 1,2)",
+              [&](const std::string& v) { opt.ids = ParseIds("--ids", v); });
+    flags.Add("--model", "NAME", "XM430-W350 (default), XM430-W210, XH430-W350",
+              [&](const std::string& v) { opt.model = &dxl::ModelNamed(v); });
+    flags.Add("--baud", "B", "modelled line rate [bit/s] (default 1000000)",
+              [&](const std::string& v) {
+                opt.baud = static_cast<int>(palm::core::ParseCount("--baud", v, 1, 1 << 30));
+              });
+    flags.Add("--link", "PATH", "also make PATH a symlink to the pty",
+              [&](const std::string& v) { link = v; });
+    flags.Add("--silent-id", "N", "servo N never answers (unplugged); may repeat",
+              [&](const std::string& v) {
+                for (auto id : ParseIds("--silent-id", v)) opt.silent_ids.push_back(id);
+              });
+    flags.Add("--silent-after", "S", "... only from S seconds on (it answers before)",
+              [&](const std::string& v) { opt.silent_after_s = ParseDouble("--silent-after", v); });
+    const auto fault = [&](const char* flag, std::uint8_t bits) {
+      return [&opt, flag, bits](const std::string& v) {
+        opt.fault_after_s = ParseDouble(flag, v);
+        opt.fault_bits = bits;
       };
-      if (a == "--help" || a == "-h") {
-        std::cout << kUsage;
-        return 0;
-      } else if (a == "--ids") {
-        opt.ids = ParseIds(value());
-      } else if (a == "--model") {
-        opt.model = &dxl::ModelNamed(value());
-      } else if (a == "--baud") {
-        opt.baud = std::stoi(value());
-      } else if (a == "--link") {
-        link = value();
-      } else if (a == "--silent-id") {
-        for (auto id : ParseIds(value())) opt.silent_ids.push_back(id);
-      } else if (a == "--silent-after") {
-        opt.silent_after_s = std::stod(value());
-      } else if (a == "--overheat-after" || a == "--overload-after" || a == "--voltage-after") {
-        opt.fault_after_s = std::stod(value());
-        opt.fault_bits = a == "--overheat-after"   ? dxl::hw::kOverheating
-                         : a == "--overload-after" ? dxl::hw::kOverload
-                                                   : dxl::hw::kInputVoltage;
-      } else if (a == "--fault-id") {
-        for (auto id : ParseIds(value())) opt.fault_ids.push_back(id);
-      } else if (a == "--inertia") {
-        opt.inertia = std::stod(value());
-      } else if (a == "--damping") {
-        opt.damping = std::stod(value());
-      } else if (a == "--deaf-after") {
-        opt.deaf_after_s = std::stod(value());
-      } else if (a == "--deaf-for") {
-        opt.deaf_for_s = std::stod(value());
-      } else {
-        throw std::invalid_argument("unknown option " + a);
-      }
-    }
+    };
+    flags.Add("--overheat-after", "S", "an overheating error appears after S seconds",
+              fault("--overheat-after", dxl::hw::kOverheating));
+    flags.Add("--overload-after", "S", "an overload error appears after S seconds",
+              fault("--overload-after", dxl::hw::kOverload));
+    flags.Add("--voltage-after", "S",
+              "an input voltage error appears after S seconds (no shutdown)",
+              fault("--voltage-after", dxl::hw::kInputVoltage));
+    flags.Add("--fault-id", "N", "only servo N gets the error (default all); may repeat",
+              [&](const std::string& v) {
+                for (auto id : ParseIds("--fault-id", v)) opt.fault_ids.push_back(id);
+              });
+    flags.Add("--inertia", "J", "output-shaft inertia [kg m^2] (default 0.012)",
+              [&](const std::string& v) { opt.inertia = ParseDouble("--inertia", v); });
+    flags.Add("--damping", "B", "output-shaft damping [N m s/rad] (default 0.05)",
+              [&](const std::string& v) { opt.damping = ParseDouble("--damping", v); });
+    flags.Add("--deaf-after", "S", "the bus is cut at S seconds: every packet is lost...",
+              [&](const std::string& v) { opt.deaf_after_s = ParseDouble("--deaf-after", v); });
+    flags.Add("--deaf-for", "S", "... for S seconds (the servos' bus watchdogs run on)",
+              [&](const std::string& v) { opt.deaf_for_s = ParseDouble("--deaf-for", v); });
+    if (!flags.Parse(argc, argv)) return 0;
   } catch (const std::exception& e) {
-    std::cerr << "palm_dxl_emulator: " << e.what() << "\n" << kUsage;
+    std::cerr << "palm_dxl_emulator: " << e.what() << "\n";
     return 2;
   }
 

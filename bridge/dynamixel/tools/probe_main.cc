@@ -13,12 +13,14 @@
 #include <csignal>
 #include <cstdio>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <thread>
 #include <vector>
 
 #include "palm/bridge/dynamixel/finger.h"
+#include "palm/common/flags.h"
 
 namespace {
 
@@ -27,31 +29,19 @@ void OnSignal(int) {
   g_stop = 1;
 }
 
-constexpr const char* kUsage = R"(usage: palm_dxl_probe [options]
-Sets up a finger of two DYNAMIXEL servos and cycles it, with no DDS (tests, loop-time measurements).
-  --port P          the serial port of the bus (required unless the config names it)
-  --config FILE     the finger's YAML config (deploy/dynamixel/*.yaml; default: built-in values)
-  --baud B          the bus's baud rate (default: the config's)
-  --ids A,B         the two servo ids (default: the config's, 1,2)
-  --model M         the servo model (default: the config's)
-  --watchdog-ms W   the servos' bus watchdog [ms] (default: the config's)
-  --margin-us U     the reply timeout's margin over the modelled wire time [us] (default: the config's)
-  --torque T1,T2    the joint torques to command [N m] (default 0,0)
-  --run             print READY once set up, cycle at --rate until SIGTERM (or --seconds), then shut
-                    the finger down (goal current 0, torque off) and print its counts
-  --rate HZ         --run: cycles per second, 0..10000 (default 1000)
-  --seconds S       --run: stop after S seconds (default: until SIGTERM)
-  --bench N         run N cycles back to back; print the modelled wire time and the loop time
-                    (median, p99) in microseconds
-  --help            this text
-)";
-
-std::vector<double> ParseList(const std::string& s) {
+// A comma-separated list of numbers, each checked whole.
+std::vector<double> ParseList(const std::string& flag, const std::string& s) {
   std::vector<double> v;
   std::stringstream ss(s);
   std::string item;
-  while (std::getline(ss, item, ',')) v.push_back(std::stod(item));
+  while (std::getline(ss, item, ',')) v.push_back(palm::core::ParseDouble(flag, item));
   return v;
+}
+
+// An int flag, checked whole and within int's range.
+int ParseIntFlag(const std::string& flag, const std::string& value) {
+  return static_cast<int>(palm::core::ParseCount(flag, value, std::numeric_limits<int>::min(),
+                                                 std::numeric_limits<int>::max()));
 }
 
 }  // namespace
@@ -69,45 +59,46 @@ int main(int argc, char** argv) {
   int watchdog_ms = 0, margin_us = -1;
   std::array<double, 2> torque{0, 0};
   try {
-    for (int i = 1; i < argc; ++i) {
-      const std::string a = argv[i];
-      auto value = [&]() -> std::string {
-        if (i + 1 >= argc) throw std::invalid_argument(a + ": needs a value");
-        return argv[++i];
-      };
-      if (a == "--help" || a == "-h") {
-        std::cout << kUsage;
-        return 0;
-      }
-      if (a == "--config")
-        config_file = value();
-      else if (a == "--port")
-        port = value();
-      else if (a == "--baud")
-        baud = std::stoi(value());
-      else if (a == "--ids") {
-        for (double d : ParseList(value())) ids.push_back(static_cast<int>(d));
-      } else if (a == "--model")
-        model = value();
-      else if (a == "--watchdog-ms")
-        watchdog_ms = std::stoi(value());
-      else if (a == "--margin-us")
-        margin_us = std::stoi(value());
-      else if (a == "--torque") {
-        const auto t = ParseList(value());
-        if (t.size() != 2) throw std::invalid_argument("--torque: two values");
-        torque = {t[0], t[1]};
-      } else if (a == "--run")
-        run = true;
-      else if (a == "--rate")
-        rate = std::stod(value());
-      else if (a == "--seconds")
-        seconds = std::stod(value());
-      else if (a == "--bench")
-        bench = std::stoi(value());
-      else
-        throw std::invalid_argument("unknown option " + a);
-    }
+    palm::core::Flags flags("palm_dxl_probe",
+                            "Sets up a finger of two DYNAMIXEL servos and cycles it, with no DDS "
+                            "(tests, loop-time measurements).");
+    flags.Add("--port", "P", "the serial port of the bus (required unless the config names it)",
+              [&](const std::string& v) { port = v; });
+    flags.Add("--config", "FILE",
+              "the finger's YAML config (deploy/dynamixel/*.yaml; default: built-in values)",
+              [&](const std::string& v) { config_file = v; });
+    flags.Add("--baud", "B", "the bus's baud rate (default: the config's)",
+              [&](const std::string& v) { baud = ParseIntFlag("--baud", v); });
+    flags.Add("--ids", "A,B", "the two servo ids (default: the config's, 1,2)",
+              [&](const std::string& v) {
+                for (double d : ParseList("--ids", v)) ids.push_back(static_cast<int>(d));
+              });
+    flags.Add("--model", "M", "the servo model (default: the config's)",
+              [&](const std::string& v) { model = v; });
+    flags.Add("--watchdog-ms", "W", "the servos' bus watchdog [ms] (default: the config's)",
+              [&](const std::string& v) { watchdog_ms = ParseIntFlag("--watchdog-ms", v); });
+    flags.Add("--margin-us", "U",
+              "the reply timeout's margin over the modelled wire time [us] (default: the config's)",
+              [&](const std::string& v) { margin_us = ParseIntFlag("--margin-us", v); });
+    flags.Add("--torque", "T1,T2", "the joint torques to command [N m] (default 0,0)",
+              [&](const std::string& v) {
+                const auto t = ParseList("--torque", v);
+                if (t.size() != 2) throw std::invalid_argument("--torque: two values");
+                torque = {t[0], t[1]};
+              });
+    flags.AddSwitch("--run",
+                    "print READY once set up, cycle at --rate until SIGTERM (or --seconds), then "
+                    "shut the finger down (goal current 0, torque off) and print its counts",
+                    [&] { run = true; });
+    flags.Add("--rate", "HZ", "--run: cycles per second, 0..10000 (default 1000)",
+              [&](const std::string& v) { rate = palm::core::ParseDouble("--rate", v); });
+    flags.Add("--seconds", "S", "--run: stop after S seconds (default: until SIGTERM)",
+              [&](const std::string& v) { seconds = palm::core::ParseDouble("--seconds", v); });
+    flags.Add("--bench", "N",
+              "run N cycles back to back; print the modelled wire time and the loop time (median, "
+              "p99) in microseconds",
+              [&](const std::string& v) { bench = ParseIntFlag("--bench", v); });
+    if (!flags.Parse(argc, argv)) return 0;
     if (!config_file.empty()) c = dxl::LoadFingerConfig(config_file);
     if (!port.empty()) c.port = port;
     if (baud > 0) c.baud = baud;

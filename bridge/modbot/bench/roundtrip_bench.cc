@@ -29,6 +29,8 @@
 
 #include "emulator_fixture.h"
 #include "palm/bridge/modbot_link.h"
+#include "palm/common/flags.h"
+#include "palm/common/quantile.h"
 
 namespace {
 
@@ -36,11 +38,19 @@ using namespace palm::bridge;
 using namespace palm::bridge::modbot;
 using Clock = std::chrono::steady_clock;
 
+// palm's quantile (nearest rank) of the values.
 double Percentile(std::vector<double> v, double p) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5));
-  return v[i];
+  return palm::core::QuantileInPlace(v.begin(), v.end(), p);
+}
+
+// A comma-separated list of whole numbers within [min, max].
+std::vector<int> ParseInts(const std::string& flag, const std::string& s, long min, long max) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  for (std::string b; std::getline(ss, b, ',');) {
+    out.push_back(static_cast<int>(palm::core::ParseCount(flag, b, min, max)));
+  }
+  return out;
 }
 
 // Round trips of 24 bytes out, 60 back through a pty, echoed by a forked child.
@@ -184,36 +194,26 @@ int main(int argc, char** argv) {
   int count = 3000;
   std::vector<int> bauds = {1000000, 3000000};
   std::vector<int> spins = {0, 200};  // the emulator sleeping to its deadlines / punctual
-  for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
-      std::printf(
-          "usage: palm_modbot_roundtrip_bench [options]\n"
-          "The round trip of a torque command and its joint-state answer through the ModBot bridge "
-          "and palm_modbot_emulator over a pty at 1 kHz, per baud rate, beside this machine's pty "
-          "floor. Prints, does not assert.\n"
-          "  --count N          round trips per configuration (default 3000)\n"
-          "  --bauds B1,B2      the modelled baud rates (default 1000000,3000000)\n"
-          "  --spin-us S1,S2    the emulator's busy-poll window before a due frame [us] (default "
-          "0,200: sleeping, punctual)\n"
-          "  --help             this text\n");
-      return 0;
-    }
-  }
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (std::strcmp(argv[i], "--count") == 0) {
-      count = std::atoi(argv[i + 1]);
-    } else if (std::strcmp(argv[i], "--bauds") == 0) {
-      bauds.clear();
-      std::stringstream ss(argv[i + 1]);
-      for (std::string b; std::getline(ss, b, ',');) bauds.push_back(std::stoi(b));
-    } else if (std::strcmp(argv[i], "--spin-us") == 0) {
-      spins.clear();
-      std::stringstream ss(argv[i + 1]);
-      for (std::string b; std::getline(ss, b, ',');) spins.push_back(std::stoi(b));
-    } else {
-      std::fprintf(stderr, "usage: %s [--count N] [--bauds B1,B2] [--spin-us S1,S2] [--help]\n", argv[0]);
-      return 2;
-    }
+  palm::core::Flags flags(
+      "palm_modbot_roundtrip_bench",
+      "The round trip of a torque command and its joint-state answer through the ModBot bridge "
+      "and palm_modbot_emulator over a pty at 1 kHz, per baud rate, beside this machine's pty "
+      "floor. Prints, does not assert.");
+  flags.Add("--count", "N", "round trips per configuration (default 3000)",
+            [&](const std::string& v) {
+              count = static_cast<int>(palm::core::ParseCount("--count", v, 1, 1000000));
+            });
+  flags.Add("--bauds", "B1,B2", "the modelled baud rates (default 1000000,3000000)",
+            [&](const std::string& v) { bauds = ParseInts("--bauds", v, 1, 1 << 30); });
+  flags.Add("--spin-us", "S1,S2",
+            "the emulator's busy-poll window before a due frame [us] (default 0,200: sleeping, "
+            "punctual)",
+            [&](const std::string& v) { spins = ParseInts("--spin-us", v, 0, 1000); });
+  try {
+    if (!flags.Parse(argc, argv)) return 0;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "palm_modbot_roundtrip_bench: %s\n", e.what());
+    return 2;
   }
   prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
   CodecCost();

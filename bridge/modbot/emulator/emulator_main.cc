@@ -14,6 +14,7 @@
 #include <string>
 
 #include "board_emulator.h"
+#include "palm/common/flags.h"
 
 namespace {
 
@@ -50,32 +51,8 @@ Fault injection (times in seconds from start):
   --seed N             the faults' random numbers (default 1: the same faults every run)
 )";
 
-double ToDouble(const std::string& flag, const std::string& v) {
-  std::size_t used = 0;
-  double d = 0;
-  try {
-    d = std::stod(v, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size()) throw std::invalid_argument(flag + ": not a number: '" + v + "'");
-  return d;
-}
-
-long long ToInt(const std::string& flag, const std::string& v, long long lo, long long hi) {
-  std::size_t used = 0;
-  long long n = 0;
-  try {
-    n = std::stoll(v, &used, 0);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used != v.size() || n < lo || n > hi) {
-    throw std::invalid_argument(flag + ": not an integer in [" + std::to_string(lo) + ", " +
-                                std::to_string(hi) + "]: '" + v + "'");
-  }
-  return n;
-}
+using palm::core::ParseCount;
+using palm::core::ParseDouble;
 
 palm::bridge::modbot::EmulatorOptions ParseFlags(int argc, char** argv) {
   std::map<std::string, std::string> f;
@@ -100,19 +77,19 @@ palm::bridge::modbot::EmulatorOptions ParseFlags(int argc, char** argv) {
   };
   auto real = [&](const char* name, auto* target) {
     take(name, [&](const std::string& v) {
-      *target = static_cast<std::remove_reference_t<decltype(*target)>>(ToDouble(name, v));
+      *target = static_cast<std::remove_reference_t<decltype(*target)>>(ParseDouble(name, v));
     });
   };
   take("--link", [&](const std::string& v) { o.link = v; });
-  take("--baud", [&](const std::string& v) { o.baud = ToInt("--baud", v, 1, 1 << 30); });
+  take("--baud", [&](const std::string& v) { o.baud = ParseCount("--baud", v, 1, 1 << 30); });
   take("--state-rate", [&](const std::string& v) {
-    o.stream_rate_hz = static_cast<std::uint16_t>(ToInt("--state-rate", v, 0, 10000));
+    o.stream_rate_hz = static_cast<std::uint16_t>(ParseCount("--state-rate", v, 0, 10000));
   });
   take("--board-id", [&](const std::string& v) {
-    id.board_id = static_cast<std::uint32_t>(ToInt("--board-id", v, 0, 0xFFFFFFFFll));
+    id.board_id = static_cast<std::uint32_t>(ParseCount("--board-id", v, 0, 0xFFFFFFFFll));
   });
   take("--encoder-cpr", [&](const std::string& v) {
-    const auto n = static_cast<std::uint32_t>(ToInt("--encoder-cpr", v, 1, 1ll << 30));
+    const auto n = static_cast<std::uint32_t>(ParseCount("--encoder-cpr", v, 1, 1ll << 30));
     id.encoder_cpr = {n, n};
   });
   real("--l1", &id.link_lengths[0]);
@@ -126,11 +103,11 @@ palm::bridge::modbot::EmulatorOptions ParseFlags(int argc, char** argv) {
   real("--q4-min", &id.joint_min[1]);
   real("--q4-max", &id.joint_max[1]);
   take("--torque-max", [&](const std::string& v) {
-    const float t = static_cast<float>(ToDouble("--torque-max", v));
+    const float t = static_cast<float>(ParseDouble("--torque-max", v));
     id.torque_max = {t, t};
   });
   take("--spin-us", [&](const std::string& v) {
-    o.spin = std::chrono::microseconds(ToInt("--spin-us", v, 0, 1000));
+    o.spin = std::chrono::microseconds(ParseCount("--spin-us", v, 0, 1000));
   });
   real("--rotor-inertia", &o.rotor_inertia);
   real("--damping", &o.damping);
@@ -138,7 +115,7 @@ palm::bridge::modbot::EmulatorOptions ParseFlags(int argc, char** argv) {
   real("--corrupt", &o.corrupt_fraction);
   real("--drop", &o.drop_fraction);
   take("--latency-ms",
-       [&](const std::string& v) { o.latency_s = ToDouble("--latency-ms", v) / 1000.0; });
+       [&](const std::string& v) { o.latency_s = ParseDouble("--latency-ms", v) / 1000.0; });
   real("--stall-after", &o.stall_after_s);
   real("--stall-for", &o.stall_for_s);
   real("--unplug-after", &o.unplug_after_s);
@@ -146,10 +123,10 @@ palm::bridge::modbot::EmulatorOptions ParseFlags(int argc, char** argv) {
   real("--fault-after", &o.fault_after_s);
   real("--fault-for", &o.fault_for_s);
   take("--fault-flags", [&](const std::string& v) {
-    o.fault_flags = static_cast<std::uint16_t>(ToInt("--fault-flags", v, 1, 0xFFFF));
+    o.fault_flags = static_cast<std::uint16_t>(ParseCount("--fault-flags", v, 1, 0xFFFF));
   });
   take("--seed", [&](const std::string& v) {
-    o.seed = static_cast<std::uint64_t>(ToInt("--seed", v, 0, (1ll << 62)));
+    o.seed = static_cast<std::uint64_t>(ParseCount("--seed", v, 0, (1ll << 62)));
   });
   if (!f.empty()) throw std::invalid_argument("unknown flag " + f.begin()->first + " (--help)");
   o.Validate();
