@@ -61,18 +61,20 @@
 #include <cstdlib>
 #include <cstring>
 #include <functional>
+#include <limits>
 #include <map>
-#include <utility>
 #include <memory>
 #include <mutex>
 #include <stdexcept>
 #include <string>
 #include <thread>
+#include <utility>
 #include <vector>
 
-#include "palm/common/quantile.h"
 #include "palm/bench/child.h"
 #include "palm/bench/loopback.h"
+#include "palm/common/flags.h"
+#include "palm/common/quantile.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -748,32 +750,20 @@ std::vector<std::uint16_t> ParsePorts(const std::string& s) {
   std::size_t pos = 0;
   while (pos <= s.size()) {
     const std::size_t comma = s.find(',', pos);
-    out.push_back(static_cast<std::uint16_t>(std::stoi(s.substr(pos, comma - pos))));
+    out.push_back(static_cast<std::uint16_t>(
+        core::ParseCount("--ports", s.substr(pos, comma - pos), 0, 65535)));
     if (comma == std::string::npos) break;
     pos = comma + 1;
   }
   return out;
 }
 
-void Usage() {
-  std::fprintf(stderr,
-               "usage: palm_chain_floor [options]\n"
-               "The distributed cycle's chain of hops with no computation: the floor the node set's "
-               "cycle is compared with (bench/cycle_bench.py).\n"
-               "  --transport udp|fastdds|cyclone|mixed   plain UDP on 127.0.0.1, or bare DDS through "
-               "palm's transport seam (default udp)\n"
-               "  --reliability reliable|best-effort      the DDS profile (default reliable; udp: ignored)\n"
-               "  --fingers N          finger-like processes (default 3)\n"
-               "  --rate HZ            steps per second of the world-like process (default 200)\n"
-               "  --seconds S          measured time (default 3)\n"
-               "  --warmup S           time before measuring (default 0.3)\n"
-               "  --start-timeout S    bound of the processes' start (default 30)\n"
-               "  --domain ID          DDS domain id (default 150)\n"
-               "  --fan-out per-finger|keyed   one topic per finger, or one keyed topic (default per-finger)\n"
-               "  --qos-deadline yes|no        the nodes' DEADLINE QoS on every endpoint (default yes)\n"
-               "  --max-life S         a child process ends itself after S (default 120)\n"
-               "  --child K, --fd N, --ports P  internal: how the executable re-runs itself as a relay\n"
-               "  --help               this text\n");
+// One of two words for a flag: true for `yes`, false for `no`.
+bool Either(const std::string& flag, const std::string& v, const char* yes, const char* no) {
+  if (v != yes && v != no) {
+    throw std::invalid_argument(flag + ": '" + v + "' is neither " + yes + " nor " + no);
+  }
+  return v == yes;
 }
 
 int Main(int argc, char** argv) {
@@ -781,39 +771,56 @@ int Main(int argc, char** argv) {
   int child = -1, fd = -1;
   double max_life = 120;
   std::string ports;
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "--help" || a == "-h") {
-      Usage();
-      return 0;
+  const auto count = [](const char* flag, int* out) {
+    return [flag, out](const std::string& v) {
+      *out = static_cast<int>(core::ParseCount(flag, v, std::numeric_limits<int>::min(),
+                                               std::numeric_limits<int>::max()));
+    };
+  };
+  const auto number = [](const char* flag, double* out) {
+    return [flag, out](const std::string& v) { *out = core::ParseDouble(flag, v); };
+  };
+  core::Flags flags("palm_chain_floor",
+                    "The distributed cycle's chain of hops with no computation: the floor the node "
+                    "set's cycle is compared with (bench/cycle_bench.py).");
+  flags.Add("--transport", "udp|fastdds|cyclone|mixed",
+            "plain UDP on 127.0.0.1, or bare DDS through palm's transport seam (default udp)",
+            [&](const std::string& v) { c.transport = v; });
+  flags.Add(
+      "--reliability", "reliable|best-effort", "the DDS profile (default reliable; udp: ignored)",
+      [&](const std::string& v) { c.best_effort = v == "best-effort" || v == "best_effort"; });
+  flags.Add("--fingers", "N", "finger-like processes (default 3)", count("--fingers", &c.fingers));
+  flags.Add("--rate", "HZ", "steps per second of the world-like process (default 200)",
+            number("--rate", &c.rate_hz));
+  flags.Add("--seconds", "S", "measured time (default 3)", number("--seconds", &c.seconds));
+  flags.Add("--warmup", "S", "time before measuring (default 0.3)",
+            number("--warmup", &c.warmup_s));
+  flags.Add("--start-timeout", "S", "bound of the processes' start (default 30)",
+            number("--start-timeout", &c.start_timeout_s));
+  flags.Add("--domain", "ID", "DDS domain id (default 150)", count("--domain", &c.domain));
+  flags.Add(
+      "--fan-out", "per-finger|keyed",
+      "one topic per finger, or one keyed topic (default per-finger)",
+      [&](const std::string& v) { c.per_finger = Either("--fan-out", v, "per-finger", "keyed"); });
+  flags.Add(
+      "--qos-deadline", "yes|no", "the nodes' DEADLINE QoS on every endpoint (default yes)",
+      [&](const std::string& v) { c.qos_deadline = Either("--qos-deadline", v, "yes", "no"); });
+  flags.Add("--max-life", "S", "a child process ends itself after S (default 120)",
+            number("--max-life", &max_life));
+  flags.Add("--child", "K", "internal: the relay's index when the executable re-runs itself",
+            count("--child", &child));
+  flags.Add("--fd", "N", "internal: the relay's socket", count("--fd", &fd));
+  flags.Add("--ports", "P", "internal: the relays' UDP ports",
+            [&](const std::string& v) { ports = v; });
+  try {
+    if (!flags.Parse(argc, argv)) return 0;
+    if (c.transport != "udp" && c.transport != "fastdds" && c.transport != "cyclone" &&
+        c.transport != "mixed") {
+      throw std::invalid_argument("--transport: '" + c.transport +
+                                  "' is not udp, fastdds, cyclone or mixed");
     }
-    if (i + 1 >= argc) {
-      Usage();
-      return 2;
-    }
-    const std::string v = argv[++i];
-    if (a == "--transport") c.transport = v;
-    else if (a == "--reliability") c.best_effort = v == "best-effort" || v == "best_effort";
-    else if (a == "--fingers") c.fingers = std::stoi(v);
-    else if (a == "--rate") c.rate_hz = std::stod(v);
-    else if (a == "--seconds") c.seconds = std::stod(v);
-    else if (a == "--warmup") c.warmup_s = std::stod(v);
-    else if (a == "--start-timeout") c.start_timeout_s = std::stod(v);
-    else if (a == "--domain") c.domain = std::stoi(v);
-    else if (a == "--fan-out" && (v == "per-finger" || v == "keyed")) c.per_finger = v == "per-finger";
-    else if (a == "--qos-deadline" && (v == "yes" || v == "no")) c.qos_deadline = v == "yes";
-    else if (a == "--child") child = std::stoi(v);
-    else if (a == "--fd") fd = std::stoi(v);
-    else if (a == "--ports") ports = v;
-    else if (a == "--max-life") max_life = std::stod(v);
-    else {
-      Usage();
-      return 2;
-    }
-  }
-  if (c.transport != "udp" && c.transport != "fastdds" && c.transport != "cyclone" &&
-      c.transport != "mixed") {
-    Usage();
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "palm_chain_floor: %s\n", e.what());
     return 2;
   }
   if (c.fingers < 1 || c.fingers > 60 || c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 ||

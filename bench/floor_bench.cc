@@ -22,11 +22,11 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
-#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -40,6 +40,7 @@
 #include "palm/bench/child.h"
 #include "palm/bench/loopback.h"
 #include "palm/bench/measure.h"
+#include "palm/common/flags.h"
 #include "palm/transport/transport.h"
 
 namespace palm::bench {
@@ -256,8 +257,13 @@ int main(int argc, char** argv) {
     sigaction(SIGTERM, &sa, nullptr);
     sigaction(SIGINT, &sa, nullptr);
     try {
-      if (argc == 4 && std::strcmp(argv[2], "udp") == 0) return UdpEcho(std::atoi(argv[3]));
-      if (argc == 5) return DdsEcho(argv[2], std::atoi(argv[3]), argv[4]);
+      if (argc == 4 && std::strcmp(argv[2], "udp") == 0) {
+        return UdpEcho(static_cast<int>(palm::core::ParseCount("PORT", argv[3], 1, 65535)));
+      }
+      if (argc == 5) {
+        return DdsEcho(argv[2], static_cast<int>(palm::core::ParseCount("DOMAIN", argv[3], 0, 232)),
+                       argv[4]);
+      }
     } catch (const std::exception& e) {
       std::fprintf(stderr, "palm_floor_bench echo: %s\n", e.what());
       return 1;
@@ -265,8 +271,17 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "usage: palm_floor_bench --palm-echo udp PORT | BACKEND DOMAIN PROFILE\n");
     return 2;
   }
-  if (const char* v = TakeFlag(&argc, argv, "--round_trips")) g_round_trips = std::max(1, std::atoi(v));
-  if (const char* v = TakeFlag(&argc, argv, "--max_seconds")) g_max_seconds = std::atof(v);
+  try {
+    if (const char* v = TakeFlag(&argc, argv, "--round_trips")) {
+      g_round_trips = static_cast<int>(palm::core::ParseCount("--round_trips", v, 1, 100000000));
+    }
+    if (const char* v = TakeFlag(&argc, argv, "--max_seconds")) {
+      g_max_seconds = palm::core::ParseDoubleIn("--max_seconds", v, 0.0, 86400.0);
+    }
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "palm_floor_bench: %s\n", e.what());
+    return 2;
+  }
   g_domain_base = 1 + static_cast<int>(getpid() % 190);  // 1..190, +0..9 below
 
   auto bound = [](benchmark::internal::Benchmark* b) {

@@ -32,6 +32,7 @@
 #include <thread>
 
 #include "palm/bench/loopback.h"
+#include "palm/common/flags.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -58,22 +59,30 @@ int Main(int argc, char** argv) {
   int domain = -1;
   double quiet_s = 0.2, gap_s = 0.015, max_seconds = 900;
   std::string security_dir;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--dds") dds = v;
-    else if (a == "--domain") domain = std::stoi(v);
-    else if (a == "--quiet") quiet_s = std::stod(v);
-    else if (a == "--gap") gap_s = std::stod(v);
-    else if (a == "--max-seconds") max_seconds = std::stod(v);
-    else if (a == "--security") security_dir = v;  // as a monitor: its identity "monitor"
-    else {
-      std::fprintf(stderr, "palm_membership_probe: unknown flag %s\n", a.c_str());
-      return 2;
-    }
-  }
-  if (domain < 0 || domain > 230) {
-    std::fprintf(stderr, "usage: palm_membership_probe --dds fastdds|cyclone --domain ID "
-                         "[--quiet S] [--gap S] [--max-seconds S] [--security DIR]\n");
+  core::Flags flags(
+      "palm_membership_probe",
+      "Watches the coordinator's finger commands of a running node set and prints one "
+      "JSON line per membership event (bench/membership_bench.py).");
+  flags.Add("--dds", "fastdds|cyclone", "the DDS vendor (default cyclone)",
+            [&](const std::string& v) { dds = v; });
+  flags.Add("--domain", "ID", "the node set's DDS domain id, 0..230", [&](const std::string& v) {
+    domain = static_cast<int>(core::ParseCount("--domain", v, 0, 230));
+  });
+  flags.Add("--quiet", "S", "a finger without a command for S seconds is silent (default 0.2)",
+            [&](const std::string& v) { quiet_s = core::ParseDouble("--quiet", v); });
+  flags.Add("--gap", "S",
+            "a command after more than S seconds without one is a gap (default 0.015)",
+            [&](const std::string& v) { gap_s = core::ParseDouble("--gap", v); });
+  flags.Add("--max-seconds", "S", "exit after S seconds (default 900)",
+            [&](const std::string& v) { max_seconds = core::ParseDouble("--max-seconds", v); });
+  flags.Add("--security", "DIR",
+            "DDS-Security files; the probe is a monitor (its identity \"monitor\")",
+            [&](const std::string& v) { security_dir = v; });
+  flags.Require("--domain");
+  try {
+    if (!flags.Parse(argc, argv)) return 0;
+  } catch (const std::invalid_argument& e) {
+    std::fprintf(stderr, "palm_membership_probe: %s\n", e.what());
     return 2;
   }
   struct sigaction sa{};
