@@ -4,6 +4,7 @@
 #include <string>
 
 #include "palm/bridge/dynamixel/finger.h"
+#include "palm/common/config_file.h"
 #include "palm/common/yaml_map.h"
 
 namespace palm::bridge::dxl {
@@ -31,9 +32,11 @@ class Reader : public core::YamlMap {
 }  // namespace
 
 FingerConfig LoadFingerConfig(const std::string& path) {
+  // Size-limited and without blocking: a device or FIFO given as the file is refused unread.
+  const std::string text = core::ReadConfigFile(path);
   YAML::Node root;
   try {
-    root = YAML::LoadFile(path);
+    root = YAML::Load(text);
   } catch (const YAML::Exception& e) {
     throw std::invalid_argument(path + ": " + e.what());
   }

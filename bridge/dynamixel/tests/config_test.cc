@@ -73,6 +73,17 @@ TEST(FingerConfig, BadValuesAreRefusedWithFileAndKey) {
   EXPECT_EQ(err.rfind("/tmp/palm_dxl_config_", 0), 0u) << err;  // the file is named first
 }
 
+TEST(FingerConfig, WhatIsNotARegularFileIsRefusedUnread) {
+  std::string what;
+  try {
+    LoadFingerConfig("/dev/zero");  // would never end if it were read
+  } catch (const std::invalid_argument& e) {
+    what = e.what();
+  }
+  EXPECT_EQ(what.rfind("/dev/zero: ", 0), 0u) << what;
+  EXPECT_NE(what.find("not a regular file"), std::string::npos) << what;
+}
+
 TEST(FingerConfig, ARateTheSerialLinkLacksIsRefusedWhenTheFingerOpensIt) {
   FingerConfig c;
   c.port = "/dev/null";
