@@ -56,8 +56,8 @@ add_subdirectory(nodes)
 if(BUILD_TESTING)
   add_subdirectory(tests)
 endif()
-if(BUILD_TESTING AND PALM_WITH_DDS)
-  add_subdirectory(bench)
+if(BUILD_TESTING)
+  add_subdirectory(bench)  # its DDS benchmarks only with PALM_WITH_DDS
 endif()
 
 include(cmake/palm_install.cmake)

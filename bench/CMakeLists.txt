@@ -1,6 +1,16 @@
 # palm's benchmark suite: the transport floor (palm_floor_bench) and the runner
 # (run_benchmarks.sh, report.py). The per-level benchmarks live beside their code
 # (sim/bench, nodes/*/tests/*_bench.cc) and share include/palm/bench/measure.h.
+
+# palm/bench/measure.h (one call timed at a time, its heap allocations counted): linked by the
+# per-level benchmarks and allocation tests, which are built with or without DDS.
+add_library(palm_bench_measure INTERFACE)
+target_include_directories(palm_bench_measure INTERFACE include)
+target_link_libraries(palm_bench_measure INTERFACE palm_common benchmark::benchmark)
+if(NOT PALM_WITH_DDS)
+  return()
+endif()
+
 add_executable(palm_floor_bench floor_bench.cc)
 target_include_directories(palm_floor_bench PRIVATE include)
 target_link_libraries(palm_floor_bench PRIVATE palm_transport palm_common benchmark::benchmark palm_warnings)

@@ -16,13 +16,13 @@ if(BUILD_TESTING)
     tests/world_alloc_test.cc
   )
   # palm/bench/measure.h replaces the allocation functions of this binary to count them.
-  target_include_directories(palm_sim_tests PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_sim_tests PRIVATE palm_bench_measure)
   target_link_libraries(palm_sim_tests PRIVATE palm_sim GTest::gtest GTest::gtest_main benchmark::benchmark
     palm_common palm_warnings)
   gtest_discover_tests(palm_sim_tests PROPERTIES LABELS unit)
 
   add_executable(palm_sim_bench bench/world_bench.cc)
-  target_include_directories(palm_sim_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_sim_bench PRIVATE palm_bench_measure)
   target_include_directories(palm_sim_bench PRIVATE tests)
   target_link_libraries(palm_sim_bench PRIVATE palm_sim benchmark::benchmark palm_common palm_warnings)
   add_test(NAME palm_sim_bench_smoke COMMAND palm_sim_bench --benchmark_min_time=0.01)

@@ -23,13 +23,13 @@ if(BUILD_TESTING)
 
   # Own binary: it replaces the allocation functions (palm/bench/measure.h) to count them.
   add_executable(palm_coordinator_alloc_test tests/contact_force_qp_alloc_test.cc)
-  target_include_directories(palm_coordinator_alloc_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_coordinator_alloc_test PRIVATE palm_bench_measure)
   target_link_libraries(palm_coordinator_alloc_test
     PRIVATE palm_control_coordinator benchmark::benchmark GTest::gtest_main palm_common palm_warnings)
   gtest_discover_tests(palm_coordinator_alloc_test PROPERTIES LABELS unit)
 
   add_executable(palm_coordinator_bench tests/coordinator_bench.cc)
-  target_include_directories(palm_coordinator_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_coordinator_bench PRIVATE palm_bench_measure)
   target_link_libraries(palm_coordinator_bench PRIVATE palm_control_coordinator benchmark::benchmark palm_common palm_warnings)
   add_test(NAME palm_coordinator_bench_smoke COMMAND palm_coordinator_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_coordinator_bench_smoke PROPERTIES LABELS bench)

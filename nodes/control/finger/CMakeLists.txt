@@ -18,7 +18,7 @@ if(BUILD_TESTING)
   gtest_discover_tests(palm_finger_control_test PROPERTIES LABELS unit)
 
   add_executable(palm_finger_bench tests/finger_bench.cc)
-  target_include_directories(palm_finger_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_finger_bench PRIVATE palm_bench_measure)
   target_link_libraries(palm_finger_bench PRIVATE palm_control_finger benchmark::benchmark palm_common palm_warnings)
   add_test(NAME palm_finger_bench_smoke COMMAND palm_finger_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_finger_bench_smoke PROPERTIES LABELS bench)

@@ -17,13 +17,13 @@ if(BUILD_TESTING)
     tests/ilqg_planner_test.cc
   )
   # palm/bench/measure.h replaces the allocation functions of this binary to count them.
-  target_include_directories(palm_planner_test PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_planner_test PRIVATE palm_bench_measure)
   target_link_libraries(palm_planner_test PRIVATE palm_control_planner GTest::gtest_main benchmark::benchmark
     palm_common palm_warnings)
   gtest_discover_tests(palm_planner_test PROPERTIES LABELS unit)
 
   add_executable(palm_planner_bench tests/planner_bench.cc)
-  target_include_directories(palm_planner_bench PRIVATE ${PROJECT_SOURCE_DIR}/bench/include)
+  target_link_libraries(palm_planner_bench PRIVATE palm_bench_measure)
   target_link_libraries(palm_planner_bench PRIVATE palm_control_planner benchmark::benchmark palm_common palm_warnings)
   add_test(NAME palm_planner_bench_smoke COMMAND palm_planner_bench --benchmark_min_time=0.01)
   set_tests_properties(palm_planner_bench_smoke PROPERTIES LABELS bench)
