@@ -75,6 +75,7 @@
 #include "palm/bench/loopback.h"
 #include "palm/common/flags.h"
 #include "palm/common/quantile.h"
+#include "palm/common/run_main.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -843,10 +844,6 @@ int Main(int argc, char** argv) {
 }  // namespace palm::bench
 
 int main(int argc, char** argv) {
-  try {
-    return palm::bench::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "palm_chain_floor: %s\n", e.what());
-    return 1;
-  }
+  return palm::core::RunMain(
+      "palm_chain_floor", [&] { return palm::bench::Main(argc, argv); }, 1);
 }

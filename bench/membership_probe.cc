@@ -33,6 +33,7 @@
 
 #include "palm/bench/loopback.h"
 #include "palm/common/flags.h"
+#include "palm/common/run_main.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
@@ -152,10 +153,6 @@ int Main(int argc, char** argv) {
 }  // namespace palm::bench
 
 int main(int argc, char** argv) {
-  try {
-    return palm::bench::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "palm_membership_probe: %s\n", e.what());
-    return 1;
-  }
+  return palm::core::RunMain(
+      "palm_membership_probe", [&] { return palm::bench::Main(argc, argv); }, 1);
 }

@@ -1,6 +1,6 @@
 add_executable(palm_interop_peer interop_peer.cc)
 target_include_directories(palm_interop_peer PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
-target_link_libraries(palm_interop_peer PRIVATE palm_transport palm_warnings)
+target_link_libraries(palm_interop_peer PRIVATE palm_transport palm_common palm_warnings)
 
 add_executable(palm_interop_tests interop_test.cc)
 target_compile_definitions(palm_interop_tests PRIVATE

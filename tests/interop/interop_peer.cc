@@ -33,6 +33,7 @@
 #include <thread>
 
 #include "interop/samples.h"
+#include "palm/common/run_main.h"
 #include "palm/transport/transport.h"
 
 namespace palm::testing {
@@ -391,10 +392,6 @@ int Main(int argc, char** argv) {
 }  // namespace palm::testing
 
 int main(int argc, char** argv) {
-  try {
-    return palm::testing::Main(argc, argv);
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "palm_interop_peer: %s\n", e.what());
-    return 3;
-  }
+  return palm::core::RunMain(
+      "palm_interop_peer", [&] { return palm::testing::Main(argc, argv); }, 3);
 }

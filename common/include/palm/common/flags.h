@@ -4,8 +4,6 @@
 // without a value, required flags, --help. Values are checked whole: "7abc" is not 7, a number out
 // of its range is refused before any narrowing, and every error names the flag.
 
-#include <cstdio>
-#include <exception>
 #include <functional>
 #include <string>
 #include <vector>
@@ -47,16 +45,5 @@ double ParseDoubleIn(const std::string& flag, const std::string& value, double m
 long ParseInt(const std::string& flag, const std::string& value);
 /// As ParseInt, within [min, max] (checked before any narrowing: no wrap).
 long ParseCount(const std::string& flag, const std::string& value, long min, long max);
-
-/// A tool's main (palm_record, palm_replay, palm_monitor, palm_foxglove): runs `body`; an
-/// exception is printed as "NAME: what" on stderr and gives exit status 2.
-inline int RunTool(const char* name, const std::function<int()>& body) {
-  try {
-    return body();
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: %s\n", name, e.what());
-    return 2;
-  }
-}
 
 }  // namespace palm::core

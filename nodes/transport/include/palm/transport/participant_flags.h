@@ -10,6 +10,7 @@
 #include <string>
 
 #include "palm/common/flags.h"
+#include "palm/common/run_main.h"
 #include "palm/transport/security.h"
 #include "palm/transport/transport.h"
 
@@ -43,11 +44,11 @@ inline void AddParticipantFlags(core::Flags& flags, ParticipantOptions* o) {
             });
 }
 
-/// A DDS tool's main (palm_monitor, palm_record, palm_replay, palm_foxglove): core::RunTool (an
+/// A DDS tool's main (palm_monitor, palm_record, palm_replay, palm_foxglove): core::RunMain (an
 /// exception: "NAME: what", exit status 2), and a refused identity (SecurityError): "NAME: error:
 /// security: ...", exit status kSecurityExitCode, as the nodes.
 inline int RunTool(const char* name, const std::function<int()>& body) {
-  return core::RunTool(name, [&] {
+  return core::RunMain(name, [&] {
     try {
       return body();
     } catch (const SecurityError& e) {
