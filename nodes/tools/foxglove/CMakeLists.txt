@@ -5,6 +5,8 @@
 #                            constructors)
 #   palm_tools_foxglove    : the protocol's messages and requests, the hand's scene (no DDS, no
 #                            sockets)
+#   palm_tools_foxglove_page: palm's page (web/index.html) as bytes, served at GET / by
+#                            palm_foxglove
 find_path(PALM_WEBSOCKETPP_INCLUDE websocketpp/server.hpp REQUIRED)
 find_path(PALM_ASIO_INCLUDE asio.hpp REQUIRED)
 find_package(Threads REQUIRED)
@@ -19,9 +21,18 @@ add_library(palm_tools_foxglove STATIC src/protocol.cc src/scene.cc)
 target_include_directories(palm_tools_foxglove PUBLIC include)
 target_link_libraries(palm_tools_foxglove PUBLIC palm_messages palm_sim PRIVATE palm_control_hand palm_common palm_warnings)
 
+set(palm_page_cc ${CMAKE_CURRENT_BINARY_DIR}/palm_page.cc)
+add_custom_command(OUTPUT ${palm_page_cc}
+  COMMAND ${CMAKE_COMMAND} -DIN=${CMAKE_CURRENT_SOURCE_DIR}/web/index.html -DOUT=${palm_page_cc}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/embed.cmake
+  COMMENT "Embedding palm's page")
+add_library(palm_tools_foxglove_page STATIC ${palm_page_cc})
+target_include_directories(palm_tools_foxglove_page PUBLIC include)
+
 if(PALM_WITH_DDS)
   add_executable(palm_foxglove foxglove_node.cc)
-  target_link_libraries(palm_foxglove PRIVATE palm_tools_foxglove palm_tools_foxglove_ws palm_tools_record palm_version
+  target_link_libraries(palm_foxglove PRIVATE palm_tools_foxglove palm_tools_foxglove_ws palm_tools_foxglove_page palm_tools_record palm_version
                         palm_control_hand palm_transport palm_common palm_warnings)
 endif()
 

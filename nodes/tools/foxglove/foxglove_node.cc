@@ -19,6 +19,9 @@
 //                 [--address 127.0.0.1] [--port 8765] [--scene-rate HZ] [--period S]
 //                 [--duration S]
 //
+// A plain HTTP GET of / on the same port returns palm's page (palm/foxglove/page.h: the hand drawn
+// live in a browser from this server's channels); other paths get 404.
+//
 // Logs "palm_foxglove: serving ws://ADDRESS:PORT" once it listens (--port 0: a free port) and
 // prints one JSON line at the end: {"palm_foxglove":{"clients":N,"messages_sent":N,
 // "scenes_sent":N,"latched_sent":N,"times_sent":N,"bad_requests":N,"frames_dropped":N,
@@ -40,6 +43,7 @@
 #include "palm/cdr.h"
 #include "palm/common/flags.h"
 #include "palm/common/json.h"
+#include "palm/foxglove/page.h"
 #include "palm/foxglove/protocol.h"
 #include "palm/foxglove/scene.h"
 #include "palm/foxglove/ws_server.h"
@@ -298,6 +302,11 @@ int Main(int argc, char** argv) {
                          },
                          .on_refused = [&](const std::string& remote, const std::string& why) {
                            bridge.OnRefused(remote, why);
+                         },
+                         .on_http_get = [](const std::string& resource, std::string& type) {
+                           if (resource != "/" && resource != "/index.html") return std::string();
+                           type = "text/html; charset=utf-8";
+                           return std::string(foxglove::PageHtml());
                          }});
   bridge.Start(&ws);
 

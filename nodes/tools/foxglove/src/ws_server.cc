@@ -80,6 +80,30 @@ WsServer::WsServer(const std::string& address, std::uint16_t port, std::string s
     }
     return false;  // HTTP 400: not our protocol
   });
+  if (m.cb.on_http_get) {
+    // A request without an upgrade: palm's page (or 404); other methods get 405.
+    s.set_http_handler([&m](Hdl h) {
+      auto con = m.server.get_con_from_hdl(h);
+      namespace code = websocketpp::http::status_code;
+      if (con->get_request().get_method() != "GET") {
+        con->set_status(code::method_not_allowed);
+        con->append_header("Allow", "GET");
+        return;
+      }
+      std::string type = "text/plain; charset=utf-8";
+      std::string body = m.cb.on_http_get(con->get_resource(), type);
+      if (body.empty()) {
+        con->set_status(code::not_found);
+        con->set_body("not found: " + con->get_resource() + "\n");
+        con->append_header("Content-Type", "text/plain; charset=utf-8");
+        return;
+      }
+      con->set_status(code::ok);
+      con->append_header("Content-Type", type);
+      con->append_header("Cache-Control", "no-store");
+      con->set_body(std::move(body));
+    });
+  }
   s.set_open_handler([&m](Hdl h) {
     ClientId id = 0;
     {

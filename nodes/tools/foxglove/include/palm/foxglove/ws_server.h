@@ -3,7 +3,7 @@
 // A WebSocket server for one subprotocol (websocketpp over standalone Asio, from Debian), behind a
 // small interface so that the rest of palm_foxglove knows nothing of websocketpp (whose headers
 // need C++17, not C++20). It listens on one address and port, accepts only clients that offer
-// the subprotocol (others get HTTP 400), runs its I/O on a thread of its own and calls the
+// the subprotocol (others get HTTP 400), answers plain HTTP GETs through on_http_get, runs its I/O on a thread of its own and calls the
 // callbacks there. Sends may come from any thread. No DDS.
 
 #include <cstdint>
@@ -24,6 +24,9 @@ struct WsCallbacks {
   /// A connection refused or ended by an error: a failed handshake (no subprotocol, not HTTP), a
   /// malformed frame. `remote` and the reason.
   std::function<void(const std::string& remote, const std::string& reason)> on_refused;
+  /// A plain HTTP GET (no upgrade) of `resource` ("/", "/index.html", ...): the reply's body and
+  /// sets `content_type`; an empty body is a 404. Unset: every plain request gets 426 (upgrade).
+  std::function<std::string(const std::string& resource, std::string& content_type)> on_http_get;
 };
 
 class WsServer {
