@@ -13,6 +13,7 @@ packages=(
   python3 python3-matplotlib python3-numpy python3-yaml python3-zstandard
   iproute2 procps
   openssl libssl-dev  # DDS-Security: deploy/security/make_pki.sh, palm's check of the files
+  chromium  # palm's page in a headless browser (tests/mcap/page_test.py, with playwright-core)
   dpkg-dev systemd  # the Debian package (cpack -G DEB: dpkg-shlibdeps), systemd-analyze verify
 )
 
@@ -35,8 +36,8 @@ fi
 
 # The tests' third-party clients (npm registry, versions pinned in tests/mcap/package-lock.json):
 # the official MCAP library, Foxglove's omgidl parser and CDR reader, and its WebSocket protocol
-# client; without Node.js those tests are skipped. Installed again when the lock file is newer than
-# the installed tree.
+# client, and playwright-core (drives Debian's chromium for palm's page); without Node.js those
+# tests are skipped. Installed again when the lock file is newer than the installed tree.
 mcap_dir="$(cd "$(dirname "${BASH_SOURCE[0]}")/../tests/mcap" && pwd)"
 if command -v npm > /dev/null &&
    { [ ! -f "$mcap_dir/node_modules/.package-lock.json" ] ||
