@@ -104,10 +104,13 @@ void RunNodeSetAndCompare(bool hostile) {
         rejected[d.node] = d.rejected_samples;
       }});
   std::atomic<int> injected{0};
+  // A step's object state comes again when the world resends it: inject once per step.
+  std::atomic<std::uint64_t> last_injected{0};
   auto object = injector->CreateReader<msg::ObjectState>(
       topics::kObjectState, topics::kMonitorProfile,
       {.on_data = [&](const msg::ObjectState& o, const transport::SampleInfo&) {
         if (!hostile || o.step < 20 || o.step > 40 || o.step % 4 != 0) return;
+        if (last_injected.exchange(o.step) == o.step) return;
         inject(msg::FingerCommand{.finger_id = 0, .step = o.step, .force = {1e300, 0.0}},
                topics::kFingerCommand);
         EXPECT_TRUE(actuation->Write({.finger_id = 1, .step = o.step, .torque = {0.1, -1e300}}));
