@@ -26,17 +26,18 @@ bool Ended(pid_t pid) {
   return state == "Z" || state == "X";
 }
 
-TEST(ProcessDeathTest, AnUncaughtExceptionStillEndsTheChildren) {
+// Starts a 60 s sleep in a death test whose process then dies by `die`, and expects the sleep to
+// end with it. The sleep holds the death test's pipe: if it outlives its parent, the death test
+// itself returns only when the sleep ends.
+void ExpectTheChildEndsWhenItsParentDies(void (*die)()) {
   const std::string dir = MakeTempDir("palm_process_test");
   const std::string pid_file = dir + "/pid";
-  // The child sleeps 60 s and holds the death test's pipe: without the handler the death test
-  // itself returns only when the sleep ends.
   const auto start = std::chrono::steady_clock::now();
   EXPECT_DEATH(
       {
         Process sleeper = Process::Start("/bin/sleep", {"60"}, dir + "/sleep.log");
         std::ofstream(pid_file) << sleeper.pid() << std::endl;
-        std::terminate();  // what an exception escaping a test does
+        die();
       },
       "");
   const auto died_after = std::chrono::steady_clock::now() - start;
@@ -50,29 +51,15 @@ TEST(ProcessDeathTest, AnUncaughtExceptionStillEndsTheChildren) {
   std::filesystem::remove_all(dir);
 }
 
+TEST(ProcessDeathTest, AnUncaughtExceptionStillEndsTheChildren) {
+  ExpectTheChildEndsWhenItsParentDies([] { std::terminate(); });  // an exception escaping a test
+}
+
 // A harness that dies of a signal (palm_faults died once of a heap corruption: glibc's abort,
 // which no terminate handler sees) ends its children too. Failed before the parent-death signal:
 // the sleep outlived its parent (the death test then waited the sleep's 60 s for its pipe).
 TEST(ProcessDeathTest, AChildDiesWithAParentThatAborts) {
-  const std::string dir = MakeTempDir("palm_process_test");
-  const std::string pid_file = dir + "/pid";
-  const auto start = std::chrono::steady_clock::now();
-  EXPECT_DEATH(
-      {
-        Process sleeper = Process::Start("/bin/sleep", {"60"}, dir + "/sleep.log");
-        std::ofstream(pid_file) << sleeper.pid() << std::endl;
-        std::abort();  // what glibc does on a corrupted heap
-      },
-      "");
-  const auto died_after = std::chrono::steady_clock::now() - start;
-  pid_t pid = 0;
-  std::ifstream(pid_file) >> pid;
-  ASSERT_GT(pid, 0);
-  EXPECT_LT(died_after, 30s) << "the child outlived the test process that died";
-  const bool ended = WaitUntil([&] { return Ended(pid); }, 5000ms);
-  if (!ended) ::kill(pid, SIGKILL);  // ends it either way
-  EXPECT_TRUE(ended) << "the child outlived the test process that died";
-  std::filesystem::remove_all(dir);
+  ExpectTheChildEndsWhenItsParentDies([] { std::abort(); });  // glibc on a corrupted heap
 }
 
 TEST(Process, AnExecutableThatCannotRunIsAClearError) {
