@@ -1,8 +1,15 @@
 # palm_plant: the finger's plant seam (no DDS): the Plant interface and MockPlant. The hardware
-# plants (ModBot, DYNAMIXEL) adapt bridge/ to it; the simulated plant over DDS is in finger_node.
+# plants (ModBot, DYNAMIXEL) adapt bridge/ to it; the simulated world's finger over the node
+# runtime (DDS) is palm_plant_simulated.
 add_library(palm_plant STATIC src/plant.cc)
 target_include_directories(palm_plant PUBLIC include)
 target_link_libraries(palm_plant PUBLIC palm_messages PRIVATE palm_warnings)
+
+if(PALM_WITH_DDS)
+  add_library(palm_plant_simulated STATIC src/simulated_plant.cc)
+  target_include_directories(palm_plant_simulated PUBLIC include)
+  target_link_libraries(palm_plant_simulated PUBLIC palm_plant palm_runtime PRIVATE palm_warnings)
+endif()
 
 # The DYNAMIXEL plants: two X-series servos in current mode on a port of their own
 # (dynamixel_plant.h), or several fingers on one bus (dynamixel_bus.h) (bridge/dynamixel).

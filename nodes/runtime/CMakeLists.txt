@@ -1,6 +1,6 @@
 # palm_runtime: what every node executable shares: command line, logging, stop signals, timing,
 # diagnostics, membership. It links no control library (the descriptor check is the node's).
-add_library(palm_runtime STATIC src/node.cc src/realtime.cc src/runtime.cc)
+add_library(palm_runtime STATIC src/node.cc src/realtime.cc src/runtime.cc src/id_claim.cc)
 target_include_directories(palm_runtime PUBLIC include)
 target_link_libraries(palm_runtime PUBLIC palm_transport palm_messages palm_policy PRIVATE palm_warnings)
 

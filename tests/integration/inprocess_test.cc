@@ -162,7 +162,8 @@ void RunNodeSetAndCompare(bool hostile) {
   if (hostile) {
     std::lock_guard lock(reports_mutex);
     const auto n = static_cast<std::uint64_t>(injected.load());
-    EXPECT_EQ(n, 6u) << "steps 20, 24, .., 40";
+    // Steps 20, 24, .., 40: 6, and one more for each of those steps the world resent.
+    EXPECT_GE(n, 6u);
     // Each injection is refused once by each node that reads its stream (the nodes' last
     // reports, published as they end): the finger its 1e300 N command; the world the command,
     // the actuation and the wrench (it records all three); the coordinator the wrench; nothing else.

@@ -44,17 +44,6 @@ int main(int argc, char** argv) {
     flags.Add("--release-time", "S",
               "then ramp the held force down to zero over this long, 0..60 s (default 1)",
               [&](const std::string& v) { o.release_time_s = seconds("--release-time", v, 60.0); });
-    flags.Add("--answer-from-listener", "yes|no",
-              "answer the simulated world's joint states and the coordinator's commands from the "
-              "DDS listener that delivered them, with no thread hand-off (default yes; no: the "
-              "node's loop thread answers each, one wake-up more per sample; docs/decisions/0003)",
-              [&](const std::string& v) {
-                if (v != "yes" && v != "no") {
-                  throw std::invalid_argument("--answer-from-listener: expected yes or no, got '" +
-                                              v + "'");
-                }
-                o.answer_from_listener = v == "yes";
-              });
     flags.Add("--plant", "simulated|modbot|dynamixel",
               "the finger's plant: palm_world's simulated finger (default), a ModBot board "
               "(--port, --baud) or two DYNAMIXEL servos (--plant-config)",

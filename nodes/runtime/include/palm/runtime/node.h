@@ -31,7 +31,7 @@ struct NodeOptions {
   std::string config;  // scenario file (required)
   transport::Backend backend = transport::Backend::kFastDds;
   int domain_id = 0;                 // DDS domain id
-  std::string network = "loopback";  // network profile: loopback | shm | default | udp | unicast
+  std::string network = "loopback";  // network profile (transport::ParticipantOptions::network)
   std::vector<std::string> peers;    // unicast: discovery peers (IPv4); empty: 127.0.0.1
   std::string qos_file;              // QoS profiles; empty: <share dir>/dds/palm_qos.xml
   std::string share_dir;             // palm's shared files; empty: transport::FindShareDir()

@@ -84,15 +84,12 @@ struct Handlers {
   /// handled, by on_sample or on_valid: a filter never handles a sample itself.
   std::function<bool(const M&)> filter;
   /// A valid sample (passed by the filter, every value finite and in range), under the node's
-  /// lock; the node's loop is woken after (unless `after_sample` is set).
+  /// lock: it stores the sample; the node's loop is woken after when its wait's predicate holds.
+  /// Listeners only store and wake: every node computes on its own loop thread.
   std::function<void(const M&)> on_sample;
   /// A valid sample, as on_sample but without the node's lock (after on_sample when both are
   /// set): for a handler that takes locks of its own (the membership's claims) or none.
   std::function<void(const M&)> on_valid;
-  /// When set: runs after on_sample on the listener thread, without the node's lock, in place of
-  /// waking the node's loop. A node whose answer is short gives it here, from the receive path,
-  /// with no thread hand-off (it wakes its loop itself when it does not answer).
-  std::function<void(const M&)> after_sample;
   /// The instance with these key fields ended (not under the lock).
   std::function<void(const M& key, transport::InstanceEnd)> on_instance_end;
   /// A requested deadline missed, under the node's lock; `key` null when the instance is not
@@ -215,11 +212,7 @@ class Runtime {
         wake = WaiterReady();
       }
       if (h.on_valid) h.on_valid(m);
-      if (h.after_sample) {
-        h.after_sample(m);
-      } else if (wake) {
-        cv_.notify_all();
-      }
+      if (wake) cv_.notify_all();
     };
     if (h.on_instance_end) cb.on_instance_end = h.on_instance_end;
     cb.on_deadline_missed = [this, h](const M* key, const transport::StatusCount& c) {
@@ -254,14 +247,6 @@ class Runtime {
   static constexpr std::uint64_t kWarmCycles = 100;
   /// Publishes the diagnostics when a second has passed (call from the node's loop).
   void Tick(std::uint64_t step);  // also: a stall past half the lease re-announces the endpoints
-  /// Tick() in its two halves, for a node whose cycles run on listener threads too (palm_finger
-  /// answering from the receive path). The stall check re-announces the endpoints (entity calls
-  /// that take the middleware's discovery locks): on the loop thread only, never from a listener
-  /// nor under a lock a listener waits for (Fast DDS 2.9 deadlocked so: a listener holding its
-  /// reader's lock waited for discovery, the discovery thread for that reader's lock).
-  void CheckStall();
-  /// The diagnostics half: under whatever serializes the node's cycles (it reads loop()).
-  void TickDiagnostics(std::uint64_t step);
   /// Publishes the diagnostics now.
   void Report(std::uint64_t step);
   /// The node's health as last reported (the world prints its own in its table).
@@ -303,6 +288,12 @@ class Runtime {
     if (waiting_.depth == 0) return false;
     return waiting_.depth > 1 || waiting_.call(waiting_.pred);
   }
+  // Tick()'s halves. The stall check re-announces the endpoints (entity calls that take the
+  // middleware's discovery locks): on the loop thread only, never from a listener nor under a
+  // lock a listener waits for (Fast DDS 2.9 deadlocked so: a listener holding its reader's lock
+  // waited for discovery, the discovery thread for that reader's lock).
+  void CheckStall();
+  void TickDiagnostics(std::uint64_t step);
   void Incompatible(const char* side, const char* topic, const transport::IncompatibleQos& q);
   void CheckListeners(std::unique_lock<std::mutex>& lock);
 

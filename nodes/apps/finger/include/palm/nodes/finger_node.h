@@ -41,13 +41,6 @@ struct FingerOptions {
   // A plant that cannot sense contact (a ModBot board, DYNAMIXEL servos): the finger estimates it
   // from the tracked object pose on palm/object/state (hand::ContactEstimator).
   hand::ContactEstimatorSettings contact;
-  // Answer a joint state or a command of the simulated world's plant from the DDS listener that
-  // delivered it (the work is short: bounded Newton and PD, under a microsecond), with no thread
-  // hand-off (the default); off: the node's loop thread answers every input (one wake-up more per
-  // sample). A hardware plant's joint states are always answered by the loop (they come on the
-  // plant's own reader thread). A listener never waits for a cycle (it hands the input to the loop
-  // when one runs): a listener that waited froze a duplicate-id finger once on Fast DDS.
-  bool answer_from_listener = true;
 };
 
 class FingerNode {
