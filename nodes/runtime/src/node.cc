@@ -133,8 +133,10 @@ void Flags::AddReplicaOption(NodeOptions* o) {
 
 namespace {
 std::string g_log_name = "palm";
+thread_local std::string t_log_name;  // "" : g_log_name
 std::mutex g_log_mutex;
 std::atomic<bool> g_stop{false};
+std::atomic<bool> g_reload{false};
 
 // A node ends within kStopGrace of the first stop signal whatever it is doing (start-up, a wait
 // in a vendor's library): the signal arms an alarm that ends the process if it is still running.
@@ -143,6 +145,8 @@ constexpr unsigned kStopGrace = 5;  // [s]
 void HandleSignal(int) {
   if (!g_stop.exchange(true)) ::alarm(kStopGrace);
 }
+
+void HandleReload(int) { g_reload = true; }
 
 void HandleAlarm(int) {
   static const char kMessage[] =
@@ -156,6 +160,8 @@ void SetLogName(const std::string& name) {
   g_log_name = name;
 }
 
+void SetThreadLogName(const std::string& name) { t_log_name = name; }
+
 void Log(const char* format, ...) {
   char text[1024];
   va_list args;
@@ -165,7 +171,8 @@ void Log(const char* format, ...) {
   const double t =
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   std::lock_guard lock(g_log_mutex);
-  std::fprintf(stderr, "%.3f [%s] %s\n", t, g_log_name.c_str(), text);
+  std::fprintf(stderr, "%.3f [%s] %s\n", t, t_log_name.empty() ? g_log_name.c_str() : t_log_name.c_str(),
+               text);
   std::fflush(stderr);
 }
 
@@ -185,16 +192,25 @@ bool StopRequested() {
   return g_stop;
 }
 
+void InstallReloadHandler() {
+  struct sigaction sa = {};
+  sa.sa_handler = HandleReload;
+  sigemptyset(&sa.sa_mask);
+  sigaction(SIGHUP, &sa, nullptr);
+}
+
+bool TakeReloadRequest() { return g_reload.exchange(false); }
+
 void Refuse(Counters& counters, const char* format, ...) {
   const std::uint64_t n = ++counters.rejected;
-  // Each kind of refusal (its format) is logged its first 10 times, then every 1000th time: a
-  // flood of one kind neither floods the log nor hides another kind.
+  // Each kind of refusal (its format, per node's counters) is logged its first 10 times, then
+  // every 1000th time: a flood of one kind neither floods the log nor hides another kind.
   std::uint64_t of_kind = 0;
   {
     static std::mutex mutex;
-    static std::map<const char*, std::uint64_t> kinds;
+    static std::map<std::pair<const Counters*, const char*>, std::uint64_t> kinds;
     std::lock_guard lock(mutex);
-    of_kind = ++kinds[format];
+    of_kind = ++kinds[{&counters, format}];
   }
   if (of_kind > 10 && of_kind % 1000 != 0) return;
   char text[512];
@@ -315,6 +331,10 @@ std::unique_ptr<transport::Participant> MakeParticipant(
 
 int RunMain(const std::string& name, const std::function<int()>& body) {
   SetLogName(name);
+  return RunGuarded(body);
+}
+
+int RunGuarded(const std::function<int()>& body) {
   try {
     return body();
   } catch (const transport::SecurityError& e) {

@@ -69,12 +69,20 @@ using core::ParseInt;
 
 /// Log lines "<seconds> [node] message" on stderr.
 void SetLogName(const std::string& name);
+/// The name of the log lines of the calling thread only, in place of the process's (a finger
+/// host's fingers: each finger's cycle thread logs as that finger); "" gives the process's back.
+void SetThreadLogName(const std::string& name);
 void Log(const char* format, ...) __attribute__((format(printf, 1, 2)));
 
 /// True once SIGINT or SIGTERM arrived (after InstallStopHandlers()). Nodes wait with bounded
 /// timeouts and check it between waits.
 void InstallStopHandlers();
 bool StopRequested();
+
+/// A finger host re-reads its finger list on SIGHUP: after InstallReloadHandler(), true once per
+/// SIGHUP that arrived since the last call.
+void InstallReloadHandler();
+bool TakeReloadRequest();
 
 /// The shortest DEADLINE of per-cycle streams. Calibrated on this project's 2-vCPU VMs: a thread
 /// sleeping for 5 ms wakes up more than 25 ms late in 1% of cycles (49 ms at worst, measured with
@@ -154,8 +162,9 @@ struct Counters {
   }
 };
 
-/// Counts a refused input and says why on the log: the first 10, then every 1000th (a flood of
-/// bad samples must not flood the log). Safe from listener threads.
+/// Counts a refused input and says why on the log: the first 10 of each kind (its format) for these
+/// counters, then every 1000th (a flood of bad samples must not flood the log, nor hide another
+/// node's or another finger's refusals in a finger host). Safe from listener threads.
 void Refuse(Counters& counters, const char* format, ...) __attribute__((format(printf, 2, 3)));
 
 /// The finger set's changes as the discovery callbacks see them (descriptors announced, fingers
@@ -218,6 +227,8 @@ std::unique_ptr<transport::Participant> MakeParticipant(
 /// node for "ran but failed"); a refusal of its DDS-Security files (transport::SecurityError)
 /// into exit code 3 (transport::kSecurityExitCode).
 int RunMain(const std::string& name, const std::function<int()>& body);
+/// RunMain's exception handling without setting the process's log name (one finger of a host).
+int RunGuarded(const std::function<int()>& body);
 
 /// The main of a node that runs as a hot-standby replica (the planner, the coordinator): its node
 /// flags and --replica, the replica's name ("NAME_rK": log prefix, participant, diagnostics key),
