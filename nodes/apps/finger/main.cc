@@ -1,9 +1,12 @@
 // palm_finger --id N: one finger, one process, one DDS participant. Its plant is the simulated
 // world's finger (default), a ModBot board on a serial port, or two DYNAMIXEL servos.
+// palm_finger --id 0,1,2,3 or --fingers FILE: a finger host, one process running several fingers,
+// each its own DDS participant (nodes::FingerHost); with --fingers, SIGHUP re-reads the file.
 #include <algorithm>
 #include <cmath>
 
 #include "palm/common/config_file.h"
+#include "palm/nodes/finger_host.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/plant/dynamixel_plant.h"
 #include "palm/plant/modbot_plant.h"
@@ -13,14 +16,30 @@ int main(int argc, char** argv) {
     palm::nodes::FingerOptions o;
     std::string plant = "simulated", plant_config;
     palm::plant::ModBotPlantConfig modbot;
+    std::vector<std::uint32_t> ids;
+    std::string fingers_file, host_name;
     palm::node::Flags flags("palm_finger",
                             "One finger: endpoint force to joint torques (bounded Newton, PD), one "
-                            "DDS participant.");
-    flags.Add("--id", "N", "finger id, 0..65535 (the scenario's finger N)",
+                            "DDS participant; or a finger host of several, each its own participant.");
+    flags.Add("--id", "N[,N...]",
+              "finger id, 0..65535 (the scenario's finger N); several: a finger host running "
+              "each of them as its own DDS participant",
+              [&](const std::string& v) { ids = palm::nodes::ParseFingerIds("--id", v); });
+    flags.Add("--fingers", "FILE",
+              "a finger host whose fingers are listed in FILE (YAML: fingers: [0, 1, 2]); SIGHUP "
+              "re-reads it: fingers added join, fingers removed leave, the others run on",
               [&](const std::string& v) {
-                o.id = static_cast<std::uint32_t>(palm::node::ParseCount("--id", v, 0, 65535));
+                palm::core::CheckConfigFile(v);
+                fingers_file = v;
               });
-    flags.Require("--id");
+    flags.Add("--host-name", "NAME",
+              "a finger host's name in its log lines (default: finger_host_ and its first ids)",
+              [&](const std::string& v) {
+                if (v.empty() || v.size() > 40) {
+                  throw std::invalid_argument("--host-name: expected 1..40 characters");
+                }
+                host_name = v;
+              });
     flags.AddNodeOptions(&o.node);
     flags.Add("--safe-after", "N",
               "missed command deadlines in a row before the commands count as lost (then the "
@@ -112,25 +131,62 @@ int main(int argc, char** argv) {
             });
     if (!flags.Parse(argc, argv)) return 0;
     o.contact.Validate();
-    o.node.name = "palm_finger_" + std::to_string(o.id);
-    palm::node::SetLogName(o.node.name);
-    palm::node::InstallStopHandlers();
-    const palm::hand::Scenario scenario = palm::hand::LoadScenario(o.node.config);
-    std::unique_ptr<palm::plant::Plant> p;  // null: the simulated finger over DDS
-    if (plant == "modbot") {
-      if (modbot.port.empty()) throw std::invalid_argument("--plant modbot needs --port PATH");
-      modbot.stream_rate_hz =
-          board_rate > 0 ? board_rate
-                         : std::clamp(static_cast<int>(std::lround(1.0 / scenario.time_step)), 1,
-                                      10000);
-      p = std::make_unique<palm::plant::ModBotPlant>(o.id, modbot);
-    } else if (plant == "dynamixel") {
-      if (plant_config.empty()) {
-        throw std::invalid_argument("--plant dynamixel needs --plant-config FILE");
-      }
-      p = palm::plant::MakeDynamixelPlant(o.id, plant_config);
+    if (ids.empty() == fingers_file.empty()) {
+      throw std::invalid_argument("expected either --id N[,N...] or --fingers FILE");
     }
-    palm::nodes::FingerNode finger(o, scenario, std::move(p));
+    const bool host = ids.size() > 1 || !fingers_file.empty();
+    if (host && plant != "simulated") {
+      throw std::invalid_argument("--plant " + plant +
+                                  " drives one finger on a port of its own: a finger host runs "
+                                  "--plant simulated fingers");
+    }
+    const std::string name =
+        !host ? "palm_finger_" + std::to_string(ids.front())
+              : "palm_" + (!host_name.empty()     ? host_name
+                           : fingers_file.empty() ? "finger_host_" + std::to_string(ids.front())
+                                                  : std::string("finger_host"));
+    palm::node::SetLogName(name);
+    palm::node::InstallStopHandlers();
+    if (host) palm::node::InstallReloadHandler();  // before the fingers: a SIGHUP only re-reads
+    const palm::hand::Scenario scenario = palm::hand::LoadScenario(o.node.config);
+    // The plant seam: the plants of the fingers that join, by id (none: the simulated finger over
+    // DDS). A ModBot board or a DYNAMIXEL servo pair is one finger's, on a port of its own.
+    const palm::nodes::PlantFactory plants = [&](const std::vector<std::uint32_t>& join) {
+      std::map<std::uint32_t, std::unique_ptr<palm::plant::Plant>> out;
+      for (std::uint32_t id : join) {
+        if (plant == "modbot") {
+          if (modbot.port.empty()) throw std::invalid_argument("--plant modbot needs --port PATH");
+          palm::plant::ModBotPlantConfig board = modbot;
+          board.stream_rate_hz =
+              board_rate > 0 ? board_rate
+                             : std::clamp(static_cast<int>(std::lround(1.0 / scenario.time_step)),
+                                          1, 10000);
+          out[id] = std::make_unique<palm::plant::ModBotPlant>(id, board);
+        } else if (plant == "dynamixel") {
+          if (plant_config.empty()) {
+            throw std::invalid_argument("--plant dynamixel needs --plant-config FILE");
+          }
+          out[id] = palm::plant::MakeDynamixelPlant(id, plant_config);
+        }
+      }
+      return out;
+    };
+    if (host) {
+      palm::nodes::FingerHostOptions h;
+      h.finger = o;
+      h.name = name;
+      h.keep_running = !fingers_file.empty();
+      auto list = [&] {
+        return fingers_file.empty() ? ids : palm::nodes::LoadFingerList(fingers_file);
+      };
+      palm::nodes::FingerHost finger_host(h, scenario, list, plants,
+                                          palm::node::TakeReloadRequest);
+      return finger_host.Run();
+    }
+    o.id = ids.front();
+    o.node.name = name;
+    auto made = plants({o.id});
+    palm::nodes::FingerNode finger(o, scenario, std::move(made[o.id]));
     return finger.Run();
   });
 }

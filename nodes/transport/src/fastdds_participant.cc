@@ -2,6 +2,7 @@
 
 #include <fastdds/rtps/common/Locator.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/xmlparser/XMLProfileManager.h>
 
 #include <atomic>
 #include <chrono>
@@ -550,12 +551,30 @@ void FilterUnregisteredDeadlineMessage() {
   });
 }
 
+// Fast DDS 2.9 delivers between participants of one process on the writer's thread
+// (intraprocess delivery), and two participants' liveliness announcements then deadlock (each
+// event thread holds its participant's PDP mutex and waits for the other's: eProsima/Fast-DDS
+// issue 1950). A finger host (several fingers, each its own participant) hung so at its start, 4
+// participants of 4, every run. Off, samples between them go through the transport like any
+// other's; a process of one participant is not changed by it (its endpoints' samples to each
+// other, the only ones it delivered in-process, take the loopback).
+void IntraprocessDeliveryOff() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    eprosima::fastrtps::LibrarySettingsAttributes settings =
+        eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings();
+    settings.intraprocess_delivery = eprosima::fastrtps::INTRAPROCESS_OFF;
+    eprosima::fastrtps::xmlparser::XMLProfileManager::library_settings(settings);
+  });
+}
+
 class FastParticipant final : public ParticipantBase {
  public:
   explicit FastParticipant(const ParticipantOptions& options) : ParticipantBase(options) {
     FilterUnregisteredDeadlineMessage();
     auto* factory = dds::DomainParticipantFactory::get_instance();
     LoadProfilesOnce(this->options().qos_file);
+    IntraprocessDeliveryOff();
     const std::string profile = "palm.participant." + this->options().network;
     dds::DomainParticipantQos qos;
     if (factory->get_participant_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
