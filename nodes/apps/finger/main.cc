@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
                 fingers_file = v;
               });
     flags.Add("--host-name", "NAME",
-              "a finger host's name in its log lines (default: finger_host_ and its first ids)",
+              "a finger host's name: its log lines carry palm_NAME (default: finger_host_<first id>)",
               [&](const std::string& v) {
                 if (v.empty() || v.size() > 40) {
                   throw std::invalid_argument("--host-name: expected 1..40 characters");
