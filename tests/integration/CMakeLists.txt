@@ -52,3 +52,11 @@ target_link_libraries(palm_startup_tests PRIVATE palm_test_support GTest::gtest_
 add_dependencies(palm_startup_tests palm_world palm_planner palm_coordinator palm_finger
   palm_run)
 gtest_discover_tests(palm_startup_tests PROPERTIES LABELS integration TIMEOUT 120)
+
+# Finger hosts (several fingers in one palm_finger process) beside finger processes, lockstep:
+# the run with hosts equals the in-process run; fingers added to and stopped in a running host;
+# a killed host: label integration.
+add_executable(palm_host_tests hosts_test.cc)
+target_compile_definitions(palm_host_tests PRIVATE PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(palm_host_tests PRIVATE palm_node_set GTest::gtest_main palm_warnings)
+gtest_discover_tests(palm_host_tests PROPERTIES LABELS integration TIMEOUT 180 RUN_SERIAL TRUE)

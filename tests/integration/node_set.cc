@@ -63,6 +63,17 @@ Process& NodeSet::StartFinger(std::uint32_t id, const std::string& dds,
                With({"--id", std::to_string(id), "--dds", dds}, extra));
 }
 
+Process& NodeSet::StartFingerHost(const std::string& name, const std::vector<std::uint32_t>& ids,
+                                  const std::string& dds, const std::vector<std::string>& extra,
+                                  const std::string& file) {
+  std::string list;
+  for (std::uint32_t id : ids) list += (list.empty() ? "" : ",") + std::to_string(id);
+  std::vector<std::string> args = ids.empty() ? std::vector<std::string>{"--fingers", file}
+                                              : std::vector<std::string>{"--id", list};
+  args.insert(args.end(), {"--host-name", name, "--dds", dds});
+  return Start(name, PALM_FINGER_EXE, With(args, extra));
+}
+
 std::string NodeSet::Logs() const {
   std::string all;
   for (const auto& [name, p] : nodes_) {

@@ -35,6 +35,11 @@ class NodeSet {
   /// `name` empty: "finger<id>".
   Process& StartFinger(std::uint32_t id, const std::string& dds,
                        const std::vector<std::string>& extra = {}, const std::string& name = "");
+  /// A finger host running `ids` (palm_finger --id 0,1,...), or the fingers listed in `file` when
+  /// `ids` is empty (palm_finger --fingers FILE; SIGHUP re-reads it).
+  Process& StartFingerHost(const std::string& name, const std::vector<std::uint32_t>& ids,
+                           const std::string& dds, const std::vector<std::string>& extra = {},
+                           const std::string& file = "");
   Process& Get(const std::string& name) { return *nodes_.at(name); }
   /// Flags every node started from now on gets too (e.g. {"--security", DIR}).
   void AddCommonFlags(const std::vector<std::string>& flags) {
