@@ -1,7 +1,8 @@
 // palm_faults: injects faults into a realtime node set holding the object (scenario hold_4f,
 // 4 fingers) and measures, per fault and run: was the object held through the hold time, held to
 // the end of the run, how long until every finger was commanded again after the fault ended, and
-// how many fingers went to hold or safe. Writes the table as markdown (FAULTS.md).
+// how many fingers went to hold or safe. Writes the table as markdown (FAULTS.md). Each finger runs
+// in a process of its own, but in the host rows, where fingers 0 and 1 share a finger host.
 //
 //   palm_faults [--runs N] [--subset short|all] [--only SUBSTRING] [--out FILE]
 //
@@ -50,7 +51,15 @@ struct Fault {
   bool standby = false;       // a second planner and coordinator run beside the owners
   double run_s = 10.0;        // length of the world's run
   std::function<void(Run&)> inject;  // returns when the fault has ended
+  // Fingers run together in a finger host (process "host"); the others in processes of their own.
+  std::vector<std::uint32_t> host = {};
 };
+
+// The process that runs finger `id`.
+std::string ProcessOf(const Fault& f, std::uint32_t id) {
+  return std::find(f.host.begin(), f.host.end(), id) != f.host.end() ? "host"
+                                                                      : "finger" + std::to_string(id);
+}
 
 struct Outcome {
   bool started = false;
@@ -109,6 +118,11 @@ std::vector<Fault> Matrix() {
                    r.duplicate_refused = false;
                  }
                }});
+  // A finger host of fingers 0 and 1 (above the object): its death is the leave of both at once;
+  // fingers 2 and 3, below the object, hold it alone.
+  m.push_back({"host of fingers 0 and 1 SIGKILL", "held", true, false, 8.0, kill("host"), {0, 1}});
+  m.push_back({"host of fingers 0 and 1 SIGSTOP 1000 ms", "held", false, false, 12.0,
+               pause("host", 1000), {0, 1}});
   m.push_back({"world SIGKILL", "fingers hold", false, false, 8.0, kill("world")});
   // With a standby: a second planner and coordinator (strength 10) beside the owners (20).
   m.push_back({"owner coordinator SIGKILL, standby running", "held", true, true, 8.0,
@@ -139,12 +153,13 @@ std::vector<Fault> Matrix() {
 }
 
 // The timestamp (seconds since the epoch, as the nodes log it) of each line of `log` containing
-// `what`.
-std::vector<double> StampsOf(const std::string& log, const char* what) {
+// `what` (and `tag`, when given: "[palm_finger_2]", one finger's lines in a finger host's log).
+std::vector<double> StampsOf(const std::string& log, const char* what, const std::string& tag = "") {
   std::vector<double> out;
   std::istringstream in(log);
   for (std::string line; std::getline(in, line);) {
     if (line.find(what) == std::string::npos) continue;
+    if (!tag.empty() && line.find(tag) == std::string::npos) continue;
     char* end = nullptr;
     const double t = std::strtod(line.c_str(), &end);
     if (end != line.c_str()) out.push_back(t);
@@ -158,10 +173,11 @@ double EpochNow() {
 
 // Fingers whose log says `what` in [from, until): the fault's effect, not the hold every finger
 // enters when the world ends its run.
-int CountIn(NodeSet& nodes, const char* what, double from, double until) {
+int CountIn(const Fault& f, NodeSet& nodes, const char* what, double from, double until) {
   int n = 0;
   for (std::uint32_t id = 0; id < kFingers; ++id) {
-    for (double t : StampsOf(nodes.Get("finger" + std::to_string(id)).Log(), what)) {
+    const std::string tag = "[palm_finger_" + std::to_string(id) + "]";
+    for (double t : StampsOf(nodes.Get(ProcessOf(f, id)).Log(), what, tag)) {
       if (t >= from && t < until) {
         ++n;
         break;
@@ -186,7 +202,10 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
     nodes.StartPlanner("fastdds");
     nodes.StartCoordinator("cyclone");
   }
-  for (std::uint32_t id = 0; id < kFingers; ++id) nodes.StartFinger(id, "fastdds");
+  if (!f.host.empty()) nodes.StartFingerHost("host", f.host, "fastdds");
+  for (std::uint32_t id = 0; id < kFingers; ++id) {
+    if (ProcessOf(f, id) != "host") nodes.StartFinger(id, "fastdds");
+  }
   std::vector<std::string> world_flags = {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
                                           "--wait-fingers", std::to_string(kFingers)};
   if (const char* rec = std::getenv("PALM_FAULTS_RECORD")) {
@@ -224,7 +243,7 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   // when the world was killed: no finger is commanded again without it.
   std::vector<std::uint32_t> live;
   for (std::uint32_t id = 0; id < kFingers; ++id) {
-    if (nodes.Get("finger" + std::to_string(id)).Running()) live.push_back(id);
+    if (nodes.Get(ProcessOf(f, id)).Running()) live.push_back(id);
   }
   const bool world_gone = !nodes.Get("world").Running();
   const bool recovered = !world_gone && WaitUntil(
@@ -252,8 +271,8 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   // The world's end of its run (its last line, "done: ..."); a killed world ends nothing.
   const std::vector<double> done = StampsOf(world.Log(), "] done:");
   const double until = world_gone || done.empty() ? INFINITY : done.back();
-  o.fingers_hold = CountIn(nodes, "holding for", fault_epoch, until);
-  o.fingers_safe = CountIn(nodes, "going safe", fault_epoch, until);
+  o.fingers_hold = CountIn(f, nodes, "holding for", fault_epoch, until);
+  o.fingers_safe = CountIn(f, nodes, "going safe", fault_epoch, until);
   const bool unrecovered = !world_gone && std::isnan(o.recover_s);
   if ((!o.held_hold_time || !o.held_end || unrecovered) && std::getenv("PALM_FAULTS_LOGS") != nullptr) {
     std::fprintf(stderr, "----- %s: the logs of a run that dropped the object or did not recover -----\n%s\n",
