@@ -2,7 +2,9 @@
 // set's cycle is compared with (bench/cycle_bench.py runs it beside each node-set configuration).
 //
 // The process layout is the node set's: one world-like process (this one), one planner-like, one
-// coordinator-like and N finger-like processes (this executable re-run with --child). Each hop
+// coordinator-like and N finger-like processes (this executable re-run with --child), or, with
+// --fingers-per-process K, finger hosts of K fingers each (as palm_finger --id 0,1,2,3: over DDS
+// one participant per finger in the host's process; over UDP one socket per host). Each hop
 // carries a sample of the size of the real message of that hop; every relay answers at once from
 // its receive path (DDS: the reader's listener; UDP: a blocking recv loop), nothing is computed:
 //
@@ -36,8 +38,10 @@
 // Output: one JSON line {"palm_chain_floor":{...}} with cycle_p50_s, cycle_p99_s, cycle_max_s over
 // every measured step (after a warm-up), complete and lost cycles, and the wake-ups (context
 // switches of every thread, from /proc) per measured cycle of the world-like process, the
-// planner-like, the coordinator-like and the mean finger-like one; then, as each DDS child ends, a
-// line {"palm_chain_child":{...}} with the samples it received and the answers it wrote. Network: 127.0.0.1 only (DDS
+// planner-like, the coordinator-like and, per finger, the finger-like processes' (their sum over the
+// fingers: a host's shared among its fingers); then, as each DDS child ends, a line
+// {"palm_chain_child":{...}} with the samples it received and the answers it wrote (and the fingers
+// it relays). Network: 127.0.0.1 only (DDS
 // network profile "loopback"), on the --domain given. Every child is ended by PID (SIGTERM, then
 // SIGKILL), dies with this process (PR_SET_PDEATHSIG) and exits by itself after a time bound.
 
@@ -99,6 +103,7 @@ struct Config {
   bool best_effort = false;
   bool per_finger = true;  // --fan-out per-finger | keyed
   int fingers = 3;
+  int per_process = 1;  // --fingers-per-process: fingers of a finger-like process (a host)
   double rate_hz = 200;
   double seconds = 3;
   double warmup_s = 0.3;
@@ -113,17 +118,30 @@ struct Config {
   const char* profile() const {
     return best_effort ? topics::kCycleBestEffort : topics::kCycleReliable;
   }
+  int finger_processes() const { return (fingers + per_process - 1) / per_process; }
 };
 
-// Process indices: 0 world, 1 planner, 2 coordinator, 3 + i finger i.
+// Process indices: 0 world, 1 planner, 2 coordinator, 3 + j the finger-like process j, which
+// relays fingers j * K .. j * K + K - 1 (K = --fingers-per-process; 1: finger j alone).
 constexpr int kWorld = 0, kPlanner = 1, kCoordinator = 2, kFirstFinger = 3;
+int ProcessOfFinger(const Config& c, int finger) { return kFirstFinger + finger / c.per_process; }
+std::vector<std::uint32_t> FingersOf(const Config& c, int process) {
+  std::vector<std::uint32_t> out;
+  for (int i = (process - kFirstFinger) * c.per_process;
+       i < std::min(c.fingers, (process - kFirstFinger + 1) * c.per_process); ++i) {
+    out.push_back(static_cast<std::uint32_t>(i));
+  }
+  return out;
+}
 
-std::string VendorOf(const std::string& transport, int process) {
+std::string VendorOf(const Config& c, int process) {
+  const std::string& transport = c.transport;
   if (transport != "mixed") return transport;
   // bench/cycle_bench.py: world and coordinator vendor(0), planner vendor(1), finger i vendor(i).
+  // A host: the vendor of its first finger.
   const int i = process == kWorld || process == kCoordinator ? 0
                 : process == kPlanner                        ? 1
-                                                             : process - kFirstFinger;
+                                                             : (process - kFirstFinger) * c.per_process;
   return i % 2 == 0 ? "fastdds" : "cyclone";
 }
 
@@ -244,12 +262,17 @@ class Join {
   std::map<std::uint64_t, bool> answered_;
 };
 
-int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int fingers,
+int UdpChild(const Config& c, int process, int fd, const std::vector<std::uint16_t>& ports,
              double max_life_s) {
+  const int fingers = c.fingers;
   UdpEndpoint ep(fd, ports);
   Join join(fingers);
   const auto born = Clock::now();
-  const std::uint32_t me = static_cast<std::uint32_t>(process - kFirstFinger);
+  const std::vector<std::uint32_t> mine = process >= kFirstFinger ? FingersOf(c, process)
+                                                                  : std::vector<std::uint32_t>{};
+  const auto relays = [&](std::uint32_t f) {
+    return std::find(mine.begin(), mine.end(), f) != mine.end();
+  };
   Header h{};
   while (!g_stop.load() && Since(born) < max_life_s) {
     if (!ep.Receive(&h, 100)) continue;
@@ -258,13 +281,13 @@ int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int f
     } else if (process == kCoordinator) {
       if (join.Note(h.step, static_cast<Kind>(h.kind), h.finger)) {
         for (int i = 0; i < fingers; ++i) {
-          ep.Send(kFirstFinger + i, kCommand, static_cast<std::uint32_t>(i), h.step);
+          ep.Send(ProcessOfFinger(c, i), kCommand, static_cast<std::uint32_t>(i), h.step);
         }
       }
-    } else if (h.kind == kJoints && h.finger == me) {
-      ep.Send(kCoordinator, kState, me, h.step);
-    } else if (h.kind == kCommand && h.finger == me) {
-      ep.Send(kWorld, kActuation, me, h.step);
+    } else if (h.kind == kJoints && relays(h.finger)) {
+      ep.Send(kCoordinator, kState, h.finger, h.step);
+    } else if (h.kind == kCommand && relays(h.finger)) {
+      ep.Send(kWorld, kActuation, h.finger, h.step);
     }
   }
   return 0;
@@ -273,8 +296,16 @@ int UdpChild(int process, int fd, const std::vector<std::uint16_t>& ports, int f
 // ------------------------------------------------------------------------------------ DDS
 
 int DdsChild(const Config& c, int process, double max_life_s) {
-  const std::string vendor = VendorOf(c.transport, process);
-  auto participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
+  const std::string vendor = VendorOf(c, process);
+  // A finger-like process: one participant per finger it relays (the first also the `participant`
+  // below, which the planner and coordinator branches use alone).
+  std::vector<std::unique_ptr<tp::Participant>> fingers;
+  const std::vector<std::uint32_t> mine = process >= kFirstFinger ? FingersOf(c, process)
+                                                                  : std::vector<std::uint32_t>{};
+  std::unique_ptr<tp::Participant> participant;
+  if (mine.empty()) {
+    participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
+  }
   const tp::EndpointOptions dl{.deadline_s = c.endpoint_deadline()};
   const char* profile = c.profile();
   // The wrench and command streams are the hot-standby ones (EXCLUSIVE ownership), as the nodes'.
@@ -284,8 +315,8 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   // Writers first (the listeners below write to them), readers last; destroyed in reverse.
   std::unique_ptr<tp::Writer<msg::WrenchCommand>> wrench;
   std::vector<std::unique_ptr<tp::Writer<msg::FingerCommand>>> commands;  // one, or one per finger
-  std::unique_ptr<tp::Writer<msg::FingerState>> state;
-  std::unique_ptr<tp::Writer<msg::FingerActuation>> actuation;
+  std::vector<std::unique_ptr<tp::Writer<msg::FingerState>>> states;        // one per finger relayed
+  std::vector<std::unique_ptr<tp::Writer<msg::FingerActuation>>> actuations;
   std::vector<std::shared_ptr<void>> readers;
   std::vector<std::function<int()>> matched;  // debug: matched remote endpoints of each reader
   auto keep = [&](auto reader) {
@@ -343,36 +374,42 @@ int DdsChild(const Config& c, int process, double max_life_s) {
                               const tp::SampleInfo&) { note(s.step, kState, s.finger_id); }},
         dl));
   } else {
-    const std::uint32_t me = static_cast<std::uint32_t>(process - kFirstFinger);
-    tp::EndpointOptions mine = dl;  // its own partition, or the default one (keyed)
-    if (c.per_finger) mine.partition = topics::FingerPartition(me);
-    state = participant->CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl);
-    actuation =
-        participant->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, profile, {}, dl);
-    keep(participant->CreateReader<msg::JointState>(
-        topics::kJointState, profile,
-        {.on_data =
-             [&, me](const msg::JointState& js, const tp::SampleInfo&) {
-               ++g_in;
-               if (js.finger_id != me) return;  // another finger's instance
-               msg::FingerState s;
-               s.finger_id = me;
-               s.step = js.step;
-               if (state->Write(s)) ++g_out;
-             }},
-        mine));
-    keep(participant->CreateReader<msg::FingerCommand>(
-        topics::kFingerCommand, exclusive,
-        {.on_data =
-             [&, me](const msg::FingerCommand& cmd, const tp::SampleInfo&) {
-               ++g_in;
-               if (cmd.finger_id != me) return;
-               msg::FingerActuation a;
-               a.finger_id = me;
-               a.step = cmd.step;
-               if (actuation->Write(a)) ++g_out;
-             }},
-        mine));
+    states.resize(mine.size());
+    actuations.resize(mine.size());
+    for (std::size_t k = 0; k < mine.size(); ++k) {
+      const std::uint32_t me = mine[k];
+      fingers.push_back(LoopbackParticipant(vendor, c.domain, "palm_chain_finger_" + std::to_string(me)));
+      tp::Participant& p = *fingers.back();
+      tp::EndpointOptions own = dl;  // its own partition, or the default one (keyed)
+      if (c.per_finger) own.partition = topics::FingerPartition(me);
+      auto* state = (states[k] = p.CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl)).get();
+      auto* actuation = (actuations[k] = p.CreateWriter<msg::FingerActuation>(
+                             topics::kFingerActuation, profile, {}, dl)).get();
+      keep(p.CreateReader<msg::JointState>(
+          topics::kJointState, profile,
+          {.on_data =
+               [state, me](const msg::JointState& js, const tp::SampleInfo&) {
+                 ++g_in;
+                 if (js.finger_id != me) return;  // another finger's instance
+                 msg::FingerState s;
+                 s.finger_id = me;
+                 s.step = js.step;
+                 if (state->Write(s)) ++g_out;
+               }},
+          own));
+      keep(p.CreateReader<msg::FingerCommand>(
+          topics::kFingerCommand, exclusive,
+          {.on_data =
+               [actuation, me](const msg::FingerCommand& cmd, const tp::SampleInfo&) {
+                 ++g_in;
+                 if (cmd.finger_id != me) return;
+                 msg::FingerActuation a;
+                 a.finger_id = me;
+                 a.step = cmd.step;
+                 if (actuation->Write(a)) ++g_out;
+               }},
+          own));
+    }
   }
   const auto born = Clock::now();
   while (!g_stop.load() && Since(born) < max_life_s) {
@@ -386,16 +423,18 @@ int DdsChild(const Config& c, int process, double max_life_s) {
                  static_cast<unsigned long long>(g_out.load()), m.c_str());
   }
   std::printf("{\"palm_chain_child\":{\"process\":%d,\"role\":\"%s\",\"received\":%llu,"
-              "\"written\":%llu}}\n",
+              "\"written\":%llu,\"fingers\":%zu}}\n",
               process, process == kPlanner ? "planner" : process == kCoordinator ? "coordinator" : "finger",
-              static_cast<unsigned long long>(g_in.load()), static_cast<unsigned long long>(g_out.load()));
+              static_cast<unsigned long long>(g_in.load()), static_cast<unsigned long long>(g_out.load()),
+              mine.size());
   std::fflush(stdout);
   readers.clear();
   wrench.reset();
   commands.clear();
-  state.reset();
-  actuation.reset();
+  states.clear();
+  actuations.clear();
   participant.reset();
+  fingers.clear();
   return 0;
 }
 
@@ -414,8 +453,8 @@ class WorldLink {
 
 class UdpWorld final : public WorldLink {
  public:
-  UdpWorld(int fd, std::vector<std::uint16_t> ports, int fingers)
-      : ep_(fd, std::move(ports)), fingers_(fingers) {}
+  UdpWorld(int fd, std::vector<std::uint16_t> ports, const Config& c)
+      : ep_(fd, std::move(ports)), c_(c), fingers_(c.fingers) {}
   bool Ready() override { return true; }
   void Send(std::uint64_t step) override {
     step_ = step;
@@ -424,7 +463,7 @@ class UdpWorld final : public WorldLink {
     ep_.Send(kPlanner, kObject, 0, step);
     ep_.Send(kCoordinator, kObject, 0, step);
     for (int i = 0; i < fingers_; ++i) {
-      ep_.Send(kFirstFinger + i, kJoints, static_cast<std::uint32_t>(i), step);
+      ep_.Send(ProcessOfFinger(c_, i), kJoints, static_cast<std::uint32_t>(i), step);
     }
   }
   bool Wait(std::uint64_t step, Clock::time_point until) override {
@@ -443,6 +482,7 @@ class UdpWorld final : public WorldLink {
 
  private:
   UdpEndpoint ep_;
+  const Config c_;
   int fingers_;
   std::uint64_t step_ = 0;
   std::vector<bool> seen_;
@@ -452,7 +492,7 @@ class UdpWorld final : public WorldLink {
 class DdsWorld final : public WorldLink {
  public:
   explicit DdsWorld(const Config& c) : fingers_(c.fingers) {
-    participant_ = LoopbackParticipant(VendorOf(c.transport, kWorld), c.domain, "palm_chain_world");
+    participant_ = LoopbackParticipant(VendorOf(c, kWorld), c.domain, "palm_chain_world");
     const tp::EndpointOptions dl{.deadline_s = c.endpoint_deadline()};
     object_ = participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, c.profile(), {}, dl);
     for (int i = 0; i < (c.per_finger ? c.fingers : 1); ++i) {
@@ -578,11 +618,12 @@ double Quantile(const std::vector<double>& sorted, double p) {
 }
 
 int RunWorld(const Config& c) {
-  const int processes = kFirstFinger + c.fingers;
+  const int processes = kFirstFinger + c.finger_processes();
   const double max_life = c.start_timeout_s + c.warmup_s + c.seconds + 30;
   std::vector<std::string> common = {"--transport",  c.transport,
                                      "--reliability", c.best_effort ? "best-effort" : "reliable",
                                      "--fingers",    std::to_string(c.fingers),
+                                     "--fingers-per-process", std::to_string(c.per_process),
                                      "--rate",       std::to_string(c.rate_hz),
                                      "--domain",     std::to_string(c.domain),
                                      "--fan-out",    c.per_finger ? "per-finger" : "keyed",
@@ -599,7 +640,7 @@ int RunWorld(const Config& c) {
       list.push_back(port);
       ports += (p == 0 ? "" : ",") + std::to_string(port);
     }
-    link = std::make_unique<UdpWorld>(fds[0], list, c.fingers);
+    link = std::make_unique<UdpWorld>(fds[0], list, c);
   } else {
     link = std::make_unique<DdsWorld>(c);
   }
@@ -709,8 +750,8 @@ int RunWorld(const Config& c) {
       cpu_known ? static_cast<double>(cpu_at_end.second - cpu_at_start.second) * 1e-9 /
                       steps_measured
                 : -1.0;
-  // Per measured cycle: world, planner, coordinator, and the mean of the fingers (-1: unknown).
-  auto wakeups = [&](std::size_t from, std::size_t to) {
+  // Per measured cycle: world, planner, coordinator, and per finger (-1: unknown).
+  auto wakeups = [&](std::size_t from, std::size_t to, int share = 0) {
     if (switches_at_start.size() != pids.size() || switches_at_end.size() != pids.size() ||
         measured_steps == 0) {
       return -1.0;
@@ -720,7 +761,8 @@ int RunWorld(const Config& c) {
       if (switches_at_start[i] < 0 || switches_at_end[i] < 0) return -1.0;
       sum += static_cast<double>(switches_at_end[i] - switches_at_start[i]);
     }
-    return sum / static_cast<double>(to - from) / static_cast<double>(measured_steps);
+    return sum / static_cast<double>(share > 0 ? share : static_cast<int>(to - from)) /
+           static_cast<double>(measured_steps);
   };
   const std::size_t first_finger = static_cast<std::size_t>(kFirstFinger);
   std::sort(cycles.begin(), cycles.end());
@@ -730,14 +772,15 @@ int RunWorld(const Config& c) {
       "\"complete_cycles\":%zu,\"lost_cycles\":%llu,\"clock_restarts\":%llu,"
       "\"cycle_p50_s\":%.6g,\"cycle_p99_s\":%.6g,\"cycle_max_s\":%.6g,\"fan_out\":\"%s\","
       "\"wakeups_per_cycle\":{\"world\":%.2f,\"planner\":%.2f,\"coordinator\":%.2f,"
-      "\"finger\":%.2f},\"cpu_per_cycle_s\":%.6g,\"runq_wait_per_cycle_s\":%.6g}}\n",
+      "\"finger\":%.2f},\"cpu_per_cycle_s\":%.6g,\"runq_wait_per_cycle_s\":%.6g,"
+      "\"fingers_per_process\":%d}}\n",
       c.transport.c_str(), c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
       c.fingers, c.rate_hz, connected ? "true" : "false", discovery_s,
       static_cast<unsigned long long>(measured_steps), measured_s, cycles.size(),
       static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
       Quantile(cycles, 0.50), Quantile(cycles, 0.99), cycles.empty() ? 0.0 : cycles.back(),
       c.per_finger ? "per-finger" : "keyed", wakeups(0, 1), wakeups(1, 2), wakeups(2, 3),
-      wakeups(first_finger, pids.size()), cpu_per_cycle, wait_per_cycle);
+      wakeups(first_finger, pids.size(), c.fingers), cpu_per_cycle, wait_per_cycle, c.per_process);
   std::fflush(stdout);
   for (auto& child : children) child->Terminate();
   children.clear();  // each waited for by PID (SIGKILL after 3 s)
@@ -790,7 +833,10 @@ int Main(int argc, char** argv) {
   flags.Add(
       "--reliability", "reliable|best-effort", "the DDS profile (default reliable; udp: ignored)",
       [&](const std::string& v) { c.best_effort = v == "best-effort" || v == "best_effort"; });
-  flags.Add("--fingers", "N", "finger-like processes (default 3)", count("--fingers", &c.fingers));
+  flags.Add("--fingers", "N", "fingers (default 3)", count("--fingers", &c.fingers));
+  flags.Add("--fingers-per-process", "K",
+            "fingers of one finger-like process, a finger host (default 1: a process per finger)",
+            count("--fingers-per-process", &c.per_process));
   flags.Add("--rate", "HZ", "steps per second of the world-like process (default 200)",
             number("--rate", &c.rate_hz));
   flags.Add("--seconds", "S", "measured time (default 3)", number("--seconds", &c.seconds));
@@ -824,7 +870,7 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "palm_chain_floor: %s\n", e.what());
     return 2;
   }
-  if (c.fingers < 1 || c.fingers > 60 || c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 ||
+  if (c.fingers < 1 || c.fingers > 60 || c.per_process < 1 || c.per_process > c.fingers || c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 ||
       c.domain < 0 || c.domain > 230) {
     std::fprintf(stderr, "palm_chain_floor: argument out of range\n");
     return 2;
@@ -834,7 +880,7 @@ int Main(int argc, char** argv) {
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
   if (child >= 0) {
-    if (c.transport == "udp") return UdpChild(child, fd, ParsePorts(ports), c.fingers, max_life);
+    if (c.transport == "udp") return UdpChild(c, child, fd, ParsePorts(ports), max_life);
     return DdsChild(c, child, max_life);
   }
   return RunWorld(c);

@@ -123,8 +123,30 @@ def scenario(count, time_step, tmp):
     return path
 
 
-def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, extra=()):
-    """One node-set run; `extra`: flags every node gets too (e.g. --security DIR)."""
+def host_layout(count, per_host):
+    """The finger processes of a run: (name, finger ids) with `per_host` fingers each (finger hosts,
+    palm_finger --id 0,1,2,3, named host0, host1, ...), or one process per finger (finger0, ...)."""
+    if per_host <= 1:
+        return [(f"finger{i}", [i]) for i in range(count)]
+    return [(f"host{j}", list(range(j * per_host, min(count, (j + 1) * per_host))))
+            for j in range((count + per_host - 1) // per_host)]
+
+
+def per_finger(values, layout):
+    """{node name: value} with each host's value shared evenly among its fingers (finger<i> keys),
+    so that a host layout's fingers compare with finger processes."""
+    out = dict(values)
+    for name, ids in layout:
+        if len(ids) > 1 and name in out:
+            v = out.pop(name)
+            for i in ids:
+                out[f"finger{i}"] = None if v is None else v / len(ids)
+    return out
+
+
+def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, extra=(), per_host=1):
+    """One node-set run; `extra`: flags every node gets too (e.g. --security DIR); `per_host`:
+    fingers per finger host (1: a process per finger)."""
     exe = lambda n: palm_proc.executable(n, build)
     vendor = lambda i: mix if mix != "mixed" else ("fastdds" if i % 2 == 0 else "cyclone")
     common = ["--config", config, "--domain", str(domain), "--clock", "realtime",
@@ -139,14 +161,16 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
         return [path] + (["--report", reports[name]] if reports[name] else [])
     nodes = palm_proc.Group()
     w = None
+    layout = host_layout(count, per_host)
     try:
         nodes.start("planner", report("planner", exe("palm_planner")) + ["--dds", vendor(1)] + common,
                     log("planner"))
         nodes.start("coordinator", report("coordinator", exe("palm_coordinator"))
                     + ["--dds", vendor(0)] + common, log("coordinator"))
-        for i in range(count):
-            nodes.start(f"finger{i}", report(f"finger{i}", exe("palm_finger"))
-                        + ["--id", str(i), "--dds", vendor(i)] + common, log(f"finger{i}"))
+        for name, ids in layout:
+            # A host's --report FILE: each finger's report in FILE.<id>.
+            nodes.start(name, report(name, exe("palm_finger"))
+                        + ["--id", ",".join(map(str, ids)), "--dds", vendor(ids[0])] + common, log(name))
         steps = int(round(seconds / period))
         # Bounded in wall time too: a node set slower than its rate (16 fingers on 2 cores) is
         # stopped by SIGTERM 1.5 x `seconds` after the world's first step (its "starting:" log
@@ -178,7 +202,8 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
     switches = {n: (after[n] - before[n]) / (window * rate)
                 if before.get(n) is not None and after.get(n) is not None and rate > 0 else None
                 for n in before}
-    t["wakeups_per_cycle"] = per_role(switches)
+    t["wakeups_per_cycle"] = per_role(per_finger(switches, layout))
+    t["fingers_per_host"] = per_host
     # CPU time and run-queue wait of the whole node set per step (every thread of every node):
     # how much of the two cores a cycle takes, and how long its threads stood ready without one.
     cycles = window * rate
@@ -186,26 +211,32 @@ def run(build, config, count, period, mix, best_effort, seconds, domain, tmp, ex
         t["cpu_per_cycle_s"] = sum(sched_after[n][0] - sched_before[n][0] for n in sched_before) / cycles / 1e9
         t["runq_wait_per_cycle_s"] = sum(sched_after[n][1] - sched_before[n][1]
                                          for n in sched_before) / cycles / 1e9
-        t["cpu_per_cycle_by_role_s"] = per_role({n: (sched_after[n][0] - sched_before[n][0]) / cycles / 1e9
-                                                 for n in sched_before})
+        t["cpu_per_cycle_by_role_s"] = per_role(per_finger(
+            {n: (sched_after[n][0] - sched_before[n][0]) / cycles / 1e9 for n in sched_before}, layout))
     received, allocations = {}, {}
+    hosts = {name: ids for name, ids in layout if len(ids) > 1}
     for c in nodes.children:
-        r = end_report(reports.get(c.name), c.log_path)
-        # per step the world ran (a finger's own loop runs once per sample it answers)
-        received[c.name] = r[0] / t["steps"] if r and t["steps"] > 0 else None
-        allocations[c.name] = r[1] if r else None  # per cycle of the node's own, after its first 100
+        for name, path in ([(f"finger{i}", reports[c.name] + f".{i}" if reports.get(c.name) else None)
+                            for i in hosts[c.name]] if c.name in hosts else [(c.name, reports.get(c.name))]):
+            r = end_report(path, c.log_path)
+            # per step the world ran (a finger's own loop runs once per sample it answers)
+            received[name] = r[0] / t["steps"] if r and t["steps"] > 0 else None
+            allocations[name] = r[1] if r else None  # per cycle of the node's own, after its first 100
     t["received_per_cycle"] = per_role(received)
     t["allocations_per_cycle"] = per_role(allocations)
     return t
 
 
-def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp, fan_out="per-finger"):
-    """palm_chain_floor beside a node-set run; its JSON result (with the deliveries per cycle of
-    its children by role, `received_per_cycle`), or None."""
+def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp, fan_out="per-finger",
+              per_host=1):
+    """palm_chain_floor beside a node-set run (`per_host` fingers per finger-like process); its JSON
+    result (with the deliveries per cycle of its children by role, `received_per_cycle`), or None."""
     argv = [palm_proc.executable("palm_chain_floor", build), "--transport", transport,
             "--fingers", str(count), "--rate", str(hz), "--seconds", str(seconds),
             "--reliability", "best-effort" if best_effort else "reliable",
             "--domain", str(domain), "--start-timeout", "20", "--fan-out", fan_out]
+    if per_host > 1:
+        argv += ["--fingers-per-process", str(per_host)]
     floor = palm_proc.Child("floor", argv, os.path.join(tmp, "floor.log"), out=os.path.join(tmp, "floor.out"))
     # The floor ends its children by PID itself; the bound is a last resort (SIGTERM, SIGKILL of
     # the floor; its children die with it through PR_SET_PDEATHSIG).
@@ -222,11 +253,21 @@ def run_floor(build, transport, count, hz, best_effort, seconds, domain, tmp, fa
         received = {}
         for child in palm_proc.json_lines(text, "palm_chain_child"):
             c = child["palm_chain_child"]
-            steps = c["written"] / per_step[c["role"]]
-            received[f"{c['role']}{c['process']}"] = c["received"] / steps if steps > 0 else None
+            n = max(c.get("fingers", 1), 1) if c["role"] == "finger" else 1  # a host's fingers
+            steps = c["written"] / (per_step[c["role"]] * n)
+            for k in range(n):  # per finger
+                received[f"{c['role']}{c['process'] * 100 + k}"] = c["received"] / steps / n if steps > 0 else None
         t["received_per_cycle"] = per_role(received)
         return t
     return None
+
+
+def fingers_cell(count, per_host):
+    """The fingers column: "8", or "8 (2 hosts of 4)" for finger hosts."""
+    if per_host <= 1:
+        return str(count)
+    hosts = (count + per_host - 1) // per_host
+    return f"{count} ({hosts} hosts of {per_host})"
 
 
 def ratio(a, b):
@@ -250,7 +291,12 @@ def main(argv):
                         "rewrites BENCHMARKS.md: give such a section a --markdown of its own, e.g. "
                         "out/bench/long.md)")
     p.add_argument("--title", default="The distributed cycle (realtime)")
+    p.add_argument("--layouts", default="1",
+                   help="fingers per finger process, comma-separated: 1 a process per finger "
+                        "(default), 4 finger hosts of 4 (palm_finger --id 0,1,2,3); each layout's "
+                        "floors have the same processes")
     a = p.parse_args(argv)
+    layouts = [int(k) for k in a.layouts.split(",")]
     STOP.install()
     rates = [(int(r), 1.0 / int(r)) for r in a.rates.split(",")]
     counts = [int(c) for c in a.counts.split(",")] if a.counts else ([3, 8] if a.quick else [3, 8, 16])
@@ -268,33 +314,38 @@ def main(argv):
         for hz, period in rates:
             for count in counts:
                 config = scenario(count, period, tmp)
-                udp = None
-                if a.floor_seconds > 0:
-                    udp = run_floor(a.build, "udp", count, hz, False, a.floor_seconds, 0, tmp)
-                    print(f"{hz} Hz {count} fingers UDP floor: " + (json.dumps(udp) if udp else "no result"),
-                          flush=True)
-                for mix in mixes:
-                    for best_effort in profiles:
-                        n += 1
-                        t = run(a.build, config, count, period, mix, best_effort, a.seconds,
-                                100 + (offset + n) % 50, tmp)
-                        floor = keyed = None
-                        if a.floor_seconds > 0:
-                            floor = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
-                                              150 + (offset + n) % 50, tmp)
-                            # The same floor with the topology before per-finger partitions.
-                            keyed = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
-                                              150 + (offset + n + 25) % 50, tmp, fan_out="keyed")
-                        if STOP:
-                            print(f"cycle_bench: {STOP.name}: stopped, no table written", file=sys.stderr)
-                            return 1
-                        rows.append((hz, count, mix, "best-effort" if best_effort else "reliable", t,
-                                     floor, udp, " ".join(open("/proc/loadavg").read().split()[:1]),
-                                     keyed))
-                        print(f"{hz} Hz {count} fingers {mix} {rows[-1][3]}: "
-                              + (json.dumps(t) if t else "no result") + " floor: "
-                              + (json.dumps(floor) if floor else "no result") + " keyed floor: "
-                              + (json.dumps(keyed) if keyed else "no result"), flush=True)
+                for per_host in layouts:
+                    if per_host > count:
+                        continue
+                    udp = None
+                    if a.floor_seconds > 0:
+                        udp = run_floor(a.build, "udp", count, hz, False, a.floor_seconds, 0, tmp,
+                                        per_host=per_host)
+                        print(f"{hz} Hz {fingers_cell(count, per_host)} fingers UDP floor: "
+                              + (json.dumps(udp) if udp else "no result"), flush=True)
+                    for mix in mixes:
+                        for best_effort in profiles:
+                            n += 1
+                            t = run(a.build, config, count, period, mix, best_effort, a.seconds,
+                                    100 + (offset + n) % 50, tmp, per_host=per_host)
+                            floor = keyed = None
+                            if a.floor_seconds > 0:
+                                floor = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
+                                                  150 + (offset + n) % 50, tmp, per_host=per_host)
+                                # The same floor with the topology before per-finger partitions.
+                                keyed = run_floor(a.build, mix, count, hz, best_effort, a.floor_seconds,
+                                                  150 + (offset + n + 25) % 50, tmp, fan_out="keyed",
+                                                  per_host=per_host)
+                            if STOP:
+                                print(f"cycle_bench: {STOP.name}: stopped, no table written", file=sys.stderr)
+                                return 1
+                            rows.append((hz, count, mix, "best-effort" if best_effort else "reliable", t,
+                                         floor, udp, " ".join(open("/proc/loadavg").read().split()[:1]),
+                                         keyed, per_host))
+                            print(f"{hz} Hz {fingers_cell(count, per_host)} fingers {mix} {rows[-1][3]}: "
+                                  + (json.dumps(t) if t else "no result") + " floor: "
+                                  + (json.dumps(floor) if floor else "no result") + " keyed floor: "
+                                  + (json.dumps(keyed) if keyed else "no result"), flush=True)
     load = open("/proc/loadavg").read().split()[:3]
     begin, end = (BEGIN, END) if not a.section else (f"<!-- cycle:{a.section}:begin -->",
                                                       f"<!-- cycle:{a.section}:end -->")
@@ -331,7 +382,7 @@ def main(argv):
              "| ---: | ---: | --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |"]
     ms = lambda f, k: f"{f[k]*1e3:.3f}" if f else "–"
     steps_s = lambda f: f"{f['steps'] / max(f['seconds'], 1e-9):.0f}" if f else "–"
-    for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
+    for hz, count, mix, rel, t, floor, udp, load1, keyed, per_host in rows:
         if t:
             minutes = max(t["seconds"], 1e-9) / 60.0
             node = (f"{t['cycle_p50_s']*1e3:.3f} | {t['cycle_p99_s']*1e3:.3f} | {t['cycle_max_s']*1e3:.1f} | "
@@ -339,7 +390,7 @@ def main(argv):
         else:
             node = "– | – | – | – | no result"
         within = (("yes" if t['cycle_p50_s'] <= 3 * udp['cycle_p50_s'] else "**no**") if t and udp else "–")
-        lines.append(f"| {hz} | {count} | {mix} | {rel} | {node} | {ms(udp, 'cycle_p50_s')} | "
+        lines.append(f"| {hz} | {fingers_cell(count, per_host)} | {mix} | {rel} | {node} | {ms(udp, 'cycle_p50_s')} | "
                      f"{ms(udp, 'cycle_p99_s')} | {ratio(t and t['cycle_p50_s'], udp and udp['cycle_p50_s'])} | "
                      f"{within} | {ms(floor, 'cycle_p50_s')} | {ms(floor, 'cycle_p99_s')} | {steps_s(floor)} | "
                      f"{ratio(t and t['cycle_p50_s'], floor and floor['cycle_p50_s'])} | "
@@ -353,7 +404,8 @@ def main(argv):
                   f"1 kHz with 8 fingers at >= 990 steps/s, p99 < 1 ms and p50 within 3x of UDP: {full} of "
                   f"{sum(1 for r in with_udp if r[0] == 1000 and r[1] == 8)} rows."]
     lines += ["", ("### " if not a.section else "#### ") + "What a cycle costs: deliveries and wake-ups", "",
-              "Per cycle, by role (fingers: the mean over the finger processes). `deliveries`: samples "
+              "Per cycle, by role (fingers: the mean over the fingers; a finger host's counts, CPU and "
+              "wake-ups shared evenly among its fingers). `deliveries`: samples "
               "delivered to a process's readers per cycle (nodes: `received` of the JSON report each node "
               "writes as it ends, `--report FILE`, over the steps the world ran; floors: each child's count over the steps it "
               "answered). `wake-ups`: context switches of every thread of the process (the "
@@ -382,13 +434,13 @@ def main(argv):
         return " / ".join("–" if v.get(n) is None else f"{v[n]:.{digits}f}" for n in names)
     pcf, wpcf = ("planner", "coordinator", "finger"), ROLES
     floor_ms = lambda f, k: f"{f[k]*1e3:.3f}" if f and f.get(k) is not None and f[k] >= 0 else "–"
-    for hz, count, mix, rel, t, floor, udp, load1, keyed in rows:
+    for hz, count, mix, rel, t, floor, udp, load1, keyed, per_host in rows:
         us = {"cpu_per_cycle_by_role_us": {k: v * 1e6 for k, v in t["cpu_per_cycle_by_role_s"].items()
                                            if v is not None}} if t and t.get("cpu_per_cycle_by_role_s") else None
         run_rate = t["steps"] / max(t["seconds"], 1e-9) if t else 0.0  # the steps it ran, not asked
         cpu = (f"{t['cpu_per_cycle_s']*1e3:.3f} | {t['cpu_per_cycle_s']*run_rate/os.cpu_count()*100:.0f} % | "
                f"{t['runq_wait_per_cycle_s']*1e3:.3f}") if t and "cpu_per_cycle_s" in t else "– | – | –"
-        lines.append(f"| {hz} | {count} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
+        lines.append(f"| {hz} | {fingers_cell(count, per_host)} | {mix} | {rel} | {roles(t, 'received_per_cycle', wpcf, 1)} | "
                      f"{roles(t, 'wakeups_per_cycle', wpcf, 1)} | {roles(t, 'allocations_per_cycle', wpcf, 2)} | "
                      f"{roles(us, 'cpu_per_cycle_by_role_us', wpcf, 0)} | {cpu} | "
                      f"{floor_ms(udp, 'cpu_per_cycle_s')} | {floor_ms(floor, 'cpu_per_cycle_s')} | "
