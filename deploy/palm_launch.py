@@ -21,6 +21,12 @@ The join and leave events of the fingers a host runs are timed from that host's 
 without the world runs until its nodes have ended, SIGTERM or SIGINT (which stop every node it
 started, by PID), or --timeout.
 
+Finger hosts: an entry `fingers:2,3` of a deployment file's host (or --finger-host 2,3 without a
+deployment file, repeatable) runs fingers 2 and 3 in one palm_finger process, each still its own
+DDS participant. The launcher writes the host's finger list (LOGS/fingers_2_3.yaml) and starts
+palm_finger --fingers FILE; a finger of the host that joins or leaves (join_time, leave_time) is
+added to or removed from the file, then the host is sent SIGHUP, and its other fingers run on.
+
 With --hil every finger runs on an emulated ModBot board over a serial line: for each finger the
 launcher starts palm_modbot_world_emulator --id N (the board, its motors being the world's
 simulated finger N) with its pty linked at LOGS/modbot<N>.pty, waits for the pty's path, then
@@ -49,6 +55,7 @@ world's summary (its stdout) in world.out there; the launcher prints that summar
 import argparse
 import os
 import shlex
+import signal
 import socket
 import subprocess
 import sys
@@ -123,6 +130,9 @@ def parse_args(argv):
     p.add_argument("--hil-baud", type=int, default=1000000, help="--hil: the boards' baud rate")
     p.add_argument("--hil-fault", action="append", default=[], metavar="N=ARGS",
                    help="--hil: fault flags for board N's emulator (repeatable)")
+    p.add_argument("--finger-host", action="append", default=[], metavar="N,N[,...]",
+                   help="run these fingers in one finger host process (repeatable); with "
+                        "--deployment, its `fingers:N,N` entries instead")
     p.add_argument("--planner-replicas", type=int, default=1,
                    help="hot standby: planner replicas (default 1: a single planner, no --replica)")
     p.add_argument("--coordinator-replicas", type=int, default=1,
@@ -147,6 +157,14 @@ def parse_args(argv):
         a.hil_faults[int(fid)] = args.split()
     if a.hil_fault and not a.hil:
         p.error("--hil-fault needs --hil")
+    if a.finger_host and a.deployment:
+        p.error("--finger-host: with --deployment, the file's fingers:N,N entries place finger hosts")
+    if a.finger_host and a.hil:
+        p.error("--finger-host: --hil runs a board per finger process")
+    try:
+        a.finger_hosts = [finger_ids(h) for h in a.finger_host]
+    except ValueError as e:
+        p.error(f"--finger-host: {e}")
     a.mcap = [r for r in a.record if r.endswith(".mcap")]
     a.csv = [r for r in a.record if not r.endswith(".mcap")]
     if len(a.mcap) > 1 or len(a.csv) > 1:
@@ -218,11 +236,35 @@ def finger_schedule(scenario):
     return [(i, t[0], None if t[1] is None else float(t[1])) for i, t in sorted(times.items())]
 
 
+def finger_ids(text):
+    """[2, 3] of "2,3": finger ids, each once; ValueError otherwise."""
+    ids = []
+    for part in text.split(","):
+        if not part.strip().isdigit() or int(part) > 65535:
+            raise ValueError(f"'{text}' is not a list of finger ids such as 2,3")
+        if int(part) in ids:
+            raise ValueError(f"'{text}' lists finger {int(part)} twice")
+        ids.append(int(part))
+    return ids
+
+
 def nodes_for_host(deployment, host):
+    """(the nodes the deployment file places on `host`, its finger hosts as lists of ids): an
+    entry fingers:N,N is a finger host and places each finger:N on the host too."""
     hosts = deployment.get("hosts", {})
     if host not in hosts:
         sys.exit(f"palm_launch: host '{host}' is not in the deployment file (hosts: {', '.join(hosts)})")
-    return set(str(n) for n in hosts[host])
+    nodes, groups = set(), []
+    for n in (str(n) for n in hosts[host]):
+        if n.startswith("fingers:"):
+            try:
+                groups.append(finger_ids(n[len("fingers:"):]))
+            except ValueError as e:
+                sys.exit(f"palm_launch: {host}: {n}: {e}")
+            nodes.update(f"finger:{i}" for i in groups[-1])
+        else:
+            nodes.add(n)
+    return nodes, groups
 
 
 def report_world(world):
@@ -274,9 +316,10 @@ def main(argv):
     stop = palm_proc.StopFlag().install()
     scenario = load_yaml(a.scenario, "scenario")
     wanted = None
+    groups = a.finger_hosts
     if a.deployment:
         deployment = load_yaml(a.deployment, "deployment")
-        wanted = nodes_for_host(deployment, a.host)
+        wanted, groups = nodes_for_host(deployment, a.host)
         if a.network == "unicast" and a.peers is None:
             try:
                 a.peers = ",".join(palm_peers.peers(deployment, a.deployment))
@@ -349,7 +392,10 @@ def main(argv):
             for process, flags in replicas(name, count):
                 index = int(flags[1]) if flags else 1
                 planned.append((process, [exe[name]] + common(name, index) + flags, dds_for(name, index)))
-        planned += [(f"finger:{fid}", finger_argv(fid), dds_for("finger", fid)) for fid, _, _ in schedule]
+        planned += [(f"finger:{fid}", finger_argv(fid) if fid not in ids_of else
+                     [exe["finger"], "--fingers", host_name(ids_of[fid]) + ".yaml", "--host-name",
+                      host_name(ids_of[fid])] + common("finger", ids_of[fid][0]),
+                     dds_for("finger", ids_of[fid][0] if fid in ids_of else fid)) for fid, _, _ in schedule]
         planned.append(("world", world_argv(), dds_for("world", 0)))
         out = ["--scenario", a.scenario,
                "--metadata", "palm.launch:command=" + " ".join(shlex.quote(x) for x in sys.argv),
@@ -364,7 +410,46 @@ def main(argv):
                     "--metadata", f"{record}:host={host}", "--metadata", f"{record}:vendor={vendor}"]
         return out
 
+    # Finger hosts: each a palm_finger --fingers FILE process (started with its first finger), its
+    # list rewritten and the host sent SIGHUP when one of its fingers joins or leaves.
+    ids_of = {fid: tuple(g) for g in groups for fid in g}
+    known = {fid for fid, _, _ in schedule}
+    for fid in ids_of:
+        if fid not in known:
+            sys.exit(f"palm_launch: finger host: finger {fid} is not in the scenario (hand.count)")
+    listed = {g: [] for g in ids_of.values()}
+
+    def host_name(group):
+        return "fingers_" + "_".join(map(str, group))
+
+    def write_list(group):
+        path = os.path.join(logs, host_name(group) + ".yaml")
+        with open(path + ".partial", "w") as f:
+            f.write("# palm_launch: the fingers of finger host " + host_name(group) + "\n")
+            f.write("fingers: [" + ", ".join(map(str, sorted(listed[group]))) + "]\n")
+        os.replace(path + ".partial", path)  # the host never reads half a file
+        return path
+
+    def host_join(fid, joining):
+        group = ids_of[fid]
+        if joining:
+            listed[group].append(fid)
+        elif fid in listed[group]:
+            listed[group].remove(fid)
+        path = write_list(group)
+        host = nodes.get(host_name(group))
+        if host is None and joining:
+            return nodes.start(host_name(group),
+                               [exe["finger"], "--fingers", path, "--host-name", host_name(group)]
+                               + common("finger", group[0]),
+                               os.path.join(logs, host_name(group) + ".log"), rt_priority=node_rt)
+        if host is not None:
+            host.send(signal.SIGHUP)
+        return host
+
     def start_finger(fid):
+        if fid in ids_of:
+            return host_join(fid, True)
         plant = []
         if a.hil:
             plant = start_board(fid)
@@ -413,7 +498,16 @@ def main(argv):
                                 os.path.join(logs, process.replace(":", "") + ".log"), rt_priority=node_rt)
         for fid, join, _ in schedule:
             if join <= 0.0 and mine(f"finger:{fid}") and not stop:
-                start_finger(fid)
+                if fid in ids_of:
+                    listed[ids_of[fid]].append(fid)  # the host starts below, with all of them
+                else:
+                    start_finger(fid)
+        for group, first in listed.items():
+            if first and not stop:
+                listed[group] = []
+                for fid in first[:-1]:
+                    listed[group].append(fid)
+                host_join(first[-1], True)
         if mine("world") and not stop:
             w = world_argv()
             # Its summary on stdout goes to a file of its own, its log lines (stderr) to world.log.
@@ -441,6 +535,9 @@ def main(argv):
                 if what == "join":
                     start_finger(fid)
                     print(f"palm_launch: t={t:.1f} s finger {fid} joins", flush=True)
+                elif fid in ids_of:
+                    host_join(fid, False)
+                    print(f"palm_launch: t={t:.1f} s finger {fid} leaves its host", flush=True)
                 elif leaving is not None:
                     # Not waited for here: reap() sends the SIGKILL if it is still there after
                     # LEAVE_GRACE_S, and the events of the others keep their times.

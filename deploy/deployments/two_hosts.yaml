@@ -3,7 +3,7 @@
 #       --deployment deploy/deployments/two_hosts.yaml --host <this host>
 # Without multicast, every host's address gives the unicast peer list (palm_peers):
 #   deploy/palm_launch.py ... --network unicast --deployment deploy/deployments/two_hosts.yaml --host <this host>
-# Nodes: world, planner, coordinator, finger:<id>.
+# Nodes: world, planner, coordinator, finger:<id>, fingers:<id>,<id> (a finger host: finger_hosts.yaml).
 hosts:
   rig-a: [world, planner, coordinator, "finger:0", "finger:1"]
   rig-b: ["finger:2", "finger:3"]
