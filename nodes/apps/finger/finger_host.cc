@@ -85,6 +85,7 @@ void FingerHost::Impl::Start(const std::vector<std::uint32_t>& ids) {
     FingerOptions f = o_.finger;
     f.id = id;
     f.node.name = "palm_finger_" + std::to_string(id);
+    f.process = o_.name;  // its descriptor names the host
     if (!f.node.report.empty()) f.node.report += "." + std::to_string(id);
     std::unique_ptr<plant::Plant> plant;
     if (auto it = plants.find(id); it != plants.end()) plant = std::move(it->second);

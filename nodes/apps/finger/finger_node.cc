@@ -128,6 +128,7 @@ bool FingerNode::Impl::Announce(msg::FingerDescriptor* descriptor) {
   char host[64] = {};
   gethostname(host, sizeof host - 1);
   descriptor->host = host;
+  descriptor->process = o_.process.empty() ? o_.node.name : o_.process;
   descriptor->kind = plant_->kind();
   descriptor->stamp_ns = node::NowNs();
   descriptor->incarnation = incarnation_;

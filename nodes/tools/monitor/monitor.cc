@@ -72,7 +72,8 @@ class Monitor {
       const std::int64_t published = info.source_stamp_ns > 0 ? info.source_stamp_ns : m.stamp_ns;
       std::lock_guard lock(mutex_);
       if constexpr (std::is_same_v<M, msg::FingerDescriptor>) {
-        book_.OnDescriptor(topic, m.finger_id, m.host, KindName(m.kind), m.step, published);
+        book_.OnDescriptor(topic, m.finger_id, m.host, KindName(m.kind), m.step, published,
+                           m.process);
       } else if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) {
         book_.OnNode(m.node,
                      {.cycles = m.cycles,

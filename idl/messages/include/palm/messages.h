@@ -78,7 +78,9 @@ enum class FingerMode : std::uint32_t {
                                                               F(::palm::msg::Vec2,             \
                                                                 initial_endpoint)    \
                                                                   F(std::uint64_t,     \
-                                                                    incarnation)
+                                                                    incarnation)       \
+                                                                      F(::palm::msg::Name, \
+                                                                        process)
 
 #define PALM_FIELDS_FingerCommand(F)                                                            \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \

@@ -83,7 +83,8 @@ void Book::OnSample(const std::string& topic, std::optional<std::uint32_t> finge
 }
 
 void Book::OnDescriptor(const std::string& topic, std::uint32_t finger, const std::string& host,
-                        const std::string& kind, std::uint64_t step, std::int64_t publish_ns) {
+                        const std::string& kind, std::uint64_t step, std::int64_t publish_ns,
+                        const std::string& process) {
   const std::int64_t now = clock_();
   Entry& e = At(topic, finger);
   e.latched = true;
@@ -92,6 +93,7 @@ void Book::OnDescriptor(const std::string& topic, std::uint32_t finger, const st
   Finger& f = fingers_[finger];
   f.host = host;
   f.kind = kind;
+  f.process = process;
   f.last_ns = now;
   f.ended.reset();
 }
@@ -215,6 +217,7 @@ View Book::Snapshot() {
     fv.id = it->first;
     fv.host = f.host;
     fv.kind = f.kind;
+    fv.process = f.process;
     if (went) {
       fv.gone = true;
       fv.gone_reason = reason;
@@ -334,7 +337,7 @@ std::string ToJson(const View& v, const std::string& vendor, int domain) {
       .Field("window_s", v.window_s);
   j.Key("fingers").BeginArray();
   for (const auto& f : v.fingers) {
-    j.BeginObject().Field("id", f.id).Field("host", f.host).Field("kind", f.kind);
+    j.BeginObject().Field("id", f.id).Field("host", f.host).Field("process", f.process).Field("kind", f.kind);
     j.Field("gone", f.gone).Field("gone_reason", f.gone_reason).Field("gone_for_s", f.gone_for_s);
     Optional(j, "owner", f.owner ? std::optional<double>(*f.owner) : std::nullopt);
     j.Field("clock_ahead", f.clock_ahead);
@@ -427,7 +430,9 @@ std::string ToText(const View& v, const std::string& vendor, int domain) {
   for (const auto& f : v.fingers) present += f.gone ? 0 : 1;
   Append(out, "  fingers: %zu\n", present);
   for (const auto& f : v.fingers) {
-    Append(out, "    finger %u on %s %s", f.id, f.host.c_str(), f.kind.c_str());
+    Append(out, "    finger %u on %s", f.id, f.host.c_str());
+    if (!f.process.empty()) Append(out, " in %s", f.process.c_str());
+    Append(out, " %s", f.kind.c_str());
     if (f.gone) Append(out, "  GONE (%s, %.1f s ago)", f.gone_reason.c_str(), f.gone_for_s);
     if (f.clock_ahead) out += "  CLOCK AHEAD";
     out += "\n";

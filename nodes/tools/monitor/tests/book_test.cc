@@ -226,5 +226,24 @@ TEST_F(BookTest, JsonAndTextCarryTheView) {
   EXPECT_NE(text.find("finger 0 on host\"q sim"), std::string::npos) << text;
 }
 
+// Fingers of one finger host: each shows the host process that runs it, in the view, the JSON and
+// the text; a finger process names itself.
+TEST_F(BookTest, EachFingerShowsTheProcessThatRunsIt) {
+  book_.OnDescriptor(kDescriptor, 2, "rig-b", "sim", 0, now_, "palm_fingers_2_3");
+  book_.OnDescriptor(kDescriptor, 3, "rig-b", "sim", 0, now_, "palm_fingers_2_3");
+  book_.OnDescriptor(kDescriptor, 0, "rig-a", "sim", 0, now_, "palm_finger_0");
+  const View v = book_.Snapshot();
+  ASSERT_NE(FindFinger(v, 2), nullptr);
+  EXPECT_EQ(FindFinger(v, 2)->process, "palm_fingers_2_3");
+  EXPECT_EQ(FindFinger(v, 3)->process, "palm_fingers_2_3");
+  EXPECT_EQ(FindFinger(v, 0)->process, "palm_finger_0");
+  const std::string json = ToJson(v, "cyclone", 7);
+  EXPECT_NE(json.find("{\"id\":2,\"host\":\"rig-b\",\"process\":\"palm_fingers_2_3\""),
+            std::string::npos)
+      << json;
+  const std::string text = ToText(v, "cyclone", 7);
+  EXPECT_NE(text.find("finger 3 on rig-b in palm_fingers_2_3 sim"), std::string::npos) << text;
+}
+
 }  // namespace
 }  // namespace palm::monitor

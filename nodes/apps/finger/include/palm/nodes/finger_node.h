@@ -41,6 +41,9 @@ struct FingerOptions {
   // A plant that cannot sense contact (a ModBot board, DYNAMIXEL servos): the finger estimates it
   // from the tracked object pose on palm/object/state (hand::ContactEstimator).
   hand::ContactEstimatorSettings contact;
+  // The process its descriptor names (FingerDescriptor::process): "" its own node name; a finger
+  // host's name in a host.
+  std::string process;
 };
 
 class FingerNode {

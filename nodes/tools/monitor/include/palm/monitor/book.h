@@ -73,6 +73,7 @@ struct StreamView {
 struct FingerView {
   std::uint32_t id = 0;
   std::string host, kind;
+  std::string process;  // the process running it: its own (palm_finger_N) or its finger host's
   bool gone = false;
   std::string gone_reason;
   double gone_for_s = 0.0;
@@ -115,8 +116,10 @@ class Book {
                 std::optional<std::uint32_t> replica = std::nullopt);
   /// A finger's descriptor (also counted as a sample of `topic`): latched (TRANSIENT_LOCAL, written
   /// once), so it has no latency and does not go silent; only its stamp ahead of receipt counts.
+  /// `process`: the descriptor's process (a finger host's name, or the finger's own).
   void OnDescriptor(const std::string& topic, std::uint32_t finger, const std::string& host,
-                    const std::string& kind, std::uint64_t step, std::int64_t publish_ns);
+                    const std::string& kind, std::uint64_t step, std::int64_t publish_ns,
+                    const std::string& process = "");
   /// An instance of a per-finger topic ended; the descriptor's end is the finger's.
   void OnFingerEnd(const std::string& topic, std::uint32_t finger, End end, bool descriptor);
   /// Requested deadline missed on the monitor's reader of `topic` (`finger` when the vendor names
@@ -148,7 +151,7 @@ class Book {
     bool latched = false;  // a descriptor: written once, never silent, no latency
   };
   struct Finger {
-    std::string host = "?", kind = "?";
+    std::string host = "?", kind = "?", process;
     std::optional<End> ended;
     std::int64_t ended_ns = 0;
     std::int64_t last_ns = 0;  // newest sample of any of its streams
