@@ -2,7 +2,8 @@
 // 4 fingers) and measures, per fault and run: was the object held through the hold time, held to
 // the end of the run, how long until every finger was commanded again after the fault ended, and
 // how many fingers went to hold or safe. Writes the table as markdown (FAULTS.md). Each finger runs
-// in a process of its own, but in the host rows, where fingers 0 and 1 share a finger host.
+// in a process of its own, but in the host rows (scenario hold_6f, 6 fingers), where fingers 1, 3
+// and 5 share a finger host.
 //
 //   palm_faults [--runs N] [--subset short|all] [--only SUBSTRING] [--out FILE]
 //
@@ -34,7 +35,7 @@ namespace {
 
 using namespace std::chrono_literals;
 constexpr double kHoldTime = 2.0;  // palm_finger's default --hold-time
-constexpr std::uint32_t kFingers = 4;
+constexpr std::uint32_t kFingers = 4;  // hold_4f's; the host rows' hold_6f has 6
 
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
@@ -53,6 +54,8 @@ struct Fault {
   std::function<void(Run&)> inject;  // returns when the fault has ended
   // Fingers run together in a finger host (process "host"); the others in processes of their own.
   std::vector<std::uint32_t> host = {};
+  std::string scenario = "hold_4f.yaml";  // deploy/scenarios/
+  std::uint32_t fingers = kFingers;       // the scenario's
 };
 
 // The process that runs finger `id`.
@@ -118,11 +121,12 @@ std::vector<Fault> Matrix() {
                    r.duplicate_refused = false;
                  }
                }});
-  // A finger host of fingers 0 and 1 (above the object): its death is the leave of both at once;
-  // fingers 2 and 3, below the object, hold it alone.
-  m.push_back({"host of fingers 0 and 1 SIGKILL", "held", true, false, 8.0, kill("host"), {0, 1}});
-  m.push_back({"host of fingers 0 and 1 SIGSTOP 1000 ms", "held", false, false, 12.0,
-               pause("host", 1000), {0, 1}});
+  // Six fingers, 1, 3 and 5 in one finger host: its death is the leave of the three at once;
+  // fingers 0, 2 and 4, spread around the object, hold it alone.
+  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGKILL", "held", true, false, 8.0, kill("host"),
+               {1, 3, 5}, "hold_6f.yaml", 6});
+  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGSTOP 1000 ms", "held", false, false, 12.0,
+               pause("host", 1000), {1, 3, 5}, "hold_6f.yaml", 6});
   m.push_back({"world SIGKILL", "fingers hold", false, false, 8.0, kill("world")});
   // With a standby: a second planner and coordinator (strength 10) beside the owners (20).
   m.push_back({"owner coordinator SIGKILL, standby running", "held", true, true, 8.0,
@@ -175,7 +179,7 @@ double EpochNow() {
 // enters when the world ends its run.
 int CountIn(const Fault& f, NodeSet& nodes, const char* what, double from, double until) {
   int n = 0;
-  for (std::uint32_t id = 0; id < kFingers; ++id) {
+  for (std::uint32_t id = 0; id < f.fingers; ++id) {
     const std::string tag = "[palm_finger_" + std::to_string(id) + "]";
     for (double t : StampsOf(nodes.Get(ProcessOf(f, id)).Log(), what, tag)) {
       if (t >= from && t < until) {
@@ -187,7 +191,8 @@ int CountIn(const Fault& f, NodeSet& nodes, const char* what, double from, doubl
   return n;
 }
 
-Outcome RunOnce(const Fault& f, const std::string& scenario) {
+Outcome RunOnce(const Fault& f) {
+  const std::string scenario = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/" + f.scenario;
   Outcome o;
   const int domain = TestDomainId();
   const std::string dir = MakeTempDir("palm_faults");
@@ -203,11 +208,11 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
     nodes.StartCoordinator("cyclone");
   }
   if (!f.host.empty()) nodes.StartFingerHost("host", f.host, "fastdds");
-  for (std::uint32_t id = 0; id < kFingers; ++id) {
+  for (std::uint32_t id = 0; id < f.fingers; ++id) {
     if (ProcessOf(f, id) != "host") nodes.StartFinger(id, "fastdds");
   }
   std::vector<std::string> world_flags = {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
-                                          "--wait-fingers", std::to_string(kFingers)};
+                                          "--wait-fingers", std::to_string(f.fingers)};
   if (const char* rec = std::getenv("PALM_FAULTS_RECORD")) {
     world_flags.insert(world_flags.end(), {"--record", rec});
   }
@@ -242,7 +247,7 @@ Outcome RunOnce(const Fault& f, const std::string& scenario) {
   // the watcher still runs (joining it first would add the rest of the hold time). Not measured
   // when the world was killed: no finger is commanded again without it.
   std::vector<std::uint32_t> live;
-  for (std::uint32_t id = 0; id < kFingers; ++id) {
+  for (std::uint32_t id = 0; id < f.fingers; ++id) {
     if (nodes.Get(ProcessOf(f, id)).Running()) live.push_back(id);
   }
   const bool world_gone = !nodes.Get("world").Running();
@@ -318,7 +323,6 @@ int main(int argc, char** argv) {
   }
   // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
   setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
-  const std::string scenario = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml";
   std::ostringstream table;
   table << "| fault | expected | runs | held through the hold time | held to the end | recovery "
            "p50 / max [s] | fingers holding (mean) | fingers safe (mean) |\n"
@@ -331,7 +335,7 @@ int main(int argc, char** argv) {
     double holding = 0, safe = 0;
     std::vector<double> recover;
     for (int i = 0; i < runs; ++i) {
-      const Outcome o = RunOnce(f, scenario);
+      const Outcome o = RunOnce(f);
       started += o.started;
       held_hold += o.held_hold_time;
       held_end += o.held_end;
@@ -346,7 +350,7 @@ int main(int argc, char** argv) {
     }
     if (f.expect == "held" && held_end != runs) ok = false;
     if (f.expect == "hold time" && held_hold != runs) ok = false;
-    if (f.expect == "fingers hold" && holding < runs * kFingers) ok = false;
+    if (f.expect == "fingers hold" && holding < runs * f.fingers) ok = false;
     char row[512];
     std::snprintf(row, sizeof row, "| %s | %s | %d | %d | %d | %s | %.1f | %.1f |\n", f.name.c_str(),
                   f.expect.c_str(), runs, held_hold, held_end, Percentiles(recover).c_str(),

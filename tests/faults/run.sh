@@ -81,8 +81,8 @@ fi
   echo "time, released after it), \"fingers hold\" (every finger holds on its own). The link-down"
   echo "rows come from tests/netns/link_down_test.sh (see tests/faults/run.sh): their recovery is the"
   echo "time from the link's return to the cut-off finger's first command, and their holding column"
-  echo "counts the cut-off finger alone. The host rows run fingers 0 and 1 (above the object) in one"
-  echo "finger host process (palm_finger --id 0,1), fingers 2 and 3 in processes of their own."
+  echo "counts the cut-off finger alone. The host rows run hold_6f (6 fingers): fingers 1, 3 and 5 in"
+  echo "one finger host process (palm_finger --id 1,3,5), fingers 0, 2 and 4 in processes of their own."
   echo
   cat "$table"
 } > FAULTS.md

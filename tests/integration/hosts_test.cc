@@ -181,24 +181,24 @@ TEST_F(HostTest, AFingerAddedToAndStoppedInARunningHost) {
   EXPECT_EQ(host.WaitFor(10s), 0) << host.Log();
 }
 
-// A host's death is the leave of all its fingers at once: the host of fingers 0 and 1 killed, the
-// hand takes both out at their lease and fingers 2 and 3 (below the object) hold it to the end.
+// A host's death is the leave of all its fingers at once: of six fingers, the host of fingers 1, 3
+// and 5 killed, the hand takes the three out at their lease and fingers 0, 2 and 4 (spread around
+// the object) hold it to the end.
 TEST_F(HostTest, AKilledHostLeavesWithAllItsFingersAndTheOthersHold) {
-  const std::string scenario = kScenarios + "hold_4f.yaml";
+  const std::string scenario = kScenarios + "hold_6f.yaml";
   NodeSet nodes(scenario, domain_, "lockstep", dir_);
   Observer observer(domain_);
   nodes.StartPlanner("fastdds");
   nodes.StartCoordinator("cyclone");
-  Process& host = nodes.StartFingerHost("host01", {0, 1}, "fastdds");
-  nodes.StartFinger(2, "fastdds");
-  nodes.StartFinger(3, "fastdds");
-  nodes.StartWorld("fastdds", {"--steps", "4000", "--wait-fingers", "4"});
+  Process& host = nodes.StartFingerHost("host135", {1, 3, 5}, "fastdds");
+  for (std::uint32_t id : {0u, 2u, 4u}) nodes.StartFinger(id, "fastdds");
+  nodes.StartWorld("fastdds", {"--steps", "4000", "--wait-fingers", "6"});
   ASSERT_TRUE(HeldFor(observer, 2.0)) << nodes.Logs();
   const auto kill = Clock::now();
   host.Signal(SIGKILL);
-  std::this_thread::sleep_for(1500ms);  // past the lease (0.5 s): both out by then
+  std::this_thread::sleep_for(1500ms);  // past the lease (0.5 s): all three out by then
   const auto after = Clock::now();
-  for (std::uint32_t id : {0u, 1u}) {
+  for (std::uint32_t id : {1u, 3u, 5u}) {
     const auto last = observer.Finger(id).last_command;
     ASSERT_TRUE(last.has_value());
     const double exclusion = std::max(0.0, Seconds(*last - kill));
@@ -208,7 +208,7 @@ TEST_F(HostTest, AKilledHostLeavesWithAllItsFingersAndTheOthersHold) {
     // ends the fingers' instances at their writers' liveliness lease (500 ms).
     EXPECT_LT(exclusion, 0.5 + 0.25) << "finger " << id;
   }
-  EXPECT_TRUE(CommandedAfter(observer, {2, 3}, after)) << nodes.Logs();
+  EXPECT_TRUE(CommandedAfter(observer, {0, 2, 4}, after)) << nodes.Logs();
   ASSERT_NO_FATAL_FAILURE(ExpectWorldNotDropped(nodes));
 }
 

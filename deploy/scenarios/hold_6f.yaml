@@ -1,0 +1,36 @@
+# Six fingers grab the object from random starting positions and hold it at the zero pose. Used by
+# the finger-host faults: fingers 1, 3 and 5 in one finger host that dies, and the three others,
+# spread around the object (45, 165 and 285 degrees), hold it alone.
+name: hold_6f
+duration: 30.0
+time_step: 0.005
+seed: 11
+world:
+  gravity: 9.81
+  initial_pose: [0.0, 0.0, 0.0]
+  object:
+    mass: 0.5
+    inertia: 6.25e-4
+    shape: {kind: circle, radius: 0.05}
+  support: {until_contacts: 3, max_time: 1.0}
+hand:
+  count: 6
+  first_angle: 0.7854
+  standoff: 0.0
+  start_offset: 0.02
+  start_clearance: 0.005
+  finger:
+    mass: 0.05
+    radius: 0.005
+    max_force: 20.0
+planner:
+  kind: pd
+reference:
+  kind: hold
+  pose: [0.0, 0.0, 0.0]
+measures:
+  settle_time: 1.0
+coordinator:
+  free_damping: 3.0
+  qp: {min_normal_force: 1.0}
+  contact_point: {blend: 0.6}
