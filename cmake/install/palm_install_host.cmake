@@ -17,7 +17,7 @@ set(_stage "${PALM_BINARY_DIR}/palm_install_host")
 file(REMOVE_RECURSE "${_stage}")
 
 set(_units palm-world.service palm-planner.service palm-coordinator@.service palm-finger@.service
-    palm-record.service palm.target)
+    palm-finger-host@.service palm-record.service palm.target)
 foreach(_unit IN LISTS _units)
   configure_file("${PALM_SOURCE_DIR}/deploy/systemd/${_unit}.in" "${_stage}/units/${_unit}" @ONLY)
 endforeach()
