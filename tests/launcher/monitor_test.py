@@ -99,7 +99,7 @@ class Monitor(unittest.TestCase):
             self.assertIn("wrench: ", owners.group(1))
             self.assertRegex(report, r"fingers: 4")
             for fid in range(4):
-                self.assertRegex(report, rf"finger {fid} on \S+ sim")
+                self.assertRegex(report, rf"finger {fid} on \S+ in palm_finger_{fid} sim")
             for node in ("palm_world", "palm_planner", "palm_coordinator", "palm_finger_0"):
                 self.assertRegex(report, rf"{node}\s+cycles \d+\s+deadline misses \d+")
 
