@@ -21,6 +21,11 @@ using Polygon32 = std::array<double, 32>;
 using Array16 = std::array<double, 16>;
 using Ids16 = std::array<std::uint32_t, 16>;
 inline constexpr std::size_t kMaxContacts = 16;
+/// NodeDiagnostics' input streams: at most kMaxStreams entries.
+inline constexpr std::size_t kMaxStreams = 32;
+using Array32 = std::array<double, kMaxStreams>;
+using Counts32 = std::array<std::uint32_t, kMaxStreams>;
+using Ints32 = std::array<std::int32_t, kMaxStreams>;
 
 /// Bounded string of the IDL's string<63>; longer values are cut to 63 bytes on conversion.
 using Name = std::string;
@@ -111,7 +116,15 @@ enum class FingerMode : std::uint32_t {
               F(std::uint64_t, listener_errors) F(std::uint32_t, live_fingers)               \
                   F(double, loop_time_p50_s) F(double, loop_time_p99_s)                       \
                       F(double, loop_time_max_s) F(std::uint64_t, incompatible_qos)        \
-                          F(std::uint64_t, write_failures)
+                          F(std::uint64_t, write_failures) F(std::uint32_t, streams)        \
+                              F(::palm::msg::Counts32, stream_topic)                         \
+                                  F(::palm::msg::Ints32, stream_finger)                      \
+                                      F(::palm::msg::Counts32, stream_samples)               \
+                                          F(::palm::msg::Array32, stream_rate_hz)            \
+                                              F(::palm::msg::Array32, stream_latency_p50_s)  \
+                                                  F(::palm::msg::Array32, stream_latency_p99_s) \
+                                                      F(::palm::msg::Array32, stream_latency_max_s) \
+                                                          F(::palm::msg::Counts32, stream_deadline_missed)
 
 #define PALM_FIELDS_GraspFeasibility(F)                                                        \
   F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(std::uint32_t, contacts)                 \
