@@ -13,7 +13,7 @@ target_link_libraries(palm_runtime_alloc_count PRIVATE palm_common palm_warnings
 
 if(BUILD_TESTING)
   add_executable(palm_runtime_tests tests/finger_inbox_test.cc tests/realtime_test.cc
-                                    tests/runtime_wake_test.cc)
+                                    tests/runtime_wake_test.cc tests/stream_stats_test.cc)
   target_link_libraries(palm_runtime_tests PRIVATE palm_runtime GTest::gtest_main palm_warnings)
   gtest_discover_tests(palm_runtime_tests PROPERTIES LABELS unit)
 endif()

@@ -3,13 +3,16 @@
 #include "palm/common/config_file.h"
 #include "palm/common/quantile.h"
 #include "palm/runtime/realtime.h"
+#include "palm/transport/topics.h"
 
 #include <algorithm>
 #include <unistd.h>
 
 #include <csignal>
+#include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 namespace palm::node {
@@ -273,12 +276,76 @@ void LoopStats::Percentiles(double* p50, double* p99, double* max) const {
   *max = *std::max_element(begin, end);
 }
 
+StreamStats::Stream* StreamStats::Find(const char* topic, std::int32_t finger) {
+  for (std::size_t i = 0; i < used_; ++i) {
+    Stream& s = streams_[i];
+    if (s.finger == finger && std::strcmp(s.topic, topic) == 0) return &s;
+  }
+  if (used_ == streams_.size()) return nullptr;
+  Stream& s = streams_[used_++];
+  s = Stream{};
+  s.topic = topic;
+  s.finger = finger;
+  return &s;
+}
+
+void StreamStats::OnSample(const char* topic, std::int32_t finger, double latency_s) {
+  std::lock_guard lock(mutex_);
+  Stream* s = Find(topic, finger);
+  if (s == nullptr) return;
+  ++s->samples;
+  if (std::isnan(latency_s)) return;
+  s->latency[s->stamped++ % kLatencies] = latency_s;
+  s->max_s = s->stamped == 1 ? latency_s : std::max(s->max_s, latency_s);
+}
+
+void StreamStats::OnDeadlineMissed(const char* topic, std::int32_t finger, std::uint32_t change) {
+  std::lock_guard lock(mutex_);
+  if (Stream* s = Find(topic, finger)) s->deadline_missed += change;
+}
+
+void StreamStats::Report(double window_s, msg::NodeDiagnostics* d) {
+  std::lock_guard lock(mutex_);
+  // Streams silent for kSilentReports reports make room (the last entry takes the place).
+  for (std::size_t i = 0; i < used_;) {
+    Stream& s = streams_[i];
+    if (s.samples == 0 && ++s.silent_reports >= kSilentReports) {
+      s = streams_[--used_];
+      continue;
+    }
+    if (s.samples > 0) s.silent_reports = 0;
+    ++i;
+  }
+  d->streams = static_cast<std::uint32_t>(used_);
+  for (std::size_t i = 0; i < msg::kMaxStreams; ++i) {
+    const bool used = i < used_;
+    Stream& s = streams_[i];
+    d->stream_topic[i] = used ? topics::StreamTopicNumber(s.topic) : 0;
+    d->stream_finger[i] = used ? s.finger : -1;
+    d->stream_samples[i] = used ? s.samples : 0;
+    d->stream_rate_hz[i] = used && window_s > 0.0 ? s.samples / window_s : 0.0;
+    d->stream_deadline_missed[i] = used ? s.deadline_missed : 0;
+    const std::size_t n = used ? std::min<std::size_t>(s.stamped, kLatencies) : 0;
+    std::copy(s.latency.begin(), s.latency.begin() + static_cast<long>(n), scratch_.begin());
+    auto begin = scratch_.begin(), end = scratch_.begin() + static_cast<long>(n);
+    d->stream_latency_p50_s[i] = core::QuantileInPlace(begin, end, 0.50);
+    d->stream_latency_p99_s[i] = core::QuantileInPlace(begin, end, 0.99);
+    d->stream_latency_max_s[i] = n > 0 ? s.max_s : 0.0;
+    if (used) {
+      s.samples = 0;
+      s.stamped = 0;
+      s.max_s = 0.0;
+    }
+  }
+}
+
 Diagnostics::Diagnostics(transport::Participant& participant, std::string node,
-                         std::atomic<std::uint64_t>* write_failures)
+                         std::atomic<std::uint64_t>* write_failures, StreamStats* streams)
     : participant_(participant),
       node_(std::move(node)),
       writer_(
           participant.CreateWriter<msg::NodeDiagnostics>("palm/diagnostics", "palm.diagnostics")),
+      streams_(streams),
       last_(std::chrono::steady_clock::now()) {
   writer_->CountFailuresIn(write_failures);
 }
@@ -290,8 +357,10 @@ void Diagnostics::Tick(std::uint64_t step, const LoopStats& loop, const Counters
 }
 
 void Diagnostics::Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters) {
-  last_ = std::chrono::steady_clock::now();
-  msg::NodeDiagnostics d;
+  const auto now = std::chrono::steady_clock::now();
+  const double window_s = std::chrono::duration<double>(now - last_).count();
+  last_ = now;
+  msg::NodeDiagnostics& d = report_;  // kept: its strings are not made anew each second
   d.node = node_;
   d.step = step;
   d.stamp_ns = NowNs();
@@ -304,6 +373,7 @@ void Diagnostics::Publish(std::uint64_t step, const LoopStats& loop, const Count
   d.live_fingers = counters.live_fingers;
   d.write_failures = counters.write_failures;
   loop.Percentiles(&d.loop_time_p50_s, &d.loop_time_p99_s, &d.loop_time_max_s);
+  if (streams_ != nullptr) streams_->Report(window_s, &d);
   (void)writer_->Write(d);  // a failure is counted in the node's write_failures
 }
 

@@ -55,7 +55,8 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
     if (!bound.empty()) Log("%s", bound.c_str());
   }
   participant_ = MakeParticipant(o_, std::move(bus));
-  diagnostics_ = std::make_unique<Diagnostics>(*participant_, o_.name, &counters_.write_failures);
+  diagnostics_ =
+      std::make_unique<Diagnostics>(*participant_, o_.name, &counters_.write_failures, &streams_);
 }
 
 Runtime::~Runtime() {

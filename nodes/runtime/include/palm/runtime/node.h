@@ -5,6 +5,7 @@
 // of incoming samples, and the diagnostics it publishes.
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -193,12 +194,54 @@ class FingerInbox {
   Changes pending_;
 };
 
+/// A node's input streams, for its diagnostics (NodeDiagnostics.stream_*): per stream (a topic,
+/// and a finger on a per-finger topic) the samples of the current report window, their latency
+/// (the writer's stamp to receipt) and the requested deadlines missed since the start. At most
+/// msg::kMaxStreams streams, the first heard (a stream silent for kSilentReports reports makes
+/// room), and the newest kLatencies latencies of each per window: recording a sample allocates
+/// nothing. Safe from listener threads.
+class StreamStats {
+ public:
+  static constexpr std::size_t kLatencies = 256;
+  static constexpr int kSilentReports = 10;
+
+  /// A sample of `topic` (a string that outlives this object: a topic constant) of `finger` (-1:
+  /// not a per-finger topic), received `latency_s` after its writer stamped it (NaN: no stamp).
+  void OnSample(const char* topic, std::int32_t finger, double latency_s);
+  /// `change` requested deadlines missed on the reader of `topic` (for `finger` when known).
+  void OnDeadlineMissed(const char* topic, std::int32_t finger, std::uint32_t change);
+  /// Fills d's stream fields with the window since the previous call, `window_s` long, and starts
+  /// the next window.
+  void Report(double window_s, msg::NodeDiagnostics* d);
+
+ private:
+  struct Stream {
+    const char* topic = nullptr;
+    std::int32_t finger = -1;
+    std::uint32_t samples = 0;  // this window's
+    std::uint32_t deadline_missed = 0;
+    int silent_reports = 0;
+    double max_s = 0.0;                       // this window's
+    std::array<double, kLatencies> latency{};  // this window's newest (ring)
+    std::uint32_t stamped = 0;                // this window's samples with a latency
+  };
+  // Under mutex_: the stream, made when there is room; null when the table is full.
+  Stream* Find(const char* topic, std::int32_t finger);
+
+  std::mutex mutex_;
+  std::array<Stream, msg::kMaxStreams> streams_;
+  std::size_t used_ = 0;
+  std::array<double, kLatencies> scratch_{};
+};
+
 /// Publishes the node's NodeDiagnostics once a second (call Tick() from the node's loop).
 class Diagnostics {
  public:
-  /// `write_failures`: where its own writer's failures are counted (the node's counters).
+  /// `write_failures`: where its own writer's failures are counted (the node's counters);
+  /// `streams`: the node's input streams, reported with each publication (null: none).
   Diagnostics(transport::Participant& participant, std::string node,
-              std::atomic<std::uint64_t>* write_failures = nullptr);
+              std::atomic<std::uint64_t>* write_failures = nullptr,
+              StreamStats* streams = nullptr);
   void Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters);
   /// Publishes now, whatever the time since the last report.
   void Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters);
@@ -207,6 +250,8 @@ class Diagnostics {
   transport::Participant& participant_;
   std::string node_;
   std::unique_ptr<transport::Writer<msg::NodeDiagnostics>> writer_;
+  StreamStats* streams_;
+  msg::NodeDiagnostics report_;
   std::chrono::steady_clock::time_point last_;
 };
 

@@ -7,6 +7,7 @@
 
 #include <condition_variable>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -119,6 +120,7 @@ class Runtime {
   double lockstep_stall() const { return std::max(kLockstepStallLimit, deadline_); }
   transport::Participant& participant() { return *participant_; }
   Counters& counters() { return counters_; }
+  StreamStats& streams() { return streams_; }
   LoopStats& loop() { return loop_; }
   std::mutex& mutex() { return mutex_; }
   void Notify() { cv_.notify_all(); }
@@ -172,13 +174,25 @@ class Runtime {
   }
 
   /// A reader on `t` with the listener skeleton: filter, refuse non-finite samples (counted and
-  /// logged), lock, store, notify; requested deadline misses counted.
+  /// logged), lock, store, notify; requested deadline misses counted. A per-cycle stream's samples
+  /// that pass the filter (its own profile null) are counted per stream with their latency (the
+  /// writer's source stamp, else the sample's stamp, to receipt) for the diagnostics.
   template <class M>
   std::unique_ptr<transport::Reader<M>> Reader(const Topic<M>& t, Handlers<M> h, ReadAs as = {}) {
     transport::ReaderCallbacks<M> cb;
-    cb.on_data = [this, h, t](const M& m, const transport::SampleInfo&) {
+    const bool per_cycle = t.profile == nullptr;
+    cb.on_data = [this, h, t, per_cycle](const M& m, const transport::SampleInfo& info) {
+      const std::int64_t received_ns = NowNs();
       counters_.received.fetch_add(1, std::memory_order_relaxed);
       if (h.filter && !h.filter(m)) return;
+      if (per_cycle) {
+        const std::int64_t stamp = info.source_stamp_ns > 0 ? info.source_stamp_ns : m.stamp_ns;
+        std::int32_t finger = -1;
+        if constexpr (requires { m.finger_id; }) finger = static_cast<std::int32_t>(m.finger_id);
+        streams_.OnSample(t.name, finger,
+                          stamp > 0 ? 1e-9 * static_cast<double>(received_ns - stamp)
+                                    : std::numeric_limits<double>::quiet_NaN());
+      }
       if (t.validated_by_filter) {
         // checked by the filter
       } else if (!AllFinite(m)) {
@@ -215,13 +229,20 @@ class Runtime {
       if (wake) cv_.notify_all();
     };
     if (h.on_instance_end) cb.on_instance_end = h.on_instance_end;
-    cb.on_deadline_missed = [this, h](const M* key, const transport::StatusCount& c) {
+    cb.on_deadline_missed = [this, h, name = t.name](const M* key, const transport::StatusCount& c) {
       bool counts = true;
       if (h.on_deadline_missed) {
         std::lock_guard lock(mutex_);
         counts = h.on_deadline_missed(key);
       }
-      if (counts) counters_.AddMissed(c);
+      if (counts) {
+        counters_.AddMissed(c);
+        std::int32_t finger = -1;
+        if constexpr (requires { key->finger_id; }) {
+          if (key != nullptr) finger = static_cast<std::int32_t>(key->finger_id);
+        }
+        streams_.OnDeadlineMissed(name, finger, static_cast<std::uint32_t>(std::max(0, c.change)));
+      }
       cv_.notify_all();
     };
     cb.on_incompatible_qos = [this, name = t.name](const transport::IncompatibleQos& q) {
@@ -306,6 +327,7 @@ class Runtime {
   std::condition_variable cv_;
   Waiting waiting_;  // under mutex_
   Counters counters_;
+  StreamStats streams_;  // the per-cycle streams' rate and latency (NodeDiagnostics.stream_*)
   LoopStats loop_;
   // Allocations of the cycles (the cycle's thread; serialized as the cycles are).
   std::uint64_t warm_allocations_ = 0, steady_allocations_ = 0, steady_cycles_ = 0,

@@ -3,6 +3,7 @@
 // palm's topic names and the QoS profile each stream uses (profiles: deploy/dds/palm_qos.xml).
 
 #include <cstdint>
+#include <iterator>
 #include <string>
 #include <string_view>
 
@@ -20,6 +21,21 @@ inline constexpr char kFingerActuation[] = "palm/finger/actuation";
 inline constexpr char kJointState[] = "palm/finger/joint_state";
 inline constexpr char kDiagnostics[] = "palm/diagnostics";
 inline constexpr char kGraspFeasibility[] = "palm/grasp/feasibility";
+
+/// Every topic by its number in NodeDiagnostics.stream_topic (idl/palm.idl lists them).
+inline constexpr const char* kStreamTopics[] = {
+    kObjectState,   kObjectReference,  kWrench,      kFingerDescriptor, kFingerCommand,
+    kFingerState,   kFingerActuation,  kJointState,  kDiagnostics,      kGraspFeasibility};
+/// The number of `topic` in kStreamTopics; its size for a name that is not palm's.
+inline std::uint32_t StreamTopicNumber(std::string_view topic) {
+  std::uint32_t i = 0;
+  while (i < std::size(kStreamTopics) && topic != kStreamTopics[i]) ++i;
+  return i;
+}
+/// The topic of number `n`; null for a number that is none.
+inline const char* StreamTopicName(std::uint32_t n) {
+  return n < std::size(kStreamTopics) ? kStreamTopics[n] : nullptr;
+}
 
 /// Per-cycle streams: every sample delivered (lockstep) or the newest wins (realtime).
 inline constexpr char kCycleReliable[] = "palm.cycle.reliable";
