@@ -2,10 +2,14 @@
 
 #include <fastdds/rtps/common/Locator.h>
 #include <fastrtps/utils/IPLocator.h>
+#include <fastrtps/utils/md5.h>
 #include <fastrtps/xmlparser/XMLProfileManager.h>
 
+#include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
+#include <cstring>
 #include <cstdio>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
@@ -21,6 +25,9 @@
 #include <fastdds/dds/subscriber/Subscriber.hpp>
 #include <fastdds/dds/topic/Topic.hpp>
 #include <fastdds/dds/topic/TypeSupport.hpp>
+#include <fastdds/statistics/dds/domain/DomainParticipant.hpp>
+#include <fastdds/statistics/dds/publisher/qos/DataWriterQos.hpp>
+#include <fastdds/statistics/topic_names.hpp>
 #include <map>
 #include <mutex>
 #include <regex>
@@ -158,6 +165,34 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
     }
   }
 
+  // Writers of the domain as discovery announces them: the topic and first partition of each, for
+  // naming the ends of Fast DDS's statistics samples (WatchRawStatistics). Bounded as known_ is.
+  void on_publisher_discovery(dds::DomainParticipant*,
+                              eprosima::fastrtps::rtps::WriterDiscoveryInfo&& info) override {
+    using Status = eprosima::fastrtps::rtps::WriterDiscoveryInfo::DISCOVERY_STATUS;
+    std::lock_guard lock(mutex_);
+    if (info.status == Status::REMOVED_WRITER) {
+      writers_.erase(info.info.guid());
+      return;
+    }
+    if (writers_.size() >= kMostEndpoints && writers_.count(info.info.guid()) == 0) return;
+    const auto partitions = info.info.m_qos.m_partition.names();
+    writers_[info.info.guid()] = {info.info.topicName().to_string(),
+                                  partitions.empty() ? std::string() : partitions.front()};
+  }
+
+  // The topic and partition of a writer, and its participant's name, as discovered ("" when not).
+  void Name(const eprosima::fastrtps::rtps::GUID_t& writer,
+            const eprosima::fastrtps::rtps::GuidPrefix_t& reader, StatisticsLatency* out) const {
+    std::lock_guard lock(mutex_);
+    if (auto w = writers_.find(writer); w != writers_.end()) {
+      out->topic = w->second.first;
+      out->partition = w->second.second;
+    }
+    if (auto p = known_.find(writer.guidPrefix); p != known_.end()) out->writer = p->second.name;
+    if (auto p = known_.find(reader); p != known_.end()) out->reader = p->second.name;
+  }
+
   // The peers discovered and not lost (any thread).
   std::vector<PeerParticipant> Known() const {
     std::lock_guard lock(mutex_);
@@ -194,6 +229,9 @@ class PeerDiscovery final : public dds::DomainParticipantListener {
   }
 
   static constexpr std::size_t kMostLost = 1024;  // a bound on what a flood of peers can take
+  static constexpr std::size_t kMostEndpoints = 16384;
+  std::map<eprosima::fastrtps::rtps::GUID_t, std::pair<std::string, std::string>>
+      writers_;  // topic, first partition
   mutable std::mutex mutex_;
   std::set<eprosima::fastrtps::rtps::GuidPrefix_t> lost_;  // foreign peers lost, not yet back
   std::map<eprosima::fastrtps::rtps::GuidPrefix_t, PeerParticipant> known_;  // every peer now
@@ -538,6 +576,159 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
   std::atomic<int> matched_{0};
 };
 
+// The statistics topics a participant with ParticipantOptions::statistics writes: every one.
+constexpr const char* kFastDdsStatisticsTopicNames[] = {
+    eprosima::fastdds::statistics::HISTORY_LATENCY_TOPIC,
+    eprosima::fastdds::statistics::NETWORK_LATENCY_TOPIC,
+    eprosima::fastdds::statistics::PUBLICATION_THROUGHPUT_TOPIC,
+    eprosima::fastdds::statistics::SUBSCRIPTION_THROUGHPUT_TOPIC,
+    eprosima::fastdds::statistics::RTPS_SENT_TOPIC,
+    eprosima::fastdds::statistics::RTPS_LOST_TOPIC,
+    eprosima::fastdds::statistics::HEARTBEAT_COUNT_TOPIC,
+    eprosima::fastdds::statistics::ACKNACK_COUNT_TOPIC,
+    eprosima::fastdds::statistics::NACKFRAG_COUNT_TOPIC,
+    eprosima::fastdds::statistics::GAP_COUNT_TOPIC,
+    eprosima::fastdds::statistics::DATA_COUNT_TOPIC,
+    eprosima::fastdds::statistics::RESENT_DATAS_TOPIC,
+    eprosima::fastdds::statistics::SAMPLE_DATAS_TOPIC,
+    eprosima::fastdds::statistics::PDP_PACKETS_TOPIC,
+    eprosima::fastdds::statistics::EDP_PACKETS_TOPIC,
+    eprosima::fastdds::statistics::DISCOVERY_TOPIC,
+    eprosima::fastdds::statistics::PHYSICAL_DATA_TOPIC,
+};
+
+// The writer-reader pairs a participant's statistics writer keeps (and 16 participants' a
+// watching reader): one per input stream and writer of it.
+constexpr std::int32_t kStatisticsInstances = 512;
+
+// Fast DDS's statistics sample of a writer-reader latency: WriterReaderData of Fast DDS's
+// statistics types.idl (the writer's GUID, the reader's GUID, a float: nanoseconds for the
+// history-to-history latency), read from its bytes. Debian's libfastrtps has the type compiled in
+// but installs no header for it, so this type of palm's carries the same name and layout: 12
+// octets of GUID prefix and 4 of entity id twice, then the float, in XCDR1.
+struct WriterReaderSample {
+  std::array<std::uint8_t, 16> writer{}, reader{};
+  float data = 0.0f;
+};
+
+class WriterReaderDataType final : public dds::TopicDataType {
+ public:
+  static constexpr std::uint32_t kSize = 4 + 16 + 16 + 4;  // encapsulation, two GUIDs, a float
+
+  WriterReaderDataType() {
+    setName("eprosima::fastdds::statistics::WriterReaderData");
+    m_typeSize = kSize;
+    m_isGetKeyDefined = true;  // both GUIDs are its key
+    auto_fill_type_object(false);
+    auto_fill_type_information(false);
+  }
+  bool serialize(void* data, eprosima::fastrtps::rtps::SerializedPayload_t* payload) override {
+    if (payload->max_size < kSize) return false;
+    const auto* s = static_cast<const WriterReaderSample*>(data);
+    const std::uint8_t header[4] = {0x00, 0x01, 0x00, 0x00};  // CDR_LE
+    std::memcpy(payload->data, header, 4);
+    std::memcpy(payload->data + 4, s->writer.data(), 16);
+    std::memcpy(payload->data + 20, s->reader.data(), 16);
+    std::memcpy(payload->data + 36, &s->data, 4);
+    payload->length = kSize;
+    payload->encapsulation = CDR_LE;
+    return true;
+  }
+  bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
+    if (payload->length < kSize || payload->data[0] != 0x00 || payload->data[1] > 0x01) return false;
+    auto* s = static_cast<WriterReaderSample*>(data);
+    std::memcpy(s->writer.data(), payload->data + 4, 16);
+    std::memcpy(s->reader.data(), payload->data + 20, 16);
+    std::uint8_t raw[4];
+    std::memcpy(raw, payload->data + 36, 4);
+    if (payload->data[1] == 0x00) std::reverse(raw, raw + 4);  // CDR_BE
+    std::memcpy(&s->data, raw, 4);
+    return true;
+  }
+  std::function<std::uint32_t()> getSerializedSizeProvider(void*) override {
+    return [] { return kSize; };
+  }
+  void* createData() override { return new WriterReaderSample(); }
+  void deleteData(void* data) override { delete static_cast<WriterReaderSample*>(data); }
+  // A key of 32 octets: its MD5, as for every key longer than 16.
+  bool getKey(void* data, eprosima::fastrtps::rtps::InstanceHandle_t* handle, bool) override {
+    const auto* s = static_cast<const WriterReaderSample*>(data);
+    MD5 md5;
+    md5.init();
+    md5.update(s->writer.data(), 16);
+    md5.update(s->reader.data(), 16);
+    md5.finalize();
+    std::memcpy(handle->value, md5.digest, 16);
+    return true;
+  }
+};
+
+eprosima::fastrtps::rtps::GUID_t ToGuid(const std::array<std::uint8_t, 16>& raw) {
+  eprosima::fastrtps::rtps::GUID_t g;
+  std::memcpy(g.guidPrefix.value, raw.data(), 12);
+  std::memcpy(g.entityId.value, raw.data() + 12, 4);
+  return g;
+}
+
+// A reader of _fastdds_statistics_history2history_latency. Fast DDS's statistics writers publish in
+// pull mode (their samples go out when a reader asks), so the reader is RELIABLE; it keeps the
+// newest 100 of each writer-reader pair.
+class FastStatisticsReader final : public dds::DataReaderListener {
+ public:
+  FastStatisticsReader(std::shared_ptr<FastCore> core,
+                       std::function<void(const StatisticsLatency&)> on_latency)
+      : core_(std::move(core)), on_latency_(std::move(on_latency)) {
+    dds::TypeSupport type(new WriterReaderDataType());
+    if (type.register_type(core_->participant) != ReturnCode_t::RETCODE_OK) {
+      throw std::runtime_error("Fast DDS refused the statistics type " + type.get_type_name() +
+                               " (is FASTDDS_STATISTICS set in this process's environment?)");
+    }
+    topic_ = core_->participant->create_topic(kTopic, type.get_type_name(), dds::TOPIC_QOS_DEFAULT);
+    if (topic_ == nullptr) core_->Refused(std::string("create topic '") + kTopic + "'");
+    dds::DataReaderQos qos = dds::DATAREADER_QOS_DEFAULT;
+    qos.reliability().kind = dds::RELIABLE_RELIABILITY_QOS;
+    qos.durability().kind = dds::VOLATILE_DURABILITY_QOS;
+    qos.history().kind = dds::KEEP_LAST_HISTORY_QOS;
+    qos.history().depth = 100;
+    // An instance per writer-reader pair of the domain (Fast DDS's default: 10).
+    qos.resource_limits().max_instances = 16 * kStatisticsInstances;
+    qos.resource_limits().max_samples_per_instance = 100;
+    qos.resource_limits().max_samples = 16 * kStatisticsInstances * 100;
+    reader_ = core_->subscriber->create_datareader(topic_, qos, this,
+                                                   dds::StatusMask::data_available());
+    if (reader_ == nullptr) core_->Refused(std::string("create a reader on '") + kTopic + "'");
+  }
+  ~FastStatisticsReader() override {
+    reader_->set_listener(nullptr);
+    {
+      std::lock_guard lock(mutex_);  // a listener call in progress
+    }
+    core_->subscriber->delete_datareader(reader_);
+    core_->participant->delete_topic(topic_);
+  }
+
+  void on_data_available(dds::DataReader* reader) override {
+    std::lock_guard lock(mutex_);
+    dds::SampleInfo info;
+    while (reader->take_next_sample(&sample_, &info) == ReturnCode_t::RETCODE_OK) {
+      if (!info.valid_data) continue;
+      StatisticsLatency l;
+      core_->peers.Name(ToGuid(sample_.writer), ToGuid(sample_.reader).guidPrefix, &l);
+      l.latency_s = 1e-9 * static_cast<double>(sample_.data);
+      on_latency_(l);
+    }
+  }
+
+ private:
+  static constexpr const char* kTopic = "_fastdds_statistics_history2history_latency";
+  std::shared_ptr<FastCore> core_;
+  std::function<void(const StatisticsLatency&)> on_latency_;
+  dds::Topic* topic_ = nullptr;
+  dds::DataReader* reader_ = nullptr;
+  std::mutex mutex_;
+  WriterReaderSample sample_;
+};
+
 // Fast DDS logs "DATA_WRITER Error: Could not set the next deadline in the history" when the
 // offered-deadline timer of a writer fires for an instance palm has unregistered (Dispose: a node
 // leaving gracefully, a finger leaving the coordinator's set): the timer's instance is gone, so
@@ -593,11 +784,6 @@ class FastParticipant final : public ParticipantBase {
         peers.push_back(locator);
       }
     }
-    if (this->options().statistics) {
-      // Fast DDS (Debian's 2.9 is built with FASTDDS_STATISTICS) creates these DataWriters when the
-      // participant is enabled, as the environment variable FASTDDS_STATISTICS would.
-      qos.properties().properties().emplace_back("fastdds.statistics", kFastDdsStatisticsTopics);
-    }
     const SecurityOptions& security = this->options().security;
     if (security.enabled()) AddSecurity(security, qos);
     core_ = std::make_shared<FastCore>();
@@ -613,6 +799,7 @@ class FastParticipant final : public ParticipantBase {
       throw std::runtime_error("Fast DDS could not create a participant on domain " +
                                std::to_string(this->options().domain_id));
     }
+    if (this->options().statistics) EnableStatistics();
     core_->publisher = core_->participant->create_publisher(dds::PUBLISHER_QOS_DEFAULT);
     core_->subscriber = core_->participant->create_subscriber(dds::SUBSCRIBER_QOS_DEFAULT);
     if (core_->publisher == nullptr || core_->subscriber == nullptr) {
@@ -634,6 +821,34 @@ class FastParticipant final : public ParticipantBase {
   std::vector<PeerParticipant> DiscoveredParticipants() const override {
     return core_->peers.Known();
   }
+
+  // Fast DDS's statistics writers (Debian's 2.9 is built with FASTDDS_STATISTICS), with Fast DDS's
+  // recommended QoS (pull mode: a reader asks for the newest 10 samples of each writer-reader
+  // pair, here at each heartbeat, 0.1 s) but room for every pair: the writers the property fastdds.statistics (or the
+  // environment variable FASTDDS_STATISTICS) enables keep Fast DDS's default of 10 instances and
+  // drop the 11th silently, and a palm_monitor beside a realtime hold_4f set then read none of
+  // palm_world's readers. In push mode every latency of every sample went to the monitor, which
+  // lost its peers' leases under them on a loaded host.
+  void EnableStatistics() {
+    namespace statistics = eprosima::fastdds::statistics;
+    auto* participant = statistics::dds::DomainParticipant::narrow(core_->participant);
+    if (participant == nullptr) {
+      throw std::runtime_error("this Fast DDS is built without statistics (FASTDDS_STATISTICS)");
+    }
+    dds::DataWriterQos qos = statistics::dds::STATISTICS_DATAWRITER_QOS;
+    qos.reliable_writer_qos().times.heartbeatPeriod = ToDuration(0.1);  // a pull every 0.1 s
+    // One instance per writer-reader pair: Fast DDS's default of 10 drops the 11th silently.
+    qos.resource_limits().max_instances = kStatisticsInstances;
+    qos.resource_limits().max_samples_per_instance = qos.history().depth;
+    qos.resource_limits().max_samples = kStatisticsInstances * qos.history().depth;
+    for (const char* topic : kFastDdsStatisticsTopicNames) {
+      if (participant->enable_statistics_datawriter(topic, qos) != ReturnCode_t::RETCODE_OK) {
+        throw std::runtime_error(std::string("Fast DDS could not enable its statistics writer of ") + topic);
+      }
+    }
+  }
+
+  ~FastParticipant() override { statistics_.reset(); }  // before the core's entities go
 
  private:
   void Announce() {
@@ -669,6 +884,11 @@ class FastParticipant final : public ParticipantBase {
                                              const EndpointOptions& options) override {
     return std::make_unique<FastReader>(core_, ops, topic, profile, std::move(callbacks), options);
   }
+  bool WatchRawStatistics(std::function<void(const StatisticsLatency&)> on_latency) override {
+    if (statistics_) throw std::logic_error("WatchStatistics called twice");
+    statistics_ = std::make_unique<FastStatisticsReader>(core_, std::move(on_latency));
+    return true;
+  }
 
  private:
   // Fast DDS keeps loaded profiles for the life of the process and refuses a second load of the
@@ -687,6 +907,7 @@ class FastParticipant final : public ParticipantBase {
   }
 
   std::shared_ptr<FastCore> core_;
+  std::unique_ptr<FastStatisticsReader> statistics_;
   std::uint8_t reannounced_ = 0;
 };
 

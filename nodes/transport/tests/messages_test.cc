@@ -1,4 +1,5 @@
 #include "palm/messages.h"
+#include "palm/transport/topics.h"
 
 #include <gtest/gtest.h>
 
@@ -30,6 +31,15 @@ TEST(Messages, KeysAreTheFirstField) {
   NodeDiagnostics d;
   d.node = "palm_world";
   EXPECT_EQ(KeyTraits<NodeDiagnostics>::Key(d), "palm_world");
+}
+
+TEST(Topics, TheFingerOfAPartition) {
+  EXPECT_EQ(topics::FingerOfPartition(topics::FingerPartition(2)), 2u);
+  EXPECT_EQ(topics::FingerOfPartition("palm_finger_4294967295"), 4294967295u);
+  for (const char* p : {"", "palm_finger_", "palm_finger_*", "palm_finger_4294967296",
+                        "palm_finger_2x", "other_2", "palm_finger_-1"}) {
+    EXPECT_FALSE(topics::FingerOfPartition(p).has_value()) << p;
+  }
 }
 
 }  // namespace

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <iterator>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -65,6 +66,21 @@ inline constexpr char kFingerPartitionPrefix[] = "palm_finger_";
 inline constexpr char kEveryFingerPartition[] = "palm_finger_*";
 inline std::string FingerPartition(std::uint32_t finger_id) {
   return kFingerPartitionPrefix + std::to_string(finger_id);
+}
+/// The finger of a partition "palm_finger_<id>"; none for any other name.
+inline std::optional<std::uint32_t> FingerOfPartition(std::string_view partition) {
+  const std::string_view prefix = kFingerPartitionPrefix;
+  if (partition.substr(0, prefix.size()) != prefix || partition.size() == prefix.size() ||
+      partition.size() > prefix.size() + 10) {
+    return std::nullopt;
+  }
+  std::uint64_t id = 0;
+  for (char c : partition.substr(prefix.size())) {
+    if (c < '0' || c > '9') return std::nullopt;
+    id = id * 10 + static_cast<std::uint64_t>(c - '0');
+  }
+  if (id > 0xffffffffull) return std::nullopt;
+  return static_cast<std::uint32_t>(id);
 }
 inline constexpr bool IsPerFingerTopic(std::string_view topic) {
   return topic == kFingerCommand || topic == kJointState || topic == kFingerState ||

@@ -58,17 +58,23 @@ struct ParticipantOptions {
   /// before the participant is made; a refusal throws SecurityError. Disabled: unauthenticated.
   SecurityOptions security;
   /// Fast DDS: its statistics writers on (the _fastdds_statistics_* topics Fast DDS Monitor reads:
-  /// latencies, throughput, RTPS traffic, discovery, physical data; kFastDdsStatisticsTopics).
+  /// latencies, throughput, RTPS traffic, discovery, physical data: all 17 of Fast DDS 2.9).
   /// Cyclone and in-memory participants have none.
   bool statistics = false;
 };
 
-/// The Fast DDS statistics topics a participant with ParticipantOptions::statistics writes.
-inline constexpr char kFastDdsStatisticsTopics[] =
-    "HISTORY_LATENCY_TOPIC;NETWORK_LATENCY_TOPIC;PUBLICATION_THROUGHPUT_TOPIC;"
-    "SUBSCRIPTION_THROUGHPUT_TOPIC;RTPS_SENT_TOPIC;RTPS_LOST_TOPIC;HEARTBEAT_COUNT_TOPIC;"
-    "ACKNACK_COUNT_TOPIC;NACKFRAG_COUNT_TOPIC;GAP_COUNT_TOPIC;DATA_COUNT_TOPIC;RESENT_DATAS_TOPIC;"
-    "SAMPLE_DATAS_TOPIC;PDP_PACKETS_TOPIC;EDP_PACKETS_TOPIC;DISCOVERY_TOPIC;PHYSICAL_DATA_TOPIC";
+
+/// One history-to-history latency of Fast DDS's statistics: a sample's time from its writer's
+/// source stamp to its reader's history (the topic _fastdds_statistics_history2history_latency,
+/// written by the reading participant when it has statistics on), with both ends named from the
+/// watching participant's discovery data.
+struct StatisticsLatency {
+  std::string topic;      // the writer's topic; "" when its endpoint is not discovered (yet)
+  std::string partition;  // the writer's first partition; "" for none
+  std::string writer;     // the writer's participant name ("" when not discovered)
+  std::string reader;     // the reader's participant name ("" when not discovered)
+  double latency_s = 0.0;
+};
 
 /// Where palm's shared files are (dds/ with the QoS and vendor XML, scenarios/, security/,
 /// deployments/: the source's deploy/ folder, installed as <prefix>/share/palm).
@@ -326,6 +332,14 @@ class Participant {
   /// waits does see. Thread-safe; not for the cycle (it allocates). The in-memory bus: none.
   virtual std::vector<PeerParticipant> DiscoveredParticipants() const { return {}; }
 
+  /// Fast DDS: reads the statistics latencies of the domain's Fast DDS participants that have
+  /// statistics on (ParticipantOptions::statistics) and calls `on_latency` with each, on a
+  /// middleware thread (an exception it throws is kept, as a reader callback's). Returns false,
+  /// and never calls it, on the other backends. Call once.
+  bool WatchStatistics(std::function<void(const StatisticsLatency&)> on_latency) {
+    return WatchRawStatistics(Guard(std::move(on_latency)));
+  }
+
   /// Exceptions caught on listener threads so far.
   std::uint64_t listener_errors() const;
   /// Rethrows, on the caller's thread, the first exception a callback threw (then forgets it).
@@ -344,6 +358,7 @@ class Participant {
                                                      const std::string& profile,
                                                      RawReaderCallbacks callbacks,
                                                      const EndpointOptions& options) = 0;
+  virtual bool WatchRawStatistics(std::function<void(const StatisticsLatency&)>) { return false; }
 
  private:
   struct ErrorSink;
