@@ -293,6 +293,20 @@ def json_lines(text, key):
     return found
 
 
+def finger_pid(domain, fid):
+    """The PID of the palm_finger started with --domain DOMAIN --id FID (None when there is none)."""
+    for pid in domain_pids(domain):
+        try:
+            with open(f"/proc/{pid}/cmdline", "rb") as f:
+                argv = f.read().split(b"\0")
+        except OSError:
+            continue
+        if os.path.basename(argv[0]) == b"palm_finger" and b"--id" in argv and \
+                argv.index(b"--id") + 1 < len(argv) and argv[argv.index(b"--id") + 1] == str(fid).encode():
+            return pid
+    return None
+
+
 def domain_pids(domain):
     """PIDs of the processes on this machine started with `--domain DOMAIN` (a run's nodes), from
     /proc; never the calling process. For tests that check that no process of their run is left."""

@@ -35,6 +35,14 @@ add_test(NAME launcher.MonitorJsonLatencyAndGone
           MonitorJson)
 set_tests_properties(launcher.MonitorJsonLatencyAndGone PROPERTIES
   LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 240)
+# Each finger's streams at the nodes that read them: Fast DDS's statistics latencies of nodes run
+# with --statistics beside the nodes' own reports (NodeDiagnostics.stream_*); the same reports from
+# Cyclone nodes.
+add_test(NAME launcher.MonitorStatisticsAndNodeReports
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/monitor_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR}
+          MonitorStatistics)
+set_tests_properties(launcher.MonitorStatisticsAndNodeReports PROPERTIES
+  LABELS "integration;realtime" RUN_SERIAL TRUE TIMEOUT 420)
 # The demo's scenario through the launcher: a run that went well prints no error line and draws its
 # figures; a Ctrl-C (SIGINT to the launcher's group) exits 0 after a clean stop and still draws them.
 add_test(NAME launcher.CleanRunAndCtrlC

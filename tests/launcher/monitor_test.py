@@ -17,6 +17,12 @@ its streams and its node are then dropped from the view (--drop-after 4); and on
 longer DEADLINE than the monitor asks for, its readers are made again without one and still read
 every finger; palm_world's loop figure is named as its period.
 
+MonitorStatistics: each finger's streams at the nodes that read them. Fast DDS nodes run with
+--statistics: the monitor (Fast DDS) shows, for each of the four fingers, Fast DDS's history latency
+of its state at palm_coordinator, its actuation at palm_world and its command and joint state at
+its own palm_finger_N, beside the rate and latency those nodes report in their diagnostics; Cyclone
+nodes (a Cyclone monitor): the nodes' reports, and no Fast DDS statistics.
+
     /usr/bin/python3 tests/launcher/monitor_test.py BUILD_DIR SOURCE_DIR
 """
 
@@ -42,6 +48,7 @@ DOMAIN = 100 + (os.getpid() + 61) % 101  # a domain of its own, 100..200
 SCENARIO = os.path.join(SOURCE_DIR, "deploy/scenarios/hold_4f.yaml")
 MONITOR_BOUND_S = 60.0  # start-up of the node set and 600 steps at 200 Hz, on a loaded machine
 STOP_BOUND_S = 20.0
+STATISTICS_RUN_S = 90  # MonitorStatistics' run: start-up and every stream's figures, loaded host
 
 
 class Monitor(unittest.TestCase):
@@ -102,20 +109,6 @@ class Monitor(unittest.TestCase):
                 self.assertRegex(report, rf"finger {fid} on \S+ in palm_finger_{fid} sim")
             for node in ("palm_world", "palm_planner", "palm_coordinator", "palm_finger_0"):
                 self.assertRegex(report, rf"{node}\s+cycles \d+\s+deadline misses \d+")
-
-
-def finger_pid(domain, fid):
-    """The PID of the palm_finger started with --domain DOMAIN --id FID."""
-    for pid in palm_proc.domain_pids(domain):
-        try:
-            with open(f"/proc/{pid}/cmdline", "rb") as f:
-                argv = f.read().split(b"\0")
-        except OSError:
-            continue
-        if os.path.basename(argv[0]) == b"palm_finger" and b"--id" in argv and \
-                argv[argv.index(b"--id") + 1] == str(fid).encode():
-            return pid
-    return None
 
 
 class MonitorJson(unittest.TestCase):
@@ -190,7 +183,7 @@ class MonitorJson(unittest.TestCase):
                 self.assertEqual(nodes["palm_world"]["loop_measures"], "period")
                 # Finger 2 frozen (SIGSTOP) for 1 s, four of the monitor's 0.25 s deadlines: its state
                 # stream's reader counts misses for finger 2's instance.
-                frozen = finger_pid(DOMAIN, 2)
+                frozen = palm_proc.finger_pid(DOMAIN, 2)
                 self.assertIsNotNone(frozen, "finger 2's process")
                 os.kill(frozen, signal.SIGSTOP)
                 try:
@@ -204,7 +197,7 @@ class MonitorJson(unittest.TestCase):
                 obj = self.wait_for("finger 2's deadline misses", finger_2_missed, 10.0)
                 print("monitor_test: state deadline misses per finger after finger 2 froze: " + ", ".join(
                     f"{f['id']}: {f['streams']['state']['deadline_missed']}" for f in obj["fingers"]))
-                pid = finger_pid(DOMAIN, 1)
+                pid = palm_proc.finger_pid(DOMAIN, 1)
                 self.assertIsNotNone(pid, "finger 1's process")
                 os.kill(pid, signal.SIGTERM)
 
@@ -268,6 +261,112 @@ class MonitorJson(unittest.TestCase):
             self.assertEqual(sorted({s["finger"] for s in per_cycle}), [0, 1, 2, 3])
             self.assertTrue(all(not s["deadline_watched"] and s["samples"] > 0 for s in per_cycle), per_cycle)
             self.assertIn("without a deadline", mon.stderr)
+
+
+class MonitorStatistics(unittest.TestCase):
+    """Each finger's streams at the nodes that read them: on Fast DDS nodes run with --statistics, the
+    monitor (Fast DDS) shows Fast DDS's history-to-history latency of each finger's state at the
+    coordinator, actuation at the world and commands at the finger itself, beside the latency and
+    rate those nodes report in their diagnostics; on Cyclone nodes (a Cyclone monitor) the nodes'
+    own reports say the same, and there are no Fast DDS statistics."""
+
+    READERS = {"state": "palm_coordinator", "actuation": "palm_world", "command": "palm_finger_{}",
+               "joint_state": "palm_finger_{}"}
+
+    def watch(self, dds, statistics, wanted, what):
+        """Runs the set on `dds` (with --statistics when `statistics`) and a monitor of the same
+        vendor; returns {(finger, stream, kind): value} once every key of `wanted` was seen, each
+        in some object of the monitor, where wanted[key](stream object, finger, name) gives the
+        value or None."""
+        with tempfile.TemporaryDirectory(prefix="palm_monitor_statistics_") as logs:
+            # hold_4f run for STATISTICS_RUN_S: every stream's figures within it, on a loaded host too
+            scenario = os.path.join(logs, "hold.yaml")
+            with open(SCENARIO) as f, open(scenario, "w") as out:
+                out.write(re.sub(r"(?m)^duration: .*$", f"duration: {STATISTICS_RUN_S}", f.read()))
+            launcher = subprocess.Popen(
+                [sys.executable, os.path.join(SOURCE_DIR, "deploy/palm_launch.py"), "--scenario",
+                 scenario, "--clock", "realtime", "--domain", str(DOMAIN), "--build", BUILD_DIR,
+                 "--logs", logs, "--timeout", str(STATISTICS_RUN_S + 60), "--dds", dds] +
+                (["--statistics"] if statistics else []),
+                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            monitor = subprocess.Popen(
+                [palm_proc.executable("palm_monitor", BUILD_DIR), "--dds", dds, "--domain", str(DOMAIN),
+                 "--json", "--duration", str(STATISTICS_RUN_S + 50)],
+                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            lines = queue.Queue()
+            threading.Thread(target=lambda: [lines.put(l) for l in monitor.stdout], daemon=True).start()
+            seen, last = {}, None
+            try:
+                end = time.monotonic() + STATISTICS_RUN_S + 30
+                while len(seen) < len(wanted) and time.monotonic() < end:
+                    try:
+                        last = json.loads(lines.get(timeout=max(0.05, end - time.monotonic())))
+                    except queue.Empty:
+                        break
+                    fingers = {f["id"]: f for f in last["fingers"]}
+                    for (fid, name, kind), value_of in wanted.items():
+                        f = fingers.get(fid)
+                        if f is not None and not f["gone"] and name in f["streams"]:
+                            v = value_of(f["streams"][name], fid, name)
+                            if v is not None:
+                                seen[(fid, name, kind)] = v
+            finally:
+                for child in (monitor, launcher):  # by PID; the launcher stops its nodes
+                    if child.poll() is None:
+                        child.send_signal(signal.SIGINT)
+                    try:
+                        child.communicate(timeout=STOP_BOUND_S)
+                    except subprocess.TimeoutExpired:
+                        child.kill()
+                        child.communicate()
+            self.assertEqual(palm_proc.domain_pids(DOMAIN), [], "processes of the run left behind")
+            missing = sorted(set(wanted) - set(seen))
+            self.assertFalse(missing, f"{what}: not seen in the run: {missing}; the last "
+                                      f"object: {json.dumps(last)[:3000]}")
+            return seen, last
+
+    def at(self, stream, fid, name, key):
+        node = self.READERS[name].format(fid)
+        return next((r for r in stream[key] if r.get("node", r.get("reader")) == node), None)
+
+    def reported(self, stream, fid, name):
+        """The rate and p99 [ms] the reading node reports, when it reports the stream."""
+        r = self.at(stream, fid, name, "receivers")
+        ok = r is not None and r["samples"] > 0 and r["rate_hz"] > 0 and \
+            0.0 <= r["p50_ms"] <= r["p99_ms"] <= r["max_ms"] < 1000.0
+        return (r["rate_hz"], r["p99_ms"]) if ok else None
+
+    def measured(self, stream, fid, name):
+        """Fast DDS's mean latency [ms] at the reading node, when it came in this window."""
+        st = self.at(stream, fid, name, "fastdds_statistics")
+        ok = st is not None and st["samples"] > 0 and 0.0 < st["mean_ms"] <= st["max_ms"] < 1000.0
+        return st["mean_ms"] if ok else None
+
+    def test_fast_dds_statistics_beside_the_nodes_reports(self):
+        wanted = {}
+        for fid in range(4):
+            for name in self.READERS:
+                wanted[(fid, name, "reported")] = self.reported
+                wanted[(fid, name, "fastdds")] = self.measured
+        seen, last = self.watch("fastdds", True, wanted, "Fast DDS statistics and the nodes' reports")
+        self.assertGreater(last["statistics_samples"], 0)
+        for fid in range(4):
+            print(f"monitor_test: finger {fid}: " + ", ".join(
+                f"{n} at {self.READERS[n].format(fid)}: reported {seen[(fid, n, 'reported')][0]:.0f} Hz "
+                f"p99 {seen[(fid, n, 'reported')][1]:.2f} ms, Fast DDS mean {seen[(fid, n, 'fastdds')]:.2f} ms"
+                for n in self.READERS))
+        print(f"monitor_test: {last['statistics_samples']} Fast DDS latencies read, "
+              f"{last['statistics_unnamed']} not named")
+
+    def test_cyclone_nodes_report_their_streams(self):
+        wanted = {(fid, name, "reported"): self.reported for fid in range(4) for name in self.READERS}
+        seen, last = self.watch("cyclone", False, wanted, "the Cyclone nodes' reports")
+        self.assertEqual(last["statistics_samples"], 0)
+        self.assertTrue(all(not s["fastdds_statistics"] for s in last["streams"]))
+        for fid in range(4):
+            print(f"monitor_test: finger {fid}: " + ", ".join(
+                f"{n} at {self.READERS[n].format(fid)}: {seen[(fid, n, 'reported')][0]:.0f} Hz "
+                f"p99 {seen[(fid, n, 'reported')][1]:.2f} ms" for n in self.READERS))
 
 
 if __name__ == "__main__":

@@ -3,8 +3,11 @@
 // monitor's clock), the age of the newest sample, deadline misses on the monitor's readers and the
 // owner of the hot-standby streams (the wrench, each finger's commands: the `replica` field of the
 // samples it receives, whose ownership strength that is); the fingers announced and each node's
-// diagnostics; fingers and nodes that left marked gone, then dropped; a sender whose stamps run
-// ahead of receipt flagged (its host's clock is ahead). The bookkeeping is palm::monitor::Book.
+// diagnostics, with each stream at every node that reads it (its rate, latency and misses as the
+// node reports them in its diagnostics, either vendor) and, on Fast DDS, the history-to-history
+// latency of Fast DDS's statistics where the nodes run with --statistics; fingers and nodes that
+// left marked gone, then dropped; a sender whose stamps run ahead of receipt flagged (its host's
+// clock is ahead). The bookkeeping is palm::monitor::Book.
 //
 //   palm_monitor [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
 //                [--duration SECONDS] [--count N] [--json] [--gone-after S] [--drop-after S]
@@ -17,6 +20,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <csignal>
@@ -28,6 +32,7 @@
 #include <string>
 #include <thread>
 #include <type_traits>
+#include <vector>
 
 #include "palm/common/flags.h"
 #include "palm/messages.h"
@@ -75,6 +80,20 @@ class Monitor {
         book_.OnDescriptor(topic, m.finger_id, m.host, KindName(m.kind), m.step, published,
                            m.process);
       } else if constexpr (std::is_same_v<M, msg::NodeDiagnostics>) {
+        std::vector<monitor::ReportedStream> streams;
+        for (std::size_t i = 0; i < std::min<std::size_t>(m.streams, msg::kMaxStreams); ++i) {
+          const char* name = topics::StreamTopicName(m.stream_topic[i]);
+          if (name == nullptr) continue;  // a topic this monitor does not know
+          monitor::ReportedStream r{.topic = name,
+                                    .samples = m.stream_samples[i],
+                                    .rate_hz = m.stream_rate_hz[i],
+                                    .p50_s = m.stream_latency_p50_s[i],
+                                    .p99_s = m.stream_latency_p99_s[i],
+                                    .max_s = m.stream_latency_max_s[i],
+                                    .deadline_missed = m.stream_deadline_missed[i]};
+          if (m.stream_finger[i] >= 0) r.finger = static_cast<std::uint32_t>(m.stream_finger[i]);
+          streams.push_back(std::move(r));
+        }
         book_.OnNode(m.node,
                      {.cycles = m.cycles,
                       .deadline_missed = m.deadline_missed,
@@ -85,7 +104,8 @@ class Monitor {
                       .live_fingers = m.live_fingers,
                       .loop_p50_s = m.loop_time_p50_s,
                       .loop_p99_s = m.loop_time_p99_s,
-                      .loop_max_s = m.loop_time_max_s},
+                      .loop_max_s = m.loop_time_max_s,
+                      .streams = std::move(streams)},
                      published);
       } else {
         std::optional<std::uint32_t> finger, replica;
@@ -146,6 +166,27 @@ class Monitor {
     create(deadline ? deadline_s_ : -1.0);
     if (deadline) fallbacks_[topic] = [create] { create(-1.0); };
     readers_.push_back(slot);
+  }
+
+  /// Fast DDS: reads the statistics latencies of the nodes that run with --statistics (false on
+  /// Cyclone, which cannot read them).
+  bool WatchStatistics() {
+    return p_.WatchStatistics([this](const transport::StatisticsLatency& l) {
+      std::lock_guard lock(mutex_);
+      if (l.topic.empty() || l.reader.empty()) {
+        book_.OnStatisticsUnnamed();
+        return;
+      }
+      std::optional<std::uint32_t> finger;
+      if (topics::IsPerFingerTopic(l.topic)) {
+        finger = topics::FingerOfPartition(l.partition);
+        if (!finger) {
+          book_.OnStatisticsUnnamed();
+          return;
+        }
+      }
+      book_.OnStatisticsLatency(l.topic, finger, l.reader, l.latency_s);
+    });
   }
 
   /// Makes again, without a deadline, the readers whose deadline a writer did not match.
@@ -232,7 +273,9 @@ class Monitor {
 constexpr const char* kSummary =
     "Prints, once a second, per finger and stream the rate, latency (publish stamp to receipt), "
     "age of the newest sample, deadline misses and owner; the fingers announced, each node's "
-    "diagnostics, what left (gone) and senders whose clock runs ahead. --json: one JSON object a "
+    "diagnostics, each stream at the nodes that read it (their own reports, and Fast DDS's "
+    "statistics latency where they run with --statistics), what left (gone) and senders whose "
+    "clock runs ahead. --json: one JSON object a "
     "line. --count N exits 0 once the object state, wrench, finger command, state, actuation and "
     "joint state topics have each carried N samples.";
 
@@ -282,6 +325,11 @@ int Main(int argc, char** argv) {
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
     m.Watch<decltype(type)>(topic, profile);
   });
+  try {
+    m.WatchStatistics();
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "palm_monitor: no Fast DDS statistics: %s\n", e.what());
+  }
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
   while (!g_stop) {

@@ -133,6 +133,17 @@ void Book::OnNode(const std::string& node, const NodeHealth& health, std::int64_
   ++totals_["palm/diagnostics"];
 }
 
+void Book::OnStatisticsLatency(const std::string& topic, std::optional<std::uint32_t> finger,
+                               const std::string& reader, double latency_s) {
+  ++statistics_samples_;
+  auto it = entries_.find({topic, finger ? static_cast<std::int64_t>(*finger) : -1});
+  if (it == entries_.end()) return;  // a stream this monitor does not read (yet)
+  Entry::Statistics& s = it->second.statistics[reader];
+  s.max_s = s.samples == 0 ? latency_s : std::max(s.max_s, latency_s);
+  ++s.samples;
+  s.sum_s += latency_s;
+}
+
 void Book::OnNodeEnd(const std::string& node, End end) {
   auto it = nodes_.find(node);
   if (it == nodes_.end()) return;
@@ -182,6 +193,9 @@ StreamView Book::ViewOf(const Key& key, Entry& e, std::int64_t now, double windo
   s.owner_changes = e.owner_changes;
   s.ahead_s = e.most_ahead_s;
   s.clock_ahead = e.most_ahead_s > options_.clock_tolerance_s;
+  for (const auto& [reader, st] : e.statistics) {
+    s.statistics.push_back({reader, st.samples, st.sum_s / static_cast<double>(st.samples), st.max_s});
+  }
   std::string reason;
   if (WentAt(e.latched ? 0 : e.last_receipt_ns, e.ended, e.ended_ns, now, &reason)) {
     s.gone = true;
@@ -199,6 +213,18 @@ View Book::Snapshot() {
   v.time_ns = now;
   v.window_s = static_cast<double>(now - window_start_ns_) * kNs;
   window_start_ns_ = now;
+  v.statistics_samples = statistics_samples_;
+  v.statistics_unnamed = statistics_unnamed_;
+
+  // Each stream at the nodes that read it, as their diagnostics report it (nodes still there).
+  std::map<Key, std::vector<ReceiverView>> receivers;
+  for (const auto& [name, n] : nodes_) {
+    std::string reason;
+    if (WentAt(n.last_receipt_ns, n.ended, n.ended_ns, now, &reason)) continue;
+    for (const ReportedStream& r : n.health.streams) {
+      receivers[{r.topic, r.finger ? static_cast<std::int64_t>(*r.finger) : -1}].push_back({name, r});
+    }
+  }
 
   // Fingers first: a finger that went takes its streams with it.
   std::map<std::uint32_t, FingerView> fingers;
@@ -238,6 +264,10 @@ View Book::Snapshot() {
     e.window = 0;
     e.latencies.clear();
     e.most_ahead_s = 0.0;
+    e.statistics.clear();
+    if (auto r = receivers.find(it->first); r != receivers.end() && !s.gone) {
+      s.receivers = std::move(r->second);
+    }
     if (s.finger) {
       auto f = fingers.find(*s.finger);
       if (f != fingers.end()) {
@@ -321,8 +351,31 @@ void StreamJson(core::JsonWriter& j, const StreamView& s) {
       .Field("clock_ahead", s.clock_ahead)
       .Field("ahead_ms", s.ahead_s * 1e3)
       .Field("gone", s.gone)
-      .Field("gone_reason", s.gone_reason)
-      .EndObject();
+      .Field("gone_reason", s.gone_reason);
+  j.Key("receivers").BeginArray();
+  for (const auto& r : s.receivers) {
+    j.BeginObject()
+        .Field("node", r.node)
+        .Field("samples", r.stream.samples)
+        .Field("rate_hz", r.stream.rate_hz)
+        .Field("p50_ms", r.stream.p50_s * 1e3)
+        .Field("p99_ms", r.stream.p99_s * 1e3)
+        .Field("max_ms", r.stream.max_s * 1e3)
+        .Field("deadline_missed", r.stream.deadline_missed)
+        .EndObject();
+  }
+  j.EndArray();
+  j.Key("fastdds_statistics").BeginArray();
+  for (const auto& st : s.statistics) {
+    j.BeginObject()
+        .Field("reader", st.reader)
+        .Field("samples", st.samples)
+        .Field("mean_ms", st.mean_s * 1e3)
+        .Field("max_ms", st.max_s * 1e3)
+        .EndObject();
+  }
+  j.EndArray();
+  j.EndObject();
 }
 
 }  // namespace
@@ -334,7 +387,9 @@ std::string ToJson(const View& v, const std::string& vendor, int domain) {
       .Field("vendor", vendor)
       .Field("domain", domain)
       .Field("time_ns", v.time_ns)
-      .Field("window_s", v.window_s);
+      .Field("window_s", v.window_s)
+      .Field("statistics_samples", v.statistics_samples)
+      .Field("statistics_unnamed", v.statistics_unnamed);
   j.Key("fingers").BeginArray();
   for (const auto& f : v.fingers) {
     j.BeginObject().Field("id", f.id).Field("host", f.host).Field("process", f.process).Field("kind", f.kind);
@@ -364,7 +419,8 @@ std::string ToJson(const View& v, const std::string& vendor, int domain) {
         .Field("loop_p50_ms", h.loop_p50_s * 1e3)
         .Field("loop_p99_ms", h.loop_p99_s * 1e3)
         .Field("loop_max_ms", h.loop_max_s * 1e3)
-        .Field("loop_measures", n.loop_measures);
+        .Field("loop_measures", n.loop_measures)
+        .Field("streams", h.streams.size());
     Optional(j, "age_ms", n.age_s ? std::optional<double>(*n.age_s * 1e3) : std::nullopt);
     j.Field("latency_ms", n.latency_s * 1e3)
         .Field("clock_ahead", n.clock_ahead)
@@ -395,6 +451,20 @@ std::string Ms(const std::optional<double>& s) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2f", *s * 1e3);
   return buf;
+}
+
+// A stream at its readers: as each reports it, and Fast DDS's statistics.
+void AppendReaders(std::string& out, const StreamView& s) {
+  for (const auto& r : s.receivers) {
+    Append(out, "        at %-18s %7.1f Hz  latency p50 %.2f p99 %.2f max %.2f ms  misses %llu\n",
+           r.node.c_str(), r.stream.rate_hz, r.stream.p50_s * 1e3, r.stream.p99_s * 1e3,
+           r.stream.max_s * 1e3, static_cast<unsigned long long>(r.stream.deadline_missed));
+  }
+  for (const auto& st : s.statistics) {
+    Append(out, "        fastdds %-13s history latency mean %.2f max %.2f ms (%llu samples)\n",
+           st.reader.c_str(), st.mean_s * 1e3, st.max_s * 1e3,
+           static_cast<unsigned long long>(st.samples));
+  }
 }
 
 }  // namespace
@@ -446,7 +516,13 @@ std::string ToText(const View& v, const std::string& vendor, int domain) {
       if (s.owner) Append(out, "  owner %u", *s.owner);
       if (s.clock_ahead) Append(out, "  clock ahead %.2f ms (%s)", s.ahead_s * 1e3, s.sender.c_str());
       out += "\n";
+      AppendReaders(out, s);
     }
+  }
+  for (const auto& s : v.streams) {
+    if (s.finger || (s.receivers.empty() && s.statistics.empty())) continue;
+    Append(out, "  %s\n", s.topic.c_str());
+    AppendReaders(out, s);
   }
   for (const auto& n : v.nodes) {
     const NodeHealth& h = n.health;

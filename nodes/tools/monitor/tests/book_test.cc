@@ -209,6 +209,52 @@ TEST_F(BookTest, NodesGoneByLeaseOrSilenceAndDropped) {
   EXPECT_TRUE(book_.Snapshot().nodes.empty());
 }
 
+TEST_F(BookTest, EachStreamAtTheNodesThatReadItAndInFastDdsStatistics) {
+  Second(kState, 2, 100, 1.0);
+  NodeHealth h;
+  h.streams = {{.topic = kState, .finger = 2u, .samples = 200, .rate_hz = 199.5, .p50_s = 0.0004,
+                .p99_s = 0.0009, .max_s = 0.002, .deadline_missed = 3},
+               {.topic = "palm/object/state", .samples = 200, .rate_hz = 200.0}};
+  book_.OnNode("palm_coordinator", h, now_ - kMs);
+  book_.OnStatisticsLatency(kState, 2u, "palm_coordinator", 0.0003);
+  book_.OnStatisticsLatency(kState, 2u, "palm_coordinator", 0.0005);
+  book_.OnStatisticsLatency(kState, 7u, "palm_coordinator", 0.0005);  // a stream not read: skipped
+  View v = book_.Snapshot();
+  const StreamView* s = Find(v, kState, 2);
+  ASSERT_NE(s, nullptr);
+  ASSERT_EQ(s->receivers.size(), 1u);
+  EXPECT_EQ(s->receivers[0].node, "palm_coordinator");
+  EXPECT_DOUBLE_EQ(s->receivers[0].stream.rate_hz, 199.5);
+  EXPECT_DOUBLE_EQ(s->receivers[0].stream.p99_s, 0.0009);
+  EXPECT_EQ(s->receivers[0].stream.deadline_missed, 3u);
+  ASSERT_EQ(s->statistics.size(), 1u);
+  EXPECT_EQ(s->statistics[0].reader, "palm_coordinator");
+  EXPECT_EQ(s->statistics[0].samples, 2u);
+  EXPECT_NEAR(s->statistics[0].mean_s, 0.0004, 1e-12);
+  EXPECT_DOUBLE_EQ(s->statistics[0].max_s, 0.0005);
+  EXPECT_EQ(v.statistics_samples, 3u);
+  const std::string json = ToJson(v, "fastdds", 7);
+  EXPECT_NE(json.find("\"receivers\":[{\"node\":\"palm_coordinator\",\"samples\":200"),
+            std::string::npos) << json;
+  EXPECT_NE(json.find("\"fastdds_statistics\":[{\"reader\":\"palm_coordinator\",\"samples\":2"),
+            std::string::npos) << json;
+  const std::string text = ToText(v, "fastdds", 7);
+  EXPECT_NE(text.find("at palm_coordinator"), std::string::npos) << text;
+  EXPECT_NE(text.find("fastdds palm_coordinator"), std::string::npos) << text;
+  // The next window has no statistics of its own; the node's report stands until it is gone.
+  Second(kState, 2, 100, 1.0);
+  book_.OnNode("palm_coordinator", h, now_ - kMs);
+  v = book_.Snapshot();
+  s = Find(v, kState, 2);
+  ASSERT_NE(s, nullptr);
+  EXPECT_TRUE(s->statistics.empty());
+  EXPECT_EQ(s->receivers.size(), 1u);
+  now_ += 1500 * kMs;  // the coordinator silent past gone_after: its reports no longer count
+  book_.OnSample(kState, 2u, 0, now_);
+  v = book_.Snapshot();
+  EXPECT_TRUE(Find(v, kState, 2)->receivers.empty());
+}
+
 TEST_F(BookTest, JsonAndTextCarryTheView) {
   book_.OnDescriptor(kDescriptor, 0, "host\"q", "sim", 0, now_);
   Second(kCommand, 0, 10, 2.0, 4u);

@@ -2,10 +2,11 @@
 
 // palm_monitor's bookkeeping, without DDS: per topic and finger the rate, the latency (publish
 // stamp to receipt on the monitor's clock), the age of the newest sample, deadline misses and the
-// owner of exclusive-ownership streams; fingers and nodes marked gone when they leave (instance
-// ended or silent for a while) and dropped from the view a while later; senders whose stamps run
-// ahead of receipt (their host's clock is ahead of the monitor's). The clock is injected, so that
-// tests drive it.
+// owner of exclusive-ownership streams, and the same stream at each node that reads it (its rate
+// and latency as the node's diagnostics report them, and Fast DDS's statistics latencies);
+// fingers and nodes marked gone when they leave (instance ended or silent for a while) and dropped
+// from the view a while later; senders whose stamps run ahead of receipt (their host's clock is
+// ahead of the monitor's). The clock is injected, so that tests drive it.
 
 #include <cstdint>
 #include <functional>
@@ -25,6 +26,17 @@ struct BookOptions {
 /// The monitor's clock: nanoseconds since the epoch (the clock DDS source stamps use).
 using Clock = std::function<std::int64_t()>;
 
+/// One input stream of a node as the node reports it (NodeDiagnostics.stream_*, over its last
+/// report's window).
+struct ReportedStream {
+  std::string topic;
+  std::optional<std::uint32_t> finger;  // per-finger topics
+  std::uint32_t samples = 0;
+  double rate_hz = 0.0;
+  double p50_s = 0.0, p99_s = 0.0, max_s = 0.0;  // latency: the writer's stamp to receipt
+  std::uint64_t deadline_missed = 0;             // since the node started
+};
+
 /// A node's health, as its NodeDiagnostics carry it.
 struct NodeHealth {
   std::uint64_t cycles = 0;
@@ -37,6 +49,7 @@ struct NodeHealth {
   double loop_p50_s = 0.0;
   double loop_p99_s = 0.0;
   double loop_max_s = 0.0;
+  std::vector<ReportedStream> streams;  // its input streams
 };
 
 /// What a node's "loop" time measures: palm_world's loop holds the wait for its next tick (the
@@ -49,6 +62,20 @@ std::string SenderOf(const std::string& topic, std::optional<std::uint32_t> fing
 struct Latency {
   std::uint64_t samples = 0;  // in the window
   double p50_s = 0.0, p99_s = 0.0, max_s = 0.0, min_s = 0.0;
+};
+
+/// A stream at a node that reads it, as that node reports it in its diagnostics.
+struct ReceiverView {
+  std::string node;
+  ReportedStream stream;
+};
+
+/// A stream's Fast DDS statistics at one of its readers: history-to-history latencies over the
+/// window (the _fastdds_statistics_history2history_latency samples of a reader with statistics on).
+struct StatisticsView {
+  std::string reader;  // the reading participant's name
+  std::uint64_t samples = 0;
+  double mean_s = 0.0, max_s = 0.0;
 };
 
 struct StreamView {
@@ -68,6 +95,8 @@ struct StreamView {
   double ahead_s = 0.0;                  // the most ahead, over the window
   bool gone = false;
   std::string gone_reason;               // "disposed", "lease lost", "silent"
+  std::vector<ReceiverView> receivers;   // the nodes that read it, as they report it
+  std::vector<StatisticsView> statistics;  // Fast DDS statistics, per reader
 };
 
 struct FingerView {
@@ -101,6 +130,8 @@ struct View {
   std::vector<FingerView> fingers;
   std::vector<NodeView> nodes;
   std::vector<StreamView> streams;  // every topic and finger, gone ones included until dropped
+  std::uint64_t statistics_samples = 0;  // Fast DDS statistics latencies since the start
+  std::uint64_t statistics_unnamed = 0;  // of those, whose ends were not discovered
 };
 
 enum class End { kDisposed, kLeaseLost };
@@ -130,6 +161,13 @@ class Book {
   void SetDeadlineWatched(const std::string& topic, bool watched);
   void OnNode(const std::string& node, const NodeHealth& health, std::int64_t publish_ns);
   void OnNodeEnd(const std::string& node, End end);
+  /// A Fast DDS statistics latency of `topic`'s samples (of `finger` on a per-finger topic) into
+  /// the reader of the participant `reader`.
+  void OnStatisticsLatency(const std::string& topic, std::optional<std::uint32_t> finger,
+                           const std::string& reader, double latency_s);
+  /// Fast DDS statistics samples whose writer or reader this monitor has not discovered (yet).
+  void OnStatisticsUnnamed() { ++statistics_unnamed_; }
+  std::uint64_t statistics_samples() const { return statistics_samples_; }
 
   /// Samples of `topic` since the start, summed over fingers.
   std::uint64_t Total(const std::string& topic) const;
@@ -149,6 +187,11 @@ class Book {
     std::optional<End> ended;
     std::int64_t ended_ns = 0;
     bool latched = false;  // a descriptor: written once, never silent, no latency
+    struct Statistics {
+      std::uint64_t samples = 0;
+      double sum_s = 0.0, max_s = 0.0;
+    };
+    std::map<std::string, Statistics> statistics;  // this window's, by reader
   };
   struct Finger {
     std::string host = "?", kind = "?", process;
@@ -181,6 +224,7 @@ class Book {
   std::map<std::string, Node> nodes_;
   std::map<std::string, std::uint64_t> totals_;
   std::map<std::string, bool> deadline_watched_;
+  std::uint64_t statistics_samples_ = 0, statistics_unnamed_ = 0;
 };
 
 /// The view as one line of JSON (the schema is in docs/recording.md, "palm_monitor").
