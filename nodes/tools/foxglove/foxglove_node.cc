@@ -31,7 +31,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <map>
 #include <mutex>
@@ -58,8 +57,6 @@
 namespace palm {
 namespace {
 
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
 
 std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -255,15 +252,16 @@ constexpr const char* kSummary =
     "hand as a foxglove.SceneUpdate, for a live view in Foxglove.";
 
 int Main(int argc, char** argv) {
-  transport::ParticipantOptions o;
-  o.name = "palm_foxglove";
+  // Secured, the live view reads as the monitor does (read everything, write nothing).
+  transport::Tool tool("palm_foxglove", "monitor", kSummary);
+  const transport::ParticipantOptions& o = tool.options;
+  core::Flags& flags = tool.flags;
   std::string config, address = "127.0.0.1";
   long port = 8765;
-  double scene_rate = 30.0, duration = 0.0, period = 0.0;
-  core::Flags flags("palm_foxglove", kSummary);
+  double scene_rate = 30.0, period = 0.0;
   flags.Add("--config", "SCENARIO", "the scenario (the object's shape for the scene; required)",
             [&](const std::string& v) { config = v; });
-  transport::AddParticipantFlags(flags, &o);
+  tool.AddParticipantFlags();
   flags.Add("--address", "IP", "the address to listen on (default 127.0.0.1; 0.0.0.0: every one)",
             [&](const std::string& v) { address = v; });
   flags.Add("--port", "N", "the TCP port, 0..65535 (default 8765; 0: a free one)",
@@ -274,12 +272,9 @@ int Main(int argc, char** argv) {
             "the world's step [s] for its clock (time = step x period), 1e-5..10 (default: the "
             "scenario's time_step)",
             [&](const std::string& v) { period = core::ParseDoubleIn("--period", v, 1e-5, 10); });
-  flags.Add("--duration", "SECONDS", "stop after this long (default: until SIGINT or SIGTERM)",
-            [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e7); });
-  if (!flags.Parse(argc, argv)) return 0;
+  tool.AddDuration();
+  if (!tool.Parse(argc, argv)) return 0;
   if (config.empty()) throw std::invalid_argument("--config SCENARIO is required");
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
   const hand::Scenario scenario = hand::LoadScenario(config);
 
   if (period <= 0) period = scenario.time_step;
@@ -310,8 +305,6 @@ int Main(int argc, char** argv) {
                          }});
   bridge.Start(&ws);
 
-  // Secured, the live view reads as the monitor does (read everything, write nothing).
-  o.security.identity = "monitor";
   auto p = transport::Participant::Create(o);
   std::vector<std::shared_ptr<void>> readers;
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
@@ -361,7 +354,7 @@ int Main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   const auto tick = std::chrono::duration<double>(1.0 / scene_rate);
   auto next = start;
-  while (!g_stop) {
+  while (!transport::Tool::Stopping()) {
     next += std::chrono::duration_cast<std::chrono::steady_clock::duration>(tick);
     std::this_thread::sleep_until(next);
     bridge.SendTime();
@@ -371,7 +364,7 @@ int Main(int argc, char** argv) {
     bridge.WithScene([&](foxglove::HandScene& s) { scene = s.Update(static_cast<std::int64_t>(t)); });
     bridge.Publish(scene_channel, t, reinterpret_cast<const std::uint8_t*>(scene.data()), scene.size(), true);
     const auto now = std::chrono::steady_clock::now();
-    if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;
+    if (tool.DurationPassed(start)) break;
     if (now > next + std::chrono::seconds(1)) next = now;  // a stalled host: no burst of scenes
     p->RethrowListenerError();
   }

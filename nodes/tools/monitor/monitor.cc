@@ -23,7 +23,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <functional>
 #include <map>
@@ -43,11 +42,6 @@
 
 namespace palm {
 namespace {
-
-std::atomic<bool> g_stop{false};
-void OnSignal(int) {
-  g_stop = true;
-}
 
 std::int64_t WallNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -280,18 +274,14 @@ constexpr const char* kSummary =
     "joint state topics have each carried N samples.";
 
 int Main(int argc, char** argv) {
-  transport::ParticipantOptions o;
-  o.name = "palm_monitor";
-  o.security.identity = "monitor";
-  double duration = 0.0;
+  transport::Tool tool("palm_monitor", "monitor", kSummary);
   long count = 0;
   bool json = false;
   double deadline = 0.25;
   monitor::BookOptions book;
-  core::Flags flags("palm_monitor", kSummary);
-  transport::AddParticipantFlags(flags, &o);
-  flags.Add("--duration", "SECONDS", "exit after this long (default: until SIGINT)",
-            [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e6); });
+  core::Flags& flags = tool.flags;
+  tool.AddParticipantFlags();
+  tool.AddDuration();
   flags.Add("--count", "N", "exit 0 once every per-cycle topic carried N samples",
             [&](const std::string& v) { count = core::ParseCount("--count", v, 1, 1L << 40); });
   flags.AddSwitch("--json", "print one JSON object a line, once a second (docs/recording.md)",
@@ -316,11 +306,9 @@ int Main(int argc, char** argv) {
             [&](const std::string& v) {
               book.clock_tolerance_s = core::ParseDoubleIn("--clock-tolerance", v, 0, 1e6);
             });
-  if (!flags.Parse(argc, argv)) return 0;
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
+  if (!tool.Parse(argc, argv)) return 0;
   const bool redraw = !json && isatty(STDOUT_FILENO) == 1;
-  auto p = transport::Participant::Create(o);
+  auto p = transport::Participant::Create(tool.options);
   Monitor m(*p, book, deadline);
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
     m.Watch<decltype(type)>(topic, profile);
@@ -332,7 +320,7 @@ int Main(int argc, char** argv) {
   }
   const auto start = std::chrono::steady_clock::now();
   auto last = start;
-  while (!g_stop) {
+  while (!transport::Tool::Stopping()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
     const auto now = std::chrono::steady_clock::now();
     if (count > 0 &&
@@ -346,7 +334,7 @@ int Main(int argc, char** argv) {
       m.Print(json, redraw);
       last = now;
     }
-    if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;
+    if (tool.DurationPassed(start)) break;
     m.FallBack();
     p->RethrowListenerError();
   }

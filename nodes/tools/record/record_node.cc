@@ -28,7 +28,6 @@
 
 #include <atomic>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <ctime>
 #include <fstream>
@@ -57,9 +56,6 @@
 
 namespace palm {
 namespace {
-
-std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop = true; }
 
 std::uint64_t NowNs() {
   return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::nanoseconds>(
@@ -97,7 +93,7 @@ class Recorder {
         ++counts_[topic];
       } catch (const std::exception& e) {
         error_ = e.what();
-        g_stop = true;
+        transport::Tool::Stop();
       }
     };
     readers_.push_back(std::shared_ptr<void>(p_.CreateReader<M>(
@@ -123,7 +119,7 @@ class Recorder {
     } catch (const std::exception& e) {
       std::lock_guard lock(mutex_);
       error_ = e.what();
-      g_stop = true;
+      transport::Tool::Stop();
       return;
     }
     out_.Sync();
@@ -209,18 +205,16 @@ constexpr const char* kSummary =
     "chunks with a summary and message index), readable by the MCAP tools and Foxglove.";
 
 int Main(int argc, char** argv) {
-  transport::ParticipantOptions o;
-  o.name = "palm_record";
-  o.security.identity = "recorder";
+  transport::Tool tool("palm_record", "recorder", kSummary);
+  const transport::ParticipantOptions& o = tool.options;
+  core::Flags& flags = tool.flags;
   std::string out;
-  double duration = 0.0, flush_s = 0.5;
+  double flush_s = 0.5;
   record::McapOptions mcap;
-  core::Flags flags("palm_record", kSummary);
   flags.Add("--out", "FILE", "the MCAP file to write (required)",
             [&](const std::string& v) { out = v; });
-  transport::AddParticipantFlags(flags, &o);
-  flags.Add("--duration", "SECONDS", "stop after this long (default: until SIGINT or SIGTERM)",
-            [&](const std::string& v) { duration = core::ParseDoubleIn("--duration", v, 0, 1e7); });
+  tool.AddParticipantFlags();
+  tool.AddDuration();
   flags.Add("--flush-seconds", "S", "write the open chunk at least this often, 0.01..60 (default 0.5)",
             [&](const std::string& v) { flush_s = core::ParseDoubleIn("--flush-seconds", v, 0.01, 60); });
   flags.Add("--chunk-kib", "N", "close a chunk at this many KiB, 1..65536 (default 1024)",
@@ -252,13 +246,11 @@ int Main(int argc, char** argv) {
             [&](const std::string& v) {
               rt_priority = static_cast<int>(core::ParseCount("--rt-priority", v, 0, 98));
             });
-  if (!flags.Parse(argc, argv)) return 0;
+  if (!tool.Parse(argc, argv)) return 0;
   if (out.empty()) throw std::invalid_argument("--out FILE is required");
   // Before the participant: the middleware's threads (its listeners) inherit the policy.
   const node::RealtimeResult rt = node::ApplyRealtime(rt_priority);
   std::fprintf(stderr, "palm_record: %s\n", rt.message.c_str());
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
   mcap.library = std::string("palm_record ") + record::PalmVersion();
   std::string scenario_text, scenario_name;
   if (!scenario_path.empty()) {
@@ -307,14 +299,14 @@ int Main(int argc, char** argv) {
                std::string(transport::ToString(o.backend)).c_str(), out.c_str());
   const auto start = std::chrono::steady_clock::now();
   auto last_flush = start;
-  while (!g_stop) {
+  while (!transport::Tool::Stopping()) {
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
     const auto now = std::chrono::steady_clock::now();
     if (now - last_flush >= std::chrono::duration<double>(flush_s)) {
       r.Flush();
       last_flush = now;
     }
-    if (duration > 0 && now - start >= std::chrono::duration<double>(duration)) break;
+    if (tool.DurationPassed(start)) break;
     p->RethrowListenerError();
   }
   r.Close();

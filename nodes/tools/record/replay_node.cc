@@ -31,7 +31,6 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
-#include <csignal>
 #include <cstdio>
 #include <functional>
 #include <map>
@@ -55,9 +54,6 @@
 
 namespace palm {
 namespace {
-
-volatile std::sig_atomic_t g_stop = 0;
-void OnSignal(int) { g_stop = 1; }
 
 struct Item {
   std::uint64_t log_time;
@@ -186,7 +182,7 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
   for (const Item* it : once) publish(*it);
   std::set<std::string> wanted;  // the instances a step's answers come from
   for (const auto& [step, inputs] : steps) {
-    if (g_stop) break;
+    if (transport::Tool::Stopping()) break;
     ++r.steps;
     auto e = expected.find(step);
     if (e != expected.end()) {
@@ -209,7 +205,7 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
       const auto until = std::min(resend, give_up);
       answers.arrived.wait_until(lock, std::chrono::time_point_cast<std::chrono::steady_clock::duration>(until),
                                  complete);
-      if (complete() || g_stop || std::chrono::steady_clock::now() >= give_up) break;
+      if (complete() || transport::Tool::Stopping() || std::chrono::steady_clock::now() >= give_up) break;
       if (std::chrono::steady_clock::now() >= resend) {
         lock.unlock();
         for (const Item* it : inputs) publish(*it);
@@ -282,18 +278,17 @@ constexpr const char* kSummary =
     "as possible, or stepped in lockstep against a live node, with topic selection.";
 
 int Main(int argc, char** argv) {
-  transport::ParticipantOptions o;
-  o.name = "palm_replay";
-  o.security.identity = "replay";
+  transport::Tool tool("palm_replay", "replay", kSummary);
+  const transport::ParticipantOptions& o = tool.options;
+  core::Flags& flags = tool.flags;
   std::string in;
   std::set<std::string> only;
   double speed = 1.0, deadline = 0.01, wait_timeout = 10.0;
   long strength = 1, wait_readers = 0;
   std::string lockstep;
   double resend_after = 0.05, step_timeout = 2.0;
-  core::Flags flags("palm_replay", kSummary);
   flags.Add("--in", "FILE", "the MCAP recording (required)", [&](const std::string& v) { in = v; });
-  transport::AddParticipantFlags(flags, &o);
+  tool.AddParticipantFlags();
   flags.Add("--topics", "T,T,...", "replay only these topics (default every topic recorded)",
             [&](const std::string& v) {
               std::stringstream ss(v);
@@ -327,7 +322,7 @@ int Main(int argc, char** argv) {
   flags.AddSwitch("--info", "print the recording's origin (its metadata and attachments) as one JSON "
                             "line and exit, without DDS",
                   [&] { info = true; });
-  if (!flags.Parse(argc, argv)) return 0;
+  if (!tool.Parse(argc, argv)) return 0;
   if (in.empty()) throw std::invalid_argument("--in FILE is required");
   if (info) {
     const record::McapReadResult r =
@@ -346,8 +341,6 @@ int Main(int argc, char** argv) {
   if (!lockstep.empty() && only.count(lockstep) != 0) {
     throw std::invalid_argument("--lockstep " + lockstep + ": the answers' topic is not replayed");
   }
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
 
   std::vector<Item> items, recorded_answers;
   const record::McapReadResult read =
@@ -431,7 +424,7 @@ int Main(int argc, char** argv) {
       }
       return true;
     };
-    while (!all() && !g_stop && std::chrono::steady_clock::now() < until) {
+    while (!all() && !transport::Tool::Stopping() && std::chrono::steady_clock::now() < until) {
       std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     if (!all()) {
@@ -464,7 +457,7 @@ int Main(int argc, char** argv) {
   } else {
     const std::uint64_t t0 = items.empty() ? 0 : items.front().log_time;
     for (const auto& it : items) {
-      if (g_stop) break;
+      if (transport::Tool::Stopping()) break;
       if (speed > 0 && it.log_time > t0) {
         const double at = static_cast<double>(it.log_time - t0) * 1e-9 / speed;
         std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
