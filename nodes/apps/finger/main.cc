@@ -1,5 +1,7 @@
 // palm_finger --id N: one finger, one process, one DDS participant. Its plant is the simulated
-// world's finger (default), a ModBot board on a serial port, or two DYNAMIXEL servos.
+// world's finger (default), a ModBot board on a serial port, two DYNAMIXEL servos, or a finger of a
+// DYNAMIXEL bus of several fingers (--plant dynamixel-bus --bus-config FILE: opened once, each
+// finger of the process gets that bus's plant of its id).
 // palm_finger --id 0,1,2,3 or --fingers FILE: a finger host, one process running several fingers,
 // each its own DDS participant (nodes::FingerHost); with --fingers, SIGHUP re-reads the file.
 #include <algorithm>
@@ -8,13 +10,14 @@
 #include "palm/common/config_file.h"
 #include "palm/nodes/finger_host.h"
 #include "palm/nodes/finger_node.h"
+#include "palm/plant/dynamixel_bus.h"
 #include "palm/plant/dynamixel_plant.h"
 #include "palm/plant/modbot_plant.h"
 
 int main(int argc, char** argv) {
   return palm::node::RunMain("palm_finger", [&] {
     palm::nodes::FingerOptions o;
-    std::string plant = "simulated", plant_config;
+    std::string plant = "simulated", plant_config, bus_config;
     palm::plant::ModBotPlantConfig modbot;
     std::vector<std::uint32_t> ids;
     std::string fingers_file, host_name;
@@ -63,12 +66,15 @@ int main(int argc, char** argv) {
     flags.Add("--release-time", "S",
               "then ramp the held force down to zero over this long, 0..60 s (default 1)",
               [&](const std::string& v) { o.release_time_s = seconds("--release-time", v, 60.0); });
-    flags.Add("--plant", "simulated|modbot|dynamixel",
+    flags.Add("--plant", "simulated|modbot|dynamixel|dynamixel-bus",
               "the finger's plant: palm_world's simulated finger (default), a ModBot board "
-              "(--port, --baud) or two DYNAMIXEL servos (--plant-config)",
+              "(--port, --baud), two DYNAMIXEL servos (--plant-config) or, for one finger or a "
+              "finger host, the fingers' servos on one DYNAMIXEL bus (--bus-config)",
               [&](const std::string& v) {
-                if (v != "simulated" && v != "modbot" && v != "dynamixel") {
-                  throw std::invalid_argument("--plant: expected simulated, modbot or dynamixel");
+                if (v != "simulated" && v != "modbot" && v != "dynamixel" &&
+                    v != "dynamixel-bus") {
+                  throw std::invalid_argument(
+                      "--plant: expected simulated, modbot, dynamixel or dynamixel-bus");
                 }
                 plant = v;
               });
@@ -129,16 +135,28 @@ int main(int argc, char** argv) {
               palm::core::CheckConfigFile(v);
               plant_config = v;
             });
+    flags.Add("--bus-config", "FILE",
+              "dynamixel-bus: the bus config (YAML: port, baud, fingers: their servos); every "
+              "finger this process runs must be one of its fingers",
+              [&](const std::string& v) {
+                palm::core::CheckConfigFile(v);
+                bus_config = v;
+              });
     if (!flags.Parse(argc, argv)) return 0;
     o.contact.Validate();
     if (ids.empty() == fingers_file.empty()) {
       throw std::invalid_argument("expected either --id N[,N...] or --fingers FILE");
     }
     const bool host = ids.size() > 1 || !fingers_file.empty();
-    if (host && plant != "simulated") {
+    if (host && plant != "simulated" && plant != "dynamixel-bus") {
       throw std::invalid_argument("--plant " + plant +
                                   " drives one finger on a port of its own: a finger host runs "
-                                  "--plant simulated fingers");
+                                  "--plant simulated or --plant dynamixel-bus fingers");
+    }
+    if ((plant == "dynamixel-bus") != !bus_config.empty()) {
+      throw std::invalid_argument(plant == "dynamixel-bus"
+                                      ? "--plant dynamixel-bus needs --bus-config FILE"
+                                      : "--bus-config is for --plant dynamixel-bus");
     }
     const std::string name =
         !host ? "palm_finger_" + std::to_string(ids.front())
@@ -149,8 +167,34 @@ int main(int argc, char** argv) {
     palm::node::InstallStopHandlers();
     if (host) palm::node::InstallReloadHandler();  // before the fingers: a SIGHUP only re-reads
     const palm::hand::Scenario scenario = palm::hand::LoadScenario(o.node.config);
+    // A bus of several fingers is opened once, before any finger starts; it stays open while the
+    // process runs (each plant keeps it open too). Its fingers not run here stay torque off.
+    std::shared_ptr<palm::plant::DynamixelBus> bus;
+    std::vector<std::uint32_t> have;  // the bus's fingers
+    auto not_on_bus = [&](const std::vector<std::uint32_t>& want) {
+      std::vector<std::uint32_t> missing;
+      for (std::uint32_t id : want) {
+        if (std::find(have.begin(), have.end(), id) == have.end()) missing.push_back(id);
+      }
+      if (missing.empty()) return;
+      auto join = [](const std::vector<std::uint32_t>& v) {
+        std::string s;
+        for (std::uint32_t id : v) s += (s.empty() ? "" : ",") + std::to_string(id);
+        return s;
+      };
+      throw std::invalid_argument("finger(s) " + join(missing) + " not on the DYNAMIXEL bus of " +
+                                  bus_config + " (its fingers: " + join(have) + ")");
+    };
+    if (plant == "dynamixel-bus") {
+      palm::bridge::dxl::BusConfig config = palm::bridge::dxl::LoadBusConfig(bus_config);
+      for (const auto& f : config.fingers) have.push_back(f.finger_id);
+      // Refused before the port is opened: a finger of the list that the bus does not have.
+      not_on_bus(!fingers_file.empty() ? palm::nodes::LoadFingerList(fingers_file) : ids);
+      bus = palm::plant::DynamixelBus::Open(std::move(config));
+    }
     // The plant seam: the plants of the fingers that join, by id (none: the simulated finger over
-    // DDS). A ModBot board or a DYNAMIXEL servo pair is one finger's, on a port of its own.
+    // DDS). A ModBot board or a DYNAMIXEL servo pair is one finger's, on a port of its own; the
+    // fingers of a DYNAMIXEL bus share its port (one plant of the bus per finger).
     const palm::nodes::PlantFactory plants = [&](const std::vector<std::uint32_t>& join) {
       std::map<std::uint32_t, std::unique_ptr<palm::plant::Plant>> out;
       for (std::uint32_t id : join) {
@@ -167,6 +211,14 @@ int main(int argc, char** argv) {
             throw std::invalid_argument("--plant dynamixel needs --plant-config FILE");
           }
           out[id] = palm::plant::MakeDynamixelPlant(id, plant_config);
+        } else if (plant == "dynamixel-bus") {
+          not_on_bus({id});
+          out[id] = bus->MakePlant(id);
+          if (!out[id]) {
+            throw std::invalid_argument("finger " + std::to_string(id) +
+                                        " of the DYNAMIXEL bus of " + bus_config +
+                                        " still has its plant (it has not left yet)");
+          }
         }
       }
       return out;
