@@ -44,4 +44,20 @@ if(BUILD_TESTING)
     set_tests_properties(DxlWorldHold.${case} PROPERTIES
                          LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
   endforeach()
+
+  # Four fingers on one DYNAMIXEL bus (8 emulated servos, one pty) in one finger host, in the hand.
+  add_executable(palm_dxl_world_bus_hold_tests tests/dxl_world_bus_hold_test.cc)
+  target_link_libraries(palm_dxl_world_bus_hold_tests PRIVATE palm_node_set GTest::gtest_main
+                                                              palm_warnings)
+  target_compile_definitions(palm_dxl_world_bus_hold_tests PRIVATE
+    PALM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
+    PALM_DXL_WORLD_EMULATOR_EXE="$<TARGET_FILE:palm_dxl_world_emulator>")
+  add_dependencies(palm_dxl_world_bus_hold_tests palm_dxl_world_emulator palm_finger)
+  # Its hold and rotation cases are disabled (the test's header says why): only the refusal runs.
+  add_test(NAME DxlWorldBusHold.AFingerTheBusDoesNotHaveIsRefused
+           COMMAND palm_dxl_world_bus_hold_tests
+                   --gtest_filter=DxlWorldBusHold.AFingerTheBusDoesNotHaveIsRefused)
+  set_tests_properties(DxlWorldBusHold.AFingerTheBusDoesNotHaveIsRefused PROPERTIES
+                       LABELS integration TIMEOUT 60)
 endif()

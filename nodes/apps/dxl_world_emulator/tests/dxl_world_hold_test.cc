@@ -18,6 +18,7 @@
 #include <sstream>
 
 #include "integration/node_set.h"
+#include "world_outputs.h"
 #include "palm/transport/topics.h"
 
 namespace palm::testing {
@@ -32,33 +33,6 @@ const std::string kRotation =
     std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp4_rotation_4f.yaml";
 constexpr double kRotationSeconds = 6.5;
 
-// The share of recorded steps in which finger `id` touched the object (column f<id>_contact).
-double ContactShare(const std::string& csv, std::uint32_t id) {
-  std::ifstream in(csv);
-  if (!in) return -1;
-  std::string line;
-  std::getline(in, line);
-  std::stringstream header(line);
-  std::string cell;
-  int column = -1;
-  for (int c = 0; std::getline(header, cell, ','); ++c) {
-    if (cell == "f" + std::to_string(id) + "_contact") column = c;
-  }
-  if (column < 0) return -1;
-  std::size_t rows = 0, touching = 0;
-  while (std::getline(in, line)) {
-    std::stringstream s(line);
-    for (int c = 0; std::getline(s, cell, ','); ++c) {
-      if (c == column) {
-        ++rows;
-        touching += std::stod(cell) > 0.5 ? 1 : 0;
-        break;
-      }
-    }
-  }
-  return rows == 0 ? -1 : static_cast<double>(touching) / static_cast<double>(rows);
-}
-
 // The line of `text` that holds `key`, or "".
 std::string LineWith(const std::string& text, const std::string& key) {
   std::stringstream s(text);
@@ -67,13 +41,6 @@ std::string LineWith(const std::string& text, const std::string& key) {
     if (line.find(key) != std::string::npos) return line;
   }
   return "";
-}
-
-// A number field of a one-line JSON text ("key":value), NaN if absent.
-double Field(const std::string& json, const std::string& key) {
-  const auto at = json.find("\"" + key + "\":");
-  if (at == std::string::npos) return std::nan("");
-  return std::strtod(json.c_str() + at + key.size() + 3, nullptr);
 }
 
 class DxlWorldHold : public ::testing::Test {

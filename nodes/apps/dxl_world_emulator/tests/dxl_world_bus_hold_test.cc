@@ -1,0 +1,153 @@
+// A DYNAMIXEL bus of four fingers in the hand: `palm_dxl_world_emulator --bus-config` serves the
+// eight servos of fingers 0-3 on one pty, each finger's servos driving palm_world's finger of its
+// id; one finger host `palm_finger --id 0,1,2,3 --plant dynamixel-bus --bus-config` opens that bus
+// once and runs the four fingers on it, with the planner and the coordinator, in realtime. The
+// object must be held to the end (the world's JSON summary) and every finger must have touched
+// it (the world's CSV); in the rotation, the object must turn at the reference rate. A host given
+// a finger the bus does not have is refused before it opens the port. Every process is ended by
+// PID; each run has a DDS domain of its own.
+//
+// The hold and the rotation are DISABLED_ and not in the default suite: with three or four
+// DYNAMIXEL fingers in the hand (on this bus, or each on a port and in a process of its own) the
+// object is dropped (issue 29). Run them with --gtest_also_run_disabled_tests.
+
+#include <gtest/gtest.h>
+#include <signal.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "integration/node_set.h"
+#include "world_outputs.h"
+
+namespace palm::testing {
+namespace {
+
+using namespace std::chrono_literals;
+
+const std::string kHold = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml";
+constexpr double kHoldSeconds = 8.0;  // realtime at 200 Hz
+const std::string kRotation =
+    std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp4_rotation_4f.yaml";
+constexpr double kRotationSeconds = 6.5;
+
+// The bus of four fingers on `port`. 1 Mbaud (8 servos: 2.3 ms of wire a cycle) and a 5 ms bus
+// cycle, the scenarios' 200 Hz; margins for a shared machine: a stall of tens of ms must not fail
+// a set-up or send a finger safe.
+void WriteBusConfig(const std::string& path, const std::string& port) {
+  std::ofstream(path) << "dynamixel_bus:\n"
+                      << "  port: " << port << "\n"
+                      << "  baud: 3000000\n  period_us: 2500\n  watchdog_ms: 1000\n"
+                      << "  timeout_margin_us: 20000\n  miss_limit: 50\n"
+                      << "  fingers:\n"
+                      << "    - {finger: 0, ids: [1, 2], direction: [1, -1]}\n"
+                      << "    - {finger: 1, ids: [3, 4], direction: [1, -1]}\n"
+                      << "    - {finger: 2, ids: [5, 6], direction: [1, -1]}\n"
+                      << "    - {finger: 3, ids: [7, 8], direction: [1, -1]}\n";
+}
+
+class DxlWorldBusHold : public ::testing::Test {
+ protected:
+  void SetUp() override { root_ = MakeTempDir("palm_dxl_bus_hold_"); }
+  void TearDown() override {
+    EXPECT_TRUE(shm_.NewSegments().empty()) << "shared-memory segments were left behind";
+    shm_.Remove();
+    if (!HasFailure()) std::filesystem::remove_all(root_);
+  }
+
+  struct Run {
+    std::string summary, world_log;
+    double contact[4] = {-1, -1, -1, -1};
+  };
+
+  Run RunBus(const std::string& name, const std::string& scenario, double seconds) {
+    const int steps = static_cast<int>(seconds * 200);
+    const std::string dir = root_ + "/" + name;
+    std::filesystem::create_directories(dir);
+    const int domain = TestDomainId();
+    const std::string link = dir + "/bus", config = dir + "/bus.yaml";
+    WriteBusConfig(config, link);
+    Run run;
+    NodeSet nodes(scenario, domain, "realtime", dir);
+    Process emulator = Process::Start(
+        PALM_DXL_WORLD_EMULATOR_EXE,
+        {"--bus-config", config, "--link", link, "--config", scenario, "--domain",
+         std::to_string(domain), "--clock", "realtime", "--dds", "fastdds"},
+        dir + "/dxl_emulator.log");
+    EXPECT_TRUE(WaitUntil([&] { return emulator.Log().find("PTY ") != std::string::npos; }, 10s))
+        << emulator.Log();
+    nodes.StartPlanner("fastdds");
+    nodes.StartCoordinator("cyclone");
+    Process& host = nodes.StartFingerHost(
+        "fingers", {0, 1, 2, 3}, "fastdds", {"--plant", "dynamixel-bus", "--bus-config", config});
+    Process& world =
+        nodes.StartWorld("fastdds", {"--steps", std::to_string(steps), "--wait-fingers", "4"});
+    const std::optional<int> rc =
+        world.WaitFor(std::chrono::milliseconds(static_cast<int>((seconds + 60) * 1000)));
+    auto all_logs = [&] {
+      return nodes.Logs() + "----- dxl emulator -----\n" + emulator.Log();
+    };
+    EXPECT_EQ(rc, std::optional<int>(0)) << all_logs();
+    run.world_log = world.Log();
+    run.summary = LastJsonLine(run.world_log);
+    for (std::uint32_t id = 0; id < 4; ++id) run.contact[id] = ContactShare(dir + "/world.csv", id);
+    // The host leaves on SIGTERM (each finger's servos torque off), then the emulator ends.
+    EXPECT_EQ(host.Stop(10s), 0) << all_logs();
+    EXPECT_EQ(emulator.Stop(), 0) << emulator.Log();
+    if (HasFailure()) std::printf("%s\n", all_logs().c_str());
+    return run;
+  }
+
+  std::string root_;
+  ShmWatch shm_;
+};
+
+TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusHoldTheObject) {
+  const Run r = RunBus("hold", kHold, kHoldSeconds);
+  std::printf("[ measure  ] hold_4f realtime, 4 fingers on one DYNAMIXEL bus: contact %.0f/%.0f/"
+              "%.0f/%.0f%% of steps; %s\n",
+              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+              r.summary.c_str());
+  ASSERT_FALSE(r.summary.empty()) << r.world_log;
+  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
+  for (std::uint32_t id = 0; id < 4; ++id) {
+    EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
+  }
+}
+
+TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusRotateTheObject) {
+  const Run r = RunBus("rotation", kRotation, kRotationSeconds);
+  std::printf("[ measure  ] exp4_rotation_4f realtime, 4 fingers on one DYNAMIXEL bus: contact "
+              "%.0f/%.0f/%.0f/%.0f%% of steps; %s\n",
+              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+              r.summary.c_str());
+  ASSERT_FALSE(r.summary.empty()) << r.world_log;
+  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
+  const double omega = Field(r.summary, "mean_angular_velocity");
+  const double reference = Field(r.summary, "mean_reference_angular_velocity");
+  EXPECT_NEAR(omega, reference, 0.1 * std::abs(reference)) << r.summary;
+  EXPECT_GE(Field(r.summary, "regrasps"), 4) << r.summary;
+  for (std::uint32_t id = 0; id < 4; ++id) {
+    EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
+  }
+}
+
+// A host listing a finger the bus does not have is refused (exit status 2) before it opens the
+// bus's port (here a path that does not exist) or starts any finger.
+TEST_F(DxlWorldBusHold, AFingerTheBusDoesNotHaveIsRefused) {
+  const std::string config = root_ + "/bus.yaml";
+  WriteBusConfig(config, root_ + "/no_such_port");
+  Process host = Process::Start(
+      PALM_FINGER_EXE,
+      {"--id", "0,4", "--plant", "dynamixel-bus", "--bus-config", config, "--config", kHold,
+       "--domain", std::to_string(TestDomainId()), "--dds", "fastdds"},
+      root_ + "/host.log");
+  EXPECT_EQ(host.WaitFor(30s), std::optional<int>(2)) << host.Log();
+}
+
+}  // namespace
+}  // namespace palm::testing
