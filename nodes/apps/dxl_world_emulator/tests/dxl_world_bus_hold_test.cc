@@ -7,13 +7,15 @@
 // a finger the bus does not have is refused before it opens the port. Every process is ended by
 // PID; each run has a DDS domain of its own.
 //
-// The hold and the rotation are DISABLED_ and not in the default suite: with three or four
+// Fingers 2 and 3 on the bus (0 and 1 simulated) hold. The four-finger hold and rotation are
+// DISABLED_ and not in the default suite: with three or four
 // DYNAMIXEL fingers in the hand (on this bus, or each on a port and in a process of its own) the
 // object is dropped (issue 29). Run them with --gtest_also_run_disabled_tests.
 
 #include <gtest/gtest.h>
 #include <signal.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdlib>
 #include <filesystem>
@@ -35,19 +37,21 @@ const std::string kRotation =
     std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp4_rotation_4f.yaml";
 constexpr double kRotationSeconds = 6.5;
 
-// The bus of four fingers on `port`. 1 Mbaud (8 servos: 2.3 ms of wire a cycle) and a 5 ms bus
-// cycle, the scenarios' 200 Hz; margins for a shared machine: a stall of tens of ms must not fail
-// a set-up or send a finger safe.
-void WriteBusConfig(const std::string& path, const std::string& port) {
-  std::ofstream(path) << "dynamixel_bus:\n"
-                      << "  port: " << port << "\n"
-                      << "  baud: 3000000\n  period_us: 2500\n  watchdog_ms: 1000\n"
-                      << "  timeout_margin_us: 20000\n  miss_limit: 50\n"
-                      << "  fingers:\n"
-                      << "    - {finger: 0, ids: [1, 2], direction: [1, -1]}\n"
-                      << "    - {finger: 1, ids: [3, 4], direction: [1, -1]}\n"
-                      << "    - {finger: 2, ids: [5, 6], direction: [1, -1]}\n"
-                      << "    - {finger: 3, ids: [7, 8], direction: [1, -1]}\n";
+// A bus of `fingers` (finger k: servos 2k+1, 2k+2) on `port`. 1 Mbaud (8 servos: 2.3 ms of wire a
+// cycle) and a 5 ms bus cycle, the scenarios' 200 Hz; margins for a shared machine: a stall of tens
+// of ms must not fail a set-up or send a finger safe.
+void WriteBusConfig(const std::string& path, const std::string& port,
+                    const std::vector<std::uint32_t>& fingers = {0, 1, 2, 3}) {
+  std::ofstream out(path);
+  out << "dynamixel_bus:\n"
+      << "  port: " << port << "\n"
+      << "  baud: 1000000\n  period_us: 5000\n  watchdog_ms: 1000\n"
+      << "  timeout_margin_us: 20000\n  miss_limit: 50\n"
+      << "  fingers:\n";
+  for (std::uint32_t k : fingers) {
+    out << "    - {finger: " << k << ", ids: [" << 2 * k + 1 << ", " << 2 * k + 2
+        << "], direction: [1, -1]}\n";
+  }
 }
 
 class DxlWorldBusHold : public ::testing::Test {
@@ -64,13 +68,15 @@ class DxlWorldBusHold : public ::testing::Test {
     double contact[4] = {-1, -1, -1, -1};
   };
 
-  Run RunBus(const std::string& name, const std::string& scenario, double seconds) {
+  // A run of `scenario` with `on_bus` on one bus in one host, the other fingers of 0..3 simulated.
+  Run RunBus(const std::string& name, const std::string& scenario, double seconds,
+             const std::vector<std::uint32_t>& on_bus = {0, 1, 2, 3}) {
     const int steps = static_cast<int>(seconds * 200);
     const std::string dir = root_ + "/" + name;
     std::filesystem::create_directories(dir);
     const int domain = TestDomainId();
     const std::string link = dir + "/bus", config = dir + "/bus.yaml";
-    WriteBusConfig(config, link);
+    WriteBusConfig(config, link, on_bus);
     Run run;
     NodeSet nodes(scenario, domain, "realtime", dir);
     Process emulator = Process::Start(
@@ -83,7 +89,12 @@ class DxlWorldBusHold : public ::testing::Test {
     nodes.StartPlanner("fastdds");
     nodes.StartCoordinator("cyclone");
     Process& host = nodes.StartFingerHost(
-        "fingers", {0, 1, 2, 3}, "fastdds", {"--plant", "dynamixel-bus", "--bus-config", config});
+        "fingers", on_bus, "fastdds", {"--plant", "dynamixel-bus", "--bus-config", config});
+    for (std::uint32_t id = 0; id < 4; ++id) {
+      if (std::find(on_bus.begin(), on_bus.end(), id) == on_bus.end()) {
+        nodes.StartFinger(id, "fastdds");
+      }
+    }
     Process& world =
         nodes.StartWorld("fastdds", {"--steps", std::to_string(steps), "--wait-fingers", "4"});
     const std::optional<int> rc =
@@ -105,6 +116,20 @@ class DxlWorldBusHold : public ::testing::Test {
   std::string root_;
   ShmWatch shm_;
 };
+
+// Fingers 2 and 3 on one bus in one host, 0 and 1 simulated: held to the end, each touching.
+TEST_F(DxlWorldBusHold, TwoFingersOfOneBusInAHostHelpHoldTheObject) {
+  const Run r = RunBus("hold_two", kHold, kHoldSeconds, {2, 3});
+  std::printf("[ measure  ] hold_4f realtime, fingers 2, 3 on one DYNAMIXEL bus: contact %.0f/"
+              "%.0f/%.0f/%.0f%% of steps; %s\n",
+              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+              r.summary.c_str());
+  ASSERT_FALSE(r.summary.empty()) << r.world_log;
+  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
+  for (std::uint32_t id = 0; id < 4; ++id) {
+    EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
+  }
+}
 
 TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusHoldTheObject) {
   const Run r = RunBus("hold", kHold, kHoldSeconds);
