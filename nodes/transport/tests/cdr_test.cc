@@ -30,5 +30,23 @@ TEST(CdrAgainstFastDds, EveryMessageTypeEncodesToTheSameBytes) {
 #undef PALM_CHECK_TYPE
 }
 
+// Fast DDS 2.9's payload protection (DDS-Security, data_protection_kind SIGN or ENCRYPT) fails to
+// decode a payload whose length is not a multiple of 4 ("Error decoding encoded payload": the
+// reader drops every such sample). A type must therefore not end with a string, whose length
+// sets the payload's: every type's payload is whole 4-octet words whatever its strings hold.
+template <class M>
+void ExpectWholeWords() {
+  for (int seed = 0; seed < 7; ++seed) {
+    EXPECT_EQ(transport::FastDdsCdr(Distinct<M>(seed)).size() % 4, 0u)
+        << msg::TypeName<M>() << " seed " << seed;
+  }
+}
+
+TEST(CdrAgainstFastDds, EveryMessageTypesPayloadIsWholeWords) {
+#define PALM_CHECK_TYPE(T) ExpectWholeWords<msg::T>();
+  PALM_ALL_MESSAGES(PALM_CHECK_TYPE)
+#undef PALM_CHECK_TYPE
+}
+
 }  // namespace
 }  // namespace palm

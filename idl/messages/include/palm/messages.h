@@ -66,7 +66,8 @@ enum class FingerMode : std::uint32_t {
 
 #define PALM_FIELDS_FingerDescriptor(F)                                                         \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
-      F(::palm::msg::FingerKind, kind) F(::palm::msg::Name, host) F(double, base_x)            \
+      F(::palm::msg::FingerKind, kind) F(::palm::msg::Name, host)                              \
+          F(::palm::msg::Name, process) F(double, base_x)                                      \
           F(double, base_y) F(double, base_angle) F(::palm::msg::Array5, link_lengths)         \
               F(::palm::msg::Vec2, effector_offset) F(::palm::msg::Vec2, joint_min)           \
                   F(::palm::msg::Vec2, joint_max) F(::palm::msg::Vec2, torque_max)            \
@@ -83,9 +84,7 @@ enum class FingerMode : std::uint32_t {
                                                               F(::palm::msg::Vec2,             \
                                                                 initial_endpoint)    \
                                                                   F(std::uint64_t,     \
-                                                                    incarnation)       \
-                                                                      F(::palm::msg::Name, \
-                                                                        process)
+                                                                    incarnation)
 
 #define PALM_FIELDS_FingerCommand(F)                                                            \
   F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
