@@ -82,13 +82,7 @@ BusConfig LoadBusConfig(const std::string& path) {
   }
   BusConfig c;
   core::YamlMap r(root, top, path);
-  r.Get("port", &c.port, "wrong type");
-  r.Get("baud", &c.baud, "wrong type");
-  r.Get("return_delay_us", &c.return_delay_us, "wrong type");
-  r.Get("timeout_margin_us", &c.timeout_margin_us, "wrong type");
-  r.Get("watchdog_ms", &c.watchdog_ms, "wrong type");
-  r.Get("miss_limit", &c.miss_limit, "wrong type");
-  r.Get("watchdog_check_cycles", &c.watchdog_check_cycles, "wrong type");
+  detail::ReadLink(r, &c);
   r.Get("period_us", &c.period_us, "wrong type");
   YAML::Node list;
   if (r.Find("fingers", &list)) {
@@ -102,19 +96,8 @@ BusConfig LoadBusConfig(const std::string& path) {
       if (!f.Get("finger", &finger, "wrong type")) f.Fail("finger", "required (the finger id)");
       if (finger < 0 || finger > 65535) f.Fail("finger", "must be 0..65535");
       bf.finger_id = static_cast<std::uint32_t>(finger);
-      std::array<int, 2> ids{-1, -1};
       if (!f.Has("ids")) f.Fail("ids", "required (servo of joint 1, servo of joint 4)");
-      detail::ReadPair<int>(f, "ids", &ids);
-      for (int j = 0; j < 2; ++j) {
-        if (ids[j] < 0 || ids[j] > kMaxDeviceId) f.Fail("ids", "each id must be 0..252");
-        bf.servos.ids[j] = static_cast<std::uint8_t>(ids[j]);
-      }
-      f.Get("model", &bf.servos.model, "wrong type");
-      f.Get("gear_ratio", &bf.servos.gear_ratio, "wrong type");
-      detail::ReadPair<double>(f, "zero_offset", &bf.servos.zero_offset);
-      detail::ReadPair<int>(f, "direction", &bf.servos.direction);
-      f.Get("current_limit_a", &bf.servos.current_limit_a, "wrong type");
-      f.Get("torque_per_amp", &bf.servos.torque_per_amp, "wrong type");
+      detail::ReadServos(f, &bf.servos);
       f.Finish();
       c.fingers.push_back(bf);
     }

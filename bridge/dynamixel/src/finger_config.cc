@@ -23,31 +23,29 @@ YAML::Node detail::LoadConfigMapping(const std::string& path) {
   return root;
 }
 
+void detail::ReadServos(core::YamlMap& r, FingerConfig* c) {
+  std::array<int, 2> ids{c->ids[0], c->ids[1]};
+  ReadPair<int>(r, "ids", &ids);
+  for (int j = 0; j < 2; ++j) {
+    if (ids[j] < 0 || ids[j] > kMaxDeviceId) r.Fail("ids", "each id must be 0..252");
+    c->ids[j] = static_cast<std::uint8_t>(ids[j]);
+  }
+  r.Get("model", &c->model, "wrong type");
+  r.Get("gear_ratio", &c->gear_ratio, "wrong type");
+  ReadPair<double>(r, "zero_offset", &c->zero_offset);
+  ReadPair<int>(r, "direction", &c->direction);
+  r.Get("current_limit_a", &c->current_limit_a, "wrong type");
+  r.Get("torque_per_amp", &c->torque_per_amp, "wrong type");
+}
+
 FingerConfig LoadFingerConfig(const std::string& path) {
   YAML::Node root = detail::LoadConfigMapping(path);
   // A file may hold the finger at its top or under `dynamixel:`.
   if (root["dynamixel"] && root.size() == 1) root = root["dynamixel"];
   FingerConfig c;
   core::YamlMap r(root, "", path);
-  r.Get("port", &c.port, "wrong type");
-  r.Get("baud", &c.baud, "wrong type");
-  std::array<int, 2> ids{c.ids[0], c.ids[1]};
-  detail::ReadPair<int>(r, "ids", &ids);
-  for (int j = 0; j < 2; ++j) {
-    if (ids[j] < 0 || ids[j] > kMaxDeviceId) r.Fail("ids", "each id must be 0..252");
-    c.ids[j] = static_cast<std::uint8_t>(ids[j]);
-  }
-  r.Get("model", &c.model, "wrong type");
-  r.Get("gear_ratio", &c.gear_ratio, "wrong type");
-  detail::ReadPair<double>(r, "zero_offset", &c.zero_offset);
-  detail::ReadPair<int>(r, "direction", &c.direction);
-  r.Get("current_limit_a", &c.current_limit_a, "wrong type");
-  r.Get("torque_per_amp", &c.torque_per_amp, "wrong type");
-  r.Get("return_delay_us", &c.return_delay_us, "wrong type");
-  r.Get("timeout_margin_us", &c.timeout_margin_us, "wrong type");
-  r.Get("watchdog_ms", &c.watchdog_ms, "wrong type");
-  r.Get("miss_limit", &c.miss_limit, "wrong type");
-  r.Get("watchdog_check_cycles", &c.watchdog_check_cycles, "wrong type");
+  detail::ReadLink(r, &c);
+  detail::ReadServos(r, &c);
   r.Finish();
   try {
     c.Validate();
