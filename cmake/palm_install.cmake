@@ -34,14 +34,16 @@ install(CODE "set(PALM_SOURCE_DIR \"${PROJECT_SOURCE_DIR}\")\nset(PALM_BINARY_DI
 install(SCRIPT cmake/install/palm_install_host.cmake COMPONENT runtime)
 
 # --- The level libraries as a CMake package -----------------------------------------------------
-# palm::sim, palm::planner, palm::coordinator, palm::finger_control (no DDS). Their include
-# directories are the source's in the build tree and include/ once installed.
+# palm::messages (header-only), palm::sim, palm::planner, palm::coordinator, palm::finger_control
+# (no DDS). Their include directories are the source's in the build tree and include/ once
+# installed.
 function(palm_export_library target export_name include_dir)
   set_target_properties(${target} PROPERTIES EXPORT_NAME ${export_name})
   set_property(TARGET ${target} PROPERTY INTERFACE_INCLUDE_DIRECTORIES
                "$<BUILD_INTERFACE:${include_dir}>" "$<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>")
   install(DIRECTORY ${include_dir}/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT dev)
 endfunction()
+palm_export_library(palm_messages messages ${PROJECT_SOURCE_DIR}/idl/messages/include)
 palm_export_library(palm_sim sim ${PROJECT_SOURCE_DIR}/sim/include)
 palm_export_library(palm_control_planner planner ${PROJECT_SOURCE_DIR}/nodes/control/planner/include)
 palm_export_library(palm_control_coordinator coordinator
@@ -50,7 +52,7 @@ palm_export_library(palm_control_finger finger_control
                     ${PROJECT_SOURCE_DIR}/nodes/control/finger/include)
 # The libraries link palm_warnings privately (compile options only): exported for the link line.
 set_target_properties(palm_warnings PROPERTIES EXPORT_NAME warnings)
-install(TARGETS palm_sim palm_control_planner palm_control_coordinator palm_control_finger palm_warnings
+install(TARGETS palm_messages palm_sim palm_control_planner palm_control_coordinator palm_control_finger palm_warnings
         EXPORT palmTargets ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT dev)
 set(_palm_cmake_dir ${CMAKE_INSTALL_LIBDIR}/cmake/palm)
 install(EXPORT palmTargets NAMESPACE palm:: DESTINATION ${_palm_cmake_dir} COMPONENT dev)

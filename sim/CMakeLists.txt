@@ -1,4 +1,5 @@
-# palm_sim: physical models (object shape, ModBot linkage) and the simulated world. No DDS.
+# palm_sim: physical models (object shape, ModBot linkage) and the simulated world. No DDS; it
+# knows palm's message types only to read a finger descriptor's linkage (linkage_of_descriptor.h).
 add_library(palm_sim STATIC
   src/periodic_spline.cc
   src/object_shape.cc
@@ -6,7 +7,7 @@ add_library(palm_sim STATIC
   src/world.cc
 )
 target_include_directories(palm_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(palm_sim PUBLIC Eigen3::Eigen PRIVATE palm_warnings)
+target_link_libraries(palm_sim PUBLIC Eigen3::Eigen palm_messages PRIVATE palm_warnings)
 
 if(BUILD_TESTING)
   add_executable(palm_sim_tests

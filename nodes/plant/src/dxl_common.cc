@@ -5,27 +5,18 @@
 #include <stdexcept>
 #include <string>
 
+#include "palm/sim/linkage_of_descriptor.h"
+
 namespace palm::plant::detail {
 namespace {
 
+// The descriptor's linkage; a workspace setting it leaves at 0 keeps the linkage's default.
 sim::LinkageParams LinkageOf(const msg::FingerDescriptor& d) {
-  sim::LinkageParams p;
-  p.l1 = d.link_lengths[0];
-  p.l2 = d.link_lengths[1];
-  p.l3 = d.link_lengths[2];
-  p.l4 = d.link_lengths[3];
-  p.ground_length = d.link_lengths[4];
-  p.extension = d.effector_offset[0];
-  p.assembly_branch = d.assembly_branch;
-  p.q1_min = d.joint_min[0];
-  p.q1_max = d.joint_max[0];
-  p.q4_min = d.joint_min[1];
-  p.q4_max = d.joint_max[1];
-  p.tau1_max = d.torque_max[0];
-  p.tau4_max = d.torque_max[1];
-  if (d.singularity_tolerance > 0) p.singularity_tolerance = d.singularity_tolerance;
-  if (d.workspace_grid > 0) p.workspace_grid = d.workspace_grid;
-  if (d.workspace_rays > 0) p.workspace_rays = d.workspace_rays;
+  sim::LinkageParams p = sim::LinkageParamsOf(d);
+  const sim::LinkageParams defaults;
+  if (!(d.singularity_tolerance > 0)) p.singularity_tolerance = defaults.singularity_tolerance;
+  if (d.workspace_grid == 0) p.workspace_grid = defaults.workspace_grid;
+  if (d.workspace_rays == 0) p.workspace_rays = defaults.workspace_rays;
   return p;
 }
 

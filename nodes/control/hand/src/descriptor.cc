@@ -7,6 +7,8 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "palm/sim/linkage_of_descriptor.h"
+
 namespace palm::hand {
 namespace {
 
@@ -76,23 +78,7 @@ sim::FingerConfig ToFingerConfig(const msg::FingerDescriptor& d) {
   sim::FingerConfig c;
   c.base_position = {d.base_x, d.base_y};
   c.base_angle = d.base_angle;
-  sim::LinkageParams& p = c.linkage;
-  p.l1 = d.link_lengths[0];
-  p.l2 = d.link_lengths[1];
-  p.l3 = d.link_lengths[2];
-  p.l4 = d.link_lengths[3];
-  p.ground_length = d.link_lengths[4];
-  p.extension = d.effector_offset[0];
-  p.assembly_branch = d.assembly_branch;
-  p.q1_min = d.joint_min[0];
-  p.q4_min = d.joint_min[1];
-  p.q1_max = d.joint_max[0];
-  p.q4_max = d.joint_max[1];
-  p.tau1_max = d.torque_max[0];
-  p.tau4_max = d.torque_max[1];
-  p.singularity_tolerance = d.singularity_tolerance;
-  p.workspace_grid = d.workspace_grid;
-  p.workspace_rays = d.workspace_rays;
+  c.linkage = sim::LinkageParamsOf(d);
   c.mass = d.endpoint_mass;
   c.radius = d.effector_radius;
   c.friction = d.friction;
