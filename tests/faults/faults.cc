@@ -29,6 +29,7 @@
 
 #include "integration/node_set.h"
 #include "palm/common/flags.h"
+#include "palm/common/run_main.h"
 
 namespace palm::testing {
 namespace {
@@ -304,63 +305,64 @@ int main(int argc, char** argv) {
   using namespace palm::testing;
   int runs = 10;
   std::string subset = "all", only, out;
-  palm::core::Flags flags("palm_faults", "Fault injection against a realtime node set holding the object.");
-  flags.Add("--runs", "N", "runs per fault, 1..100 (default 10)", [&](const std::string& v) {
-    runs = static_cast<int>(palm::core::ParseCount("--runs", v, 1, 100));
-  });
-  flags.Add("--subset", "short|all", "the faults to run (default all)", [&](const std::string& v) {
-    if (v != "short" && v != "all") throw std::invalid_argument("--subset: expected short or all");
-    subset = v;
-  });
-  flags.Add("--only", "TEXT", "only the faults whose name contains TEXT",
-            [&](const std::string& v) { only = v; });
-  flags.Add("--out", "FILE", "write the table as markdown to FILE", [&](const std::string& v) { out = v; });
-  try {
-    if (!flags.Parse(argc, argv)) return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "palm_faults: %s\n", e.what());
-    return 2;
-  }
-  // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
-  setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
-  std::ostringstream table;
-  table << "| fault | expected | runs | held through the hold time | held to the end | recovery "
-           "p50 / max [s] | fingers holding (mean) | fingers safe (mean) |\n"
-           "|---|---|---|---|---|---|---|---|\n";
-  bool ok = true;
-  for (const Fault& f : Matrix()) {
-    if (subset == "short" && !f.short_subset) continue;
-    if (!only.empty() && f.name.find(only) == std::string::npos) continue;
-    int held_hold = 0, held_end = 0, started = 0;
-    double holding = 0, safe = 0;
-    std::vector<double> recover;
-    for (int i = 0; i < runs; ++i) {
-      const Outcome o = RunOnce(f);
-      started += o.started;
-      held_hold += o.held_hold_time;
-      held_end += o.held_end;
-      holding += o.fingers_hold;
-      safe += o.fingers_safe;
-      recover.push_back(o.recover_s);
-      std::printf("%s, run %d: started %d, held through the hold time %d, to the end %d, recovery "
-                  "%.3f s, holding %d, safe %d\n",
-                  f.name.c_str(), i + 1, o.started, o.held_hold_time, o.held_end, o.recover_s,
-                  o.fingers_hold, o.fingers_safe);
-      std::fflush(stdout);
-    }
-    if (f.expect == "held" && held_end != runs) ok = false;
-    if (f.expect == "hold time" && held_hold != runs) ok = false;
-    if (f.expect == "fingers hold" && holding < runs * f.fingers) ok = false;
-    char row[512];
-    std::snprintf(row, sizeof row, "| %s | %s | %d | %d | %d | %s | %.1f | %.1f |\n", f.name.c_str(),
-                  f.expect.c_str(), runs, held_hold, held_end, Percentiles(recover).c_str(),
-                  holding / runs, safe / runs);
-    table << row;
-  }
-  std::printf("\n%s", table.str().c_str());
-  if (!out.empty()) {
-    std::ofstream file(out);
-    file << table.str();
-  }
-  return ok ? 0 : 1;
+  return palm::core::RunMain(
+      "palm_faults",
+      [&] {
+      palm::core::Flags flags("palm_faults", "Fault injection against a realtime node set holding the object.");
+      flags.Add("--runs", "N", "runs per fault, 1..100 (default 10)", [&](const std::string& v) {
+        runs = static_cast<int>(palm::core::ParseCount("--runs", v, 1, 100));
+      });
+      flags.Add("--subset", "short|all", "the faults to run (default all)", [&](const std::string& v) {
+        if (v != "short" && v != "all") throw std::invalid_argument("--subset: expected short or all");
+        subset = v;
+      });
+      flags.Add("--only", "TEXT", "only the faults whose name contains TEXT",
+                [&](const std::string& v) { only = v; });
+      flags.Add("--out", "FILE", "write the table as markdown to FILE", [&](const std::string& v) { out = v; });
+        return flags.Parse(argc, argv);
+      },
+      [&] {
+      // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
+      setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
+      std::ostringstream table;
+      table << "| fault | expected | runs | held through the hold time | held to the end | recovery "
+               "p50 / max [s] | fingers holding (mean) | fingers safe (mean) |\n"
+               "|---|---|---|---|---|---|---|---|\n";
+      bool ok = true;
+      for (const Fault& f : Matrix()) {
+        if (subset == "short" && !f.short_subset) continue;
+        if (!only.empty() && f.name.find(only) == std::string::npos) continue;
+        int held_hold = 0, held_end = 0, started = 0;
+        double holding = 0, safe = 0;
+        std::vector<double> recover;
+        for (int i = 0; i < runs; ++i) {
+          const Outcome o = RunOnce(f);
+          started += o.started;
+          held_hold += o.held_hold_time;
+          held_end += o.held_end;
+          holding += o.fingers_hold;
+          safe += o.fingers_safe;
+          recover.push_back(o.recover_s);
+          std::printf("%s, run %d: started %d, held through the hold time %d, to the end %d, recovery "
+                      "%.3f s, holding %d, safe %d\n",
+                      f.name.c_str(), i + 1, o.started, o.held_hold_time, o.held_end, o.recover_s,
+                      o.fingers_hold, o.fingers_safe);
+          std::fflush(stdout);
+        }
+        if (f.expect == "held" && held_end != runs) ok = false;
+        if (f.expect == "hold time" && held_hold != runs) ok = false;
+        if (f.expect == "fingers hold" && holding < runs * f.fingers) ok = false;
+        char row[512];
+        std::snprintf(row, sizeof row, "| %s | %s | %d | %d | %d | %s | %.1f | %.1f |\n", f.name.c_str(),
+                      f.expect.c_str(), runs, held_hold, held_end, Percentiles(recover).c_str(),
+                      holding / runs, safe / runs);
+        table << row;
+      }
+      std::printf("\n%s", table.str().c_str());
+      if (!out.empty()) {
+        std::ofstream file(out);
+        file << table.str();
+      }
+      return ok ? 0 : 1;
+      });
 }

@@ -8,6 +8,7 @@
 #include <string>
 
 #include "palm/common/flags.h"
+#include "palm/common/run_main.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
 
@@ -30,39 +31,36 @@ int main(int argc, char** argv) {
   Options options;
   palm::hand::Scenario scenario;
   std::ofstream csv;
-  try {
-    palm::core::Flags flags("palm_run", kSummary);
-    flags.Add("--scenario", "FILE", "scenario (YAML; see deploy/scenarios/)",
-              [&](const std::string& v) { options.scenario = v; });
-    flags.Require("--scenario");
-    flags.Add("--record", "FILE", "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
-              [&](const std::string& v) { options.record = v; });
-    flags.Add("--fingers", "N", "re-lay out the hand with N evenly spaced fingers, 1..64",
-              [&](const std::string& v) {
-                options.fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 64));
-              });
-    flags.AddSwitch("--quiet", "print only the final JSON summary line",
-                    [&] { options.quiet = true; });
-    if (!flags.Parse(argc, argv)) return 0;
-    scenario = palm::hand::LoadScenario(options.scenario);
-    if (options.fingers) palm::hand::ResizeHand(&scenario, *options.fingers);
-    if (!options.record.empty()) {
-      csv.open(options.record);
-      if (!csv) throw std::invalid_argument(options.record + ": cannot open for writing");
-    }
-  } catch (const std::exception& e) {
-    std::cerr << "palm_run: " << e.what() << " (see --help)\n";
-    return 2;
-  }
-  try {
-    palm::hand::HandLoop loop(scenario, csv.is_open() ? &csv : nullptr);
-    loop.Run();
-    const palm::hand::RunSummary summary = loop.Summary();
-    if (!options.quiet) std::cout << palm::hand::FormatSummary(summary);
-    std::cout << palm::hand::SummaryJson(summary) << std::endl;
-  } catch (const std::exception& e) {
-    std::cerr << "palm_run: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+  return palm::core::RunMain(
+      "palm_run",
+      [&] {
+        palm::core::Flags flags("palm_run", kSummary);
+        flags.Add("--scenario", "FILE", "scenario (YAML; see deploy/scenarios/)",
+                  [&](const std::string& v) { options.scenario = v; });
+        flags.Require("--scenario");
+        flags.Add("--record", "FILE", "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
+                  [&](const std::string& v) { options.record = v; });
+        flags.Add("--fingers", "N", "re-lay out the hand with N evenly spaced fingers, 1..64",
+                  [&](const std::string& v) {
+                    options.fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 64));
+                  });
+        flags.AddSwitch("--quiet", "print only the final JSON summary line",
+                        [&] { options.quiet = true; });
+        if (!flags.Parse(argc, argv)) return false;
+        scenario = palm::hand::LoadScenario(options.scenario);
+        if (options.fingers) palm::hand::ResizeHand(&scenario, *options.fingers);
+        if (!options.record.empty()) {
+          csv.open(options.record);
+          if (!csv) throw std::invalid_argument(options.record + ": cannot open for writing");
+        }
+        return true;
+      },
+      [&] {
+        palm::hand::HandLoop loop(scenario, csv.is_open() ? &csv : nullptr);
+        loop.Run();
+        const palm::hand::RunSummary summary = loop.Summary();
+        if (!options.quiet) std::cout << palm::hand::FormatSummary(summary);
+        std::cout << palm::hand::SummaryJson(summary) << std::endl;
+        return 0;
+      });
 }
