@@ -123,6 +123,24 @@ TEST_F(Startup, NumericFlagsOutsideTheirRangeAreRefusedWithoutWrapping) {
   }
 }
 
+// palm_run's own limits: --fingers takes what its help says (1..16, the world's most fingers) and
+// a recording that cannot be written (a full disk: /dev/full) fails the run with status 1.
+TEST_F(Startup, PalmRunTakesTheFingersItsHelpSaysAndFailsOnARecordItCannotWrite) {
+  const Exe& run = Executables()[4];
+  ASSERT_STREQ(run.name, "run");
+  std::string log;
+  EXPECT_EQ(RunBounded(run, {"--help"}, &log), 0) << log;
+  EXPECT_NE(log.find("evenly spaced fingers, 1..16"), std::string::npos) << log;
+  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--fingers", "16"}, &log, 60000ms), 0) << log;
+  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--fingers", "17"}, &log), 2) << log;
+  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--record", "/dev/full"}, &log, 60000ms), 1)
+      << log;
+  EXPECT_NE(log.find("/dev/full: writing the recording failed"), std::string::npos) << log;
+  const std::string csv = dir_ + "/run.csv";
+  EXPECT_EQ(RunBounded(run, {"--scenario", kHold, "--record", csv}, &log, 60000ms), 0) << log;
+  EXPECT_GT(std::filesystem::file_size(csv), 0u);
+}
+
 // Each node alone (its peers never come): SIGTERM once it is up ends it with status 0; SIGTERM
 // at any moment of its start-up ends it within the stop bound (0, or 143 before its handler).
 TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {

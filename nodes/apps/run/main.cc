@@ -11,6 +11,7 @@
 #include "palm/common/run_main.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
+#include "palm/sim/world.h"
 
 namespace {
 
@@ -40,9 +41,12 @@ int main(int argc, char** argv) {
         flags.Require("--scenario");
         flags.Add("--record", "FILE", "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
                   [&](const std::string& v) { options.record = v; });
-        flags.Add("--fingers", "N", "re-lay out the hand with N evenly spaced fingers, 1..64",
+        flags.Add("--fingers", "N",
+                  "re-lay out the hand with N evenly spaced fingers, 1.." +
+                      std::to_string(palm::sim::kMaxFingers),
                   [&](const std::string& v) {
-                    options.fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 64));
+                    options.fingers = static_cast<int>(
+                        palm::core::ParseCount("--fingers", v, 1, palm::sim::kMaxFingers));
                   });
         flags.AddSwitch("--quiet", "print only the final JSON summary line",
                         [&] { options.quiet = true; });
@@ -59,6 +63,10 @@ int main(int argc, char** argv) {
         palm::hand::HandLoop loop(scenario, csv.is_open() ? &csv : nullptr);
         loop.Run();
         const palm::hand::RunSummary summary = loop.Summary();
+        // A recording that could not be written whole is a failed run (a full disk, /dev/full).
+        if (csv.is_open() && !(csv.flush() && csv)) {
+          throw std::runtime_error(options.record + ": writing the recording failed");
+        }
         if (!options.quiet) std::cout << palm::hand::FormatSummary(summary);
         std::cout << palm::hand::SummaryJson(summary) << std::endl;
         return 0;
