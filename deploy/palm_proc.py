@@ -277,6 +277,20 @@ def wait_line(path, pattern, timeout, child=None, flag=None):
         time.sleep(POLL_S)
 
 
+def serving_port(log, runner, bound_s):
+    """The port in palm_foxglove's "serving ws://127.0.0.1:PORT" line of its log `log`, waited for
+    up to `bound_s` s while `runner` (a Popen: the launcher) runs; None when it never came."""
+    end = time.monotonic() + bound_s
+    while time.monotonic() < end and runner.poll() is None:
+        if os.path.exists(log):
+            with open(log, errors="replace") as f:
+                m = re.search(r"serving ws://127\.0\.0\.1:(\d+)", f.read())
+            if m:
+                return int(m.group(1))
+        time.sleep(POLL_S)
+    return None
+
+
 def json_lines(text, key):
     """The JSON objects of the lines of `text` that have `key` at their top level, in order."""
     found = []

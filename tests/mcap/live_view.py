@@ -1,8 +1,14 @@
 """What the live-view tests (foxglove_test.py, foxglove_late_test.py, page_test.py) share: failed
-expectations collected and printed, and the port palm_foxglove says it serves on."""
+expectations collected and printed, and the port palm_foxglove says it serves on
+(palm_proc.serving_port)."""
 import os
 import re
-import time
+import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "deploy"))
+import palm_proc  # noqa: E402
+
+wait_port = palm_proc.serving_port
 
 
 class Checks:
@@ -18,20 +24,6 @@ class Checks:
 
     def failed(self):
         return bool(self.failures)
-
-
-def wait_port(log, runner, bound_s):
-    """The port in palm_foxglove's "serving ws://127.0.0.1:PORT" line of `log`, waited for up to
-    `bound_s` while `runner` (a Popen) runs; None when it never came."""
-    end = time.monotonic() + bound_s
-    while time.monotonic() < end and runner.poll() is None:
-        if os.path.exists(log):
-            with open(log, errors="replace") as f:
-                m = re.search(r"serving ws://127\.0\.0\.1:(\d+)", f.read())
-            if m:
-                return int(m.group(1))
-        time.sleep(0.05)
-    return None
 
 
 def short_scenario(src, tmp, duration, extra=""):
