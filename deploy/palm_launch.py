@@ -18,8 +18,8 @@ host (the same command on every host, each with its own --host). A deployment fi
       rig-b: [finger:2, finger:3]
 
 The join and leave events of the fingers a host runs are timed from that host's launch. A host
-without the world runs until its nodes have ended, SIGTERM or SIGINT (which stop every node it
-started, by PID), or --timeout.
+without the world runs until its nodes have ended (once those with a join_time have joined),
+SIGTERM or SIGINT (which stop every node it started, by PID), or --timeout.
 
 Finger hosts: an entry `fingers:2,3` of a deployment file's host (or --finger-host 2,3 without a
 deployment file, repeatable) runs fingers 2 and 3 in one palm_finger process, each still its own
@@ -526,8 +526,8 @@ def main(argv):
         while time.monotonic() < end and not stop:
             if world is not None and not world.running():
                 break
-            if world is None and not nodes.running():
-                break
+            if world is None and not nodes.running() and not any(what == "join" for _, what, _ in pending):
+                break  # a host without the world: its nodes have ended, and none is still to join
             t = time.monotonic() - start
             while pending and pending[0][0] <= t:
                 _, what, fid = pending.pop(0)
