@@ -332,6 +332,8 @@ int Main(int argc, char** argv) {
       } else if constexpr (std::is_same_v<M, msg::FingerState>) {
         if (m.mode == msg::FingerMode::kLeaving) {
           bridge.WithScene([&](foxglove::HandScene& s) { s.OnFingerGone(m.finger_id); });
+        } else {
+          bridge.WithScene([&](foxglove::HandScene& s) { s.OnState(m); });
         }
       }
     };

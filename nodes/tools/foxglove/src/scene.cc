@@ -106,7 +106,7 @@ bool HandScene::OnDescriptor(const msg::FingerDescriptor& d) {
 }
 
 void HandScene::OnFingerGone(std::uint32_t id) {
-  if (fingers_.erase(id) + joints_.erase(id) > 0) gone_.push_back(id);
+  if (fingers_.erase(id) + joints_.erase(id) + modes_.erase(id) > 0) gone_.push_back(id);
 }
 
 std::string HandScene::Update(std::int64_t stamp_ns) {
@@ -154,6 +154,9 @@ std::string HandScene::Update(std::int64_t stamp_ns) {
       Meta(j, "in_contact", js->second.in_contact ? "true" : "false");
       Meta(j, "fx", Num(js->second.contact_force[0]));
       Meta(j, "fy", Num(js->second.contact_force[1]));
+    }
+    if (auto m = modes_.find(id); m != modes_.end()) {
+      Meta(j, "mode", std::to_string(static_cast<std::uint32_t>(m->second)));
     }
     j.EndArray();
     j.Key("arrows").BeginArray();

@@ -49,6 +49,14 @@ TEST(HandScene, DrawsTheObjectFingersWorkspacesAndContactForces) {
   EXPECT_EQ(Count(s, "{\"type\":1"), 2u);
   EXPECT_EQ(Count(s, "{\"type\":0"), 2u);
 
+  // No state yet: no mode. A state's mode in the finger's metadata (FingerMode's number).
+  EXPECT_EQ(Count(s, R"("key":"mode")"), 0u);
+  msg::FingerState st;
+  st.finger_id = 2;
+  st.mode = msg::FingerMode::kHold;
+  scene.OnState(st);
+  EXPECT_NE(scene.Update(0).find(R"({"key":"mode","value":"7"})"), std::string::npos);
+
   // Out of contact: no arrow. Gone: deleted once.
   j.in_contact = false;
   scene.OnJoints(j);

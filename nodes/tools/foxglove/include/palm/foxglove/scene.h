@@ -37,6 +37,8 @@ class HandScene {
   void OnFingerGone(std::uint32_t id);
   void OnObject(const msg::ObjectState& s) { object_ = s, has_object_ = true; }
   void OnJoints(const msg::JointState& j) { joints_[j.finger_id] = j; }
+  /// A finger's state: its mode, in its entity's metadata ("mode": palm::FingerMode's number).
+  void OnState(const msg::FingerState& s) { modes_[s.finger_id] = s.mode; }
   /// The scene now: a SceneUpdate JSON with every entity (and deletions of the fingers gone since
   /// the last call), stamped `stamp_ns`.
   std::string Update(std::int64_t stamp_ns);
@@ -48,6 +50,7 @@ class HandScene {
   bool has_object_ = false;
   std::map<std::uint32_t, std::unique_ptr<Finger>> fingers_;
   std::map<std::uint32_t, msg::JointState> joints_;
+  std::map<std::uint32_t, msg::FingerMode> modes_;
   std::vector<std::uint32_t> gone_;
 };
 
