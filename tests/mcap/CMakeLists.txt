@@ -45,9 +45,10 @@ add_test(NAME mcap.RecordingStatesItsOrigin
 set_tests_properties(mcap.RecordingStatesItsOrigin PROPERTIES
   LABELS "integration" RUN_SERIAL TRUE TIMEOUT 300 SKIP_RETURN_CODE 77)
 
-# palm's page (palm_foxglove's GET /) in headless Chromium (Debian's chromium, playwright-core):
-# plain HTTP answers, the page connects, draws the fingers, drops one that leaves, adds one that
-# joins; a screenshot has each finger's mode colour at its projected endpoint.
+# palm's page (palm_foxglove's GET /) in headless Chromium (Debian's chromium, playwright-core), the
+# run driven by what the page shows: plain HTTP answers, the page connects, draws the fingers, adds
+# one that joins; a screenshot has each finger's mode colour at its projected endpoint; a frozen
+# finger's misses and deadline alarm; one that leaves marked gone.
 add_test(NAME mcap.PageDrawsTheHandLive
   COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/page_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(mcap.PageDrawsTheHandLive PROPERTIES
