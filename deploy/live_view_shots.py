@@ -4,9 +4,9 @@
     python3 deploy/live_view_shots.py [--build build] [--out docs] [--domain N]
 
 Runs deploy/scenarios/demo_rotation.yaml in realtime through palm_launch.py with palm_foxglove
-(`--foxglove 0`) and palm_monitor beside it, for 20 s instead of its 7, with its join and leave 6 s
-later (finger 3 joins at 8.5 s, finger 1 leaves at 10.5 s: the page is connected by then). Debian's chromium, headless and driven by
-playwright-core (tests/mcap/page_screenshot.mjs; `npm ci --prefix tests/mcap`, as
+(`--foxglove 0`) and palm_monitor beside it, for 30 s instead of its 7, with its join and leave 12 s
+later (finger 3 joins at 14.5 s, finger 1 leaves at 16.5 s: the page is connected by then on a
+loaded host too). Debian's chromium, headless and driven by playwright-core (tests/mcap/page_screenshot.mjs; `npm ci --prefix tests/mcap`, as
 deploy/install-deps.sh does), opens palm's page; once the page shows finger 1 gone and every
 finger's latency, it writes OUT/page.png (the whole page) and OUT/monitor.txt (palm_monitor's
 view of that second (the world's step nearest the page's clock), with this host's name written
@@ -31,7 +31,7 @@ sys.path.insert(0, os.path.join(ROOT, "deploy"))
 import palm_proc  # noqa: E402
 
 DRIVER = os.path.join(ROOT, "tests/mcap/page_screenshot.mjs")
-RUN_S = 20
+RUN_S = 30
 
 
 def main():
@@ -50,7 +50,7 @@ def main():
     try:
         with open(os.path.join(ROOT, "deploy/scenarios/demo_rotation.yaml")) as f:
             text = re.sub(r"(?m)^duration: .*$", f"duration: {RUN_S}.0", f.read())
-        text = text.replace("join_time: 2.5", "join_time: 8.5").replace("leave_time: 4.5", "leave_time: 10.5")
+        text = text.replace("join_time: 2.5", "join_time: 14.5").replace("leave_time: 4.5", "leave_time: 16.5")
         scenario = os.path.join(tmp, "demo_rotation.yaml")
         with open(scenario, "w") as f:
             f.write(text)

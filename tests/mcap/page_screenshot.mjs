@@ -24,9 +24,9 @@ try {
     else await new Promise((r) => setTimeout(r, 50));
   }
   if (!url) throw new Error(`no URL in ${urlFile} within 90 s`);
-  const page = await browser.newPage({ viewport: { width: 1060, height: 660 }, deviceScaleFactor: 1 });
+  const page = await browser.newPage({ viewport: { width: 1200, height: 660 }, deviceScaleFactor: 1 });
   out.stage = "load";
-  await page.goto(url, { timeout: 15000 });
+  await page.goto(url, { timeout: 60000 });
   out.stage = "gone";
   await page.waitForFunction((g) => {
     const S = window.palmState;
