@@ -8,7 +8,8 @@
 #                   CORPUS <dir>            # seed corpus (committed, read-only)
 #                   [DEPENDS <files...>])   # headers to rebuild on (optional)
 #
-# Builds build/bin/<name> with -fsanitize=fuzzer,address,undefined (one clang++
+# Builds build/bin/<name> (with tests/fuzz/fuzz_help.cc: `--help` prints a usage text and exits 0)
+# with -fsanitize=fuzzer,address,undefined (one clang++
 # command via add_custom_command, in the ALL target) and adds a ctest <name> (label `fuzz`) that
 # copies the corpus to a scratch directory and runs the fuzzer for PALM_FUZZ_SECONDS (default 20).
 # With no clang++ (or no libFuzzer runtime) it prints a message once and adds nothing.
@@ -52,7 +53,8 @@ function(palm_add_fuzzer)
   if(NOT PALM_FUZZ_CLANGXX_OK)
     return()
   endif()
-  set(sources)
+  # Every target answers --help (tests/fuzz/fuzz_help.cc).
+  set(sources ${PROJECT_SOURCE_DIR}/tests/fuzz/fuzz_help.cc)
   foreach(s IN LISTS FZ_SOURCES)
     get_filename_component(abs ${s} ABSOLUTE BASE_DIR ${CMAKE_CURRENT_SOURCE_DIR})
     list(APPEND sources ${abs})

@@ -360,7 +360,29 @@ int Run(const Args& a) {
   return rc;
 }
 
+constexpr const char* kUsage =
+    "usage: palm_interop_peer --backend fastdds|cyclone --domain D --role writer|reader --type T\n"
+    "                         --scenario fields|deadline|qos|ownership --peer fastdds|cyclone\n"
+    "One side of a cross-vendor interop check, run as its own process by interop_test.\n"
+    "  --backend fastdds|cyclone   this side's DDS vendor\n"
+    "  --domain D                  DDS domain id\n"
+    "  --role writer|reader        which side this process is\n"
+    "  --type T                    the message type (ObjectState, FingerState, ...)\n"
+    "  --scenario NAME             fields, deadline, qos or ownership (see the source's header)\n"
+    "  --peer fastdds|cyclone      the other side's DDS vendor\n"
+    "  --timeout-ms T              bound of the whole check (default 15000)\n"
+    "  --strength S                ownership: the writer's ownership strength\n"
+    "  --deadline-ms D             ownership: both sides' DEADLINE (default 50)\n"
+    "  --help                      this text\n"
+    "Exit 0 when the side saw what it must; 1 on a wrong sample or event; 2 on timeout.\n";
+
 int Main(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i) {
+    if (std::strcmp(argv[i], "--help") == 0) {
+      std::fputs(kUsage, stdout);
+      return 0;
+    }
+  }
   Args a;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
