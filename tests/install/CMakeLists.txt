@@ -22,3 +22,9 @@ set_tests_properties(install.StartupReportNamesWhatIsMissing PROPERTIES
 add_test(NAME install.EveryExecutableAnswersHelp
   COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/help_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties(install.EveryExecutableAnswersHelp PROPERTIES LABELS "install;integration" TIMEOUT 300)
+# --help of every executable of build/bin (tests, benchmarks, fuzzers and test helpers too): exit 0
+# within a bound, GoogleTest's or Google Benchmark's help from those named so, palm's usage from
+# every other one.
+add_test(NAME install.EveryBuiltExecutableAnswersHelp
+  COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/help_test.py ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR} --built)
+set_tests_properties(install.EveryBuiltExecutableAnswersHelp PROPERTIES LABELS "integration" TIMEOUT 600)
