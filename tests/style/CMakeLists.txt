@@ -26,6 +26,14 @@ if(PALM_PYTHON3)
     PASS_REGULAR_EXPRESSION "README.md:4: missing.md#part\ncheck_links: 2 documents, 1 broken links")
 endif()
 
+# The README shows the live views: the page's picture, palm_monitor's excerpt (in docs/monitor.txt),
+# the Foxglove layout and how to open it.
+if(PALM_PYTHON3)
+  add_test(NAME style.ReadmeShowsTheLiveViews
+    COMMAND ${PALM_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/check_live_views.py ${PROJECT_SOURCE_DIR})
+  set_tests_properties(style.ReadmeShowsTheLiveViews PROPERTIES LABELS "style;unit" TIMEOUT 30)
+endif()
+
 add_test(NAME style.NoRunCountsInTheDocs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_no_run_counts.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(style.NoRunCountsInTheDocs PROPERTIES LABELS "style;unit" TIMEOUT 30)
