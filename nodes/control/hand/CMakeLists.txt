@@ -24,7 +24,8 @@ if(BUILD_TESTING)
     tests/descriptor_test.cc
     tests/contact_estimator_test.cc
   )
-  target_link_libraries(palm_hand_test PRIVATE palm_control_hand GTest::gtest_main palm_warnings)
+  target_link_libraries(palm_hand_test PRIVATE palm_control_hand palm_policy GTest::gtest_main
+                                               palm_warnings)
   target_compile_definitions(palm_hand_test PRIVATE
     PALM_SCENARIO_DIR="${PROJECT_SOURCE_DIR}/deploy/scenarios")
   gtest_discover_tests(palm_hand_test PROPERTIES LABELS unit)

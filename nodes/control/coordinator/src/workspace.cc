@@ -45,6 +45,12 @@ double CircleWorkspace::SignedDistance(const Eigen::Vector2d& p) const {
   return (p - centre_).norm() - radius_;
 }
 
+Eigen::Vector2d CircleWorkspace::Nearest(const Eigen::Vector2d& p) const {
+  const Eigen::Vector2d d = p - centre_;
+  const double r = d.norm();
+  return r <= radius_ ? p : Eigen::Vector2d(centre_ + (radius_ / r) * d);
+}
+
 PolygonWorkspace::PolygonWorkspace(std::vector<Eigen::Vector2d> vertices)
     : PolygonWorkspace(vertices, Centroid(vertices)) {}
 
@@ -80,6 +86,24 @@ double PolygonWorkspace::SignedDistance(const Eigen::Vector2d& p) const {
     }
   }
   return inside ? -best : best;
+}
+
+Eigen::Vector2d PolygonWorkspace::Nearest(const Eigen::Vector2d& p) const {
+  if (SignedDistance(p) <= 0.0) return p;
+  Eigen::Vector2d nearest = vertices_.front();
+  double best = std::numeric_limits<double>::infinity();
+  const std::size_t n = vertices_.size();
+  for (std::size_t i = 0, j = n - 1; i < n; j = i++) {
+    const Eigen::Vector2d& a = vertices_[j];
+    const Eigen::Vector2d ab = vertices_[i] - a;
+    const double t = std::clamp((p - a).dot(ab) / ab.squaredNorm(), 0.0, 1.0);
+    const Eigen::Vector2d q = a + t * ab;
+    if (const double d = (q - p).squaredNorm(); d < best) {
+      best = d;
+      nearest = q;
+    }
+  }
+  return nearest;
 }
 
 }  // namespace palm::coordinator

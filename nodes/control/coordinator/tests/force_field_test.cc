@@ -67,6 +67,23 @@ TEST(WorkspaceTest, PolygonSignedDistanceAndCentre) {
   EXPECT_THROW(CircleWorkspace({0.0, 0.0}, 0.0), std::invalid_argument);
 }
 
+// The nearest point of a workspace: the point itself inside, else the boundary's nearest (known
+// answers on a square and a disc).
+TEST(WorkspaceTest, NearestPointWithinTheWorkspace) {
+  const PolygonWorkspace square({{0.0, 0.0}, {0.1, 0.0}, {0.1, 0.1}, {0.0, 0.1}});
+  EXPECT_EQ(square.Nearest({0.03, 0.04}), Eigen::Vector2d(0.03, 0.04));
+  EXPECT_TRUE(square.Nearest({0.05, -50.0}).isApprox(Eigen::Vector2d(0.05, 0.0)));
+  EXPECT_TRUE(square.Nearest({0.3, 0.07}).isApprox(Eigen::Vector2d(0.1, 0.07)));
+  EXPECT_TRUE(square.Nearest({-1.0, 2.0}).isApprox(Eigen::Vector2d(0.0, 0.1)));  // a corner
+  const CircleWorkspace disc({0.1, 0.0}, 0.05);
+  EXPECT_EQ(disc.Nearest({0.12, 0.01}), Eigen::Vector2d(0.12, 0.01));
+  EXPECT_TRUE(disc.Nearest({0.1, -3.0}).isApprox(Eigen::Vector2d(0.1, -0.05)));
+  for (const Eigen::Vector2d& p : {Eigen::Vector2d(7.0, -9.0), Eigen::Vector2d(-0.2, 0.05)}) {
+    EXPECT_NEAR(square.SignedDistance(square.Nearest(p)), 0.0, 1e-12);
+    EXPECT_NEAR(disc.SignedDistance(disc.Nearest(p)), 0.0, 1e-12);
+  }
+}
+
 TEST(ContactPointTest, ChoosesBoundaryPointNearestWorkspaceCentre) {
   const auto disc = sim::ObjectShape::FromRadii({0.0, 2.0, 4.0}, {0.03, 0.03, 0.03});
   ContactPointSettings s;

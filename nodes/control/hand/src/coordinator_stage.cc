@@ -153,10 +153,14 @@ void CoordinatorStage::Step(const msg::WrenchCommand& wrench, const msg::ObjectS
     out.stamp_ns = object.stamp_ns;
     out.mode = ToMessage(c.mode);
     out.force = {c.force.x(), c.force.y()};
-    Eigen::Vector2d target = m.inputs[i].workspace->centre();
+    const coordinator::Workspace& reach = *m.inputs[i].workspace;
+    Eigen::Vector2d target = reach.centre();
     if (c.mode == coordinator::FingerMode::kApproach ||
         c.mode == coordinator::FingerMode::kContact) {
-      target = x_o + rot * m.shape.Point(c.target_theta);
+      // A contact point beyond the finger's reach (an object moved or fallen away) is headed for
+      // as far as the finger can go: no finger is sent a target outside its workspace.
+      const Eigen::Vector2d point = x_o + rot * m.shape.Point(c.target_theta);
+      if (point.allFinite()) target = reach.Nearest(point);
     }
     out.target = {target.x(), target.y()};
     commands->push_back(out);

@@ -12,6 +12,7 @@
 #include "palm/hand/descriptor.h"
 #include "palm/hand/hand_loop.h"
 #include "palm/hand/scenario.h"
+#include "palm/policy/ranges.h"
 
 namespace palm::hand {
 namespace {
@@ -94,6 +95,43 @@ TEST(StagesTest, StagesRefuseAndCountBadInput) {
   bad.force = {INFINITY, 0.0};
   (void)finger.Act(&bad, j);
   EXPECT_EQ(finger.rejected(), 1u);
+}
+
+// A finger is never sent a target beyond its reach: with the object far out of every finger's
+// workspace (a dropped object 50 m below the hand), each command's target is the point of the
+// finger's workspace nearest the contact point it would head for, and no field of the command is
+// out of the physical range a finger's listener checks (a target 50 m away would be refused).
+TEST(StagesTest, ACommandsTargetIsWithinTheFingersReach) {
+  const Scenario s = Small();
+  WorldStage world(s);
+  CoordinatorStage coordinator(s);
+  std::vector<msg::FingerState> states;
+  std::vector<coordinator::PolygonWorkspace> workspaces;
+  for (const FingerSpec& f : s.fingers) {
+    FingerStage finger(s, f.id);
+    const msg::FingerDescriptor d = finger.Descriptor();
+    ASSERT_TRUE(world.AddFinger(d));
+    ASSERT_TRUE(coordinator.UpsertFinger(d));
+    workspaces.push_back(ToWorkspace(d));
+    states.push_back(finger.Sense(world.Joints(f.id)));
+  }
+  msg::WrenchCommand w;
+  w.fy = 4.9;
+  std::vector<msg::FingerCommand> commands;
+  for (const double y : {0.0, -0.3, -50.0}) {
+    msg::ObjectState far = world.Object();
+    far.y = y;
+    coordinator.Step(w, far, states, &commands);
+    ASSERT_EQ(commands.size(), s.fingers.size());
+    for (std::size_t i = 0; i < commands.size(); ++i) {
+      const msg::FingerCommand& c = commands[i];
+      const Eigen::Vector2d target(c.target[0], c.target[1]);
+      EXPECT_LE(workspaces[i].SignedDistance(target), 1e-9)
+          << "finger " << c.finger_id << " object at y " << y << ": target (" << target.x() << ", "
+          << target.y() << ")";
+      EXPECT_EQ(core::FirstOutOfRange(c), nullptr) << "finger " << c.finger_id << " y " << y;
+    }
+  }
 }
 
 TEST(StagesTest, PlannerStageTracksTheScenarioReference) {

@@ -18,6 +18,10 @@ class Workspace {
   /// Signed distance [m] from p to the workspace boundary: < 0 inside, > 0 outside.
   /// Must not allocate or throw.
   virtual double SignedDistance(const Eigen::Vector2d& p) const = 0;
+  /// The point of the workspace nearest p [m]: p itself when inside or on the boundary, else the
+  /// nearest boundary point (the farthest a finger heading for p can reach). Must not allocate or
+  /// throw; p must be finite.
+  virtual Eigen::Vector2d Nearest(const Eigen::Vector2d& p) const = 0;
   /// True when p is inside or on the boundary.
   bool Contains(const Eigen::Vector2d& p) const { return SignedDistance(p) <= 0.0; }
 };
@@ -29,6 +33,7 @@ class CircleWorkspace final : public Workspace {
   CircleWorkspace(const Eigen::Vector2d& centre, double radius);
   Eigen::Vector2d centre() const override { return centre_; }
   double SignedDistance(const Eigen::Vector2d& p) const override;
+  Eigen::Vector2d Nearest(const Eigen::Vector2d& p) const override;
   double radius() const { return radius_; }
 
  private:
@@ -47,6 +52,7 @@ class PolygonWorkspace final : public Workspace {
   explicit PolygonWorkspace(std::vector<Eigen::Vector2d> vertices);
   Eigen::Vector2d centre() const override { return centre_; }
   double SignedDistance(const Eigen::Vector2d& p) const override;
+  Eigen::Vector2d Nearest(const Eigen::Vector2d& p) const override;
   const std::vector<Eigen::Vector2d>& vertices() const { return vertices_; }
 
  private:
