@@ -4,8 +4,12 @@
 #include <cmath>
 #include <numbers>
 #include <set>
+#include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
+
+#include "palm/common/flags.h"
 
 namespace palm::bridge::dxl {
 namespace {
@@ -24,6 +28,49 @@ bool IsGoalItem(std::uint16_t a) {
 }
 
 }  // namespace
+
+namespace {
+
+void ValidateFault(const ServoFault& f, const std::set<std::uint8_t>& ids) {
+  if (!ids.count(f.id)) {
+    throw std::invalid_argument("emulator: a fault of servo " + std::to_string(f.id) +
+                                ", which is not on the bus");
+  }
+  if (!(f.at_s >= 0) || !(f.for_s >= 0) || !std::isfinite(f.at_s) || !std::isfinite(f.for_s)) {
+    throw std::invalid_argument("emulator: a fault's time and duration must be >= 0 [s]");
+  }
+}
+
+}  // namespace
+
+ServoFault ParseServoFault(const std::string& flag, const std::string& text) {
+  std::vector<std::string> parts;
+  std::stringstream ss(text);
+  std::string item;
+  while (std::getline(ss, item, ':')) parts.push_back(item);
+  if (parts.size() < 3 || parts.size() > 4) {
+    throw std::invalid_argument(flag + ": ID:KIND:AT[:FOR], e.g. 3:power-off:1.5:0.5");
+  }
+  ServoFault f;
+  f.id = static_cast<std::uint8_t>(core::ParseCount(flag, parts[0], 0, 252));
+  const std::string& kind = parts[1];
+  if (kind == "overheat") {
+    f.bits = hw::kOverheating;
+  } else if (kind == "overload") {
+    f.bits = hw::kOverload;
+  } else if (kind == "voltage") {
+    f.bits = hw::kInputVoltage;
+  } else if (kind == "power-off") {
+    f.kind = ServoFault::Kind::kPowerOff;
+  } else if (kind == "corrupt") {
+    f.kind = ServoFault::Kind::kCorrupt;
+  } else {
+    throw std::invalid_argument(flag + ": KIND is overheat, overload, voltage, power-off or corrupt");
+  }
+  f.at_s = core::ParseDouble(flag, parts[2]);
+  if (parts.size() == 4) f.for_s = core::ParseDouble(flag, parts[3]);
+  return f;
+}
 
 void EmulatorOptions::Validate() const {
   if (ids.empty()) throw std::invalid_argument("emulator: no servo ids");
@@ -47,15 +94,7 @@ void EmulatorOptions::Validate() const {
   if (!(damping >= 0) || !std::isfinite(damping)) {
     throw std::invalid_argument("emulator: damping must be >= 0 [N m s/rad]");
   }
-  for (const ServoFault& f : faults) {
-    if (!seen.count(f.id)) {
-      throw std::invalid_argument("emulator: a fault of servo " + std::to_string(f.id) +
-                                  ", which is not on the bus");
-    }
-    if (!(f.at_s >= 0) || !(f.for_s >= 0) || !std::isfinite(f.at_s) || !std::isfinite(f.for_s)) {
-      throw std::invalid_argument("emulator: a fault's time and duration must be >= 0 [s]");
-    }
-  }
+  for (const ServoFault& f : faults) ValidateFault(f, seen);
   for (const auto& [id, m] : model_of) {
     if (!seen.count(id)) {
       throw std::invalid_argument("emulator: a model for servo " + std::to_string(id) +
@@ -157,10 +196,17 @@ bool ServoBusEmulator::SetMotorState(std::uint8_t id, const MotorState& state) {
   return false;
 }
 
+void ServoBusEmulator::AddFault(const ServoFault& fault) {
+  std::set<std::uint8_t> ids(options_.ids.begin(), options_.ids.end());
+  ValidateFault(fault, ids);
+  options_.faults.push_back(fault);
+  fault_fired_.push_back(false);
+}
+
 double ServoBusEmulator::DriveCurrent(std::uint8_t id) const {
   for (const auto& [key, s] : servos_) {
     if (s.mem[addr::kId] != id) continue;
-    if (s.mem[addr::kTorqueEnable] != 1) return 0;
+    if (!s.powered || s.mem[addr::kTorqueEnable] != 1) return 0;  // no power: no current
     return Value(s, addr::kGoalCurrent) * s.model->current_unit_a;
   }
   return 0;

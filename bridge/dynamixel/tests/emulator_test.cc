@@ -310,5 +310,37 @@ TEST(Emulator, FaultsOfSingleServosInTimeWindows) {
   EXPECT_THROW(o.Validate(), std::invalid_argument);
 }
 
+// A fault from its text, and one added to a running bus: it starts at its time on the bus's clock.
+TEST(Emulator, AFaultParsedFromItsTextAndAddedWhileTheBusRuns) {
+  const ServoFault p = ParseServoFault("--fault", "6:power-off:2.5:0.75");
+  EXPECT_EQ(p.id, 6);
+  EXPECT_EQ(p.kind, ServoFault::Kind::kPowerOff);
+  EXPECT_DOUBLE_EQ(p.at_s, 2.5);
+  EXPECT_DOUBLE_EQ(p.for_s, 0.75);
+  const ServoFault h = ParseServoFault("--fault", "2:overheat:1");
+  EXPECT_EQ(h.kind, ServoFault::Kind::kHardware);
+  EXPECT_EQ(h.bits, hw::kOverheating);
+  EXPECT_DOUBLE_EQ(h.for_s, 0.0);
+  for (const char* bad : {"6:power-off", "6:melt:1", "300:corrupt:1", "6:corrupt:x", "1:2:3:4:5"}) {
+    EXPECT_THROW(ParseServoFault("--fault", bad), std::invalid_argument) << bad;
+  }
+  EmulatorOptions o;
+  o.ids = {5, 6};
+  Emu e(o);
+  EXPECT_EQ(e.Write(6, addr::kTorqueEnable, 1, 1).error.raw, 0);
+  EXPECT_EQ(e.Write(6, addr::kGoalCurrent, 2, 100).error.raw, 0);
+  EXPECT_GT(e.bus.DriveCurrent(6), 0.0);
+  e.bus.AddFault({6, ServoFault::Kind::kPowerOff, 1.0, 0.5});
+  EXPECT_THROW(e.bus.AddFault({7, ServoFault::Kind::kPowerOff, 1.0, 0.5}), std::invalid_argument);
+  e.now = 0.9;
+  EXPECT_EQ(e.Ping(6).size(), 1u);
+  e.now = 1.2;
+  EXPECT_TRUE(e.Ping(6).empty());
+  EXPECT_EQ(e.bus.DriveCurrent(6), 0.0);  // no power, no current
+  EXPECT_EQ(e.Ping(5).size(), 1u);        // only servo 6
+  e.now = 1.6;
+  EXPECT_EQ(e.Ping(6).size(), 1u);  // back, rebooted
+}
+
 }  // namespace
 }  // namespace palm::bridge::dxl

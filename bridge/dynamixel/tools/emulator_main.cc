@@ -35,38 +35,6 @@ std::vector<std::uint8_t> ParseIds(const std::string& flag, const std::string& s
   return ids;
 }
 
-// ID:KIND:AT[:FOR], e.g. "3:power-off:1.5:0.5".
-palm::bridge::dxl::ServoFault ParseFault(const std::string& v) {
-  using palm::bridge::dxl::ServoFault;
-  std::vector<std::string> parts;
-  std::stringstream ss(v);
-  std::string item;
-  while (std::getline(ss, item, ':')) parts.push_back(item);
-  if (parts.size() < 3 || parts.size() > 4) {
-    throw std::invalid_argument("--fault: ID:KIND:AT[:FOR], e.g. 3:power-off:1.5:0.5");
-  }
-  ServoFault f;
-  f.id = static_cast<std::uint8_t>(palm::core::ParseCount("--fault", parts[0], 0, 252));
-  const std::string& kind = parts[1];
-  namespace hw = palm::bridge::dxl::hw;
-  if (kind == "overheat") {
-    f.bits = hw::kOverheating;
-  } else if (kind == "overload") {
-    f.bits = hw::kOverload;
-  } else if (kind == "voltage") {
-    f.bits = hw::kInputVoltage;
-  } else if (kind == "power-off") {
-    f.kind = ServoFault::Kind::kPowerOff;
-  } else if (kind == "corrupt") {
-    f.kind = ServoFault::Kind::kCorrupt;
-  } else {
-    throw std::invalid_argument("--fault: KIND is overheat, overload, voltage, power-off or corrupt");
-  }
-  f.at_s = palm::core::ParseDouble("--fault", parts[2]);
-  if (parts.size() == 4) f.for_s = palm::core::ParseDouble("--fault", parts[3]);
-  return f;
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,7 +85,9 @@ int main(int argc, char** argv) {
                   "a fault of servo ID at AT seconds, KIND overheat, overload, voltage (a hardware "
                   "error until a reboot), power-off or corrupt (for FOR seconds; 0 or none: for "
                   "good); may repeat",
-                  [&](const std::string& v) { opt.faults.push_back(ParseFault(v)); });
+                  [&](const std::string& v) {
+                    opt.faults.push_back(dxl::ParseServoFault("--fault", v));
+                  });
         flags.Add("--model-of", "ID:MODEL", "servo ID is a MODEL (default --model); may repeat",
                   [&](const std::string& v) {
                     const auto colon = v.find(':');

@@ -64,6 +64,11 @@ struct ServoFault {
   std::uint8_t bits = hw::kOverheating;
 };
 
+/// A fault from its text `ID:KIND:AT[:FOR]` (e.g. "3:power-off:1.5:0.5"): servo ID, KIND overheat,
+/// overload, voltage (a hardware error), power-off or corrupt, from AT seconds for FOR seconds (0 or
+/// none: for good). @throws std::invalid_argument naming `flag` for a malformed text.
+ServoFault ParseServoFault(const std::string& flag, const std::string& text);
+
 struct EmulatorOptions {
   std::vector<std::uint8_t> ids{1, 2};   ///< servo ids on the bus, each 0..252, distinct
   const ModelInfo* model = nullptr;      ///< nullptr: XM430-W350
@@ -117,7 +122,11 @@ class ServoBusEmulator {
   /// Current; the current is clipped at Current Limit, reported 0 while torque is off). Returns
   /// false if there is no such servo or a value is not finite (nothing changed).
   bool SetMotorState(std::uint8_t id, const MotorState& state);
-  /// The current servo `id` drives [A]: Goal Current while torque is on, else 0 (0 if no such).
+  /// Adds a fault of a servo of the bus (its at_s on this emulator's clock, as Advance()'s).
+  /// @throws std::invalid_argument as EmulatorOptions::Validate() for a bad fault.
+  void AddFault(const ServoFault& fault);
+  /// The current servo `id` drives [A]: Goal Current while torque is on and the servo has power,
+  /// else 0 (0 if no such).
   double DriveCurrent(std::uint8_t id) const;
   /// Writes that set a Goal Current (write or sync write, accepted), since the start.
   std::uint64_t goal_writes() const { return goal_writes_; }
