@@ -60,6 +60,11 @@ if(BUILD_TESTING)
                    --gtest_filter=DxlWorldBusHold.TwoFingersOfOneBusInAHostHelpHoldTheObject)
   set_tests_properties(DxlWorldBusHold.TwoFingersOfOneBusInAHostHelpHoldTheObject PROPERTIES
                        LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
+  add_test(NAME DxlWorldBusHold.OneServosFaultStopsOnlyItsFinger
+           COMMAND palm_dxl_world_bus_hold_tests
+                   --gtest_filter=DxlWorldBusHold.OneServosFaultStopsOnlyItsFinger)
+  set_tests_properties(DxlWorldBusHold.OneServosFaultStopsOnlyItsFinger PROPERTIES
+                       LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
   add_test(NAME DxlWorldBusHold.AFingerTheBusDoesNotHaveIsRefused
            COMMAND palm_dxl_world_bus_hold_tests
                    --gtest_filter=DxlWorldBusHold.AFingerTheBusDoesNotHaveIsRefused)

@@ -8,6 +8,10 @@
 // newest joint state). It announces no finger: palm_finger does. The servos' bus watchdog is kept:
 // when the finger process dies, the goal currents go to 0 and so do the torques sent to the world.
 //
+// A servo's fault (--fault ID:KIND:AT[:FOR], as palm_dxl_emulator's) starts at AT seconds of the
+// hand's clock: the newest joint state's step times the scenario's time step, so a fault falls at
+// the same point of a run however long the node set took to start.
+//
 // Prints "PTY <path>" on its first line of standard output once the pty is open.
 
 #include <time.h>
@@ -81,6 +85,7 @@ int Run(int argc, char** argv) {
   std::vector<std::uint8_t> ids;
   int baud = 0;
   std::string plant_config, bus_config, link;
+  std::vector<dxl::ServoFault> faults;  // at_s on the hand's clock
   palm::node::Flags flags("palm_dxl_world_emulator",
                           "DYNAMIXEL servos on a pty, their motors being palm_world's simulated "
                           "fingers: finger N's two (--id N --plant-config FILE) or every finger "
@@ -109,6 +114,11 @@ int Run(int argc, char** argv) {
             [&](const std::string& v) {
               baud = static_cast<int>(palm::node::ParseCount("--baud", v, 9600, 10000000));
             });
+  flags.Add("--fault", "ID:KIND:AT[:FOR]",
+            "a fault of servo ID at AT seconds of the hand's clock (the world's step times its "
+            "time step): KIND overheat, overload, voltage (a hardware error until a reboot), "
+            "power-off or corrupt (for FOR seconds; 0 or none: for good); may repeat",
+            [&](const std::string& v) { faults.push_back(dxl::ParseServoFault("--fault", v)); });
   flags.Add("--link", "PATH", "also make PATH a symlink to the pty",
             [&](const std::string& v) { link = v; });
   if (!flags.Parse(argc, argv)) return 0;
@@ -151,6 +161,11 @@ int Run(int argc, char** argv) {
     for (std::uint8_t s : c.servo) {
       eo.ids.push_back(s);
       if (&c.config.model_info() != eo.model) eo.model_of[s] = &c.config.model_info();
+    }
+  }
+  for (const dxl::ServoFault& f : faults) {
+    if (std::find(eo.ids.begin(), eo.ids.end(), f.id) == eo.ids.end()) {
+      throw std::invalid_argument("--fault: servo " + std::to_string(f.id) + " is not on the bus");
     }
   }
   palm::node::SetLogName(o.name);
@@ -231,6 +246,22 @@ int Run(int argc, char** argv) {
         publish[k] = c.have_joints && (bus.goal_writes() != c.published_writes || changed);
         if (publish[k]) c.published_writes = bus.goal_writes();
       }
+    }
+    // A fault whose time on the hand's clock has come starts now on the emulator's.
+    const double hand_s = static_cast<double>(now_step) * scenario.time_step;
+    for (auto f = faults.begin(); f != faults.end();) {
+      if (hand_s < f->at_s) {
+        ++f;
+        continue;
+      }
+      dxl::ServoFault now = *f;
+      now.at_s = t;
+      {
+        std::lock_guard lock(rt.mutex());
+        bus.AddFault(now);
+      }
+      palm::node::Log("%.3f s (hand %.3f s): servo %u's fault starts", t, hand_s, now.id);
+      f = faults.erase(f);
     }
     for (const dxl::EmulatorAnswer& ans : answers) {
       // Hand the answer over when its last byte would be on a real line.

@@ -4,8 +4,9 @@
 // once and runs the four fingers on it, with the planner and the coordinator, in realtime. The
 // object must be held to the end (the world's JSON summary) and every finger must have touched
 // it (the world's CSV); in the rotation, the object must turn at the reference rate. A host given
-// a finger the bus does not have is refused before it opens the port. Every process is ended by
-// PID; each run has a DDS domain of its own.
+// a finger the bus does not have is refused before it opens the port. One servo's fault (the
+// emulator's --fault) sends its finger, and only its finger, to safe (the fingers' states, read by
+// an observer in the test). Every process is ended by PID; each run has a DDS domain of its own.
 //
 // Fingers 2 and 3 on the bus (0 and 1 simulated) hold. The four-finger hold and rotation are
 // DISABLED_ and not in the default suite: with three or four
@@ -20,11 +21,14 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <mutex>
 #include <optional>
 #include <sstream>
 
 #include "integration/node_set.h"
 #include "world_outputs.h"
+#include "palm/messages.h"
+#include "palm/transport/topics.h"
 
 namespace palm::testing {
 namespace {
@@ -66,11 +70,18 @@ class DxlWorldBusHold : public ::testing::Test {
   struct Run {
     std::string summary, world_log;
     double contact[4] = {-1, -1, -1, -1};
+    // Each finger's states as they are published (an observer in the test reads them): how many
+    // in mode safe, the step of the first, the mode of the last.
+    int safe_states[4] = {0, 0, 0, 0};
+    std::int64_t first_safe_step[4] = {-1, -1, -1, -1};
+    msg::FingerMode last_mode[4] = {};
+    int states[4] = {0, 0, 0, 0};
   };
 
   // A run of `scenario` with `on_bus` on one bus in one host, the other fingers of 0..3 simulated.
   Run RunBus(const std::string& name, const std::string& scenario, double seconds,
-             const std::vector<std::uint32_t>& on_bus = {0, 1, 2, 3}) {
+             const std::vector<std::uint32_t>& on_bus = {0, 1, 2, 3},
+             const std::vector<std::string>& emulator_extra = {}) {
     const int steps = static_cast<int>(seconds * 200);
     const std::string dir = root_ + "/" + name;
     std::filesystem::create_directories(dir);
@@ -78,12 +89,35 @@ class DxlWorldBusHold : public ::testing::Test {
     const std::string link = dir + "/bus", config = dir + "/bus.yaml";
     WriteBusConfig(config, link, on_bus);
     Run run;
+    std::mutex m;
+    transport::ParticipantOptions po;
+    po.backend = transport::Backend::kCyclone;
+    po.domain_id = domain;
+    po.name = "palm_test_state_observer";
+    auto participant = transport::Participant::Create(po);
+    auto observer = participant->CreateReader<msg::FingerState>(
+        topics::kFingerState, topics::kMonitorProfile,
+        {.on_data =
+             [&](const msg::FingerState& st, const transport::SampleInfo&) {
+               if (st.finger_id >= 4 || st.mode == msg::FingerMode::kLeaving) return;
+               std::lock_guard lock(m);
+               const std::uint32_t id = st.finger_id;
+               ++run.states[id];
+               run.last_mode[id] = st.mode;
+               if (st.mode != msg::FingerMode::kSafe) return;
+               ++run.safe_states[id];
+               if (run.first_safe_step[id] < 0) {
+                 run.first_safe_step[id] = static_cast<std::int64_t>(st.step);
+               }
+             }},
+        {.partition = topics::kEveryFingerPartition});
     NodeSet nodes(scenario, domain, "realtime", dir);
-    Process emulator = Process::Start(
-        PALM_DXL_WORLD_EMULATOR_EXE,
-        {"--bus-config", config, "--link", link, "--config", scenario, "--domain",
-         std::to_string(domain), "--clock", "realtime", "--dds", "fastdds"},
-        dir + "/dxl_emulator.log");
+    std::vector<std::string> emulator_args = {
+        "--bus-config", config,     "--link",  link,       "--config", scenario, "--domain",
+        std::to_string(domain),     "--clock", "realtime", "--dds",    "fastdds"};
+    emulator_args.insert(emulator_args.end(), emulator_extra.begin(), emulator_extra.end());
+    Process emulator =
+        Process::Start(PALM_DXL_WORLD_EMULATOR_EXE, emulator_args, dir + "/dxl_emulator.log");
     EXPECT_TRUE(WaitUntil([&] { return emulator.Log().find("PTY ") != std::string::npos; }, 10s))
         << emulator.Log();
     nodes.StartPlanner("fastdds");
@@ -110,6 +144,8 @@ class DxlWorldBusHold : public ::testing::Test {
     EXPECT_EQ(host.Stop(10s), 0) << all_logs();
     EXPECT_EQ(emulator.Stop(), 0) << emulator.Log();
     if (HasFailure()) std::printf("%s\n", all_logs().c_str());
+    observer.reset();
+    std::lock_guard lock(m);
     return run;
   }
 
@@ -158,6 +194,35 @@ TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusRotateTheObject) {
   EXPECT_GE(Field(r.summary, "regrasps"), 4) << r.summary;
   for (std::uint32_t id = 0; id < 4; ++id) {
     EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
+  }
+}
+
+// One servo's fault stops only its finger, in the hand: fingers 2 and 3 on one bus in one host (0 and
+// 1 simulated); servo 8 (finger 3's second) overheats at 3 s of the hand's clock, a hardware error
+// that turns its torque off and stays until the servo is rebooted. Finger 3 goes safe (its state's
+// mode, the world's CSV) from then on, and only finger 3: the others never do, and the three hold
+// the object to the end.
+TEST_F(DxlWorldBusHold, OneServosFaultStopsOnlyItsFinger) {
+  constexpr double kFaultAt = 3.0;
+  const Run r = RunBus("servo_fault", kHold, kHoldSeconds, {2, 3},
+                       {"--fault", "8:overheat:" + std::to_string(kFaultAt)});
+  const double first_safe_s = static_cast<double>(r.first_safe_step[3]) * 0.005;
+  std::printf("[ measure  ] servo 8 overheats at %.1f s: finger 3 safe from step %lld (%.3f s), "
+              "%d of its %d states safe; safe states of fingers 0/1/2: %d/%d/%d; contact "
+              "%.0f/%.0f/%.0f/%.0f%%; %s\n",
+              kFaultAt, static_cast<long long>(r.first_safe_step[3]), first_safe_s,
+              r.safe_states[3], r.states[3], r.safe_states[0], r.safe_states[1], r.safe_states[2],
+              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+              r.summary.c_str());
+  ASSERT_FALSE(r.summary.empty()) << r.world_log;
+  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
+  EXPECT_GT(r.safe_states[3], 0) << "finger 3 never went safe";
+  EXPECT_GE(first_safe_s, kFaultAt - 0.05);  // not before its servo's fault (a state's step is
+                                            // the newest object step its finger saw)
+  EXPECT_EQ(r.last_mode[3], msg::FingerMode::kSafe);  // a hardware error stays
+  for (int id = 0; id < 3; ++id) {
+    EXPECT_GT(r.states[id], 0) << "finger " << id;
+    EXPECT_EQ(r.safe_states[id], 0) << "finger " << id;
   }
 }
 
