@@ -25,6 +25,10 @@ hand:
     max_force: 20.0
 planner:
   kind: pd
+  # rotational gains sized for J = 6.25e-4 kg m^2 at 5 ms: kd dt / J = 0.64 (the defaults give
+  # 3.2 > 2, an angle loop that fingers whose torques arrive a step late, as a servo bus's do,
+  # cannot hold)
+  pd: {kp: [400.0, 400.0, 1.0], kd: [40.0, 40.0, 0.08]}
 reference:
   kind: hold
   pose: [0.0, 0.0, 0.0]

@@ -90,6 +90,19 @@ void HandLoop::Step() {
   times.finger += Seconds(t0, Clock::now());
   // 6. world
   t0 = Clock::now();
+  if (delay_ > 0) {
+    for (msg::FingerActuation& a : actuations) {
+      std::deque<msg::FingerActuation>& q = in_flight_[a.finger_id];
+      q.push_back(a);
+      if (q.size() > delay_) {
+        a = q.front();
+        q.pop_front();
+      } else {
+        a.torque = {0.0, 0.0};
+      }
+      a.step = world_.step();
+    }
+  }
   for (const msg::FingerActuation& a : actuations) (void)world_.Apply(a);
   world_.Step();
   times.world = Seconds(t0, Clock::now());

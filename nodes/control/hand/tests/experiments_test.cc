@@ -101,6 +101,39 @@ TEST(ExperimentsTest, Exp4RotationWhenAFingerIsRemoved) {
   ExpectContinuousRotation(RunScenario("exp4_rotation_remove_finger.yaml"));
 }
 
+// --- Fingers whose actuations arrive late -------------------------------------------------------
+
+// A hand of hardware fingers: each finger's torques reach the world one to three steps after the
+// joint state they answer (a DYNAMIXEL finger's: a bus cycle's phase to the world's step, then the
+// next cycle's sync write). The hold scenario the multi-process tests use must still hold, with
+// its four fingers and with the six of hold_6f, and the rotation must still turn.
+RunSummary RunLate(const std::string& file, std::uint32_t steps) {
+  const Scenario s = LoadScenario(std::string(PALM_SCENARIO_DIR) + "/" + file);
+  HandLoop loop(s, nullptr);
+  loop.SetActuationDelay(steps);
+  loop.Run();
+  return loop.Summary();
+}
+
+TEST(LateActuationTest, TheHoldScenariosHoldWithEveryFingersTorquesStepsLate) {
+  for (const char* file : {"hold_4f.yaml", "hold_6f.yaml"}) {
+    for (std::uint32_t steps : {0u, 1u, 2u, 3u}) {
+      const RunSummary s = RunLate(file, steps);
+      EXPECT_FALSE(s.dropped) << file << ", torques " << steps << " steps late";
+      EXPECT_LT(s.centre_deviation, 0.005) << file << ", " << steps << " steps late";
+      EXPECT_EQ(s.rejected, 0u) << file << ", " << steps << " steps late";
+    }
+  }
+}
+
+TEST(LateActuationTest, TheRotationTurnsWithEveryFingersTorquesAStepLate) {
+  const RunSummary s = RunLate("exp4_rotation_4f.yaml", 1);
+  EXPECT_FALSE(s.dropped);
+  EXPECT_GE(s.regrasps, 4);
+  EXPECT_LT(s.centre_deviation, 0.01);
+  EXPECT_GT(s.mean_angular_velocity, 0.5 * s.mean_reference_angular_velocity);
+}
+
 // --- No finger is carried past its reach -------------------------------------------------------
 
 std::vector<std::string> ShippedScenarios() {

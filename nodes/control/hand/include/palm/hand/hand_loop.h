@@ -4,6 +4,8 @@
 // the finger join/leave events applied at their times, and every step handed to a RunRecorder.
 // Used by palm_run and by the scenario tests; it wires the stages and nothing else.
 
+#include <cstdint>
+#include <deque>
 #include <iosfwd>
 #include <map>
 #include <memory>
@@ -29,6 +31,10 @@ class HandLoop {
   void Step();
   /// Runs until done().
   void Run();
+  /// Every finger's actuation reaches the world `steps` control steps after the joint state it
+  /// answers (zero torque until its first one arrives), as a hardware finger's does through its
+  /// servo bus and emulator (0, the default: in the step itself). Call before the first Step().
+  void SetActuationDelay(std::uint32_t steps) { delay_ = steps; }
   RunSummary Summary() const;
 
  private:
@@ -48,6 +54,8 @@ class HandLoop {
   std::vector<msg::FingerCommand> commands_;
   msg::GraspFeasibility feasibility_;  // the coordinator's of the last step
   bool has_feasibility_ = false;
+  std::uint32_t delay_ = 0;
+  std::map<std::uint32_t, std::deque<msg::FingerActuation>> in_flight_;  // by finger id
 };
 
 }  // namespace palm::hand
