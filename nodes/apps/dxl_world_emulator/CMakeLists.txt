@@ -54,11 +54,16 @@ if(BUILD_TESTING)
     PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
     PALM_DXL_WORLD_EMULATOR_EXE="$<TARGET_FILE:palm_dxl_world_emulator>")
   add_dependencies(palm_dxl_world_bus_hold_tests palm_dxl_world_emulator palm_finger)
-  # Its four-finger hold and rotation are disabled (the test's header says why).
+  # Its four-finger rotation is disabled (the test's header says why).
   add_test(NAME DxlWorldBusHold.TwoFingersOfOneBusInAHostHelpHoldTheObject
            COMMAND palm_dxl_world_bus_hold_tests
                    --gtest_filter=DxlWorldBusHold.TwoFingersOfOneBusInAHostHelpHoldTheObject)
   set_tests_properties(DxlWorldBusHold.TwoFingersOfOneBusInAHostHelpHoldTheObject PROPERTIES
+                       LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
+  add_test(NAME DxlWorldBusHold.FourFingersOnOneBusHoldTheObject
+           COMMAND palm_dxl_world_bus_hold_tests
+                   --gtest_filter=DxlWorldBusHold.FourFingersOnOneBusHoldTheObject)
+  set_tests_properties(DxlWorldBusHold.FourFingersOnOneBusHoldTheObject PROPERTIES
                        LABELS "integration;realtime" TIMEOUT 240 RUN_SERIAL TRUE)
   add_test(NAME DxlWorldBusHold.OneServosFaultStopsOnlyItsFinger
            COMMAND palm_dxl_world_bus_hold_tests

@@ -8,10 +8,10 @@
 // emulator's --fault) sends its finger, and only its finger, to safe (the fingers' states, read by
 // an observer in the test). Every process is ended by PID; each run has a DDS domain of its own.
 //
-// Fingers 2 and 3 on the bus (0 and 1 simulated) hold. The four-finger hold and rotation are
-// DISABLED_ and not in the default suite: with three or four
-// DYNAMIXEL fingers in the hand (on this bus, or each on a port and in a process of its own) the
-// object is dropped (issue 29). Run them with --gtest_also_run_disabled_tests.
+// The four-finger rotation is DISABLED_ and not in the default suite: a hand of fingers whose
+// torques arrive a step or two late turns the object slower than the reference (in-process, all
+// four one step late: 14 % slower, two steps: 26 %), past the 10 % the test asks; realtime on this
+// bus it was dropped at load 35-46. Run it with --gtest_also_run_disabled_tests.
 
 #include <gtest/gtest.h>
 #include <signal.h>
@@ -167,7 +167,7 @@ TEST_F(DxlWorldBusHold, TwoFingersOfOneBusInAHostHelpHoldTheObject) {
   }
 }
 
-TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusHoldTheObject) {
+TEST_F(DxlWorldBusHold, FourFingersOnOneBusHoldTheObject) {
   const Run r = RunBus("hold", kHold, kHoldSeconds);
   std::printf("[ measure  ] hold_4f realtime, 4 fingers on one DYNAMIXEL bus: contact %.0f/%.0f/"
               "%.0f/%.0f%% of steps; %s\n",
@@ -197,14 +197,14 @@ TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusRotateTheObject) {
   }
 }
 
-// One servo's fault stops only its finger, in the hand: fingers 2 and 3 on one bus in one host (0 and
-// 1 simulated); servo 8 (finger 3's second) overheats at 3 s of the hand's clock, a hardware error
-// that turns its torque off and stays until the servo is rebooted. Finger 3 goes safe (its state's
-// mode, the world's CSV) from then on, and only finger 3: the others never do, and the three hold
-// the object to the end.
+// One servo's fault stops only its finger, in the hand: the four fingers on one bus in one host;
+// servo 8 (finger 3's second) overheats at 3 s of the hand's clock, a hardware error that turns its
+// torque off and stays until the servo is rebooted. Finger 3 goes safe (its states, read by the
+// test's observer) from then on, and only finger 3: the others never do, and the three hold the
+// object to the end.
 TEST_F(DxlWorldBusHold, OneServosFaultStopsOnlyItsFinger) {
   constexpr double kFaultAt = 3.0;
-  const Run r = RunBus("servo_fault", kHold, kHoldSeconds, {2, 3},
+  const Run r = RunBus("servo_fault", kHold, kHoldSeconds, {0, 1, 2, 3},
                        {"--fault", "8:overheat:" + std::to_string(kFaultAt)});
   const double first_safe_s = static_cast<double>(r.first_safe_step[3]) * 0.005;
   std::printf("[ measure  ] servo 8 overheats at %.1f s: finger 3 safe from step %lld (%.3f s), "
