@@ -48,7 +48,8 @@ target_compile_definitions(palm_startup_tests PRIVATE
   PALM_COORDINATOR_EXE="$<TARGET_FILE:palm_coordinator>"
   PALM_FINGER_EXE="$<TARGET_FILE:palm_finger>"
   PALM_RUN_EXE="$<TARGET_FILE:palm_run>")
-target_link_libraries(palm_startup_tests PRIVATE palm_test_support GTest::gtest_main palm_warnings)
+target_link_libraries(palm_startup_tests PRIVATE palm_test_support palm_transport GTest::gtest_main
+                                                 palm_warnings)
 add_dependencies(palm_startup_tests palm_world palm_planner palm_coordinator palm_finger
   palm_run)
 gtest_discover_tests(palm_startup_tests PROPERTIES LABELS integration TIMEOUT 120)

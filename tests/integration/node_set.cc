@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
@@ -26,12 +27,27 @@ Process& NodeSet::Start(const std::string& name, const std::string& exe,
                                            std::to_string(domain_), "--clock", clock_};
   args.insert(args.end(), common.begin(), common.end());
   args.insert(args.end(), common_.begin(), common_.end());
+  const std::string report = dir_ + "/" + name + ".report.json";
+  std::remove(report.c_str());  // a restarted node's report is its own
+  args.insert(args.end(), {"--report", report});
   auto it = nodes_.find(name);
   if (it != nodes_.end()) it->second->Stop();
   auto p = std::make_unique<Process>(Process::Start(exe, args, dir_ + "/" + name + ".log"));
   auto& slot = nodes_[name];
   slot = std::move(p);
   return *slot;
+}
+
+Json NodeSet::Report(const std::string& name) {
+  Process& p = Get(name);
+  if (p.Running()) p.Stop(std::chrono::milliseconds(10000));
+  return Json::ReadFile(dir_ + "/" + name + ".report.json");
+}
+
+Json NodeSet::Report(const std::string& name, std::uint32_t finger) {
+  Process& p = Get(name);
+  if (p.Running()) p.Stop(std::chrono::milliseconds(10000));
+  return Json::ReadFile(dir_ + "/" + name + ".report.json." + std::to_string(finger));
 }
 
 Process& NodeSet::StartWorld(const std::string& dds, const std::vector<std::string>& extra) {
@@ -139,6 +155,19 @@ Observer::Observer(int domain, double exclusive_deadline_s, transport::SecurityO
         object_ = s;
         ++object_samples_;
       }});
+  health_ = participant_->CreateReader<msg::NodeDiagnostics>(
+      topics::kDiagnostics, topics::kDiagnosticsProfile,
+      {.on_data = [this](const msg::NodeDiagnostics& d, const transport::SampleInfo&) {
+        std::lock_guard lock(mutex_);
+        diagnostics_[d.node] = d;
+      }});
+}
+
+std::optional<msg::NodeDiagnostics> Observer::Diagnostics(const std::string& node) const {
+  std::lock_guard lock(mutex_);
+  auto it = diagnostics_.find(node);
+  if (it == diagnostics_.end()) return std::nullopt;
+  return it->second;
 }
 
 Observer::FingerLog Observer::Finger(std::uint32_t id) const {

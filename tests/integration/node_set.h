@@ -14,6 +14,7 @@
 
 #include "palm/messages.h"
 #include "palm/transport/transport.h"
+#include "support/json.h"
 #include "support/process.h"
 
 namespace palm::testing {
@@ -41,6 +42,12 @@ class NodeSet {
                            const std::string& dds, const std::vector<std::string>& extra = {},
                            const std::string& file = "");
   Process& Get(const std::string& name) { return *nodes_.at(name); }
+  /// The end-of-run report (JSON, `--report`) of node `name`: a node still running is stopped
+  /// first (SIGTERM, then SIGKILL after 10 s), by PID. Throws std::runtime_error when the node
+  /// wrote none (it crashed, or it was killed) and std::out_of_range for an unknown name. A node
+  /// started as a finger host writes one report per finger, `Report(name, id)`.
+  Json Report(const std::string& name);
+  Json Report(const std::string& name, std::uint32_t finger);
   /// Flags every node started from now on gets too (e.g. {"--security", DIR}).
   void AddCommonFlags(const std::vector<std::string>& flags) {
     common_.insert(common_.end(), flags.begin(), flags.end());
@@ -92,6 +99,8 @@ class Observer {
   };
   FingerLog Finger(std::uint32_t id) const;
   msg::ObjectState Object() const;
+  /// The newest health report (palm/diagnostics) of node `node` (e.g. "palm_coordinator"), if any.
+  std::optional<msg::NodeDiagnostics> Diagnostics(const std::string& node) const;
   std::uint64_t object_samples() const;
   /// Forgets what was seen of one finger (e.g. before a restart).
   void Reset(std::uint32_t id);
@@ -108,11 +117,12 @@ class Observer {
   std::map<std::uint32_t, FingerLog> fingers_;
   std::map<std::uint32_t, Owners> command_owners_;
   std::map<std::uint32_t, std::vector<std::pair<Clock::time_point, msg::FingerCommand>>> commands_of_;
+  std::map<std::string, msg::NodeDiagnostics> diagnostics_;
   Owners wrench_owners_;
   msg::ObjectState object_;
   std::uint64_t object_samples_ = 0;
   std::unique_ptr<transport::Participant> participant_;
-  std::shared_ptr<void> commands_, states_, objects_, wrenches_;
+  std::shared_ptr<void> commands_, states_, objects_, wrenches_, health_;
 };
 
 /// The first change of owner of a finger's command stream from replica `from` to `to` whose first

@@ -135,14 +135,24 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
     std::this_thread::sleep_for(2ms);
   }
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
-  EXPECT_NE(world.Log().find("refused an actuation of finger 0: non-finite torque"),
-            std::string::npos) << world.Log();
-  EXPECT_NE(world.Log().find("refused an actuation of finger 99: no such finger"),
-            std::string::npos);
-  EXPECT_TRUE(WaitUntil([&] {
-    return nodes.Get("coordinator").Log().find("refused") != std::string::npos &&
-           nodes.Get("planner").Log().find("refused an object state") != std::string::npos;
-  }, 5s)) << nodes.Logs();
+  // Each node's refusals by topic and reason, from its end-of-run report (every bad sample kind
+  // reached each of its readers while the run went on: how many of each depends on the timing).
+  // The state of finger 1 without its incarnation is refused for that before its NaN is seen.
+  const auto refused = [&](const std::string& node, const char* topic, const char* why) {
+    const Json by = nodes.Report(node)["refused_by"];
+    if (!by.Has(topic)) return std::uint64_t{0};
+    if (why != nullptr) return by[topic].Has(why) ? by[topic][why].AsCount() : 0u;
+    std::uint64_t n = 0;
+    for (const auto& [reason, count] : by[topic].AsObject()) n += count.AsCount();
+    return n;
+  };
+  EXPECT_GE(refused("world", topics::kFingerActuation, "non_finite"), 1u) << nodes.Logs();
+  EXPECT_GE(refused("world", topics::kFingerActuation, "no_such_finger"), 1u);
+  EXPECT_GE(refused("world", topics::kFingerState, nullptr), 1u);
+  EXPECT_GE(refused("coordinator", topics::kFingerState, nullptr), 1u);
+  EXPECT_GE(refused("coordinator", topics::kObjectState, "non_finite"), 1u);
+  EXPECT_GE(refused("planner", topics::kObjectState, "non_finite"), 1u);
+  EXPECT_EQ(nodes.Report("planner")["refused_by"].size(), 1u) << "the planner refused another kind";
 
   EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the run differs from the one without bad input";
 }
@@ -180,8 +190,9 @@ TEST_F(NodesTest, LockstepNodesStoppedPastTheDeadlineChangeNoStep) {
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
   const auto timing = Json::LastObjectWith(world.Log(), "palm_world_timing")["palm_world_timing"];
   EXPECT_EQ(timing["lockstep_misses"].AsCount(), 0u) << "a step went on without a finger";
-  EXPECT_EQ(nodes.Get("coordinator").Log().find("went on after"), std::string::npos)
-      << nodes.Get("coordinator").Log();
+  const Json events = nodes.Report("coordinator")["events"];
+  EXPECT_FALSE(events.Has("lockstep_went_on")) << "the coordinator went on without an input\n"
+                                               << nodes.Get("coordinator").Log();
   EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the stalled run differs from the in-process run";
 }
 
@@ -212,6 +223,12 @@ class Realtime : public NodesTest, public ::testing::WithParamInterface<const ch
     for (std::uint32_t id : ids) nodes.StartFinger(id, dds);
     nodes.StartWorld(dds, {"--steps", std::to_string(static_cast<int>(seconds * 200)),
                            "--wait-fingers", std::to_string(ids.size())});
+  }
+  // The coordinator's live fingers in its newest health report (published about once a second;
+  // 0 before the first).
+  static std::uint32_t LiveFingers(const Observer& o) {
+    const auto d = o.Diagnostics("palm_coordinator");
+    return d ? d->live_fingers : 0u;
   }
   // Waits until the object has been held for `seconds` of realtime steps.
   bool Held(const Observer& o, double seconds) {
@@ -303,9 +320,8 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   // step's commands) until DDS ends the finger's instances at its writers' liveliness lease
   // (500 ms, deploy/dds/palm_qos.xml).
   EXPECT_LT(exclusion, std::string(clock()) == "realtime" ? 0.25 : 0.5 + 0.25);
-  EXPECT_TRUE(WaitUntil(
-      [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
-      << nodes.Logs();
+  EXPECT_TRUE(WaitUntil([&] { return LiveFingers(observer) == 3u; }, 5s))
+      << "the coordinator still has the killed finger\n" << nodes.Logs();
   ExpectNotDropped(nodes);
 }
 
@@ -318,8 +334,7 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   Process& finger = nodes.Get("finger3");
   finger.Signal(SIGSTOP);
-  const bool out = WaitUntil(
-      [&] { return nodes.Get("coordinator").Log().find("finger 3 out") != std::string::npos; }, 5s);
+  const bool out = WaitUntil([&] { return LiveFingers(observer) == 3u; }, 5s);
   const auto resume = Clock::now();
   finger.Signal(SIGCONT);
   ASSERT_TRUE(out) << "the paused finger was never removed\n" << nodes.Logs();
@@ -333,8 +348,10 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   const double back = Seconds(*observer.Finger(3).last_command - resume);
   std::printf("[ measure  ] paused past its lease: commanded again %.3f s after SIGCONT\n", back);
   EXPECT_LT(back, 1.0);
-  EXPECT_NE(finger.Log().find("announcing finger 3 again"), std::string::npos) << finger.Log();
   ExpectNotDropped(nodes);
+  const Json events = nodes.Report("finger3")["events"];
+  EXPECT_TRUE(events.Has("reannouncements") && events["reannouncements"].AsCount() >= 1u)
+      << "the readmitted finger never announced itself again\n" << finger.Log();
 }
 
 // ---- safety ----------------------------------------------------------------------------------
@@ -554,11 +571,13 @@ TEST_P(Standby, AFrozenOwnerCoordinatorIsReplacedAndTakesItsRankBackOnceWarm) {
   ASSERT_TRUE(back.has_value());
   std::printf("[ measure  ] SIGCONT: replica 2 owns finger 0's commands again %.1f ms later\n",
               Seconds(back->first_to - resume) * 1e3);
-  EXPECT_NE(owner.Log().find("warming up"), std::string::npos) << owner.Log();
   ExpectNoJump(observer, 2, 1, freeze);
   // The returning replica computes from the same inputs as the one it replaces.
   ExpectNoJump(observer, 1, 2, resume, 0.25);
   ExpectNotDropped(nodes);
+  const Json events = nodes.Report("coordinator_r2")["events"];
+  EXPECT_TRUE(events.Has("standby_warm_ups") && events["standby_warm_ups"].AsCount() >= 1u)
+      << "the frozen owner wrote again without warming up\n" << owner.Log();
 }
 
 auto ClockName = [](const auto& info) { return std::string(info.param); };

@@ -9,8 +9,13 @@
 
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <memory>
 #include <thread>
 
+#include "palm/messages.h"
+#include "palm/transport/topics.h"
+#include "palm/transport/transport.h"
 #include "support/process.h"
 
 namespace palm::testing {
@@ -144,13 +149,33 @@ TEST_F(Startup, PalmRunTakesTheFingersItsHelpSaysAndFailsOnARecordItCannotWrite)
 // Each node alone (its peers never come): SIGTERM once it is up ends it with status 0; SIGTERM
 // at any moment of its start-up ends it within the stop bound (0, or 143 before its handler).
 TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {
+  // A node is up once a reader of this test matched its first output stream's writer (made as the
+  // node waits for its peers): the world's object state, the planner's wrench, the coordinator's
+  // grasp feasibility, the finger's descriptor.
+  transport::ParticipantOptions po;
+  po.backend = transport::Backend::kCyclone;
+  po.domain_id = domain_;
+  po.name = "palm_test_startup";
+  auto participant = transport::Participant::Create(po);
+  const transport::EndpointOptions every_finger{.partition = topics::kEveryFingerPartition};
+  std::unique_ptr<transport::Reader<msg::ObjectState>> objects =
+      participant->CreateReader<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile, {});
+  std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrenches =
+      participant->CreateReader<msg::WrenchCommand>(topics::kWrench,
+                                                    topics::kMonitorExclusiveProfile, {});
+  std::unique_ptr<transport::Reader<msg::GraspFeasibility>> feasibility =
+      participant->CreateReader<msg::GraspFeasibility>(topics::kGraspFeasibility,
+                                                       topics::kMonitorExclusiveProfile, {});
+  std::unique_ptr<transport::Reader<msg::FingerDescriptor>> descriptors =
+      participant->CreateReader<msg::FingerDescriptor>(
+          topics::kFingerDescriptor, topics::kDescriptorProfile, {}, every_finger);
   const struct {
     const Exe* exe;
-    const char* up;  // its log line once it waits for its peers
-  } nodes[] = {{&Executables()[0], "waiting for"},
-               {&Executables()[1], "up ("},
-               {&Executables()[2], "up ("},
-               {&Executables()[3], "finger 0 up"}};
+    std::function<int()> matched;  // writers of its first output stream that the test matched
+  } nodes[] = {{&Executables()[0], [&] { return objects->matched(); }},
+               {&Executables()[1], [&] { return wrenches->matched(); }},
+               {&Executables()[2], [&] { return feasibility->matched(); }},
+               {&Executables()[3], [&] { return descriptors->matched(); }}};
   int n = 0;
   for (const auto& node : nodes) {
     for (int delay_ms : {-1, 0, 30, 120, 300}) {
@@ -160,8 +185,7 @@ TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {
       Process p = Process::Start(node.exe->path, args,
                                  dir_ + "/" + node.exe->name + std::to_string(n++) + ".log");
       if (delay_ms < 0) {
-        ASSERT_TRUE(WaitUntil([&] { return p.Log().find(node.up) != std::string::npos; }, 20s))
-            << p.Log();
+        ASSERT_TRUE(WaitUntil([&] { return node.matched() >= 1; }, 20s)) << p.Log();
       } else {
         std::this_thread::sleep_for(std::chrono::milliseconds(delay_ms));
       }

@@ -288,7 +288,7 @@ int RunOwnershipWriter(Participant& p, const Args& a) {
     }
     if (writer && !announced && writer->matched() > 0) {
       announced = true;
-      std::printf("writer %d: matched, writing\n", a.strength);
+      std::printf("{\"writer\": {\"strength\": %d, \"writing\": true}}\n", a.strength);
       std::fflush(stdout);
     }
     if (writer && !g_stop_writing) {

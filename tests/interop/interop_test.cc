@@ -13,6 +13,7 @@
 #include <tuple>
 #include <vector>
 
+#include "support/json.h"
 #include "support/process.h"
 
 namespace palm::testing {
@@ -124,6 +125,15 @@ std::vector<OwnerChange> OwnerChanges(const std::string& log) {
   return out;
 }
 
+// True once a writer peer said, in its JSON line, that it writes (its writer matched).
+bool Writing(const Process& p) {
+  try {
+    return Json::LastObjectWith(p.Log(), "writer")["writer"]["writing"].AsBool();
+  } catch (const std::invalid_argument&) {
+    return false;  // not yet
+  }
+}
+
 long long SteadyNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::steady_clock::now().time_since_epoch())
@@ -165,8 +175,7 @@ void RunOwnership(const Trio& t, End end) {
   // samples first).
   ASSERT_TRUE(WaitUntil(
       [&] {
-        return weak.Log().find("writing") != std::string::npos &&
-               strong.Log().find("writing") != std::string::npos && owner_now() == 20;
+        return Writing(weak) && Writing(strong) && owner_now() == 20;
       },
       15s))
       << logs();

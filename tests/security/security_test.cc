@@ -336,6 +336,12 @@ class SecuredHold : public Secured {
     return std::make_unique<Observer>(domain_, 0.0, transport::SecurityOptions{EncryptedPki(), "monitor"},
                                       BackendOf(dds()));
   }
+  // The coordinator's live fingers in its newest health report (about once a second; 0 before
+  // the first).
+  static std::uint32_t LiveFingers(const Observer& o) {
+    const auto d = o.Diagnostics("palm_coordinator");
+    return d ? d->live_fingers : 0u;
+  }
   const std::string scenario_ = kScenarios + "hold_4f.yaml";
 };
 
@@ -376,9 +382,8 @@ TEST_P(SecuredHold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   std::printf("[ measure  ] %s secured SIGKILL: last command %.4f s after the kill\n",
               dds().c_str(), exclusion);
   EXPECT_LT(exclusion, 0.25);
-  EXPECT_TRUE(WaitUntil(
-      [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
-      << nodes.Logs();
+  EXPECT_TRUE(WaitUntil([&] { return LiveFingers(*observer) == 3u; }, 5s))
+      << "the coordinator still has finger 2\n" << nodes.Logs();
   ExpectWorldNotDropped(nodes);
 }
 
@@ -393,15 +398,14 @@ TEST_P(SecuredHold, AFingerStoppedBySigtermLeavesTheSet) {
   nodes.Get("finger2").Signal(SIGTERM);
   ASSERT_EQ(nodes.Get("finger2").WaitFor(5s), 0) << nodes.Logs();
   const auto ended = Clock::now();
-  EXPECT_TRUE(WaitUntil(
-      [&] { return nodes.Get("coordinator").Log().find("finger 2 out") != std::string::npos; }, 5s))
-      << nodes.Logs();
+  EXPECT_TRUE(WaitUntil([&] { return LiveFingers(*observer) == 3u; }, 5s))
+      << "the coordinator still has finger 2\n" << nodes.Logs();
   const double out = Seconds(Clock::now() - ended);
   const auto last = observer->Finger(2).last_command;
   ASSERT_TRUE(last.has_value());
   const double exclusion = std::max(0.0, Seconds(*last - stop));
   std::printf("[ measure  ] %s secured SIGTERM: process ended %.3f s after the signal, out of the "
-              "set %.3f s after that, last command %.4f s after the signal\n",
+              "coordinator's reported set (once a second) %.3f s after that, last command %.4f s after the signal\n",
               dds().c_str(), Seconds(ended - stop), out, exclusion);
   EXPECT_LT(Seconds(*last - ended), 0.1) << "commands kept coming after the finger ended";
   ExpectWorldNotDropped(nodes);

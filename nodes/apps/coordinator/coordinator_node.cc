@@ -26,7 +26,8 @@ struct CoordinatorNode::Impl {
              [this](const msg::FingerState& st) {
                switch (book_.OnState(st)) {
                  case core::FingerStateBook::Accepted::kNoSuchFinger:
-                   node::Refuse(rt_.counters(), "refused a state of finger %u: no such finger",
+                   node::Refuse(rt_.counters(), topics::kFingerState, node::Refusal::kNoSuchFinger,
+                                "refused a state of finger %u: no such finger",
                                 st.finger_id);
                    break;
                  case core::FingerStateBook::Accepted::kBackIn:
@@ -155,6 +156,7 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
       // old one first) is not answered; the wrench of the world's step follows.
       if (rt_.lockstep() && outdated()) return;
       if (!complete && rt_.lockstep() && !rt_.stopping()) {
+        rt_.counters().CountEvent("lockstep_went_on");
         node::Log(
             "step %llu: went on after %.3f s without the object state (have %llu)%s or the "
             "states of fingers:%s",

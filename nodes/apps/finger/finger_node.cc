@@ -59,7 +59,8 @@ struct FingerNode::Impl {
              [this](const msg::FingerCommand& c) {
                // In this finger's partition only its own commands belong.
                if (c.finger_id == o_.id) return true;
-               node::Refuse(rt_.counters(), "refused a command of finger %u in finger %u's partition",
+               node::Refuse(rt_.counters(), topics::kFingerCommand, node::Refusal::kOtherPartition,
+                            "refused a command of finger %u in finger %u's partition",
                             c.finger_id, o_.id);
                return false;
              },
@@ -197,6 +198,7 @@ int FingerNode::Impl::Run() {
       // Removed at its lease (paused, cut off) or not yet taken in: ask back in.
       descriptor.stamp_ns = node::NowNs();
       (void)descriptor_writer_->Write(descriptor);  // a failure is counted; the next round retries
+      rt_.counters().CountEvent("reannouncements");
       if (++reannouncements_ <= 3 || reannouncements_ % 100 == 0) {
         node::Log("no command for a while: announcing finger %u again (%llu times)", o_.id,
                   static_cast<unsigned long long>(reannouncements_));

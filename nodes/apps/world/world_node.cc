@@ -44,7 +44,8 @@ struct WorldNode::Impl {
                if (!membership_.PassActuation(a)) return;  // another incarnation's
                switch (book_.OnActuation(a, SteadyClock::now())) {
                  case core::ActuationBook::Accepted::kNoSuchFinger:
-                   node::Refuse(rt_.counters(), "refused an actuation of finger %u: no such finger",
+                   node::Refuse(rt_.counters(), topics::kFingerActuation, node::Refusal::kNoSuchFinger,
+                                "refused an actuation of finger %u: no such finger",
                                 a.finger_id);
                    break;
                  case core::ActuationBook::Accepted::kAnswersAgain:
@@ -73,7 +74,8 @@ struct WorldNode::Impl {
                if (book_.IsLive(st.finger_id)) {
                  states_[st.finger_id] = st;
                } else if (Unknown(st.finger_id)) {
-                 node::Refuse(rt_.counters(), "refused a finger state of finger %u: no such finger",
+                 node::Refuse(rt_.counters(), topics::kFingerState, node::Refusal::kNoSuchFinger,
+                              "refused a finger state of finger %u: no such finger",
                               st.finger_id);
                }
              }},
@@ -83,7 +85,8 @@ struct WorldNode::Impl {
                                       [this](const msg::FingerCommand& c) {
                                         if (!book_.IsLive(c.finger_id)) {
                                           if (Unknown(c.finger_id)) {
-                                            node::Refuse(rt_.counters(),
+                                            node::Refuse(rt_.counters(), topics::kFingerCommand,
+                                                         node::Refusal::kNoSuchFinger,
                                                          "refused a command of finger %u: no "
                                                          "such finger",
                                                          c.finger_id);

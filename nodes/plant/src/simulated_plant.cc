@@ -14,7 +14,7 @@ Status SimulatedPlant::Activate(Callbacks callbacks) {
       {.filter =
            [this](const msg::JointState& js) {
              if (js.finger_id == id_) return true;  // in its partition only its own belong
-             node::Refuse(rt_.counters(),
+             node::Refuse(rt_.counters(), topics::kJointState, node::Refusal::kOtherPartition,
                           "refused a joint state of finger %u in finger %u's partition",
                           js.finger_id, id_);
              return false;

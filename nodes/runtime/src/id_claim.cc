@@ -57,7 +57,7 @@ void IdClaim::OnClaimed(const msg::FingerDescriptor& d) {
       yield_ = true;
     } else if (verdict == core::SelfClaim::kKeep && other_logged_ != d.incarnation) {
       other_logged_ = d.incarnation;
-      ++rt_.counters().rejected;
+      (void)rt_.counters().CountRefusal(topics::kFingerDescriptor, Refusal::kIdHeld);
       Log("incarnation %llx on %s claims finger %u too: this finger (incarnation %llx) is in use "
           "and keeps running; the hand fences the other",
           static_cast<unsigned long long>(d.incarnation), d.host.c_str(), id_,

@@ -204,18 +204,49 @@ void InstallReloadHandler() {
 
 bool TakeReloadRequest() { return g_reload.exchange(false); }
 
-void Refuse(Counters& counters, const char* format, ...) {
-  const std::uint64_t n = ++counters.rejected;
-  // Each kind of refusal (its format, per node's counters) is logged its first 10 times, then
-  // every 1000th time: a flood of one kind neither floods the log nor hides another kind.
-  std::uint64_t of_kind = 0;
-  {
-    static std::mutex mutex;
-    static std::map<std::pair<const Counters*, const char*>, std::uint64_t> kinds;
-    std::lock_guard lock(mutex);
-    of_kind = ++kinds[{&counters, format}];
+const char* ToString(Refusal r) {
+  switch (r) {
+    case Refusal::kNonFinite: return "non_finite";
+    case Refusal::kOutOfRange: return "out_of_range";
+    case Refusal::kNoSuchFinger: return "no_such_finger";
+    case Refusal::kOtherPartition: return "other_partition";
+    case Refusal::kBadDescriptor: return "bad_descriptor";
+    case Refusal::kNoIncarnation: return "no_incarnation";
+    case Refusal::kIdHeld: return "id_held";
+    case Refusal::kOtherIncarnation: return "other_incarnation";
   }
+  return "unknown";
+}
+
+std::uint64_t Counters::CountRefusal(const char* topic, Refusal why) {
+  ++rejected;
+  std::lock_guard lock(tally_mutex_);
+  return ++refusals_[{topic, why}];
+}
+
+void Counters::CountEvent(const char* name) {
+  std::lock_guard lock(tally_mutex_);
+  ++events_[name];
+}
+
+std::map<std::string, std::map<std::string, std::uint64_t>> Counters::refusals() const {
+  std::lock_guard lock(tally_mutex_);
+  std::map<std::string, std::map<std::string, std::uint64_t>> out;
+  for (const auto& [key, n] : refusals_) out[key.first][ToString(key.second)] = n;
+  return out;
+}
+
+std::map<std::string, std::uint64_t> Counters::events() const {
+  std::lock_guard lock(tally_mutex_);
+  return events_;
+}
+
+void Refuse(Counters& counters, const char* topic, Refusal why, const char* format, ...) {
+  // Each kind of refusal (its topic and reason, per node's counters) is logged its first 10 times,
+  // then every 1000th time: a flood of one kind neither floods the log nor hides another kind.
+  const std::uint64_t of_kind = counters.CountRefusal(topic, why);
   if (of_kind > 10 && of_kind % 1000 != 0) return;
+  const std::uint64_t n = counters.rejected.load();
   char text[512];
   va_list args;
   va_start(args, format);

@@ -106,6 +106,16 @@ std::string Runtime::EndReport() const {
       .Field("loop_p50_s", p50)
       .Field("loop_p99_s", p99)
       .Field("loop_max_s", max);
+  j.Key("refused_by").BeginObject();  // {topic: {reason: count}}
+  for (const auto& [topic, reasons] : counters_.refusals()) {
+    j.Key(topic).BeginObject();
+    for (const auto& [why, n] : reasons) j.Field(why, n);
+    j.EndObject();
+  }
+  j.EndObject();
+  j.Key("events").BeginObject();  // the node's own events ({name: count})
+  for (const auto& [name, n] : counters_.events()) j.Field(name, n);
+  j.EndObject();
   if (o_.backend != transport::Backend::kInMemory) {
     rusage u{};
     getrusage(RUSAGE_SELF, &u);  // every thread of the process, the middleware's too
@@ -220,7 +230,8 @@ Membership::Membership(Runtime& rt, DescriptorCheck check, Hooks hooks,
              try {
                check_(d);
              } catch (const std::invalid_argument& e) {
-               Refuse(rt_.counters(), "refused a descriptor: %s", e.what());
+               Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kBadDescriptor,
+                      "refused a descriptor: %s", e.what());
                return false;
              }
              return true;
@@ -242,11 +253,12 @@ void Membership::Announce(const msg::FingerDescriptor& d) {
     const auto holder = static_cast<unsigned long long>(r.holder);
     switch (r.verdict) {
       case core::FingerClaims::Announce::kNoIncarnation:
-        Refuse(rt_.counters(), "refused the descriptor of finger %u from %s: no incarnation",
+        Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kNoIncarnation,
+               "refused the descriptor of finger %u from %s: no incarnation",
                d.finger_id, d.host.c_str());
         return;
       case core::FingerClaims::Announce::kRefuse:
-        Refuse(rt_.counters(),
+        Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kIdHeld,
                "refused finger %u's descriptor of incarnation %llx (host %s): finger %u is live "
                "as incarnation %llx (heard %.3f s ago)",
                d.finger_id, inc, d.host.c_str(), d.finger_id, holder, r.holder_silent_s);
@@ -335,13 +347,13 @@ bool Membership::PassState(const msg::FingerState& s) {
     case core::FingerClaims::Sample::kLeave: Remove(s.finger_id, "finger leaving"); return false;
     case core::FingerClaims::Sample::kOtherIncarnation:
       if (leaving) {
-        Refuse(rt_.counters(),
+        Refuse(rt_.counters(), topics::kFingerState, Refusal::kOtherIncarnation,
                "refused a LEAVING state of finger %u from incarnation %llx: finger %u is held by "
                "incarnation %llx, which stays",
                s.finger_id, static_cast<unsigned long long>(s.incarnation), s.finger_id,
                static_cast<unsigned long long>(holder));
       } else {
-        Refuse(rt_.counters(),
+        Refuse(rt_.counters(), topics::kFingerState, Refusal::kOtherIncarnation,
                "refused a state of finger %u from incarnation %llx: finger %u is held by "
                "incarnation %llx",
                s.finger_id, static_cast<unsigned long long>(s.incarnation), s.finger_id,
@@ -361,7 +373,7 @@ bool Membership::PassActuation(const msg::FingerActuation& a) {
     holder = claims_.Holder(a.finger_id);
   }
   if (r != core::FingerClaims::Sample::kOtherIncarnation) return true;
-  Refuse(rt_.counters(),
+  Refuse(rt_.counters(), topics::kFingerActuation, Refusal::kOtherIncarnation,
          "refused an actuation of finger %u from incarnation %llx: finger %u is held by "
          "incarnation %llx",
          a.finger_id, static_cast<unsigned long long>(a.incarnation), a.finger_id,

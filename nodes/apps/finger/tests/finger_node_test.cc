@@ -142,6 +142,8 @@ TEST(FingerNode, AJointStateOutOfItsPhysicalRangeIsRefusedCountedAndNotAnswered)
   EXPECT_EQ(f.states_of(1), 0) << "step 1 was answered";
   EXPECT_EQ(report["rejected"].AsCount(), 1u);
   EXPECT_EQ(report["rejected_total"].AsCount(), 1u);
+  EXPECT_EQ(report["refused_by"].size(), 1u);
+  EXPECT_EQ(report["refused_by"][topics::kJointState]["out_of_range"].AsCount(), 1u);
   EXPECT_EQ(report["write_failures"].AsCount(), 0u);
 }
 

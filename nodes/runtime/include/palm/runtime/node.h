@@ -139,6 +139,20 @@ class LoopStats {
   std::uint64_t count_ = 0;
 };
 
+/// Why an input was refused: a name that stays when a log line is reworded (the end-of-run
+/// report's `refused_by` counts refusals per topic and reason).
+enum class Refusal : std::uint8_t {
+  kNonFinite,         // a value NaN or infinite
+  kOutOfRange,        // a value outside its field's physical range
+  kNoSuchFinger,      // a finger id the node does not know
+  kOtherPartition,    // another finger's sample in a finger's own partition
+  kBadDescriptor,     // a descriptor its validation refuses
+  kNoIncarnation,     // a descriptor without an incarnation
+  kIdHeld,            // a finger id another live incarnation holds
+  kOtherIncarnation,  // a state or actuation of an incarnation that does not hold the id
+};
+const char* ToString(Refusal r);  // "non_finite", "out_of_range", ...
+
 /// Counters a node reports; safe to bump from listener threads.
 struct Counters {
   std::atomic<std::uint64_t> deadline_missed{0};
@@ -157,16 +171,33 @@ struct Counters {
   void AddMissed(const transport::StatusCount& c) { deadline_missed += Increase(c); }
   void AddOfferedMissed(const transport::StatusCount& c) { offered_deadline_missed += Increase(c); }
 
+  /// Counts one refusal of a sample of `topic` (a string that outlives the counters: a topic
+  /// constant) for `why` in `rejected` and per topic and reason; returns how many of that topic and
+  /// reason so far. Safe from any thread (Refuse calls it).
+  std::uint64_t CountRefusal(const char* topic, Refusal why);
+  /// Counts one event of the node's own (`name` a string constant, e.g. "reannouncements"):
+  /// what a test or a benchmark reads from the end-of-run report's `events`. Safe from any thread;
+  /// not for the cycle of every step (it takes a lock).
+  void CountEvent(const char* name);
+  /// The counts so far, by topic then reason's name / by event name.
+  std::map<std::string, std::map<std::string, std::uint64_t>> refusals() const;
+  std::map<std::string, std::uint64_t> events() const;
+
  private:
   static std::uint64_t Increase(const transport::StatusCount& c) {
     return static_cast<std::uint64_t>(std::max(0, c.change));
   }
+  mutable std::mutex tally_mutex_;
+  std::map<std::pair<std::string, Refusal>, std::uint64_t> refusals_;  // under tally_mutex_
+  std::map<std::string, std::uint64_t> events_;                        // under tally_mutex_
 };
 
-/// Counts a refused input and says why on the log: the first 10 of each kind (its format) for these
-/// counters, then every 1000th (a flood of bad samples must not flood the log, nor hide another
-/// node's or another finger's refusals in a finger host). Safe from listener threads.
-void Refuse(Counters& counters, const char* format, ...) __attribute__((format(printf, 2, 3)));
+/// Counts a refused sample of `topic` for `why` (Counters::CountRefusal) and says why on the log:
+/// the first 10 of each topic and reason for these counters, then every 1000th (a flood of bad
+/// samples must not flood the log, nor hide another node's or another finger's refusals in a
+/// finger host). Safe from listener threads.
+void Refuse(Counters& counters, const char* topic, Refusal why, const char* format, ...)
+    __attribute__((format(printf, 4, 5)));
 
 /// The finger set's changes as the discovery callbacks see them (descriptors announced, fingers
 /// leaving, dying or refused), kept until the node's own thread applies them between cycles with

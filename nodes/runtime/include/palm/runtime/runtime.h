@@ -197,19 +197,21 @@ class Runtime {
         // checked by the filter
       } else if (!AllFinite(m)) {
         if constexpr (requires { m.finger_id; }) {
-          Refuse(counters_, "refused %s of finger %u: non-finite %s", t.what, m.finger_id,
+          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of finger %u: non-finite %s", t.what, m.finger_id,
                  t.values);
         } else {
-          Refuse(counters_, "refused %s of step %llu: non-finite %s", t.what,
+          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of step %llu: non-finite %s", t.what,
                  static_cast<unsigned long long>(m.step), t.values);
         }
         return;
       } else if (const char* field = core::FirstOutOfRange(m); field != nullptr) {
         if constexpr (requires { m.finger_id; }) {
-          Refuse(counters_, "refused %s of finger %u: %s out of its physical range", t.what,
+          Refuse(counters_, t.name, Refusal::kOutOfRange,
+                 "refused %s of finger %u: %s out of its physical range", t.what,
                  m.finger_id, field);
         } else {
-          Refuse(counters_, "refused %s of step %llu: %s out of its physical range", t.what,
+          Refuse(counters_, t.name, Refusal::kOutOfRange,
+                 "refused %s of step %llu: %s out of its physical range", t.what,
                  static_cast<unsigned long long>(m.step), field);
         }
         return;

@@ -19,9 +19,11 @@ class Standby {
   /// Warm-up cycles of a replica that starts or was stalled (lasting at least as many periods).
   static constexpr std::uint32_t kWarmCycles = 5;
 
-  /// The stall bound is the per-cycle DEADLINE (after it the readers pass ownership on).
-  explicit Standby(const Runtime& rt)
-      : replica_(rt.options().replica),
+  /// The stall bound is the per-cycle DEADLINE (after it the readers pass ownership on). Each
+  /// warm-up after a stall is counted in the node's events ("standby_warm_ups").
+  explicit Standby(Runtime& rt)
+      : counters_(rt.counters()),
+        replica_(rt.options().replica),
         gate_({.warm_cycles = kWarmCycles,
                .min_warm_s = kWarmCycles * rt.period(),
                .stall_s = rt.deadline(),
@@ -56,6 +58,7 @@ class Standby {
     if (!enabled()) return;
     wake_ = std::chrono::steady_clock::now();
     if (const double gap = gate_.OnWake(wake_); gap > 0.0) {
+      counters_.CountEvent("standby_warm_ups");
       Log("replica %d: loop stalled %.3f s: warming up (%u cycles) before writing again",
           replica_, gap, kWarmCycles);
     }
@@ -74,6 +77,7 @@ class Standby {
     }
     alone_ = d.alone;
     if (d.stalled) {
+      counters_.CountEvent("standby_warm_ups");
       Log("replica %d: a cycle stalled: not written, warming up (%u cycles)", replica_,
           kWarmCycles);
     }
@@ -83,6 +87,7 @@ class Standby {
   std::uint64_t stalls() const { return gate_.stalls(); }
 
  private:
+  Counters& counters_;
   int replica_;
   core::StandbyGate gate_;
   core::TimePoint wake_{};
