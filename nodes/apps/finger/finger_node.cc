@@ -23,6 +23,7 @@ struct FingerNode::Impl {
   Impl(const FingerOptions& o, const hand::Scenario& s, std::unique_ptr<plant::Plant> p,
        std::function<bool()> stop, std::shared_ptr<transport::InMemoryBus> bus)
       : o_(o),
+        clock_(o.clock != nullptr ? *o.clock : steady_clock_),
         stage_(s, o.id),
         rt_(o.node, s.time_step,
             [this, stop = std::move(stop)] { return claim_.yield() || stop(); }, std::move(bus)),
@@ -66,7 +67,7 @@ struct FingerNode::Impl {
              },
          .on_sample =
              [this](const msg::FingerCommand& c) {
-               supervisor_.OnCommand(c, std::chrono::steady_clock::now());
+               supervisor_.OnCommand(c, clock_.Now());
              },
          .on_deadline_missed =
              [this](const msg::FingerCommand* key) {
@@ -87,6 +88,8 @@ struct FingerNode::Impl {
   void Leave();
 
   FingerOptions o_;
+  const core::SteadyClock steady_clock_;
+  const core::MonotonicClock& clock_;  // the supervision's (FingerOptions::clock)
   hand::FingerStage stage_;
   node::Runtime rt_;
   core::FingerSupervisor supervisor_;  // under rt_.mutex()
@@ -140,7 +143,7 @@ bool FingerNode::Impl::Announce(msg::FingerDescriptor* descriptor) {
   }
   claim_.OnAnnounced();
   std::lock_guard lock(rt_.mutex());
-  supervisor_.OnAnnounced(std::chrono::steady_clock::now());
+  supervisor_.OnAnnounced(clock_.Now());
   return true;
 }
 
@@ -185,7 +188,7 @@ int FingerNode::Impl::Run() {
     {
       std::unique_lock lock(rt_.mutex());
       rt_.WaitFor(lock, 0.05, [&] { return supervisor_.HasWork(); });
-      const auto now = std::chrono::steady_clock::now();
+      const auto now = clock_.Now();
       d = supervisor_.Decide(now);
       reannounce = supervisor_.ShouldReannounce(now);
       if (reannounce) supervisor_.OnAnnounced(now);
@@ -249,9 +252,9 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, std::uin
       a.stamp_ns = node::NowNs();
       actuation_.Put(a);
     }
-    // A failed write is no refused input: the simulated plant's is counted in write_failures, a
-    // hardware plant's shows in its health.
-    (void)plant_->Write(actuation_.value());
+    // A write the plant did not take (its link timed out, it is in fault) is a failed write,
+    // counted once here; it is no refused input.
+    if (plant_->Write(actuation_.value()) != plant::Status::kOk) ++rt_.counters().write_failures;
   }
   rt_.counters().stage_rejected = stage_.rejected();
   rt_.CycleDone(start);
@@ -266,7 +269,7 @@ void FingerNode::Impl::Leave() {
         release.finger_id = o_.id;
         release.step = step;
         release.stamp_ns = node::NowNs();
-        (void)plant_->Write(release);  // a plant that refuses shows it in its health
+        if (plant_->Write(release) != plant::Status::kOk) ++rt_.counters().write_failures;
         break;
       }
       case core::FingerSupervisor::LeaveAction::kAnnounceLeaving: {
@@ -279,7 +282,9 @@ void FingerNode::Impl::Leave() {
         break;
       }
       case core::FingerSupervisor::LeaveAction::kFinalDiagnostics: rt_.Report(step); break;
-      case core::FingerSupervisor::LeaveAction::kDeactivatePlant: plant_->Deactivate(); break;
+      case core::FingerSupervisor::LeaveAction::kDeactivatePlant:
+        if (plant_->Deactivate() != plant::Status::kOk) ++rt_.counters().write_failures;
+        break;
       case core::FingerSupervisor::LeaveAction::kDisposeState: {
         msg::FingerState key;
         key.finger_id = o_.id;

@@ -39,9 +39,13 @@ Status MockPlant::Write(const msg::FingerActuation& a) {
     if (!active_) return Status::kNotActive;
     if (!health_.ok) return Status::kFault;
     if (!std::isfinite(a.torque[0]) || !std::isfinite(a.torque[1])) return Status::kRefused;
+    if (failing_writes_ > 0) {
+      --failing_writes_;
+      return Status::kTimeout;
+    }
     ++writes_;
     last_ = a;
-    if (silent_) return Status::kOk;
+    if (silent_ || !mirror_) return Status::kOk;
     js.finger_id = id_;
     js.step = a.step;
     js.torque = a.torque;
@@ -95,6 +99,21 @@ void MockPlant::SetFault(const std::string& why) {
 void MockPlant::SetSilent(bool silent) {
   std::lock_guard lock(mutex_);
   silent_ = silent;
+}
+
+void MockPlant::SetMirrorWrites(bool mirror) {
+  std::lock_guard lock(mutex_);
+  mirror_ = mirror;
+}
+
+void MockPlant::FailWrites(int n) {
+  std::lock_guard lock(mutex_);
+  failing_writes_ = n;
+}
+
+int MockPlant::failing_writes() const {
+  std::lock_guard lock(mutex_);
+  return failing_writes_;
 }
 
 void MockPlant::SetHealth(const Health& h) {

@@ -4,6 +4,8 @@ namespace palm::plant {
 
 Status SimulatedPlant::Configure(msg::FingerDescriptor*) {
   writer_ = rt_.Writer(node::topic::kFingerActuation, /*deadline=*/true, id_);
+  // A failed write or disposal is returned as a status, which the finger counts (once).
+  writer_->CountFailuresIn(nullptr);
   return Status::kOk;
 }
 
@@ -40,7 +42,7 @@ Status SimulatedPlant::Deactivate() {
   if (!writer_) return Status::kNotActive;
   msg::FingerActuation key;
   key.finger_id = id_;
-  const bool disposed = writer_->Dispose(key);  // a failure is counted by the runtime
+  const bool disposed = writer_->Dispose(key);  // a failure is the status, counted by the finger
   reader_.reset();
   return disposed ? Status::kOk : Status::kTimeout;
 }

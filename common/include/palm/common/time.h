@@ -5,6 +5,7 @@
 // the same under a unit test's fake clock as in a node.
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 
 namespace palm::core {
@@ -39,15 +40,17 @@ class SteadyClock final : public MonotonicClock {
   TimePoint Now() const override { return std::chrono::steady_clock::now(); }
 };
 
-/// A clock that moves only when told to.
+/// A clock that moves only when told to; safe to read on one thread while another advances it
+/// (a node's loop under a unit test).
 class FakeClock final : public MonotonicClock {
  public:
-  TimePoint Now() const override { return now_; }
-  void Advance(Duration d) { now_ += d; }
-  void AdvanceSeconds(double s) { now_ += Seconds(s); }
+  TimePoint Now() const override { return TimePoint(Duration(now_.load())); }
+  void Advance(Duration d) { now_ += d.count(); }
+  void AdvanceSeconds(double s) { now_ += Seconds(s).count(); }
 
  private:
-  TimePoint now_{std::chrono::seconds(1000)};
+  std::atomic<Duration::rep> now_{
+      std::chrono::duration_cast<Duration>(std::chrono::seconds(1000)).count()};
 };
 
 }  // namespace palm::core

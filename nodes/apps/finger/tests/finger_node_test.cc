@@ -1,5 +1,6 @@
 // palm_finger's node class on the in-memory transport, in one process (no DDS): what it counts
-// and what it answers, read from its end-of-run report (JSON) and from the streams it writes.
+// and what it answers, read from its end-of-run report (JSON) and from the streams it writes. The
+// supervision's phases run on a fake clock with a MockPlant: no wall-clock bound in any verdict.
 
 #include <gtest/gtest.h>
 
@@ -10,6 +11,7 @@
 #include <mutex>
 #include <thread>
 
+#include "palm/common/time.h"
 #include "palm/hand/scenario.h"
 #include "palm/nodes/finger_node.h"
 #include "palm/plant/plant.h"
@@ -31,7 +33,9 @@ const std::string kConfig = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/ex
 // file of the test's own, read once the node has ended.
 class FingerUnderTest {
  public:
-  explicit FingerUnderTest(std::unique_ptr<plant::Plant> plant = nullptr)
+  /// `clock` non-null: the node runs in realtime with that clock (lockstep otherwise).
+  explicit FingerUnderTest(std::unique_ptr<plant::Plant> plant = nullptr,
+                           const core::MonotonicClock* clock = nullptr)
       : scenario_(hand::LoadScenario(kConfig)),
         bus_(transport::MakeInMemoryBus()),
         report_(::palm::testing::MakeTempDir("palm_finger_node") + "/finger.json") {
@@ -39,9 +43,10 @@ class FingerUnderTest {
     f.node.name = "palm_finger_0";
     f.node.config = kConfig;
     f.node.backend = transport::Backend::kInMemory;
-    f.node.clock = node::Clock::kLockstep;
+    f.node.clock = clock != nullptr ? node::Clock::kRealtime : node::Clock::kLockstep;
     f.node.report = report_;
     f.id = 0;
+    f.clock = clock;
     node_ = std::make_unique<nodes::FingerNode>(f, scenario_, std::move(plant),
                                                 [this] { return stop_.load(); }, bus_);
     transport::ParticipantOptions po;
@@ -54,6 +59,7 @@ class FingerUnderTest {
         {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
           std::lock_guard lock(mutex_);
           ++states_by_step_[s.step];
+          last_state_of_[s.step] = s;
         }},
         {.partition = topics::kEveryFingerPartition});
     actuations_ = peer_->CreateReader<msg::FingerActuation>(
@@ -82,6 +88,12 @@ class FingerUnderTest {
     auto it = states_by_step_.find(step);
     return it == states_by_step_.end() ? 0 : it->second;
   }
+  /// The newest state of `step` (of mode kIdle before one came).
+  msg::FingerState state(std::uint64_t step) {
+    std::lock_guard lock(mutex_);
+    auto it = last_state_of_.find(step);
+    return it == last_state_of_.end() ? msg::FingerState{} : it->second;
+  }
   int actuations_of(std::uint64_t step) {
     std::lock_guard lock(mutex_);
     auto it = actuations_by_step_.find(step);
@@ -107,6 +119,7 @@ class FingerUnderTest {
   std::unique_ptr<transport::Participant> peer_;
   std::mutex mutex_;
   std::map<std::uint64_t, int> states_by_step_, actuations_by_step_;
+  std::map<std::uint64_t, msg::FingerState> last_state_of_;
   std::atomic<bool> announced_{false};
   std::unique_ptr<transport::Reader<msg::FingerState>> states_;
   std::unique_ptr<transport::Reader<msg::FingerActuation>> actuations_;
@@ -176,7 +189,8 @@ TEST(FingerNode, FailedStateWritesAreCountedAsWriteFailuresNotAsRefusals) {
 }
 
 // Defect: the finger counted a plant's failed Write() as a refused sample (rejected). A plant in
-// fault refuses every write: no input was refused. Failed before the fix: 1 refusal per cycle.
+// fault refuses every write: no input was refused, and each refused write is a failed write.
+// Failed before the fix: 1 refusal per cycle; then no failed write counted.
 TEST(FingerNode, APlantThatRefusesWritesCountsNoRefusedSample) {
   auto owned = std::make_unique<plant::MockPlant>(0);
   plant::MockPlant* mock = owned.get();
@@ -190,7 +204,37 @@ TEST(FingerNode, APlantThatRefusesWritesCountsNoRefusedSample) {
   EXPECT_EQ(mock->writes(), 0) << "a plant in fault took a write";
   const Json report = f.End();  // the node and its plant end here
   EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
-  EXPECT_EQ(report["write_failures"].AsCount(), 0u);
+  // One refused write a step (safe: zero force), and the leave's zero torque.
+  EXPECT_EQ(report["write_failures"].AsCount(), 6u);
+}
+
+// The plant's link times out on three writes: three failed writes, counted once each (not in
+// rejected, not twice), and the finger goes on answering. Failed before the fix: 0 failed writes
+// (a hardware plant's failed write was counted nowhere).
+TEST(FingerNode, APlantWriteThatTimesOutIsCountedOnceAsAWriteFailure) {
+  auto owned = std::make_unique<plant::MockPlant>(0);
+  plant::MockPlant* mock = owned.get();
+  mock->SetMirrorWrites(false);
+  FingerUnderTest f(std::move(owned));
+  auto commands = f.peer().CreateWriter<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kCycleReliableExclusive, {},
+      {.ownership_strength = 1, .partition = topics::FingerPartition(0)});
+  ASSERT_TRUE(WaitUntil([&] { return mock->active() && commands->matched() >= 1; }, 10s));
+  mock->FailWrites(3);
+  for (std::uint64_t step = 1; step <= 5; ++step) {
+    mock->Deliver(step);
+    ASSERT_TRUE(WaitUntil([&] { return f.states_of(step) >= 1; }, 10s)) << "step " << step;
+    ASSERT_TRUE(commands->Write({.finger_id = 0, .step = step, .force = {0.0, -0.1}}));
+    // Each step's command is acted on: the first three writes fail, the next two are taken.
+    const int failing = step <= 3 ? 3 - static_cast<int>(step) : 0;
+    const int taken = step <= 3 ? 0 : static_cast<int>(step) - 3;
+    ASSERT_TRUE(WaitUntil(
+        [&] { return mock->failing_writes() == failing && mock->writes() == taken; }, 10s))
+        << "step " << step << ": " << mock->writes() << " writes taken";
+  }
+  const Json report = f.End();
+  EXPECT_EQ(report["write_failures"].AsCount(), 3u);
+  EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
 }
 
 }  // namespace

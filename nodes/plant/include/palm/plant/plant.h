@@ -92,6 +92,13 @@ class MockPlant final : public Plant {
   void SetFault(const std::string& why);
   /// Stops mirroring writes (a board that stopped answering).
   void SetSilent(bool silent);
+  /// Whether a write is mirrored to a joint state (default true); false: joint states come only
+  /// from Deliver(), one per step as the test says (a test of the finger's phases step by step).
+  void SetMirrorWrites(bool mirror);
+  /// The next `n` writes fail with kTimeout (a link that timed out), taken by nothing.
+  void FailWrites(int n);
+  /// Writes of FailWrites(n) that have not failed yet.
+  int failing_writes() const;
   int writes() const;
   msg::FingerActuation last_written() const;
   bool active() const;
@@ -101,7 +108,9 @@ class MockPlant final : public Plant {
   const std::uint32_t id_;
   mutable std::mutex mutex_;
   Callbacks callbacks_;
-  bool configured_ = false, active_ = false, silent_ = false, senses_contact_ = true;
+  bool configured_ = false, active_ = false, silent_ = false, senses_contact_ = true,
+       mirror_ = true;
+  int failing_writes_ = 0;
   msg::Vec2 endpoint_{};
   Health health_;
   int writes_ = 0;

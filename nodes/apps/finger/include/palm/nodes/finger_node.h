@@ -21,6 +21,7 @@
 #include <functional>
 #include <memory>
 
+#include "palm/common/time.h"
 #include "palm/hand/contact_estimator.h"
 #include "palm/hand/scenario.h"
 #include "palm/plant/plant.h"
@@ -44,6 +45,9 @@ struct FingerOptions {
   // The process its descriptor names (FingerDescriptor::process): "" its own node name; a finger
   // host's name in a host.
   std::string process;
+  // The clock of the supervision (command timeout, hold and release times, re-announcement);
+  // null: the steady clock. Unit tests pass a core::FakeClock (it must outlive the node).
+  const core::MonotonicClock* clock = nullptr;
 };
 
 class FingerNode {
