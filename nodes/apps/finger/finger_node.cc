@@ -97,6 +97,7 @@ struct FingerNode::Impl {
   std::string plant_why_;  // the plant's fault as of the last phase change
   core::StepCache<msg::FingerState> state_;
   core::StepCache<msg::FingerActuation> actuation_;
+  bool actuation_commanded_ = false;  // actuation_ answers a command (not a hold, nor safe)
   const std::uint64_t incarnation_;
   node::IdClaim claim_;
   std::unique_ptr<plant::Plant> plant_;
@@ -245,12 +246,15 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, std::uin
     (void)state_writer_->Write(out);  // a failure is counted (write_failures)
   }
   if (d.act) {
-    if (!actuation_.Holds(d.joints.step)) {
+    // The same step answered again only from the same input: a command that comes back within the
+    // step of a hold is acted on, not answered with the hold.
+    if (!actuation_.Holds(d.joints.step) || actuation_commanded_ != d.use_command) {
       msg::FingerActuation a = d.phase == FingerPhase::kHold || d.phase == FingerPhase::kRelease
                                    ? stage_.Hold(d.joints, d.hold_scale)
                                    : stage_.Act(d.use_command ? &d.command : nullptr, d.joints);
       a.stamp_ns = node::NowNs();
       actuation_.Put(a);
+      actuation_commanded_ = d.use_command;
     }
     // A write the plant did not take (its link timed out, it is in fault) is a failed write,
     // counted once here; it is no refused input.

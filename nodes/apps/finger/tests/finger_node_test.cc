@@ -237,5 +237,66 @@ TEST(FingerNode, APlantWriteThatTimesOutIsCountedOnceAsAWriteFailure) {
   EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
 }
 
+// The supervision's phases on a fake clock (realtime): commanded; no command for longer than the
+// command timeout (half the deadline) -> HOLD; hold_time_s later -> RELEASE, the held force ramped
+// down; a command back -> commanded again; a fault of the plant -> SAFE until it clears. Each
+// phase is read from the finger's state of the next step (a state reports the mode of the
+// previous step's actuation; SAFE at once).
+TEST(FingerNode, ItsPhasesFollowTheCommandsAndThePlantOnAFakeClock) {
+  core::FakeClock clock;
+  auto owned = std::make_unique<plant::MockPlant>(0);
+  plant::MockPlant* mock = owned.get();
+  mock->SetMirrorWrites(false);
+  FingerUnderTest f(std::move(owned), &clock);
+  auto commands = f.peer().CreateWriter<msg::FingerCommand>(
+      topics::kFingerCommand, topics::kCycleReliableExclusive, {},
+      {.ownership_strength = 1, .partition = topics::FingerPartition(0)});
+  ASSERT_TRUE(WaitUntil([&] { return mock->active() && commands->matched() >= 1; }, 10s));
+  std::uint64_t step = 0;
+  // One step: its joint state, answered by a state; a command (when `command`) after it, as the
+  // coordinator's follows the state, acted on; `writes` the plant's writes it makes (a finger that
+  // holds or releases acts on the joint state itself, and again on a command that comes back).
+  auto Step = [&](bool command, int writes_made = 1) {
+    ++step;
+    const int writes = mock->writes() + writes_made;
+    mock->Deliver(step);
+    EXPECT_TRUE(WaitUntil([&] { return f.states_of(step) >= 1; }, 10s)) << "step " << step;
+    if (command) {
+      EXPECT_TRUE(commands->Write({.finger_id = 0,
+                                   .step = step,
+                                   .mode = msg::FingerMode::kContact,
+                                   .force = {0.0, -0.5}}));
+    }
+    EXPECT_TRUE(WaitUntil([&] { return mock->writes() == writes; }, 10s)) << "step " << step;
+    return f.state(step);
+  };
+  Step(true);
+  EXPECT_EQ(Step(true).mode, msg::FingerMode::kContact) << "commanded";
+  // Silence past the command timeout (realtime's deadline is a few periods; 0.2 s is past it).
+  clock.AdvanceSeconds(0.2);
+  Step(false);
+  EXPECT_EQ(Step(false).mode, msg::FingerMode::kHold) << "commands lost";
+  // hold_time_s (2 s) after the loss, half-way through the release (1 s).
+  clock.AdvanceSeconds(2.5);
+  Step(false);
+  EXPECT_EQ(Step(false).mode, msg::FingerMode::kRelease) << "held past its hold time";
+  // Commands back: acted on again.
+  Step(true, 2);
+  EXPECT_EQ(Step(true).mode, msg::FingerMode::kContact) << "commands back";
+  // A fault of its own plant: SAFE in the state of the same step (writes refused, counted).
+  mock->SetFault("servo 1: overheating");
+  ++step;
+  mock->Deliver(step);
+  ASSERT_TRUE(WaitUntil([&] { return f.states_of(step) >= 1; }, 10s));
+  EXPECT_EQ(f.state(step).mode, msg::FingerMode::kSafe) << "plant fault";
+  mock->SetFault("");
+  Step(true);
+  EXPECT_EQ(Step(true).mode, msg::FingerMode::kContact) << "plant healthy, commanded";
+  const Json report = f.End();
+  EXPECT_EQ(f.rc(), 0);
+  EXPECT_EQ(report["rejected_total"].AsCount(), 0u);
+  EXPECT_EQ(report["write_failures"].AsCount(), 1u) << "the write refused by the plant in fault";
+}
+
 }  // namespace
 }  // namespace palm
