@@ -1,5 +1,6 @@
 # palm_finger: the node as a library (palm_apps_finger, also run in one process by tests) and its main.
-add_library(palm_apps_finger STATIC finger_node.cc finger_host.cc)
+add_library(palm_apps_finger STATIC finger_node.cc finger_cycle.cc finger_membership.cc
+                                    finger_host.cc)
 target_include_directories(palm_apps_finger PUBLIC include)
 target_link_libraries(palm_apps_finger PUBLIC palm_runtime palm_control_hand palm_plant
                                        palm_plant_simulated PRIVATE palm_common palm_warnings)
