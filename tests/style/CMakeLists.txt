@@ -37,3 +37,20 @@ endif()
 add_test(NAME style.NoRunCountsInTheDocs
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_no_run_counts.sh ${PROJECT_SOURCE_DIR})
 set_tests_properties(style.NoRunCountsInTheDocs PROPERTIES LABELS "style;unit" TIMEOUT 30)
+
+
+# Every C++ file is formatted as .clang-format says (clang-format-14, from deploy/install-deps.sh).
+find_program(PALM_CLANG_FORMAT NAMES clang-format-14 clang-format)
+if(PALM_CLANG_FORMAT)
+  add_test(NAME style.ClangFormat
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh ${PROJECT_SOURCE_DIR} ${PALM_CLANG_FORMAT})
+  set_tests_properties(style.ClangFormat PROPERTIES LABELS "style;unit" TIMEOUT 120)
+  # The check itself: a fixture with one unformatted file beside a formatted one.
+  add_test(NAME style.ClangFormatFindsAnUnformattedFile
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/check_format.sh
+            ${CMAKE_CURRENT_SOURCE_DIR}/format_fixture ${PALM_CLANG_FORMAT})
+  set_tests_properties(style.ClangFormatFindsAnUnformattedFile PROPERTIES LABELS "style;unit"
+    TIMEOUT 30 PASS_REGULAR_EXPRESSION "^./bad.cc\ncheck_format: 2 files, 1 not formatted")
+else()
+  message(STATUS "palm style: clang-format not found, style.ClangFormat not added")
+endif()
