@@ -24,8 +24,8 @@
 //   --transport fastdds|cyclone|mixed
 //                        bare DDS through palm's transport seam (no node logic): palm's topics and
 //                        generated types (msg::ObjectState ... msg::FingerActuation), the same QoS
-//                        profile as the nodes (palm.cycle.reliable / palm.cycle.best_effort) and the
-//                        same deadline.
+//                        profile as the nodes (palm.cycle.reliable / palm.cycle.best_effort) and
+//                        the same deadline.
 //   --fan-out per-finger (default) as the nodes: each finger's JointState and FingerCommand
 //                        samples in the finger's own DDS partition (topics::FingerPartition), one
 //                        writer per finger, so a finger-like process receives its own only;
@@ -38,8 +38,8 @@
 // Output: one JSON line {"palm_chain_floor":{...}} with cycle_p50_s, cycle_p99_s, cycle_max_s over
 // every measured step (after a warm-up), complete and lost cycles, and the wake-ups (context
 // switches of every thread, from /proc) per measured cycle of the world-like process, the
-// planner-like, the coordinator-like and, per finger, the finger-like processes' (their sum over the
-// fingers: a host's shared among its fingers); then, as each DDS child ends, a line
+// planner-like, the coordinator-like and, per finger, the finger-like processes' (their sum over
+// the fingers: a host's shared among its fingers); then, as each DDS child ends, a line
 // {"palm_chain_child":{...}} with the samples it received and the answers it wrote (and the fingers
 // it relays). Network: 127.0.0.1 only (DDS
 // network profile "loopback"), on the --domain given. Every child is ended by PID (SIGTERM, then
@@ -91,12 +91,16 @@ using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> g_stop{false};
 std::atomic<std::uint64_t> g_in{0}, g_out{0};  // samples received and sent by a DDS child (debug)
-void OnSignal(int) { g_stop.store(true); }
+void OnSignal(int) {
+  g_stop.store(true);
+}
 
 Clock::duration Seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 struct Config {
   std::string transport = "udp";  // udp | fastdds | cyclone | mixed
@@ -112,8 +116,10 @@ struct Config {
   double period() const { return 1.0 / rate_hz; }
   // The nodes' realtime deadline (node::DeadlineFor): max(10 periods, period + 3 ms, 50 ms).
   double deadline() const { return std::max({10 * period(), period() + 0.003, 0.05}); }
-  bool qos_deadline = true;  // --qos-deadline yes|no: the DEADLINE QoS on every endpoint (the nodes')
-  /// The endpoints' DEADLINE: the nodes' deadline, or none (an infinite period) with --qos-deadline no.
+  bool qos_deadline =
+      true;  // --qos-deadline yes|no: the DEADLINE QoS on every endpoint (the nodes')
+  /// The endpoints' DEADLINE: the nodes' deadline, or none (an infinite period) with --qos-deadline
+  /// no.
   double endpoint_deadline() const { return qos_deadline ? deadline() : -1.0; }
   const char* profile() const {
     return best_effort ? topics::kCycleBestEffort : topics::kCycleReliable;
@@ -124,7 +130,9 @@ struct Config {
 // Process indices: 0 world, 1 planner, 2 coordinator, 3 + j the finger-like process j, which
 // relays fingers j * K .. j * K + K - 1 (K = --fingers-per-process; 1: finger j alone).
 constexpr int kWorld = 0, kPlanner = 1, kCoordinator = 2, kFirstFinger = 3;
-int ProcessOfFinger(const Config& c, int finger) { return kFirstFinger + finger / c.per_process; }
+int ProcessOfFinger(const Config& c, int finger) {
+  return kFirstFinger + finger / c.per_process;
+}
 std::vector<std::uint32_t> FingersOf(const Config& c, int process) {
   std::vector<std::uint32_t> out;
   for (int i = (process - kFirstFinger) * c.per_process;
@@ -141,12 +149,11 @@ std::string VendorOf(const Config& c, int process) {
   // A host: the vendor of its first finger.
   const int i = process == kWorld || process == kCoordinator ? 0
                 : process == kPlanner                        ? 1
-                                                             : (process - kFirstFinger) * c.per_process;
+                                      : (process - kFirstFinger) * c.per_process;
   return i % 2 == 0 ? "fastdds" : "cyclone";
 }
 
 // ------------------------------------------------------------------------------ processes
-
 
 // ------------------------------------------------------------------------------------ UDP
 
@@ -156,12 +163,18 @@ std::string VendorOf(const Config& c, int process) {
 enum Kind : std::uint8_t { kObject = 1, kWrench, kJoints, kState, kCommand, kActuation };
 std::size_t SizeOf(Kind k) {
   switch (k) {
-    case kObject: return 68;
-    case kWrench: return 68;
-    case kJoints: return 140;
-    case kState: return 104;
-    case kCommand: return 68;
-    case kActuation: return 44;
+    case kObject:
+      return 68;
+    case kWrench:
+      return 68;
+    case kJoints:
+      return 140;
+    case kState:
+      return 104;
+    case kCommand:
+      return 68;
+    case kActuation:
+      return 44;
   }
   return 64;
 }
@@ -240,8 +253,8 @@ class Join {
     const bool done = p.wrench && p.object && p.count == fingers_;
     if (done) answered_[step] = true;
     // Forget old steps.
-    while (!pending_.empty() && (done ? pending_.begin()->first <= step
-                                      : pending_.begin()->first + 8 < newest_)) {
+    while (!pending_.empty() &&
+           (done ? pending_.begin()->first <= step : pending_.begin()->first + 8 < newest_)) {
       pending_.erase(pending_.begin());
     }
     while (!answered_.empty() && answered_.begin()->first + 16 < newest_) {
@@ -268,8 +281,8 @@ int UdpChild(const Config& c, int process, int fd, const std::vector<std::uint16
   UdpEndpoint ep(fd, ports);
   Join join(fingers);
   const auto born = Clock::now();
-  const std::vector<std::uint32_t> mine = process >= kFirstFinger ? FingersOf(c, process)
-                                                                  : std::vector<std::uint32_t>{};
+  const std::vector<std::uint32_t> mine =
+      process >= kFirstFinger ? FingersOf(c, process) : std::vector<std::uint32_t>{};
   const auto relays = [&](std::uint32_t f) {
     return std::find(mine.begin(), mine.end(), f) != mine.end();
   };
@@ -300,8 +313,8 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   // A finger-like process: one participant per finger it relays (the first also the `participant`
   // below, which the planner and coordinator branches use alone).
   std::vector<std::unique_ptr<tp::Participant>> fingers;
-  const std::vector<std::uint32_t> mine = process >= kFirstFinger ? FingersOf(c, process)
-                                                                  : std::vector<std::uint32_t>{};
+  const std::vector<std::uint32_t> mine =
+      process >= kFirstFinger ? FingersOf(c, process) : std::vector<std::uint32_t>{};
   std::unique_ptr<tp::Participant> participant;
   if (mine.empty()) {
     participant = LoopbackParticipant(vendor, c.domain, "palm_chain_" + std::to_string(process));
@@ -315,7 +328,7 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   // Writers first (the listeners below write to them), readers last; destroyed in reverse.
   std::unique_ptr<tp::Writer<msg::WrenchCommand>> wrench;
   std::vector<std::unique_ptr<tp::Writer<msg::FingerCommand>>> commands;  // one, or one per finger
-  std::vector<std::unique_ptr<tp::Writer<msg::FingerState>>> states;        // one per finger relayed
+  std::vector<std::unique_ptr<tp::Writer<msg::FingerState>>> states;      // one per finger relayed
   std::vector<std::unique_ptr<tp::Writer<msg::FingerActuation>>> actuations;
   std::vector<std::shared_ptr<void>> readers;
   std::vector<std::function<int()>> matched;  // debug: matched remote endpoints of each reader
@@ -378,13 +391,17 @@ int DdsChild(const Config& c, int process, double max_life_s) {
     actuations.resize(mine.size());
     for (std::size_t k = 0; k < mine.size(); ++k) {
       const std::uint32_t me = mine[k];
-      fingers.push_back(LoopbackParticipant(vendor, c.domain, "palm_chain_finger_" + std::to_string(me)));
+      fingers.push_back(
+          LoopbackParticipant(vendor, c.domain, "palm_chain_finger_" + std::to_string(me)));
       tp::Participant& p = *fingers.back();
       tp::EndpointOptions own = dl;  // its own partition, or the default one (keyed)
       if (c.per_finger) own.partition = topics::FingerPartition(me);
-      auto* state = (states[k] = p.CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl)).get();
+      auto* state =
+          (states[k] = p.CreateWriter<msg::FingerState>(topics::kFingerState, profile, {}, dl))
+              .get();
       auto* actuation = (actuations[k] = p.CreateWriter<msg::FingerActuation>(
-                             topics::kFingerActuation, profile, {}, dl)).get();
+                             topics::kFingerActuation, profile, {}, dl))
+                            .get();
       keep(p.CreateReader<msg::JointState>(
           topics::kJointState, profile,
           {.on_data =
@@ -415,18 +432,23 @@ int DdsChild(const Config& c, int process, double max_life_s) {
   while (!g_stop.load() && Since(born) < max_life_s) {
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  if (std::getenv("PALM_CHAIN_DEBUG") != nullptr) {  // counts; matched = at exit (peers may be gone)
+  if (std::getenv("PALM_CHAIN_DEBUG") !=
+      nullptr) {  // counts; matched = at exit (peers may be gone)
     std::string m;
     for (auto& f : matched) m += " " + std::to_string(f());
     std::fprintf(stderr, "palm_chain_floor child %d (%s): %llu in, %llu out, matched%s\n", process,
                  vendor.c_str(), static_cast<unsigned long long>(g_in.load()),
                  static_cast<unsigned long long>(g_out.load()), m.c_str());
   }
-  std::printf("{\"palm_chain_child\":{\"process\":%d,\"role\":\"%s\",\"received\":%llu,"
-              "\"written\":%llu,\"fingers\":%zu}}\n",
-              process, process == kPlanner ? "planner" : process == kCoordinator ? "coordinator" : "finger",
-              static_cast<unsigned long long>(g_in.load()), static_cast<unsigned long long>(g_out.load()),
-              mine.size());
+  std::printf(
+      "{\"palm_chain_child\":{\"process\":%d,\"role\":\"%s\",\"received\":%llu,"
+      "\"written\":%llu,\"fingers\":%zu}}\n",
+      process,
+      process == kPlanner       ? "planner"
+      : process == kCoordinator ? "coordinator"
+                                : "finger",
+      static_cast<unsigned long long>(g_in.load()), static_cast<unsigned long long>(g_out.load()),
+      mine.size());
   std::fflush(stdout);
   readers.clear();
   wrench.reset();
@@ -494,11 +516,13 @@ class DdsWorld final : public WorldLink {
   explicit DdsWorld(const Config& c) : fingers_(c.fingers) {
     participant_ = LoopbackParticipant(VendorOf(c, kWorld), c.domain, "palm_chain_world");
     const tp::EndpointOptions dl{.deadline_s = c.endpoint_deadline()};
-    object_ = participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, c.profile(), {}, dl);
+    object_ =
+        participant_->CreateWriter<msg::ObjectState>(topics::kObjectState, c.profile(), {}, dl);
     for (int i = 0; i < (c.per_finger ? c.fingers : 1); ++i) {
       tp::EndpointOptions e = dl;
       if (c.per_finger) e.partition = topics::FingerPartition(static_cast<std::uint32_t>(i));
-      joints_.push_back(participant_->CreateWriter<msg::JointState>(topics::kJointState, c.profile(), {}, e));
+      joints_.push_back(
+          participant_->CreateWriter<msg::JointState>(topics::kJointState, c.profile(), {}, e));
     }
     actuation_ = participant_->CreateReader<msg::FingerActuation>(
         topics::kFingerActuation, c.profile(),
@@ -547,8 +571,9 @@ class DdsWorld final : public WorldLink {
   }
   bool Wait(std::uint64_t step, Clock::time_point until) override {
     std::unique_lock lock(mu_);
-    return cv_.wait_until(lock, until, [&] { return g_stop.load() || (step_ == step && count_ == fingers_); }) &&
-           !g_stop.load();
+    return cv_.wait_until(lock, until, [&] {
+      return g_stop.load() || (step_ == step && count_ == fingers_);
+    }) && !g_stop.load();
   }
 
  private:
@@ -610,7 +635,8 @@ std::pair<long long, long long> CpuAndWait(pid_t pid) {
       wait += queued;
     }
   });
-  return alive ? std::pair<long long, long long>{cpu, wait} : std::pair<long long, long long>{-1, -1};
+  return alive ? std::pair<long long, long long>{cpu, wait}
+               : std::pair<long long, long long>{-1, -1};
 }
 
 double Quantile(const std::vector<double>& sorted, double p) {
@@ -620,15 +646,24 @@ double Quantile(const std::vector<double>& sorted, double p) {
 int RunWorld(const Config& c) {
   const int processes = kFirstFinger + c.finger_processes();
   const double max_life = c.start_timeout_s + c.warmup_s + c.seconds + 30;
-  std::vector<std::string> common = {"--transport",  c.transport,
-                                     "--reliability", c.best_effort ? "best-effort" : "reliable",
-                                     "--fingers",    std::to_string(c.fingers),
-                                     "--fingers-per-process", std::to_string(c.per_process),
-                                     "--rate",       std::to_string(c.rate_hz),
-                                     "--domain",     std::to_string(c.domain),
-                                     "--fan-out",    c.per_finger ? "per-finger" : "keyed",
-                                     "--qos-deadline", c.qos_deadline ? "yes" : "no",
-                                     "--max-life",   std::to_string(max_life)};
+  std::vector<std::string> common = {"--transport",
+                                     c.transport,
+                                     "--reliability",
+                                     c.best_effort ? "best-effort" : "reliable",
+                                     "--fingers",
+                                     std::to_string(c.fingers),
+                                     "--fingers-per-process",
+                                     std::to_string(c.per_process),
+                                     "--rate",
+                                     std::to_string(c.rate_hz),
+                                     "--domain",
+                                     std::to_string(c.domain),
+                                     "--fan-out",
+                                     c.per_finger ? "per-finger" : "keyed",
+                                     "--qos-deadline",
+                                     c.qos_deadline ? "yes" : "no",
+                                     "--max-life",
+                                     std::to_string(max_life)};
   std::unique_ptr<WorldLink> link;
   std::vector<int> fds;
   std::string ports;
@@ -649,7 +684,8 @@ int RunWorld(const Config& c) {
     std::vector<std::string> args = {"--child", std::to_string(p)};
     args.insert(args.end(), common.begin(), common.end());
     if (c.transport == "udp") {
-      args.insert(args.end(), {"--fd", std::to_string(fds[static_cast<std::size_t>(p)]), "--ports", ports});
+      args.insert(args.end(),
+                  {"--fd", std::to_string(fds[static_cast<std::size_t>(p)]), "--ports", ports});
     }
     children.push_back(std::make_unique<Child>(args));
     // Staggered: with the six Cyclone processes of a 3-finger chain started at the same instant,
@@ -662,8 +698,10 @@ int RunWorld(const Config& c) {
 
   const auto start = Clock::now();
   auto out_of_time = [&] { return g_stop.load() || Since(start) > c.start_timeout_s; };
-  while (!link->Ready() && !out_of_time()) std::this_thread::sleep_for(std::chrono::milliseconds(5));
-  // The first step waits for the whole chain (resent every 100 ms), as palm_world's first step does.
+  while (!link->Ready() && !out_of_time())
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  // The first step waits for the whole chain (resent every 100 ms), as palm_world's first step
+  // does.
   std::uint64_t step = 0;
   bool connected = false;
   while (!connected && !out_of_time()) {
@@ -672,7 +710,8 @@ int RunWorld(const Config& c) {
   }
   const double discovery_s = Since(start);
   if (!connected) {
-    std::fprintf(stderr, "palm_chain_floor: the chain did not connect within %.0f s (endpoints %s)\n",
+    std::fprintf(stderr,
+                 "palm_chain_floor: the chain did not connect within %.0f s (endpoints %s)\n",
                  c.start_timeout_s, link->Ready() ? "matched" : "not matched");
   }
   // Wake-ups of each process over the measured steps: world, planner, coordinator, fingers.
@@ -747,9 +786,9 @@ int RunWorld(const Config& c) {
       cpu_known ? static_cast<double>(cpu_at_end.first - cpu_at_start.first) * 1e-9 / steps_measured
                 : -1.0;
   const double wait_per_cycle =
-      cpu_known ? static_cast<double>(cpu_at_end.second - cpu_at_start.second) * 1e-9 /
-                      steps_measured
-                : -1.0;
+      cpu_known
+          ? static_cast<double>(cpu_at_end.second - cpu_at_start.second) * 1e-9 / steps_measured
+          : -1.0;
   // Per measured cycle: world, planner, coordinator, and per finger (-1: unknown).
   auto wakeups = [&](std::size_t from, std::size_t to, int share = 0) {
     if (switches_at_start.size() != pids.size() || switches_at_end.size() != pids.size() ||
@@ -774,7 +813,8 @@ int RunWorld(const Config& c) {
       "\"wakeups_per_cycle\":{\"world\":%.2f,\"planner\":%.2f,\"coordinator\":%.2f,"
       "\"finger\":%.2f},\"cpu_per_cycle_s\":%.6g,\"runq_wait_per_cycle_s\":%.6g,"
       "\"fingers_per_process\":%d}}\n",
-      c.transport.c_str(), c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
+      c.transport.c_str(),
+      c.transport == "udp" ? "best-effort" : (c.best_effort ? "best-effort" : "reliable"),
       c.fingers, c.rate_hz, connected ? "true" : "false", discovery_s,
       static_cast<unsigned long long>(measured_steps), measured_s, cycles.size(),
       static_cast<unsigned long long>(lost), static_cast<unsigned long long>(clock_restarts),
@@ -870,12 +910,12 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "palm_chain_floor: %s\n", e.what());
     return 2;
   }
-  if (c.fingers < 1 || c.fingers > 60 || c.per_process < 1 || c.per_process > c.fingers || c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 ||
-      c.domain < 0 || c.domain > 230) {
+  if (c.fingers < 1 || c.fingers > 60 || c.per_process < 1 || c.per_process > c.fingers ||
+      c.rate_hz <= 0 || c.seconds <= 0 || c.seconds > 600 || c.domain < 0 || c.domain > 230) {
     std::fprintf(stderr, "palm_chain_floor: argument out of range\n");
     return 2;
   }
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = OnSignal;  // no SA_RESTART: blocking calls return and the loops see the stop
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);

@@ -57,10 +57,11 @@ int g_round_trips = 5000;
 double g_max_seconds = 30.0;
 
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop.store(true); }
+void OnSignal(int) {
+  g_stop.store(true);
+}
 
 // ------------------------------------------------------------------------------------- child
-
 
 int UdpSocket(sockaddr_in* bound) {
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
@@ -107,7 +108,9 @@ int DdsEcho(const std::string& backend, int domain, const std::string& profile) 
   auto pong = participant->CreateWriter<msg::FingerState>("palm_floor_pong", profile);
   tp::Writer<msg::FingerState>* writer = pong.get();
   tp::ReaderCallbacks<msg::FingerState> cb;
-  cb.on_data = [writer](const msg::FingerState& m, const tp::SampleInfo&) { (void)writer->Write(m); };
+  cb.on_data = [writer](const msg::FingerState& m, const tp::SampleInfo&) {
+    (void)writer->Write(m);
+  };
   auto ping = participant->CreateReader<msg::FingerState>("palm_floor_ping", profile, cb);
   while (!g_stop.load()) std::this_thread::sleep_for(std::chrono::milliseconds(20));
   ping.reset();
@@ -252,7 +255,7 @@ const char* TakeFlag(int* argc, char** argv, const char* name) {
 int main(int argc, char** argv) {
   using namespace palm::bench;
   if (argc >= 2 && std::strcmp(argv[1], "--palm-echo") == 0) {
-    struct sigaction sa{};
+    struct sigaction sa {};
     sa.sa_handler = OnSignal;  // no SA_RESTART: a blocked recv returns and the loop sees the stop
     sigaction(SIGTERM, &sa, nullptr);
     sigaction(SIGINT, &sa, nullptr);

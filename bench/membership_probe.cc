@@ -9,8 +9,10 @@
 //   {"ev":"ready"}                                   the reader exists
 //   {"ev":"first_command","id":N,"t":NS,"mode":M}    a finger's first command (or the first after
 //                                                    it fell silent)
-//   {"ev":"silent","id":N,"last":NS}                 no command for that finger for --quiet s (default
-//                                                    0.2); `last` is the arrival of its last command
+//   {"ev":"silent","id":N,"last":NS}                 no command for that finger for --quiet s
+//   (default
+//                                                    0.2); `last` is the arrival of its last
+//                                                    command
 //   {"ev":"gap","id":N,"from":NS,"to":NS}           a command after more than --gap s (default
 //                                                    0.015) without one for that finger (the node
 //                                                    set paused), while it is not silent
@@ -44,7 +46,9 @@ namespace tp = palm::transport;
 using Clock = std::chrono::steady_clock;
 
 std::atomic<bool> g_stop{false};
-void OnSignal(int) { g_stop.store(true); }
+void OnSignal(int) {
+  g_stop.store(true);
+}
 
 long long Ns(Clock::time_point t) {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(t.time_since_epoch()).count();
@@ -86,12 +90,13 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "palm_membership_probe: %s\n", e.what());
     return 2;
   }
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = OnSignal;
   sigaction(SIGTERM, &sa, nullptr);
   sigaction(SIGINT, &sa, nullptr);
 
-  const auto gap = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap_s));
+  const auto gap =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(gap_s));
   std::mutex mu;  // the map and stdout
   std::map<std::uint32_t, Finger> fingers;
   auto participant = LoopbackParticipant(
@@ -130,7 +135,8 @@ int Main(int argc, char** argv) {
   std::printf("{\"ev\":\"ready\"}\n");
   std::fflush(stdout);
   const auto start = Clock::now();
-  const auto quiet = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(quiet_s));
+  const auto quiet =
+      std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(quiet_s));
   while (!g_stop.load() &&
          std::chrono::duration<double>(Clock::now() - start).count() < max_seconds) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));

@@ -16,10 +16,9 @@ void Flags::Add(const std::string& flag, const std::string& metavar, const std::
   flags_.push_back({flag, metavar, help, std::move(set)});
 }
 
-void Flags::AddSwitch(const std::string& flag, const std::string& help,
-                      std::function<void()> set) {
-  flags_.push_back({flag, "", help, [set = std::move(set)](const std::string&) { set(); }, false,
-                    false});
+void Flags::AddSwitch(const std::string& flag, const std::string& help, std::function<void()> set) {
+  flags_.push_back(
+      {flag, "", help, [set = std::move(set)](const std::string&) { set(); }, false, false});
 }
 
 double ParseDouble(const std::string& flag, const std::string& value) {

@@ -62,7 +62,8 @@ void BM_GraspControllerOnly(benchmark::State& state) {
 BENCHMARK(BM_GraspControllerOnly)->Arg(8);
 
 // One closest-point query on the default circle's spline (128 knots: a 256-point coarse search,
-// then Newton), from points around the object: what the coordinator asks twice per finger and cycle.
+// then Newton), from points around the object: what the coordinator asks twice per finger and
+// cycle.
 void BM_ClosestPoint(benchmark::State& state) {
   const ObjectShape shape = ObjectShape::FromConfig(ShapeConfig{});
   CallStats stats(state);

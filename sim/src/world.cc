@@ -300,10 +300,10 @@ bool World::SolveContacts(Solve kind) {
       } else {
         const Eigen::Vector2d error = s.position - (x_o + rot * f.attachment_body);
         // The object's free acceleration includes the limit contacts' bounded forces.
-        const Eigen::Vector2d free_accel =
-            s.applied_force / f.config.mass + g_finger - g_object -
-            inv_mo * limit_wrench_.head<2>() - inv_j * limit_wrench_.z() * Perp(lever[k]) +
-            omega * omega * lever[k];
+        const Eigen::Vector2d free_accel = s.applied_force / f.config.mass + g_finger - g_object -
+                                           inv_mo * limit_wrench_.head<2>() -
+                                           inv_j * limit_wrench_.z() * Perp(lever[k]) +
+                                           omega * omega * lever[k];
         target[k] = free_accel + (rel + config_.stabilization * error / dt) / dt;
       }
       row[k] = rows;
@@ -561,7 +561,8 @@ void World::UpdateContactGeometry() {
         if (!s.in_contact) {
           ++limits_.reach_stops;
         } else if (!at_limit_[i]) {
-          ++limits_.contact_overruns;  // FlagLimitContacts() predicted otherwise; stopped all the same
+          ++limits_
+                .contact_overruns;  // FlagLimitContacts() predicted otherwise; stopped all the same
         }
         StopAtReach(f, s);
       }

@@ -6,8 +6,8 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <cstring>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -394,7 +394,6 @@ TEST(WorldTest, RejectsBadConfigurationsWithTheFieldName) {
             std::string::npos);
 }
 
-
 // A finger in contact with an object that a drive turns at 3 rad/s (the object's state is set
 // before every step): the no-slip contact carries the endpoint to its linkage's limit, where it
 // stops; the contact then yields and the object feels only the finger's actuator force.
@@ -525,8 +524,8 @@ TEST(WorldTest, AtItsLimitTheContactForceIsTheActuatorsPartIntoTheSurface) {
   world.Step();
   const FingerState& s = world.finger(1);
   ASSERT_TRUE(s.at_limit);
-  const Eigen::Vector2d n = Eigen::Rotation2Dd(theta) *
-                            world.object_shape().Normal(before.contact_angle);
+  const Eigen::Vector2d n =
+      Eigen::Rotation2Dd(theta) * world.object_shape().Normal(before.contact_angle);
   const Eigen::Vector2d t(-n.y(), n.x());
   const double press = -n.dot(Eigen::Vector2d(0.5, -0.3));
   const double along = std::clamp(t.dot(Eigen::Vector2d(0.5, -0.3)), -0.2 * press, 0.2 * press);
@@ -571,8 +570,8 @@ TEST(WorldTest, NoEndpointMovesFasterThanItsJointsTurn) {
   std::uint64_t near_the_limit = 0;
   double fastest = 0.0;
   for (int k = 0; k < 200; ++k) {
-    const Eigen::Vector2d push = (k / 50) % 2 == 0 ? Eigen::Vector2d(50.0, 20.0)
-                                                   : Eigen::Vector2d(-50.0, -20.0);
+    const Eigen::Vector2d push =
+        (k / 50) % 2 == 0 ? Eigen::Vector2d(50.0, 20.0) : Eigen::Vector2d(-50.0, -20.0);
     EXPECT_TRUE(world.SetEndpointForce(1, push));
     const Eigen::Vector2d q0 = world.finger(1).joint_angles;
     world.Step();

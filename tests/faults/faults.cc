@@ -35,10 +35,12 @@ namespace palm::testing {
 namespace {
 
 using namespace std::chrono_literals;
-constexpr double kHoldTime = 2.0;  // palm_finger's default --hold-time
+constexpr double kHoldTime = 2.0;      // palm_finger's default --hold-time
 constexpr std::uint32_t kFingers = 4;  // hold_4f's; the host rows' hold_6f has 6
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 struct Run {
   NodeSet& nodes;
@@ -48,10 +50,10 @@ struct Run {
 
 struct Fault {
   std::string name;
-  std::string expect;   // "held": held to the end; "hold time": held through the hold time
+  std::string expect;  // "held": held to the end; "hold time": held through the hold time
   bool short_subset = false;
-  bool standby = false;       // a second planner and coordinator run beside the owners
-  double run_s = 10.0;        // length of the world's run
+  bool standby = false;              // a second planner and coordinator run beside the owners
+  double run_s = 10.0;               // length of the world's run
   std::function<void(Run&)> inject;  // returns when the fault has ended
   // Fingers run together in a finger host (process "host"); the others in processes of their own.
   std::vector<std::uint32_t> host = {};
@@ -61,8 +63,9 @@ struct Fault {
 
 // The process that runs finger `id`.
 std::string ProcessOf(const Fault& f, std::uint32_t id) {
-  return std::find(f.host.begin(), f.host.end(), id) != f.host.end() ? "host"
-                                                                      : "finger" + std::to_string(id);
+  return std::find(f.host.begin(), f.host.end(), id) != f.host.end()
+             ? "host"
+             : "finger" + std::to_string(id);
 }
 
 struct Outcome {
@@ -82,7 +85,9 @@ void Pause(Process& p, std::chrono::milliseconds d) {
 
 std::vector<Fault> Matrix() {
   std::vector<Fault> m;
-  auto kill = [](const char* node) { return [node](Run& r) { r.nodes.Get(node).Signal(SIGKILL); }; };
+  auto kill = [](const char* node) {
+    return [node](Run& r) { r.nodes.Get(node).Signal(SIGKILL); };
+  };
   auto pause = [](const char* node, int ms) {
     return [node, ms](Run& r) { Pause(r.nodes.Get(node), std::chrono::milliseconds(ms)); };
   };
@@ -93,8 +98,9 @@ std::vector<Fault> Matrix() {
                  r.nodes.StartCoordinator("cyclone", "coordinator");
                }});
   for (int ms : {300, 1000, 5000}) {
-    m.push_back({"coordinator SIGSTOP " + std::to_string(ms) + " ms", ms <= 1000 ? "held" : "hold time",
-                 ms == 1000, false, 12.0, pause("coordinator", ms)});
+    m.push_back({"coordinator SIGSTOP " + std::to_string(ms) + " ms",
+                 ms <= 1000 ? "held" : "hold time", ms == 1000, false, 12.0,
+                 pause("coordinator", ms)});
   }
   m.push_back({"planner SIGKILL", "hold time", false, false, 8.0, kill("planner")});
   m.push_back({"planner SIGKILL, restarted after 0.5 s", "held", false, false, 10.0, [](Run& r) {
@@ -124,19 +130,34 @@ std::vector<Fault> Matrix() {
                }});
   // Six fingers, 1, 3 and 5 in one finger host: its death is the leave of the three at once;
   // fingers 0, 2 and 4, spread around the object, hold it alone.
-  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGKILL", "held", true, false, 8.0, kill("host"),
-               {1, 3, 5}, "hold_6f.yaml", 6});
-  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGSTOP 1000 ms", "held", false, false, 12.0,
-               pause("host", 1000), {1, 3, 5}, "hold_6f.yaml", 6});
+  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGKILL",
+               "held",
+               true,
+               false,
+               8.0,
+               kill("host"),
+               {1, 3, 5},
+               "hold_6f.yaml",
+               6});
+  m.push_back({"host of fingers 1, 3, 5 (of 6) SIGSTOP 1000 ms",
+               "held",
+               false,
+               false,
+               12.0,
+               pause("host", 1000),
+               {1, 3, 5},
+               "hold_6f.yaml",
+               6});
   m.push_back({"world SIGKILL", "fingers hold", false, false, 8.0, kill("world")});
   // With a standby: a second planner and coordinator (strength 10) beside the owners (20).
-  m.push_back({"owner coordinator SIGKILL, standby running", "held", true, true, 8.0,
-               kill("coordinator")});
+  m.push_back(
+      {"owner coordinator SIGKILL, standby running", "held", true, true, 8.0, kill("coordinator")});
   for (int ms : {1000, 5000}) {
     m.push_back({"owner coordinator SIGSTOP " + std::to_string(ms) + " ms, standby running", "held",
                  false, true, 12.0, pause("coordinator", ms)});
   }
-  m.push_back({"owner planner SIGKILL, standby running", "held", false, true, 8.0, kill("planner")});
+  m.push_back(
+      {"owner planner SIGKILL, standby running", "held", false, true, 8.0, kill("planner")});
   for (int ms : {1000, 5000}) {
     m.push_back({"owner planner SIGSTOP " + std::to_string(ms) + " ms, standby running", "held",
                  false, true, 12.0, pause("planner", ms)});
@@ -159,7 +180,8 @@ std::vector<Fault> Matrix() {
 
 // The timestamp (seconds since the epoch, as the nodes log it) of each line of `log` containing
 // `what` (and `tag`, when given: "[palm_finger_2]", one finger's lines in a finger host's log).
-std::vector<double> StampsOf(const std::string& log, const char* what, const std::string& tag = "") {
+std::vector<double> StampsOf(const std::string& log, const char* what,
+                             const std::string& tag = "") {
   std::vector<double> out;
   std::istringstream in(log);
   for (std::string line; std::getline(in, line);) {
@@ -212,7 +234,8 @@ Outcome RunOnce(const Fault& f) {
   for (std::uint32_t id = 0; id < f.fingers; ++id) {
     if (ProcessOf(f, id) != "host") nodes.StartFinger(id, "fastdds");
   }
-  std::vector<std::string> world_flags = {"--steps", std::to_string(static_cast<int>(f.run_s * 200)),
+  std::vector<std::string> world_flags = {"--steps",
+                                          std::to_string(static_cast<int>(f.run_s * 200)),
                                           "--wait-fingers", std::to_string(f.fingers)};
   if (const char* rec = std::getenv("PALM_FAULTS_RECORD")) {
     world_flags.insert(world_flags.end(), {"--record", rec});
@@ -252,25 +275,27 @@ Outcome RunOnce(const Fault& f) {
     if (nodes.Get(ProcessOf(f, id)).Running()) live.push_back(id);
   }
   const bool world_gone = !nodes.Get("world").Running();
-  const bool recovered = !world_gone && WaitUntil(
-      [&] {
-        for (std::uint32_t id : live) {
-          const auto fl = observer.Finger(id);
-          const auto m = fl.state.mode;
-          if (!fl.last_command || *fl.last_command < ended || fl.command.stamp_ns < ended_ns ||
-              m == msg::FingerMode::kHold ||
-              m == msg::FingerMode::kRelease || m == msg::FingerMode::kSafe) {
-            return false;
-          }
-        }
-        return true;
-      },
-      5s);
+  const bool recovered =
+      !world_gone && WaitUntil(
+                         [&] {
+                           for (std::uint32_t id : live) {
+                             const auto fl = observer.Finger(id);
+                             const auto m = fl.state.mode;
+                             if (!fl.last_command || *fl.last_command < ended ||
+                                 fl.command.stamp_ns < ended_ns || m == msg::FingerMode::kHold ||
+                                 m == msg::FingerMode::kRelease || m == msg::FingerMode::kSafe) {
+                               return false;
+                             }
+                           }
+                           return true;
+                         },
+                         5s);
   if (recovered) o.recover_s = Seconds(Clock::now() - ended);
   watcher.join();
   o.held_hold_time = excursion < 0.01;
   Process& world = nodes.Get("world");
-  const auto status = world.WaitFor(std::chrono::milliseconds(static_cast<int>(f.run_s * 1000) + 30000));
+  const auto status =
+      world.WaitFor(std::chrono::milliseconds(static_cast<int>(f.run_s * 1000) + 30000));
   const std::string summary = LastJsonLine(world.Log());
   o.held_end = status && *status == 0 && summary.find("\"dropped\":false") != std::string::npos &&
                r.duplicate_refused;
@@ -280,9 +305,12 @@ Outcome RunOnce(const Fault& f) {
   o.fingers_hold = CountIn(f, nodes, "holding for", fault_epoch, until);
   o.fingers_safe = CountIn(f, nodes, "going safe", fault_epoch, until);
   const bool unrecovered = !world_gone && std::isnan(o.recover_s);
-  if ((!o.held_hold_time || !o.held_end || unrecovered) && std::getenv("PALM_FAULTS_LOGS") != nullptr) {
-    std::fprintf(stderr, "----- %s: the logs of a run that dropped the object or did not recover -----\n%s\n",
-                 f.name.c_str(), nodes.Logs().c_str());
+  if ((!o.held_hold_time || !o.held_end || unrecovered) &&
+      std::getenv("PALM_FAULTS_LOGS") != nullptr) {
+    std::fprintf(
+        stderr,
+        "----- %s: the logs of a run that dropped the object or did not recover -----\n%s\n",
+        f.name.c_str(), nodes.Logs().c_str());
     std::fprintf(stderr, "----- world (whole) -----\n%s\n", nodes.Get("world").Log().c_str());
   }
   std::filesystem::remove_all(dir);
@@ -308,61 +336,67 @@ int main(int argc, char** argv) {
   return palm::core::RunMain(
       "palm_faults",
       [&] {
-      palm::core::Flags flags("palm_faults", "Fault injection against a realtime node set holding the object.");
-      flags.Add("--runs", "N", "runs per fault, 1..100 (default 10)", [&](const std::string& v) {
-        runs = static_cast<int>(palm::core::ParseCount("--runs", v, 1, 100));
-      });
-      flags.Add("--subset", "short|all", "the faults to run (default all)", [&](const std::string& v) {
-        if (v != "short" && v != "all") throw std::invalid_argument("--subset: expected short or all");
-        subset = v;
-      });
-      flags.Add("--only", "TEXT", "only the faults whose name contains TEXT",
-                [&](const std::string& v) { only = v; });
-      flags.Add("--out", "FILE", "write the table as markdown to FILE", [&](const std::string& v) { out = v; });
+        palm::core::Flags flags("palm_faults",
+                                "Fault injection against a realtime node set holding the object.");
+        flags.Add("--runs", "N", "runs per fault, 1..100 (default 10)", [&](const std::string& v) {
+          runs = static_cast<int>(palm::core::ParseCount("--runs", v, 1, 100));
+        });
+        flags.Add("--subset", "short|all", "the faults to run (default all)",
+                  [&](const std::string& v) {
+                    if (v != "short" && v != "all")
+                      throw std::invalid_argument("--subset: expected short or all");
+                    subset = v;
+                  });
+        flags.Add("--only", "TEXT", "only the faults whose name contains TEXT",
+                  [&](const std::string& v) { only = v; });
+        flags.Add("--out", "FILE", "write the table as markdown to FILE",
+                  [&](const std::string& v) { out = v; });
         return flags.Parse(argc, argv);
       },
       [&] {
-      // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
-      setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
-      std::ostringstream table;
-      table << "| fault | expected | runs | held through the hold time | held to the end | recovery "
-               "p50 / max [s] | fingers holding (mean) | fingers safe (mean) |\n"
-               "|---|---|---|---|---|---|---|---|\n";
-      bool ok = true;
-      for (const Fault& f : Matrix()) {
-        if (subset == "short" && !f.short_subset) continue;
-        if (!only.empty() && f.name.find(only) == std::string::npos) continue;
-        int held_hold = 0, held_end = 0, started = 0;
-        double holding = 0, safe = 0;
-        std::vector<double> recover;
-        for (int i = 0; i < runs; ++i) {
-          const Outcome o = RunOnce(f);
-          started += o.started;
-          held_hold += o.held_hold_time;
-          held_end += o.held_end;
-          holding += o.fingers_hold;
-          safe += o.fingers_safe;
-          recover.push_back(o.recover_s);
-          std::printf("%s, run %d: started %d, held through the hold time %d, to the end %d, recovery "
-                      "%.3f s, holding %d, safe %d\n",
-                      f.name.c_str(), i + 1, o.started, o.held_hold_time, o.held_end, o.recover_s,
-                      o.fingers_hold, o.fingers_safe);
-          std::fflush(stdout);
+        // The nodes' own scheduling default (SCHED_FIFO in realtime), not the test harness's.
+        setenv("PALM_RT_PRIORITY", "-1", /*overwrite=*/0);
+        std::ostringstream table;
+        table << "| fault | expected | runs | held through the hold time | held to the end | "
+                 "recovery "
+                 "p50 / max [s] | fingers holding (mean) | fingers safe (mean) |\n"
+                 "|---|---|---|---|---|---|---|---|\n";
+        bool ok = true;
+        for (const Fault& f : Matrix()) {
+          if (subset == "short" && !f.short_subset) continue;
+          if (!only.empty() && f.name.find(only) == std::string::npos) continue;
+          int held_hold = 0, held_end = 0, started = 0;
+          double holding = 0, safe = 0;
+          std::vector<double> recover;
+          for (int i = 0; i < runs; ++i) {
+            const Outcome o = RunOnce(f);
+            started += o.started;
+            held_hold += o.held_hold_time;
+            held_end += o.held_end;
+            holding += o.fingers_hold;
+            safe += o.fingers_safe;
+            recover.push_back(o.recover_s);
+            std::printf(
+                "%s, run %d: started %d, held through the hold time %d, to the end %d, recovery "
+                "%.3f s, holding %d, safe %d\n",
+                f.name.c_str(), i + 1, o.started, o.held_hold_time, o.held_end, o.recover_s,
+                o.fingers_hold, o.fingers_safe);
+            std::fflush(stdout);
+          }
+          if (f.expect == "held" && held_end != runs) ok = false;
+          if (f.expect == "hold time" && held_hold != runs) ok = false;
+          if (f.expect == "fingers hold" && holding < runs * f.fingers) ok = false;
+          char row[512];
+          std::snprintf(row, sizeof row, "| %s | %s | %d | %d | %d | %s | %.1f | %.1f |\n",
+                        f.name.c_str(), f.expect.c_str(), runs, held_hold, held_end,
+                        Percentiles(recover).c_str(), holding / runs, safe / runs);
+          table << row;
         }
-        if (f.expect == "held" && held_end != runs) ok = false;
-        if (f.expect == "hold time" && held_hold != runs) ok = false;
-        if (f.expect == "fingers hold" && holding < runs * f.fingers) ok = false;
-        char row[512];
-        std::snprintf(row, sizeof row, "| %s | %s | %d | %d | %d | %s | %.1f | %.1f |\n", f.name.c_str(),
-                      f.expect.c_str(), runs, held_hold, held_end, Percentiles(recover).c_str(),
-                      holding / runs, safe / runs);
-        table << row;
-      }
-      std::printf("\n%s", table.str().c_str());
-      if (!out.empty()) {
-        std::ofstream file(out);
-        file << table.str();
-      }
-      return ok ? 0 : 1;
+        std::printf("\n%s", table.str().c_str());
+        if (!out.empty()) {
+          std::ofstream file(out);
+          file << table.str();
+        }
+        return ok ? 0 : 1;
       });
 }

@@ -23,7 +23,9 @@ using namespace std::chrono_literals;
 
 const std::string kScenarios = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/";
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 // The processes of the fingers: each entry a finger host (two ids or more) or a finger process.
 struct Layout {
@@ -115,7 +117,8 @@ TEST_P(Layouts, HoldTheObjectAndEqualTheInProcessRun) {
   nodes.StartWorld("fastdds");
   ASSERT_NO_FATAL_FAILURE(ExpectWorldNotDropped(nodes));
   for (std::uint32_t id = 0; id < 4; ++id) {
-    EXPECT_TRUE(observer.Finger(id).first_command.has_value()) << "finger " << id << " never commanded";
+    EXPECT_TRUE(observer.Finger(id).first_command.has_value())
+        << "finger " << id << " never commanded";
   }
   const double worst = LargestStateDifference(dir_ + "/inprocess.csv", dir_ + "/world.csv");
   EXPECT_LE(worst, 1e-9) << "largest difference of the object's state\n" << nodes.Logs();
@@ -130,7 +133,9 @@ TEST_P(Layouts, HoldTheObjectAndEqualTheInProcessRun) {
 
 INSTANTIATE_TEST_SUITE_P(
     Hosts, Layouts,
-    ::testing::Values(Layout{"cyclone_host_of_0_1_beside_two_processes", {{0, 1}, {2}, {3}}, "cyclone",
+    ::testing::Values(Layout{"cyclone_host_of_0_1_beside_two_processes",
+                             {{0, 1}, {2}, {3}},
+                             "cyclone",
                              "fastdds"},
                       Layout{"fastdds_host_of_all_four", {{0, 1, 2, 3}}, "fastdds", "fastdds"},
                       Layout{"cyclone_host_of_all_four", {{0, 1, 2, 3}}, "cyclone", "fastdds"}),
@@ -164,8 +169,8 @@ TEST_F(HostTest, AFingerAddedToAndStoppedInARunningHost) {
   WriteList(list, {0, 1, 3});
   const auto removed = Clock::now();
   host.Signal(SIGHUP);
-  ASSERT_TRUE(WaitUntil(
-      [&] { return observer.Finger(2).state.mode == msg::FingerMode::kLeaving; }, 5s))
+  ASSERT_TRUE(
+      WaitUntil([&] { return observer.Finger(2).state.mode == msg::FingerMode::kLeaving; }, 5s))
       << nodes.Logs();
   std::this_thread::sleep_for(300ms);  // commands would keep coming in this window if it stayed
   const auto last = observer.Finger(2).last_command;

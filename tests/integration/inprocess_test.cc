@@ -166,16 +166,18 @@ void RunNodeSetAndCompare(bool hostile) {
     EXPECT_GE(n, 6u);
     // Each injection is refused once by each node that reads its stream (the nodes' last
     // reports, published as they end): the finger its 1e300 N command; the world the command,
-    // the actuation and the wrench (it records all three); the coordinator the wrench; nothing else.
+    // the actuation and the wrench (it records all three); the coordinator the wrench; nothing
+    // else.
     EXPECT_EQ(rejected["palm_finger_0"], n) << "the 1e300 N command";
     EXPECT_EQ(rejected["palm_finger_1"], 0u);
     EXPECT_EQ(rejected["palm_world"], 3 * n) << "the command, the actuation and the wrench";
     EXPECT_EQ(rejected["palm_coordinator"], n) << "the 1e300 N m wrench";
     EXPECT_EQ(rejected["palm_planner"], 0u);
-    std::printf("[ measure  ] %d injections; refused: finger 0 %llu, world %llu, coordinator %llu\n",
-                injected.load(), static_cast<unsigned long long>(rejected["palm_finger_0"]),
-                static_cast<unsigned long long>(rejected["palm_world"]),
-                static_cast<unsigned long long>(rejected["palm_coordinator"]));
+    std::printf(
+        "[ measure  ] %d injections; refused: finger 0 %llu, world %llu, coordinator %llu\n",
+        injected.load(), static_cast<unsigned long long>(rejected["palm_finger_0"]),
+        static_cast<unsigned long long>(rejected["palm_world"]),
+        static_cast<unsigned long long>(rejected["palm_coordinator"]));
   }
 }
 
@@ -225,7 +227,8 @@ TEST(InProcessNodeSet, ARefusalOfTheCoordinatorsStageIsCountedOnce) {
   std::atomic<bool> stop{false};
   node::NodeOptions o = InMemory("palm_coordinator", config);
   o.clock = node::Clock::kRealtime;  // a cycle waits half a period for missing states
-  auto coordinator = std::make_unique<nodes::CoordinatorNode>(o, scenario, [&] { return stop.load(); }, bus);
+  auto coordinator = std::make_unique<nodes::CoordinatorNode>(
+      o, scenario, [&] { return stop.load(); }, bus);
   std::thread thread([&] { coordinator->Run(); });
   Peer peer(bus);
   std::vector<std::unique_ptr<transport::Writer<msg::FingerDescriptor>>> descriptors;
@@ -286,19 +289,23 @@ TEST(InProcessNodeSet, TheWorldDoesNotStartOnReadersThatAreNeitherPlannerNorCoor
   w.steps = 5;
   w.wait_fingers = 0;
   w.start_timeout_s = 1.0;
-  nodes::WorldNode world(w, scenario, [] { return false; }, bus);
+  nodes::WorldNode world(
+      w, scenario, [] { return false; }, bus);
   ::testing::internal::CaptureStdout();
   const int rc = world.Run();
   const std::string out = ::testing::internal::GetCapturedStdout();
   EXPECT_EQ(rc, 1) << "the world started";
   EXPECT_EQ(objects.load(), 0) << "object states published";
-  const auto start = ::palm::testing::Json::LastObjectWith(out, "palm_world_start")["palm_world_start"];
+  const auto start =
+      ::palm::testing::Json::LastObjectWith(out, "palm_world_start")["palm_world_start"];
   EXPECT_TRUE(start["timed_out"].AsBool());
 }
 
 // ---- hot standby in one process ---------------------------------------------------------------
 
-double Norm(const msg::Vec2& a, const msg::Vec2& b) { return std::hypot(a[0] - b[0], a[1] - b[1]); }
+double Norm(const msg::Vec2& a, const msg::Vec2& b) {
+  return std::hypot(a[0] - b[0], a[1] - b[1]);
+}
 
 // Two coordinator replicas (strengths 2 and 1) under the realtime clock on the in-memory bus,
 // with the planner, four fingers and the world (hold_4f). At 2 s the owner (2) stops: its writer
@@ -430,9 +437,8 @@ TEST(InProcessNodeSet, AStandbyCoordinatorTakesOverWithoutAJumpAndAReturningOneO
             log[i].at < stopped_at - std::chrono::seconds(1)) {
           continue;
         }
-        for (std::size_t j = i + 1; j < log.size() && log[j].command.replica == 2 &&
-                                    log[j].at < stopped_at;
-             ++j) {
+        for (std::size_t j = i + 1;
+             j < log.size() && log[j].command.replica == 2 && log[j].at < stopped_at; ++j) {
           if (std::chrono::duration<double>(log[j].at - log[i].at).count() > gap) break;
           worst = std::max(worst, Norm(log[j].command.force, log[i].command.force));
         }
@@ -455,10 +461,11 @@ TEST(InProcessNodeSet, AStandbyCoordinatorTakesOverWithoutAJumpAndAReturningOneO
     const double back_gap = std::chrono::duration<double>(log[back].at - log[back - 1].at).count();
     const double back_jump = Norm(log[back].command.force, log[back - 1].command.force);
     const double warm = std::chrono::duration<double>(log[back].at - returned_at).count();
-    std::printf("[ measure  ] finger %u: owner stopped -> standby after %.1f ms, force jump %.3f N "
-                "(owner's largest change over %.1f ms: %.3f N); replica 2 back %.1f ms after its "
-                "start, gap %.1f ms, jump %.4f N\n",
-                id, gap * 1e3, jump, gap * 1e3, explained, warm * 1e3, back_gap * 1e3, back_jump);
+    std::printf(
+        "[ measure  ] finger %u: owner stopped -> standby after %.1f ms, force jump %.3f N "
+        "(owner's largest change over %.1f ms: %.3f N); replica 2 back %.1f ms after its "
+        "start, gap %.1f ms, jump %.4f N\n",
+        id, gap * 1e3, jump, gap * 1e3, explained, warm * 1e3, back_gap * 1e3, back_jump);
     EXPECT_LT(gap, 2 * deadline) << "finger " << id;
     EXPECT_LE(jump, explained + 0.5) << "finger " << id;
     EXPECT_LE(back_jump, 0.25 * (explained + 0.5)) << "finger " << id;

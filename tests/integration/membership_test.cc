@@ -27,7 +27,9 @@ using namespace std::chrono_literals;
 
 const std::string kHold = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml";
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 // The incarnation (hex) of the last "finger N claimed by incarnation X" line of a node's log.
 std::string LastClaim(const std::string& log, std::uint32_t id) {
@@ -184,10 +186,10 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   const transport::EndpointOptions in42{.partition = topics::FingerPartition(42)};
   auto descriptors = injector->CreateWriter<msg::FingerDescriptor>(
       topics::kFingerDescriptor, topics::kDescriptorProfile, {}, in1);
-  auto states =
-      injector->CreateWriter<msg::FingerState>(topics::kFingerState, topics::kCycleReliable, {}, in1);
-  auto actuations = injector->CreateWriter<msg::FingerActuation>(
-      topics::kFingerActuation, topics::kCycleReliable, {}, in1);
+  auto states = injector->CreateWriter<msg::FingerState>(topics::kFingerState,
+                                                         topics::kCycleReliable, {}, in1);
+  auto actuations = injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation,
+                                                                 topics::kCycleReliable, {}, in1);
   auto states42 = injector->CreateWriter<msg::FingerState>(topics::kFingerState,
                                                            topics::kCycleReliable, {}, in42);
   auto actuations42 = injector->CreateWriter<msg::FingerActuation>(
@@ -215,9 +217,10 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
   int n = 0;
   for (int i = 0; i < 200 && Clock::now() - start < 3s; ++i, ++n) {
     const std::uint64_t k = observer.Object().step;
-    EXPECT_TRUE(states->Write({.finger_id = 1, .step = k, .mode = msg::FingerMode::kContact,
-                   .incarnation = 1}));
-    EXPECT_TRUE(actuations->Write({.finger_id = 1, .step = k, .torque = {0.05, -0.05}, .incarnation = 1}));
+    EXPECT_TRUE(states->Write(
+        {.finger_id = 1, .step = k, .mode = msg::FingerMode::kContact, .incarnation = 1}));
+    EXPECT_TRUE(
+        actuations->Write({.finger_id = 1, .step = k, .torque = {0.05, -0.05}, .incarnation = 1}));
     // An id the hand does not have.
     EXPECT_TRUE(states42->Write({.finger_id = 42, .step = k, .incarnation = 5}));
     EXPECT_TRUE(actuations42->Write({.finger_id = 42, .step = k, .incarnation = 5}));
@@ -225,8 +228,10 @@ TEST_F(Membership, PhantomCopiesOfALiveFingerAreRefusedCountedAndStopNothing) {
     if (i % 50 == 0) EXPECT_TRUE(descriptors->Write(phantom));
     std::this_thread::sleep_for(5ms);
   }
-  EXPECT_TRUE(states->Write({.finger_id = 1, .step = observer.Object().step,
-                 .mode = msg::FingerMode::kLeaving, .incarnation = 1}));
+  EXPECT_TRUE(states->Write({.finger_id = 1,
+                             .step = observer.Object().step,
+                             .mode = msg::FingerMode::kLeaving,
+                             .incarnation = 1}));
   msg::FingerState state_key;
   state_key.finger_id = 1;
   EXPECT_TRUE(states->Dispose(state_key));

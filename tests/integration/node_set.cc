@@ -14,7 +14,9 @@
 namespace palm::testing {
 
 NodeSet::NodeSet(std::string scenario, int domain, std::string clock, std::string dir)
-    : scenario_(std::move(scenario)), clock_(std::move(clock)), dir_(std::move(dir)),
+    : scenario_(std::move(scenario)),
+      clock_(std::move(clock)),
+      dir_(std::move(dir)),
       domain_(domain) {}
 
 NodeSet::~NodeSet() {
@@ -23,8 +25,8 @@ NodeSet::~NodeSet() {
 
 Process& NodeSet::Start(const std::string& name, const std::string& exe,
                         std::vector<std::string> args) {
-  const std::vector<std::string> common = {"--config", scenario_, "--domain",
-                                           std::to_string(domain_), "--clock", clock_};
+  const std::vector<std::string> common = {
+      "--config", scenario_, "--domain", std::to_string(domain_), "--clock", clock_};
   args.insert(args.end(), common.begin(), common.end());
   args.insert(args.end(), common_.begin(), common_.end());
   const std::string report = dir_ + "/" + name + ".report.json";
@@ -57,7 +59,8 @@ Process& NodeSet::StartWorld(const std::string& dds, const std::vector<std::stri
 }
 
 namespace {
-std::vector<std::string> With(std::vector<std::string> args, const std::vector<std::string>& extra) {
+std::vector<std::string> With(std::vector<std::string> args,
+                              const std::vector<std::string>& extra) {
   args.insert(args.end(), extra.begin(), extra.end());
   return args;
 }
@@ -141,12 +144,13 @@ Observer::Observer(int domain, double exclusive_deadline_s, transport::SecurityO
       exclusive);
   states_ = participant_->CreateReader<msg::FingerState>(
       topics::kFingerState, topics::kMonitorProfile,
-      {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
-        std::lock_guard lock(mutex_);
-        auto& f = fingers_[s.finger_id];
-        f.state = s;
-        f.last_state = Clock::now();
-      }},
+      {.on_data =
+           [this](const msg::FingerState& s, const transport::SampleInfo&) {
+             std::lock_guard lock(mutex_);
+             auto& f = fingers_[s.finger_id];
+             f.state = s;
+             f.last_state = Clock::now();
+           }},
       {.partition = topics::kEveryFingerPartition});
   objects_ = participant_->CreateReader<msg::ObjectState>(
       topics::kObjectState, topics::kMonitorProfile,

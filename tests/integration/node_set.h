@@ -57,8 +57,7 @@ class NodeSet {
   const std::string& dir() const { return dir_; }
 
  private:
-  Process& Start(const std::string& name, const std::string& exe,
-                 std::vector<std::string> args);
+  Process& Start(const std::string& name, const std::string& exe, std::vector<std::string> args);
   std::string scenario_, clock_, dir_;
   int domain_;
   std::vector<std::string> common_;
@@ -116,7 +115,8 @@ class Observer {
   mutable std::mutex mutex_;
   std::map<std::uint32_t, FingerLog> fingers_;
   std::map<std::uint32_t, Owners> command_owners_;
-  std::map<std::uint32_t, std::vector<std::pair<Clock::time_point, msg::FingerCommand>>> commands_of_;
+  std::map<std::uint32_t, std::vector<std::pair<Clock::time_point, msg::FingerCommand>>>
+      commands_of_;
   std::map<std::string, msg::NodeDiagnostics> diagnostics_;
   Owners wrench_owners_;
   msg::ObjectState object_;

@@ -23,7 +23,9 @@ using namespace std::chrono_literals;
 
 const std::string kScenarios = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/";
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 class NodesTest : public ::testing::Test {
  protected:
@@ -97,8 +99,8 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   auto in = [](std::uint32_t id) {
     return transport::EndpointOptions{.partition = topics::FingerPartition(id)};
   };
-  auto actuation = injector->CreateWriter<msg::FingerActuation>(
-      topics::kFingerActuation, topics::kCycleReliable, {}, in(0));
+  auto actuation = injector->CreateWriter<msg::FingerActuation>(topics::kFingerActuation,
+                                                                topics::kCycleReliable, {}, in(0));
   auto actuation99 = injector->CreateWriter<msg::FingerActuation>(
       topics::kFingerActuation, topics::kCycleReliable, {}, in(99));
   auto state = injector->CreateWriter<msg::FingerState>(topics::kFingerState,
@@ -108,7 +110,8 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   // keeps them out before any listener; the in-process hostile test injects from a stronger one).
   auto wrench = injector->CreateWriter<msg::WrenchCommand>(
       "palm/object/wrench", "palm.cycle.reliable.exclusive", {}, {.ownership_strength = 0});
-  auto object = injector->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
+  auto object =
+      injector->CreateWriter<msg::ObjectState>("palm/object/state", "palm.cycle.reliable");
 
   NodeSet nodes(scenario, domain_, "lockstep", dir_);
   Observer observer(domain_);
@@ -118,17 +121,20 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   Process& world = nodes.StartWorld("fastdds");
   // Readers: actuation (world), state (coordinator, world, observer), wrench (world,
   // coordinator), object state (planner, coordinator, observer).
-  ASSERT_TRUE(WaitUntil([&] {
-    return actuation->matched() >= 1 && actuation99->matched() >= 1 && state->matched() >= 3 &&
-           wrench->matched() >= 2 &&
-           object->matched() >= 3;
-  }, 30s)) << nodes.Logs();
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return actuation->matched() >= 1 && actuation99->matched() >= 1 && state->matched() >= 3 &&
+               wrench->matched() >= 2 && object->matched() >= 3;
+      },
+      30s))
+      << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return observer.Object().step >= 50; }, 60s)) << nodes.Logs();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   for (int i = 0; i < 100 && world.Running(); ++i) {
     const std::uint64_t k = observer.Object().step;
     EXPECT_TRUE(actuation->Write({.finger_id = 0, .step = k, .torque = {nan, 0.1}}));
-    EXPECT_TRUE(actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}}));  // no such finger
+    EXPECT_TRUE(
+        actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}}));  // no such finger
     EXPECT_TRUE(state->Write({.finger_id = 1, .step = k, .position = {nan, 0.0}}));
     EXPECT_TRUE(wrench->Write({.step = k, .fx = nan}));
     EXPECT_TRUE(object->Write({.step = k, .x = nan}));
@@ -154,7 +160,8 @@ TEST_F(NodesTest, BadSamplesAreRefusedCountedAndChangeNothing) {
   EXPECT_GE(refused("planner", topics::kObjectState, "non_finite"), 1u);
   EXPECT_EQ(nodes.Report("planner")["refused_by"].size(), 1u) << "the planner refused another kind";
 
-  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the run differs from the one without bad input";
+  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0)
+      << "the run differs from the one without bad input";
 }
 #endif
 
@@ -181,8 +188,8 @@ TEST_F(NodesTest, LockstepNodesStoppedPastTheDeadlineChangeNoStep) {
     std::this_thread::sleep_for(300ms);  // the stall itself: past the deadline, within the lease
     const std::uint64_t at_cont = observer.Object().step;
     nodes.Get(victim).Signal(SIGCONT);
-    std::printf("[ measure  ] %s stopped 0.3 s at step %llu: the world stepped %llu times\n", victim,
-                static_cast<unsigned long long>(at_stop),
+    std::printf("[ measure  ] %s stopped 0.3 s at step %llu: the world stepped %llu times\n",
+                victim, static_cast<unsigned long long>(at_stop),
                 static_cast<unsigned long long>(at_cont - at_stop));
     EXPECT_LE(at_cont - at_stop, 1u) << "the world stepped on without " << victim;
     next = at_cont + 150;
@@ -193,14 +200,16 @@ TEST_F(NodesTest, LockstepNodesStoppedPastTheDeadlineChangeNoStep) {
   const Json events = nodes.Report("coordinator")["events"];
   EXPECT_FALSE(events.Has("lockstep_went_on")) << "the coordinator went on without an input\n"
                                                << nodes.Get("coordinator").Log();
-  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the stalled run differs from the in-process run";
+  EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0)
+      << "the stalled run differs from the in-process run";
 }
 
 INSTANTIATE_TEST_SUITE_P(
     Vendors, Lockstep,
-    ::testing::Values(Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
-                      Mix{"cyclone", "cyclone", "cyclone", "cyclone", {"cyclone", "cyclone", "cyclone"}},
-                      Mix{"mixed", "fastdds", "cyclone", "fastdds", {"cyclone", "fastdds", "cyclone"}}),
+    ::testing::Values(
+        Mix{"fastdds", "fastdds", "fastdds", "fastdds", {"fastdds", "fastdds", "fastdds"}},
+        Mix{"cyclone", "cyclone", "cyclone", "cyclone", {"cyclone", "cyclone", "cyclone"}},
+        Mix{"mixed", "fastdds", "cyclone", "fastdds", {"cyclone", "fastdds", "cyclone"}}),
     [](const auto& p) { return std::string(p.param.name); });
 #endif
 
@@ -270,7 +279,9 @@ class Hold : public Realtime {
   }
 };
 
-TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) { ExpectJoinWithinOneSecond("fastdds"); }
+TEST_P(Hold, AFingerStartedMidRunIsUsedWithinOneSecond) {
+  ExpectJoinWithinOneSecond("fastdds");
+}
 
 // Cyclone newcomer, Fast DDS peers: the case the Cyclone backend's discovery wait is for.
 TEST_P(Hold, AFingerOfTheOtherVendorStartedMidRunIsUsedWithinOneSecond) {
@@ -321,7 +332,8 @@ TEST_P(Hold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
   // (500 ms, deploy/dds/palm_qos.xml).
   EXPECT_LT(exclusion, std::string(clock()) == "realtime" ? 0.25 : 0.5 + 0.25);
   EXPECT_TRUE(WaitUntil([&] { return LiveFingers(observer) == 3u; }, 5s))
-      << "the coordinator still has the killed finger\n" << nodes.Logs();
+      << "the coordinator still has the killed finger\n"
+      << nodes.Logs();
   ExpectNotDropped(nodes);
 }
 
@@ -351,7 +363,8 @@ TEST_P(Hold, AFingerPausedPastItsLeaseIsReadmittedWithinOneSecond) {
   ExpectNotDropped(nodes);
   const Json events = nodes.Report("finger3")["events"];
   EXPECT_TRUE(events.Has("reannouncements") && events["reannouncements"].AsCount() >= 1u)
-      << "the readmitted finger never announced itself again\n" << finger.Log();
+      << "the readmitted finger never announced itself again\n"
+      << finger.Log();
 }
 
 // ---- safety ----------------------------------------------------------------------------------
@@ -384,16 +397,24 @@ TEST_P(Safety, FingersHoldWhenCommandsStopThenRelease) {
   const msg::ObjectState before = observer.Object();
   const auto kill = Clock::now();
   nodes.Get("coordinator").Signal(SIGKILL);
-  ASSERT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold);
+      },
+      2s))
       << nodes.Logs();
   const double holding = Seconds(Clock::now() - kill);
   const double sag = LargestExcursion(observer, before, kill + 1800ms);
-  std::printf("[ measure  ] coordinator killed: every finger holding after %.3f s; the object "
-              "moved %.1f mm in the first 1.8 s\n",
-              holding, sag * 1e3);
+  std::printf(
+      "[ measure  ] coordinator killed: every finger holding after %.3f s; the object "
+      "moved %.1f mm in the first 1.8 s\n",
+      holding, sag * 1e3);
   EXPECT_LT(sag, 0.01) << "the hold let the object go";
-  ASSERT_TRUE(
-      WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kRelease); }, 3s))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kRelease);
+      },
+      3s))
       << nodes.Logs();
   std::printf("[ measure  ] releasing %.3f s after the kill\n", Seconds(Clock::now() - kill));
 }
@@ -404,7 +425,11 @@ TEST_P(Safety, APlannerThatDiesMakesTheFingersHold) {
   StartHold(nodes, {0, 1, 2, 3}, 5.0);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   nodes.Get("planner").Signal(SIGKILL);
-  EXPECT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+  EXPECT_TRUE(WaitUntil(
+      [&] {
+        return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold);
+      },
+      2s))
       << nodes.Logs();
 }
 
@@ -415,7 +440,11 @@ TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
   StartHold(nodes, {0, 1, 2, 3}, 8.0);
   ASSERT_TRUE(Held(observer, 2.0)) << nodes.Logs();
   nodes.Get("coordinator").Signal(SIGKILL);
-  ASSERT_TRUE(WaitUntil([&] { return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold); }, 2s))
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return AllIn(observer, {0, 1, 2, 3}, msg::FingerMode::kHold);
+      },
+      2s))
       << nodes.Logs();
   for (std::uint32_t id : {0u, 1u, 2u, 3u}) observer.Reset(id);
   const auto restart = Clock::now();
@@ -439,7 +468,8 @@ TEST_P(Safety, ARestartedCoordinatorPicksTheLiveFingersUpAgain) {
   ExpectNotDropped(nodes);
 }
 
-// ---- hot standby: replicas of the planner and the coordinator ------------------------------------
+// ---- hot standby: replicas of the planner and the coordinator
+// ------------------------------------
 
 // Two replicas of the coordinator (or the planner), strengths 2 and 1 on different vendors, with
 // four fingers holding the object in realtime. The owner (2) is killed (SIGKILL) or frozen
@@ -455,10 +485,11 @@ class Standby : public Realtime {
     auto start = [&](const std::vector<std::string>& vendors, bool planner) {
       for (std::size_t i = 0; i < vendors.size(); ++i) {
         const std::string k = std::to_string(vendors.size() - i);
-        const std::vector<std::string> replica =
-            vendors.size() > 1 ? std::vector<std::string>{"--replica", k} : std::vector<std::string>{};
-        const std::string name = std::string(planner ? "planner" : "coordinator") +
-                                 (vendors.size() > 1 ? "_r" + k : "");
+        const std::vector<std::string> replica = vendors.size() > 1
+                                                     ? std::vector<std::string>{"--replica", k}
+                                                     : std::vector<std::string>{};
+        const std::string name =
+            std::string(planner ? "planner" : "coordinator") + (vendors.size() > 1 ? "_r" + k : "");
         if (planner) {
           nodes.StartPlanner(vendors[i], name, replica);
         } else {
@@ -482,16 +513,18 @@ class Standby : public Realtime {
   // wrench when id is negative).
   static std::optional<Observer::OwnerChange> ChangeTo(const Observer& o, int id, std::uint32_t to,
                                                        Clock::time_point since) {
-    const auto changes = id < 0 ? o.WrenchOwners() : o.CommandOwners(static_cast<std::uint32_t>(id));
+    const auto changes =
+        id < 0 ? o.WrenchOwners() : o.CommandOwners(static_cast<std::uint32_t>(id));
     for (const auto& c : changes) {
       if (c.to == to && c.first_to > since) return c;
     }
     return std::nullopt;
   }
   void Report(const char* what, const Observer::OwnerChange& c, Clock::time_point event) {
-    std::printf("[ measure  ] %s: standby's first sample %.1f ms after the event, %.1f ms after "
-                "the owner's last\n",
-                what, Seconds(c.first_to - event) * 1e3, Seconds(c.first_to - c.last_from) * 1e3);
+    std::printf(
+        "[ measure  ] %s: standby's first sample %.1f ms after the event, %.1f ms after "
+        "the owner's last\n",
+        what, Seconds(c.first_to - event) * 1e3, Seconds(c.first_to - c.last_from) * 1e3);
     // Not asserted: the nodes run SCHED_FIFO and can starve this test process, whose observer then
     // sees nothing for seconds (seen: 4 s) while the fingers were commanded all along; the hold is
     // the result.
@@ -501,15 +534,15 @@ class Standby : public Realtime {
   // many steps, plus 0.5 N, as the in-process test InProcessNodeSet.AStandbyCoordinator...);
   // `share` < 1 bounds a warm replica's return tighter.
   static void ExpectNoJump(const Observer& o, std::uint32_t from, std::uint32_t to,
-                             Clock::time_point since, double share = 1.0) {
+                           Clock::time_point since, double share = 1.0) {
     for (std::uint32_t id : {0u, 1u, 2u, 3u}) {
       const auto t = MeasureTakeover(o.Commands(id), from, to, since);
       EXPECT_TRUE(t.has_value()) << "finger " << id << ": no change " << from << " -> " << to;
       if (!t) continue;
-      std::printf("[ measure  ] finger %u, replica %u -> %u: %llu steps apart, force jump %.3f N "
-                  "(the old owner's largest change over as many steps %.3f N)\n",
-                  id, from, to, static_cast<unsigned long long>(t->gap_steps), t->jump,
-                  t->explained);
+      std::printf(
+          "[ measure  ] finger %u, replica %u -> %u: %llu steps apart, force jump %.3f N "
+          "(the old owner's largest change over as many steps %.3f N)\n",
+          id, from, to, static_cast<unsigned long long>(t->gap_steps), t->jump, t->explained);
       EXPECT_LE(t->jump, share * (t->explained + 0.5)) << "finger " << id;
     }
   }
@@ -522,7 +555,8 @@ TEST_P(Standby, AKilledOwnerCoordinatorIsReplacedByItsStandbyAndTheObjectHeld) {
   StartReplicas(nodes, {"fastdds"}, {"cyclone", "fastdds"}, 6.0);
   ASSERT_TRUE(Held(observer, 2.5)) << nodes.Logs();
   ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 2); }, 2s))
-      << "replica 2 does not own every command stream\n" << nodes.Logs();
+      << "replica 2 does not own every command stream\n"
+      << nodes.Logs();
   const auto kill = Clock::now();
   nodes.Get("coordinator_r2").Signal(SIGKILL);
   ASSERT_TRUE(WaitUntil([&] { return CommandsFrom(observer, 1); }, 3s)) << nodes.Logs();
@@ -577,7 +611,8 @@ TEST_P(Standby, AFrozenOwnerCoordinatorIsReplacedAndTakesItsRankBackOnceWarm) {
   ExpectNotDropped(nodes);
   const Json events = nodes.Report("coordinator_r2")["events"];
   EXPECT_TRUE(events.Has("standby_warm_ups") && events["standby_warm_ups"].AsCount() >= 1u)
-      << "the frozen owner wrote again without warming up\n" << owner.Log();
+      << "the frozen owner wrote again without warming up\n"
+      << owner.Log();
 }
 
 auto ClockName = [](const auto& info) { return std::string(info.param); };

@@ -61,11 +61,12 @@ class Startup : public ::testing::Test {
                  std::chrono::milliseconds bound = 5000ms) {
     static int n = 0;
     args.insert(args.begin(), exe.args.begin(), exe.args.end());
-    Process p = Process::Start(exe.path, args, dir_ + "/" + exe.name + std::to_string(n++) + ".log");
+    Process p =
+        Process::Start(exe.path, args, dir_ + "/" + exe.name + std::to_string(n++) + ".log");
     const auto code = p.WaitFor(bound);
     *log = p.Log();
-    EXPECT_TRUE(code.has_value()) << exe.name << " did not end within " << bound.count()
-                                  << " ms:\n" << *log;
+    EXPECT_TRUE(code.has_value()) << exe.name << " did not end within " << bound.count() << " ms:\n"
+                                  << *log;
     return code.value_or(-1);
   }
   std::string dir_;
@@ -90,8 +91,7 @@ TEST_F(Startup, ConfigsThatAreNotRegularFilesOrTooLargeAreRefusedAtOnce) {
       const auto start = Clock::now();
       std::vector<std::string> args = {exe.config_flag, path};
       if (exe.dds) args.insert(args.end(), {"--domain", std::to_string(domain_)});
-      EXPECT_EQ(RunBounded(exe, args, &log), 2)
-          << exe.name << " " << path << "\n" << log;
+      EXPECT_EQ(RunBounded(exe, args, &log), 2) << exe.name << " " << path << "\n" << log;
       EXPECT_NE(log.find(message), std::string::npos) << exe.name << "\n" << log;
       EXPECT_LT(Clock::now() - start, 2s) << exe.name << " " << path;
     }
@@ -111,7 +111,8 @@ TEST_F(Startup, NumericFlagsOutsideTheirRangeAreRefusedWithoutWrapping) {
     const char* message;
   } cases[] = {
       {&finger, {"--id", "4294967296"}, "--id: 4294967296 is outside [0, 65535]"},
-      {&finger, {"--id", "0", "--safe-after", "99999999999"},
+      {&finger,
+       {"--id", "0", "--safe-after", "99999999999"},
        "--safe-after: 99999999999 is outside [1, 100]"},
       {&world, {"--domain", "99999999999"}, "--domain: 99999999999 is outside [0, 230]"},
       {&world, {"--start-timeout", "-1"}, "--start-timeout: -1 is outside [0.1, 3600]"},
@@ -159,7 +160,8 @@ TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {
   auto participant = transport::Participant::Create(po);
   const transport::EndpointOptions every_finger{.partition = topics::kEveryFingerPartition};
   std::unique_ptr<transport::Reader<msg::ObjectState>> objects =
-      participant->CreateReader<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile, {});
+      participant->CreateReader<msg::ObjectState>(topics::kObjectState, topics::kMonitorProfile,
+                                                  {});
   std::unique_ptr<transport::Reader<msg::WrenchCommand>> wrenches =
       participant->CreateReader<msg::WrenchCommand>(topics::kWrench,
                                                     topics::kMonitorExclusiveProfile, {});
@@ -199,7 +201,8 @@ TEST_F(Startup, SigtermDuringStartUpEndsEveryNodePromptly) {
         EXPECT_LT(took, 3.0) << node.exe->name;
       } else {
         EXPECT_TRUE(*code == 0 || *code == 128 + SIGTERM)
-            << node.exe->name << " after " << delay_ms << " ms: " << *code << "\n" << p.Log();
+            << node.exe->name << " after " << delay_ms << " ms: " << *code << "\n"
+            << p.Log();
       }
       std::printf("[ measure  ] %s, SIGTERM %s: ended after %.3f s with %d\n", node.exe->name,
                   delay_ms < 0 ? "once up" : (std::to_string(delay_ms) + " ms after start").c_str(),

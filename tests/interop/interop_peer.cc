@@ -4,7 +4,8 @@
 //                     --type ObjectState|... --scenario fields|deadline|qos
 //                     --peer fastdds|cyclone (the other side's backend) [--timeout-ms T]
 //
-// fields   : the writer sends kSamples samples of each of two instances (keyed types; one stream for
+// fields   : the writer sends kSamples samples of each of two instances (keyed types; one stream
+// for
 //            unkeyed ones), every field from samples.h, then disposes instance 2; the reader
 //            checks every sample bit for bit, in order per instance, and that the instances stay
 //            apart.
@@ -50,8 +51,8 @@ struct Args {
   std::string peer;  // the other side's backend
   int domain = 0;
   int timeout_ms = 15000;
-  int strength = 0;        // ownership: the writer's strength
-  int deadline_ms = 50;    // ownership: both sides' DEADLINE
+  int strength = 0;      // ownership: the writer's strength
+  int deadline_ms = 50;  // ownership: both sides' DEADLINE
 };
 
 std::atomic<bool> g_failed{false};
@@ -73,9 +74,13 @@ bool WaitFor(F&& condition, int timeout_ms) {
   return true;
 }
 
-std::string Topic(const Args& a) { return "palm/test/" + a.type + "/" + a.scenario; }
+std::string Topic(const Args& a) {
+  return "palm/test/" + a.type + "/" + a.scenario;
+}
 
-std::uint32_t InstanceCount(bool keyed) { return keyed ? 2 : 1; }
+std::uint32_t InstanceCount(bool keyed) {
+  return keyed ? 2 : 1;
+}
 
 // After its own checks passed, each side says so on a handshake topic, so that neither leaves
 // while the other may still need it on the wire: the reader says "reader" and stays until it hears
@@ -106,9 +111,9 @@ int RunWriter(Participant& p, const Args& a) {
   constexpr bool keyed = msg::KeyTraits<M>::kKeyed;
   std::atomic<int> offered_missed{0};
   std::atomic<bool> incompatible{false};
-  const std::string profile = a.scenario == "fields"   ? kFieldsProfile
-                              : a.scenario == "qos"    ? "palm.test.no_deadline"
-                                                       : "palm.cycle.reliable";
+  const std::string profile = a.scenario == "fields" ? kFieldsProfile
+                              : a.scenario == "qos"  ? "palm.test.no_deadline"
+                                                     : "palm.cycle.reliable";
   auto writer = p.CreateWriter<M>(
       Topic(a), profile,
       {.on_deadline_missed = [&](const transport::StatusCount& c) { offered_missed = c.total; },
@@ -179,8 +184,8 @@ int RunReader(Participant& p, const Args& a) {
       const int index = next[key]++;
       const M expected = MakeSample<M>(index, keyed ? key : 0);
       if (const std::string f = FirstDifference(expected, m); !f.empty()) {
-        Fail("instance " + std::to_string(key) + " sample " + std::to_string(index) +
-             ": field '" + f + "' differs");
+        Fail("instance " + std::to_string(key) + " sample " + std::to_string(index) + ": field '" +
+             f + "' differs");
       }
     }
     ++received;
@@ -220,14 +225,15 @@ int RunReader(Participant& p, const Args& a) {
     }
     // Disposal crosses vendors only in part (measured; see docs/interop.md): Fast DDS 2.9
     // drops Cyclone's key-only dispose, and Cyclone cannot map Fast DDS's dispose of a key longer
-    // than the 16-byte key hash (NodeDiagnostics' string key) to an instance. Check it where it works.
+    // than the 16-byte key hash (NodeDiagnostics' string key) to an instance. Check it where it
+    // works.
     bool string_key = false;
     if constexpr (keyed) {
       string_key = std::is_same_v<std::decay_t<decltype(msg::KeyTraits<M>::Key(M{}))>, std::string>;
     }
     const bool cross = a.backend != a.peer;
-    const bool dispose_visible =
-        keyed && !(cross && a.backend == "fastdds") && !(cross && a.backend == "cyclone" && string_key);
+    const bool dispose_visible = keyed && !(cross && a.backend == "fastdds") &&
+                                 !(cross && a.backend == "cyclone" && string_key);
     if (dispose_visible && !WaitFor([&] { return disposed.load(); }, 3000)) {
       Fail("instance 2 was not seen disposed");
     }
@@ -247,9 +253,12 @@ int RunReader(Participant& p, const Args& a) {
 
 std::atomic<bool> g_end{false}, g_destroy{false}, g_stop_writing{false};
 void OnSignal(int signal) {
-  if (signal == SIGUSR1) g_destroy = true;
-  else if (signal == SIGUSR2) g_stop_writing = true;
-  else g_end = true;
+  if (signal == SIGUSR1)
+    g_destroy = true;
+  else if (signal == SIGUSR2)
+    g_stop_writing = true;
+  else
+    g_end = true;
 }
 void InstallOwnershipSignals() {
   struct sigaction sa = {};
@@ -328,9 +337,8 @@ int RunOwnershipReader(Participant& p, const Args& a) {
   cb.on_incompatible_qos = [&](const transport::IncompatibleQos& q) {
     Fail("incompatible QoS: " + q.last_policy);
   };
-  auto reader = p.CreateReader<msg::WrenchCommand>(kOwnershipTopic, kOwnershipProfile,
-                                                   std::move(cb),
-                                                   {.deadline_s = a.deadline_ms * 1e-3});
+  auto reader = p.CreateReader<msg::WrenchCommand>(
+      kOwnershipTopic, kOwnershipProfile, std::move(cb), {.deadline_s = a.deadline_ms * 1e-3});
   while (!g_end && !g_failed) std::this_thread::sleep_for(5ms);
   std::lock_guard lock(mutex);
   for (const auto& [replica, n] : samples) {
@@ -386,16 +394,26 @@ int Main(int argc, char** argv) {
   Args a;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
-    if (k == "--backend") a.backend = v;
-    else if (k == "--role") a.role = v;
-    else if (k == "--peer") a.peer = v;
-    else if (k == "--type") a.type = v;
-    else if (k == "--scenario") a.scenario = v;
-    else if (k == "--domain") a.domain = std::stoi(v);
-    else if (k == "--timeout-ms") a.timeout_ms = std::stoi(v);
-    else if (k == "--strength") a.strength = std::stoi(v);
-    else if (k == "--deadline-ms") a.deadline_ms = std::stoi(v);
-    else throw std::invalid_argument("unknown option " + k);
+    if (k == "--backend")
+      a.backend = v;
+    else if (k == "--role")
+      a.role = v;
+    else if (k == "--peer")
+      a.peer = v;
+    else if (k == "--type")
+      a.type = v;
+    else if (k == "--scenario")
+      a.scenario = v;
+    else if (k == "--domain")
+      a.domain = std::stoi(v);
+    else if (k == "--timeout-ms")
+      a.timeout_ms = std::stoi(v);
+    else if (k == "--strength")
+      a.strength = std::stoi(v);
+    else if (k == "--deadline-ms")
+      a.deadline_ms = std::stoi(v);
+    else
+      throw std::invalid_argument("unknown option " + k);
   }
   if (a.role != "writer" && a.role != "reader") throw std::invalid_argument("--role writer|reader");
   if (a.scenario != "fields" && a.scenario != "deadline" && a.scenario != "qos" &&

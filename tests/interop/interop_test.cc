@@ -26,7 +26,9 @@ struct Pair {
   const char* reader;
 };
 
-std::string Name(const Pair& p) { return std::string(p.writer) + "_to_" + p.reader; }
+std::string Name(const Pair& p) {
+  return std::string(p.writer) + "_to_" + p.reader;
+}
 
 // Runs a reader and a writer process and expects both to exit 0 within the bound.
 void RunPair(const std::string& type, const std::string& scenario, const Pair& pair) {
@@ -34,9 +36,10 @@ void RunPair(const std::string& type, const std::string& scenario, const Pair& p
   const int domain = TestDomainId();
   const ShmWatch shm;
   auto args = [&](const char* role, const char* backend, const char* peer) {
-    return std::vector<std::string>{"--backend", backend, "--peer", peer, "--role", role,
-                                    "--type", type, "--scenario", scenario,
-                                    "--domain", std::to_string(domain), "--timeout-ms", "15000"};
+    return std::vector<std::string>{"--backend",    backend,  "--peer",   peer,
+                                    "--role",       role,     "--type",   type,
+                                    "--scenario",   scenario, "--domain", std::to_string(domain),
+                                    "--timeout-ms", "15000"};
   };
   Process reader = Process::Start(PALM_INTEROP_PEER, args("reader", pair.reader, pair.writer),
                                   dir + "/reader.log");
@@ -56,10 +59,9 @@ void RunPair(const std::string& type, const std::string& scenario, const Pair& p
 constexpr Pair kPairs[] = {
     {"fastdds", "cyclone"}, {"cyclone", "fastdds"}, {"fastdds", "fastdds"}, {"cyclone", "cyclone"}};
 
-const char* const kTypes[] = {"ObjectState",     "ObjectReference", "WrenchCommand",
-                              "FingerDescriptor", "FingerCommand",   "FingerState",
-                              "FingerActuation", "JointState",      "NodeDiagnostics",
-                              "GraspFeasibility"};
+const char* const kTypes[] = {
+    "ObjectState", "ObjectReference", "WrenchCommand", "FingerDescriptor", "FingerCommand",
+    "FingerState", "FingerActuation", "JointState",    "NodeDiagnostics",  "GraspFeasibility"};
 
 class Fields : public ::testing::TestWithParam<std::tuple<const char*, Pair>> {};
 
@@ -67,12 +69,11 @@ TEST_P(Fields, EverySampleArrivesBitForBitAndInstancesStayApart) {
   RunPair(std::get<0>(GetParam()), "fields", std::get<1>(GetParam()));
 }
 
-INSTANTIATE_TEST_SUITE_P(AllTypes, Fields,
-                         ::testing::Combine(::testing::ValuesIn(kTypes), ::testing::ValuesIn(kPairs)),
-                         [](const auto& info) {
-                           return std::string(std::get<0>(info.param)) + "_" +
-                                  Name(std::get<1>(info.param));
-                         });
+INSTANTIATE_TEST_SUITE_P(
+    AllTypes, Fields, ::testing::Combine(::testing::ValuesIn(kTypes), ::testing::ValuesIn(kPairs)),
+    [](const auto& info) {
+      return std::string(std::get<0>(info.param)) + "_" + Name(std::get<1>(info.param));
+    });
 
 class Events : public ::testing::TestWithParam<Pair> {};
 
@@ -117,8 +118,8 @@ std::vector<OwnerChange> OwnerChanges(const std::string& log) {
   while (std::getline(in, line)) {
     OwnerChange c;
     unsigned long long n = 0;
-    if (std::sscanf(line.c_str(), "owner %u at %lld after %u (its last sample at %lld, %llu", &c.owner,
-                    &c.at_ns, &c.previous, &c.previous_last_ns, &n) == 5) {
+    if (std::sscanf(line.c_str(), "owner %u at %lld after %u (its last sample at %lld, %llu",
+                    &c.owner, &c.at_ns, &c.previous, &c.previous_last_ns, &n) == 5) {
       out.push_back(c);
     }
   }
@@ -143,10 +144,14 @@ long long SteadyNs() {
 enum class End { kSigkill, kDestroyed, kStopsWriting, kSigstop };
 const char* ToString(End e) {
   switch (e) {
-    case End::kSigkill: return "SIGKILL";
-    case End::kDestroyed: return "writer destroyed";
-    case End::kStopsWriting: return "stops writing (deadline)";
-    case End::kSigstop: return "SIGSTOP";
+    case End::kSigkill:
+      return "SIGKILL";
+    case End::kDestroyed:
+      return "writer destroyed";
+    case End::kStopsWriting:
+      return "stops writing (deadline)";
+    case End::kSigstop:
+      return "SIGSTOP";
   }
   return "?";
 }
@@ -156,13 +161,18 @@ void RunOwnership(const Trio& t, End end) {
   const int domain = TestDomainId();
   const ShmWatch shm;
   auto args = [&](const char* role, const char* backend, int strength) {
-    return std::vector<std::string>{"--backend", backend, "--peer", backend, "--role", role,
-                                    "--type", "WrenchCommand", "--scenario", "ownership",
-                                    "--domain", std::to_string(domain), "--strength",
-                                    std::to_string(strength)};
+    return std::vector<std::string>{"--backend",  backend,
+                                    "--peer",     backend,
+                                    "--role",     role,
+                                    "--type",     "WrenchCommand",
+                                    "--scenario", "ownership",
+                                    "--domain",   std::to_string(domain),
+                                    "--strength", std::to_string(strength)};
   };
-  Process reader = Process::Start(PALM_INTEROP_PEER, args("reader", t.reader, 0), dir + "/reader.log");
-  Process strong = Process::Start(PALM_INTEROP_PEER, args("writer", t.strong, 20), dir + "/w20.log");
+  Process reader =
+      Process::Start(PALM_INTEROP_PEER, args("reader", t.reader, 0), dir + "/reader.log");
+  Process strong =
+      Process::Start(PALM_INTEROP_PEER, args("writer", t.strong, 20), dir + "/w20.log");
   Process weak = Process::Start(PALM_INTEROP_PEER, args("writer", t.weak, 10), dir + "/w10.log");
   auto logs = [&] {
     return "reader:\n" + reader.Log() + "w20:\n" + strong.Log() + "w10:\n" + weak.Log();
@@ -173,11 +183,7 @@ void RunOwnership(const Trio& t, End end) {
   };
   // Both writers matched and 20 owns (while writers discover each other the reader may get 10's
   // samples first).
-  ASSERT_TRUE(WaitUntil(
-      [&] {
-        return Writing(weak) && Writing(strong) && owner_now() == 20;
-      },
-      15s))
+  ASSERT_TRUE(WaitUntil([&] { return Writing(weak) && Writing(strong) && owner_now() == 20; }, 15s))
       << logs();
   // Both writers write all along: 10's samples may arrive only after 20's have stopped for the
   // owner's lease (a stall of 20's process on this shared machine: it then takes the instance
@@ -191,26 +197,38 @@ void RunOwnership(const Trio& t, End end) {
     if (changes[i].owner != 10) continue;
     ++stalls;
     EXPECT_GE(changes[i].at_ns - changes[i].previous_last_ns, kLeaseNs * 8 / 10)
-        << "10's samples came while 20's did\n" << logs();
+        << "10's samples came while 20's did\n"
+        << logs();
   }
-  if (stalls > 0) std::printf("[ measure  ] %d stall(s) of the owner moved ownership for a while\n", stalls);
+  if (stalls > 0)
+    std::printf("[ measure  ] %d stall(s) of the owner moved ownership for a while\n", stalls);
   ASSERT_TRUE(WaitUntil([&] { return owner_now() == 20; }, 2s)) << logs();
 
   const long long event_ns = SteadyNs();
   switch (end) {
-    case End::kSigkill: strong.Signal(SIGKILL); break;
-    case End::kDestroyed: strong.Signal(SIGUSR1); break;
-    case End::kStopsWriting: strong.Signal(SIGUSR2); break;
-    case End::kSigstop: strong.Signal(SIGSTOP); break;
+    case End::kSigkill:
+      strong.Signal(SIGKILL);
+      break;
+    case End::kDestroyed:
+      strong.Signal(SIGUSR1);
+      break;
+    case End::kStopsWriting:
+      strong.Signal(SIGUSR2);
+      break;
+    case End::kSigstop:
+      strong.Signal(SIGSTOP);
+      break;
   }
   ASSERT_TRUE(WaitUntil([&] { return owner_now() == 10; }, 5s))
-      << "10 never took over after " << ToString(end) << "\n" << logs();
+      << "10 never took over after " << ToString(end) << "\n"
+      << logs();
   const OwnerChange c = OwnerChanges(reader.Log()).back();
   const double takeover_ms = (c.at_ns - event_ns) * 1e-6;
   const double gap_ms = (c.at_ns - c.previous_last_ns) * 1e-6;
-  std::printf("[ measure  ] ownership takeover, %s of the owner (owner %s, standby %s, reader %s): "
-              "%.1f ms after the event, %.1f ms since the owner's last sample\n",
-              ToString(end), t.strong, t.weak, t.reader, takeover_ms, gap_ms);
+  std::printf(
+      "[ measure  ] ownership takeover, %s of the owner (owner %s, standby %s, reader %s): "
+      "%.1f ms after the event, %.1f ms since the owner's last sample\n",
+      ToString(end), t.strong, t.weak, t.reader, takeover_ms, gap_ms);
   EXPECT_LT(takeover_ms, 1500.0) << logs();
   EXPECT_GT(c.at_ns, event_ns - 5'000'000) << logs();
 
@@ -229,12 +247,9 @@ void RunOwnership(const Trio& t, End end) {
   if (!::testing::Test::HasFailure()) std::filesystem::remove_all(dir);
 }
 
-constexpr Trio kTrios[] = {{"fastdds", "fastdds", "fastdds"},
-                           {"cyclone", "cyclone", "cyclone"},
-                           {"cyclone", "fastdds", "fastdds"},
-                           {"fastdds", "cyclone", "cyclone"},
-                           {"fastdds", "fastdds", "cyclone"},
-                           {"cyclone", "cyclone", "fastdds"}};
+constexpr Trio kTrios[] = {{"fastdds", "fastdds", "fastdds"}, {"cyclone", "cyclone", "cyclone"},
+                           {"cyclone", "fastdds", "fastdds"}, {"fastdds", "cyclone", "cyclone"},
+                           {"fastdds", "fastdds", "cyclone"}, {"cyclone", "cyclone", "fastdds"}};
 
 class Ownership : public ::testing::TestWithParam<Trio> {};
 

@@ -32,11 +32,20 @@ class FieldFiller {
   void operator()(const char*, double& v) {
     std::uint64_t bits = Next();
     switch (bits % 16) {  // special values now and then
-      case 0: bits = 0x8000000000000000ull; break;               // -0.0
-      case 1: bits = 0x0000000000000001ull; break;               // smallest subnormal
-      case 2: bits = 0x7ff0000000000000ull; break;               // +inf
-      case 3: bits = 0x7ff8000000000000ull | (bits >> 20); break;  // quiet NaN with payload
-      default: break;
+      case 0:
+        bits = 0x8000000000000000ull;
+        break;  // -0.0
+      case 1:
+        bits = 0x0000000000000001ull;
+        break;  // smallest subnormal
+      case 2:
+        bits = 0x7ff0000000000000ull;
+        break;  // +inf
+      case 3:
+        bits = 0x7ff8000000000000ull | (bits >> 20);
+        break;  // quiet NaN with payload
+      default:
+        break;
     }
     if ((bits & 0x7ff0000000000000ull) == 0x7ff0000000000000ull &&
         (bits & 0x000fffffffffffffull) != 0) {
@@ -50,7 +59,9 @@ class FieldFiller {
     v.clear();
     for (std::size_t i = 0; i < n; ++i) v.push_back(static_cast<char>('!' + Next() % 94));
   }
-  void operator()(const char*, msg::PlannerKind& v) { v = static_cast<msg::PlannerKind>(Next() % 2); }
+  void operator()(const char*, msg::PlannerKind& v) {
+    v = static_cast<msg::PlannerKind>(Next() % 2);
+  }
   void operator()(const char*, msg::FingerKind& v) { v = static_cast<msg::FingerKind>(Next() % 2); }
   void operator()(const char*, msg::FingerMode& v) { v = static_cast<msg::FingerMode>(Next() % 7); }
   template <class T, std::size_t N>
@@ -58,10 +69,8 @@ class FieldFiller {
     for (T& e : a) (*this)(name, e);
   }
   template <class T>
-    requires std::is_integral_v<T>
-  void operator()(const char*, T& v) {
-    v = static_cast<T>(Next());
-  }
+  requires std::is_integral_v<T>
+  void operator()(const char*, T& v) { v = static_cast<T>(Next()); }
 
  private:
   std::uint64_t Next() { return state_ = Mix(state_); }

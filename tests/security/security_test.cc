@@ -23,7 +23,9 @@ using namespace std::chrono_literals;
 const std::string kSource = PALM_SOURCE_DIR;
 const std::string kScenarios = kSource + "/deploy/scenarios/";
 
-double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
+double Seconds(Clock::duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 // A PKI of make_pki.sh for 4 fingers with `flags`.
 std::string MakePki(std::vector<std::string> flags) {
@@ -51,7 +53,9 @@ const std::string& EncryptedPki() {
   return dir;
 }
 
-transport::Backend BackendOf(const std::string& dds) { return transport::ParseBackend(dds); }
+transport::Backend BackendOf(const std::string& dds) {
+  return transport::ParseBackend(dds);
+}
 
 class Secured : public ::testing::TestWithParam<const char*> {
  protected:
@@ -121,8 +125,8 @@ TEST_P(Secured, AnUnauthenticatedParticipantDiscoversNothingAndReachesNobody) {
   auto in = [](std::uint32_t id) {
     return transport::EndpointOptions{.partition = topics::FingerPartition(id)};
   };
-  auto actuation = intruder->CreateWriter<msg::FingerActuation>(
-      topics::kFingerActuation, topics::kCycleReliable, {}, in(0));
+  auto actuation = intruder->CreateWriter<msg::FingerActuation>(topics::kFingerActuation,
+                                                                topics::kCycleReliable, {}, in(0));
   auto actuation99 = intruder->CreateWriter<msg::FingerActuation>(
       topics::kFingerActuation, topics::kCycleReliable, {}, in(99));
   auto command = intruder->CreateWriter<msg::FingerCommand>(
@@ -153,9 +157,9 @@ TEST_P(Secured, AnUnauthenticatedParticipantDiscoversNothingAndReachesNobody) {
     EXPECT_TRUE(actuation99->Write({.finger_id = 99, .step = k, .torque = {0.1, 0.1}}));
     EXPECT_TRUE(command->Write({.finger_id = 0, .step = k, .force = {nan, 0.0}}));
     EXPECT_TRUE(object->Write({.step = k, .x = nan}));
-    matched = std::max({matched, actuation->matched(), actuation99->matched(), command->matched(),
-                        object->matched(), joints->matched(), wrenches->matched(),
-                        states->matched()});
+    matched =
+        std::max({matched, actuation->matched(), actuation99->matched(), command->matched(),
+                  object->matched(), joints->matched(), wrenches->matched(), states->matched()});
     std::this_thread::sleep_for(2ms);
   }
   ASSERT_EQ(world.WaitFor(120s), 0) << nodes.Logs();
@@ -170,7 +174,8 @@ TEST_P(Secured, AnUnauthenticatedParticipantDiscoversNothingAndReachesNobody) {
     const std::string log = nodes.Get(node).Log();
     for (const char* sign : {"non-finite", "finger 99", "refused an object state"}) {
       EXPECT_EQ(log.find(sign), std::string::npos)
-          << node << " received an intruder's sample (" << sign << "):\n" << log;
+          << node << " received an intruder's sample (" << sign << "):\n"
+          << log;
     }
   }
   EXPECT_EQ(LargestDifferenceFromInProcess(), 0.0) << "the intruder changed the run";
@@ -203,24 +208,23 @@ TEST_P(Secured, AFingersIdentityCannotCommandNorWriteAnotherFingersStreams) {
                    topics::kFingerCommand, topics::kCycleReliableExclusive, {},
                    {.ownership_strength = 1000, .partition = topics::FingerPartition(1)}),
                std::runtime_error);
-  EXPECT_THROW(finger1->CreateWriter<msg::FingerActuation>(
-                   topics::kFingerActuation, topics::kCycleReliable, {},
-                   in(topics::FingerPartition(0))),
+  EXPECT_THROW(
+      finger1->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, topics::kCycleReliable,
+                                                  {}, in(topics::FingerPartition(0))),
+      std::runtime_error);
+  EXPECT_THROW(
+      finger1->CreateWriter<msg::FingerActuation>(topics::kFingerActuation, topics::kCycleReliable,
+                                                  {}, in(topics::kEveryFingerPartition)),
+      std::runtime_error);
+  EXPECT_THROW(finger1->CreateWriter<msg::FingerState>(topics::kFingerState, topics::kCycleReliable,
+                                                       {}, in(topics::FingerPartition(0))),
                std::runtime_error);
-  EXPECT_THROW(finger1->CreateWriter<msg::FingerActuation>(
-                   topics::kFingerActuation, topics::kCycleReliable, {},
-                   in(topics::kEveryFingerPartition)),
-               std::runtime_error);
-  EXPECT_THROW(finger1->CreateWriter<msg::FingerState>(topics::kFingerState,
-                                                       topics::kCycleReliable, {},
-                                                       in(topics::FingerPartition(0))),
-               std::runtime_error);
-  EXPECT_THROW(finger1->CreateWriter<msg::ObjectState>(topics::kObjectState,
-                                                       topics::kCycleReliable),
-               std::runtime_error);
-  EXPECT_THROW(finger1->CreateReader<msg::FingerCommand>(
-                   topics::kFingerCommand, topics::kCycleReliableExclusive, {},
-                   in(topics::FingerPartition(0))),
+  EXPECT_THROW(
+      finger1->CreateWriter<msg::ObjectState>(topics::kObjectState, topics::kCycleReliable),
+      std::runtime_error);
+  EXPECT_THROW(finger1->CreateReader<msg::FingerCommand>(topics::kFingerCommand,
+                                                         topics::kCycleReliableExclusive, {},
+                                                         in(topics::FingerPartition(0))),
                std::runtime_error);
 }
 
@@ -276,8 +280,8 @@ class Refused : public Secured {
  protected:
   // palm_finger --id 0 with the identity of bad/<kind>: it exits with status 3 and says why.
   void ExpectRefused(const BadIdentity& bad) {
-    const std::string pki = std::string(bad.kind) == "missing" ? dir_ + "/no_such_pki"
-                                                                : Pki() + "/bad/" + bad.kind;
+    const std::string pki =
+        std::string(bad.kind) == "missing" ? dir_ + "/no_such_pki" : Pki() + "/bad/" + bad.kind;
     NodeSet nodes(kScenarios + "hold_4f.yaml", domain_, "realtime", dir_);
     nodes.AddCommonFlags(Security(pki));
     Process& finger = nodes.StartFinger(0, dds());
@@ -333,8 +337,8 @@ class SecuredHold : public Secured {
                              "--wait-fingers", std::to_string(ids.size())});
   }
   std::unique_ptr<Observer> Watch() {
-    return std::make_unique<Observer>(domain_, 0.0, transport::SecurityOptions{EncryptedPki(), "monitor"},
-                                      BackendOf(dds()));
+    return std::make_unique<Observer>(
+        domain_, 0.0, transport::SecurityOptions{EncryptedPki(), "monitor"}, BackendOf(dds()));
   }
   // The coordinator's live fingers in its newest health report (about once a second; 0 before
   // the first).
@@ -383,7 +387,8 @@ TEST_P(SecuredHold, AFingerKilledBySigkillLeavesTheDistributionThenTheSet) {
               dds().c_str(), exclusion);
   EXPECT_LT(exclusion, 0.25);
   EXPECT_TRUE(WaitUntil([&] { return LiveFingers(*observer) == 3u; }, 5s))
-      << "the coordinator still has finger 2\n" << nodes.Logs();
+      << "the coordinator still has finger 2\n"
+      << nodes.Logs();
   ExpectWorldNotDropped(nodes);
 }
 
@@ -399,14 +404,17 @@ TEST_P(SecuredHold, AFingerStoppedBySigtermLeavesTheSet) {
   ASSERT_EQ(nodes.Get("finger2").WaitFor(5s), 0) << nodes.Logs();
   const auto ended = Clock::now();
   EXPECT_TRUE(WaitUntil([&] { return LiveFingers(*observer) == 3u; }, 5s))
-      << "the coordinator still has finger 2\n" << nodes.Logs();
+      << "the coordinator still has finger 2\n"
+      << nodes.Logs();
   const double out = Seconds(Clock::now() - ended);
   const auto last = observer->Finger(2).last_command;
   ASSERT_TRUE(last.has_value());
   const double exclusion = std::max(0.0, Seconds(*last - stop));
-  std::printf("[ measure  ] %s secured SIGTERM: process ended %.3f s after the signal, out of the "
-              "coordinator's reported set (once a second) %.3f s after that, last command %.4f s after the signal\n",
-              dds().c_str(), Seconds(ended - stop), out, exclusion);
+  std::printf(
+      "[ measure  ] %s secured SIGTERM: process ended %.3f s after the signal, out of the "
+      "coordinator's reported set (once a second) %.3f s after that, last command %.4f s after the "
+      "signal\n",
+      dds().c_str(), Seconds(ended - stop), out, exclusion);
   EXPECT_LT(Seconds(*last - ended), 0.1) << "commands kept coming after the finger ended";
   ExpectWorldNotDropped(nodes);
 }
@@ -464,8 +472,8 @@ TEST_P(CrossVendor, SecuredPairing) {
         return received.load() > 0;
       },
       10s, 50ms);
-  std::printf("[ measure  ] secured %s writer -> %s reader (%s participant first): %s\n",
-              p.writer, p.reader, p.reader_first ? p.reader : p.writer,
+  std::printf("[ measure  ] secured %s writer -> %s reader (%s participant first): %s\n", p.writer,
+              p.reader, p.reader_first ? p.reader : p.writer,
               matched ? "samples delivered" : "no match within 10 s");
   EXPECT_EQ(matched, p.matches);
 }
@@ -477,7 +485,8 @@ INSTANTIATE_TEST_SUITE_P(
                       Pairing{"fastdds_to_cyclone", "fastdds", "cyclone", false, true},
                       Pairing{"fastdds_to_cyclone_reader_first", "fastdds", "cyclone", true, true},
                       Pairing{"cyclone_to_fastdds", "cyclone", "fastdds", false, false},
-                      Pairing{"cyclone_to_fastdds_reader_first", "cyclone", "fastdds", true, false}),
+                      Pairing{"cyclone_to_fastdds_reader_first", "cyclone", "fastdds", true,
+                              false}),
     [](const auto& p) { return std::string(p.param.name); });
 
 }  // namespace

@@ -26,7 +26,8 @@ class Json::Parser {
     throw std::invalid_argument("JSON: " + what + " at offset " + std::to_string(i_));
   }
   void Space() {
-    while (i_ < s_.size() && (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\n' || s_[i_] == '\r')) {
+    while (i_ < s_.size() &&
+           (s_[i_] == ' ' || s_[i_] == '\t' || s_[i_] == '\n' || s_[i_] == '\r')) {
       ++i_;
     }
   }
@@ -128,14 +129,30 @@ class Json::Parser {
       if (i_ >= s_.size()) Fail("unterminated escape");
       const char e = s_[i_++];
       switch (e) {
-        case '"': out += '"'; break;
-        case '\\': out += '\\'; break;
-        case '/': out += '/'; break;
-        case 'b': out += '\b'; break;
-        case 'f': out += '\f'; break;
-        case 'n': out += '\n'; break;
-        case 'r': out += '\r'; break;
-        case 't': out += '\t'; break;
+        case '"':
+          out += '"';
+          break;
+        case '\\':
+          out += '\\';
+          break;
+        case '/':
+          out += '/';
+          break;
+        case 'b':
+          out += '\b';
+          break;
+        case 'f':
+          out += '\f';
+          break;
+        case 'n':
+          out += '\n';
+          break;
+        case 'r':
+          out += '\r';
+          break;
+        case 't':
+          out += '\t';
+          break;
         case 'u': {
           if (i_ + 4 > s_.size()) Fail("short \\u escape");
           const std::string hex(s_.substr(i_, 4));
@@ -156,7 +173,8 @@ class Json::Parser {
           }
           break;
         }
-        default: Fail("bad escape");
+        default:
+          Fail("bad escape");
       }
     }
   }
@@ -165,7 +183,9 @@ class Json::Parser {
   std::size_t i_ = 0;
 };
 
-Json Json::Parse(std::string_view text) { return Parser(text).Document(); }
+Json Json::Parse(std::string_view text) {
+  return Parser(text).Document();
+}
 
 Json Json::LastObjectWith(std::string_view text, std::string_view key) {
   Json found;
@@ -204,7 +224,8 @@ bool Json::Has(std::string_view key) const {
 }
 
 const Json& Json::operator[](std::string_view key) const {
-  if (kind_ != Kind::kObject) throw std::out_of_range("JSON: not an object (member " + std::string(key) + ")");
+  if (kind_ != Kind::kObject)
+    throw std::out_of_range("JSON: not an object (member " + std::string(key) + ")");
   auto it = object_.find(key);
   if (it == object_.end()) throw std::out_of_range("JSON: no member \"" + std::string(key) + "\"");
   return it->second;

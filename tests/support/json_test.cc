@@ -24,8 +24,8 @@ TEST(Json, ReadsNestedValuesByField) {
 }
 
 TEST(Json, RefusesMalformedTextWithItsOffset) {
-  for (const char* bad : {"", "{", "{\"a\":}", "[1,]", "{\"a\":1} x", "\"open", "tru", "-", "1.",
-                          "{a:1}"}) {
+  for (const char* bad :
+       {"", "{", "{\"a\":}", "[1,]", "{\"a\":1} x", "\"open", "tru", "-", "1.", "{a:1}"}) {
     EXPECT_THROW(Json::Parse(bad), std::invalid_argument) << bad;
   }
   try {

@@ -60,7 +60,8 @@ TxStatus DxlBus::Transact(std::size_t n, std::span<const std::uint8_t> ids, std:
     // After a missed answer, a late one may still be coming: drop input until the line has been
     // quiet for one answer time (at most a few rounds), so that it is not taken for this one's.
     const auto quiet = std::chrono::duration_cast<microseconds>(
-        options_.return_delay + WireTime(StatusPacketBytes(kFeedbackParamsHint)) + microseconds(100));
+        options_.return_delay + WireTime(StatusPacketBytes(kFeedbackParamsHint)) +
+        microseconds(100));
     link_.DiscardInput();
     for (int k = 0; k < 4; ++k) {
       const ReadResult r = link_.ReadSome(rx_.data(), rx_.size(), quiet);
@@ -239,8 +240,8 @@ TxStatus DxlBus::SyncWriteRead(std::uint16_t write_address, std::uint16_t write_
   const std::size_t n1 = EncodeSyncWrite(write_address, write_length, write_ids, write_data, tx_);
   if (n1 == 0) return TxStatus::kRefused;
   if (read_ids.empty()) return Transact(n1, {}, 0, {}, {});
-  const std::size_t n2 = EncodeSyncRead(read_address, read_length, read_ids,
-                                        std::span<std::uint8_t>(tx_).subspan(n1));
+  const std::size_t n2 =
+      EncodeSyncRead(read_address, read_length, read_ids, std::span<std::uint8_t>(tx_).subspan(n1));
   if (n2 == 0) return TxStatus::kRefused;
   return Transact(n1 + n2, read_ids, read_length, out, replies);
 }

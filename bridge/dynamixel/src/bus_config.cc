@@ -32,7 +32,8 @@ FingerConfig BusConfig::Finger(std::size_t i) const {
 
 std::vector<std::uint8_t> BusConfig::ServoIds() const {
   std::vector<std::uint8_t> ids;
-  for (const BusFinger& f : fingers) ids.insert(ids.end(), f.servos.ids.begin(), f.servos.ids.end());
+  for (const BusFinger& f : fingers)
+    ids.insert(ids.end(), f.servos.ids.begin(), f.servos.ids.end());
   return ids;
 }
 

@@ -24,7 +24,8 @@ template <typename T, typename U>
 void ReadPair(core::YamlMap& r, const char* key, std::array<U, 2>* out) {
   YAML::Node n;
   if (!r.Find(key, &n)) return;
-  if (!n.IsSequence() || n.size() != 2) r.Fail(key, "must be a list of 2 values (joint 1, joint 4)");
+  if (!n.IsSequence() || n.size() != 2)
+    r.Fail(key, "must be a list of 2 values (joint 1, joint 4)");
   for (std::size_t j = 0; j < 2; ++j) (*out)[j] = static_cast<U>(r.As<T>(key, n[j], "wrong type"));
 }
 

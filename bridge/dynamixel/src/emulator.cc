@@ -65,7 +65,8 @@ ServoFault ParseServoFault(const std::string& flag, const std::string& text) {
   } else if (kind == "corrupt") {
     f.kind = ServoFault::Kind::kCorrupt;
   } else {
-    throw std::invalid_argument(flag + ": KIND is overheat, overload, voltage, power-off or corrupt");
+    throw std::invalid_argument(flag +
+                                ": KIND is overheat, overload, voltage, power-off or corrupt");
   }
   f.at_s = core::ParseDouble(flag, parts[2]);
   if (parts.size() == 4) f.for_s = core::ParseDouble(flag, parts[3]);

@@ -113,8 +113,8 @@ void HandBus::SetTorque(std::size_t fi, const std::array<double, 2>& tau) {
 
 bool HandBus::NeedsSetup(std::size_t fi) const {
   const Finger& f = fingers_[fi];
-  return f.state == State::kActive && (f.watchdog_expired[0] || f.watchdog_expired[1] ||
-                                       f.back[0] || f.back[1]);
+  return f.state == State::kActive &&
+         (f.watchdog_expired[0] || f.watchdog_expired[1] || f.back[0] || f.back[1]);
 }
 
 bool HandBus::JobsPending() const {
@@ -175,10 +175,10 @@ std::uint64_t HandBus::StartSetup(std::size_t fi) {
   }
   // The watchdog last: from here on the cycle must keep the bus busy.
   for (int j = 0; j < 2; ++j) {
-    ops.push_back({K::kWrite, j, addr::kBusWatchdog, 1, watchdog_units, false, C::kNone,
-                   "bus watchdog"});
-    ops.push_back({K::kRead, j, addr::kBusWatchdog, 1, watchdog_units, true, C::kEquals,
-                   "bus watchdog"});
+    ops.push_back(
+        {K::kWrite, j, addr::kBusWatchdog, 1, watchdog_units, false, C::kNone, "bus watchdog"});
+    ops.push_back(
+        {K::kRead, j, addr::kBusWatchdog, 1, watchdog_units, true, C::kEquals, "bus watchdog"});
   }
   return Queue(fi, State::kSettingUp, State::kActive, std::move(ops));
 }
@@ -188,8 +188,8 @@ std::uint64_t HandBus::StartShutdown(std::size_t fi) {
   using C = Op::Check;
   std::vector<Op> ops;
   for (int j = 0; j < 2; ++j) {
-    ops.push_back({K::kWrite, j, addr::kGoalCurrent, 2, 0, false, C::kNone, "goal current 0",
-                   true});
+    ops.push_back(
+        {K::kWrite, j, addr::kGoalCurrent, 2, 0, false, C::kNone, "goal current 0", true});
   }
   for (int j = 0; j < 2; ++j) {
     ops.push_back({K::kWrite, j, addr::kTorqueEnable, 1, 0, false, C::kNone, "torque off", true});

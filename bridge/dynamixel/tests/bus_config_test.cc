@@ -2,6 +2,8 @@
 // ids on two fingers, a finger twice, unknown models, unknown keys, ...), and each finger's mapping
 // is the bus's fields plus its own.
 
+#include "palm/bridge/dynamixel/bus_config.h"
+
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -11,7 +13,6 @@
 #include <string>
 
 #include "config_file.h"
-#include "palm/bridge/dynamixel/bus_config.h"
 #include "palm/bridge/dynamixel/hand_bus.h"
 
 namespace palm::bridge::dxl {
@@ -106,8 +107,9 @@ TEST(BusConfig, BadConfigsAreRefusedWithFileAndKey) {
   e = LoadError(kTwo + "speed: 3\n");
   EXPECT_TRUE(has(e, ": speed: unknown key")) << e;
   // Under `dynamixel_bus:` the keys are named with it.
-  e = LoadError("dynamixel_bus:\n  port: /dev/null\n  fingers:\n"
-                "    - {finger: 0, ids: [1, 2]}\n    - {finger: 1, ids: [1, 3]}\n");
+  e = LoadError(
+      "dynamixel_bus:\n  port: /dev/null\n  fingers:\n"
+      "    - {finger: 0, ids: [1, 2]}\n    - {finger: 1, ids: [1, 3]}\n");
   EXPECT_TRUE(has(e, "dynamixel_bus.fingers[1].ids: servo 1 is also on fingers[0]")) << e;
   std::string many = head;
   for (int i = 0; i < 33; ++i) {

@@ -268,7 +268,6 @@ TEST(Emulator, RefusesBadOptions) {
   EXPECT_THROW(ServoBusEmulator{o}, std::invalid_argument);
 }
 
-
 // Faults of single servos of a bus of eight, each in its own time window, and servos of two models.
 TEST(Emulator, FaultsOfSingleServosInTimeWindows) {
   EmulatorOptions o;

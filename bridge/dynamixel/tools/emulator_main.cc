@@ -45,9 +45,10 @@ int main(int argc, char** argv) {
   return palm::core::RunMain(
       "palm_dxl_emulator",
       [&] {
-        palm::core::Flags flags("palm_dxl_emulator",
-                                "DYNAMIXEL X-series servos on a pseudo-terminal: prints \"PTY <path>\" "
-                                "on its first line, then answers until SIGINT/SIGTERM.");
+        palm::core::Flags flags(
+            "palm_dxl_emulator",
+            "DYNAMIXEL X-series servos on a pseudo-terminal: prints \"PTY <path>\" "
+            "on its first line, then answers until SIGINT/SIGTERM.");
         flags.Add("--ids", "1,2", "servo ids on the bus (default 1,2)",
                   [&](const std::string& v) { opt.ids = ParseIds("--ids", v); });
         flags.Add("--model", "NAME", "XM430-W350 (default), XM430-W210, XH430-W350",
@@ -62,8 +63,9 @@ int main(int argc, char** argv) {
                   [&](const std::string& v) {
                     for (auto id : ParseIds("--silent-id", v)) opt.silent_ids.push_back(id);
                   });
-        flags.Add("--silent-after", "S", "... only from S seconds on (it answers before)",
-                  [&](const std::string& v) { opt.silent_after_s = ParseDouble("--silent-after", v); });
+        flags.Add(
+            "--silent-after", "S", "... only from S seconds on (it answers before)",
+            [&](const std::string& v) { opt.silent_after_s = ParseDouble("--silent-after", v); });
         const auto fault = [&](const char* flag, std::uint8_t bits) {
           return [&opt, flag, bits](const std::string& v) {
             opt.fault_after_s = ParseDouble(flag, v);
@@ -91,7 +93,8 @@ int main(int argc, char** argv) {
         flags.Add("--model-of", "ID:MODEL", "servo ID is a MODEL (default --model); may repeat",
                   [&](const std::string& v) {
                     const auto colon = v.find(':');
-                    if (colon == std::string::npos) throw std::invalid_argument("--model-of: ID:MODEL");
+                    if (colon == std::string::npos)
+                      throw std::invalid_argument("--model-of: ID:MODEL");
                     const auto id = ParseIds("--model-of", v.substr(0, colon));
                     if (id.size() != 1) throw std::invalid_argument("--model-of: one id");
                     opt.model_of[id[0]] = &dxl::ModelNamed(v.substr(colon + 1));
@@ -136,7 +139,8 @@ int main(int argc, char** argv) {
                 std::chrono::duration_cast<std::chrono::nanoseconds>(due.time_since_epoch());
             timespec ts{static_cast<time_t>(ns.count() / 1000000000),
                         static_cast<long>(ns.count() % 1000000000)};
-            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR && !g_stop) {
+            while (clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR &&
+                   !g_stop) {
             }
             pty.Write(a.bytes, std::chrono::microseconds(100000));
           }
@@ -155,7 +159,8 @@ int main(int argc, char** argv) {
             static_cast<unsigned long long>(bus.instructions()),
             static_cast<unsigned long long>(bus.sync_writes()),
             static_cast<unsigned long long>(bus.sync_reads()), bus.largest_sync_write(),
-            bus.largest_sync_read(), static_cast<unsigned long long>(bus.decoder_stats().refused()));
+            bus.largest_sync_read(),
+            static_cast<unsigned long long>(bus.decoder_stats().refused()));
         std::fflush(stdout);
         return 0;
       });

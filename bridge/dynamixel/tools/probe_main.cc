@@ -150,9 +150,10 @@ int main(int argc, char** argv) {
   return palm::core::RunMain(
       "palm_dxl_probe",
       [&] {
-        palm::core::Flags flags("palm_dxl_probe",
-                                "Sets up a finger of two DYNAMIXEL servos and cycles it, with no DDS "
-                                "(tests, loop-time measurements).");
+        palm::core::Flags flags(
+            "palm_dxl_probe",
+            "Sets up a finger of two DYNAMIXEL servos and cycles it, with no DDS "
+            "(tests, loop-time measurements).");
         flags.Add("--port", "P", "the serial port of the bus (required unless the config names it)",
                   [&](const std::string& v) { port = v; });
         flags.Add("--config", "FILE",
@@ -168,33 +169,37 @@ int main(int argc, char** argv) {
                   [&](const std::string& v) { model = v; });
         flags.Add("--watchdog-ms", "W", "the servos' bus watchdog [ms] (default: the config's)",
                   [&](const std::string& v) { watchdog_ms = ParseIntFlag("--watchdog-ms", v); });
-        flags.Add("--margin-us", "U",
-                  "the reply timeout's margin over the modelled wire time [us] (default: the config's)",
-                  [&](const std::string& v) { margin_us = ParseIntFlag("--margin-us", v); });
+        flags.Add(
+            "--margin-us", "U",
+            "the reply timeout's margin over the modelled wire time [us] (default: the config's)",
+            [&](const std::string& v) { margin_us = ParseIntFlag("--margin-us", v); });
         flags.Add("--torque", "T1,T2", "the joint torques to command [N m] (default 0,0)",
                   [&](const std::string& v) {
                     const auto t = ParseList("--torque", v);
                     if (t.size() != 2) throw std::invalid_argument("--torque: two values");
                     torque = {t[0], t[1]};
                   });
-        flags.AddSwitch("--run",
-                        "print READY once set up, cycle at --rate until SIGTERM (or --seconds), then "
-                        "shut the finger down (goal current 0, torque off) and print its counts",
-                        [&] { run = true; });
+        flags.AddSwitch(
+            "--run",
+            "print READY once set up, cycle at --rate until SIGTERM (or --seconds), then "
+            "shut the finger down (goal current 0, torque off) and print its counts",
+            [&] { run = true; });
         flags.Add("--rate", "HZ", "--run: cycles per second, 0..10000 (default 1000)",
                   [&](const std::string& v) { rate = palm::core::ParseDouble("--rate", v); });
         flags.Add("--seconds", "S", "--run: stop after S seconds (default: until SIGTERM)",
                   [&](const std::string& v) { seconds = palm::core::ParseDouble("--seconds", v); });
-        flags.Add("--bench", "N",
-                  "run N cycles back to back; print the modelled wire time and the loop time (median, "
-                  "p99) in microseconds",
-                  [&](const std::string& v) { bench = ParseIntFlag("--bench", v); });
-        flags.Add("--fingers", "F",
-                  "--bench: F fingers of two servos (ids 1..2F) on the one bus, 1..32 (default: one "
-                  "finger through the finger driver)",
-                  [&](const std::string& v) {
-                    fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 32));
-                  });
+        flags.Add(
+            "--bench", "N",
+            "run N cycles back to back; print the modelled wire time and the loop time (median, "
+            "p99) in microseconds",
+            [&](const std::string& v) { bench = ParseIntFlag("--bench", v); });
+        flags.Add(
+            "--fingers", "F",
+            "--bench: F fingers of two servos (ids 1..2F) on the one bus, 1..32 (default: one "
+            "finger through the finger driver)",
+            [&](const std::string& v) {
+              fingers = static_cast<int>(palm::core::ParseCount("--fingers", v, 1, 32));
+            });
         if (!flags.Parse(argc, argv)) return false;
         if (fingers > 0 && bench <= 0 && !(run && seconds > 0)) {
           throw std::invalid_argument("--fingers needs --bench N or --run --seconds S");
@@ -246,15 +251,17 @@ int main(int argc, char** argv) {
             if (!fb.fresh[0] || !fb.fresh[1]) ++misses;
           }
           std::sort(us.begin(), us.end());
-          const double wire = std::chrono::duration<double, std::micro>(finger.CycleWireTime()).count();
+          const double wire =
+              std::chrono::duration<double, std::micro>(finger.CycleWireTime()).count();
           std::printf(
               "baud %d cycles %zu wire_us %.1f median_us %.1f p99_us %.1f max_us %.1f misses %d\n",
-              c.baud, us.size(), wire, us[us.size() / 2], us[us.size() * 99 / 100], us.back(), misses);
+              c.baud, us.size(), wire, us[us.size() / 2], us[us.size() * 99 / 100], us.back(),
+              misses);
         } else {
           std::printf("READY\n");
           std::fflush(stdout);
-          const auto period =
-              std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / rate));
+          const auto period = std::chrono::duration_cast<Clock::duration>(
+              std::chrono::duration<double>(1.0 / rate));
           const auto start = Clock::now();
           auto next = start;
           while (!g_stop) {

@@ -30,8 +30,8 @@
 #include "emulator_fixture.h"
 #include "palm/bridge/modbot_link.h"
 #include "palm/common/flags.h"
-#include "palm/common/run_main.h"
 #include "palm/common/quantile.h"
+#include "palm/common/run_main.h"
 
 namespace {
 
@@ -198,39 +198,42 @@ int main(int argc, char** argv) {
   return palm::core::RunMain(
       "palm_modbot_roundtrip_bench",
       [&] {
-      palm::core::Flags flags(
-          "palm_modbot_roundtrip_bench",
-          "The round trip of a torque command and its joint-state answer through the ModBot bridge "
-          "and palm_modbot_emulator over a pty at 1 kHz, per baud rate, beside this machine's pty "
-          "floor. Prints, does not assert.");
-      flags.Add("--count", "N", "round trips per configuration (default 3000)",
-                [&](const std::string& v) {
-                  count = static_cast<int>(palm::core::ParseCount("--count", v, 1, 1000000));
-                });
-      flags.Add("--bauds", "B1,B2", "the modelled baud rates (default 1000000,3000000)",
-                [&](const std::string& v) { bauds = ParseInts("--bauds", v, 1, 1 << 30); });
-      flags.Add("--spin-us", "S1,S2",
-                "the emulator's busy-poll window before a due frame [us] (default 0,200: sleeping, "
-                "punctual)",
-                [&](const std::string& v) { spins = ParseInts("--spin-us", v, 0, 1000); });
+        palm::core::Flags flags("palm_modbot_roundtrip_bench",
+                                "The round trip of a torque command and its joint-state answer "
+                                "through the ModBot bridge "
+                                "and palm_modbot_emulator over a pty at 1 kHz, per baud rate, "
+                                "beside this machine's pty "
+                                "floor. Prints, does not assert.");
+        flags.Add("--count", "N", "round trips per configuration (default 3000)",
+                  [&](const std::string& v) {
+                    count = static_cast<int>(palm::core::ParseCount("--count", v, 1, 1000000));
+                  });
+        flags.Add("--bauds", "B1,B2", "the modelled baud rates (default 1000000,3000000)",
+                  [&](const std::string& v) { bauds = ParseInts("--bauds", v, 1, 1 << 30); });
+        flags.Add(
+            "--spin-us", "S1,S2",
+            "the emulator's busy-poll window before a due frame [us] (default 0,200: sleeping, "
+            "punctual)",
+            [&](const std::string& v) { spins = ParseInts("--spin-us", v, 0, 1000); });
         return flags.Parse(argc, argv);
       },
       [&] {
-      prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
-      CodecCost();
-      Floor(count);
-      std::printf(
-          "ModBot round trip (torque command -> joint state) over a pty at 1 kHz, %d each [us]\n",
-          count);
-      std::printf(
-          "     baud | spin |     n |     wire | rtt p50  | rtt p99  | extra p50| extra p99| extra "
-          "max| "
-          "lost\n");
-      for (int spin : spins) {
-        for (int b : bauds) {
-          if (Run(b, count, spin) != 0) return 1;
+        prctl(PR_SET_TIMERSLACK, 1UL, 0, 0, 0);
+        CodecCost();
+        Floor(count);
+        std::printf(
+            "ModBot round trip (torque command -> joint state) over a pty at 1 kHz, %d each [us]\n",
+            count);
+        std::printf(
+            "     baud | spin |     n |     wire | rtt p50  | rtt p99  | extra p50| extra p99| "
+            "extra "
+            "max| "
+            "lost\n");
+        for (int spin : spins) {
+          for (int b : bauds) {
+            if (Run(b, count, spin) != 0) return 1;
+          }
         }
-      }
-      return 0;
+        return 0;
       });
 }

@@ -446,8 +446,8 @@ void BoardEmulator::Poll() {
         // clock sends the last sample again only when none came for one and a half periods (a
         // board keeps streaming whatever its motors do: a late world is not a silent board).
         if (config_.stream_rate_hz > 0) {
-          next_stream_ = now + duration_cast<nanoseconds>(
-                                   duration<double>(1.5 / config_.stream_rate_hz));
+          next_stream_ =
+              now + duration_cast<nanoseconds>(duration<double>(1.5 / config_.stream_rate_hz));
         }
       }
     }

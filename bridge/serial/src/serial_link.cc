@@ -147,7 +147,8 @@ ReadResult ReadFd(int fd, std::uint8_t* buf, std::size_t max, std::chrono::micro
       return {IoStatus::kError, 0};
     }
     if (r == 0) return {IoStatus::kTimeout, 0};
-    if (wake_fd >= 0 && (fds[1].revents & POLLIN) && !(p.revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) {
+    if (wake_fd >= 0 && (fds[1].revents & POLLIN) &&
+        !(p.revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) {
       std::uint64_t count;
       [[maybe_unused]] const ssize_t drained = ::read(wake_fd, &count, sizeof count);
       return {IoStatus::kTimeout, 0};  // woken before any byte came

@@ -27,13 +27,13 @@ struct CoordinatorNode::Impl {
                switch (book_.OnState(st)) {
                  case core::FingerStateBook::Accepted::kNoSuchFinger:
                    node::Refuse(rt_.counters(), topics::kFingerState, node::Refusal::kNoSuchFinger,
-                                "refused a state of finger %u: no such finger",
-                                st.finger_id);
+                                "refused a state of finger %u: no such finger", st.finger_id);
                    break;
                  case core::FingerStateBook::Accepted::kBackIn:
                    node::Log("finger %u back in", st.finger_id);
                    break;
-                 case core::FingerStateBook::Accepted::kAccepted: break;
+                 case core::FingerStateBook::Accepted::kAccepted:
+                   break;
                }
              },
          .on_instance_end =
@@ -53,10 +53,12 @@ struct CoordinatorNode::Impl {
                }
                return true;
              }});
-    object_reader_ = rt_.Reader(node::topic::kObjectState,
-                                {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});
-    wrench_reader_ = rt_.Reader(
-        node::topic::kWrench, {.on_sample = [this](const msg::WrenchCommand& w) { wrench_.Put(w); }});
+    object_reader_ =
+        rt_.Reader(node::topic::kObjectState,
+                   {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});
+    wrench_reader_ =
+        rt_.Reader(node::topic::kWrench,
+                   {.on_sample = [this](const msg::WrenchCommand& w) { wrench_.Put(w); }});
   }
 
   int Run();
@@ -77,7 +79,8 @@ struct CoordinatorNode::Impl {
   std::vector<msg::FingerCommand> commands_;
   // DDS entities last: destroyed first, so no listener runs on members already gone. The states
   // of an announced finger are kept from its announcement on.
-  node::Membership membership_{rt_, &hand::ValidateDescriptor,
+  node::Membership membership_{rt_,
+                               &hand::ValidateDescriptor,
                                {.on_announce =
                                     [this](const msg::FingerDescriptor& d) {
                                       std::lock_guard lock(rt_.mutex());
@@ -177,10 +180,11 @@ void CoordinatorNode::Impl::Cycle(const msg::WrenchCommand& wrench) {
     stage_.Step(wrench, object, states_, &commands_);
     const std::int64_t stamp = node::NowNs();
     // Every finger's writer has the node's one strength: read it once a cycle.
-    const auto replica = commands_.empty()
-                             ? 0u
-                             : static_cast<std::uint32_t>(
-                                   command_writers_->For(commands_.front().finger_id).ownership_strength());
+    const auto replica =
+        commands_.empty()
+            ? 0u
+            : static_cast<std::uint32_t>(
+                  command_writers_->For(commands_.front().finger_id).ownership_strength());
     for (auto& c : commands_) {
       c.stamp_ns = stamp;
       c.replica = replica;
@@ -241,6 +245,8 @@ CoordinatorNode::CoordinatorNode(const node::NodeOptions& o, const hand::Scenari
                                  std::shared_ptr<transport::InMemoryBus> bus)
     : impl_(std::make_unique<Impl>(o, s, std::move(stop), std::move(bus))) {}
 CoordinatorNode::~CoordinatorNode() = default;
-int CoordinatorNode::Run() { return impl_->Run(); }
+int CoordinatorNode::Run() {
+  return impl_->Run();
+}
 
 }  // namespace palm::nodes

@@ -18,10 +18,10 @@
 
 #include <algorithm>
 #include <array>
-#include <memory>
-#include <optional>
 #include <chrono>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <vector>
 
@@ -108,7 +108,8 @@ int Run(int argc, char** argv) {
               palm::core::CheckConfigFile(v);
               bus_config = v;
             });
-  flags.Add("--ids", "A,B", "with --plant-config: servo ids of joints 1 and 4 (default: the config's)",
+  flags.Add("--ids", "A,B",
+            "with --plant-config: servo ids of joints 1 and 4 (default: the config's)",
             [&](const std::string& v) { ids = ParseIds(v); });
   flags.Add("--baud", "B", "modelled line rate [bit/s] (default: the config's)",
             [&](const std::string& v) {
@@ -186,23 +187,24 @@ int Run(int argc, char** argv) {
     e.claim = rt.Reader(
         palm::node::topic::kFingerDescriptor,
         {.filter = [fid](const palm::msg::FingerDescriptor& d) { return d.finger_id == fid; },
-         .on_sample = [cp](const palm::msg::FingerDescriptor& d) { cp->incarnation = d.incarnation; }},
-        {.deadline = false, .finger = fid});
-    e.joints = rt.Reader(
-        palm::node::topic::kJointState,
-        {.filter = [fid](const palm::msg::JointState& js) { return js.finger_id == fid; },
          .on_sample =
-             [cp, &bus, &rt](const palm::msg::JointState& js) {
-               for (int j = 0; j < 2; ++j) {
-                 const dxl::MotorState m =
-                     cp->map->ToServo(j, js.position[j], js.velocity[j], js.torque[j]);
-                 if (!bus.SetMotorState(cp->servo[j], m)) ++rt.counters().rejected;
-               }
-               cp->step = js.step;
-               cp->have_joints = true;
-               ++cp->joint_states;
-             }},
-        {.finger = fid});  // finger N's partition: its joint states only
+             [cp](const palm::msg::FingerDescriptor& d) { cp->incarnation = d.incarnation; }},
+        {.deadline = false, .finger = fid});
+    e.joints =
+        rt.Reader(palm::node::topic::kJointState,
+                  {.filter = [fid](const palm::msg::JointState& js) { return js.finger_id == fid; },
+                   .on_sample =
+                       [cp, &bus, &rt](const palm::msg::JointState& js) {
+                         for (int j = 0; j < 2; ++j) {
+                           const dxl::MotorState m =
+                               cp->map->ToServo(j, js.position[j], js.velocity[j], js.torque[j]);
+                           if (!bus.SetMotorState(cp->servo[j], m)) ++rt.counters().rejected;
+                         }
+                         cp->step = js.step;
+                         cp->have_joints = true;
+                         ++cp->joint_states;
+                       }},
+                  {.finger = fid});  // finger N's partition: its joint states only
   }
 
   palm::bridge::Pty pty(link);
@@ -240,7 +242,8 @@ int Run(int argc, char** argv) {
         a.finger_id = c.id;
         a.incarnation = c.incarnation;
         a.step = c.step;
-        for (int j = 0; j < 2; ++j) a.torque[j] = c.map->ToJointTorque(j, bus.DriveCurrent(c.servo[j]));
+        for (int j = 0; j < 2; ++j)
+          a.torque[j] = c.map->ToJointTorque(j, bus.DriveCurrent(c.servo[j]));
         const bool changed = !c.any_published || a.torque[0] != c.published_torque[0] ||
                              a.torque[1] != c.published_torque[1];
         publish[k] = c.have_joints && (bus.goal_writes() != c.published_writes || changed);
@@ -292,11 +295,12 @@ int Run(int argc, char** argv) {
                     static_cast<unsigned long long>(c.joint_states),
                     static_cast<unsigned long long>(c.published));
   }
-  palm::node::Log("done: %llu instructions (%llu sync writes, %llu sync reads), %llu refused packets",
-                  static_cast<unsigned long long>(bus.instructions()),
-                  static_cast<unsigned long long>(bus.sync_writes()),
-                  static_cast<unsigned long long>(bus.sync_reads()),
-                  static_cast<unsigned long long>(bus.decoder_stats().refused()));
+  palm::node::Log(
+      "done: %llu instructions (%llu sync writes, %llu sync reads), %llu refused packets",
+      static_cast<unsigned long long>(bus.instructions()),
+      static_cast<unsigned long long>(bus.sync_writes()),
+      static_cast<unsigned long long>(bus.sync_reads()),
+      static_cast<unsigned long long>(bus.decoder_stats().refused()));
   return 0;
 }
 

@@ -9,16 +9,20 @@ void FingerNode::Impl::Cycle(const core::FingerSupervisor::Decision& d, std::uin
   using core::FingerPhase;
   if (d.phase_changed) {
     switch (d.phase) {
-      case FingerPhase::kCommanded: node::Log("commands back (plant healthy): acting on them again"); break;
+      case FingerPhase::kCommanded:
+        node::Log("commands back (plant healthy): acting on them again");
+        break;
       case FingerPhase::kHold:
-        node::Log("commands lost (%u deadlines missed in a row): holding for %.2f s", d.misses_in_row,
-                  o_.hold_time_s);
+        node::Log("commands lost (%u deadlines missed in a row): holding for %.2f s",
+                  d.misses_in_row, o_.hold_time_s);
         break;
       case FingerPhase::kRelease:
         node::Log("commands still lost after %.2f s: releasing over %.2f s", o_.hold_time_s,
                   o_.release_time_s);
         break;
-      case FingerPhase::kSafe: node::Log("going safe (plant fault: %s)", plant_why_.c_str()); break;
+      case FingerPhase::kSafe:
+        node::Log("going safe (plant fault: %s)", plant_why_.c_str());
+        break;
     }
   }
   if (!d.sense && !d.act) return;

@@ -44,8 +44,13 @@ struct FingerHost::Impl {
   Impl(FingerHostOptions o, const hand::Scenario& s, std::function<std::vector<std::uint32_t>()> l,
        PlantFactory p, std::function<bool()> r, std::function<bool()> st,
        std::shared_ptr<transport::InMemoryBus> b)
-      : o_(std::move(o)), scenario_(s), list_(std::move(l)), plants_(std::move(p)),
-        reload_(std::move(r)), stop_(std::move(st)), bus_(std::move(b)) {}
+      : o_(std::move(o)),
+        scenario_(s),
+        list_(std::move(l)),
+        plants_(std::move(p)),
+        reload_(std::move(r)),
+        stop_(std::move(st)),
+        bus_(std::move(b)) {}
 
   int Run();
   void Apply(const std::vector<std::uint32_t>& wanted);
@@ -96,8 +101,8 @@ void FingerHost::Impl::Start(const std::vector<std::uint32_t>& ids) {
     s->thread = std::thread([this, s, f, plant = std::move(plant)]() mutable {
       node::SetThreadLogName(f.node.name);
       s->status = node::RunGuarded([&] {
-        FingerNode finger(f, scenario_, std::move(plant),
-                          [this, s] { return s->leave.load() || stop_(); }, bus_);
+        FingerNode finger(
+            f, scenario_, std::move(plant), [this, s] { return s->leave.load() || stop_(); }, bus_);
         return finger.Run();
       });
       s->done = true;
@@ -184,11 +189,12 @@ FingerHost::FingerHost(FingerHostOptions options, const hand::Scenario& scenario
                        std::function<std::vector<std::uint32_t>()> list, PlantFactory plants,
                        std::function<bool()> reload, std::function<bool()> stop,
                        std::shared_ptr<transport::InMemoryBus> bus)
-    : impl_(std::make_unique<Impl>(std::move(options), scenario, std::move(list),
-                                   std::move(plants), std::move(reload), std::move(stop),
-                                   std::move(bus))) {}
+    : impl_(std::make_unique<Impl>(std::move(options), scenario, std::move(list), std::move(plants),
+                                   std::move(reload), std::move(stop), std::move(bus))) {}
 FingerHost::~FingerHost() = default;
-int FingerHost::Run() { return impl_->Run(); }
+int FingerHost::Run() {
+  return impl_->Run();
+}
 std::vector<std::uint32_t> FingerHost::running() const {
   std::lock_guard lock(impl_->mutex_);
   return impl_->running_;
@@ -226,7 +232,8 @@ std::vector<std::uint32_t> LoadFingerList(const std::string& file) {
   std::vector<std::uint32_t> ids;
   for (const YAML::Node& n : list) {
     const long long id = top.As<long long>("fingers", n, "expected finger ids 0..65535");
-    if (id < 0 || id > 65535) top.Fail("fingers", "finger id " + std::to_string(id) + " is not in 0..65535");
+    if (id < 0 || id > 65535)
+      top.Fail("fingers", "finger id " + std::to_string(id) + " is not in 0..65535");
     if (std::find(ids.begin(), ids.end(), static_cast<std::uint32_t>(id)) != ids.end()) {
       top.Fail("fingers", "finger " + std::to_string(id) + " is listed twice");
     }

@@ -62,7 +62,9 @@ void FingerNode::Impl::Leave() {
         (void)state_writer_->Write(leaving);  // counted on failure; the disposal follows
         break;
       }
-      case core::FingerSupervisor::LeaveAction::kFinalDiagnostics: rt_.Report(step); break;
+      case core::FingerSupervisor::LeaveAction::kFinalDiagnostics:
+        rt_.Report(step);
+        break;
       case core::FingerSupervisor::LeaveAction::kDeactivatePlant:
         if (plant_->Deactivate() != plant::Status::kOk) ++rt_.counters().write_failures;
         break;

@@ -16,8 +16,9 @@ FingerNode::Impl::Impl(const FingerOptions& o, const hand::Scenario& s,
     : o_(o),
       clock_(o.clock != nullptr ? *o.clock : steady_clock_),
       stage_(s, o.id),
-      rt_(o.node, s.time_step,
-          [this, stop = std::move(stop)] { return claim_.yield() || stop(); }, std::move(bus)),
+      rt_(
+          o.node, s.time_step, [this, stop = std::move(stop)] { return claim_.yield() || stop(); },
+          std::move(bus)),
       supervisor_({.safe_after = o.safe_after,
                    .lockstep = rt_.lockstep(),
                    // Realtime: the world applies an actuation for up to one deadline after
@@ -27,8 +28,7 @@ FingerNode::Impl::Impl(const FingerOptions& o, const hand::Scenario& s,
                    .release_time_s = o.release_time_s}),
       incarnation_(core::MakeIncarnation(node::NowNs(), std::random_device{}())),
       claim_(rt_, o.id, incarnation_),
-      plant_(p ? std::move(p)
-               : std::make_unique<plant::SimulatedPlant>(rt_, o.id, incarnation_)) {
+      plant_(p ? std::move(p) : std::make_unique<plant::SimulatedPlant>(rt_, o.id, incarnation_)) {
   if (!plant_->senses_contact()) {
     const hand::FingerSpec* spec = s.Finger(o.id);
     contact_.emplace(sim::ObjectShape::FromConfig(s.world.object.shape),
@@ -52,14 +52,11 @@ FingerNode::Impl::Impl(const FingerOptions& o, const hand::Scenario& s,
              // In this finger's partition only its own commands belong.
              if (c.finger_id == o_.id) return true;
              node::Refuse(rt_.counters(), topics::kFingerCommand, node::Refusal::kOtherPartition,
-                          "refused a command of finger %u in finger %u's partition",
-                          c.finger_id, o_.id);
+                          "refused a command of finger %u in finger %u's partition", c.finger_id,
+                          o_.id);
              return false;
            },
-       .on_sample =
-           [this](const msg::FingerCommand& c) {
-             supervisor_.OnCommand(c, clock_.Now());
-           },
+       .on_sample = [this](const msg::FingerCommand& c) { supervisor_.OnCommand(c, clock_.Now()); },
        .on_deadline_missed =
            [this](const msg::FingerCommand* key) {
              // One event per missed period of this finger's own instance; another finger's
@@ -74,29 +71,29 @@ FingerNode::Impl::Impl(const FingerOptions& o, const hand::Scenario& s,
 int FingerNode::Impl::Run() {
   msg::FingerDescriptor descriptor = stage_.Descriptor();
   if (!Announce(&descriptor)) return claim_.refused() || !rt_.stopping() ? 1 : 0;
-  const plant::Status activated = plant_->Activate(
-      {.on_joints =
-           [this](const msg::JointState& js) {
-             {
-               std::lock_guard lock(rt_.mutex());
-               if (contact_) {
-                 msg::JointState estimated = js;
-                 contact_->Estimate(&estimated, node::NowNs());
-                 supervisor_.OnJoints(estimated);
-               } else {
-                 supervisor_.OnJoints(js);
-               }
-             }
-             rt_.Notify();
-           },
-       .on_health =
-           [this](const plant::Health& h) {
-             {
-               std::lock_guard lock(rt_.mutex());
-               supervisor_.OnPlantHealth(h.ok, h.why);
-             }
-             rt_.Notify();
-           }});
+  const plant::Status activated =
+      plant_->Activate({.on_joints =
+                            [this](const msg::JointState& js) {
+                              {
+                                std::lock_guard lock(rt_.mutex());
+                                if (contact_) {
+                                  msg::JointState estimated = js;
+                                  contact_->Estimate(&estimated, node::NowNs());
+                                  supervisor_.OnJoints(estimated);
+                                } else {
+                                  supervisor_.OnJoints(js);
+                                }
+                              }
+                              rt_.Notify();
+                            },
+                        .on_health =
+                            [this](const plant::Health& h) {
+                              {
+                                std::lock_guard lock(rt_.mutex());
+                                supervisor_.OnPlantHealth(h.ok, h.why);
+                              }
+                              rt_.Notify();
+                            }});
   if (activated != plant::Status::kOk) {
     node::Log("error: the plant could not be activated: %s", plant::ToString(activated));
     return 1;
@@ -141,6 +138,8 @@ FingerNode::FingerNode(const FingerOptions& o, const hand::Scenario& s,
                        std::shared_ptr<transport::InMemoryBus> bus)
     : impl_(std::make_unique<Impl>(o, s, std::move(plant), std::move(stop), std::move(bus))) {}
 FingerNode::~FingerNode() = default;
-int FingerNode::Run() { return impl_->Run(); }
+int FingerNode::Run() {
+  return impl_->Run();
+}
 
 }  // namespace palm::nodes

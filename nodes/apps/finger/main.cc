@@ -21,9 +21,10 @@ int main(int argc, char** argv) {
     palm::plant::ModBotPlantConfig modbot;
     std::vector<std::uint32_t> ids;
     std::string fingers_file, host_name;
-    palm::node::Flags flags("palm_finger",
-                            "One finger: endpoint force to joint torques (bounded Newton, PD), one "
-                            "DDS participant; or a finger host of several, each its own participant.");
+    palm::node::Flags flags(
+        "palm_finger",
+        "One finger: endpoint force to joint torques (bounded Newton, PD), one "
+        "DDS participant; or a finger host of several, each its own participant.");
     flags.Add("--id", "N[,N...]",
               "finger id, 0..65535 (the scenario's finger N); several: a finger host running "
               "each of them as its own DDS participant",
@@ -35,14 +36,15 @@ int main(int argc, char** argv) {
                 palm::core::CheckConfigFile(v);
                 fingers_file = v;
               });
-    flags.Add("--host-name", "NAME",
-              "a finger host's name: its log lines carry palm_NAME (default: finger_host_<first id>)",
-              [&](const std::string& v) {
-                if (v.empty() || v.size() > 40) {
-                  throw std::invalid_argument("--host-name: expected 1..40 characters");
-                }
-                host_name = v;
-              });
+    flags.Add(
+        "--host-name", "NAME",
+        "a finger host's name: its log lines carry palm_NAME (default: finger_host_<first id>)",
+        [&](const std::string& v) {
+          if (v.empty() || v.size() > 40) {
+            throw std::invalid_argument("--host-name: expected 1..40 characters");
+          }
+          host_name = v;
+        });
     flags.AddNodeOptions(&o.node);
     flags.Add("--safe-after", "N",
               "missed command deadlines in a row before the commands count as lost (then the "
@@ -71,8 +73,7 @@ int main(int argc, char** argv) {
               "(--port, --baud), two DYNAMIXEL servos (--plant-config) or, for one finger or a "
               "finger host, the fingers' servos on one DYNAMIXEL bus (--bus-config)",
               [&](const std::string& v) {
-                if (v != "simulated" && v != "modbot" && v != "dynamixel" &&
-                    v != "dynamixel-bus") {
+                if (v != "simulated" && v != "modbot" && v != "dynamixel" && v != "dynamixel-bus") {
                   throw std::invalid_argument(
                       "--plant: expected simulated, modbot, dynamixel or dynamixel-bus");
                 }
@@ -86,12 +87,11 @@ int main(int argc, char** argv) {
     auto millis = [](const char* flag, const std::string& v, long min, long max) {
       return std::chrono::milliseconds(palm::node::ParseCount(flag, v, min, max));
     };
-    flags.Add("--board-watchdog", "MS",
-              "modbot: the board zeroes its torques when no command came for this long, "
-              "1..10000 ms (default 20)",
-              [&](const std::string& v) {
-                modbot.watchdog = millis("--board-watchdog", v, 1, 10000);
-              });
+    flags.Add(
+        "--board-watchdog", "MS",
+        "modbot: the board zeroes its torques when no command came for this long, "
+        "1..10000 ms (default 20)",
+        [&](const std::string& v) { modbot.watchdog = millis("--board-watchdog", v, 1, 10000); });
     flags.Add("--board-silent-after", "MS",
               "modbot: no frame from the board for this long makes the finger go safe, "
               "1..10000 ms (default 20)",
@@ -112,13 +112,15 @@ int main(int argc, char** argv) {
       }
       return m;
     };
-    flags.Add("--contact-enter-gap", "M",
-              "hardware plants (contact estimated from palm/object/state): the finger touches "
-              "when its sphere is this close to the object, 0..0.05 m (default 0.0005)",
-              [&](const std::string& v) { o.contact.enter_gap = metres("--contact-enter-gap", v); });
-    flags.Add("--contact-leave-gap", "M",
-              "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.0015)",
-              [&](const std::string& v) { o.contact.leave_gap = metres("--contact-leave-gap", v); });
+    flags.Add(
+        "--contact-enter-gap", "M",
+        "hardware plants (contact estimated from palm/object/state): the finger touches "
+        "when its sphere is this close to the object, 0..0.05 m (default 0.0005)",
+        [&](const std::string& v) { o.contact.enter_gap = metres("--contact-enter-gap", v); });
+    flags.Add(
+        "--contact-leave-gap", "M",
+        "and has let go beyond this gap, >= the enter gap, 0..0.05 m (default 0.0015)",
+        [&](const std::string& v) { o.contact.leave_gap = metres("--contact-leave-gap", v); });
     flags.Add("--contact-max-normal-speed", "V",
               "and starts touching only while moving along the object's normal no faster than "
               "this, (0, 10] m/s (default 0.05)",
@@ -132,9 +134,9 @@ int main(int argc, char** argv) {
               });
     flags.Add("--plant-config", "FILE", "dynamixel: the finger's servo config (YAML)",
               [&](const std::string& v) {
-              palm::core::CheckConfigFile(v);
-              plant_config = v;
-            });
+                palm::core::CheckConfigFile(v);
+                plant_config = v;
+              });
     flags.Add("--bus-config", "FILE",
               "dynamixel-bus: the bus config (YAML: port, baud, fingers: their servos); every "
               "finger this process runs must be one of its fingers",
@@ -202,9 +204,9 @@ int main(int argc, char** argv) {
           if (modbot.port.empty()) throw std::invalid_argument("--plant modbot needs --port PATH");
           palm::plant::ModBotPlantConfig board = modbot;
           board.stream_rate_hz =
-              board_rate > 0 ? board_rate
-                             : std::clamp(static_cast<int>(std::lround(1.0 / scenario.time_step)),
-                                          1, 10000);
+              board_rate > 0
+                  ? board_rate
+                  : std::clamp(static_cast<int>(std::lround(1.0 / scenario.time_step)), 1, 10000);
           out[id] = std::make_unique<palm::plant::ModBotPlant>(id, board);
         } else if (plant == "dynamixel") {
           if (plant_config.empty()) {
@@ -231,8 +233,7 @@ int main(int argc, char** argv) {
       auto list = [&] {
         return fingers_file.empty() ? ids : palm::nodes::LoadFingerList(fingers_file);
       };
-      palm::nodes::FingerHost finger_host(h, scenario, list, plants,
-                                          palm::node::TakeReloadRequest);
+      palm::nodes::FingerHost finger_host(h, scenario, list, plants, palm::node::TakeReloadRequest);
       return finger_host.Run();
     }
     o.id = ids.front();

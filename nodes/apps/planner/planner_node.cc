@@ -14,17 +14,19 @@ struct PlannerNode::Impl {
     wrench_writer_ = rt_.Writer(node::topic::kWrench);
     standby_.Watch(rt_, node::topic::kWrench);
     reference_writer_ = rt_.Writer(node::topic::kObjectReference);
-    object_reader_ = rt_.Reader(node::topic::kObjectState,
-                                {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});
+    object_reader_ =
+        rt_.Reader(node::topic::kObjectState,
+                   {.on_sample = [this](const msg::ObjectState& st) { object_.Put(st); }});
     // The coordinator's grasp feasibility (the newest step kept): its step k-1 paces reference k.
-    feasibility_reader_ = rt_.Reader(
-        node::topic::kGraspFeasibility, {.on_sample = [this](const msg::GraspFeasibility& f) {
-          if (!has_feasibility_ || f.step >= feasibility_.step) {
-            feasibility_ = f;
-            has_feasibility_ = true;
-          }
-        }},
-        {.deadline = false});
+    feasibility_reader_ = rt_.Reader(node::topic::kGraspFeasibility,
+                                     {.on_sample =
+                                          [this](const msg::GraspFeasibility& f) {
+                                            if (!has_feasibility_ || f.step >= feasibility_.step) {
+                                              feasibility_ = f;
+                                              has_feasibility_ = true;
+                                            }
+                                          }},
+                                     {.deadline = false});
   }
 
   // Lockstep: once the coordinator has answered, the feasibility of the step before is waited
@@ -37,8 +39,8 @@ struct PlannerNode::Impl {
     if (rt_.lockstep() && has_feasibility_ && step >= 1) {
       if (arrived()) {
         feasibility_behind_ = false;
-      } else if (!feasibility_behind_ &&
-                 !rt_.WaitFor(lock, rt_.lockstep_stall(), arrived) && !rt_.stopping()) {
+      } else if (!feasibility_behind_ && !rt_.WaitFor(lock, rt_.lockstep_stall(), arrived) &&
+                 !rt_.stopping()) {
         feasibility_behind_ = true;
         node::Log("step %llu: went on without the grasp feasibility of step %llu (have %llu)",
                   static_cast<unsigned long long>(step), static_cast<unsigned long long>(step - 1),
@@ -121,6 +123,8 @@ PlannerNode::PlannerNode(const node::NodeOptions& o, const hand::Scenario& s,
                          std::function<bool()> stop, std::shared_ptr<transport::InMemoryBus> bus)
     : impl_(std::make_unique<Impl>(o, s, std::move(stop), std::move(bus))) {}
 PlannerNode::~PlannerNode() = default;
-int PlannerNode::Run() { return impl_->Run(); }
+int PlannerNode::Run() {
+  return impl_->Run();
+}
 
 }  // namespace palm::nodes

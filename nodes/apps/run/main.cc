@@ -39,7 +39,8 @@ int main(int argc, char** argv) {
         flags.Add("--scenario", "FILE", "scenario (YAML; see deploy/scenarios/)",
                   [&](const std::string& v) { options.scenario = v; });
         flags.Require("--scenario");
-        flags.Add("--record", "FILE", "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
+        flags.Add("--record", "FILE",
+                  "write the per-step recording as CSV (columns: palm/hand/recorder.h)",
                   [&](const std::string& v) { options.record = v; });
         flags.Add("--fingers", "N",
                   "re-lay out the hand with N evenly spaced fingers, 1.." +

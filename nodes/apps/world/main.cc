@@ -12,11 +12,10 @@ int Main(int argc, char** argv) {
   flags.AddNodeOptions(&o.node);
   flags.Add("--steps", "N", "steps to run (default: the scenario's duration)",
             [&](const std::string& v) { o.steps = node::ParseCount("--steps", v, 1, 1L << 40); });
-  flags.Add("--wait-fingers", "N",
-            "fingers to wait for before the first step (default: those the scenario starts with)",
-            [&](const std::string& v) {
-              o.wait_fingers = node::ParseCount("--wait-fingers", v, 0, 64);
-            });
+  flags.Add(
+      "--wait-fingers", "N",
+      "fingers to wait for before the first step (default: those the scenario starts with)",
+      [&](const std::string& v) { o.wait_fingers = node::ParseCount("--wait-fingers", v, 0, 64); });
   flags.Add("--start-timeout", "SECONDS", "bound of the wait for the node set (default 60)",
             [&](const std::string& v) {
               o.start_timeout_s = node::ParseDoubleIn("--start-timeout", v, 0.1, 3600);

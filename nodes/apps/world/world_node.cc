@@ -35,8 +35,8 @@ struct WorldNode::Impl {
     }
     recorder_ = std::make_unique<hand::RunRecorder>(scenario_, o_.record.empty() ? nullptr : &csv_);
     object_writer_ = rt_.Writer(node::topic::kObjectState);
-    joint_writers_ = std::make_unique<node::PerFingerWriters<msg::JointState>>(
-        rt_, node::topic::kJointState);
+    joint_writers_ =
+        std::make_unique<node::PerFingerWriters<msg::JointState>>(rt_, node::topic::kJointState);
     actuation_reader_ = rt_.Reader(
         node::topic::kFingerActuation,
         {.on_sample =
@@ -44,14 +44,15 @@ struct WorldNode::Impl {
                if (!membership_.PassActuation(a)) return;  // another incarnation's
                switch (book_.OnActuation(a, SteadyClock::now())) {
                  case core::ActuationBook::Accepted::kNoSuchFinger:
-                   node::Refuse(rt_.counters(), topics::kFingerActuation, node::Refusal::kNoSuchFinger,
-                                "refused an actuation of finger %u: no such finger",
-                                a.finger_id);
+                   node::Refuse(rt_.counters(), topics::kFingerActuation,
+                                node::Refusal::kNoSuchFinger,
+                                "refused an actuation of finger %u: no such finger", a.finger_id);
                    break;
                  case core::ActuationBook::Accepted::kAnswersAgain:
                    node::Log("finger %u answers again", a.finger_id);
                    break;
-                 case core::ActuationBook::Accepted::kAccepted: break;
+                 case core::ActuationBook::Accepted::kAccepted:
+                   break;
                }
              },
          .on_deadline_missed =
@@ -75,8 +76,7 @@ struct WorldNode::Impl {
                  states_[st.finger_id] = st;
                } else if (Unknown(st.finger_id)) {
                  node::Refuse(rt_.counters(), topics::kFingerState, node::Refusal::kNoSuchFinger,
-                              "refused a finger state of finger %u: no such finger",
-                              st.finger_id);
+                              "refused a finger state of finger %u: no such finger", st.finger_id);
                }
              }},
         {.deadline = false, .profile = topics::kMonitorProfile});
@@ -97,17 +97,17 @@ struct WorldNode::Impl {
                                         book_.OnCommanded(c.finger_id);
                                       }},
                                  {.deadline = false, .profile = topics::kMonitorProfile});
-    wrench_reader_ = rt_.Reader(node::topic::kWrench,
-                                {.on_sample = [this](const msg::WrenchCommand& w) { wrench_ = w; }});
+    wrench_reader_ = rt_.Reader(
+        node::topic::kWrench, {.on_sample = [this](const msg::WrenchCommand& w) { wrench_ = w; }});
     reference_reader_ =
         rt_.Reader(node::topic::kObjectReference,
                    {.on_sample = [this](const msg::ObjectReference& r) { reference_ = r; }},
                    {.deadline = false, .profile = topics::kMonitorProfile});
     // The coordinator's grasp feasibility, for the recording's reference pauses.
-    feasibility_reader_ = rt_.Reader(
-        node::topic::kGraspFeasibility,
-        {.on_sample = [this](const msg::GraspFeasibility& f) { feasibility_ = f; }},
-        {.deadline = false});
+    feasibility_reader_ =
+        rt_.Reader(node::topic::kGraspFeasibility,
+                   {.on_sample = [this](const msg::GraspFeasibility& f) { feasibility_ = f; }},
+                   {.deadline = false});
     // Every node's health reports, printed at the end: the run's deadline misses and loop timings
     // of the whole node set in one place.
     reports_reader_ = rt_.participant().CreateReader<msg::NodeDiagnostics>(
@@ -180,8 +180,8 @@ struct WorldNode::Impl {
   core::RealtimeTicker ticker_;
   msg::ObjectState object_;
   std::vector<msg::JointState> joints_;
-  std::vector<std::uint32_t> ids_;                // the live fingers of the step (reused)
-  std::vector<msg::FingerActuation> apply_;       // the actuations it applies (reused)
+  std::vector<std::uint32_t> ids_;           // the live fingers of the step (reused)
+  std::vector<msg::FingerActuation> apply_;  // the actuations it applies (reused)
   hand::StepSample sample_;
   std::vector<msg::FingerState> record_states_;
   std::vector<msg::FingerCommand> record_commands_;
@@ -197,7 +197,8 @@ struct WorldNode::Impl {
   // DDS entities last: destroyed first, so no listener runs on members already gone.
   // A finger that leaves is not waited for from the event on (its removal is applied between
   // steps); one announced again before that is waited for again.
-  node::Membership membership_{rt_, &hand::ValidateDescriptor,
+  node::Membership membership_{rt_,
+                               &hand::ValidateDescriptor,
                                {.on_announce =
                                     [this](const msg::FingerDescriptor& d) {
                                       std::lock_guard lock(rt_.mutex());
@@ -447,7 +448,7 @@ void WorldNode::Impl::ApplyMembership() {
   for (const auto& [id, d] : add) {
     std::lock_guard lock(rt_.mutex());
     if (book_.IsLive(id)) continue;  // a re-announcement
-    if (!stage_.AddFinger(d)) {  // the stage counts its refusal (stage_rejected)
+    if (!stage_.AddFinger(d)) {      // the stage counts its refusal (stage_rejected)
       membership_.Forget(id);
       node::Log("refused finger %u: its descriptor does not describe a valid plant", id);
       continue;
@@ -510,7 +511,8 @@ void WorldNode::Impl::CollectLockstep(double timeout_s, bool first) {
       case core::LockstepCollector::Action::kIntegrate:
         cycle_.Add(core::ToSeconds(SteadyClock::now() - published_));
         return;
-      case core::LockstepCollector::Action::kWait: continue;
+      case core::LockstepCollector::Action::kWait:
+        continue;
       case core::LockstepCollector::Action::kResend:
         ++resends_;
         lock.unlock();
@@ -657,8 +659,7 @@ int WorldNode::Impl::Finish() {
   PrintNodeReports();
   hand::RunSummary summary = recorder_->Summarize(c.rejected_total());
   summary.counters = stage_.limits();
-  std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(),
-              hand::SummaryJson(summary).c_str());
+  std::printf("%s\n%s\n", hand::FormatSummary(summary).c_str(), hand::SummaryJson(summary).c_str());
   std::fflush(stdout);
   csv_.close();
   node::Log(
@@ -715,6 +716,8 @@ WorldNode::WorldNode(const WorldOptions& options, const hand::Scenario& scenario
                      std::function<bool()> stop, std::shared_ptr<transport::InMemoryBus> bus)
     : impl_(std::make_unique<Impl>(options, scenario, std::move(stop), std::move(bus))) {}
 WorldNode::~WorldNode() = default;
-int WorldNode::Run() { return impl_->Run(); }
+int WorldNode::Run() {
+  return impl_->Run();
+}
 
 }  // namespace palm::nodes

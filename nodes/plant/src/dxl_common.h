@@ -4,10 +4,9 @@
 // DynamixelBus) share: the plant health of a finger's health, and the finger's geometry that
 // places its joint states in the hand frame.
 
+#include <Eigen/Core>
 #include <array>
 #include <memory>
-
-#include <Eigen/Core>
 
 #include "palm/bridge/dynamixel/finger.h"
 #include "palm/messages.h"

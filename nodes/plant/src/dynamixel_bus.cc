@@ -31,7 +31,8 @@ class BusImpl;
 // One finger's plant: a view of its slot of the bus.
 class BusFingerPlant final : public Plant {
  public:
-  BusFingerPlant(std::shared_ptr<BusImpl> bus, std::size_t index) : bus_(std::move(bus)), i_(index) {}
+  BusFingerPlant(std::shared_ptr<BusImpl> bus, std::size_t index)
+      : bus_(std::move(bus)), i_(index) {}
   ~BusFingerPlant() override;
   Status Configure(msg::FingerDescriptor* descriptor) override;
   Status Activate(Callbacks callbacks) override;

@@ -1,16 +1,15 @@
 #include "palm/plant/dynamixel_plant.h"
 
-#include "dxl_common.h"
-
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
+
+#include "dxl_common.h"
 
 namespace palm::plant {
 
 namespace dxl = bridge::dxl;
 using Clock = std::chrono::steady_clock;
-
 
 DynamixelPlant::DynamixelPlant(std::uint32_t finger_id, dxl::FingerConfig config,
                                std::chrono::microseconds period, std::optional<int> link_baud)

@@ -64,7 +64,8 @@ void ModBotPlantConfig::Validate() const {
     throw std::invalid_argument("ModBot plant: silent_after: must be > 0");
   }
   if (stream_rate_hz < 0 || stream_rate_hz > 10000) {
-    throw std::invalid_argument("ModBot plant: stream_rate_hz: must be in 0 (answer mode) .. 10000");
+    throw std::invalid_argument(
+        "ModBot plant: stream_rate_hz: must be in 0 (answer mode) .. 10000");
   }
   if (reopen_interval.count() < 0) {
     throw std::invalid_argument("ModBot plant: reopen_interval: must be >= 0");
@@ -238,9 +239,9 @@ void ModBotPlant::Loop() {
   const auto heartbeat_after = config_.silent_after / 2;
   // A frame ends the wait at once; the bound only paces the silence check and the heartbeats (a
   // 1 ms bound woke the thread 1000 times a second for nothing).
-  const auto idle = std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(
-                                   config_.silent_after / 4),
-                               std::chrono::microseconds(500), std::chrono::microseconds(5000));
+  const auto idle =
+      std::clamp(std::chrono::duration_cast<std::chrono::microseconds>(config_.silent_after / 4),
+                 std::chrono::microseconds(500), std::chrono::microseconds(5000));
   auto last_heartbeat = Clock::now();
   while (!stop_.load()) {
     link_->Poll(idle);

@@ -6,12 +6,18 @@ namespace palm::plant {
 
 const char* ToString(Status s) {
   switch (s) {
-    case Status::kOk: return "ok";
-    case Status::kNotActive: return "not active";
-    case Status::kTimeout: return "timeout";
-    case Status::kFault: return "fault";
-    case Status::kDisconnected: return "disconnected";
-    case Status::kRefused: return "refused";
+    case Status::kOk:
+      return "ok";
+    case Status::kNotActive:
+      return "not active";
+    case Status::kTimeout:
+      return "timeout";
+    case Status::kFault:
+      return "fault";
+    case Status::kDisconnected:
+      return "disconnected";
+    case Status::kRefused:
+      return "refused";
   }
   return "unknown";
 }

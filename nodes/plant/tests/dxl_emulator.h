@@ -3,14 +3,14 @@
 // palm_dxl_emulator as a child process of a test: started with `args`, its pty read from the
 // "PTY <path>" line of its log, stopped by PID when the object goes.
 
+#include <gtest/gtest.h>
+
 #include <chrono>
 #include <fstream>
 #include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <gtest/gtest.h>
 
 #include "support/process.h"
 

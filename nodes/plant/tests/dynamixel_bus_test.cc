@@ -30,7 +30,7 @@ dxl::BusConfig Config(const std::string& port) {
   c.port = port;
   c.timeout_margin_us = 20000;  // a shared host: stalls are not missing servos
   c.watchdog_ms = 500;          // a host stall during a test must not trip it
-  c.miss_limit = 20;  // this shared host's stalls are not silent servos
+  c.miss_limit = 20;            // this shared host's stalls are not silent servos
   for (std::uint32_t k = 0; k < 4; ++k) {
     dxl::BusFinger f;
     f.finger_id = k;
@@ -125,12 +125,15 @@ TEST(DynamixelBus, FourFingersCycleInOneSyncWriteAndOneSyncRead) {
   Emulator emu(kEightServos);
   Hand hand(Config(emu.path));
   EXPECT_EQ(hand.bus->finger_ids(), (std::vector<std::uint32_t>{0, 1, 2, 3}));
-  EXPECT_EQ(hand.bus->MakePlant(2), nullptr);   // its plant exists
-  EXPECT_EQ(hand.bus->MakePlant(9), nullptr);   // not on this bus
+  EXPECT_EQ(hand.bus->MakePlant(2), nullptr);  // its plant exists
+  EXPECT_EQ(hand.bus->MakePlant(9), nullptr);  // not on this bus
   EXPECT_EQ(hand.plants[0]->Write({}), Status::kNotActive);
   hand.Start();
   ASSERT_TRUE(palm::testing::WaitUntil(
-      [&] { return hand.AllGot({0, 0, 0, 0}, 300, {0, 1, 2, 3}); }, 10000ms));
+      [&] {
+        return hand.AllGot({0, 0, 0, 0}, 300, {0, 1, 2, 3});
+      },
+      10000ms));
   for (std::size_t k = 0; k < 4; ++k) {
     EXPECT_TRUE(hand.Healthy(k)) << hand.plants[k]->health().why;
     hand.ExpectOwnTorques(k);
@@ -166,7 +169,10 @@ TEST(DynamixelBus, OneServosHardwareErrorStopsOnlyItsFinger) {
   Hand hand(Config(emu.path));
   hand.Start();
   ASSERT_TRUE(palm::testing::WaitUntil(
-      [&] { return hand.AllGot({0, 0, 0, 0}, 50, {0, 1, 2, 3}); }, 10000ms));
+      [&] {
+        return hand.AllGot({0, 0, 0, 0}, 50, {0, 1, 2, 3});
+      },
+      10000ms));
   ASSERT_LT(std::chrono::steady_clock::now() - t0, 3500ms) << "the fault came before the test";
   for (std::size_t k = 0; k < 4; ++k) EXPECT_TRUE(hand.Healthy(k)) << hand.plants[k]->health().why;
   ASSERT_TRUE(palm::testing::WaitUntil(
@@ -175,8 +181,11 @@ TEST(DynamixelBus, OneServosHardwareErrorStopsOnlyItsFinger) {
   EXPECT_EQ(hand.plants[1]->health().status, Status::kFault);
   EXPECT_EQ(hand.plants[1]->Write(Hand::Torques(1)), Status::kFault);
   const std::vector<std::uint64_t> at_fault = hand.Counts();
-  ASSERT_TRUE(palm::testing::WaitUntil([&] { return hand.AllGot(at_fault, 300, {0, 2, 3}); },
-                                       10000ms));
+  ASSERT_TRUE(palm::testing::WaitUntil(
+      [&] {
+        return hand.AllGot(at_fault, 300, {0, 2, 3});
+      },
+      10000ms));
   for (std::size_t k : {0u, 2u, 3u}) {
     EXPECT_TRUE(hand.Healthy(k)) << hand.plants[k]->health().why;
     EXPECT_FALSE(hand.seen[k].ever_unhealthy()) << "finger " << k;
@@ -190,13 +199,16 @@ TEST(DynamixelBus, OneServosHardwareErrorStopsOnlyItsFinger) {
 // sync read), and 2 and 3 come back once their servos answer again (set up again: servo 5 came back
 // torque off).
 TEST(DynamixelBus, FingersWhoseServosFallSilentRecoverWhenTheyAnswerAgain) {
-  Emulator emu({"--ids", "1,2,3,4,5,6,7,8", "--fault", "5:power-off:4:1", "--fault",
-                "8:corrupt:4:1"});
+  Emulator emu(
+      {"--ids", "1,2,3,4,5,6,7,8", "--fault", "5:power-off:4:1", "--fault", "8:corrupt:4:1"});
   const auto t0 = std::chrono::steady_clock::now();
   Hand hand(Config(emu.path));
   hand.Start();
   ASSERT_TRUE(palm::testing::WaitUntil(
-      [&] { return hand.AllGot({0, 0, 0, 0}, 50, {0, 1, 2, 3}); }, 10000ms));
+      [&] {
+        return hand.AllGot({0, 0, 0, 0}, 50, {0, 1, 2, 3});
+      },
+      10000ms));
   ASSERT_LT(std::chrono::steady_clock::now() - t0, 3500ms) << "the fault came before the test";
   const std::uint64_t steps_before = hand.bus->stats().setup_steps;
   Health h2, h3;
@@ -212,14 +224,16 @@ TEST(DynamixelBus, FingersWhoseServosFallSilentRecoverWhenTheyAnswerAgain) {
   EXPECT_EQ(h2.status, Status::kTimeout);
   EXPECT_EQ(h3.status, Status::kTimeout);
   const std::vector<std::uint64_t> at_fault = hand.Counts();
-  ASSERT_TRUE(palm::testing::WaitUntil([&] { return hand.AllGot(at_fault, 300, {0, 1}); },
-                                       10000ms));
-  ASSERT_TRUE(palm::testing::WaitUntil([&] { return hand.Healthy(2) && hand.Healthy(3); },
-                                       15000ms))
+  ASSERT_TRUE(palm::testing::WaitUntil(
+      [&] {
+        return hand.AllGot(at_fault, 300, {0, 1});
+      },
+      10000ms));
+  ASSERT_TRUE(palm::testing::WaitUntil([&] { return hand.Healthy(2) && hand.Healthy(3); }, 15000ms))
       << hand.plants[2]->health().why << " / " << hand.plants[3]->health().why;
   const DynamixelBusStats st = hand.bus->stats();
-  EXPECT_GT(st.probes, 0u);                    // the silent servos were pinged
-  EXPECT_GT(st.setup_steps, steps_before);     // and their fingers set up again
+  EXPECT_GT(st.probes, 0u);                 // the silent servos were pinged
+  EXPECT_GT(st.setup_steps, steps_before);  // and their fingers set up again
   // Driven again: each finger reads back its own torques.
   const std::vector<std::uint64_t> back = hand.Counts();
   ASSERT_TRUE(palm::testing::WaitUntil(

@@ -7,7 +7,6 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -148,9 +147,9 @@ TEST(DynamixelPlant, HardwareErrorGoesToTheHealthCallback) {
 TEST(DynamixelPlant, ServosStoppedByTheirWatchdogAreSetUpAgain) {
   Emulator emu({"--ids", "1,2", "--deaf-after", "0.8", "--deaf-for", "0.8"});
   bridge::dxl::FingerConfig c = Config(emu.path);
-  c.watchdog_ms = 200;            // shorter than the cut
-  c.watchdog_check_cycles = 20;   // the expiry is read every 20 ms at 1 kHz
-  c.miss_limit = 20;              // this shared host's stalls are not a cut
+  c.watchdog_ms = 200;           // shorter than the cut
+  c.watchdog_check_cycles = 20;  // the expiry is read every 20 ms at 1 kHz
+  c.miss_limit = 20;             // this shared host's stalls are not a cut
   DynamixelPlant plant(4, c);
   ASSERT_EQ(plant.Configure(nullptr), Status::kOk) << plant.health().why;
   std::mutex m;
@@ -176,8 +175,8 @@ TEST(DynamixelPlant, ServosStoppedByTheirWatchdogAreSetUpAgain) {
         return std::any_of(seen.begin(), seen.end(), [](const Health& h) { return !h.ok; });
       },
       5000ms));
-  ASSERT_TRUE(palm::testing::WaitUntil([&] { return plant.setups_again() >= 1 && plant.health().ok; },
-                                       5000ms))
+  ASSERT_TRUE(palm::testing::WaitUntil(
+      [&] { return plant.setups_again() >= 1 && plant.health().ok; }, 5000ms))
       << plant.health().why;
   {
     std::lock_guard lock(m);

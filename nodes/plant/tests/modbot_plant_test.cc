@@ -143,7 +143,8 @@ TEST(ModBotPlant, StreamedStatesAreStepsOfTheirOwnAtTheBoardsRate) {
   ASSERT_EQ(plant.Configure(nullptr), Status::kOk) << plant.health().why;
   ASSERT_EQ(plant.Activate(rec.callbacks()), Status::kOk);
   std::uint64_t step = 1000;
-  WriteUntil(plant, &step, [] { return false; }, milliseconds(1000));
+  WriteUntil(
+      plant, &step, [] { return false; }, milliseconds(1000));
   const std::uint64_t writes = step - 1000;
   EXPECT_EQ(plant.Deactivate(), Status::kOk);
   EXPECT_EQ(emu.process.Stop(), 0);

@@ -7,10 +7,14 @@ namespace palm::core {
 
 const char* ToString(FingerPhase p) {
   switch (p) {
-    case FingerPhase::kCommanded: return "commanded";
-    case FingerPhase::kHold: return "hold";
-    case FingerPhase::kRelease: return "release";
-    case FingerPhase::kSafe: return "safe";
+    case FingerPhase::kCommanded:
+      return "commanded";
+    case FingerPhase::kHold:
+      return "hold";
+    case FingerPhase::kRelease:
+      return "release";
+    case FingerPhase::kSafe:
+      return "safe";
   }
   return "?";
 }
@@ -60,7 +64,8 @@ FingerSupervisor::Decision FingerSupervisor::Decide(TimePoint now) {
 }
 
 bool FingerSupervisor::ShouldReannounce(TimePoint now) const {
-  const TimePoint heard = command_.has() ? std::max(last_command_at_, announced_at_) : announced_at_;
+  const TimePoint heard =
+      command_.has() ? std::max(last_command_at_, announced_at_) : announced_at_;
   return now - heard >= Seconds(s_.reannounce_after_s) &&
          now - announced_at_ >= Seconds(s_.reannounce_period_s);
 }

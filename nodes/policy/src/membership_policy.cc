@@ -55,7 +55,9 @@ FingerClaims::Sample FingerClaims::OnSample(std::uint32_t id, std::uint64_t inca
   return Sample::kPass;
 }
 
-bool FingerClaims::OnNoWriters(std::uint32_t id) { return holders_.erase(id) != 0; }
+bool FingerClaims::OnNoWriters(std::uint32_t id) {
+  return holders_.erase(id) != 0;
+}
 
 bool FingerClaims::OnDisposed(std::uint32_t id, TimePoint now) {
   auto it = holders_.find(id);

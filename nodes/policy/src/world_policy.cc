@@ -5,15 +5,21 @@
 
 namespace palm::core {
 
-double WorldPolicySettings::StaleGrace() const { return StaleGraceSeconds(period_s, deadline_s); }
+double WorldPolicySettings::StaleGrace() const {
+  return StaleGraceSeconds(period_s, deadline_s);
+}
 
 std::uint64_t WorldPolicySettings::FreshSteps() const {
   return static_cast<std::uint64_t>(std::ceil(deadline_s / period_s));
 }
 
-void ActuationBook::Join(std::uint32_t id) { fingers_.try_emplace(id); }
+void ActuationBook::Join(std::uint32_t id) {
+  fingers_.try_emplace(id);
+}
 
-void ActuationBook::Leave(std::uint32_t id) { fingers_.erase(id); }
+void ActuationBook::Leave(std::uint32_t id) {
+  fingers_.erase(id);
+}
 
 void ActuationBook::Depart(std::uint32_t id) {
   auto it = fingers_.find(id);

@@ -180,7 +180,8 @@ TEST(CoordinatorPolicy, AFingerWithoutAStateIsWaitedForInTheFirstCycleOnly) {
 
 TEST(CoordinatorPolicy, ARepeatedStepIsAnsweredAgainAndAnOlderOneIgnored) {
   WrenchSequencer seq;
-  EXPECT_EQ(seq.OnWrench(0), WrenchSequencer::Action::kSolve) << "the first wrench, whatever its step";
+  EXPECT_EQ(seq.OnWrench(0), WrenchSequencer::Action::kSolve)
+      << "the first wrench, whatever its step";
   seq.Done(0);
   EXPECT_EQ(seq.OnWrench(0), WrenchSequencer::Action::kAgain);
   EXPECT_EQ(seq.OnWrench(1), WrenchSequencer::Action::kSolve);

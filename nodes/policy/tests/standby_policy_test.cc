@@ -43,7 +43,7 @@ TEST(StandbyGate, AFrozenLoopWarmsUpAgainBeforeItWrites) {
   FakeClock clock;
   StandbyGate gate({.warm_cycles = 3, .min_warm_s = 0.0, .stall_s = 0.05});
   EXPECT_EQ(Cycles(gate, clock, 10), 8);
-  clock.AdvanceSeconds(2.0);  // SIGSTOP ... SIGCONT
+  clock.AdvanceSeconds(2.0);                           // SIGSTOP ... SIGCONT
   EXPECT_NEAR(gate.OnWake(clock.Now()), 2.001, 1e-9);  // since the last wake-up
   EXPECT_FALSE(gate.warm());
   EXPECT_EQ(gate.stalls(), 1u);

@@ -64,7 +64,8 @@ TEST(WorldPolicy, AKilledFingerIsWaitedForDuringTheGraceThenSkipped) {
   EXPECT_TRUE(book.Complete(7, clock.Now(), false));
   // Finger 2 dies: the others answer step 8, finger 2 never does.
   AllAnswer(book, 8, clock, {0, 1});
-  EXPECT_FALSE(book.Complete(8, clock.Now(), false)) << "a finger that just fell silent is waited for";
+  EXPECT_FALSE(book.Complete(8, clock.Now(), false))
+      << "a finger that just fell silent is waited for";
   clock.AdvanceSeconds(0.05);
   ASSERT_TRUE(book.OnDeadlineMissed(2, clock.Now()));
   EXPECT_FALSE(book.OnDeadlineMissed(2, clock.Now())) << "stale once until it answers";
@@ -118,7 +119,8 @@ TEST(WorldPolicy, TheFirstStepWaitsForEveryFingersAnswerAndCommand) {
   book.Join(1);
   EXPECT_FALSE(book.Complete(0, clock.Now(), true));
   AllAnswer(book, 0, clock, {0, 1});
-  EXPECT_FALSE(book.Complete(0, clock.Now(), true)) << "answers without commands do not close the chain";
+  EXPECT_FALSE(book.Complete(0, clock.Now(), true))
+      << "answers without commands do not close the chain";
   book.OnCommanded(0);
   EXPECT_FALSE(book.Complete(0, clock.Now(), true));
   book.OnCommanded(1);

@@ -4,4 +4,6 @@
 
 #include "palm/common/counting_allocator.h"
 
-extern "C" std::uint64_t palm_alloc_thread_count() { return palm::core::alloc::Thread(); }
+extern "C" std::uint64_t palm_alloc_thread_count() {
+  return palm::core::alloc::Thread();
+}

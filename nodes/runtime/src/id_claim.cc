@@ -6,14 +6,14 @@ namespace palm::node {
 
 IdClaim::IdClaim(Runtime& rt, std::uint32_t id, std::uint64_t incarnation)
     : rt_(rt), id_(id), incarnation_(incarnation), since_(std::chrono::steady_clock::now()) {
-  reader_ = rt_.Reader(
-      topic::kFingerDescriptor,
-      {.filter =
-           [this](const msg::FingerDescriptor& d) {
-             return d.finger_id == id_ && d.incarnation != 0 && d.incarnation != incarnation_;
-           },
-       .on_valid = [this](const msg::FingerDescriptor& d) { OnClaimed(d); }},
-      {.deadline = false, .finger = id_});  // its own partition: its id's claims
+  reader_ = rt_.Reader(topic::kFingerDescriptor,
+                       {.filter =
+                            [this](const msg::FingerDescriptor& d) {
+                              return d.finger_id == id_ && d.incarnation != 0 &&
+                                     d.incarnation != incarnation_;
+                            },
+                        .on_valid = [this](const msg::FingerDescriptor& d) { OnClaimed(d); }},
+                       {.deadline = false, .finger = id_});  // its own partition: its id's claims
 }
 
 bool IdClaim::Claim() {

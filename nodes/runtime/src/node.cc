@@ -1,19 +1,19 @@
 #include "palm/runtime/node.h"
 
-#include "palm/common/config_file.h"
-#include "palm/common/quantile.h"
-#include "palm/runtime/realtime.h"
-#include "palm/transport/topics.h"
-
-#include <algorithm>
 #include <unistd.h>
 
-#include <csignal>
+#include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
 #include <stdexcept>
+
+#include "palm/common/config_file.h"
+#include "palm/common/quantile.h"
+#include "palm/runtime/realtime.h"
+#include "palm/transport/topics.h"
 
 namespace palm::node {
 
@@ -28,8 +28,9 @@ void Flags::AddNodeOptions(NodeOptions* o) {
           throw std::invalid_argument("--dds: inmemory works only inside one process");
         }
       });
-  Add("--domain", "ID", "DDS domain id, 0..230 (default 0)",
-      [o](const std::string& v) { o->domain_id = static_cast<int>(ParseCount("--domain", v, 0, 230)); });
+  Add("--domain", "ID", "DDS domain id, 0..230 (default 0)", [o](const std::string& v) {
+    o->domain_id = static_cast<int>(ParseCount("--domain", v, 0, 230));
+  });
   Add("--network", "loopback|shm|default|udp|unicast",
       "network profile: loopback (this host only, default), shm (this host only, Fast DDS "
       "nodes share memory), default (multicast on every interface), udp (UDP only, for network "
@@ -93,10 +94,11 @@ void Flags::AddNodeOptions(NodeOptions* o) {
         ParseCpus(v, "", 1);  // the syntax now; "auto" is resolved with the node's name
         o->cpus = v;
       });
-  AddSwitch("--statistics",
-            "Fast DDS: the node's statistics writers on (the _fastdds_statistics_* topics Fast DDS "
-            "Monitor shows: latencies, throughput, RTPS traffic; default off); a Cyclone node has none",
-            [o] { o->statistics = true; });
+  AddSwitch(
+      "--statistics",
+      "Fast DDS: the node's statistics writers on (the _fastdds_statistics_* topics Fast DDS "
+      "Monitor shows: latencies, throughput, RTPS traffic; default off); a Cyclone node has none",
+      [o] { o->statistics = true; });
   Add("--report", "FILE",
       "at the end of the run, write the node's report to FILE as one JSON object: cycles, "
       "samples received, refusals, failed writes, deadline misses, loop times, context switches "
@@ -131,7 +133,9 @@ void Flags::AddReplicaOption(NodeOptions* o) {
       "hot standby: run as the replica of ownership strength N, 1..1000 (default: the only one). "
       "Every replica computes; readers take the samples of the live replica of the highest N. A "
       "replica that starts or was stalled writes only after warming up on fresh inputs",
-      [o](const std::string& v) { o->replica = static_cast<int>(ParseCount("--replica", v, 1, 1000)); });
+      [o](const std::string& v) {
+        o->replica = static_cast<int>(ParseCount("--replica", v, 1, 1000));
+      });
 }
 
 namespace {
@@ -149,7 +153,9 @@ void HandleSignal(int) {
   if (!g_stop.exchange(true)) ::alarm(kStopGrace);
 }
 
-void HandleReload(int) { g_reload = true; }
+void HandleReload(int) {
+  g_reload = true;
+}
 
 void HandleAlarm(int) {
   static const char kMessage[] =
@@ -163,7 +169,9 @@ void SetLogName(const std::string& name) {
   g_log_name = name;
 }
 
-void SetThreadLogName(const std::string& name) { t_log_name = name; }
+void SetThreadLogName(const std::string& name) {
+  t_log_name = name;
+}
 
 void Log(const char* format, ...) {
   char text[1024];
@@ -174,8 +182,8 @@ void Log(const char* format, ...) {
   const double t =
       std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   std::lock_guard lock(g_log_mutex);
-  std::fprintf(stderr, "%.3f [%s] %s\n", t, t_log_name.empty() ? g_log_name.c_str() : t_log_name.c_str(),
-               text);
+  std::fprintf(stderr, "%.3f [%s] %s\n", t,
+               t_log_name.empty() ? g_log_name.c_str() : t_log_name.c_str(), text);
   std::fflush(stderr);
 }
 
@@ -202,18 +210,28 @@ void InstallReloadHandler() {
   sigaction(SIGHUP, &sa, nullptr);
 }
 
-bool TakeReloadRequest() { return g_reload.exchange(false); }
+bool TakeReloadRequest() {
+  return g_reload.exchange(false);
+}
 
 const char* ToString(Refusal r) {
   switch (r) {
-    case Refusal::kNonFinite: return "non_finite";
-    case Refusal::kOutOfRange: return "out_of_range";
-    case Refusal::kNoSuchFinger: return "no_such_finger";
-    case Refusal::kOtherPartition: return "other_partition";
-    case Refusal::kBadDescriptor: return "bad_descriptor";
-    case Refusal::kNoIncarnation: return "no_incarnation";
-    case Refusal::kIdHeld: return "id_held";
-    case Refusal::kOtherIncarnation: return "other_incarnation";
+    case Refusal::kNonFinite:
+      return "non_finite";
+    case Refusal::kOutOfRange:
+      return "out_of_range";
+    case Refusal::kNoSuchFinger:
+      return "no_such_finger";
+    case Refusal::kOtherPartition:
+      return "other_partition";
+    case Refusal::kBadDescriptor:
+      return "bad_descriptor";
+    case Refusal::kNoIncarnation:
+      return "no_incarnation";
+    case Refusal::kIdHeld:
+      return "id_held";
+    case Refusal::kOtherIncarnation:
+      return "other_incarnation";
   }
   return "unknown";
 }

@@ -42,8 +42,10 @@ std::vector<int> ParseCpus(const std::string& text, const std::string& node_name
   if (text.empty()) return {};
   if (text == "auto") return {AutoCpu(node_name, cpu_count)};
   const auto bad = [&](const std::string& why) {
-    return std::invalid_argument("--cpus: expected CPU numbers and ranges such as 0,2 or 1-3, "
-                                 "or auto, got '" + text + "' (" + why + ")");
+    return std::invalid_argument(
+        "--cpus: expected CPU numbers and ranges such as 0,2 or 1-3, "
+        "or auto, got '" +
+        text + "' (" + why + ")");
   };
   std::vector<int> cpus;
   std::size_t at = 0;
@@ -90,8 +92,9 @@ RealtimeResult ApplyRealtime(int priority) {
   RealtimeResult r;
   r.priority = priority;
   if (priority <= 0) {
-    r.message = "normal scheduler (realtime scheduling is asked for by default with the realtime "
-                "clock only; --rt-priority N asks for it)";
+    r.message =
+        "normal scheduler (realtime scheduling is asked for by default with the realtime "
+        "clock only; --rt-priority N asks for it)";
     return r;
   }
   sched_param p{};
@@ -100,8 +103,8 @@ RealtimeResult ApplyRealtime(int priority) {
     r.fifo = true;
   } else {
     const int e = errno;
-    r.message = "realtime scheduling refused by this host (SCHED_FIFO " +
-                std::to_string(priority) + ": " + std::strerror(e) +
+    r.message = "realtime scheduling refused by this host (SCHED_FIFO " + std::to_string(priority) +
+                ": " + std::strerror(e) +
                 "): running on the normal scheduler, so other load can delay the cycle "
                 "(grant CAP_SYS_NICE or an RLIMIT_RTPRIO, or pass --rt-priority 0 to silence this)";
     return r;

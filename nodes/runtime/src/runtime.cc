@@ -16,8 +16,12 @@ extern "C" std::uint64_t palm_alloc_thread_count() __attribute__((weak));
 
 namespace palm::node {
 namespace {
-bool AllocationsCounted() { return palm_alloc_thread_count != nullptr; }
-std::uint64_t ThreadAllocations() { return AllocationsCounted() ? palm_alloc_thread_count() : 0; }
+bool AllocationsCounted() {
+  return palm_alloc_thread_count != nullptr;
+}
+std::uint64_t ThreadAllocations() {
+  return AllocationsCounted() ? palm_alloc_thread_count() : 0;
+}
 }  // namespace
 
 Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> stop,
@@ -29,10 +33,9 @@ Runtime::Runtime(NodeOptions options, double period_s, std::function<bool()> sto
   if (o_.period_s > 0 && std::abs(o_.period_s - period_s) > 1e-12) {
     // The physics and every controller run at the scenario's time step: a different --period
     // would make a realtime run go at the wrong speed.
-    throw std::invalid_argument("--period " + std::to_string(o_.period_s) +
-                                " differs from the scenario's time_step " +
-                                std::to_string(period_s) +
-                                " (set time_step in the scenario instead)");
+    throw std::invalid_argument(
+        "--period " + std::to_string(o_.period_s) + " differs from the scenario's time_step " +
+        std::to_string(period_s) + " (set time_step in the scenario instead)");
   }
   if (o_.backend != transport::Backend::kInMemory) {
     // Before the participant, so that the middleware's threads inherit the policy. An in-memory
@@ -74,7 +77,8 @@ Runtime::~Runtime() {
   // Written whole under another name, then renamed: a reader never sees half a report.
   const std::string partial = o_.report + ".partial";
   std::FILE* f = std::fopen(partial.c_str(), "w");
-  const bool written = f != nullptr && std::fputs(report.c_str(), f) >= 0 && std::fputc('\n', f) != EOF;
+  const bool written =
+      f != nullptr && std::fputs(report.c_str(), f) >= 0 && std::fputc('\n', f) != EOF;
   const bool closed = f != nullptr && std::fclose(f) == 0;
   if (!written || !closed || std::rename(partial.c_str(), o_.report.c_str()) != 0) {
     Log("error: cannot write the report to %s", o_.report.c_str());
@@ -129,10 +133,9 @@ std::string Runtime::EndReport() const {
           .Field("warm", warm_allocations_)
           .Field("steady_cycles", steady_cycles_)
           .Field("steady", steady_allocations_)
-          .Field("steady_per_cycle",
-                 steady_cycles_ > 0 ? static_cast<double>(steady_allocations_) /
-                                          static_cast<double>(steady_cycles_)
-                                    : 0.0)
+          .Field("steady_per_cycle", steady_cycles_ > 0 ? static_cast<double>(steady_allocations_) /
+                                                              static_cast<double>(steady_cycles_)
+                                                        : 0.0)
           .Field("most_in_one_cycle", most_allocations_)
           .EndObject();
     }
@@ -188,7 +191,8 @@ void Runtime::CheckStall() {
   // endpoints are announced again (see transport::Participant::Reannounce).
   const auto now = std::chrono::steady_clock::now();
   if (last_tick_ != core::TimePoint{} && now - last_tick_ > std::chrono::milliseconds(500)) {
-    Log("loop stalled %.2f s: announcing this node's endpoints again", core::ToSeconds(now - last_tick_));
+    Log("loop stalled %.2f s: announcing this node's endpoints again",
+        core::ToSeconds(now - last_tick_));
     participant_->Reannounce();
   } else if (participant_->ReannounceIfDue() && ++peer_reannouncements_ <= 10) {
     Log("endpoints announced again for peers that take this node in anew (a peer of another "
@@ -198,9 +202,13 @@ void Runtime::CheckStall() {
   last_tick_ = now;
 }
 
-void Runtime::TickDiagnostics(std::uint64_t step) { diagnostics_->Tick(step, loop_, counters_); }
+void Runtime::TickDiagnostics(std::uint64_t step) {
+  diagnostics_->Tick(step, loop_, counters_);
+}
 
-void Runtime::Report(std::uint64_t step) { diagnostics_->Publish(step, loop_, counters_); }
+void Runtime::Report(std::uint64_t step) {
+  diagnostics_->Publish(step, loop_, counters_);
+}
 
 msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
   msg::NodeDiagnostics d;
@@ -221,41 +229,41 @@ msg::NodeDiagnostics Runtime::Health(std::uint64_t step) const {
 Membership::Membership(Runtime& rt, DescriptorCheck check, Hooks hooks,
                        core::MembershipSettings settings)
     : rt_(rt), check_(check), hooks_(std::move(hooks)), claims_(settings) {
-  descriptors_ = rt_.Reader(
-      topic::kFingerDescriptor,
-      {.filter =
-           [this](const msg::FingerDescriptor& d) {
-             // One validation for every node that keeps a finger set: a descriptor out of range
-             // is refused here, counted, and never reaches the set.
-             try {
-               check_(d);
-             } catch (const std::invalid_argument& e) {
-               Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kBadDescriptor,
-                      "refused a descriptor: %s", e.what());
-               return false;
-             }
-             return true;
-           },
-       .on_valid = [this](const msg::FingerDescriptor& d) { Announce(d); },
-       .on_instance_end =
-           [this](const msg::FingerDescriptor& key, transport::InstanceEnd end) {
-             OnInstanceEnd(key.finger_id, end, "descriptor");
-           }},
-      {.deadline = false});
+  descriptors_ =
+      rt_.Reader(topic::kFingerDescriptor,
+                 {.filter =
+                      [this](const msg::FingerDescriptor& d) {
+                        // One validation for every node that keeps a finger set: a descriptor out
+                        // of range is refused here, counted, and never reaches the set.
+                        try {
+                          check_(d);
+                        } catch (const std::invalid_argument& e) {
+                          Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kBadDescriptor,
+                                 "refused a descriptor: %s", e.what());
+                          return false;
+                        }
+                        return true;
+                      },
+                  .on_valid = [this](const msg::FingerDescriptor& d) { Announce(d); },
+                  .on_instance_end =
+                      [this](const msg::FingerDescriptor& key, transport::InstanceEnd end) {
+                        OnInstanceEnd(key.finger_id, end, "descriptor");
+                      }},
+                 {.deadline = false});
 }
 
 void Membership::Announce(const msg::FingerDescriptor& d) {
   const auto inc = static_cast<unsigned long long>(d.incarnation);
   {
     std::lock_guard lock(mutex_);
-    const auto r = claims_.OnDescriptor(d.finger_id, d.incarnation,
-                                        std::chrono::steady_clock::now());
+    const auto r =
+        claims_.OnDescriptor(d.finger_id, d.incarnation, std::chrono::steady_clock::now());
     const auto holder = static_cast<unsigned long long>(r.holder);
     switch (r.verdict) {
       case core::FingerClaims::Announce::kNoIncarnation:
         Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kNoIncarnation,
-               "refused the descriptor of finger %u from %s: no incarnation",
-               d.finger_id, d.host.c_str());
+               "refused the descriptor of finger %u from %s: no incarnation", d.finger_id,
+               d.host.c_str());
         return;
       case core::FingerClaims::Announce::kRefuse:
         Refuse(rt_.counters(), topics::kFingerDescriptor, Refusal::kIdHeld,
@@ -272,7 +280,8 @@ void Membership::Announce(const msg::FingerDescriptor& d) {
             "%.3f s",
             d.finger_id, inc, d.host.c_str(), holder, r.holder_silent_s);
         break;
-      case core::FingerClaims::Announce::kRefresh: break;
+      case core::FingerClaims::Announce::kRefresh:
+        break;
     }
     inbox_.Announce(d);
   }
@@ -342,9 +351,13 @@ bool Membership::PassState(const msg::FingerState& s) {
     holder = claims_.Holder(s.finger_id);
   }
   switch (r) {
-    case core::FingerClaims::Sample::kPass: return true;
-    case core::FingerClaims::Sample::kNotMember: return !leaving;
-    case core::FingerClaims::Sample::kLeave: Remove(s.finger_id, "finger leaving"); return false;
+    case core::FingerClaims::Sample::kPass:
+      return true;
+    case core::FingerClaims::Sample::kNotMember:
+      return !leaving;
+    case core::FingerClaims::Sample::kLeave:
+      Remove(s.finger_id, "finger leaving");
+      return false;
     case core::FingerClaims::Sample::kOtherIncarnation:
       if (leaving) {
         Refuse(rt_.counters(), topics::kFingerState, Refusal::kOtherIncarnation,

@@ -23,8 +23,10 @@ NodeOptions InMemory(const char* name) {
 
 TEST(RuntimeWake, ASampleThatCompletesNothingDoesNotWakeTheLoop) {
   auto bus = transport::MakeInMemoryBus();
-  Runtime reader_rt(InMemory("palm_wake_reader"), 0.005, [] { return false; }, bus);
-  Runtime writer_rt(InMemory("palm_wake_writer"), 0.005, [] { return false; }, bus);
+  Runtime reader_rt(
+      InMemory("palm_wake_reader"), 0.005, [] { return false; }, bus);
+  Runtime writer_rt(
+      InMemory("palm_wake_writer"), 0.005, [] { return false; }, bus);
   int received = 0;  // under reader_rt.mutex()
   auto reader = reader_rt.Reader(topic::kObjectState,
                                  {.on_sample = [&](const msg::ObjectState&) { ++received; }});

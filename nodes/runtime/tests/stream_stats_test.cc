@@ -64,7 +64,8 @@ TEST(StreamStats, ReportsEachStreamsRateLatencyAndMissesPerWindow) {
 TEST(StreamStats, KeepsTheNewestLatenciesAndTheWindowsMaximum) {
   StreamStats s;
   s.OnSample(topics::kJointState, 0, 0.5);  // the maximum, then pushed out of the ring
-  for (std::size_t k = 0; k < StreamStats::kLatencies; ++k) s.OnSample(topics::kJointState, 0, 0.001);
+  for (std::size_t k = 0; k < StreamStats::kLatencies; ++k)
+    s.OnSample(topics::kJointState, 0, 0.001);
   msg::NodeDiagnostics d;
   s.Report(1.0, &d);
   EXPECT_EQ(d.stream_samples[0], StreamStats::kLatencies + 1);
@@ -108,8 +109,10 @@ NodeOptions InMemory(const char* name) {
 
 TEST(StreamStats, ANodesDiagnosticsCarryItsStreamsRateAndLatency) {
   auto bus = transport::MakeInMemoryBus();
-  Runtime node(InMemory("palm_streams_reader"), 0.005, [] { return false; }, bus);
-  Runtime sender(InMemory("palm_streams_writer"), 0.005, [] { return false; }, bus);
+  Runtime node(
+      InMemory("palm_streams_reader"), 0.005, [] { return false; }, bus);
+  Runtime sender(
+      InMemory("palm_streams_writer"), 0.005, [] { return false; }, bus);
   auto watcher = transport::Participant::Create(
       {.backend = transport::Backend::kInMemory, .name = "palm_streams_watcher", .bus = bus});
   std::mutex mutex;

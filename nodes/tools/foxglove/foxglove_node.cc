@@ -57,7 +57,6 @@
 namespace palm {
 namespace {
 
-
 std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(
              std::chrono::system_clock::now().time_since_epoch())
@@ -71,13 +70,13 @@ bool IsLatched(std::string_view profile) {
   return profile == topics::kDescriptorProfile || profile == topics::kDiagnosticsProfile;
 }
 
-
 // The clients, their subscriptions, and what goes to them. Callbacks of the WebSocket thread and
 // the DDS listeners meet here, under one mutex.
 class Bridge {
  public:
   Bridge(const hand::Scenario& s, double period_s)
-      : period_ns_(static_cast<std::uint64_t>(period_s * 1e9 + 0.5)), scene_(s.world.object.shape) {}
+      : period_ns_(static_cast<std::uint64_t>(period_s * 1e9 + 0.5)),
+        scene_(s.world.object.shape) {}
 
   void Start(foxglove::WsServer* ws) { ws_ = ws; }
   std::uint32_t AddChannel(foxglove::Channel c, bool latched = false) {
@@ -97,17 +96,19 @@ class Bridge {
       ++clients_seen_;
       advertise = foxglove::AdvertiseJson(channels_);
     }
-    std::fprintf(stderr, "palm_foxglove: client %llu from %s\n", static_cast<unsigned long long>(id),
-                 remote.c_str());
+    std::fprintf(stderr, "palm_foxglove: client %llu from %s\n",
+                 static_cast<unsigned long long>(id), remote.c_str());
     std::lock_guard lock(mutex_);  // no time frame of the world's before the server's info
-    ws_->SendText(id, foxglove::ServerInfoJson("palm_foxglove", std::to_string(NowNs()), {"time"},
-                                               {{"clock", "world step x period"},
-                                                {"period_s", std::to_string(1e-9 * static_cast<double>(period_ns_))},
-                                                {"palm_version", record::PalmVersion()},
-                                                {"palm_commit", record::PalmCommit()}}));
+    ws_->SendText(id, foxglove::ServerInfoJson(
+                          "palm_foxglove", std::to_string(NowNs()), {"time"},
+                          {{"clock", "world step x period"},
+                           {"period_s", std::to_string(1e-9 * static_cast<double>(period_ns_))},
+                           {"palm_version", record::PalmVersion()},
+                           {"palm_commit", record::PalmCommit()}}));
     ws_->SendText(id, advertise);
     const std::int64_t t = world_ns_.load();
-    if (t >= 0 && ws_->SendBinary(id, foxglove::TimeFrame(static_cast<std::uint64_t>(t)))) ++times_sent_;
+    if (t >= 0 && ws_->SendBinary(id, foxglove::TimeFrame(static_cast<std::uint64_t>(t))))
+      ++times_sent_;
   }
   void OnClose(foxglove::ClientId id) {
     std::lock_guard lock(mutex_);
@@ -135,7 +136,8 @@ class Bridge {
           const auto subs = c->second.Of(ch);
           if (std::find(subs.begin(), subs.end(), sub) == subs.end()) continue;
           for (const auto* l : latched_.Of(ch)) {
-            if (ws_->SendBinary(id, foxglove::MessageDataFrame(sub, l->time_ns, l->data.data(), l->data.size()))) {
+            if (ws_->SendBinary(id, foxglove::MessageDataFrame(sub, l->time_ns, l->data.data(),
+                                                               l->data.size()))) {
               ++latched_sent_;
             }
           }
@@ -148,8 +150,8 @@ class Bridge {
   }
   void OnRefused(const std::string& remote, const std::string& why) {
     if (++bad_connections_ <= 20) {
-      std::fprintf(stderr, "palm_foxglove: connection from %s refused or ended: %s\n", remote.c_str(),
-                   why.c_str());
+      std::fprintf(stderr, "palm_foxglove: connection from %s refused or ended: %s\n",
+                   remote.c_str(), why.c_str());
     }
   }
   void OnBinary(foxglove::ClientId id, const std::vector<std::uint8_t>&) {
@@ -183,8 +185,8 @@ class Bridge {
   /// A message of `channel` at `time_ns` (the world's clock): its frame to every subscription of
   /// it. Queued under the lock, as the answers to requests are, so that no frame of a subscription
   /// a request ended follows its answer. `latch_key`: the instance of a latched channel.
-  void Publish(std::uint32_t channel, std::uint64_t time_ns, const std::uint8_t* data, std::size_t size,
-               bool scene, const std::string* latch_key = nullptr) {
+  void Publish(std::uint32_t channel, std::uint64_t time_ns, const std::uint8_t* data,
+               std::size_t size, bool scene, const std::string* latch_key = nullptr) {
     std::lock_guard lock(mutex_);
     if (latch_key != nullptr) latched_.Put(channel, *latch_key, time_ns, data, size);
     for (const auto& [client, subs] : clients_) {
@@ -215,7 +217,8 @@ class Bridge {
     j.Field("clients", clients_seen_).Field("messages_sent", messages_sent_.load());
     j.Field("scenes_sent", scenes_sent_.load()).Field("latched_sent", latched_sent_.load());
     j.Field("times_sent", times_sent_.load()).Field("bad_requests", bad_requests_.load());
-    j.Field("frames_dropped", dropped_.load() + ws_->dropped()).Field("bad_connections", bad_connections_.load());
+    j.Field("frames_dropped", dropped_.load() + ws_->dropped())
+        .Field("bad_connections", bad_connections_.load());
   }
 
  private:
@@ -248,7 +251,8 @@ class Bridge {
 };
 
 constexpr const char* kSummary =
-    "Serves palm's topics on the Foxglove WebSocket protocol (omgidl schemas, cdr messages) and the "
+    "Serves palm's topics on the Foxglove WebSocket protocol (omgidl schemas, cdr messages) and "
+    "the "
     "hand as a foxglove.SceneUpdate, for a live view in Foxglove.";
 
 int Main(int argc, char** argv) {
@@ -266,8 +270,9 @@ int Main(int argc, char** argv) {
             [&](const std::string& v) { address = v; });
   flags.Add("--port", "N", "the TCP port, 0..65535 (default 8765; 0: a free one)",
             [&](const std::string& v) { port = core::ParseCount("--port", v, 0, 65535); });
-  flags.Add("--scene-rate", "HZ", "scene updates per second, 0.1..200 (default 30)",
-            [&](const std::string& v) { scene_rate = core::ParseDoubleIn("--scene-rate", v, 0.1, 200); });
+  flags.Add(
+      "--scene-rate", "HZ", "scene updates per second, 0.1..200 (default 30)",
+      [&](const std::string& v) { scene_rate = core::ParseDoubleIn("--scene-rate", v, 0.1, 200); });
   flags.Add("--period", "S",
             "the world's step [s] for its clock (time = step x period), 1e-5..10 (default: the "
             "scenario's time_step)",
@@ -282,27 +287,28 @@ int Main(int argc, char** argv) {
   std::map<std::string, std::uint32_t> channel_of;
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
     using M = decltype(type);
-    channel_of[topic] = bridge.AddChannel({0, topic, "cdr", msg::TypeName<M>(), record::kPalmIdl, "omgidl"},
-                                          IsLatched(profile));
+    channel_of[topic] = bridge.AddChannel(
+        {0, topic, "cdr", msg::TypeName<M>(), record::kPalmIdl, "omgidl"}, IsLatched(profile));
   });
-  const std::uint32_t scene_channel = bridge.AddChannel(
-      {0, kSceneTopic, "json", foxglove::kSceneSchemaName, foxglove::SceneUpdateJsonSchema(), "jsonschema"});
+  const std::uint32_t scene_channel =
+      bridge.AddChannel({0, kSceneTopic, "json", foxglove::kSceneSchemaName,
+                         foxglove::SceneUpdateJsonSchema(), "jsonschema"});
 
-  foxglove::WsServer ws(address, static_cast<std::uint16_t>(port), foxglove::kSubprotocol,
-                        {.on_open = [&](foxglove::ClientId id, const std::string& r) { bridge.OnOpen(id, r); },
-                         .on_close = [&](foxglove::ClientId id) { bridge.OnClose(id); },
-                         .on_text = [&](foxglove::ClientId id, const std::string& t) { bridge.OnText(id, t); },
-                         .on_binary = [&](foxglove::ClientId id, const std::vector<std::uint8_t>& b) {
-                           bridge.OnBinary(id, b);
-                         },
-                         .on_refused = [&](const std::string& remote, const std::string& why) {
-                           bridge.OnRefused(remote, why);
-                         },
-                         .on_http_get = [](const std::string& resource, std::string& type) {
-                           if (resource != "/" && resource != "/index.html") return std::string();
-                           type = "text/html; charset=utf-8";
-                           return std::string(foxglove::PageHtml());
-                         }});
+  foxglove::WsServer ws(
+      address, static_cast<std::uint16_t>(port), foxglove::kSubprotocol,
+      {.on_open = [&](foxglove::ClientId id, const std::string& r) { bridge.OnOpen(id, r); },
+       .on_close = [&](foxglove::ClientId id) { bridge.OnClose(id); },
+       .on_text = [&](foxglove::ClientId id, const std::string& t) { bridge.OnText(id, t); },
+       .on_binary = [&](foxglove::ClientId id,
+                        const std::vector<std::uint8_t>& b) { bridge.OnBinary(id, b); },
+       .on_refused = [&](const std::string& remote,
+                         const std::string& why) { bridge.OnRefused(remote, why); },
+       .on_http_get =
+           [](const std::string& resource, std::string& type) {
+             if (resource != "/" && resource != "/index.html") return std::string();
+             type = "text/html; charset=utf-8";
+             return std::string(foxglove::PageHtml());
+           }});
   bridge.Start(&ws);
 
   auto p = transport::Participant::Create(o);
@@ -316,7 +322,8 @@ int Main(int argc, char** argv) {
       const auto bytes = msg::EncodeCdr(m);
       if constexpr (std::is_same_v<M, msg::ObjectState>) bridge.OnWorldStep(m.step);
       const std::int64_t world = bridge.WorldNs();
-      const std::uint64_t t = m.step > 0 || world < 0 ? bridge.AtStep(m.step) : static_cast<std::uint64_t>(world);
+      const std::uint64_t t =
+          m.step > 0 || world < 0 ? bridge.AtStep(m.step) : static_cast<std::uint64_t>(world);
       if (latched) {
         const std::string key = msg::KeyText(m);
         bridge.Publish(channel, t, bytes.data(), bytes.size(), false, &key);
@@ -347,11 +354,11 @@ int Main(int argc, char** argv) {
         };
       }
     }
-    readers.push_back(std::shared_ptr<void>(
-        p->CreateReader<M>(topic, profile, std::move(cb), {.partition = topics::WatchPartition(topic)})));
+    readers.push_back(std::shared_ptr<void>(p->CreateReader<M>(
+        topic, profile, std::move(cb), {.partition = topics::WatchPartition(topic)})));
   });
-  std::fprintf(stderr, "palm_foxglove: serving ws://%s:%u (domain %d, %s)\n", address.c_str(), ws.port(),
-               o.domain_id, std::string(transport::ToString(o.backend)).c_str());
+  std::fprintf(stderr, "palm_foxglove: serving ws://%s:%u (domain %d, %s)\n", address.c_str(),
+               ws.port(), o.domain_id, std::string(transport::ToString(o.backend)).c_str());
 
   const auto start = std::chrono::steady_clock::now();
   const auto tick = std::chrono::duration<double>(1.0 / scene_rate);
@@ -363,8 +370,10 @@ int Main(int argc, char** argv) {
     std::string scene;
     const std::int64_t world = bridge.WorldNs();
     const std::uint64_t t = world < 0 ? 0 : static_cast<std::uint64_t>(world);
-    bridge.WithScene([&](foxglove::HandScene& s) { scene = s.Update(static_cast<std::int64_t>(t)); });
-    bridge.Publish(scene_channel, t, reinterpret_cast<const std::uint8_t*>(scene.data()), scene.size(), true);
+    bridge.WithScene(
+        [&](foxglove::HandScene& s) { scene = s.Update(static_cast<std::int64_t>(t)); });
+    bridge.Publish(scene_channel, t, reinterpret_cast<const std::uint8_t*>(scene.data()),
+                   scene.size(), true);
     const auto now = std::chrono::steady_clock::now();
     if (tool.DurationPassed(start)) break;
     if (now > next + std::chrono::seconds(1)) next = now;  // a stalled host: no burst of scenes

@@ -142,7 +142,8 @@ class Monitor {
         fallback_due_.push_back(topic);  // FallBack says so, once
         return;
       }
-      std::fprintf(stderr, "palm_monitor: a writer of %s does not match this reader: %s (%d so far)\n",
+      std::fprintf(stderr,
+                   "palm_monitor: a writer of %s does not match this reader: %s (%d so far)\n",
                    topic, q.last_policy.c_str(), q.total);
     };
     // A hot-standby stream's reader (EXCLUSIVE) sees a frozen owner replaced at the owner's
@@ -193,8 +194,10 @@ class Monitor {
     for (const auto& topic : due) {
       auto it = fallbacks_.find(topic);
       if (it == fallbacks_.end()) continue;  // made again already
-      std::fprintf(stderr, "palm_monitor: %s read without a deadline from now on (a writer offers a "
-                   "longer one than --deadline)\n", topic.c_str());
+      std::fprintf(stderr,
+                   "palm_monitor: %s read without a deadline from now on (a writer offers a "
+                   "longer one than --deadline)\n",
+                   topic.c_str());
       {
         std::lock_guard lock(mutex_);
         book_.SetDeadlineWatched(topic, false);

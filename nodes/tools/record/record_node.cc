@@ -5,7 +5,8 @@
 // sample's stamp_ns, the writer's clock). Keyed topics carry every finger's instances on one
 // channel, so a finger that joins is recorded from its first sample.
 //
-//   palm_record --out FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
+//   palm_record --out FILE [--dds fastdds|cyclone] [--domain ID] [--network
+//   loopback|shm|default|udp]
 //               [--duration SECONDS] [--flush-seconds S] [--chunk-kib N] [--no-compression]
 //               [--scenario FILE] [--metadata NAME:KEY=VALUE ...]
 //
@@ -45,13 +46,13 @@
 #include "palm/common/json.h"
 #include "palm/hand/scenario.h"
 #include "palm/messages.h"
-#include "palm/runtime/realtime.h"
 #include "palm/record/idl_text.h"
 #include "palm/record/mcap_writer.h"
 #include "palm/record/summary.h"
 #include "palm/record/version.h"
-#include "palm/transport/topics.h"
+#include "palm/runtime/realtime.h"
 #include "palm/transport/participant_flags.h"
+#include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 
 namespace palm {
@@ -133,9 +134,10 @@ class Recorder {
     for (const auto& [id, f] : fingers_) {
       ids += (ids.empty() ? "" : ",") + std::to_string(id);
       seen["finger." + std::to_string(id) + ".host"] = f.first;
-      seen["finger." + std::to_string(id) + ".kind"] = f.second == msg::FingerKind::kModBot     ? "modbot"
-                                                       : f.second == msg::FingerKind::kDynamixel ? "dynamixel"
-                                                                                                 : "simulated";
+      seen["finger." + std::to_string(id) + ".kind"] =
+          f.second == msg::FingerKind::kModBot      ? "modbot"
+          : f.second == msg::FingerKind::kDynamixel ? "dynamixel"
+                                                    : "simulated";
     }
     for (const auto& n : nodes_) nodes += (nodes.empty() ? "" : ",") + n;
     seen["fingers"] = ids;
@@ -215,11 +217,13 @@ int Main(int argc, char** argv) {
             [&](const std::string& v) { out = v; });
   tool.AddParticipantFlags();
   tool.AddDuration();
-  flags.Add("--flush-seconds", "S", "write the open chunk at least this often, 0.01..60 (default 0.5)",
-            [&](const std::string& v) { flush_s = core::ParseDoubleIn("--flush-seconds", v, 0.01, 60); });
+  flags.Add(
+      "--flush-seconds", "S", "write the open chunk at least this often, 0.01..60 (default 0.5)",
+      [&](const std::string& v) { flush_s = core::ParseDoubleIn("--flush-seconds", v, 0.01, 60); });
   flags.Add("--chunk-kib", "N", "close a chunk at this many KiB, 1..65536 (default 1024)",
             [&](const std::string& v) {
-              mcap.chunk_size = static_cast<std::size_t>(core::ParseCount("--chunk-kib", v, 1, 65536)) * 1024;
+              mcap.chunk_size =
+                  static_cast<std::size_t>(core::ParseCount("--chunk-kib", v, 1, 65536)) * 1024;
             });
   flags.AddSwitch("--no-compression", "chunks uncompressed (default zstd)",
                   [&] { mcap.compression = record::Compression::kNone; });
@@ -228,20 +232,22 @@ int Main(int argc, char** argv) {
   flags.Add("--scenario", "FILE",
             "the run's scenario: its name in the metadata, its text attached (default: none)",
             [&](const std::string& v) { scenario_path = v; });
-  flags.Add("--metadata", "NAME:KEY=VALUE",
-            "an entry of metadata record NAME (repeatable; palm_launch.py gives each node's as "
-            "palm.node.<name>:flags=..., host=..., vendor=...)",
-            [&](const std::string& v) {
-              auto [name, key, value] = ParseMetadataFlag(v);
-              if (name == "palm" || name == "palm.seen") {
-                throw std::invalid_argument("--metadata: record '" + name + "' is palm_record's own");
-              }
-              extra[name][key] = value;
-            });
+  flags.Add(
+      "--metadata", "NAME:KEY=VALUE",
+      "an entry of metadata record NAME (repeatable; palm_launch.py gives each node's as "
+      "palm.node.<name>:flags=..., host=..., vendor=...)",
+      [&](const std::string& v) {
+        auto [name, key, value] = ParseMetadataFlag(v);
+        if (name == "palm" || name == "palm.seen") {
+          throw std::invalid_argument("--metadata: record '" + name + "' is palm_record's own");
+        }
+        extra[name][key] = value;
+      });
   int rt_priority = 0;
   flags.Add("--rt-priority", "N",
             "SCHED_FIFO priority, 0..98 (default 0: the normal scheduler; palm_launch.py gives a "
-                "realtime run's recorder " + std::to_string(node::kRecorderRealtimePriority) +
+            "realtime run's recorder " +
+                std::to_string(node::kRecorderRealtimePriority) +
                 ", below the nodes': a loaded host then delays the recorder less, never the nodes)",
             [&](const std::string& v) {
               rt_priority = static_cast<int>(core::ParseCount("--rt-priority", v, 0, 98));
@@ -277,7 +283,8 @@ int Main(int argc, char** argv) {
         {"started_utc", UtcNow()}};
     if (!scenario_path.empty()) {
       const auto slash = scenario_path.find_last_of('/');
-      const std::string file = slash == std::string::npos ? scenario_path : scenario_path.substr(slash + 1);
+      const std::string file =
+          slash == std::string::npos ? scenario_path : scenario_path.substr(slash + 1);
       origin["scenario"] = scenario_name;
       origin["scenario_file"] = file;
       const std::uint64_t now = NowNs();
@@ -291,9 +298,10 @@ int Main(int argc, char** argv) {
   topics::ForEachWatchedTopic([&](auto type, const char* topic, const char* profile) {
     // The monitors' profiles keep the newest sample only: the recorder keeps a history.
     const std::string_view p(profile);
-    r.Record<decltype(type)>(topic, p == topics::kMonitorProfile            ? "palm.record"
-                                    : p == topics::kMonitorExclusiveProfile ? "palm.record.exclusive"
-                                                                            : profile);
+    r.Record<decltype(type)>(topic, p == topics::kMonitorProfile ? "palm.record"
+                                    : p == topics::kMonitorExclusiveProfile
+                                        ? "palm.record.exclusive"
+                                        : profile);
   });
   std::fprintf(stderr, "palm_record: recording domain %d (%s) into %s\n", o.domain_id,
                std::string(transport::ToString(o.backend)).c_str(), out.c_str());
@@ -320,7 +328,8 @@ int Main(int argc, char** argv) {
   getrusage(RUSAGE_SELF, &ru);
   const double cpu = static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
                      1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
-  j.Field("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+  j.Field("seconds",
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   j.Field("cpu_seconds", cpu);
   record::PerTopicCounts(j, r.counts());
   j.EndObject().EndObject();

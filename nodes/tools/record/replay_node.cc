@@ -3,7 +3,8 @@
 // the writer profiles palm's nodes use, at the recorded pace (log times), faster, or as fast as
 // possible.
 //
-//   palm_replay --in FILE [--dds fastdds|cyclone] [--domain ID] [--network loopback|shm|default|udp]
+//   palm_replay --in FILE [--dds fastdds|cyclone] [--domain ID] [--network
+//   loopback|shm|default|udp]
 //               [--topics palm/object/state,palm/finger/joint_state,...] [--speed X]
 //               [--lockstep ANSWER_TOPIC [--resend-after S] [--step-timeout S]]
 //               [--deadline S] [--strength N] [--wait-readers N] [--wait-timeout S]
@@ -143,9 +144,9 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
       answers.got[{msg::KeyText(m), m.step}] = std::move(bytes);
       answers.arrived.notify_all();
     };
-    reader = std::shared_ptr<void>(p.CreateReader<M>(
-        topic, ProfileOf(topic), std::move(cb),
-        {.deadline_s = -1, .partition = topics::WatchPartition(topic)}));
+    reader = std::shared_ptr<void>(
+        p.CreateReader<M>(topic, ProfileOf(topic), std::move(cb),
+                          {.deadline_s = -1, .partition = topics::WatchPartition(topic)}));
   });
 
   // The recording's answers: the last of each instance and step (a resent step is answered again).
@@ -203,9 +204,10 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
     std::unique_lock lock(answers.mutex);
     for (auto resend = begin + std::chrono::duration<double>(resend_after);;) {
       const auto until = std::min(resend, give_up);
-      answers.arrived.wait_until(lock, std::chrono::time_point_cast<std::chrono::steady_clock::duration>(until),
-                                 complete);
-      if (complete() || transport::Tool::Stopping() || std::chrono::steady_clock::now() >= give_up) break;
+      answers.arrived.wait_until(
+          lock, std::chrono::time_point_cast<std::chrono::steady_clock::duration>(until), complete);
+      if (complete() || transport::Tool::Stopping() || std::chrono::steady_clock::now() >= give_up)
+        break;
       if (std::chrono::steady_clock::now() >= resend) {
         lock.unlock();
         for (const Item* it : inputs) publish(*it);
@@ -229,7 +231,8 @@ LockstepResult Lockstep(transport::Participant& p, const std::vector<Item>& item
       } else {
         ++r.differ;
         if (r.first_difference.empty()) {
-          r.first_difference = "step " + std::to_string(step) + ", instance " + key + ": other bytes";
+          r.first_difference =
+              "step " + std::to_string(step) + ", instance " + key + ": other bytes";
         }
       }
     }
@@ -264,8 +267,9 @@ std::string OriginLine(const record::McapReadResult& r) {
       auto it = m.entries.find(k);
       return it == m.entries.end() ? std::string("?") : it->second;
     };
-    std::string line = "recorded by palm " + get("palm_version") + " (commit " + get("palm_commit") + ") on " +
-                       get("recorder_host") + " at " + get("started_utc");
+    std::string line = "recorded by palm " + get("palm_version") + " (commit " +
+                       get("palm_commit") + ") on " + get("recorder_host") + " at " +
+                       get("started_utc");
     if (m.entries.count("scenario") != 0) line += ", scenario " + get("scenario");
     return line + ", " + std::to_string(r.metadata.size()) + " metadata records, " +
            std::to_string(r.attachments.size()) + " attachments";
@@ -301,32 +305,41 @@ int Main(int argc, char** argv) {
   flags.Add("--lockstep", "TOPIC",
             "step against a live node: each step's messages, then wait for its answers on TOPIC",
             [&](const std::string& v) { lockstep = v; });
-  flags.Add("--resend-after", "S", "lockstep: send a step again after S without every answer, "
-            "0.001..10 (default 0.05)", [&](const std::string& v) {
+  flags.Add("--resend-after", "S",
+            "lockstep: send a step again after S without every answer, "
+            "0.001..10 (default 0.05)",
+            [&](const std::string& v) {
               resend_after = core::ParseDoubleIn("--resend-after", v, 0.001, 10);
             });
-  flags.Add("--step-timeout", "S", "lockstep: go on without the missing answers after S, "
-            "0.01..600 (default 2)", [&](const std::string& v) {
+  flags.Add("--step-timeout", "S",
+            "lockstep: go on without the missing answers after S, "
+            "0.01..600 (default 2)",
+            [&](const std::string& v) {
               step_timeout = core::ParseDoubleIn("--step-timeout", v, 0.01, 600);
             });
-  flags.Add("--deadline", "S", "DEADLINE offered on per-cycle topics, 0.001..10 s (default 0.01)",
-            [&](const std::string& v) { deadline = core::ParseDoubleIn("--deadline", v, 0.001, 10); });
+  flags.Add(
+      "--deadline", "S", "DEADLINE offered on per-cycle topics, 0.001..10 s (default 0.01)",
+      [&](const std::string& v) { deadline = core::ParseDoubleIn("--deadline", v, 0.001, 10); });
   flags.Add("--strength", "N", "ownership strength on the hot-standby topics, 0..1000 (default 1)",
             [&](const std::string& v) { strength = core::ParseCount("--strength", v, 0, 1000); });
-  flags.Add("--wait-readers", "N", "wait for N matched readers on every replayed topic (default 0)",
-            [&](const std::string& v) { wait_readers = core::ParseCount("--wait-readers", v, 0, 1000); });
-  flags.Add("--wait-timeout", "S", "bound of that wait, 0..600 s (default 10)", [&](const std::string& v) {
-    wait_timeout = core::ParseDoubleIn("--wait-timeout", v, 0, 600);
-  });
+  flags.Add(
+      "--wait-readers", "N", "wait for N matched readers on every replayed topic (default 0)",
+      [&](const std::string& v) { wait_readers = core::ParseCount("--wait-readers", v, 0, 1000); });
+  flags.Add("--wait-timeout", "S", "bound of that wait, 0..600 s (default 10)",
+            [&](const std::string& v) {
+              wait_timeout = core::ParseDoubleIn("--wait-timeout", v, 0, 600);
+            });
   bool info = false;
-  flags.AddSwitch("--info", "print the recording's origin (its metadata and attachments) as one JSON "
-                            "line and exit, without DDS",
+  flags.AddSwitch("--info",
+                  "print the recording's origin (its metadata and attachments) as one JSON "
+                  "line and exit, without DDS",
                   [&] { info = true; });
   if (!tool.Parse(argc, argv)) return 0;
   if (in.empty()) throw std::invalid_argument("--in FILE is required");
   if (info) {
-    const record::McapReadResult r =
-        record::ReadMcap(in, [](const record::McapMessage&, const record::McapChannel&, const record::McapSchema&) {});
+    const record::McapReadResult r = record::ReadMcap(
+        in,
+        [](const record::McapMessage&, const record::McapChannel&, const record::McapSchema&) {});
     core::JsonWriter j;
     j.BeginObject().Key("palm_replay").BeginObject().Field("in", in).Field("complete", r.complete);
     j.Field("messages", r.messages).Field("error", r.error);
@@ -336,16 +349,17 @@ int Main(int argc, char** argv) {
     return r.error.empty() ? 0 : 1;
   }
   bool palm_topic = lockstep.empty();
-  topics::ForEachWatchedTopic([&](auto, const char* topic, const char*) { palm_topic |= lockstep == topic; });
+  topics::ForEachWatchedTopic(
+      [&](auto, const char* topic, const char*) { palm_topic |= lockstep == topic; });
   if (!palm_topic) throw std::invalid_argument("--lockstep " + lockstep + ": not a palm topic");
   if (!lockstep.empty() && only.count(lockstep) != 0) {
     throw std::invalid_argument("--lockstep " + lockstep + ": the answers' topic is not replayed");
   }
 
   std::vector<Item> items, recorded_answers;
-  const record::McapReadResult read =
-      record::ReadMcap(in, [&](const record::McapMessage& m, const record::McapChannel& c,
-                               const record::McapSchema&) {
+  const record::McapReadResult read = record::ReadMcap(
+      in,
+      [&](const record::McapMessage& m, const record::McapChannel& c, const record::McapSchema&) {
         if (!lockstep.empty() && c.topic == lockstep) {
           recorded_answers.push_back({m.log_time, c.topic, m.data});
         } else if (only.empty() || only.count(c.topic) != 0) {
@@ -356,8 +370,10 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "palm_replay: %s: %s (replaying the %zu messages before it)\n", in.c_str(),
                  read.error.c_str(), items.size());
   } else if (!read.complete) {
-    std::fprintf(stderr, "palm_replay: %s was cut short (a killed recorder): replaying its %zu "
-                 "complete messages\n", in.c_str(), items.size());
+    std::fprintf(stderr,
+                 "palm_replay: %s was cut short (a killed recorder): replaying its %zu "
+                 "complete messages\n",
+                 in.c_str(), items.size());
   }
   std::fprintf(stderr, "palm_replay: %s: %s\n", in.c_str(), OriginLine(read).c_str());
 
@@ -373,12 +389,14 @@ int Main(int argc, char** argv) {
     if (profile != topics::kDescriptorProfile && profile != topics::kDiagnosticsProfile) {
       eo.deadline_s = deadline;
     }
-    if (profile == topics::kCycleReliableExclusive) eo.ownership_strength = static_cast<int>(strength);
+    if (profile == topics::kCycleReliableExclusive)
+      eo.ownership_strength = static_cast<int>(strength);
     if constexpr (requires { M{}.finger_id; }) {
       if (topics::IsPerFingerTopic(topic)) {
         // A per-finger stream: a writer per finger, each in its finger's partition (made for every
         // finger the recording holds, before the replay, so that --wait-readers waits for them).
-        auto per_finger = std::make_shared<std::map<std::uint32_t, std::unique_ptr<transport::Writer<M>>>>();
+        auto per_finger =
+            std::make_shared<std::map<std::uint32_t, std::unique_ptr<transport::Writer<M>>>>();
         for (const auto& it : items) {
           M m;
           if (it.topic != topic || !msg::DecodeCdr(it.data.data(), it.data.size(), &m)) continue;
@@ -397,7 +415,8 @@ int Main(int argc, char** argv) {
                                     },
                                     [per_finger] {  // the fewest readers of any finger's writer
                                       int fewest = per_finger->empty() ? 0 : 1 << 30;
-                                      for (auto& [id, w] : *per_finger) fewest = std::min(fewest, w->matched());
+                                      for (auto& [id, w] : *per_finger)
+                                        fewest = std::min(fewest, w->matched());
                                       return fewest;
                                     },
                                     per_finger};
@@ -414,10 +433,12 @@ int Main(int argc, char** argv) {
                                 [w] { return w->matched(); }, w};
   });
   for (const auto& t : used) {
-    if (writers.count(t) == 0) std::fprintf(stderr, "palm_replay: topic %s is not palm's: skipped\n", t.c_str());
+    if (writers.count(t) == 0)
+      std::fprintf(stderr, "palm_replay: topic %s is not palm's: skipped\n", t.c_str());
   }
   if (wait_readers > 0) {
-    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_timeout);
+    const auto until =
+        std::chrono::steady_clock::now() + std::chrono::duration<double>(wait_timeout);
     auto all = [&] {
       for (auto& [t, w] : writers) {
         if (w.matched() < wait_readers) return false;
@@ -453,20 +474,23 @@ int Main(int argc, char** argv) {
   const auto start = std::chrono::steady_clock::now();
   LockstepResult ls;
   if (!lockstep.empty()) {
-    ls = Lockstep(*p, items, recorded_answers, lockstep, resend_after, step_timeout, publish, &refused);
+    ls = Lockstep(*p, items, recorded_answers, lockstep, resend_after, step_timeout, publish,
+                  &refused);
   } else {
     const std::uint64_t t0 = items.empty() ? 0 : items.front().log_time;
     for (const auto& it : items) {
       if (transport::Tool::Stopping()) break;
       if (speed > 0 && it.log_time > t0) {
         const double at = static_cast<double>(it.log_time - t0) * 1e-9 / speed;
-        std::this_thread::sleep_until(start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                                                  std::chrono::duration<double>(at)));
+        std::this_thread::sleep_until(
+            start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                        std::chrono::duration<double>(at)));
       }
       publish(it);
     }
   }
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   core::JsonWriter j;
   j.BeginObject().Key("palm_replay").BeginObject();
   j.Field("messages", sent).Field("refused", refused).Field("seconds", seconds);

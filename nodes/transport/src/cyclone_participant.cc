@@ -272,11 +272,12 @@ class Qos {
         qos_, q.transient_local ? DDS_DURABILITY_TRANSIENT_LOCAL : DDS_DURABILITY_VOLATILE);
     dds_qset_history(qos_, q.keep_all ? DDS_HISTORY_KEEP_ALL : DDS_HISTORY_KEEP_LAST, q.depth);
     dds_qset_deadline(qos_,
-                      ToDuration(options.deadline_s < 0.0   ? std::numeric_limits<double>::infinity()
+                      ToDuration(options.deadline_s < 0.0 ? std::numeric_limits<double>::infinity()
                                  : options.deadline_s > 0.0 ? options.deadline_s
                                                             : q.deadline_s));
-    dds_qset_liveliness(qos_, q.manual_by_topic ? DDS_LIVELINESS_MANUAL_BY_TOPIC : DDS_LIVELINESS_AUTOMATIC,
-                        ToDuration(q.liveliness_lease_s));
+    dds_qset_liveliness(
+        qos_, q.manual_by_topic ? DDS_LIVELINESS_MANUAL_BY_TOPIC : DDS_LIVELINESS_AUTOMATIC,
+        ToDuration(q.liveliness_lease_s));
     dds_qset_resource_limits(qos_, q.max_samples, q.max_instances, q.max_samples_per_instance);
     dds_qset_ownership(qos_, q.exclusive ? DDS_OWNERSHIP_EXCLUSIVE : DDS_OWNERSHIP_SHARED);
     if (q.exclusive) dds_qset_ownership_strength(qos_, StrengthOf(q, options));
@@ -323,8 +324,8 @@ class CycloneWriter final : public RawWriter {
     dds_lset_publication_matched(listener.get(), &OnMatched);
     dds_lset_offered_deadline_missed(listener.get(), &OnDeadline);
     dds_lset_offered_incompatible_qos(listener.get(), &OnIncompatible);
-    writer_ = dds_create_writer(core_->PublisherFor(options.partition), t, qos.get(),
-                                listener.get());
+    writer_ =
+        dds_create_writer(core_->PublisherFor(options.partition), t, qos.get(), listener.get());
     Check(writer_, "create writer on '" + topic + "' in partition '" + options.partition + "'");
   }
 
@@ -403,8 +404,8 @@ class CycloneReader final : public RawReader {
     dds_lset_requested_deadline_missed(listener.get(), &OnDeadline);
     dds_lset_liveliness_changed(listener.get(), &OnLiveliness);
     dds_lset_requested_incompatible_qos(listener.get(), &OnIncompatible);
-    reader_ = dds_create_reader(core_->SubscriberFor(options.partition), t, qos.get(),
-                                listener.get());
+    reader_ =
+        dds_create_reader(core_->SubscriberFor(options.partition), t, qos.get(), listener.get());
     if (reader_ < 0) {
       ops_.destroy(message_);
       ops_.destroy(key_);

@@ -9,8 +9,8 @@
 #include <array>
 #include <atomic>
 #include <chrono>
-#include <cstring>
 #include <cstdio>
+#include <cstring>
 #include <fastdds/dds/core/status/StatusMask.hpp>
 #include <fastdds/dds/domain/DomainParticipant.hpp>
 #include <fastdds/dds/domain/DomainParticipantFactory.hpp>
@@ -299,12 +299,14 @@ struct FastCore {
 
   // The publisher (subscriber) of a partition, made on first use and kept: "" is the default one.
   dds::Publisher* PublisherFor(const std::string& partition) {
-    return EntityFor(partition, publisher, publishers, dds::PUBLISHER_QOS_DEFAULT,
-                     [this](const dds::PublisherQos& q) { return participant->create_publisher(q); });
+    return EntityFor(
+        partition, publisher, publishers, dds::PUBLISHER_QOS_DEFAULT,
+        [this](const dds::PublisherQos& q) { return participant->create_publisher(q); });
   }
   dds::Subscriber* SubscriberFor(const std::string& partition) {
-    return EntityFor(partition, subscriber, subscribers, dds::SUBSCRIBER_QOS_DEFAULT,
-                     [this](const dds::SubscriberQos& q) { return participant->create_subscriber(q); });
+    return EntityFor(
+        partition, subscriber, subscribers, dds::SUBSCRIBER_QOS_DEFAULT,
+        [this](const dds::SubscriberQos& q) { return participant->create_subscriber(q); });
   }
   std::vector<dds::Publisher*> AllPublishers() { return All(publisher, publishers); }
   std::vector<dds::Subscriber*> AllSubscribers() { return All(subscriber, subscribers); }
@@ -347,8 +349,7 @@ class FastWriter final : public RawWriter, public dds::DataWriterListener {
     support_ = core_->Type(ops);
     publisher_ = core_->PublisherFor(options.partition);
     dds::DataWriterQos qos;
-    if (publisher_->get_datawriter_qos_from_profile(profile, qos) !=
-        ReturnCode_t::RETCODE_OK) {
+    if (publisher_->get_datawriter_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("no data_writer profile '" + profile + "' in the QoS file");
     }
     if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
@@ -435,8 +436,7 @@ class FastReader final : public RawReader, public dds::DataReaderListener {
     support_ = core_->Type(ops);
     subscriber_ = core_->SubscriberFor(options.partition);
     dds::DataReaderQos qos;
-    if (subscriber_->get_datareader_qos_from_profile(profile, qos) !=
-        ReturnCode_t::RETCODE_OK) {
+    if (subscriber_->get_datareader_qos_from_profile(profile, qos) != ReturnCode_t::RETCODE_OK) {
       throw std::invalid_argument("no data_reader profile '" + profile + "' in the QoS file");
     }
     if (options.deadline_s > 0.0) qos.deadline().period = ToDuration(options.deadline_s);
@@ -635,7 +635,8 @@ class WriterReaderDataType final : public dds::TopicDataType {
     return true;
   }
   bool deserialize(eprosima::fastrtps::rtps::SerializedPayload_t* payload, void* data) override {
-    if (payload->length < kSize || payload->data[0] != 0x00 || payload->data[1] > 0x01) return false;
+    if (payload->length < kSize || payload->data[0] != 0x00 || payload->data[1] > 0x01)
+      return false;
     auto* s = static_cast<WriterReaderSample*>(data);
     std::memcpy(s->writer.data(), payload->data + 4, 16);
     std::memcpy(s->reader.data(), payload->data + 20, 16);
@@ -694,8 +695,8 @@ class FastStatisticsReader final : public dds::DataReaderListener {
     qos.resource_limits().max_instances = 16 * kStatisticsInstances;
     qos.resource_limits().max_samples_per_instance = 100;
     qos.resource_limits().max_samples = 16 * kStatisticsInstances * 100;
-    reader_ = core_->subscriber->create_datareader(topic_, qos, this,
-                                                   dds::StatusMask::data_available());
+    reader_ =
+        core_->subscriber->create_datareader(topic_, qos, this, dds::StatusMask::data_available());
     if (reader_ == nullptr) core_->Refused(std::string("create a reader on '") + kTopic + "'");
   }
   ~FastStatisticsReader() override {
@@ -824,11 +825,11 @@ class FastParticipant final : public ParticipantBase {
 
   // Fast DDS's statistics writers (Debian's 2.9 is built with FASTDDS_STATISTICS), with Fast DDS's
   // recommended QoS (pull mode: a reader asks for the newest 10 samples of each writer-reader
-  // pair, here at each heartbeat, 0.1 s) but room for every pair: the writers the property fastdds.statistics (or the
-  // environment variable FASTDDS_STATISTICS) enables keep Fast DDS's default of 10 instances and
-  // drop the 11th silently, and a palm_monitor beside a realtime hold_4f set then read none of
-  // palm_world's readers. In push mode every latency of every sample went to the monitor, which
-  // lost its peers' leases under them on a loaded host.
+  // pair, here at each heartbeat, 0.1 s) but room for every pair: the writers the property
+  // fastdds.statistics (or the environment variable FASTDDS_STATISTICS) enables keep Fast DDS's
+  // default of 10 instances and drop the 11th silently, and a palm_monitor beside a realtime
+  // hold_4f set then read none of palm_world's readers. In push mode every latency of every sample
+  // went to the monitor, which lost its peers' leases under them on a loaded host.
   void EnableStatistics() {
     namespace statistics = eprosima::fastdds::statistics;
     auto* participant = statistics::dds::DomainParticipant::narrow(core_->participant);
@@ -843,7 +844,8 @@ class FastParticipant final : public ParticipantBase {
     qos.resource_limits().max_samples = kStatisticsInstances * qos.history().depth;
     for (const char* topic : kFastDdsStatisticsTopicNames) {
       if (participant->enable_statistics_datawriter(topic, qos) != ReturnCode_t::RETCODE_OK) {
-        throw std::runtime_error(std::string("Fast DDS could not enable its statistics writer of ") + topic);
+        throw std::runtime_error(
+            std::string("Fast DDS could not enable its statistics writer of ") + topic);
       }
     }
   }

@@ -103,8 +103,7 @@ bool TakesOwnership(ReaderEnd& r, const WriterEnd& w, const void* msg) {
   const auto now = std::chrono::steady_clock::now();
   for (auto& o : r.owners) {
     if (!r.ops->same_key(o.key, msg)) continue;
-    const bool owner_late =
-        std::chrono::duration<double>(now - o.last).count() > r.qos.deadline_s;
+    const bool owner_late = std::chrono::duration<double>(now - o.last).count() > r.qos.deadline_s;
     if (o.writer == &w || o.writer == nullptr || w.qos.ownership_strength > o.strength ||
         owner_late) {
       o.writer = &w;
@@ -219,7 +218,8 @@ class InMemoryWriter final : public RawWriter {
     std::vector<std::shared_ptr<ReaderEnd>> readers;
     {
       std::lock_guard lock(bus_->mutex);
-      if (auto f = bus_->failing_writes.find(topic_); f != bus_->failing_writes.end() && f->second > 0) {
+      if (auto f = bus_->failing_writes.find(topic_);
+          f != bus_->failing_writes.end() && f->second > 0) {
         --f->second;
         return false;
       }

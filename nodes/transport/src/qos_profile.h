@@ -21,8 +21,8 @@ struct EndpointQos {
   double deadline_s = kInfinite;
   double liveliness_lease_s = kInfinite;  // liveliness lease
   bool manual_by_topic = false;  // liveliness MANUAL_BY_TOPIC (asserted by writing) or AUTOMATIC
-  double max_blocking_s = 0.1;            // reliable writers: longest wait for room in the history
-  int max_samples = -1;                   // resource limits; -1: unlimited
+  double max_blocking_s = 0.1;   // reliable writers: longest wait for room in the history
+  int max_samples = -1;          // resource limits; -1: unlimited
   int max_instances = -1;
   int max_samples_per_instance = -1;
   bool exclusive = false;      // OWNERSHIP kind EXCLUSIVE (true) or SHARED

@@ -22,7 +22,9 @@ struct Deleter {
 };
 template <class T, void (*Free)(T*)>
 using Owned = std::unique_ptr<T, Deleter<T, Free>>;
-void FreeBio(BIO* b) { BIO_free(b); }
+void FreeBio(BIO* b) {
+  BIO_free(b);
+}
 using Bio = Owned<BIO, FreeBio>;
 using Cert = Owned<X509, X509_free>;
 using Key = Owned<EVP_PKEY, EVP_PKEY_free>;
@@ -198,8 +200,8 @@ void CheckSecurityFiles(const SecurityFiles& f) {
     Bio crl_bio = Open(f.crl, "revocation list");
     Crl crl(PEM_read_bio_X509_CRL(crl_bio.get(), nullptr, nullptr, nullptr));
     if (!crl) {
-      throw SecurityError("the revocation list " + f.crl + " is not a PEM CRL (" +
-                          OpenSslReason() + ")");
+      throw SecurityError("the revocation list " + f.crl + " is not a PEM CRL (" + OpenSslReason() +
+                          ")");
     }
     if (X509_STORE_add_crl(store.get(), crl.get()) != 1) {
       throw SecurityError("OpenSSL could not use the revocation list " + f.crl + " (" +
@@ -219,7 +221,8 @@ void CheckSecurityFiles(const SecurityFiles& f) {
                      e == X509_V_ERR_UNABLE_TO_GET_CRL;
     const std::string why =
         crl ? "by the revocation list " + f.crl +
-                  (e == X509_V_ERR_CERT_REVOKED ? "" : ": make it again with deploy/security/revoke.sh")
+                  (e == X509_V_ERR_CERT_REVOKED ? ""
+                                                : ": make it again with deploy/security/revoke.sh")
         : e == X509_V_ERR_UNABLE_TO_GET_ISSUER_CERT_LOCALLY ||
                 e == X509_V_ERR_CERT_SIGNATURE_FAILURE ||
                 e == X509_V_ERR_UNABLE_TO_VERIFY_LEAF_SIGNATURE

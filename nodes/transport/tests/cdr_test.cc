@@ -1,14 +1,15 @@
 // palm's CDR encoder (palm/cdr.h, what palm_record stores in MCAP) against Fast DDS's own
 // serialisation, byte for byte, for every message type, with every field set to a distinct value
 // (zero and default values would hide an alignment or order mistake).
+#include "palm/cdr.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
 #include <type_traits>
 
-#include "palm/cdr.h"
-#include "palm/testing/distinct_message.h"
 #include "palm/messages.h"
+#include "palm/testing/distinct_message.h"
 #include "palm/transport/vendor_cdr.h"
 
 namespace palm {
@@ -20,7 +21,8 @@ template <class M>
 void ExpectSameBytes() {
   for (int seed : {0, 1, 2, 3}) {
     const M m = Distinct<M>(seed);
-    EXPECT_EQ(msg::EncodeCdr(m), transport::FastDdsCdr(m)) << msg::TypeName<M>() << " seed " << seed;
+    EXPECT_EQ(msg::EncodeCdr(m), transport::FastDdsCdr(m))
+        << msg::TypeName<M>() << " seed " << seed;
   }
 }
 

@@ -129,19 +129,17 @@ TEST(InMemory, ExclusiveOwnershipDeliversTheStrongestLiveWritersSamples) {
       "palm/finger/command", "palm.cycle.reliable.exclusive",
       {.on_data = [&](const msg::FingerCommand& c,
                       const SampleInfo&) { got.emplace_back(c.finger_id, c.replica); },
-       .on_instance_end = [&](const msg::FingerCommand& key, InstanceEnd) {
-         ended.push_back(key.finger_id);
-       }});
-  auto weak = p->CreateWriter<msg::FingerCommand>("palm/finger/command",
-                                                  "palm.cycle.reliable.exclusive", {},
-                                                  {.ownership_strength = 10});
-  auto strong = p->CreateWriter<msg::FingerCommand>("palm/finger/command",
-                                                    "palm.cycle.reliable.exclusive", {},
-                                                    {.ownership_strength = 20});
+       .on_instance_end = [&](const msg::FingerCommand& key,
+                              InstanceEnd) { ended.push_back(key.finger_id); }});
+  auto weak = p->CreateWriter<msg::FingerCommand>(
+      "palm/finger/command", "palm.cycle.reliable.exclusive", {}, {.ownership_strength = 10});
+  auto strong = p->CreateWriter<msg::FingerCommand>(
+      "palm/finger/command", "palm.cycle.reliable.exclusive", {}, {.ownership_strength = 20});
   EXPECT_EQ(weak->ownership_strength(), 10);
   EXPECT_EQ(strong->ownership_strength(), 20);
   auto write = [](auto& w, std::uint32_t finger) {
-    EXPECT_TRUE(w->Write({.finger_id = finger, .replica = static_cast<std::uint32_t>(w->ownership_strength())}));
+    EXPECT_TRUE(w->Write(
+        {.finger_id = finger, .replica = static_cast<std::uint32_t>(w->ownership_strength())}));
   };
   write(weak, 0);    // no owner yet: 10 owns finger 0
   write(strong, 0);  // stronger: 20 takes finger 0
@@ -166,16 +164,17 @@ TEST(InMemory, AStrongerWriterThatMissedTheDeadlineLosesOwnership) {
   std::vector<std::uint32_t> got;
   auto reader = p->CreateReader<msg::WrenchCommand>(
       "palm/object/wrench", "palm.cycle.reliable.exclusive",
-      {.on_data = [&](const msg::WrenchCommand& w, const SampleInfo&) { got.push_back(w.replica); }},
+      {.on_data = [&](const msg::WrenchCommand& w,
+                      const SampleInfo&) { got.push_back(w.replica); }},
       {.deadline_s = 0.02});
-  auto weak = p->CreateWriter<msg::WrenchCommand>(
-      "palm/object/wrench", "palm.cycle.reliable.exclusive", {},
-      {.deadline_s = 0.02, .ownership_strength = 10});
-  auto strong = p->CreateWriter<msg::WrenchCommand>(
-      "palm/object/wrench", "palm.cycle.reliable.exclusive", {},
-      {.deadline_s = 0.02, .ownership_strength = 20});
+  auto weak =
+      p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable.exclusive", {},
+                                          {.deadline_s = 0.02, .ownership_strength = 10});
+  auto strong =
+      p->CreateWriter<msg::WrenchCommand>("palm/object/wrench", "palm.cycle.reliable.exclusive", {},
+                                          {.deadline_s = 0.02, .ownership_strength = 20});
   EXPECT_TRUE(strong->Write({.replica = 20}));
-  EXPECT_TRUE(weak->Write({.replica = 10}));  // dropped: 20 owns and is on time
+  EXPECT_TRUE(weak->Write({.replica = 10}));                   // dropped: 20 owns and is on time
   std::this_thread::sleep_for(std::chrono::milliseconds(40));  // 20 misses the 20 ms deadline
   EXPECT_TRUE(weak->Write({.replica = 10}));
   EXPECT_TRUE(strong->Write({.replica = 20}));  // back, and stronger: takes the instance again

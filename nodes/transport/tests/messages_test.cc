@@ -1,10 +1,11 @@
 #include "palm/messages.h"
-#include "palm/transport/topics.h"
 
 #include <gtest/gtest.h>
 
 #include <string>
 #include <vector>
+
+#include "palm/transport/topics.h"
 
 namespace palm::msg {
 namespace {
@@ -19,7 +20,8 @@ TEST(Messages, FieldsAreVisitedInIdlOrder) {
   std::vector<std::string> names;
   FingerActuation a;
   ForEachField(a, [&](const char* name, auto&) { names.emplace_back(name); });
-  EXPECT_EQ(names, (std::vector<std::string>{"finger_id", "step", "stamp_ns", "torque", "incarnation"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"finger_id", "step", "stamp_ns", "torque", "incarnation"}));
 }
 
 TEST(Messages, KeysAreTheFirstField) {

@@ -15,6 +15,7 @@
 // Google Benchmark's own real_time/cpu_time (mean over all iterations) stay in the output too.
 
 #include <benchmark/benchmark.h>
+#include <malloc.h>
 
 #include <algorithm>
 #include <atomic>
@@ -22,7 +23,6 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <malloc.h>
 #include <new>
 #include <vector>
 
@@ -32,7 +32,9 @@
 namespace palm::bench {
 
 /// Heap allocations of the whole process so far (palm/common/counting_allocator.h).
-inline std::uint64_t Allocations() { return core::alloc::Process(); }
+inline std::uint64_t Allocations() {
+  return core::alloc::Process();
+}
 
 inline std::int64_t NowNs() {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(

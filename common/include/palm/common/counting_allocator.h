@@ -7,11 +7,12 @@
 // allocations of each measured call with it; the node executables (palm_runtime_alloc_count) count
 // those of each cycle (node::Runtime reads them through palm_alloc_thread_count()).
 
+#include <malloc.h>
+
 #include <atomic>
 #include <cstddef>
 #include <cstdint>
 #include <cstdlib>
-#include <malloc.h>
 #include <new>
 
 namespace palm::core::alloc {
@@ -26,9 +27,13 @@ inline void Note() {
   ++t_thread;
 }
 /// Allocations of the whole process so far.
-inline std::uint64_t Process() { return g_process.load(std::memory_order_relaxed); }
+inline std::uint64_t Process() {
+  return g_process.load(std::memory_order_relaxed);
+}
 /// Allocations of the calling thread so far.
-inline std::uint64_t Thread() { return t_thread; }
+inline std::uint64_t Thread() {
+  return t_thread;
+}
 
 }  // namespace palm::core::alloc
 
@@ -86,7 +91,9 @@ int posix_memalign(void** out, std::size_t alignment, std::size_t size) noexcept
   *out = p;
   return 0;
 }
-void free(void* p) noexcept { __libc_free(p); }
+void free(void* p) noexcept {
+  __libc_free(p);
+}
 }
 #endif
 
@@ -101,7 +108,9 @@ void* operator new(std::size_t size) {
   if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t size) { return ::operator new(size); }
+void* operator new[](std::size_t size) {
+  return ::operator new(size);
+}
 void* operator new(std::size_t size, const std::nothrow_t&) noexcept {
   return std::malloc(size == 0 ? 1 : size);
 }
@@ -114,16 +123,33 @@ void* operator new(std::size_t size, std::align_val_t align) {
   if (void* p = memalign(a, size == 0 ? 1 : size)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t size, std::align_val_t align) { return ::operator new(size, align); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
+void* operator new[](std::size_t size, std::align_val_t align) {
+  return ::operator new(size, align);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 #if defined(__GNUC__) && !defined(__clang__)
 #pragma GCC diagnostic pop
 #endif
-

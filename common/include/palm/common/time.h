@@ -17,7 +17,9 @@ using Duration = std::chrono::steady_clock::duration;
 inline Duration Seconds(double s) {
   return std::chrono::duration_cast<Duration>(std::chrono::duration<double>(s));
 }
-inline double ToSeconds(Duration d) { return std::chrono::duration<double>(d).count(); }
+inline double ToSeconds(Duration d) {
+  return std::chrono::duration<double>(d).count();
+}
 
 /// How long a peer that just missed its per-cycle deadline is still waited for in realtime (4
 /// periods, at least 10 ms, at most the deadline): after a stall of the whole node set (the world

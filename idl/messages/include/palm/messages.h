@@ -47,101 +47,200 @@ enum class FingerMode : std::uint32_t {
 };
 
 // Field lists: F(type, name). Key fields come first and are listed again in the PALM_KEYS_* lists.
-#define PALM_FIELDS_ObjectState(F)                                                              \
-  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \
-      F(double, vx) F(double, vy) F(double, omega) F(std::uint32_t, torque_clips)              \
-          F(std::uint32_t, reach_stops) F(std::uint32_t, contact_overruns)                     \
-              F(std::uint32_t, limit_contacts) F(std::uint32_t, limit_slips)                   \
-                  F(std::uint32_t, limit_breaks) F(std::uint32_t, speed_clips)                 \
-                      F(std::uint32_t, contact_breaks) F(std::uint32_t, regrasps)
+// clang-format off
+#define PALM_FIELDS_ObjectState(F)   \
+  F(std::uint64_t, step)             \
+  F(std::int64_t, stamp_ns)          \
+  F(double, x)                       \
+  F(double, y)                       \
+  F(double, theta)                   \
+  F(double, vx)                      \
+  F(double, vy)                      \
+  F(double, omega)                   \
+  F(std::uint32_t, torque_clips)     \
+  F(std::uint32_t, reach_stops)      \
+  F(std::uint32_t, contact_overruns) \
+  F(std::uint32_t, limit_contacts)   \
+  F(std::uint32_t, limit_slips)      \
+  F(std::uint32_t, limit_breaks)     \
+  F(std::uint32_t, speed_clips)      \
+  F(std::uint32_t, contact_breaks)   \
+  F(std::uint32_t, regrasps)
+// clang-format on
 
-#define PALM_FIELDS_ObjectReference(F)                                                          \
-  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, x) F(double, y) F(double, theta) \
-      F(double, vx) F(double, vy) F(double, omega) F(double, ax) F(double, ay) F(double, alpha)
+// clang-format off
+#define PALM_FIELDS_ObjectReference(F) \
+  F(std::uint64_t, step)               \
+  F(std::int64_t, stamp_ns)            \
+  F(double, x)                         \
+  F(double, y)                         \
+  F(double, theta)                     \
+  F(double, vx)                        \
+  F(double, vy)                        \
+  F(double, omega)                     \
+  F(double, ax)                        \
+  F(double, ay)                        \
+  F(double, alpha)
+// clang-format on
 
-#define PALM_FIELDS_WrenchCommand(F)                                                            \
-  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(double, fx) F(double, fy) F(double, mz)  \
-      F(::palm::msg::PlannerKind, planner) F(std::uint32_t, iterations) F(double, cost)         \
-          F(double, solve_time_s) F(std::uint32_t, replica)
+// clang-format off
+#define PALM_FIELDS_WrenchCommand(F)   \
+  F(std::uint64_t, step)               \
+  F(std::int64_t, stamp_ns)            \
+  F(double, fx)                        \
+  F(double, fy)                        \
+  F(double, mz)                        \
+  F(::palm::msg::PlannerKind, planner) \
+  F(std::uint32_t, iterations)         \
+  F(double, cost)                      \
+  F(double, solve_time_s)              \
+  F(std::uint32_t, replica)
+// clang-format on
 
-#define PALM_FIELDS_FingerDescriptor(F)                                                         \
-  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
-      F(::palm::msg::FingerKind, kind) F(::palm::msg::Name, host)                              \
-          F(::palm::msg::Name, process) F(double, base_x)                                      \
-          F(double, base_y) F(double, base_angle) F(::palm::msg::Array5, link_lengths)         \
-              F(::palm::msg::Vec2, effector_offset) F(::palm::msg::Vec2, joint_min)           \
-                  F(::palm::msg::Vec2, joint_max) F(::palm::msg::Vec2, torque_max)            \
-                      F(double, endpoint_mass) F(double, effector_radius) F(double, max_force) \
-                          F(::palm::msg::Vec2, workspace_centre)                               \
-                              F(std::uint16_t, workspace_points)                               \
-                                  F(::palm::msg::Polygon32, workspace_x)                       \
-                                      F(::palm::msg::Polygon32, workspace_y)                   \
-                                          F(std::int32_t, assembly_branch)                     \
-                                              F(double, friction)                              \
-                                                  F(double, singularity_tolerance)             \
-                                                      F(std::uint16_t, workspace_grid)         \
-                                                          F(std::uint16_t, workspace_rays)     \
-                                                              F(::palm::msg::Vec2,             \
-                                                                initial_endpoint)    \
-                                                                  F(std::uint64_t,     \
-                                                                    incarnation)
+// clang-format off
+#define PALM_FIELDS_FingerDescriptor(F)                                                                               \
+  F(std::uint32_t, finger_id)                                                                                         \
+  F(std::uint64_t, step)                                                                                              \
+  F(std::int64_t, stamp_ns)                                                                                           \
+  F(::palm::msg::FingerKind, kind)                                                                                    \
+  F(::palm::msg::Name, host)                                                                                          \
+  F(::palm::msg::Name, process)                                                                                       \
+  F(double, base_x)                                                                                                   \
+  F(double, base_y)                                                                                                   \
+  F(double, base_angle)                                                                                               \
+  F(::palm::msg::Array5, link_lengths)                                                                                \
+  F(::palm::msg::Vec2, effector_offset)                                                                               \
+  F(::palm::msg::Vec2, joint_min)                                                                                     \
+  F(::palm::msg::Vec2, joint_max)                                                                                     \
+  F(::palm::msg::Vec2, torque_max)                                                                                    \
+  F(double, endpoint_mass)                                                                                            \
+  F(double, effector_radius)                                                                                          \
+  F(double, max_force)                                                                                                \
+  F(::palm::msg::Vec2, workspace_centre)                                                                              \
+  F(std::uint16_t, workspace_points)                                                                                  \
+  F(::palm::msg::Polygon32, workspace_x)                                                                              \
+  F(::palm::msg::Polygon32, workspace_y)                                                                              \
+  F(std::int32_t, assembly_branch)                                                                                    \
+  F(double, friction)                                                                                                 \
+  F(double, singularity_tolerance)                                                                                    \
+  F(std::uint16_t, workspace_grid)                                                                                    \
+  F(std::uint16_t, workspace_rays)                                                                                    \
+  F(::palm::msg::Vec2,                                                                              initial_endpoint) \
+  F(std::uint64_t,                                                                          incarnation)
+// clang-format on
 
-#define PALM_FIELDS_FingerCommand(F)                                                            \
-  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
-      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, force) F(::palm::msg::Vec2, target) \
-          F(std::uint32_t, replica)
+// clang-format off
+#define PALM_FIELDS_FingerCommand(F) \
+  F(std::uint32_t, finger_id)        \
+  F(std::uint64_t, step)             \
+  F(std::int64_t, stamp_ns)          \
+  F(::palm::msg::FingerMode, mode)   \
+  F(::palm::msg::Vec2, force)        \
+  F(::palm::msg::Vec2, target)       \
+  F(std::uint32_t, replica)
+// clang-format on
 
-#define PALM_FIELDS_FingerState(F)                                                              \
-  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                \
-      F(::palm::msg::FingerMode, mode) F(::palm::msg::Vec2, position)                         \
-          F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, force) F(bool, in_contact)      \
-              F(double, contact_angle) F(std::uint32_t, deadline_misses_in_row)            \
-                  F(std::uint64_t, incarnation)
+// clang-format off
+#define PALM_FIELDS_FingerState(F)         \
+  F(std::uint32_t, finger_id)              \
+  F(std::uint64_t, step)                   \
+  F(std::int64_t, stamp_ns)                \
+  F(::palm::msg::FingerMode, mode)         \
+  F(::palm::msg::Vec2, position)           \
+  F(::palm::msg::Vec2, velocity)           \
+  F(::palm::msg::Vec2, force)              \
+  F(bool, in_contact)                      \
+  F(double, contact_angle)                 \
+  F(std::uint32_t, deadline_misses_in_row) \
+  F(std::uint64_t, incarnation)
+// clang-format on
 
-#define PALM_FIELDS_FingerActuation(F)                                           \
-  F(std::uint32_t, finger_id) F(std::uint64_t, step) F(std::int64_t, stamp_ns) \
-      F(::palm::msg::Vec2, torque) F(std::uint64_t, incarnation)
+// clang-format off
+#define PALM_FIELDS_FingerActuation(F) \
+  F(std::uint32_t, finger_id)          \
+  F(std::uint64_t, step)               \
+  F(std::int64_t, stamp_ns)            \
+  F(::palm::msg::Vec2, torque)         \
+  F(std::uint64_t, incarnation)
+// clang-format on
 
-#define PALM_FIELDS_JointState(F)                                                               \
-  F(std::uint32_t, finger_id) F(bool, in_contact) F(std::uint64_t, step) F(std::int64_t, stamp_ns) \
-      F(::palm::msg::Vec2, position) F(::palm::msg::Vec2, velocity) F(::palm::msg::Vec2, torque) \
-          F(::palm::msg::Vec2, endpoint) F(::palm::msg::Vec2, endpoint_velocity)             \
-              F(double, contact_angle) F(::palm::msg::Vec2, contact_force)
+// clang-format off
+#define PALM_FIELDS_JointState(F)         \
+  F(std::uint32_t, finger_id)             \
+  F(bool, in_contact)                     \
+  F(std::uint64_t, step)                  \
+  F(std::int64_t, stamp_ns)               \
+  F(::palm::msg::Vec2, position)          \
+  F(::palm::msg::Vec2, velocity)          \
+  F(::palm::msg::Vec2, torque)            \
+  F(::palm::msg::Vec2, endpoint)          \
+  F(::palm::msg::Vec2, endpoint_velocity) \
+  F(double, contact_angle)                \
+  F(::palm::msg::Vec2, contact_force)
+// clang-format on
 
-#define PALM_FIELDS_NodeDiagnostics(F)                                                          \
-  F(::palm::msg::Name, node) F(std::uint64_t, step) F(std::int64_t, stamp_ns)                 \
-      F(std::uint64_t, cycles) F(std::uint64_t, deadline_missed)                              \
-          F(std::uint64_t, offered_deadline_missed) F(std::uint64_t, rejected_samples)        \
-              F(std::uint64_t, listener_errors) F(std::uint32_t, live_fingers)               \
-                  F(double, loop_time_p50_s) F(double, loop_time_p99_s)                       \
-                      F(double, loop_time_max_s) F(std::uint64_t, incompatible_qos)        \
-                          F(std::uint64_t, write_failures) F(std::uint32_t, streams)        \
-                              F(::palm::msg::Counts32, stream_topic)                         \
-                                  F(::palm::msg::Ints32, stream_finger)                      \
-                                      F(::palm::msg::Counts32, stream_samples)               \
-                                          F(::palm::msg::Array32, stream_rate_hz)            \
-                                              F(::palm::msg::Array32, stream_latency_p50_s)  \
-                                                  F(::palm::msg::Array32, stream_latency_p99_s) \
-                                                      F(::palm::msg::Array32, stream_latency_max_s) \
-                                                          F(::palm::msg::Counts32, stream_deadline_missed)
+// clang-format off
+#define PALM_FIELDS_NodeDiagnostics(F)             \
+  F(::palm::msg::Name, node)                       \
+  F(std::uint64_t, step)                           \
+  F(std::int64_t, stamp_ns)                        \
+  F(std::uint64_t, cycles)                         \
+  F(std::uint64_t, deadline_missed)                \
+  F(std::uint64_t, offered_deadline_missed)        \
+  F(std::uint64_t, rejected_samples)               \
+  F(std::uint64_t, listener_errors)                \
+  F(std::uint32_t, live_fingers)                   \
+  F(double, loop_time_p50_s)                       \
+  F(double, loop_time_p99_s)                       \
+  F(double, loop_time_max_s)                       \
+  F(std::uint64_t, incompatible_qos)               \
+  F(std::uint64_t, write_failures)                 \
+  F(std::uint32_t, streams)                        \
+  F(::palm::msg::Counts32, stream_topic)           \
+  F(::palm::msg::Ints32, stream_finger)            \
+  F(::palm::msg::Counts32, stream_samples)         \
+  F(::palm::msg::Array32, stream_rate_hz)          \
+  F(::palm::msg::Array32, stream_latency_p50_s)    \
+  F(::palm::msg::Array32, stream_latency_p99_s)    \
+  F(::palm::msg::Array32, stream_latency_max_s)    \
+  F(::palm::msg::Counts32, stream_deadline_missed)
+// clang-format on
 
-#define PALM_FIELDS_GraspFeasibility(F)                                                        \
-  F(std::uint64_t, step) F(std::int64_t, stamp_ns) F(std::uint32_t, contacts)                 \
-      F(::palm::msg::Ids16, finger_ids) F(::palm::msg::Array16, limit_distance)                 \
-          F(::palm::msg::Array16, time_to_limit) F(std::uint32_t, may_break)                   \
-              F(bool, regrasp_possible) F(bool, pause) F(double, speed_scale)                  \
-                  F(double, regrasp_time_s) F(std::uint32_t, replica)
+// clang-format off
+#define PALM_FIELDS_GraspFeasibility(F)   \
+  F(std::uint64_t, step)                  \
+  F(std::int64_t, stamp_ns)               \
+  F(std::uint32_t, contacts)              \
+  F(::palm::msg::Ids16, finger_ids)       \
+  F(::palm::msg::Array16, limit_distance) \
+  F(::palm::msg::Array16, time_to_limit)  \
+  F(std::uint32_t, may_break)             \
+  F(bool, regrasp_possible)               \
+  F(bool, pause)                          \
+  F(double, speed_scale)                  \
+  F(double, regrasp_time_s)               \
+  F(std::uint32_t, replica)
+// clang-format on
 
 /// Every message type, for code that handles each one alike: M(Type).
-#define PALM_ALL_MESSAGES(M)                                                                \
-  M(ObjectState) M(ObjectReference) M(WrenchCommand) M(FingerDescriptor) M(FingerCommand) \
-      M(FingerState) M(FingerActuation) M(JointState) M(NodeDiagnostics) M(GraspFeasibility)
+// clang-format off
+#define PALM_ALL_MESSAGES(M) \
+  M(ObjectState)             \
+  M(ObjectReference)         \
+  M(WrenchCommand)           \
+  M(FingerDescriptor)        \
+  M(FingerCommand)           \
+  M(FingerState)             \
+  M(FingerActuation)         \
+  M(JointState)              \
+  M(NodeDiagnostics)         \
+  M(GraspFeasibility)
+// clang-format on
 
 #define PALM_DECLARE_FIELD(type, name) type name{};
-#define PALM_DECLARE_MESSAGE(T)                  \
-  struct T {                                     \
-    PALM_FIELDS_##T(PALM_DECLARE_FIELD)          \
-    bool operator==(const T&) const = default;   \
+#define PALM_DECLARE_MESSAGE(T)                                                    \
+  struct T {                                                                       \
+    PALM_FIELDS_##T(PALM_DECLARE_FIELD) bool operator==(const T&) const = default; \
   };
 PALM_ALL_MESSAGES(PALM_DECLARE_MESSAGE)
 #undef PALM_DECLARE_MESSAGE
@@ -150,23 +249,25 @@ PALM_ALL_MESSAGES(PALM_DECLARE_MESSAGE)
 /// The DDS type name of a message ("palm::ObjectState"), identical for both vendors.
 template <class M>
 const char* TypeName();
-#define PALM_DECLARE_TYPE_NAME(T) \
-  template <>                     \
-  inline const char* TypeName<T>() { return "palm::" #T; }
+#define PALM_DECLARE_TYPE_NAME(T)    \
+  template <>                        \
+  inline const char* TypeName<T>() { \
+    return "palm::" #T;              \
+  }
 PALM_ALL_MESSAGES(PALM_DECLARE_TYPE_NAME)
 #undef PALM_DECLARE_TYPE_NAME
 
 /// Calls f(name, field) for every field of a message, in IDL order (for generic code such as
 /// validation, printing and tests).
 #define PALM_VISIT_FIELD(type, name) f(#name, m.name);
-#define PALM_DECLARE_VISIT(T)                      \
-  template <class F>                               \
-  void ForEachField(T& m, F&& f) {                 \
-    PALM_FIELDS_##T(PALM_VISIT_FIELD)              \
-  }                                                \
-  template <class F>                               \
-  void ForEachField(const T& m, F&& f) {           \
-    PALM_FIELDS_##T(PALM_VISIT_FIELD)              \
+#define PALM_DECLARE_VISIT(T)            \
+  template <class F>                     \
+  void ForEachField(T& m, F&& f) {       \
+    PALM_FIELDS_##T(PALM_VISIT_FIELD)    \
+  }                                      \
+  template <class F>                     \
+  void ForEachField(const T& m, F&& f) { \
+    PALM_FIELDS_##T(PALM_VISIT_FIELD)    \
   }
 PALM_ALL_MESSAGES(PALM_DECLARE_VISIT)
 #undef PALM_DECLARE_VISIT
@@ -177,12 +278,12 @@ template <class M>
 struct KeyTraits {
   static constexpr bool kKeyed = false;
 };
-#define PALM_DECLARE_KEY(T, field)                        \
-  template <>                                             \
-  struct KeyTraits<T> {                                   \
-    static constexpr bool kKeyed = true;                  \
+#define PALM_DECLARE_KEY(T, field)                         \
+  template <>                                              \
+  struct KeyTraits<T> {                                    \
+    static constexpr bool kKeyed = true;                   \
     static const auto& Key(const T& m) { return m.field; } \
-    static auto& Key(T& m) { return m.field; }            \
+    static auto& Key(T& m) { return m.field; }             \
   };
 PALM_DECLARE_KEY(FingerDescriptor, finger_id)
 PALM_DECLARE_KEY(FingerCommand, finger_id)

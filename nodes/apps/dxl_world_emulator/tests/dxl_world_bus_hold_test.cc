@@ -26,9 +26,9 @@
 #include <sstream>
 
 #include "integration/node_set.h"
-#include "world_outputs.h"
 #include "palm/messages.h"
 #include "palm/transport/topics.h"
+#include "world_outputs.h"
 
 namespace palm::testing {
 namespace {
@@ -113,8 +113,8 @@ class DxlWorldBusHold : public ::testing::Test {
         {.partition = topics::kEveryFingerPartition});
     NodeSet nodes(scenario, domain, "realtime", dir);
     std::vector<std::string> emulator_args = {
-        "--bus-config", config,     "--link",  link,       "--config", scenario, "--domain",
-        std::to_string(domain),     "--clock", "realtime", "--dds",    "fastdds"};
+        "--bus-config",         config,    "--link",   link,    "--config", scenario, "--domain",
+        std::to_string(domain), "--clock", "realtime", "--dds", "fastdds"};
     emulator_args.insert(emulator_args.end(), emulator_extra.begin(), emulator_extra.end());
     Process emulator =
         Process::Start(PALM_DXL_WORLD_EMULATOR_EXE, emulator_args, dir + "/dxl_emulator.log");
@@ -122,8 +122,8 @@ class DxlWorldBusHold : public ::testing::Test {
         << emulator.Log();
     nodes.StartPlanner("fastdds");
     nodes.StartCoordinator("cyclone");
-    Process& host = nodes.StartFingerHost(
-        "fingers", on_bus, "fastdds", {"--plant", "dynamixel-bus", "--bus-config", config});
+    Process& host = nodes.StartFingerHost("fingers", on_bus, "fastdds",
+                                          {"--plant", "dynamixel-bus", "--bus-config", config});
     for (std::uint32_t id = 0; id < 4; ++id) {
       if (std::find(on_bus.begin(), on_bus.end(), id) == on_bus.end()) {
         nodes.StartFinger(id, "fastdds");
@@ -133,9 +133,7 @@ class DxlWorldBusHold : public ::testing::Test {
         nodes.StartWorld("fastdds", {"--steps", std::to_string(steps), "--wait-fingers", "4"});
     const std::optional<int> rc =
         world.WaitFor(std::chrono::milliseconds(static_cast<int>((seconds + 60) * 1000)));
-    auto all_logs = [&] {
-      return nodes.Logs() + "----- dxl emulator -----\n" + emulator.Log();
-    };
+    auto all_logs = [&] { return nodes.Logs() + "----- dxl emulator -----\n" + emulator.Log(); };
     EXPECT_EQ(rc, std::optional<int>(0)) << all_logs();
     run.world_log = world.Log();
     run.summary = LastJsonLine(run.world_log);
@@ -156,10 +154,11 @@ class DxlWorldBusHold : public ::testing::Test {
 // Fingers 2 and 3 on one bus in one host, 0 and 1 simulated: held to the end, each touching.
 TEST_F(DxlWorldBusHold, TwoFingersOfOneBusInAHostHelpHoldTheObject) {
   const Run r = RunBus("hold_two", kHold, kHoldSeconds, {2, 3});
-  std::printf("[ measure  ] hold_4f realtime, fingers 2, 3 on one DYNAMIXEL bus: contact %.0f/"
-              "%.0f/%.0f/%.0f%% of steps; %s\n",
-              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-              r.summary.c_str());
+  std::printf(
+      "[ measure  ] hold_4f realtime, fingers 2, 3 on one DYNAMIXEL bus: contact %.0f/"
+      "%.0f/%.0f/%.0f%% of steps; %s\n",
+      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+      r.summary.c_str());
   ASSERT_FALSE(r.summary.empty()) << r.world_log;
   EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
   for (std::uint32_t id = 0; id < 4; ++id) {
@@ -169,10 +168,11 @@ TEST_F(DxlWorldBusHold, TwoFingersOfOneBusInAHostHelpHoldTheObject) {
 
 TEST_F(DxlWorldBusHold, FourFingersOnOneBusHoldTheObject) {
   const Run r = RunBus("hold", kHold, kHoldSeconds);
-  std::printf("[ measure  ] hold_4f realtime, 4 fingers on one DYNAMIXEL bus: contact %.0f/%.0f/"
-              "%.0f/%.0f%% of steps; %s\n",
-              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-              r.summary.c_str());
+  std::printf(
+      "[ measure  ] hold_4f realtime, 4 fingers on one DYNAMIXEL bus: contact %.0f/%.0f/"
+      "%.0f/%.0f%% of steps; %s\n",
+      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+      r.summary.c_str());
   ASSERT_FALSE(r.summary.empty()) << r.world_log;
   EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
   for (std::uint32_t id = 0; id < 4; ++id) {
@@ -182,10 +182,11 @@ TEST_F(DxlWorldBusHold, FourFingersOnOneBusHoldTheObject) {
 
 TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusRotateTheObject) {
   const Run r = RunBus("rotation", kRotation, kRotationSeconds);
-  std::printf("[ measure  ] exp4_rotation_4f realtime, 4 fingers on one DYNAMIXEL bus: contact "
-              "%.0f/%.0f/%.0f/%.0f%% of steps; %s\n",
-              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-              r.summary.c_str());
+  std::printf(
+      "[ measure  ] exp4_rotation_4f realtime, 4 fingers on one DYNAMIXEL bus: contact "
+      "%.0f/%.0f/%.0f/%.0f%% of steps; %s\n",
+      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+      r.summary.c_str());
   ASSERT_FALSE(r.summary.empty()) << r.world_log;
   EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
   const double omega = Field(r.summary, "mean_angular_velocity");
@@ -207,18 +208,18 @@ TEST_F(DxlWorldBusHold, OneServosFaultStopsOnlyItsFinger) {
   const Run r = RunBus("servo_fault", kHold, kHoldSeconds, {0, 1, 2, 3},
                        {"--fault", "8:overheat:" + std::to_string(kFaultAt)});
   const double first_safe_s = static_cast<double>(r.first_safe_step[3]) * 0.005;
-  std::printf("[ measure  ] servo 8 overheats at %.1f s: finger 3 safe from step %lld (%.3f s), "
-              "%d of its %d states safe; safe states of fingers 0/1/2: %d/%d/%d; contact "
-              "%.0f/%.0f/%.0f/%.0f%%; %s\n",
-              kFaultAt, static_cast<long long>(r.first_safe_step[3]), first_safe_s,
-              r.safe_states[3], r.states[3], r.safe_states[0], r.safe_states[1], r.safe_states[2],
-              100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-              r.summary.c_str());
+  std::printf(
+      "[ measure  ] servo 8 overheats at %.1f s: finger 3 safe from step %lld (%.3f s), "
+      "%d of its %d states safe; safe states of fingers 0/1/2: %d/%d/%d; contact "
+      "%.0f/%.0f/%.0f/%.0f%%; %s\n",
+      kFaultAt, static_cast<long long>(r.first_safe_step[3]), first_safe_s, r.safe_states[3],
+      r.states[3], r.safe_states[0], r.safe_states[1], r.safe_states[2], 100 * r.contact[0],
+      100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3], r.summary.c_str());
   ASSERT_FALSE(r.summary.empty()) << r.world_log;
   EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
   EXPECT_GT(r.safe_states[3], 0) << "finger 3 never went safe";
   EXPECT_GE(first_safe_s, kFaultAt - 0.05);  // not before its servo's fault (a state's step is
-                                            // the newest object step its finger saw)
+                                             // the newest object step its finger saw)
   EXPECT_EQ(r.last_mode[3], msg::FingerMode::kSafe);  // a hardware error stays
   for (int id = 0; id < 3; ++id) {
     EXPECT_GT(r.states[id], 0) << "finger " << id;
@@ -231,11 +232,11 @@ TEST_F(DxlWorldBusHold, OneServosFaultStopsOnlyItsFinger) {
 TEST_F(DxlWorldBusHold, AFingerTheBusDoesNotHaveIsRefused) {
   const std::string config = root_ + "/bus.yaml";
   WriteBusConfig(config, root_ + "/no_such_port");
-  Process host = Process::Start(
-      PALM_FINGER_EXE,
-      {"--id", "0,4", "--plant", "dynamixel-bus", "--bus-config", config, "--config", kHold,
-       "--domain", std::to_string(TestDomainId()), "--dds", "fastdds"},
-      root_ + "/host.log");
+  Process host =
+      Process::Start(PALM_FINGER_EXE,
+                     {"--id", "0,4", "--plant", "dynamixel-bus", "--bus-config", config, "--config",
+                      kHold, "--domain", std::to_string(TestDomainId()), "--dds", "fastdds"},
+                     root_ + "/host.log");
   EXPECT_EQ(host.WaitFor(30s), std::optional<int>(2)) << host.Log();
 }
 

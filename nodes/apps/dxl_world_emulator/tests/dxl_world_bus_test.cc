@@ -39,11 +39,11 @@ TEST(DxlWorldBus, EveryFingerOfTheBusIsCoupledToItsWorldFinger) {
                         << "  - {finger: 2, ids: [5, 6], direction: [1, -1]}\n"
                         << "  - {finger: 3, ids: [7, 8], direction: [1, -1]}\n";
   const int domain = TestDomainId();
-  Process emu = Process::Start(
-      PALM_DXL_WORLD_EMULATOR_EXE,
-      {"--bus-config", config, "--config", std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml",
-       "--domain", std::to_string(domain), "--dds", "fastdds"},
-      dir + "/emulator.log");
+  Process emu = Process::Start(PALM_DXL_WORLD_EMULATOR_EXE,
+                               {"--bus-config", config, "--config",
+                                std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/hold_4f.yaml",
+                                "--domain", std::to_string(domain), "--dds", "fastdds"},
+                               dir + "/emulator.log");
   std::string pty;
   ASSERT_TRUE(WaitUntil(
       [&] {
@@ -66,10 +66,11 @@ TEST(DxlWorldBus, EveryFingerOfTheBusIsCoupledToItsWorldFinger) {
   std::map<std::uint32_t, msg::FingerActuation> actuation;
   auto reader = participant->CreateReader<msg::FingerActuation>(
       topics::kFingerActuation, topics::kMonitorProfile,
-      {.on_data = [&](const msg::FingerActuation& a, const transport::SampleInfo&) {
-        std::lock_guard lock(m);
-        actuation[a.finger_id] = a;
-      }},
+      {.on_data =
+           [&](const msg::FingerActuation& a, const transport::SampleInfo&) {
+             std::lock_guard lock(m);
+             actuation[a.finger_id] = a;
+           }},
       {.partition = topics::kEveryFingerPartition});
   std::vector<std::unique_ptr<transport::Writer<msg::JointState>>> joints;
   for (std::uint32_t k = 0; k < 4; ++k) {

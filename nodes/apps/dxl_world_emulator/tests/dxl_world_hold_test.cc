@@ -18,8 +18,8 @@
 #include <sstream>
 
 #include "integration/node_set.h"
-#include "world_outputs.h"
 #include "palm/transport/topics.h"
+#include "world_outputs.h"
 
 namespace palm::testing {
 namespace {
@@ -85,11 +85,12 @@ class DxlWorldHold : public ::testing::Test {
     auto participant = transport::Participant::Create(po);
     auto reader = participant->CreateReader<msg::FingerActuation>(
         topics::kFingerActuation, topics::kMonitorProfile,
-        {.on_data = [&](const msg::FingerActuation& a, const transport::SampleInfo&) {
-          if (a.finger_id != 3) return;
-          std::lock_guard lock(m);
-          actuation3 = a;
-        }},
+        {.on_data =
+             [&](const msg::FingerActuation& a, const transport::SampleInfo&) {
+               if (a.finger_id != 3) return;
+               std::lock_guard lock(m);
+               actuation3 = a;
+             }},
         {.partition = topics::FingerPartition(3)});
     auto last3 = [&] {
       std::lock_guard lock(m);
@@ -206,9 +207,10 @@ TEST_F(DxlWorldHold, ADynamixelFingerThroughTheEmulatorHelpsHoldTheObject) {
 // and in one of two fresh-clone CI runs; the other had 13 mm, a sag while a finger regrasped.
 TEST_F(DxlWorldHold, ADynamixelFingerRotatesTheObjectWithTheOthers) {
   const Run dxl = RunHold("dynamixel_rotation", true, kRotation, kRotationSeconds);
-  std::printf("[ measure  ] exp4_rotation_4f realtime, finger 3 DYNAMIXEL: finger 3 in contact "
-              "%.0f%% of steps; %s\n",
-              100 * dxl.contact3, dxl.summary.c_str());
+  std::printf(
+      "[ measure  ] exp4_rotation_4f realtime, finger 3 DYNAMIXEL: finger 3 in contact "
+      "%.0f%% of steps; %s\n",
+      100 * dxl.contact3, dxl.summary.c_str());
   ASSERT_FALSE(dxl.summary.empty()) << dxl.world_log;
   EXPECT_NE(dxl.summary.find("\"dropped\":false"), std::string::npos) << dxl.summary;
   EXPECT_GT(dxl.contact3, 0.05) << dxl.world_log;

@@ -2,6 +2,8 @@
 // participant of its own, fingers join and leave the running host without the others
 // restarting, and each writes its own report.
 
+#include "palm/nodes/finger_host.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -14,7 +16,6 @@
 #include <thread>
 
 #include "palm/hand/scenario.h"
-#include "palm/nodes/finger_host.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
 #include "support/json.h"
@@ -54,11 +55,12 @@ class Peer {
         {.partition = topics::kEveryFingerPartition});
     states_ = p_->CreateReader<msg::FingerState>(
         topics::kFingerState, topics::kMonitorProfile,
-        {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
-          std::lock_guard lock(mutex_);
-          if (s.mode == msg::FingerMode::kLeaving) ++leaving_[s.finger_id];
-          answered_[s.finger_id] = std::max(answered_[s.finger_id], s.step);
-        }},
+        {.on_data =
+             [this](const msg::FingerState& s, const transport::SampleInfo&) {
+               std::lock_guard lock(mutex_);
+               if (s.mode == msg::FingerMode::kLeaving) ++leaving_[s.finger_id];
+               answered_[s.finger_id] = std::max(answered_[s.finger_id], s.step);
+             }},
         {.partition = topics::kEveryFingerPartition});
   }
   /// Writes a joint state of `step` to finger `id` (its partition), once its plant reads them.
@@ -179,7 +181,11 @@ class HostUnderTest {
 
 TEST(FingerHost, EachFingerIsAParticipantOfItsOwnWithItsOwnIncarnation) {
   HostUnderTest host({0, 1, 2});
-  ASSERT_TRUE(WaitUntil([&] { return host.running() == std::vector<std::uint32_t>{0, 1, 2}; }, 10s));
+  ASSERT_TRUE(WaitUntil(
+      [&] {
+        return host.running() == std::vector<std::uint32_t>{0, 1, 2};
+      },
+      10s));
   for (std::uint32_t id : {0u, 1u, 2u}) {
     ASSERT_TRUE(WaitUntil([&] { return !host.peer().incarnations(id).empty(); }, 10s)) << id;
     ASSERT_TRUE(host.peer().Answers(id, 1)) << "finger " << id << " answers its own joint states";
@@ -243,7 +249,8 @@ TEST(FingerHost, AFingerListFileIsCheckedKeyByKey) {
     }
     return std::string("(accepted)");
   };
-  EXPECT_NE(error("fingers: [1, 1]\n").find("fingers: finger 1 is listed twice"), std::string::npos);
+  EXPECT_NE(error("fingers: [1, 1]\n").find("fingers: finger 1 is listed twice"),
+            std::string::npos);
   EXPECT_NE(error("fingers: [70000]\n").find("not in 0..65535"), std::string::npos);
   EXPECT_NE(error("fingers: [a]\n").find("fingers: expected finger ids"), std::string::npos);
   EXPECT_NE(error("fingers: 3\n").find("expected a list"), std::string::npos);

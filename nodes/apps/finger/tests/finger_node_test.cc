@@ -2,6 +2,8 @@
 // and what it answers, read from its end-of-run report (JSON) and from the streams it writes. The
 // supervision's phases run on a fake clock with a MockPlant: no wall-clock bound in any verdict.
 
+#include "palm/nodes/finger_node.h"
+
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -13,7 +15,6 @@
 
 #include "palm/common/time.h"
 #include "palm/hand/scenario.h"
-#include "palm/nodes/finger_node.h"
 #include "palm/plant/plant.h"
 #include "palm/transport/topics.h"
 #include "palm/transport/transport.h"
@@ -27,7 +28,8 @@ using namespace std::chrono_literals;
 using ::palm::testing::Json;
 using ::palm::testing::WaitUntil;
 
-const std::string kConfig = std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp1_grab_sine_angle.yaml";
+const std::string kConfig =
+    std::string(PALM_SOURCE_DIR) + "/deploy/scenarios/exp1_grab_sine_angle.yaml";
 
 // One finger node (finger 0) on its own thread, on a bus the test shares; its report goes to a
 // file of the test's own, read once the node has ended.
@@ -47,8 +49,8 @@ class FingerUnderTest {
     f.node.report = report_;
     f.id = 0;
     f.clock = clock;
-    node_ = std::make_unique<nodes::FingerNode>(f, scenario_, std::move(plant),
-                                                [this] { return stop_.load(); }, bus_);
+    node_ = std::make_unique<nodes::FingerNode>(
+        f, scenario_, std::move(plant), [this] { return stop_.load(); }, bus_);
     transport::ParticipantOptions po;
     po.backend = transport::Backend::kInMemory;
     po.bus = bus_;
@@ -56,24 +58,25 @@ class FingerUnderTest {
     peer_ = transport::Participant::Create(po);
     states_ = peer_->CreateReader<msg::FingerState>(
         topics::kFingerState, topics::kMonitorProfile,
-        {.on_data = [this](const msg::FingerState& s, const transport::SampleInfo&) {
-          std::lock_guard lock(mutex_);
-          ++states_by_step_[s.step];
-          last_state_of_[s.step] = s;
-        }},
+        {.on_data =
+             [this](const msg::FingerState& s, const transport::SampleInfo&) {
+               std::lock_guard lock(mutex_);
+               ++states_by_step_[s.step];
+               last_state_of_[s.step] = s;
+             }},
         {.partition = topics::kEveryFingerPartition});
     actuations_ = peer_->CreateReader<msg::FingerActuation>(
         topics::kFingerActuation, topics::kMonitorProfile,
-        {.on_data = [this](const msg::FingerActuation& a, const transport::SampleInfo&) {
-          std::lock_guard lock(mutex_);
-          ++actuations_by_step_[a.step];
-        }},
+        {.on_data =
+             [this](const msg::FingerActuation& a, const transport::SampleInfo&) {
+               std::lock_guard lock(mutex_);
+               ++actuations_by_step_[a.step];
+             }},
         {.partition = topics::kEveryFingerPartition});
     descriptors_ = peer_->CreateReader<msg::FingerDescriptor>(
         topics::kFingerDescriptor, topics::kDescriptorProfile,
-        {.on_data = [this](const msg::FingerDescriptor&, const transport::SampleInfo&) {
-          announced_ = true;
-        }},
+        {.on_data = [this](const msg::FingerDescriptor&,
+                           const transport::SampleInfo&) { announced_ = true; }},
         {.partition = topics::kEveryFingerPartition});
     thread_ = std::thread([this] { rc_ = node_->Run(); });
   }
@@ -262,10 +265,8 @@ TEST(FingerNode, ItsPhasesFollowTheCommandsAndThePlantOnAFakeClock) {
     mock->Deliver(step);
     EXPECT_TRUE(WaitUntil([&] { return f.states_of(step) >= 1; }, 10s)) << "step " << step;
     if (command) {
-      EXPECT_TRUE(commands->Write({.finger_id = 0,
-                                   .step = step,
-                                   .mode = msg::FingerMode::kContact,
-                                   .force = {0.0, -0.5}}));
+      EXPECT_TRUE(commands->Write(
+          {.finger_id = 0, .step = step, .mode = msg::FingerMode::kContact, .force = {0.0, -0.5}}));
     }
     EXPECT_TRUE(WaitUntil([&] { return mock->writes() == writes; }, 10s)) << "step " << step;
     return f.state(step);

@@ -86,8 +86,8 @@ double TimeToLimit(const Workspace& workspace, const Eigen::Vector2d& point,
   auto excess = [&](double t) {  // >= 0: within margin of the boundary (or outside)
     const double a = omega * t;
     const double c = std::cos(a), s = std::sin(a);
-    const Eigen::Vector2d p = c0 + t * v + Eigen::Vector2d(c * r0.x() - s * r0.y(),
-                                                           s * r0.x() + c * r0.y());
+    const Eigen::Vector2d p =
+        c0 + t * v + Eigen::Vector2d(c * r0.x() - s * r0.y(), s * r0.x() + c * r0.y());
     return workspace.SignedDistance(p) + margin;
   };
   if (!(excess(0.0) < 0.0)) return 0.0;
@@ -301,9 +301,8 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     holding += holds_[s] ? 1 : 0;
     settled_[s] = mem == nullptr || mem->contact_steps >= settings_.settle_steps;
     distance_[s] = -(f.workspace->SignedDistance(f.position) + settings_.reach_margin);
-    time_limit_[s] = TimeToLimit(*f.workspace, f.position, input.object_pose,
-                                 input.object_velocity, settings_.reach_margin,
-                                 settings_.prediction_horizon);
+    time_limit_[s] = TimeToLimit(*f.workspace, f.position, input.object_pose, input.object_velocity,
+                                 settings_.reach_margin, settings_.prediction_horizon);
     urgency_[s] = -std::numeric_limits<double>::infinity();
     if (!settled_[s]) continue;
     if (settings_.edge_margin >= 0.0) {
@@ -326,21 +325,19 @@ CoordinatorStatus Coordinator::Step(const CoordinatorInput& input,
     ++live;
     const FingerMemory* mem = Memory(input.fingers[i].id);
     if (mem != nullptr && mem->regrasp_steps >= 0 && !candidate_[i]) {
-      returning = std::min(
-          returning,
-          std::max(0.0, regrasp_time_ - mem->regrasp_steps * settings_.time_step));
+      returning = std::min(returning,
+                           std::max(0.0, regrasp_time_ - mem->regrasp_steps * settings_.time_step));
     }
   }
   const int away = std::max(1, live - floor_contacts);
-  const double first_wait = holding - floor_contacts > 0 || !std::isfinite(returning)
-                                ? 0.0
-                                : returning;
+  const double first_wait =
+      holding - floor_contacts > 0 || !std::isfinite(returning) ? 0.0 : returning;
   auto due = [&](int s) {
     if (!settled_[s] || !std::isfinite(time_limit_[s])) return false;
     int rank = 0;
     for (int o = 0; o < m; ++o) {
-      if (o != s && settled_[o] && (time_limit_[o] < time_limit_[s] ||
-                                    (time_limit_[o] == time_limit_[s] && o < s))) {
+      if (o != s && settled_[o] &&
+          (time_limit_[o] < time_limit_[s] || (time_limit_[o] == time_limit_[s] && o < s))) {
         ++rank;
       }
     }

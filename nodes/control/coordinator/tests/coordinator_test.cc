@@ -381,7 +381,8 @@ TEST(TimeToLimitTest, ARotatingContactReachesTheEdgeAtTheAngleOfTheLawOfCosines)
   // The object's centre 3 cm right of the workspace centre, the contact 1 cm from the object's
   // centre on its left (angle pi), turning at 2 rad/s. Its distance from the workspace centre is
   // sqrt(d^2 + rho^2 + 2 d rho cos(phi)); it reaches 3.5 cm (5 mm inside the 4 cm edge) where
-  // cos(phi) = (0.035^2 - 0.03^2 - 0.01^2) / (2 * 0.03 * 0.01) = 0.375, at phi = 2 pi - acos(0.375).
+  // cos(phi) = (0.035^2 - 0.03^2 - 0.01^2) / (2 * 0.03 * 0.01) = 0.375, at phi = 2 pi -
+  // acos(0.375).
   const CircleWorkspace ws(Eigen::Vector2d::Zero(), 0.04);
   const Eigen::Vector3d pose(0.03, 0.0, 0.0);
   const double expected = (M_PI - std::acos(0.375)) / 2.0;

@@ -17,7 +17,8 @@ void BM_BoundedNewton(benchmark::State& state) {
   Eigen::Matrix2d j;
   j << 0.1, 0.08, -0.02, 0.1;
   const Eigen::Vector2d lo(-1.0, -1.0), hi(1.0, 1.0);
-  Eigen::Vector2d f = state.range(0) != 0 ? Eigen::Vector2d(30.0, -10.0) : Eigen::Vector2d(2.0, -1.0);
+  Eigen::Vector2d f =
+      state.range(0) != 0 ? Eigen::Vector2d(30.0, -10.0) : Eigen::Vector2d(2.0, -1.0);
   Eigen::Vector2d warm = Eigen::Vector2d::Zero();
   CallStats stats(state);
   for (auto _ : state) {

@@ -53,7 +53,8 @@ void ContactEstimator::Estimate(msg::JointState* js, std::int64_t now_ns) {
   const Eigen::Vector2d body(c * d.x() + s * d.y(), -s * d.x() + c * d.y());  // Rᵀ d
   double gap;
   double theta = theta_;
-  double normal_speed = 0.0;  // [m/s] the sphere's, along the outward normal, relative to the surface
+  double normal_speed =
+      0.0;  // [m/s] the sphere's, along the outward normal, relative to the surface
   if (body.norm() > shape_.MaxRadius() + radius_ + s_.leave_gap) {
     gap = body.norm() - shape_.MaxRadius() - radius_;  // a lower bound: far enough
   } else {
@@ -61,8 +62,10 @@ void ContactEstimator::Estimate(msg::JointState* js, std::int64_t now_ns) {
         touching_ ? shape_.ClosestPointNear(body, theta_) : shape_.ClosestPoint(body);
     gap = cp.signed_distance - radius_;
     theta = cp.theta;
-    const Eigen::Vector2d n(c * cp.normal.x() - s * cp.normal.y(), s * cp.normal.x() + c * cp.normal.y());
-    const Eigen::Vector2d r(c * cp.point.x() - s * cp.point.y(), s * cp.point.x() + c * cp.point.y());
+    const Eigen::Vector2d n(c * cp.normal.x() - s * cp.normal.y(),
+                            s * cp.normal.x() + c * cp.normal.y());
+    const Eigen::Vector2d r(c * cp.point.x() - s * cp.point.y(),
+                            s * cp.point.x() + c * cp.point.y());
     const Eigen::Vector2d surface(object_->vx - object_->omega * r.y(),
                                   object_->vy + object_->omega * r.x());
     const Eigen::Vector2d v(js->endpoint_velocity[0], js->endpoint_velocity[1]);

@@ -1,8 +1,7 @@
 #include "palm/hand/descriptor.h"
 
-#include <algorithm>
-
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -94,9 +93,12 @@ void ValidateDescriptor(const msg::FingerDescriptor& d) {
   };
   // A hand fits in a few metres; the bounds leave an order of magnitude.
   constexpr double kMaxPosition = 10.0;  // [m]
-  auto within = [](double v, double lo, double hi) { return std::isfinite(v) && v >= lo && v <= hi; };
+  auto within = [](double v, double lo, double hi) {
+    return std::isfinite(v) && v >= lo && v <= hi;
+  };
   if (d.finger_id > kMaxFingerId) fail("finger_id", "in 0.." + std::to_string(kMaxFingerId));
-  if (static_cast<std::uint32_t>(d.kind) > static_cast<std::uint32_t>(msg::FingerKind::kDynamixel)) {
+  if (static_cast<std::uint32_t>(d.kind) >
+      static_cast<std::uint32_t>(msg::FingerKind::kDynamixel)) {
     fail("kind", "simulated, modbot or dynamixel");
   }
   if (!within(d.base_x, -kMaxPosition, kMaxPosition) ||

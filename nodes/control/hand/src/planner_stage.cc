@@ -60,8 +60,8 @@ msg::WrenchCommand PlannerStage::Step(const msg::ObjectState& state,
     if (feasibility != nullptr) {
       const bool finite = std::isfinite(feasibility->speed_scale);
       if (!finite) ++m.rejected;
-      target = feasibility->pause ? 0.0
-                                  : std::clamp(finite ? feasibility->speed_scale : 1.0, 0.0, 1.0);
+      target =
+          feasibility->pause ? 0.0 : std::clamp(finite ? feasibility->speed_scale : 1.0, 0.0, 1.0);
     }
     const double steps = static_cast<double>(state.step - m.last_step);
     const double ramp = m.reference_settings.pause_ramp_time;

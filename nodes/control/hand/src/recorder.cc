@@ -145,15 +145,16 @@ void RunRecorder::Record(const StepSample& s) {
 
   if (csv_ == nullptr) return;
   char buf[768];
-  std::snprintf(buf, sizeof(buf),
-                // The object's state with every bit (round-trip precision), so that runs can be
-                // compared exactly; the rest to 7 digits.
-                "%.4f,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,"
-                "%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.5g,%.5g,%d,%d,%.4g,%.4g,%.4g,%.4g",
-                t, static_cast<unsigned long long>(o.step), o.x, o.y, o.theta, o.vx, o.vy, o.omega,
-                r.x, r.y, r.theta, r.vx, r.vy, r.omega, w.fx, w.fy, w.mz, sum_x, sum_y, c_x, c_y,
-                c_m, force_err, contact_err, touching, world.object_supported ? 1 : 0,
-                s.times.world, s.times.planner, s.times.coordinator, s.times.finger);
+  std::snprintf(
+      buf, sizeof(buf),
+      // The object's state with every bit (round-trip precision), so that runs can be
+      // compared exactly; the rest to 7 digits.
+      "%.4f,%llu,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,"
+      "%.7g,%.7g,%.7g,%.7g,%.7g,%.7g,%.5g,%.5g,%d,%d,%.4g,%.4g,%.4g,%.4g",
+      t, static_cast<unsigned long long>(o.step), o.x, o.y, o.theta, o.vx, o.vy, o.omega, r.x, r.y,
+      r.theta, r.vx, r.vy, r.omega, w.fx, w.fy, w.mz, sum_x, sum_y, c_x, c_y, c_m, force_err,
+      contact_err, touching, world.object_supported ? 1 : 0, s.times.world, s.times.planner,
+      s.times.coordinator, s.times.finger);
   *csv_ << buf;
   ForEachCounter(counters_, [&](const char*, std::uint64_t v) { *csv_ << ',' << v; });
   for (const FingerInfo& f : info_) {
@@ -225,7 +226,8 @@ std::string FormatSummary(const RunSummary& s) {
      << s.contact_breaks << ", regrasps " << s.regrasps << ", dropped "
      << (s.dropped ? "YES" : "no") << "\n"
      << "  counters:";
-  ForEachCounter(s.counters, [&](const char* name, std::uint64_t v) { os << ' ' << name << ' ' << v; });
+  ForEachCounter(s.counters,
+                 [&](const char* name, std::uint64_t v) { os << ' ' << name << ' ' << v; });
   os << "\n"
      << "  mean angular velocity " << s.mean_angular_velocity << " rad/s (reference "
      << s.mean_reference_angular_velocity << "), turns " << s.turns << ", centre deviation "
@@ -245,7 +247,8 @@ std::string FormatSummary(const RunSummary& s) {
   t("coordinator", s.time_coordinator);
   t("fingers", s.time_finger);
   t("loop", s.time_loop);
-  if (!elsewhere.empty()) os << "  compute times of " << elsewhere << ": in each node's own report\n";
+  if (!elsewhere.empty())
+    os << "  compute times of " << elsewhere << ": in each node's own report\n";
   os << "  reference pauses " << s.reference_pauses << " (" << s.paused_time << " s paused)\n";
   os << "  rejected inputs " << s.rejected << "\n";
   return os.str();

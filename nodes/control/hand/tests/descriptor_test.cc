@@ -20,7 +20,9 @@ const Scenario& Hold() {
   return s;
 }
 
-msg::FingerDescriptor Good() { return MakeDescriptor(Hold().fingers.front()); }
+msg::FingerDescriptor Good() {
+  return MakeDescriptor(Hold().fingers.front());
+}
 
 struct Hostile {
   const char* what;

@@ -1,15 +1,15 @@
 #include "palm/hand/scenario.h"
 
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <string>
-#include <filesystem>
-#include <sys/stat.h>
-#include <unistd.h>
 
 namespace palm::hand {
 namespace {
@@ -66,9 +66,10 @@ reference: {kind: rotation, angular_velocity: 2.5}
 
 TEST(ScenarioTest, BadFilesNameTheFileTheKeyAndTheReason) {
   EXPECT_NE(LoadError("duration: [1, 2\n").find("test.yaml: malformed YAML"), std::string::npos);
-  EXPECT_NE(LoadError("duration: 1\nhand: {finger: {mass: -0.1}}\n")
-                .find("test.yaml: hand.finger.mass: out of range: -0.1 (must be in [0.0001, 10] kg)"),
-            std::string::npos);
+  EXPECT_NE(
+      LoadError("duration: 1\nhand: {finger: {mass: -0.1}}\n")
+          .find("test.yaml: hand.finger.mass: out of range: -0.1 (must be in [0.0001, 10] kg)"),
+      std::string::npos);
   EXPECT_NE(LoadError("duration: 1\nplaner: {kind: pd}\n").find("test.yaml: planer: unknown key"),
             std::string::npos);
   EXPECT_NE(LoadError("duration: 1\nduration: 2\n").find("test.yaml: duration: duplicate key"),
@@ -116,19 +117,26 @@ std::string Mutant(const std::string& path, const std::string& value, int n) {
 // Config mutants with absurd but finite values: every numeric key has a physical range, and a
 // value outside it is refused with the file, the key, the value and the range.
 TEST(ScenarioTest, AbsurdFiniteValuesOfEveryKeyAreRefusedWithTheKeyAndTheRange) {
-  const std::map<std::string, int> vectors = {
-      {"world.initial_pose", 3}, {"hand.finger.control.pd.kp", 2},
-      {"hand.finger.control.pd.kd", 2}, {"planner.pd.kp", 3}, {"planner.pd.kd", 3},
-      {"planner.ilqg.weights.pose", 3}, {"planner.ilqg.weights.velocity", 3},
-      {"planner.ilqg.weights.control", 3}, {"coordinator.qp.wrench_weights", 3},
-      {"reference.pose", 3}, {"reference.amplitude", 3}, {"reference.frequency", 3},
-      {"reference.phase", 3}};
+  const std::map<std::string, int> vectors = {{"world.initial_pose", 3},
+                                              {"hand.finger.control.pd.kp", 2},
+                                              {"hand.finger.control.pd.kd", 2},
+                                              {"planner.pd.kp", 3},
+                                              {"planner.pd.kd", 3},
+                                              {"planner.ilqg.weights.pose", 3},
+                                              {"planner.ilqg.weights.velocity", 3},
+                                              {"planner.ilqg.weights.control", 3},
+                                              {"coordinator.qp.wrench_weights", 3},
+                                              {"reference.pose", 3},
+                                              {"reference.amplitude", 3},
+                                              {"reference.frequency", 3},
+                                              {"reference.phase", 3}};
   const auto ranges = ConfigRanges();
   EXPECT_GE(ranges.size(), 80u);
   for (const ConfigRange& r : ranges) {
     const std::string key = r.key;
     const int n = vectors.count(key) ? vectors.at(key) : 1;
-    const std::string shown = key.rfind("fingers[].", 0) == 0 ? "fingers[0]." + key.substr(10) : key;
+    const std::string shown =
+        key.rfind("fingers[].", 0) == 0 ? "fingers[0]." + key.substr(10) : key;
     for (const char* value : {"1e300", "-1e300"}) {
       const std::string text = Mutant(key, value, n);
       const std::string error = LoadError(text);
@@ -154,9 +162,8 @@ TEST(ScenarioTest, AbsurdFiniteValuesOfEveryKeyAreRefusedWithTheKeyAndTheRange) 
   EXPECT_NE(LoadError("duration: 1\nhand: {count: 2.5}\n").find("hand.count: must be an integer"),
             std::string::npos);
   // Documented infinities are taken; others are not.
-  EXPECT_TRUE(std::isinf(ParseScenario("duration: 1\nhand: {finger: {friction: .inf}}\n", "t")
-                             .fingers[0]
-                             .friction));
+  EXPECT_TRUE(std::isinf(
+      ParseScenario("duration: 1\nhand: {finger: {friction: .inf}}\n", "t").fingers[0].friction));
   EXPECT_NE(LoadError("duration: .inf\n").find("duration: out of range: inf"), std::string::npos);
 }
 
@@ -172,13 +179,18 @@ TEST(ScenarioTest, AHandThatCannotCarryItsObjectIsRefusedAtLoad) {
   EXPECT_NE(e.find("max_force sum to"), std::string::npos) << e;
   e = LoadError(base + "world: {gravity: 9.81}\nhand: {count: 1}\n");
   EXPECT_NE(e.find("one finger cannot hold it"), std::string::npos) << e;
-  e = LoadError(base +
-                "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 0.0}}\n");
+  e = LoadError(
+      base +
+      "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 0.0}}\n");
   // (the fingers start off the equator by their random start offsets: a little upward push)
   EXPECT_NE(e.find("with their friction, its fingers can push it up by"), std::string::npos) << e;
   EXPECT_NE(e.find("less than its weight of 4.905 N"), std::string::npos) << e;
   // The same two fingers with friction, and the 100 kg object without gravity, are taken.
-  EXPECT_EQ(LoadError(base + "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 1.0}}\n"), "");
+  EXPECT_EQ(
+      LoadError(
+          base +
+          "world: {gravity: 9.81}\nhand: {count: 2, first_angle: 0.0, finger: {friction: 1.0}}\n"),
+      "");
   EXPECT_EQ(LoadError(base + "world: {gravity: 0.0, object: {mass: 100.0}}\n"), "");
 }
 
@@ -198,8 +210,9 @@ TEST(ScenarioTest, DevicesFifosAndHugeFilesAreRefusedQuickly) {
     EXPECT_NE(std::string(e.what()).find("/dev/zero: is a character device"), std::string::npos)
         << e.what();
   }
-  const std::string dir = (std::filesystem::temp_directory_path() /
-                           ("palm_scenario_" + std::to_string(::getpid()))).string();
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / ("palm_scenario_" + std::to_string(::getpid())))
+          .string();
   std::filesystem::create_directories(dir);
   ASSERT_EQ(::mkfifo((dir + "/fifo.yaml").c_str(), 0600), 0);
   EXPECT_THROW(LoadScenario(dir + "/fifo.yaml"), std::invalid_argument);

@@ -98,18 +98,33 @@ class JsonParser {
         if (at_ >= s_.size()) Fail("unexpected end");
         const char e = s_[at_++];
         switch (e) {
-          case '"': case '\\': case '/': out += e; break;
-          case 'b': out += '\b'; break;
-          case 'f': out += '\f'; break;
-          case 'n': out += '\n'; break;
-          case 'r': out += '\r'; break;
-          case 't': out += '\t'; break;
+          case '"':
+          case '\\':
+          case '/':
+            out += e;
+            break;
+          case 'b':
+            out += '\b';
+            break;
+          case 'f':
+            out += '\f';
+            break;
+          case 'n':
+            out += '\n';
+            break;
+          case 'r':
+            out += '\r';
+            break;
+          case 't':
+            out += '\t';
+            break;
           case 'u':
             if (at_ + 4 > s_.size()) Fail("short \\u escape");
             at_ += 4;
             out += '?';  // names and ops are ASCII; an escaped character is kept as '?'
             break;
-          default: Fail("bad escape");
+          default:
+            Fail("bad escape");
         }
       } else {
         out += c;
@@ -185,7 +200,8 @@ std::string StatusJson(StatusLevel level, const std::string& message) {
   return j.str();
 }
 
-std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription, std::uint64_t receive_time_ns,
+std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription,
+                                           std::uint64_t receive_time_ns,
                                            const std::uint8_t* payload, std::size_t size) {
   std::vector<std::uint8_t> f(1 + 4 + 8 + size);
   f[0] = 0x01;
@@ -222,7 +238,8 @@ ClientRequest ParseClientRequest(const std::string& text) {
     }
   } else if (*name == "unsubscribe") {
     r.op = ClientRequest::Op::kUnsubscribe;
-    for (const Json& s : ArrayField(*o, "subscriptionIds")) r.unsubscribe.push_back(Id(s, "a subscription id"));
+    for (const Json& s : ArrayField(*o, "subscriptionIds"))
+      r.unsubscribe.push_back(Id(s, "a subscription id"));
   }
   return r;
 }
@@ -232,13 +249,15 @@ std::vector<std::string> Subscriptions::Apply(const ClientRequest& r,
   std::vector<std::string> errors;
   for (const auto& [sub, channel] : r.subscribe) {
     if (channels.count(channel) == 0) {
-      errors.push_back("subscription " + std::to_string(sub) + ": no channel " + std::to_string(channel));
+      errors.push_back("subscription " + std::to_string(sub) + ": no channel " +
+                       std::to_string(channel));
     } else if (!by_id_.emplace(sub, channel).second) {
       errors.push_back("subscription " + std::to_string(sub) + ": id already in use");
     }
   }
   for (std::uint32_t sub : r.unsubscribe) {
-    if (by_id_.erase(sub) == 0) errors.push_back("unsubscribe: no subscription " + std::to_string(sub));
+    if (by_id_.erase(sub) == 0)
+      errors.push_back("unsubscribe: no subscription " + std::to_string(sub));
   }
   return errors;
 }

@@ -30,7 +30,11 @@ void Color(core::JsonWriter& j, double r, double g, double b, double a = 1.0) {
 }
 void Time(core::JsonWriter& j, const char* key, std::int64_t ns) {
   const std::int64_t sec = ns >= 0 ? ns / 1000000000 : 0;
-  j.Key(key).BeginObject().Field("sec", sec).Field("nsec", ns >= 0 ? ns % 1000000000 : 0).EndObject();
+  j.Key(key)
+      .BeginObject()
+      .Field("sec", sec)
+      .Field("nsec", ns >= 0 ? ns % 1000000000 : 0)
+      .EndObject();
 }
 void Meta(core::JsonWriter& j, const char* key, const std::string& value) {
   j.BeginObject().Field("key", key).Field("value", value).EndObject();
@@ -56,7 +60,8 @@ void Line(core::JsonWriter& j, int type, double thickness, const Points& points,
   j.Key("colors").BeginArray().EndArray().Key("indices").BeginArray().EndArray();
   j.EndObject();
 }
-void Sphere(core::JsonWriter& j, double x, double y, double diameter, double r, double g, double b) {
+void Sphere(core::JsonWriter& j, double x, double y, double diameter, double r, double g,
+            double b) {
   j.BeginObject();
   Pose(j, x, y, 0);
   Vec3(j, "size", diameter, diameter, diameter);
@@ -177,7 +182,8 @@ std::string HandScene::Update(std::int64_t stamp_ns) {
     EmptyArrays(j, {"cubes"});
     j.Key("spheres").BeginArray();
     if (js != joints_.end()) {
-      Sphere(j, js->second.endpoint[0], js->second.endpoint[1], 2 * f->d.effector_radius, 0.3, 0.6, 1.0);
+      Sphere(j, js->second.endpoint[0], js->second.endpoint[1], 2 * f->d.effector_radius, 0.3, 0.6,
+             1.0);
     }
     j.EndArray();
     EmptyArrays(j, {"cylinders"});
@@ -189,17 +195,21 @@ std::string HandScene::Update(std::int64_t stamp_ns) {
         const Eigen::Rotation2Dd rot(f->base_angle);
         const Eigen::Vector2d ground4(f->d.link_lengths[4], 0.0);
         std::vector<Eigen::Vector2d> strip;
-        for (const Eigen::Vector2d& p : {Eigen::Vector2d(0, 0), pose.elbow1, pose.passive, pose.elbow4, ground4}) {
+        for (const Eigen::Vector2d& p :
+             {Eigen::Vector2d(0, 0), pose.elbow1, pose.passive, pose.elbow4, ground4}) {
           strip.push_back(f->base + rot * p);
         }
         Line(j, 0, 0.003, strip, 0.6, 0.6, 0.65);
-        Line(j, 0, 0.002, std::vector<Eigen::Vector2d>{f->base + rot * pose.passive, f->base + rot * pose.endpoint},
+        Line(j, 0, 0.002,
+             std::vector<Eigen::Vector2d>{f->base + rot * pose.passive,
+                                          f->base + rot * pose.endpoint},
              0.6, 0.6, 0.65);
       }
     }
     std::vector<Eigen::Vector2d> workspace;
     const std::size_t n = std::min<std::size_t>(f->d.workspace_points, msg::kMaxWorkspacePoints);
-    for (std::size_t k = 0; k < n; ++k) workspace.emplace_back(f->d.workspace_x[k], f->d.workspace_y[k]);
+    for (std::size_t k = 0; k < n; ++k)
+      workspace.emplace_back(f->d.workspace_x[k], f->d.workspace_y[k]);
     if (!workspace.empty()) Line(j, 1, 0.001, workspace, 0.4, 0.8, 0.4);
     j.EndArray();
     EmptyArrays(j, {"triangles", "texts", "models"});

@@ -122,7 +122,8 @@ WsServer::WsServer(const std::string& address, std::uint16_t port, std::string s
     if (m.stopping) return;
     websocketpp::lib::error_code ec;
     auto con = m.server.get_con_from_hdl(h, ec);
-    if (!ec && m.cb.on_refused) m.cb.on_refused(con->get_remote_endpoint(), con->get_ec().message());
+    if (!ec && m.cb.on_refused)
+      m.cb.on_refused(con->get_remote_endpoint(), con->get_ec().message());
   });
   s.set_close_handler([&m](Hdl h) {
     websocketpp::lib::error_code ec;
@@ -135,8 +136,8 @@ WsServer::WsServer(const std::string& address, std::uint16_t port, std::string s
         m.cb.on_refused(con->get_remote_endpoint(), con->get_ec().message());
       } else if (code == status::protocol_error || code == status::unsupported_data ||
                  code == status::invalid_payload || code == status::message_too_big) {
-        m.cb.on_refused(con->get_remote_endpoint(), "closed (" + std::to_string(code) + "): " +
-                                                        con->get_local_close_reason());
+        m.cb.on_refused(con->get_remote_endpoint(),
+                        "closed (" + std::to_string(code) + "): " + con->get_local_close_reason());
       }
     }
     ClientId id = 0;
@@ -194,7 +195,8 @@ WsServer::~WsServer() {
       std::lock_guard lock(m.mutex);
       clients = m.clients;
     }
-    for (auto& [id, h] : clients) m.server.close(h, websocketpp::close::status::going_away, "bye", ec);
+    for (auto& [id, h] : clients)
+      m.server.close(h, websocketpp::close::status::going_away, "bye", ec);
   });
   // Give the closes a moment on the I/O thread, then stop it whatever the clients do.
   asio::steady_timer timer(m.server.get_io_service(), std::chrono::milliseconds(200));
@@ -213,9 +215,12 @@ bool WsServer::SendText(ClientId client, const std::string& text) {
 }
 
 bool WsServer::SendBinary(ClientId client, const std::vector<std::uint8_t>& data) {
-  return impl_->Send(client, std::string(data.begin(), data.end()), websocketpp::frame::opcode::binary);
+  return impl_->Send(client, std::string(data.begin(), data.end()),
+                     websocketpp::frame::opcode::binary);
 }
 
-std::uint64_t WsServer::dropped() const { return impl_->dropped.load(); }
+std::uint64_t WsServer::dropped() const {
+  return impl_->dropped.load();
+}
 
 }  // namespace palm::foxglove

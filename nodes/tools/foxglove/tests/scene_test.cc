@@ -63,7 +63,8 @@ TEST(HandScene, DrawsTheObjectFingersWorkspacesAndContactForces) {
   EXPECT_EQ(Count(scene.Update(0), "\"shaft_length\""), 0u);
   scene.OnFingerGone(2);
   const std::string gone = scene.Update(0);
-  EXPECT_NE(gone.find(R"("deletions":[{"timestamp":{"sec":0,"nsec":0},"type":0,"id":"finger/2"}])"), std::string::npos);
+  EXPECT_NE(gone.find(R"("deletions":[{"timestamp":{"sec":0,"nsec":0},"type":0,"id":"finger/2"}])"),
+            std::string::npos);
   EXPECT_EQ(gone.find(R"("id":"finger/2","lifetime")"), std::string::npos);
   EXPECT_EQ(Count(scene.Update(0), "finger/2"), 0u);
 }

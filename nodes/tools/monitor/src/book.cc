@@ -18,7 +18,9 @@ double Quantile(std::vector<double>& v, double q) {
   return v[k];
 }
 
-const char* EndName(End e) { return e == End::kDisposed ? "disposed" : "lease lost"; }
+const char* EndName(End e) {
+  return e == End::kDisposed ? "disposed" : "lease lost";
+}
 
 // The short name of a per-finger topic (its last path element): "palm/finger/state" -> "state".
 std::string Short(const std::string& topic) {
@@ -33,7 +35,8 @@ const char* LoopMeasures(const std::string& node) {
 }
 
 std::string SenderOf(const std::string& topic, std::optional<std::uint32_t> finger) {
-  if (topic == "palm/finger/command" || topic == "palm/grasp/feasibility") return "palm_coordinator";
+  if (topic == "palm/finger/command" || topic == "palm/grasp/feasibility")
+    return "palm_coordinator";
   if (topic == "palm/finger/joint_state" || topic == "palm/object/state") return "palm_world";
   if (topic == "palm/object/wrench" || topic == "palm/object/reference") return "palm_planner";
   if (topic == "palm/diagnostics") return "every node";
@@ -194,7 +197,8 @@ StreamView Book::ViewOf(const Key& key, Entry& e, std::int64_t now, double windo
   s.ahead_s = e.most_ahead_s;
   s.clock_ahead = e.most_ahead_s > options_.clock_tolerance_s;
   for (const auto& [reader, st] : e.statistics) {
-    s.statistics.push_back({reader, st.samples, st.sum_s / static_cast<double>(st.samples), st.max_s});
+    s.statistics.push_back(
+        {reader, st.samples, st.sum_s / static_cast<double>(st.samples), st.max_s});
   }
   std::string reason;
   if (WentAt(e.latched ? 0 : e.last_receipt_ns, e.ended, e.ended_ns, now, &reason)) {
@@ -222,7 +226,8 @@ View Book::Snapshot() {
     std::string reason;
     if (WentAt(n.last_receipt_ns, n.ended, n.ended_ns, now, &reason)) continue;
     for (const ReportedStream& r : n.health.streams) {
-      receivers[{r.topic, r.finger ? static_cast<std::int64_t>(*r.finger) : -1}].push_back({name, r});
+      receivers[{r.topic, r.finger ? static_cast<std::int64_t>(*r.finger) : -1}].push_back(
+          {name, r});
     }
   }
 
@@ -234,7 +239,8 @@ View Book::Snapshot() {
     const auto went = WentAt(f.last_ns, f.ended, f.ended_ns, now, &reason);
     if (went && now - *went > drop_ns) {
       for (auto e = entries_.begin(); e != entries_.end();) {
-        e = e->first.second == static_cast<std::int64_t>(it->first) ? entries_.erase(e) : std::next(e);
+        e = e->first.second == static_cast<std::int64_t>(it->first) ? entries_.erase(e)
+                                                                    : std::next(e);
       }
       it = fingers_.erase(it);
       continue;
@@ -336,7 +342,8 @@ void StreamJson(core::JsonWriter& j, const StreamView& s) {
     j.Value(std::numeric_limits<double>::quiet_NaN());
   }
   j.Field("sender", s.sender).Field("rate_hz", s.rate_hz);
-  j.Key("latency").BeginObject()
+  j.Key("latency")
+      .BeginObject()
       .Field("samples", s.latency.samples)
       .Field("p50_ms", s.latency.p50_s * 1e3)
       .Field("p99_ms", s.latency.p99_s * 1e3)
@@ -344,7 +351,9 @@ void StreamJson(core::JsonWriter& j, const StreamView& s) {
       .Field("min_ms", s.latency.min_s * 1e3)
       .EndObject();
   Optional(j, "age_ms", s.age_s ? std::optional<double>(*s.age_s * 1e3) : std::nullopt);
-  j.Field("samples", s.samples).Field("step", s.last_step).Field("deadline_missed", s.deadline_missed);
+  j.Field("samples", s.samples)
+      .Field("step", s.last_step)
+      .Field("deadline_missed", s.deadline_missed);
   j.Field("deadline_watched", s.deadline_watched);
   Optional(j, "owner", s.owner ? std::optional<double>(*s.owner) : std::nullopt);
   j.Field("owner_changes", s.owner_changes)
@@ -392,7 +401,11 @@ std::string ToJson(const View& v, const std::string& vendor, int domain) {
       .Field("statistics_unnamed", v.statistics_unnamed);
   j.Key("fingers").BeginArray();
   for (const auto& f : v.fingers) {
-    j.BeginObject().Field("id", f.id).Field("host", f.host).Field("process", f.process).Field("kind", f.kind);
+    j.BeginObject()
+        .Field("id", f.id)
+        .Field("host", f.host)
+        .Field("process", f.process)
+        .Field("kind", f.kind);
     j.Field("gone", f.gone).Field("gone_reason", f.gone_reason).Field("gone_for_s", f.gone_for_s);
     Optional(j, "owner", f.owner ? std::optional<double>(*f.owner) : std::nullopt);
     j.Field("clock_ahead", f.clock_ahead);
@@ -471,8 +484,8 @@ void AppendReaders(std::string& out, const StreamView& s) {
 
 std::string ToText(const View& v, const std::string& vendor, int domain) {
   std::string out;
-  Append(out, "--- palm_monitor (%s, domain %d), rates over the last %.2f s\n", vendor.c_str(), domain,
-         v.window_s);
+  Append(out, "--- palm_monitor (%s, domain %d), rates over the last %.2f s\n", vendor.c_str(),
+         domain, v.window_s);
   // Each topic summed over its fingers.
   std::map<std::string, std::pair<double, std::uint64_t>> topics;
   std::map<std::string, std::uint64_t> steps;
@@ -484,7 +497,8 @@ std::string ToText(const View& v, const std::string& vendor, int domain) {
   }
   for (const auto& [topic, t] : topics) {
     Append(out, "  %-26s %8.1f Hz  step %-10llu total %llu\n", topic.c_str(), t.first,
-           static_cast<unsigned long long>(steps[topic]), static_cast<unsigned long long>(t.second));
+           static_cast<unsigned long long>(steps[topic]),
+           static_cast<unsigned long long>(t.second));
   }
   std::string owners;
   for (const auto& s : v.streams) {
@@ -514,7 +528,8 @@ std::string ToText(const View& v, const std::string& vendor, int domain) {
              Ms(s.latency.samples ? std::optional(s.latency.max_s) : std::nullopt).c_str(),
              Ms(s.age_s).c_str(), static_cast<unsigned long long>(s.deadline_missed));
       if (s.owner) Append(out, "  owner %u", *s.owner);
-      if (s.clock_ahead) Append(out, "  clock ahead %.2f ms (%s)", s.ahead_s * 1e3, s.sender.c_str());
+      if (s.clock_ahead)
+        Append(out, "  clock ahead %.2f ms (%s)", s.ahead_s * 1e3, s.sender.c_str());
       out += "\n";
       AppendReaders(out, s);
     }
@@ -529,7 +544,8 @@ std::string ToText(const View& v, const std::string& vendor, int domain) {
     Append(out, "  %-18s cycles %llu  deadline misses %llu  rejected %llu  loop p99 %.3f ms (%s)",
            n.node.c_str(), static_cast<unsigned long long>(h.cycles),
            static_cast<unsigned long long>(h.deadline_missed),
-           static_cast<unsigned long long>(h.rejected_samples), h.loop_p99_s * 1e3, n.loop_measures);
+           static_cast<unsigned long long>(h.rejected_samples), h.loop_p99_s * 1e3,
+           n.loop_measures);
     if (n.clock_ahead) Append(out, "  CLOCK AHEAD %.2f ms", n.ahead_s * 1e3);
     if (n.gone) Append(out, "  GONE (%s, %.1f s ago)", n.gone_reason.c_str(), n.gone_for_s);
     out += "\n";

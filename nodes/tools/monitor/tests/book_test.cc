@@ -22,8 +22,8 @@ class BookTest : public ::testing::Test {
               std::optional<std::uint32_t> replica = std::nullopt) {
     for (int k = 0; k < n; ++k) {
       now_ += 1000 * kMs / n;
-      book_.OnSample(topic, finger, static_cast<std::uint64_t>(k), now_ - static_cast<std::int64_t>(latency_ms * kMs),
-                     replica);
+      book_.OnSample(topic, finger, static_cast<std::uint64_t>(k),
+                     now_ - static_cast<std::int64_t>(latency_ms * kMs), replica);
     }
   }
   static const StreamView* Find(const View& v, const std::string& topic, std::uint32_t finger) {
@@ -67,7 +67,7 @@ TEST_F(BookTest, RateLatencyAndAgePerFingerAndStream) {
   const FingerView* f0 = FindFinger(v, 0);
   ASSERT_NE(f0, nullptr);
   EXPECT_EQ(f0->host, "hostA");
-  EXPECT_EQ(f0->streams.size(), 2u);  // descriptor and state
+  EXPECT_EQ(f0->streams.size(), 2u);                        // descriptor and state
   EXPECT_EQ(Find(v, kDescriptor, 0)->latency.samples, 0u);  // latched: no latency
   // The next window counts afresh.
   now_ += 1000 * kMs;
@@ -183,7 +183,8 @@ TEST_F(BookTest, DeadlineMissesPerFingerAndOwnerChanges) {
   EXPECT_EQ(*Find(v, kCommand, 0)->owner, 2u);
   EXPECT_EQ(Find(v, kCommand, 0)->owner_changes, 1u);
   bool unnamed = false;
-  for (const auto& s : v.streams) unnamed |= s.topic == kState && !s.finger && s.deadline_missed == 2;
+  for (const auto& s : v.streams)
+    unnamed |= s.topic == kState && !s.finger && s.deadline_missed == 2;
   EXPECT_TRUE(unnamed);
 }
 
@@ -212,8 +213,14 @@ TEST_F(BookTest, NodesGoneByLeaseOrSilenceAndDropped) {
 TEST_F(BookTest, EachStreamAtTheNodesThatReadItAndInFastDdsStatistics) {
   Second(kState, 2, 100, 1.0);
   NodeHealth h;
-  h.streams = {{.topic = kState, .finger = 2u, .samples = 200, .rate_hz = 199.5, .p50_s = 0.0004,
-                .p99_s = 0.0009, .max_s = 0.002, .deadline_missed = 3},
+  h.streams = {{.topic = kState,
+                .finger = 2u,
+                .samples = 200,
+                .rate_hz = 199.5,
+                .p50_s = 0.0004,
+                .p99_s = 0.0009,
+                .max_s = 0.002,
+                .deadline_missed = 3},
                {.topic = "palm/object/state", .samples = 200, .rate_hz = 200.0}};
   book_.OnNode("palm_coordinator", h, now_ - kMs);
   book_.OnStatisticsLatency(kState, 2u, "palm_coordinator", 0.0003);
@@ -235,9 +242,11 @@ TEST_F(BookTest, EachStreamAtTheNodesThatReadItAndInFastDdsStatistics) {
   EXPECT_EQ(v.statistics_samples, 3u);
   const std::string json = ToJson(v, "fastdds", 7);
   EXPECT_NE(json.find("\"receivers\":[{\"node\":\"palm_coordinator\",\"samples\":200"),
-            std::string::npos) << json;
+            std::string::npos)
+      << json;
   EXPECT_NE(json.find("\"fastdds_statistics\":[{\"reader\":\"palm_coordinator\",\"samples\":2"),
-            std::string::npos) << json;
+            std::string::npos)
+      << json;
   const std::string text = ToText(v, "fastdds", 7);
   EXPECT_NE(text.find("at palm_coordinator"), std::string::npos) << text;
   EXPECT_NE(text.find("fastdds palm_coordinator"), std::string::npos) << text;
@@ -268,7 +277,8 @@ TEST_F(BookTest, JsonAndTextCarryTheView) {
   EXPECT_NE(json.find("\"p50_ms\":2"), std::string::npos) << json;
   EXPECT_EQ(json.find('\n'), std::string::npos);
   const std::string text = ToText(v, "cyclone", 7);
-  EXPECT_NE(text.find("owners (replica = ownership strength):  command 0: 4"), std::string::npos) << text;
+  EXPECT_NE(text.find("owners (replica = ownership strength):  command 0: 4"), std::string::npos)
+      << text;
   EXPECT_NE(text.find("finger 0 on host\"q sim"), std::string::npos) << text;
 }
 

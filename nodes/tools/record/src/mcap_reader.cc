@@ -25,7 +25,8 @@ class Fields {
   T Get() {
     Need(sizeof(T));
     T v = 0;
-    for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<T>(static_cast<T>(p_[at_ + i]) << (8 * i));
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      v |= static_cast<T>(static_cast<T>(p_[at_ + i]) << (8 * i));
     at_ += sizeof(T);
     return v;
   }
@@ -53,8 +54,7 @@ class Fields {
 
 class Reader {
  public:
-  using OnMessage =
-      std::function<void(const McapMessage&, const McapChannel&, const McapSchema&)>;
+  using OnMessage = std::function<void(const McapMessage&, const McapChannel&, const McapSchema&)>;
   explicit Reader(const OnMessage& on) : on_(on) {}
 
   // The records of [p, p + n): returns false when the last one is cut short.
@@ -156,7 +156,8 @@ class Reader {
       f.Skip(static_cast<std::size_t>(size));
       const auto covered = static_cast<uInt>(f.here() - start);
       const auto crc = f.Get<std::uint32_t>();
-      if (crc != 0 && crc32(0, start, covered) != crc) throw Malformed("an attachment's CRC does not match");
+      if (crc != 0 && crc32(0, start, covered) != crc)
+        throw Malformed("an attachment's CRC does not match");
       r.attachments.push_back(std::move(a));
     }
     // Message indexes, chunk indexes, statistics, the summary's indexes: not needed to replay.
@@ -181,7 +182,8 @@ McapReadResult ReadMcap(const std::string& path, const Reader::OnMessage& on_mes
   Reader reader(on_message);
   try {
     reader.Records(b.data() + 8, b.size() - 8, /*in_chunk=*/false, r);
-    r.complete = reader.footer() && b.size() >= 16 && std::memcmp(b.data() + b.size() - 8, kMagic, 8) == 0;
+    r.complete =
+        reader.footer() && b.size() >= 16 && std::memcmp(b.data() + b.size() - 8, kMagic, 8) == 0;
   } catch (const Malformed& e) {
     r.error = e.what();
   }

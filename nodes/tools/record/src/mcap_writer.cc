@@ -65,7 +65,8 @@ class Bytes {
  private:
   template <class T>
   Bytes& Le(T v) {
-    for (std::size_t i = 0; i < sizeof(T); ++i) b_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      b_.push_back(static_cast<std::uint8_t>(v >> (8 * i)));
     return *this;
   }
   std::vector<std::uint8_t> b_;
@@ -156,7 +157,8 @@ std::uint16_t McapWriter::AddChannel(std::uint16_t schema_id, const std::string&
   return id;
 }
 
-void McapWriter::AddMetadata(const std::string& name, const std::map<std::string, std::string>& entries) {
+void McapWriter::AddMetadata(const std::string& name,
+                             const std::map<std::string, std::string>& entries) {
   if (closed_) throw std::logic_error("MCAP metadata after Close()");
   Bytes b;
   b.Str(name).Prefixed32([&](Bytes& m) {
@@ -177,7 +179,8 @@ void McapWriter::AddAttachment(const std::string& name, const std::string& media
   b.U32(Crc32(0, b.data().data(), b.data().size()));  // the CRC of every field before it
   const std::uint64_t at = offset_;
   WriteRecord(kAttachment, b.data(), true);
-  attachment_indexes_.push_back({at, offset_ - at, log_time_ns, create_time_ns, data.size(), name, media_type});
+  attachment_indexes_.push_back(
+      {at, offset_ - at, log_time_ns, create_time_ns, data.size(), name, media_type});
 }
 
 void McapWriter::Write(std::uint16_t channel_id, std::uint64_t log_time_ns,
@@ -328,7 +331,8 @@ void McapWriter::Close() {
     if (offset_ > start) groups.push_back({op, start, offset_ - start});
   };
   group(kSchema, [&] {
-    for (const auto& s : schemas_) put(kSchema, SchemaContent(s.id, s.name, s.encoding, s.data).data());
+    for (const auto& s : schemas_)
+      put(kSchema, SchemaContent(s.id, s.name, s.encoding, s.data).data());
   });
   group(kChannel, [&] {
     for (const auto& c : channels_) {

@@ -35,7 +35,8 @@ class McapReaderTest : public ::testing::Test {
     McapWriter w(path, o);
     const auto s = w.AddSchema("palm::FingerState", "omgidl", "module palm {};");
     const auto c = w.AddChannel(s, "palm/finger/state", "cdr");
-    for (int i = 0; i < n; ++i) w.Write(c, static_cast<std::uint64_t>(i), 0, msg::EncodeCdr(State(i)));
+    for (int i = 0; i < n; ++i)
+      w.Write(c, static_cast<std::uint64_t>(i), 0, msg::EncodeCdr(State(i)));
     w.Close();
     return std::filesystem::file_size(path);
   }
@@ -59,7 +60,8 @@ TEST_F(McapReaderTest, MetadataAndAttachmentsComeBack) {
     const auto c = w.AddChannel(s, "palm/finger/state", "cdr");
     w.AddMetadata("palm", {{"palm_version", "0.1.0"}, {"scenario", "hold_4f"}});
     w.AddAttachment("hold_4f.yaml", "application/yaml", "name: hold_4f\n", 5, 6);
-    for (int i = 0; i < 50; ++i) w.Write(c, static_cast<std::uint64_t>(i), 0, msg::EncodeCdr(State(i)));
+    for (int i = 0; i < 50; ++i)
+      w.Write(c, static_cast<std::uint64_t>(i), 0, msg::EncodeCdr(State(i)));
     w.AddMetadata("palm.seen", {{"fingers", "0,1,2"}, {"nodes", ""}});
     w.Close();
   }
@@ -99,16 +101,17 @@ TEST_F(McapReaderTest, MetadataAndAttachmentsComeBack) {
 TEST_F(McapReaderTest, EveryMessageComesBackWithItsChannelAndSchema) {
   WriteStates(300);
   int i = 0;
-  const auto r = ReadMcap(path, [&](const McapMessage& m, const McapChannel& c, const McapSchema& s) {
-    EXPECT_EQ(c.topic, "palm/finger/state");
-    EXPECT_EQ(s.name, "palm::FingerState");
-    EXPECT_EQ(s.encoding, "omgidl");
-    msg::FingerState st;
-    ASSERT_TRUE(msg::DecodeCdr(m.data.data(), m.data.size(), &st));
-    EXPECT_EQ(st, State(i));
-    EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(i));
-    ++i;
-  });
+  const auto r =
+      ReadMcap(path, [&](const McapMessage& m, const McapChannel& c, const McapSchema& s) {
+        EXPECT_EQ(c.topic, "palm/finger/state");
+        EXPECT_EQ(s.name, "palm::FingerState");
+        EXPECT_EQ(s.encoding, "omgidl");
+        msg::FingerState st;
+        ASSERT_TRUE(msg::DecodeCdr(m.data.data(), m.data.size(), &st));
+        EXPECT_EQ(st, State(i));
+        EXPECT_EQ(m.log_time, static_cast<std::uint64_t>(i));
+        ++i;
+      });
   EXPECT_TRUE(r.complete);
   EXPECT_TRUE(r.error.empty()) << r.error;
   EXPECT_EQ(r.messages, 300u);
@@ -167,7 +170,8 @@ void RoundTrip() {
     ASSERT_TRUE(msg::DecodeCdr(b.data(), b.size(), &back)) << msg::TypeName<M>();
     EXPECT_EQ(back, m) << msg::TypeName<M>();
     M cut;
-    EXPECT_FALSE(msg::DecodeCdr(b.data(), b.size() - 1, &cut)) << msg::TypeName<M>() << " cut short";
+    EXPECT_FALSE(msg::DecodeCdr(b.data(), b.size() - 1, &cut))
+        << msg::TypeName<M>() << " cut short";
   }
 }
 

@@ -39,7 +39,8 @@ struct Cursor {
   T Get() {
     if (at + sizeof(T) > n) throw std::out_of_range("field past the end");
     T v = 0;
-    for (std::size_t i = 0; i < sizeof(T); ++i) v |= static_cast<T>(static_cast<T>(p[at + i]) << (8 * i));
+    for (std::size_t i = 0; i < sizeof(T); ++i)
+      v |= static_cast<T>(static_cast<T>(p[at + i]) << (8 * i));
     at += sizeof(T);
     return v;
   }
@@ -68,8 +69,9 @@ std::vector<RecordView> Records(const Buf& b, std::size_t from, std::size_t to) 
     const auto op = c.Get<std::uint8_t>();
     const auto len = c.Get<std::uint64_t>();
     if (at + 9 + len > to) break;
-    out.push_back({op, at, Buf(b.begin() + static_cast<long>(at + 9),
-                               b.begin() + static_cast<long>(at + 9 + len))});
+    out.push_back(
+        {op, at,
+         Buf(b.begin() + static_cast<long>(at + 9), b.begin() + static_cast<long>(at + 9 + len))});
     at += 9 + len;
   }
   return out;
@@ -94,7 +96,8 @@ std::vector<Message> ChunkMessages(const Buf& content) {
   const auto records_len = c.Get<std::uint64_t>();
   Buf records(uncompressed_size);
   if (compression == "zstd") {
-    const std::size_t n = ZSTD_decompress(records.data(), records.size(), content.data() + c.at, records_len);
+    const std::size_t n =
+        ZSTD_decompress(records.data(), records.size(), content.data() + c.at, records_len);
     EXPECT_FALSE(ZSTD_isError(n));
     EXPECT_EQ(n, uncompressed_size);
   } else {
@@ -166,7 +169,8 @@ TEST_F(McapWriterTest, AWholeFileReadsBackWithItsIndexSummaryAndCrcs) {
   const auto summary_crc = footer.Get<std::uint32_t>();
   // The CRC covers the summary sections and the footer up to the CRC field.
   const std::size_t crc_end = all.back().offset + 9 + 16;
-  EXPECT_EQ(crc32(0, f.data() + summary_start, static_cast<uInt>(crc_end - summary_start)), summary_crc);
+  EXPECT_EQ(crc32(0, f.data() + summary_start, static_cast<uInt>(crc_end - summary_start)),
+            summary_crc);
 
   // Data section: channels before messages, every message back in order, indexes exact.
   std::map<std::uint16_t, std::string> channels;
@@ -184,7 +188,8 @@ TEST_F(McapWriterTest, AWholeFileReadsBackWithItsIndexSummaryAndCrcs) {
     if (r.op == 0x06) {
       chunk_offsets.push_back(r.offset);
       auto m = ChunkMessages(r.content);
-      for (const auto& x : m) EXPECT_TRUE(channels.count(x.channel)) << "message before its channel";
+      for (const auto& x : m)
+        EXPECT_TRUE(channels.count(x.channel)) << "message before its channel";
       messages.insert(messages.end(), m.begin(), m.end());
     }
     if (r.op == 0x07) {  // message index of the chunk before: each entry points at its message
@@ -275,7 +280,8 @@ TEST_F(McapWriterTest, AFileCutShortKeepsEveryMessageOfItsCompleteChunks) {
     }
     const std::size_t expected = cut < whole.size() - 100 ? 100 : 150;
     ASSERT_EQ(got.size(), expected) << "cut at " << cut << " of " << whole.size();
-    for (std::size_t i = 0; i < got.size(); ++i) EXPECT_EQ(got[i].data, Payload(static_cast<int>(i)));
+    for (std::size_t i = 0; i < got.size(); ++i)
+      EXPECT_EQ(got[i].data, Payload(static_cast<int>(i)));
   }
 }
 
@@ -342,7 +348,7 @@ TEST(Cdr, EncodesAlignmentStringsAndEnumsAsXcdr1LittleEndian) {
   EXPECT_EQ(b[4], 3);     // length with the NUL
   EXPECT_EQ(b[8], 'a');
   EXPECT_EQ(b[10], 0);
-  EXPECT_EQ(b[11], 0);    // padding: step starts at body offset 8
+  EXPECT_EQ(b[11], 0);  // padding: step starts at body offset 8
   EXPECT_EQ(b[12], 0x08);
   EXPECT_EQ(b[19], 0x01);
   msg::FingerState st;
@@ -350,7 +356,7 @@ TEST(Cdr, EncodesAlignmentStringsAndEnumsAsXcdr1LittleEndian) {
   st.mode = msg::FingerMode::kHold;
   st.in_contact = true;
   const auto s = msg::EncodeCdr(st);
-  EXPECT_EQ(s[4], 2);                 // finger_id
+  EXPECT_EQ(s[4], 2);                  // finger_id
   EXPECT_EQ(s[4 + 4 + 4 + 8 + 8], 7);  // step at 8 (after 4 of padding), stamp at 16, mode at 24
 }
 

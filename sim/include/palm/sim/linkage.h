@@ -53,7 +53,8 @@ struct LinkageParams {
 
   /// @throws std::invalid_argument naming the field: lengths or limits out of (0, kMax...],
   ///         empty joint ranges (min >= max, or wider than 2π), branch not ±1, tolerances out of
-  ///         range, grid/ray counts out of their bounds. Loop closure is checked by the Linkage constructor.
+  ///         range, grid/ray counts out of their bounds. Loop closure is checked by the Linkage
+  ///         constructor.
   void Validate() const;
 
   bool operator==(const LinkageParams&) const = default;

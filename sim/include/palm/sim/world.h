@@ -209,13 +209,13 @@ class World {
     std::uint64_t reach_stops = 0;   ///< steps a free endpoint was stopped at its linkage's reach
     std::uint64_t contact_overruns = 0;  ///< steps a finger in contact ended past its reach
                                          ///< (0 by construction: such a finger is a limit contact)
-    std::uint64_t limit_contacts = 0;  ///< steps a finger in contact was held at its limit
-    std::uint64_t limit_slips = 0;     ///< steps such a contact slid along the object's surface
-    std::uint64_t limit_breaks = 0;    ///< contacts that broke while their finger was at its limit
-    std::uint64_t speed_clips = 0;     ///< steps an endpoint was held to its joints' speed limit
+    std::uint64_t limit_contacts = 0;    ///< steps a finger in contact was held at its limit
+    std::uint64_t limit_slips = 0;       ///< steps such a contact slid along the object's surface
+    std::uint64_t limit_breaks = 0;  ///< contacts that broke while their finger was at its limit
+    std::uint64_t speed_clips = 0;   ///< steps an endpoint was held to its joints' speed limit
   };
-  /// With WorldConfig::reach_stops, no endpoint leaves its linkage's reach or joint ranges, and none
-  /// moves farther in a step than LinkageParams::joint_speed_max allows:
+  /// With WorldConfig::reach_stops, no endpoint leaves its linkage's reach or joint ranges, and
+  /// none moves farther in a step than LinkageParams::joint_speed_max allows:
   ///   - a free finger that a step would carry out stops at the last reachable point on its path
   ///     (its outward velocity removed), as a hard stop would (a reach stop);
   ///   - a finger in contact whose no-slip motion with the object would carry it out of reach or
@@ -287,9 +287,9 @@ class World {
   Eigen::PartialPivLU<SolverMatrix> lu_{2 * kMaxFingers};
   std::array<Mode, kMaxFingers> mode_{};
   std::array<Eigen::Vector2d, kMaxFingers> solved_{};  // Contact force/impulse on the object.
-  std::array<bool, kMaxFingers> onset_{};  // Contact began in this step's DetectContacts().
+  std::array<bool, kMaxFingers> onset_{};     // Contact began in this step's DetectContacts().
   std::array<bool, kMaxFingers> at_limit_{};  // In contact and held at its limit this step.
-  Eigen::Vector3d limit_wrench_{0, 0, 0};    // Force and moment of the limit contacts [N, N m].
+  Eigen::Vector3d limit_wrench_{0, 0, 0};     // Force and moment of the limit contacts [N, N m].
   std::array<Eigen::Vector2d, kMaxFingers> finger_accel_{};
   Eigen::Vector3d object_accel_{0, 0, 0};
 };

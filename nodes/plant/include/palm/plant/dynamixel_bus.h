@@ -35,14 +35,14 @@ namespace palm::plant {
 
 /// Counts of the bus (all fingers together) since it was opened.
 struct DynamixelBusStats {
-  std::uint64_t cycles = 0;         ///< cycles with at least one active finger
-  std::uint64_t sync_writes = 0;    ///< sync write packets sent by the cycle
-  std::uint64_t sync_reads = 0;     ///< sync read packets sent by the cycle
-  std::uint64_t servos_last = 0;    ///< servos in the last cycle's sync write and sync read
+  std::uint64_t cycles = 0;          ///< cycles with at least one active finger
+  std::uint64_t sync_writes = 0;     ///< sync write packets sent by the cycle
+  std::uint64_t sync_reads = 0;      ///< sync read packets sent by the cycle
+  std::uint64_t servos_last = 0;     ///< servos in the last cycle's sync write and sync read
   std::uint64_t watchdog_reads = 0;  ///< sync reads of Bus Watchdog (one per watchdog_check_cycles)
-  std::uint64_t probes = 0;         ///< pings of servos left out of the sync read (silent)
-  std::uint64_t setup_steps = 0;    ///< set-up and shutdown transactions between cycles
-  std::uint64_t overruns = 0;       ///< cycles that took longer than the period
+  std::uint64_t probes = 0;          ///< pings of servos left out of the sync read (silent)
+  std::uint64_t setup_steps = 0;     ///< set-up and shutdown transactions between cycles
+  std::uint64_t overruns = 0;        ///< cycles that took longer than the period
 };
 
 class DynamixelBus {

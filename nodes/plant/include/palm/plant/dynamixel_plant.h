@@ -64,7 +64,7 @@ class DynamixelPlant final : public Plant {
   const bridge::dxl::FingerConfig config_;
   const std::chrono::microseconds period_;
   const std::optional<int> link_baud_;
-  std::unique_ptr<bridge::dxl::DxlFinger> finger_;  // used by the loop thread while active
+  std::unique_ptr<bridge::dxl::DxlFinger> finger_;    // used by the loop thread while active
   std::unique_ptr<detail::FingerGeometry> geometry_;  // from the descriptor
 
   mutable std::mutex mutex_;  // everything below

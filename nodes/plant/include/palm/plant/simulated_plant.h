@@ -8,8 +8,8 @@
 #include <cstdint>
 #include <memory>
 
-#include "palm/runtime/runtime.h"
 #include "palm/plant/plant.h"
+#include "palm/runtime/runtime.h"
 
 namespace palm::plant {
 

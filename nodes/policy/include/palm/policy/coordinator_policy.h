@@ -80,9 +80,9 @@ class FingerStateBook {
 class WrenchSequencer {
  public:
   enum class Action {
-    kSolve,     // a new step: wait for its inputs, solve, send
-    kAgain,     // the step just answered, sent again (the world resent its state): answer again
-    kIgnore,    // an older step's duplicate
+    kSolve,   // a new step: wait for its inputs, solve, send
+    kAgain,   // the step just answered, sent again (the world resent its state): answer again
+    kIgnore,  // an older step's duplicate
   };
   Action OnWrench(std::uint64_t step) const;
   /// A repeated step whose object state is already newer is not answered (the world moved on).

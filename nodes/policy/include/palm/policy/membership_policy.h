@@ -53,10 +53,10 @@ class FingerClaims {
   explicit FingerClaims(MembershipSettings s = {}) : s_(s) {}
 
   enum class Announce {
-    kAdmit,    // nobody held the id: the incarnation holds it now
-    kRefresh,  // the holder announced itself again
-    kTakeOver, // the holder was silent: the newcomer holds the id now
-    kRefuse,   // the id is held by another, live incarnation
+    kAdmit,          // nobody held the id: the incarnation holds it now
+    kRefresh,        // the holder announced itself again
+    kTakeOver,       // the holder was silent: the newcomer holds the id now
+    kRefuse,         // the id is held by another, live incarnation
     kNoIncarnation,  // incarnation 0: not a claim
   };
   struct AnnounceDecision {

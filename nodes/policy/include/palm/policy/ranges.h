@@ -25,19 +25,33 @@ inline double FieldBound(const char* name) {
   static constexpr Bound kBounds[] = {
       // An object the simulated world dropped falls freely (240 m in 7 s): its pose is bounded
       // loosely; what is refused is the absurd (1e300), not a lost object.
-      {"x", 1e4},             {"y", 1e4},            {"target", 10.0},     // m
-      {"position", 1e3},      {"endpoint", 10.0},                          // rad (joints) or m
-      {"vx", 100.0},          {"vy", 100.0},         {"velocity", 1e3},    // m/s, rad/s
-      {"endpoint_velocity", 100.0},                                         // m/s
-      {"theta", 1e6},         {"contact_angle", 1e6},                      // rad (turns add up)
-      {"omega", 1e3},         {"ax", 1e4},           {"ay", 1e4},          // rad/s, m/s^2
-      {"alpha", 1e5},                                                       // rad/s^2
+      {"x", 1e4},
+      {"y", 1e4},
+      {"target", 10.0},  // m
+      {"position", 1e3},
+      {"endpoint", 10.0},  // rad (joints) or m
+      {"vx", 100.0},
+      {"vy", 100.0},
+      {"velocity", 1e3},             // m/s, rad/s
+      {"endpoint_velocity", 100.0},  // m/s
+      {"theta", 1e6},
+      {"contact_angle", 1e6},  // rad (turns add up)
+      {"omega", 1e3},
+      {"ax", 1e4},
+      {"ay", 1e4},     // rad/s, m/s^2
+      {"alpha", 1e5},  // rad/s^2
       // A PD planner's wrench grows with the error of a lost object: bounded loosely too.
-      {"fx", 1e6},            {"fy", 1e6},           {"mz", 1e5},          // N, N m
-      {"force", 1e3},         {"contact_force", 1e4}, {"torque", 1e3},     // N, N, N m
-      {"solve_time_s", 10.0},                                               // s
-      {"limit_distance", 10.0}, {"time_to_limit", 1e3},                     // m, s
-      {"speed_scale", 1.0},     {"regrasp_time_s", 1e3},                    // -, s
+      {"fx", 1e6},
+      {"fy", 1e6},
+      {"mz", 1e5},  // N, N m
+      {"force", 1e3},
+      {"contact_force", 1e4},
+      {"torque", 1e3},         // N, N, N m
+      {"solve_time_s", 10.0},  // s
+      {"limit_distance", 10.0},
+      {"time_to_limit", 1e3},  // m, s
+      {"speed_scale", 1.0},
+      {"regrasp_time_s", 1e3},  // -, s
   };
   for (const Bound& b : kBounds) {
     if (std::strcmp(b.name, name) == 0) return b.max;

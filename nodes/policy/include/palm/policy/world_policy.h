@@ -15,8 +15,8 @@
 namespace palm::core {
 
 struct WorldPolicySettings {
-  bool lockstep = true;   // lockstep: wait for every live finger's answer of the step
-  double period_s = 0.005;  // control period [s]
+  bool lockstep = true;      // lockstep: wait for every live finger's answer of the step
+  double period_s = 0.005;   // control period [s]
   double deadline_s = 0.05;  // DEADLINE of the per-cycle streams [s]
 
   /// A finger just marked stale is still waited for during this time (StaleGraceSeconds): after a

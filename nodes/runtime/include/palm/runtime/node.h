@@ -43,10 +43,11 @@ struct NodeOptions {
   bool best_effort = false;  // per-cycle streams best-effort (realtime only) instead of reliable
   int rt_priority = -1;      // SCHED_FIFO priority; -1: the node's default (realtime.h), 0: off
   std::string cpus;          // --cpus: CPU list or "auto" (realtime.h ParseCpus); "": unbound
-  int replica = -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
+  int replica =
+      -1;  // hot standby: ownership strength of the node's exclusive streams; -1: profile's
   std::string security_dir;  // DDS-Security: a directory of deploy/security/make_pki.sh; "": off
   bool statistics = false;   // Fast DDS: the statistics writers on (Fast DDS Monitor)
-  std::string report;  // --report: the end-of-run report (JSON) goes to this file; "": none
+  std::string report;        // --report: the end-of-run report (JSON) goes to this file; "": none
 };
 
 /// The node's DDS-Security identity in its --security directory: its name without "palm_" and
@@ -160,7 +161,8 @@ struct Counters {
   std::atomic<std::uint64_t> rejected{0};        // samples the node's listeners refused
   std::atomic<std::uint64_t> stage_rejected{0};  // inputs the node's stage refused (its own count)
   std::atomic<std::uint64_t> incompatible_qos{0};
-  std::atomic<std::uint64_t> received{0};  // samples delivered to the node's readers (Runtime::Reader)
+  std::atomic<std::uint64_t> received{
+      0};  // samples delivered to the node's readers (Runtime::Reader)
   std::atomic<std::uint64_t> write_failures{0};  // writes and disposals the middleware failed
   std::atomic<std::uint32_t> live_fingers{0};
 
@@ -252,9 +254,9 @@ class StreamStats {
     std::uint32_t samples = 0;  // this window's
     std::uint32_t deadline_missed = 0;
     int silent_reports = 0;
-    double max_s = 0.0;                       // this window's
+    double max_s = 0.0;                        // this window's
     std::array<double, kLatencies> latency{};  // this window's newest (ring)
-    std::uint32_t stamped = 0;                // this window's samples with a latency
+    std::uint32_t stamped = 0;                 // this window's samples with a latency
   };
   // Under mutex_: the stream, made when there is room; null when the table is full.
   Stream* Find(const char* topic, std::int32_t finger);
@@ -271,8 +273,7 @@ class Diagnostics {
   /// `write_failures`: where its own writer's failures are counted (the node's counters);
   /// `streams`: the node's input streams, reported with each publication (null: none).
   Diagnostics(transport::Participant& participant, std::string node,
-              std::atomic<std::uint64_t>* write_failures = nullptr,
-              StreamStats* streams = nullptr);
+              std::atomic<std::uint64_t>* write_failures = nullptr, StreamStats* streams = nullptr);
   void Tick(std::uint64_t step, const LoopStats& loop, const Counters& counters);
   /// Publishes now, whatever the time since the last report.
   void Publish(std::uint64_t step, const LoopStats& loop, const Counters& counters);

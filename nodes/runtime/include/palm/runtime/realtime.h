@@ -14,7 +14,8 @@ namespace palm::node {
 /// on the normal scheduler. Staggered priorities (world 50, finger 48, coordinator 46, planner 44)
 /// were measured worse: the fingers' middleware threads, which deliver every other finger's samples
 /// too, preempted the coordinator on a 2-core host, and a finger's death then dropped the object in
-/// 9 of 18 runs (palm_faults --only "finger 2 SIGKILL"; 0 of 6 at one priority, 0 of 12 unscheduled).
+/// 9 of 18 runs (palm_faults --only "finger 2 SIGKILL"; 0 of 6 at one priority, 0 of 12
+/// unscheduled).
 inline constexpr int kNodeRealtimePriority = 40;
 /// palm_record's in a realtime run (palm_launch.py): below the nodes (it never delays a cycle),
 /// above the host's normal load. Not in lockstep, where the nodes keep the normal scheduler: a
@@ -29,10 +30,10 @@ inline constexpr int kRecorderRealtimePriority = 20;
 int DefaultRealtimePriority(const std::string& node_name);
 
 struct RealtimeResult {
-  bool fifo = false;      // SCHED_FIFO granted
-  bool locked = false;    // mlockall granted
-  int priority = 0;       // the priority asked for (0: not asked)
-  std::string message;    // one line for the log, saying what was granted and what was not
+  bool fifo = false;    // SCHED_FIFO granted
+  bool locked = false;  // mlockall granted
+  int priority = 0;     // the priority asked for (0: not asked)
+  std::string message;  // one line for the log, saying what was granted and what was not
 };
 
 /// The CPUs of `--cpus`: a list of CPU numbers and ranges ("0", "0,2", "1-3"), or "auto" (the

@@ -43,6 +43,8 @@ struct Topic {
 };
 
 namespace topic {
+// The topic table, one entry per topic, kept as written.
+// clang-format off
 inline constexpr Topic<msg::ObjectState> kObjectState{topics::kObjectState, nullptr,
                                                       "an object state", "values"};
 inline constexpr Topic<msg::ObjectReference> kObjectReference{topics::kObjectReference, nullptr,
@@ -66,6 +68,7 @@ inline constexpr Topic<msg::JointState> kJointState{topics::kJointState, nullptr
                                                     /*per_finger=*/true};
 inline constexpr Topic<msg::GraspFeasibility> kGraspFeasibility{
     topics::kGraspFeasibility, nullptr, "a grasp feasibility", "values", /*exclusive=*/true};
+// clang-format on
 }  // namespace topic
 
 /// How a reader is made.
@@ -160,14 +163,16 @@ class Runtime {
       throw std::logic_error(std::string("a writer on ") + t.name + " needs its finger's id");
     }
     transport::EndpointOptions endpoint = Endpoint(deadline, t.exclusive ? o_.replica : -1);
-    if (t.per_finger) endpoint.partition = topics::FingerPartition(static_cast<std::uint32_t>(finger));
+    if (t.per_finger)
+      endpoint.partition = topics::FingerPartition(static_cast<std::uint32_t>(finger));
     auto writer = participant_->CreateWriter<M>(
         t.name, Profile(t.profile, t.exclusive),
-        {.on_deadline_missed = [this](const transport::StatusCount& c) {
-           counters_.AddOfferedMissed(c);
-         },
-         .on_incompatible_qos = [this, name = t.name](
-                                    const transport::IncompatibleQos& q) { Incompatible("writer", name, q); }},
+        {.on_deadline_missed =
+             [this](const transport::StatusCount& c) { counters_.AddOfferedMissed(c); },
+         .on_incompatible_qos =
+             [this, name = t.name](const transport::IncompatibleQos& q) {
+               Incompatible("writer", name, q);
+             }},
         endpoint);
     writer->CountFailuresIn(&counters_.write_failures);
     return writer;
@@ -197,18 +202,18 @@ class Runtime {
         // checked by the filter
       } else if (!AllFinite(m)) {
         if constexpr (requires { m.finger_id; }) {
-          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of finger %u: non-finite %s", t.what, m.finger_id,
-                 t.values);
+          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of finger %u: non-finite %s",
+                 t.what, m.finger_id, t.values);
         } else {
-          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of step %llu: non-finite %s", t.what,
-                 static_cast<unsigned long long>(m.step), t.values);
+          Refuse(counters_, t.name, Refusal::kNonFinite, "refused %s of step %llu: non-finite %s",
+                 t.what, static_cast<unsigned long long>(m.step), t.values);
         }
         return;
       } else if (const char* field = core::FirstOutOfRange(m); field != nullptr) {
         if constexpr (requires { m.finger_id; }) {
           Refuse(counters_, t.name, Refusal::kOutOfRange,
-                 "refused %s of finger %u: %s out of its physical range", t.what,
-                 m.finger_id, field);
+                 "refused %s of finger %u: %s out of its physical range", t.what, m.finger_id,
+                 field);
         } else {
           Refuse(counters_, t.name, Refusal::kOutOfRange,
                  "refused %s of step %llu: %s out of its physical range", t.what,
@@ -231,7 +236,8 @@ class Runtime {
       if (wake) cv_.notify_all();
     };
     if (h.on_instance_end) cb.on_instance_end = h.on_instance_end;
-    cb.on_deadline_missed = [this, h, name = t.name](const M* key, const transport::StatusCount& c) {
+    cb.on_deadline_missed = [this, h, name = t.name](const M* key,
+                                                     const transport::StatusCount& c) {
       bool counts = true;
       if (h.on_deadline_missed) {
         std::lock_guard lock(mutex_);
@@ -335,7 +341,7 @@ class Runtime {
   std::uint64_t warm_allocations_ = 0, steady_allocations_ = 0, steady_cycles_ = 0,
                 most_allocations_ = 0;
   std::uint64_t listener_errors_seen_ = 0;
-  core::TimePoint last_tick_{};  // the loop's previous Tick (a stall check)
+  core::TimePoint last_tick_{};             // the loop's previous Tick (a stall check)
   std::uint64_t peer_reannouncements_ = 0;  // ReannounceIfDue rounds (logged, the first 10)
   // DDS entities last: destroyed first.
   std::unique_ptr<transport::Participant> participant_;

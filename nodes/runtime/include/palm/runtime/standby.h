@@ -59,8 +59,8 @@ class Standby {
     wake_ = std::chrono::steady_clock::now();
     if (const double gap = gate_.OnWake(wake_); gap > 0.0) {
       counters_.CountEvent("standby_warm_ups");
-      Log("replica %d: loop stalled %.3f s: warming up (%u cycles) before writing again",
-          replica_, gap, kWarmCycles);
+      Log("replica %d: loop stalled %.3f s: warming up (%u cycles) before writing again", replica_,
+          gap, kWarmCycles);
     }
   }
   /// Whether the outputs of this iteration's cycle may be written now. The cycle's inputs count

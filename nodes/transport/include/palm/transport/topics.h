@@ -25,8 +25,8 @@ inline constexpr char kGraspFeasibility[] = "palm/grasp/feasibility";
 
 /// Every topic by its number in NodeDiagnostics.stream_topic (idl/palm.idl lists them).
 inline constexpr const char* kStreamTopics[] = {
-    kObjectState,   kObjectReference,  kWrench,      kFingerDescriptor, kFingerCommand,
-    kFingerState,   kFingerActuation,  kJointState,  kDiagnostics,      kGraspFeasibility};
+    kObjectState, kObjectReference, kWrench,     kFingerDescriptor, kFingerCommand,
+    kFingerState, kFingerActuation, kJointState, kDiagnostics,      kGraspFeasibility};
 /// The number of `topic` in kStreamTopics; its size for a name that is not palm's.
 inline std::uint32_t StreamTopicNumber(std::string_view topic) {
   std::uint32_t i = 0;
@@ -45,9 +45,9 @@ inline constexpr char kDescriptorProfile[] = "palm.descriptor";
 inline constexpr char kDiagnosticsProfile[] = "palm.diagnostics";
 /// Readers of monitoring tools: compatible with every writer profile of a shared stream.
 inline constexpr char kMonitorProfile[] = "palm.monitor";
-/// The hot-standby streams (wrench, finger commands, grasp feasibility) have EXCLUSIVE ownership: every endpoint on
-/// them uses the ".exclusive" variant of a profile (DDS does not match SHARED with EXCLUSIVE), and
-/// a reader gets, per instance, the samples of the strongest live writer only.
+/// The hot-standby streams (wrench, finger commands, grasp feasibility) have EXCLUSIVE ownership:
+/// every endpoint on them uses the ".exclusive" variant of a profile (DDS does not match SHARED
+/// with EXCLUSIVE), and a reader gets, per instance, the samples of the strongest live writer only.
 inline constexpr char kCycleReliableExclusive[] = "palm.cycle.reliable.exclusive";
 inline constexpr char kCycleBestEffortExclusive[] = "palm.cycle.best_effort.exclusive";
 inline constexpr char kMonitorExclusiveProfile[] = "palm.monitor.exclusive";

@@ -63,7 +63,6 @@ struct ParticipantOptions {
   bool statistics = false;
 };
 
-
 /// One history-to-history latency of Fast DDS's statistics: a sample's time from its writer's
 /// source stamp to its reader's history (the topic _fastdds_statistics_history2history_latency,
 /// written by the reading participant when it has statistics on), with both ends named from the

@@ -29,15 +29,15 @@ struct BusFinger {
 };
 
 struct BusConfig {
-  std::string port;                ///< serial device (required)
-  int baud = 1000000;              ///< bus rate [bit/s]; every servo must be set to it
-  int return_delay_us = 0;         ///< Return Delay Time set on every servo, 0..508, even [us]
-  int timeout_margin_us = 1000;    ///< answer wait beyond the wire time, 0..1e6 [us]
-  int watchdog_ms = 100;           ///< Bus Watchdog of every servo, 20..2540, multiple of 20 [ms]
-  int miss_limit = 3;              ///< missed or corrupt answers in a row before a finger is safe
+  std::string port;                 ///< serial device (required)
+  int baud = 1000000;               ///< bus rate [bit/s]; every servo must be set to it
+  int return_delay_us = 0;          ///< Return Delay Time set on every servo, 0..508, even [us]
+  int timeout_margin_us = 1000;     ///< answer wait beyond the wire time, 0..1e6 [us]
+  int watchdog_ms = 100;            ///< Bus Watchdog of every servo, 20..2540, multiple of 20 [ms]
+  int miss_limit = 3;               ///< missed or corrupt answers in a row before a finger is safe
   int watchdog_check_cycles = 100;  ///< cycles between sync reads of Bus Watchdog, 1..100000
-  int period_us = 1000;            ///< the bus cycle's period, 100..100000 [us]
-  std::vector<BusFinger> fingers;  ///< at least one
+  int period_us = 1000;             ///< the bus cycle's period, 100..100000 [us]
+  std::vector<BusFinger> fingers;   ///< at least one
 
   /// The most servos palm drives on one bus (the sync packets' parameter bound, kMaxParams).
   static constexpr std::size_t kMaxServos = 64;

@@ -55,7 +55,7 @@ struct ServoFault {
     kHardware,  ///< Hardware Error Status gets `bits` at `at_s` (stays until a reboot)
     kPowerOff,  ///< the servo loses power from `at_s` for `for_s` (0: for good): it takes no
                 ///< instruction and answers none, and comes back rebooted (torque off)
-    kCorrupt,   ///< from `at_s` for `for_s` (0: for good) its status packets go out with a wrong CRC
+    kCorrupt,  ///< from `at_s` for `for_s` (0: for good) its status packets go out with a wrong CRC
   };
   std::uint8_t id = 1;
   Kind kind = Kind::kHardware;
@@ -65,8 +65,8 @@ struct ServoFault {
 };
 
 /// A fault from its text `ID:KIND:AT[:FOR]` (e.g. "3:power-off:1.5:0.5"): servo ID, KIND overheat,
-/// overload, voltage (a hardware error), power-off or corrupt, from AT seconds for FOR seconds (0 or
-/// none: for good). @throws std::invalid_argument naming `flag` for a malformed text.
+/// overload, voltage (a hardware error), power-off or corrupt, from AT seconds for FOR seconds (0
+/// or none: for good). @throws std::invalid_argument naming `flag` for a malformed text.
 ServoFault ParseServoFault(const std::string& flag, const std::string& text);
 
 struct EmulatorOptions {
@@ -80,9 +80,9 @@ struct EmulatorOptions {
   double fault_after_s = -1;  ///< when the injected hardware error appears [s]; < 0 never
   std::uint8_t fault_bits = hw::kOverheating;  ///< Hardware Error Status bits it sets
   std::vector<std::uint8_t> fault_ids;         ///< servos that get it; empty: all
-  bool external_motor = false;  ///< motor state from SetMotorState(), not the model above
-  double deaf_after_s = -1;     ///< the bus is cut from this time on [s] (< 0 never): every
-  double deaf_for_s = 0;        ///< packet is lost for this long, the servos' watchdogs run on
+  bool external_motor = false;     ///< motor state from SetMotorState(), not the model above
+  double deaf_after_s = -1;        ///< the bus is cut from this time on [s] (< 0 never): every
+  double deaf_for_s = 0;           ///< packet is lost for this long, the servos' watchdogs run on
   std::vector<ServoFault> faults;  ///< faults of single servos (ids of `ids`)
   std::map<std::uint8_t, const ModelInfo*> model_of;  ///< servos of another model than `model`
 

@@ -134,7 +134,7 @@ class DxlFinger {
   std::array<bool, 2> watchdog_expired_{};
   std::array<bool, 2> silent_{};  // went `miss_limit` cycles without an answer since Setup()
   std::array<bool, 2> back_{};    // ... and answers again
-  int cycles_since_check_ = 0;  // this cycle's result error, if any
+  int cycles_since_check_ = 0;    // this cycle's result error, if any
   FingerHealth health_;
   FingerStats stats_;
 };

@@ -34,13 +34,13 @@
 namespace palm::bridge::dxl {
 
 struct HandBusStats {
-  std::uint64_t cycles = 0;       ///< Cycle() calls with at least one active finger
-  std::uint64_t sync_writes = 0;  ///< sync write packets of the cycle
-  std::uint64_t sync_reads = 0;   ///< sync read packets of the cycle (feedback)
-  std::uint64_t servos_last = 0;  ///< servos in the last cycle's sync write and sync read
+  std::uint64_t cycles = 0;          ///< Cycle() calls with at least one active finger
+  std::uint64_t sync_writes = 0;     ///< sync write packets of the cycle
+  std::uint64_t sync_reads = 0;      ///< sync read packets of the cycle (feedback)
+  std::uint64_t servos_last = 0;     ///< servos in the last cycle's sync write and sync read
   std::uint64_t watchdog_reads = 0;  ///< sync reads of Bus Watchdog (98)
-  std::uint64_t steps = 0;        ///< set-up and shutdown transactions run by Step()
-  std::uint64_t probes = 0;       ///< pings of silent servos
+  std::uint64_t steps = 0;           ///< set-up and shutdown transactions run by Step()
+  std::uint64_t probes = 0;          ///< pings of silent servos
 };
 
 class HandBus {

@@ -50,11 +50,12 @@ class FingerHost {
   /// true: SIGHUP in palm_finger); it throws std::invalid_argument on a bad list, which a reload
   /// refuses (the fingers keep running as they are) and a start does not catch. `stop` ends the
   /// host; `bus` is the in-memory bus for options.finger.node.backend kInMemory (tests).
-  FingerHost(FingerHostOptions options, const hand::Scenario& scenario,
-             std::function<std::vector<std::uint32_t>()> list,
-             PlantFactory plants = SimulatedPlants, std::function<bool()> reload = [] { return false; },
-             std::function<bool()> stop = node::StopRequested,
-             std::shared_ptr<transport::InMemoryBus> bus = nullptr);
+  FingerHost(
+      FingerHostOptions options, const hand::Scenario& scenario,
+      std::function<std::vector<std::uint32_t>()> list, PlantFactory plants = SimulatedPlants,
+      std::function<bool()> reload = [] { return false; },
+      std::function<bool()> stop = node::StopRequested,
+      std::shared_ptr<transport::InMemoryBus> bus = nullptr);
   ~FingerHost();
   /// Runs until stopped (then every finger leaves) or, without keep_running, until every finger
   /// has ended. Returns 0 when every finger ended well, else the worst exit status of one: 1 (it

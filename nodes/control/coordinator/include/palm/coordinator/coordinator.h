@@ -12,14 +12,15 @@
 // linkage's reach: TimeToLimit). A settled contact is due to break when that time is shorter than
 // break_lead_time plus the regrasps it would have to wait for (contacts ranked by their time, most
 // urgent first; as many away at once as the fingers beyond the holding bound allow; the regrasp
-// time estimated from the settings and then measured, break to holding contact). A finger may break only if the contacts
-// left hold the grasp: the contact-force QP without it must stay feasible with a margin (the same
-// minimum normal force, friction cone and force bounds shrunk by closure_margin) for the wrench
-// asked, and at least min_holding_contacts remain (a lower bound). Every step reports the grasp's
-// feasibility (GraspFeasibility): per contact its distance and time to the limit and whether it
-// may break now. A contact approaching its limit that may not break asks the planner to slow the
-// reference (speed_scale falls linearly over the last slow_distance before the limit) and, near
-// the limit, to pause it (held until that finger may break, leaves contact or moves away).
+// time estimated from the settings and then measured, break to holding contact). A finger may break
+// only if the contacts left hold the grasp: the contact-force QP without it must stay feasible with
+// a margin (the same minimum normal force, friction cone and force bounds shrunk by closure_margin)
+// for the wrench asked, and at least min_holding_contacts remain (a lower bound). Every step
+// reports the grasp's feasibility (GraspFeasibility): per contact its distance and time to the
+// limit and whether it may break now. A contact approaching its limit that may not break asks the
+// planner to slow the reference (speed_scale falls linearly over the last slow_distance before the
+// limit) and, near the limit, to pause it (held until that finger may break, leaves contact or
+// moves away).
 
 #include <Eigen/Core>
 #include <array>
@@ -75,19 +76,19 @@ struct CoordinatorSettings {
   // object (only kApproach fingers touch down).
   double clearance = 0.0;  // [m] >= 0, 0 disables
   // Breaking in time (see the file comment).
-  double time_step = 0.005;          // [s] control period (for the regrasp-time measurement), > 0
-  double reach_margin = 0.002;       // [m] the limit: this far inside the workspace boundary, >= 0
-  double break_lead_time = 0.05;     // [s] a due contact breaks this long before its limit, >= 0
-  double regrasp_time = 0.1;         // [s] first estimate of break to holding contact, > 0
-  double prediction_horizon = 1.0;   // [s] how far ahead TimeToLimit looks, > 0
-  double closure_margin = 0.2;       // [-] force and friction bounds shrink by this, [0, 1)
+  double time_step = 0.005;         // [s] control period (for the regrasp-time measurement), > 0
+  double reach_margin = 0.002;      // [m] the limit: this far inside the workspace boundary, >= 0
+  double break_lead_time = 0.05;    // [s] a due contact breaks this long before its limit, >= 0
+  double regrasp_time = 0.1;        // [s] first estimate of break to holding contact, > 0
+  double prediction_horizon = 1.0;  // [s] how far ahead TimeToLimit looks, > 0
+  double closure_margin = 0.2;      // [-] force and friction bounds shrink by this, [0, 1)
   // A contact that may not break slows the reference when its limit is within slow_time at the
   // object's motion and within slow_distance (> the planner's stopping distance, speed times
   // reference.pause_ramp_time / 2, less what the slowing itself takes off: 0.15 m/s and 0.1 s
   // stop within 6 mm).
-  double slow_time = 0.25;           // [s] >= 0
-  double slow_distance = 0.006;      // [m] > 0
-  double pause_fraction = 0.1;       // [-] speed scale below which the reference pauses, [0, 1)
+  double slow_time = 0.25;       // [s] >= 0
+  double slow_distance = 0.006;  // [m] > 0
+  double pause_fraction = 0.1;   // [-] speed scale below which the reference pauses, [0, 1)
 
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;
@@ -95,10 +96,10 @@ struct CoordinatorSettings {
 
 /// One finger as the coordinator sees it (world frame, SI units).
 struct FingerInput {
-  int id = 0;                                                  // unique finger id
-  Eigen::Vector2d position = Eigen::Vector2d::Zero();          // endpoint [m]
-  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();          // endpoint [m/s]
-  bool in_contact = false;                                     // touching the object
+  int id = 0;                                          // unique finger id
+  Eigen::Vector2d position = Eigen::Vector2d::Zero();  // endpoint [m]
+  Eigen::Vector2d velocity = Eigen::Vector2d::Zero();  // endpoint [m/s]
+  bool in_contact = false;                             // touching the object
   // The contact is an estimate (a finger without a contact sensor, e.g. on servos or a board):
   // such a contact counts among the min_holding_contacts only once it has lasted
   // (estimated_contact_steps).
@@ -204,7 +205,7 @@ class Coordinator {
   struct FingerMemory {
     int id = 0;
     int break_hold = 0;
-    int contact_steps = 0;  // consecutive steps in contact
+    int contact_steps = 0;   // consecutive steps in contact
     int regrasp_steps = -1;  // steps since its last break until settled again (-1: none)
     bool paused = false;     // it holds the reference paused
     bool used = false;

@@ -32,7 +32,7 @@ namespace palm::hand {
 struct ContactEstimatorSettings {
   double enter_gap = 0.0005;  // [m] sphere-to-boundary gap at or below which the finger touches
   double leave_gap = 0.0015;  // [m] gap above which a touching finger has let go, >= enter_gap
-  double max_age_s = 0.2;    // [s] an object pose older than this is no pose: no contact
+  double max_age_s = 0.2;     // [s] an object pose older than this is no pose: no contact
   double max_normal_speed = 0.05;  // [m/s] a faster normal approach or retreat starts no contact
   /// Throws std::invalid_argument naming the first bad field.
   void Validate() const;

@@ -26,10 +26,10 @@
 //   coordinator: {free_damping, break_hold_steps, edge_margin, min_holding_contacts, break_lift,
 //                 lift_off_force, settle_steps, estimated_contact_steps, travel_limit, clearance,
 //                 reach_margin, break_lead_time, regrasp_time, prediction_horizon,
-//                 closure_margin, slow_time, slow_distance, pause_fraction (time_step: the scenario's),
-//                 qp: {regularization, wrench_weights, min_normal_force, friction_coefficient, max_evaluations}, field:
-//                 {k_e, length_scale, k_s, a, k_k, break_weight}, contact_point: {lookahead_time,
-//                 blend}}
+//                 closure_margin, slow_time, slow_distance, pause_fraction (time_step: the
+//                 scenario's), qp: {regularization, wrench_weights, min_normal_force,
+//                 friction_coefficient, max_evaluations}, field: {k_e, length_scale, k_s, a, k_k,
+//                 break_weight}, contact_point: {lookahead_time, blend}}
 //   reference: {kind: hold|sinusoid|circle|rotation, pose, start_time, ramp_time, amplitude,
 //               frequency, phase, radius, circle_frequency, angular_velocity, pause_ramp_time}
 //   measures: {settle_time, drop_distance}
@@ -152,8 +152,8 @@ struct ConfigRange {
   const char* key;
   double min;
   double max;
-  bool open_min;      // (min, max] rather than [min, max]
-  const char* unit;   // and notes
+  bool open_min;          // (min, max] rather than [min, max]
+  const char* unit;       // and notes
   bool infinite = false;  // .inf is taken too (friction: sticky; leave_time: never)
 };
 /// Every numeric key's range, as the loader checks them (the one table, in scenario.cc).

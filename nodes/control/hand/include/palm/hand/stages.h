@@ -45,9 +45,16 @@ struct Scenario;  // palm/hand/scenario.h
 ///   regrasps          contact onsets of fingers that had broken contact after the grasp
 /// The first seven are sim::World::Limits' (documented there), PALM_WORLD_LIMITS; the last two
 /// the world stage's own.
-#define PALM_WORLD_LIMITS(F)                                                                   \
-  F(torque_clips) F(reach_stops) F(contact_overruns) F(limit_contacts) F(limit_slips)          \
-      F(limit_breaks) F(speed_clips)
+// clang-format off
+#define PALM_WORLD_LIMITS(F) \
+  F(torque_clips)            \
+  F(reach_stops)             \
+  F(contact_overruns)        \
+  F(limit_contacts)          \
+  F(limit_slips)             \
+  F(limit_breaks)            \
+  F(speed_clips)
+// clang-format on
 #define PALM_RUN_COUNTERS(F) PALM_WORLD_LIMITS(F) F(contact_breaks) F(regrasps)
 
 struct RunCounters {

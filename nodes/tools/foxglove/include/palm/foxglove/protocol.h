@@ -45,7 +45,8 @@ std::string AdvertiseJson(const std::vector<Channel>& channels);
 enum class StatusLevel { kInfo = 0, kWarning = 1, kError = 2 };
 std::string StatusJson(StatusLevel level, const std::string& message);
 /// The binary message-data frame of one message for one subscription.
-std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription, std::uint64_t receive_time_ns,
+std::vector<std::uint8_t> MessageDataFrame(std::uint32_t subscription,
+                                           std::uint64_t receive_time_ns,
                                            const std::uint8_t* payload, std::size_t size);
 
 /// The binary time frame (capability "time").
@@ -55,7 +56,7 @@ std::vector<std::uint8_t> TimeFrame(std::uint64_t time_ns);
 struct ClientRequest {
   enum class Op { kSubscribe, kUnsubscribe, kOther };
   Op op = Op::kOther;
-  std::string op_name;                                            // as sent
+  std::string op_name;                                             // as sent
   std::vector<std::pair<std::uint32_t, std::uint32_t>> subscribe;  // (subscription, channel)
   std::vector<std::uint32_t> unsubscribe;                          // subscription ids
 };

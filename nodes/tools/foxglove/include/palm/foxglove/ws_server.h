@@ -3,8 +3,8 @@
 // A WebSocket server for one subprotocol (websocketpp over standalone Asio, from Debian), behind a
 // small interface so that the rest of palm_foxglove knows nothing of websocketpp (whose headers
 // need C++17, not C++20). It listens on one address and port, accepts only clients that offer
-// the subprotocol (others get HTTP 400), answers plain HTTP GETs through on_http_get, runs its I/O on a thread of its own and calls the
-// callbacks there. Sends may come from any thread. No DDS.
+// the subprotocol (others get HTTP 400), answers plain HTTP GETs through on_http_get, runs its I/O
+// on a thread of its own and calls the callbacks there. Sends may come from any thread. No DDS.
 
 #include <cstdint>
 #include <functional>

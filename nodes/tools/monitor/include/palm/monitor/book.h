@@ -18,8 +18,8 @@
 namespace palm::monitor {
 
 struct BookOptions {
-  double gone_after_s = 3.0;        // a finger, node or stream silent this long is marked gone
-  double drop_after_s = 30.0;       // and dropped from the view this long after it went
+  double gone_after_s = 3.0;         // a finger, node or stream silent this long is marked gone
+  double drop_after_s = 30.0;        // and dropped from the view this long after it went
   double clock_tolerance_s = 0.002;  // a stamp further ahead of receipt flags its sender's clock
 };
 
@@ -82,20 +82,20 @@ struct StreamView {
   std::string topic;
   std::optional<std::uint32_t> finger;  // per-finger topics
   std::string sender;
-  double rate_hz = 0.0;                  // over the window
-  Latency latency;                       // publish stamp -> receipt, over the window
-  std::optional<double> age_s;           // of the newest sample (none: no sample yet)
-  std::uint64_t samples = 0;             // since the monitor started
+  double rate_hz = 0.0;         // over the window
+  Latency latency;              // publish stamp -> receipt, over the window
+  std::optional<double> age_s;  // of the newest sample (none: no sample yet)
+  std::uint64_t samples = 0;    // since the monitor started
   std::uint64_t last_step = 0;
-  std::uint64_t deadline_missed = 0;     // requested deadline missed on the monitor's reader
-  bool deadline_watched = false;         // the monitor's reader asks for a deadline
-  std::optional<std::uint32_t> owner;    // the writer's replica (EXCLUSIVE streams)
+  std::uint64_t deadline_missed = 0;   // requested deadline missed on the monitor's reader
+  bool deadline_watched = false;       // the monitor's reader asks for a deadline
+  std::optional<std::uint32_t> owner;  // the writer's replica (EXCLUSIVE streams)
   std::uint64_t owner_changes = 0;
-  bool clock_ahead = false;              // a stamp ahead of receipt beyond the tolerance
-  double ahead_s = 0.0;                  // the most ahead, over the window
+  bool clock_ahead = false;  // a stamp ahead of receipt beyond the tolerance
+  double ahead_s = 0.0;      // the most ahead, over the window
   bool gone = false;
-  std::string gone_reason;               // "disposed", "lease lost", "silent"
-  std::vector<ReceiverView> receivers;   // the nodes that read it, as they report it
+  std::string gone_reason;                 // "disposed", "lease lost", "silent"
+  std::vector<ReceiverView> receivers;     // the nodes that read it, as they report it
   std::vector<StatisticsView> statistics;  // Fast DDS statistics, per reader
 };
 
@@ -129,7 +129,7 @@ struct View {
   double window_s = 0.0;
   std::vector<FingerView> fingers;
   std::vector<NodeView> nodes;
-  std::vector<StreamView> streams;  // every topic and finger, gone ones included until dropped
+  std::vector<StreamView> streams;       // every topic and finger, gone ones included until dropped
   std::uint64_t statistics_samples = 0;  // Fast DDS statistics latencies since the start
   std::uint64_t statistics_unnamed = 0;  // of those, whose ends were not discovered
 };
@@ -142,9 +142,8 @@ class Book {
 
   /// A sample of `topic` (for `finger` on a per-finger topic) stamped `publish_ns` by its writer;
   /// `replica` is the writer's ownership strength on an EXCLUSIVE stream.
-  void OnSample(const std::string& topic, std::optional<std::uint32_t> finger,
-                std::uint64_t step, std::int64_t publish_ns,
-                std::optional<std::uint32_t> replica = std::nullopt);
+  void OnSample(const std::string& topic, std::optional<std::uint32_t> finger, std::uint64_t step,
+                std::int64_t publish_ns, std::optional<std::uint32_t> replica = std::nullopt);
   /// A finger's descriptor (also counted as a sample of `topic`): latched (TRANSIENT_LOCAL, written
   /// once), so it has no latency and does not go silent; only its stamp ahead of receipt counts.
   /// `process`: the descriptor's process (a finger host's name, or the finger's own).

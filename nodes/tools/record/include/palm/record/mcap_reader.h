@@ -42,7 +42,7 @@ struct McapReadResult {
   bool complete = false;  // the file ended with its footer and magic
   std::string error;      // empty unless a record was malformed (a CRC, a field past its record)
   std::uint64_t messages = 0;
-  std::vector<McapMetadata> metadata;      // in file order
+  std::vector<McapMetadata> metadata;       // in file order
   std::vector<McapAttachment> attachments;  // in file order, their CRC checked
 };
 

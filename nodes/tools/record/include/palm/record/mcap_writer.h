@@ -29,8 +29,8 @@ struct McapOptions {
   std::size_t chunk_size = 1 << 20;  // a chunk closes once its records reach this many bytes
   Compression compression = Compression::kZstd;
   int zstd_level = 3;
-  std::string profile;               // the Header's profile ("" : none)
-  std::string library = "palm";      // the Header's library
+  std::string profile;           // the Header's profile ("" : none)
+  std::string library = "palm";  // the Header's library
 };
 
 class McapWriter {
@@ -58,8 +58,9 @@ class McapWriter {
   void AddMetadata(const std::string& name, const std::map<std::string, std::string>& entries);
   /// An attachment (a file stored whole: the scenario's text), written at once and listed in the
   /// summary's attachment index. Times in ns.
-  void AddAttachment(const std::string& name, const std::string& media_type, const std::string& data,
-                     std::uint64_t log_time_ns, std::uint64_t create_time_ns);
+  void AddAttachment(const std::string& name, const std::string& media_type,
+                     const std::string& data, std::uint64_t log_time_ns,
+                     std::uint64_t create_time_ns);
 
   /// Closes the open chunk (if any message is in it), writes it with its message indexes, and
   /// hands the bytes to the kernel (fflush); `sync` also asks for them on disk (fdatasync).
@@ -120,7 +121,8 @@ class McapWriter {
     std::uint64_t index_length, compressed_size, uncompressed_size;
   };
 
-  void WriteRecord(std::uint8_t opcode, const std::vector<std::uint8_t>& content, bool data_section);
+  void WriteRecord(std::uint8_t opcode, const std::vector<std::uint8_t>& content,
+                   bool data_section);
   void WriteBytes(const std::uint8_t* p, std::size_t n, bool data_section);
   void CloseChunk();
   SealedChunk TakeOpenChunk();
@@ -129,8 +131,8 @@ class McapWriter {
   McapOptions o_;
   std::FILE* file_ = nullptr;
   bool closed_ = false;
-  std::uint64_t offset_ = 0;      // bytes written so far
-  std::uint32_t data_crc_ = 0;    // running CRC-32 of the data section
+  std::uint64_t offset_ = 0;    // bytes written so far
+  std::uint32_t data_crc_ = 0;  // running CRC-32 of the data section
   std::vector<Schema> schemas_;
   std::vector<Channel> channels_;
   // The open chunk: its records (uncompressed) and, per channel, (log time, offset in records).

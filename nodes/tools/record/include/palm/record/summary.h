@@ -12,7 +12,8 @@
 namespace palm::record {
 
 /// Writes `"per_topic":{"<topic>":<count>,...}` into the open object of `j`.
-inline void PerTopicCounts(core::JsonWriter& j, const std::map<std::string, std::uint64_t>& counts) {
+inline void PerTopicCounts(core::JsonWriter& j,
+                           const std::map<std::string, std::uint64_t>& counts) {
   j.Key("per_topic").BeginObject();
   for (const auto& [topic, n] : counts) j.Field(topic, n);
   j.EndObject();
