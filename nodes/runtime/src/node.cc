@@ -242,6 +242,11 @@ std::uint64_t Counters::CountRefusal(const char* topic, Refusal why) {
   return ++refusals_[{topic, why}];
 }
 
+std::uint64_t Counters::CountMessage(const char* format) {
+  std::lock_guard lock(tally_mutex_);
+  return ++messages_[format];
+}
+
 void Counters::CountEvent(const char* name) {
   std::lock_guard lock(tally_mutex_);
   ++events_[name];
@@ -260,9 +265,11 @@ std::map<std::string, std::uint64_t> Counters::events() const {
 }
 
 void Refuse(Counters& counters, const char* topic, Refusal why, const char* format, ...) {
-  // Each kind of refusal (its topic and reason, per node's counters) is logged its first 10 times,
-  // then every 1000th time: a flood of one kind neither floods the log nor hides another kind.
-  const std::uint64_t of_kind = counters.CountRefusal(topic, why);
+  // Each message of refusal (its format, per node's counters) is logged its first 10 times, then
+  // every 1000th time: a flood of one kind neither floods the log nor hides another kind (a
+  // LEAVING state of another incarnation among that incarnation's ordinary states).
+  counters.CountRefusal(topic, why);
+  const std::uint64_t of_kind = counters.CountMessage(format);
   if (of_kind > 10 && of_kind % 1000 != 0) return;
   const std::uint64_t n = counters.rejected.load();
   char text[512];

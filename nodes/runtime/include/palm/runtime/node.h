@@ -177,6 +177,9 @@ struct Counters {
   /// constant) for `why` in `rejected` and per topic and reason; returns how many of that topic and
   /// reason so far. Safe from any thread (Refuse calls it).
   std::uint64_t CountRefusal(const char* topic, Refusal why);
+  /// Counts one refusal message of `format` (a string constant, Refuse's): how many so far, for
+  /// the log's throttle.
+  std::uint64_t CountMessage(const char* format);
   /// Counts one event of the node's own (`name` a string constant, e.g. "reannouncements"):
   /// what a test or a benchmark reads from the end-of-run report's `events`. Safe from any thread;
   /// not for the cycle of every step (it takes a lock).
@@ -192,12 +195,13 @@ struct Counters {
   mutable std::mutex tally_mutex_;
   std::map<std::pair<std::string, Refusal>, std::uint64_t> refusals_;  // under tally_mutex_
   std::map<std::string, std::uint64_t> events_;                        // under tally_mutex_
+  std::map<const char*, std::uint64_t> messages_;                      // under tally_mutex_
 };
 
 /// Counts a refused sample of `topic` for `why` (Counters::CountRefusal) and says why on the log:
-/// the first 10 of each topic and reason for these counters, then every 1000th (a flood of bad
-/// samples must not flood the log, nor hide another node's or another finger's refusals in a
-/// finger host). Safe from listener threads.
+/// the first 10 of each message (its format) for these counters, then every 1000th (a flood of bad
+/// samples must not flood the log, nor hide another kind of refusal of the same topic and reason,
+/// another node's or another finger's in a finger host). Safe from listener threads.
 void Refuse(Counters& counters, const char* topic, Refusal why, const char* format, ...)
     __attribute__((format(printf, 4, 5)));
 
