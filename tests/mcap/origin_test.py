@@ -140,8 +140,13 @@ def main():
         cut = os.path.join(tmp, "cut.mcap")
         with open(mcap, "rb") as f:
             data = f.read()
+        # Cut inside the last chunk (the messages of the chunks before it stay readable): a cut at a
+        # fixed share of the file could fall in the summary alone when the run's messages are few.
+        chunks = sorted(rec.chunk_indexes, key=lambda c: c[2])
+        expect(len(chunks) >= 2, f"the recording has {len(chunks)} chunks, the cut needs 2")
+        last_offset, last_length = chunks[-1][2], chunks[-1][3]
         with open(cut, "wb") as f:
-            f.write(data[:len(data) * 2 // 3])
+            f.write(data[:last_offset + last_length // 2])
         part = palm_mcap.Recording(cut)
         part_msgs = list(part.messages())
         expect(not part.complete and part.metadata.get("palm") == palm and len(part.attachments) == 1 and
