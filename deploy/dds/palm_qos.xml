@@ -240,7 +240,9 @@
            next heartbeat: 3.3 s with the default period of 3 s, 0.1-0.3 s with this one -->
       <times><heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod></times>
       <qos>
-        <reliability><kind>RELIABLE</kind></reliability>
+        <!-- a write waits up to 5 s for room (a reader slowed by a loaded machine acks late): the
+             tests on this profile check every sample's fields, not timing -->
+        <reliability><kind>RELIABLE</kind><max_blocking_time><sec>5</sec><nanosec>0</nanosec></max_blocking_time></reliability>
         <durability><kind>TRANSIENT_LOCAL</kind></durability>
         <data_sharing><kind>OFF</kind></data_sharing>
       </qos>
