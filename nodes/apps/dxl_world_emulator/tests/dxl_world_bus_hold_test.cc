@@ -77,6 +77,20 @@ class DxlWorldBusHold : public ::testing::Test {
     msg::FingerMode last_mode[4] = {};
     int states[4] = {0, 0, 0, 0};
   };
+  // The run's share of steps in contact per finger, and its summary, as one measure line.
+  static void PrintContact(const char* what, const Run& r) {
+    std::printf("[ measure  ] %s: contact %.0f/%.0f/%.0f/%.0f%% of steps; %s\n", what,
+                100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
+                r.summary.c_str());
+  }
+  // Held to the end, every finger in contact in more than 5 % of the steps.
+  static void ExpectHeldWithEveryFingerTouching(const Run& r) {
+    ASSERT_FALSE(r.summary.empty()) << r.world_log;
+    EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
+    for (std::uint32_t id = 0; id < 4; ++id) {
+      EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
+    }
+  }
 
   // A run of `scenario` with `on_bus` on one bus in one host, the other fingers of 0..3 simulated.
   Run RunBus(const std::string& name, const std::string& scenario, double seconds,
@@ -154,39 +168,19 @@ class DxlWorldBusHold : public ::testing::Test {
 // Fingers 2 and 3 on one bus in one host, 0 and 1 simulated: held to the end, each touching.
 TEST_F(DxlWorldBusHold, TwoFingersOfOneBusInAHostHelpHoldTheObject) {
   const Run r = RunBus("hold_two", kHold, kHoldSeconds, {2, 3});
-  std::printf(
-      "[ measure  ] hold_4f realtime, fingers 2, 3 on one DYNAMIXEL bus: contact %.0f/"
-      "%.0f/%.0f/%.0f%% of steps; %s\n",
-      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-      r.summary.c_str());
-  ASSERT_FALSE(r.summary.empty()) << r.world_log;
-  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
-  for (std::uint32_t id = 0; id < 4; ++id) {
-    EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
-  }
+  PrintContact("hold_4f realtime, fingers 2, 3 on one DYNAMIXEL bus", r);
+  ExpectHeldWithEveryFingerTouching(r);
 }
 
 TEST_F(DxlWorldBusHold, FourFingersOnOneBusHoldTheObject) {
   const Run r = RunBus("hold", kHold, kHoldSeconds);
-  std::printf(
-      "[ measure  ] hold_4f realtime, 4 fingers on one DYNAMIXEL bus: contact %.0f/%.0f/"
-      "%.0f/%.0f%% of steps; %s\n",
-      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-      r.summary.c_str());
-  ASSERT_FALSE(r.summary.empty()) << r.world_log;
-  EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
-  for (std::uint32_t id = 0; id < 4; ++id) {
-    EXPECT_GT(r.contact[id], 0.05) << "finger " << id << "\n" << r.world_log;
-  }
+  PrintContact("hold_4f realtime, 4 fingers on one DYNAMIXEL bus", r);
+  ExpectHeldWithEveryFingerTouching(r);
 }
 
 TEST_F(DxlWorldBusHold, DISABLED_FourFingersOnOneBusRotateTheObject) {
   const Run r = RunBus("rotation", kRotation, kRotationSeconds);
-  std::printf(
-      "[ measure  ] exp4_rotation_4f realtime, 4 fingers on one DYNAMIXEL bus: contact "
-      "%.0f/%.0f/%.0f/%.0f%% of steps; %s\n",
-      100 * r.contact[0], 100 * r.contact[1], 100 * r.contact[2], 100 * r.contact[3],
-      r.summary.c_str());
+  PrintContact("exp4_rotation_4f realtime, 4 fingers on one DYNAMIXEL bus", r);
   ASSERT_FALSE(r.summary.empty()) << r.world_log;
   EXPECT_NE(r.summary.find("\"dropped\":false"), std::string::npos) << r.summary;
   const double omega = Field(r.summary, "mean_angular_velocity");
